@@ -1,0 +1,26 @@
+# The `paper` scenario: the exact parameter set of the paper (k1 = 0). It has no stable
+# rest state, so the simulator rejects it unless allow_unstable is true (docs/model.md).
+vibro_sim:
+  ros__parameters:
+    m1: 30.0          # body mass [kg]
+    foot_mass: 0.0    # massless feet, as in the paper [kg]
+    k1: 0.0           # leg 1 stiffness [N/m], as printed in the paper
+    k2: 30000.0       # leg 2 (B-D) stiffness [N/m]
+    c1: 0.0           # leg 1 damping [N*s/m]
+    c2: 50.0          # leg 2 damping [N*s/m]
+    mu_s: 0.6         # static friction [-]
+    mu_k: 0.5         # kinetic friction [-]
+    l_db0: 0.2        # leg 2 rest length [m]
+    phi10: 0.7853981633974483   # leg 2 rest angle, pi/4 [rad]
+    phi20: 1.5707963267948966   # leg 1 rest angle, pi/2 [rad]
+    g: 9.81
+    excitation:       # F1 = amplitude*sin(omega*t + phase) + offset [N]
+      x: {amplitude: 100.0, omega: 30.0, phase: 0.0, offset: 0.0}
+      y: {amplitude: 100.0, omega: 30.0, phase: 0.0, offset: 0.0}
+    allow_unstable: false
+    physics_rate: 1000.0
+    publish_rate: 100.0
+    real_time_factor: 1.0
+    publish_clock: true
+    command_timeout: 0.5
+    max_force: 1000.0

@@ -1,0 +1,144 @@
+"""Scenario files: ROS 2 params-file YAML shared by the node and the headless tools.
+
+Shape (what ``ros2 run ... --ros-args --params-file`` reads)::
+
+    vibro_sim:
+      ros__parameters:
+        m1: 30.0
+        excitation:
+          x: {amplitude: 100.0, omega: 30.0, phase: 0.0, offset: 0.0}
+        physics_rate: 1000.0
+
+Model keys build :class:`~vibro_ros.model.params.Params`; the node's own keys build
+:class:`SimSettings`. Anything else is an error, so a typo never passes silently.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.model.params import MODEL_KEYS, Params, params_from_flat
+
+NODE_NAME = "vibro_sim"
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Settings of the real-time node (not of the physics).
+
+    physics_rate [Hz]: model steps per simulated second.
+    publish_rate [Hz]: odometry/contact publishing rate in sim time.
+    real_time_factor: sim seconds per wall second; 0 = as fast as possible.
+    publish_clock: publish /clock so a stack can use_sim_time.
+    command_timeout [s]: a wrench command older than this (sim time) is dropped.
+    max_force [N]: wrench commands with a larger force magnitude are rejected.
+    status_period [s]: wall seconds between one-line status logs (0 = never).
+    diagnostics_rate [Hz]: diagnostics publishing rate (wall time).
+    record: path of an MCAP bag directory to record in-process ('' = off).
+    """
+
+    physics_rate: float = 1000.0
+    publish_rate: float = 100.0
+    real_time_factor: float = 1.0
+    publish_clock: bool = True
+    command_timeout: float = 0.5
+    max_force: float = 1000.0
+    status_period: float = 5.0
+    diagnostics_rate: float = 1.0
+    record: str = ""
+
+    def __post_init__(self) -> None:
+        positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
+        for name in positive + ("real_time_factor", "status_period"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigError(f"setting {name!r} must be a finite number, got {value!r}")
+            if value < 0 or (name in positive and value == 0):
+                raise ConfigError(f"setting {name!r} = {value!r} must be "
+                                  f"{'> 0' if name in positive else '>= 0'}")
+            object.__setattr__(self, name, float(value))
+        if self.publish_rate > self.physics_rate:
+            raise ConfigError(f"setting 'publish_rate' = {self.publish_rate!r} exceeds "
+                              f"'physics_rate' = {self.physics_rate!r}")
+        if not isinstance(self.publish_clock, bool):
+            raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
+        if not isinstance(self.record, str):
+            raise ConfigError(f"setting 'record' must be a path string, got {self.record!r}")
+
+
+SETTINGS_KEYS = frozenset(f.name for f in dataclasses.fields(SimSettings))
+# Parameters every rclpy node has; accepted in params files and ignored here.
+ROS_STANDARD_KEYS = frozenset({"use_sim_time", "start_type_description_service"})
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A loaded scenario file: model parameters, node settings and where it came from."""
+
+    params: Params
+    settings: SimSettings
+    source: str
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mapping -> dotted names, as ROS 2 maps YAML params to parameter names."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+    """Split flat parameter names into model parameters and node settings."""
+    unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - ROS_STANDARD_KEYS)
+    if unknown:
+        raise ConfigError(f"{source}: unknown parameter(s) {unknown}; model parameters are "
+                          f"{sorted(MODEL_KEYS)}, node settings {sorted(SETTINGS_KEYS)}")
+    try:
+        params = params_from_flat({k: v for k, v in flat.items() if k in MODEL_KEYS})
+        settings = SimSettings(**{k: v for k, v in flat.items() if k in SETTINGS_KEYS})
+    except (ConfigError, TypeError) as exc:
+        raise ConfigError(f"{source}: {exc}") from exc
+    return Scenario(params=params, settings=settings, source=source)
+
+
+def load_scenario(path: str | Path, node_name: str = NODE_NAME) -> Scenario:
+    """Load a ROS 2 params file (``node_name: ros__parameters: {...}``); raise ConfigError."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc.strerror}") from exc
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if not isinstance(document, Mapping):
+        raise ConfigError(f"{path}: expected a mapping '{node_name}: ros__parameters: ...', "
+                          f"got {type(document).__name__}")
+    # ROS 2 accepts the node name, a namespaced name or the wildcard "/**".
+    section = None
+    for key in (node_name, f"/{node_name}", "/**", "**"):
+        if key in document:
+            section = document[key]
+            break
+    if section is None and len(document) == 1:
+        section = next(iter(document.values()))
+    if not isinstance(section, Mapping) or "ros__parameters" not in section:
+        raise ConfigError(f"{path}: expected '{node_name}: ros__parameters: {{...}}' at the top, "
+                          f"found keys {sorted(map(str, document))}")
+    parameters = section["ros__parameters"]
+    if not isinstance(parameters, Mapping):
+        raise ConfigError(f"{path}: 'ros__parameters' must be a mapping, got {parameters!r}")
+    return scenario_from_flat(flatten(parameters), source=str(path))

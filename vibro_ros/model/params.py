@@ -1,0 +1,195 @@
+"""Parameters of the suspension model: a frozen, validated record (SI units).
+
+Names follow the paper (../shared/paper): body 1 of mass ``m1`` on leg 1 (``k1``, ``c1``,
+hinge A) and leg 2 (``k2``, ``c2``, hinge B), both hinged at D on the body.
+Angles in radians, lengths in metres, forces in newtons.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from vibro_ros.exceptions import ConfigError
+
+
+@dataclass(frozen=True)
+class AxisExcitation:
+    """One axis of the built-in periodic force: ``amplitude*sin(omega*t + phase) + offset``.
+
+    amplitude [N], omega [rad/s], phase [rad], offset [N].
+    """
+
+    amplitude: float = 0.0
+    omega: float = 0.0
+    phase: float = 0.0
+    offset: float = 0.0
+
+    def force(self, t: float) -> float:
+        """Force [N] at time ``t`` [s]."""
+        return self.amplitude * math.sin(self.omega * t + self.phase) + self.offset
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """The built-in generator F1 = (F1x, F1y) acting on the body (paper axes)."""
+
+    x: AxisExcitation = field(default_factory=AxisExcitation)
+    y: AxisExcitation = field(default_factory=AxisExcitation)
+
+    def force(self, t: float) -> tuple[float, float]:
+        """(F1x, F1y) [N] at time ``t`` [s]."""
+        return self.x.force(t), self.y.force(t)
+
+
+PAPER_EXCITATION = Excitation(
+    x=AxisExcitation(amplitude=100.0, omega=30.0),
+    y=AxisExcitation(amplitude=100.0, omega=30.0),
+)
+
+
+@dataclass(frozen=True)
+class Params:
+    """The model's parameter set. Defaults are the ``default`` scenario (MODEL.md).
+
+    m1 : body mass [kg];  foot_mass : feet mass [kg], 0 = massless feet (the paper)
+    k1, k2 : leg stiffnesses [N/m];  c1, c2 : leg damping [N*s/m]
+    mu_s, mu_k : static and kinetic friction coefficients [-]
+    l_db0 : rest length of leg 2 (D-B) [m]
+    phi10, phi20 : rest angles of leg 2 and leg 1 to the ground [rad], in (0, pi)
+    g : gravity [m/s^2];  excitation : built-in periodic force on the body
+    allow_unstable : run even if the rest state is not stable (explicit override)
+    """
+
+    m1: float = 30.0
+    k1: float = 1.0e4
+    k2: float = 3.0e4
+    c1: float = 0.0
+    c2: float = 50.0
+    mu_s: float = 0.6
+    mu_k: float = 0.5
+    l_db0: float = 0.2
+    phi10: float = math.pi / 4
+    phi20: float = math.pi / 2
+    g: float = 9.81
+    foot_mass: float = 0.0
+    excitation: Excitation = PAPER_EXCITATION
+    allow_unstable: bool = False
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    def replace(self, **changes: Any) -> "Params":
+        """A copy with ``changes`` applied (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_excitation(self, **axis_values: float) -> "Params":
+        """A copy with excitation entries changed, e.g. ``with_excitation(x_omega=25.0)``."""
+        ex = {"x": dataclasses.asdict(self.excitation.x), "y": dataclasses.asdict(self.excitation.y)}
+        for key, value in axis_values.items():
+            axis, _, name = key.partition("_")
+            if axis not in ex or name not in ex[axis]:
+                raise ConfigError(f"unknown excitation entry {key!r}; expected x_/y_ + "
+                                  f"one of {sorted(ex['x'])}")
+            ex[axis][name] = value
+        return self.replace(excitation=Excitation(AxisExcitation(**ex["x"]), AxisExcitation(**ex["y"])))
+
+
+# Allowed ranges, used by the validator and as ROS parameter descriptors.
+# (name, lower, upper, lower_inclusive, description)
+SCALAR_RANGES: dict[str, tuple[float, float, bool, str]] = {
+    "m1": (0.0, math.inf, False, "body mass [kg]"),
+    "foot_mass": (0.0, math.inf, True, "feet mass [kg], 0 = massless feet"),
+    "k1": (0.0, math.inf, True, "stiffness of leg 1 (A-D) [N/m]"),
+    "k2": (0.0, math.inf, True, "stiffness of leg 2 (B-D) [N/m]"),
+    "c1": (0.0, math.inf, True, "damping of leg 1 [N*s/m]"),
+    "c2": (0.0, math.inf, True, "damping of leg 2 [N*s/m]"),
+    "mu_s": (0.0, math.inf, False, "static friction coefficient [-]"),
+    "mu_k": (0.0, math.inf, False, "kinetic friction coefficient [-]"),
+    "l_db0": (0.0, math.inf, False, "rest length of leg 2 (D-B) [m]"),
+    "phi10": (0.0, math.pi, False, "rest angle of leg 2 to the ground [rad]"),
+    "phi20": (0.0, math.pi, False, "rest angle of leg 1 to the ground [rad]"),
+    "g": (0.0, math.inf, False, "gravity [m/s^2]"),
+}
+EXCITATION_FIELDS = ("amplitude", "omega", "phase", "offset")
+EXCITATION_UNITS = {"amplitude": "N", "omega": "rad/s", "phase": "rad", "offset": "N"}
+
+
+def _check_number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"parameter {name!r} must be a number, got {value!r} "
+                          f"({type(value).__name__})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"parameter {name!r} must be finite, got {value!r}")
+    return value
+
+
+def _validate(p: Params) -> None:
+    for name, (lower, upper, lower_inclusive, what) in SCALAR_RANGES.items():
+        value = _check_number(name, getattr(p, name))
+        below = value < lower if lower_inclusive else value <= lower
+        if below or value >= upper:
+            bracket = "[" if lower_inclusive else "("
+            raise ConfigError(f"parameter {name!r} ({what}) = {value!r} is outside the allowed "
+                              f"range {bracket}{lower:g}, {upper:g})")
+        object.__setattr__(p, name, value)
+    if p.mu_k > p.mu_s:
+        raise ConfigError(f"parameter 'mu_k' = {p.mu_k!r} exceeds 'mu_s' = {p.mu_s!r}: kinetic "
+                          "friction must not be larger than static friction")
+    if not isinstance(p.allow_unstable, bool):
+        raise ConfigError(f"parameter 'allow_unstable' must be true or false, got {p.allow_unstable!r}")
+    if not isinstance(p.excitation, Excitation):
+        raise ConfigError(f"parameter 'excitation' must be an Excitation, got {p.excitation!r}")
+    for axis in ("x", "y"):
+        ax = getattr(p.excitation, axis)
+        for fname in EXCITATION_FIELDS:
+            _check_number(f"excitation.{axis}.{fname}", getattr(ax, fname))
+        if ax.omega < 0.0:
+            raise ConfigError(f"parameter 'excitation.{axis}.omega' = {ax.omega!r} must be >= 0 "
+                              "(use the phase to flip the sign)")
+    # Parallel legs cannot carry the weight (eq. 13 has no solution).
+    if abs(math.sin(p.phi10 - (math.pi - p.phi20))) < 1e-9:
+        raise ConfigError(f"legs are parallel (phi10 = {p.phi10!r}, phi20 = {p.phi20!r} give "
+                          "the same line): the static equilibrium has no solution")
+    if p.foot_mass == 0.0:
+        # Massless feet slip at a velocity set by the dampers' horizontal action.
+        e1x = math.cos(math.pi - p.phi20)
+        e2x = math.cos(p.phi10)
+        c_hh = p.c1 * e1x * e1x + p.c2 * e2x * e2x
+        if c_hh <= 1e-12:
+            raise ConfigError("massless feet (foot_mass = 0) need a damper that acts "
+                              f"horizontally, but c1*cos^2 + c2*cos^2 = {c_hh!r}: set foot_mass > 0 "
+                              "or give a leg damping and a non-vertical direction")
+
+
+def params_to_flat(p: Params) -> dict[str, Any]:
+    """Flat ``{name: value}`` mapping with dotted excitation names (the ROS parameter names)."""
+    flat: dict[str, Any] = {name: getattr(p, name) for name in SCALAR_RANGES}
+    for axis in ("x", "y"):
+        for fname in EXCITATION_FIELDS:
+            flat[f"excitation.{axis}.{fname}"] = getattr(getattr(p.excitation, axis), fname)
+    flat["allow_unstable"] = p.allow_unstable
+    return flat
+
+
+MODEL_KEYS = frozenset(params_to_flat(Params()))
+
+
+def params_from_flat(values: Mapping[str, Any], base: Params | None = None) -> Params:
+    """Build a Params from flat names (see :func:`params_to_flat`); missing ones keep ``base``."""
+    unknown = sorted(set(values) - MODEL_KEYS)
+    if unknown:
+        raise ConfigError(f"unknown model parameter(s) {unknown}; known: {sorted(MODEL_KEYS)}")
+    flat = params_to_flat(base or Params())
+    flat.update(values)
+    axes = {}
+    for axis in ("x", "y"):
+        axes[axis] = AxisExcitation(**{f: _check_number(f"excitation.{axis}.{f}",
+                                                         flat[f"excitation.{axis}.{f}"])
+                                      for f in EXCITATION_FIELDS})
+    scalars = {name: flat[name] for name in SCALAR_RANGES}
+    return Params(excitation=Excitation(axes["x"], axes["y"]),
+                  allow_unstable=flat["allow_unstable"], **scalars)
