@@ -1,0 +1,205 @@
+"""Statics and well-posedness: preloads, linearized stiffness, natural modes, verdict.
+
+The linearized stiffness of the body on its legs (feet held) at rest is
+
+    K = sum_i k_i e_i e_i^T + sum_i (P_i / L_i0) (e_i e_i^T - I)
+
+(the second term is the geometric stiffness of a preloaded hinged leg: compression makes it
+soft across its axis). K must be positive definite for the rest state to be stable.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vibro_ros.exceptions import SimulationError
+from vibro_ros.model.geometry import RestGeometry, free_configuration, free_lengths, rest_geometry
+from vibro_ros.model.params import Params
+
+# Relative eigenvalue of K (to its largest) under which a direction counts as having no stiffness.
+SOFT_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class NaturalMode:
+    """One natural mode of the body on held feet.
+
+    frequency_hz : undamped natural frequency [Hz] (nan if the stiffness is not positive)
+    omega : undamped angular frequency [rad/s];  stiffness : eigenvalue of K [N/m]
+    direction : unit mode shape (x, y) in paper axes;  angle_deg : its angle to the ground [deg]
+    damping_ratio : modal damping ratio from the damped eigenproblem [-]
+    damped_omega : damped angular frequency [rad/s]
+    """
+
+    frequency_hz: float
+    omega: float
+    stiffness: float
+    direction: tuple[float, float]
+    angle_deg: float
+    damping_ratio: float
+    damped_omega: float
+
+
+@dataclass(frozen=True)
+class WellPosedness:
+    """Verdict of the load-time check. ``message`` says what is wrong and what to change."""
+
+    ok: bool
+    message: str
+    soft_direction: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """The full static and modal analysis of a parameter set (SI units)."""
+
+    params: Params
+    geometry: RestGeometry
+    stiffness: np.ndarray          # K, 2x2 [N/m]
+    damping: np.ndarray            # C, 2x2 [N*s/m]
+    modes: tuple[NaturalMode, ...]
+    verdict: WellPosedness
+    free_lengths: tuple[float, float] | None   # unloaded leg lengths [m]; None if undefined
+    touchdown_height: float | None  # body height y1 at which hanging feet touch the ground [m]
+    static_margin: float           # mu_s*N - |T| at the static equilibrium under the offsets [N]
+    peak_utilization: float        # quasi-static max |F1x| / (mu_s (m1 g - F1y)) over a period
+    slip_denominators: tuple[float, float]  # C_hh + mu_k*s*C_hv for s = +1, -1 [N*s/m]
+
+    @property
+    def preloads(self) -> tuple[float, float]:
+        return self.geometry.p1, self.geometry.p2
+
+
+def stiffness_matrix(p: Params, geo: RestGeometry) -> np.ndarray:
+    """Linearized stiffness K [N/m] at rest, geometric (preload) term included."""
+    eye = np.eye(2)
+    K = np.zeros((2, 2))
+    for k, pre, l0, e in ((p.k1, geo.p1, geo.l10, geo.e1), (p.k2, geo.p2, geo.l20, geo.e2)):
+        ee = np.outer(e, e)
+        K += k * ee + (pre / l0) * (ee - eye)
+    return K
+
+
+def damping_matrix(p: Params, geo: RestGeometry) -> np.ndarray:
+    """Linearized damping C [N*s/m] at rest."""
+    return p.c1 * np.outer(geo.e1, geo.e1) + p.c2 * np.outer(geo.e2, geo.e2)
+
+
+def _direction_name(v: np.ndarray) -> str:
+    angle = math.degrees(math.atan2(v[1], v[0])) % 180.0
+    return f"({v[0]:+.3f}, {v[1]:+.3f}), {angle:.1f} deg to the ground"
+
+
+def check_well_posed(p: Params) -> WellPosedness:
+    """Refuse configurations without a stable rest state; the message names the soft direction."""
+    geo = rest_geometry(p)
+    K = stiffness_matrix(p, geo)
+    values, vectors = np.linalg.eigh(K)
+    scale = max(abs(values).max(), p.k1 + p.k2, 1.0)
+    if values[0] <= SOFT_TOLERANCE * scale:
+        v = vectors[:, 0]
+        v = v if v[1] >= 0 else -v
+        what = "negative" if values[0] < -SOFT_TOLERANCE * scale else "zero"
+        msg = (f"no stable rest state: the linearized stiffness has a {what} eigenvalue "
+               f"{values[0]:.6g} N/m along direction {_direction_name(v)} "
+               f"(preloads P1 = {geo.p1:.6g} N, P2 = {geo.p2:.6g} N; k1 = {p.k1:g}, k2 = {p.k2:g} N/m). "
+               "The body would drift along it and fall. Raise k1 or k2 (e.g. k1 = 1e4 N/m, the "
+               "'default' scenario) or change the leg angles; set allow_unstable: true to run anyway.")
+        return WellPosedness(False, msg, (float(v[0]), float(v[1])))
+    return WellPosedness(True, f"stable rest state (smallest stiffness {values[0]:.6g} N/m)")
+
+
+def natural_modes(p: Params, geo: RestGeometry, K: np.ndarray, C: np.ndarray) -> tuple[NaturalMode, ...]:
+    """Undamped modes of M*x'' + K*x = 0 (M = m1*I) with damping ratios from the damped problem."""
+    values, vectors = np.linalg.eigh(K)
+    # Damped problem: state-space eigenvalues, matched to undamped modes by frequency.
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-K / p.m1, -C / p.m1]])
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag >= 0] if np.count_nonzero(lam.imag > 0) == 2 else lam[:2]
+    modes = []
+    for idx in range(2):
+        kv = float(values[idx])
+        v = vectors[:, idx]
+        v = v if v[1] >= 0 else -v
+        omega = math.sqrt(kv / p.m1) if kv > 0 else math.nan
+        zeta, wd = math.nan, math.nan
+        if kv > 0 and len(lam):
+            j = int(np.argmin(abs(abs(lam) - omega)))
+            wn = abs(lam[j])
+            zeta, wd = float(-lam[j].real / wn), float(abs(lam[j].imag))
+        modes.append(NaturalMode(omega / (2 * math.pi), omega, kv, (float(v[0]), float(v[1])),
+                                 math.degrees(math.atan2(v[1], v[0])) % 180.0, zeta, wd))
+    return tuple(modes)
+
+
+def analyze(p: Params) -> Analysis:
+    """Full analysis of ``p``: never raises for a physically odd set, it reports it."""
+    geo = rest_geometry(p)
+    K = stiffness_matrix(p, geo)
+    C = damping_matrix(p, geo)
+    verdict = check_well_posed(p)
+    try:
+        lengths = free_lengths(p, geo, (geo.l10, geo.l20))
+        touchdown = free_configuration(geo, lengths)[1]
+    except SimulationError:
+        lengths, touchdown = None, None
+    ex = p.excitation
+    weight = p.m1 * p.g
+    # Static equilibrium under the constant parts: the feet carry T = -F_off_x, N = m1 g - F_off_y.
+    normal = weight - ex.y.offset
+    margin = p.mu_s * normal - abs(ex.x.offset)
+    t = np.linspace(0.0, 2 * math.pi / max(ex.x.omega, ex.y.omega, 1e-3), 2001)
+    fx = ex.x.amplitude * np.sin(ex.x.omega * t + ex.x.phase) + ex.x.offset
+    fy = ex.y.amplitude * np.sin(ex.y.omega * t + ex.y.phase) + ex.y.offset
+    support = p.mu_s * (weight - fy)
+    peak = float(np.max(np.where(support > 0, np.abs(fx) / np.maximum(support, 1e-300), np.inf)))
+    e1x, e1y = geo.e1
+    e2x, e2y = geo.e2
+    chh = p.c1 * e1x * e1x + p.c2 * e2x * e2x
+    chv = p.c1 * e1x * e1y + p.c2 * e2x * e2y
+    dens = (chh + p.mu_k * chv, chh - p.mu_k * chv)
+    return Analysis(p, geo, K, C, natural_modes(p, geo, K, C), verdict, lengths, touchdown,
+                    margin, peak, dens)
+
+
+def format_analysis(a: Analysis) -> str:
+    """The analysis as a readable plain-text table."""
+    p, geo = a.params, a.geometry
+    rows = [
+        ("preload P1 (leg 1, A-D)", f"{geo.p1:.6g}", "N", "compression positive"),
+        ("preload P2 (leg 2, B-D)", f"{geo.p2:.6g}", "N", ""),
+        ("rest length L1 / L2", f"{geo.l10:.6g} / {geo.l20:.6g}", "m", ""),
+        ("unloaded length L1 / L2",
+         "undefined" if a.free_lengths is None else f"{a.free_lengths[0]:.6g} / {a.free_lengths[1]:.6g}",
+         "m", "zero-stiffness leg with preload" if a.free_lengths is None else ""),
+        ("touchdown height", "undefined" if a.touchdown_height is None else f"{a.touchdown_height:.6g}",
+         "m", "body height where hanging feet touch"),
+    ]
+    K = a.stiffness
+    rows.append(("stiffness K [[xx, xy], [yx, yy]]",
+                 f"[[{K[0, 0]:.6g}, {K[0, 1]:.6g}], [{K[1, 0]:.6g}, {K[1, 1]:.6g}]]", "N/m",
+                 "geometric term included"))
+    for i, m in enumerate(a.modes, 1):
+        f = "n/a (not stiff)" if math.isnan(m.frequency_hz) else f"{m.frequency_hz:.6g}"
+        rows.append((f"mode {i}: frequency", f, "Hz", f"omega = {m.omega:.6g} rad/s"))
+        rows.append((f"mode {i}: direction", f"({m.direction[0]:+.4f}, {m.direction[1]:+.4f})", "",
+                     f"{m.angle_deg:.2f} deg to the ground"))
+        rows.append((f"mode {i}: stiffness, damping ratio", f"{m.stiffness:.6g}, {m.damping_ratio:.4g}",
+                     "N/m, -", ""))
+    rows.append(("static holding margin", f"{a.static_margin:.6g}", "N",
+                 "mu_s*N - |T| at rest under the offsets"))
+    rows.append(("quasi-static friction use (peak)", f"{a.peak_utilization:.4g}", "-",
+                 "> 1: the excitation makes the feet slip"))
+    rows.append(("slip denominators (+, -)", f"{a.slip_denominators[0]:.6g}, {a.slip_denominators[1]:.6g}",
+                 "N*s/m", "> 0 needed for massless feet"))
+    width = max(len(r[0]) for r in rows)
+    vwidth = max(len(r[1]) for r in rows)
+    lines = [f"vibro_ros analysis: m1 = {p.m1:g} kg, k1 = {p.k1:g}, k2 = {p.k2:g} N/m, "
+             f"c1 = {p.c1:g}, c2 = {p.c2:g} N*s/m, mu_s = {p.mu_s:g}, mu_k = {p.mu_k:g}, "
+             f"foot_mass = {p.foot_mass:g} kg", ""]
+    lines += [f"  {n:<{width}}  {v:>{vwidth}}  {u:<6} {c}".rstrip() for n, v, u, c in rows]
+    lines += ["", ("VERDICT: OK - " if a.verdict.ok else "VERDICT: REJECTED - ") + a.verdict.message]
+    return "\n".join(lines)

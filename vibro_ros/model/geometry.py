@@ -1,0 +1,111 @@
+"""Rest geometry of the two legs and the exact static preloads (paper eqs. 2-7, 13).
+
+Leg 1 joins hinge A on the feet to hinge D on the body (k1, c1, rest angle phi20);
+leg 2 joins hinge B to D (k2, c2, rest angle phi10). Relative coordinates of D with
+respect to the feet: u (forward) and y (up), zero at rest. With h = l_db0*sin(phi10):
+
+    r_A = (-h*cot(phi20) + u, h + y)   (A -> D),    r_B = (l_db0*cos(phi10) + u, h + y)   (B -> D)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from vibro_ros.exceptions import SimulationError
+from vibro_ros.model.params import Params
+
+
+@dataclass(frozen=True)
+class RestGeometry:
+    """Leg vectors, lengths and preloads at the rest state (SI).
+
+    a0x, b0x : x of A->D and B->D at rest [m];  h : height of D above the hinges [m]
+    l10, l20 : rest lengths of legs 1 and 2 [m] (computed as the dynamics computes lengths,
+        so that the rest state is an exact fixed point)
+    e1, e2 : unit vectors A->D and B->D at rest
+    p1, p2 : axial preloads [N], compression positive (eq. 13 solved exactly)
+    """
+
+    a0x: float
+    b0x: float
+    h: float
+    l10: float
+    l20: float
+    e1: tuple[float, float]
+    e2: tuple[float, float]
+    p1: float
+    p2: float
+
+    @property
+    def hinge_a(self) -> tuple[float, float]:
+        """Hinge A relative to the feet reference, at rest, such that D is at (0, h) [m]."""
+        return (-self.a0x, 0.0)
+
+    @property
+    def hinge_b(self) -> tuple[float, float]:
+        """Hinge B relative to the feet reference, at rest [m]."""
+        return (-self.b0x, 0.0)
+
+
+def rest_geometry(p: Params) -> RestGeometry:
+    """Rest geometry and exact preloads for ``p`` (legs are never parallel: Params checks)."""
+    h = p.l_db0 * math.sin(p.phi10)
+    a0x = -h * math.cos(p.phi20) / math.sin(p.phi20)
+    b0x = p.l_db0 * math.cos(p.phi10)
+    l10 = math.hypot(a0x, h)
+    l20 = math.hypot(b0x, h)
+    e1 = (a0x / l10, h / l10)
+    e2 = (b0x / l20, h / l20)
+    # P1*e1 + P2*e2 = (0, m1*g): the legs alone carry the body's weight (eq. 13, exact).
+    det = e1[0] * e2[1] - e2[0] * e1[1]
+    weight = p.m1 * p.g
+    p1 = -e2[0] * weight / det
+    p2 = e1[0] * weight / det
+    return RestGeometry(a0x, b0x, h, l10, l20, e1, e2, p1, p2)
+
+
+def leg_vectors(geo: RestGeometry, u: float, y: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Vectors A->D and B->D [m] for relative coordinates (u, y) [m]."""
+    return (geo.a0x + u, geo.h + y), (geo.b0x + u, geo.h + y)
+
+
+def leg_angles(geo: RestGeometry, u: float, y: float) -> tuple[float, float]:
+    """(phi1, phi2) [rad]: angles of leg 2 (B->D) and leg 1 (A->D), as the paper defines them."""
+    (ax, ay), (bx, by) = leg_vectors(geo, u, y)
+    return math.atan2(by, bx), math.atan2(ay, -ax)
+
+
+def free_lengths(p: Params, geo: RestGeometry, current: tuple[float, float]) -> tuple[float, float]:
+    """Unloaded lengths L_i0 + P_i/k_i [m]. A leg with neither stiffness nor preload keeps its
+    ``current`` length (a pure damper relaxes to no particular length)."""
+    out = []
+    for k, pre, l0, lc, name in ((p.k1, geo.p1, geo.l10, current[0], "leg 1 (k1)"),
+                                 (p.k2, geo.p2, geo.l20, current[1], "leg 2 (k2)")):
+        if k > 0.0:
+            out.append(l0 + pre / k)
+        elif abs(pre) < 1e-9 * p.m1 * p.g:
+            out.append(lc)
+        else:
+            raise SimulationError(f"{name} has zero stiffness but carries a preload of {pre:.6g} N: "
+                                  "its unloaded length is undefined, so flight is undefined; give it "
+                                  "stiffness or set foot_mass > 0")
+    return out[0], out[1]
+
+
+def free_configuration(geo: RestGeometry, lengths: tuple[float, float]) -> tuple[float, float]:
+    """Relative coordinates (u, y) [m] of D with both legs at ``lengths`` (circle intersection,
+    D above the hinges)."""
+    l1, l2 = lengths
+    # D = A + r_A = B + r_B, with A at (-a0x, -h) and B at (-b0x, -h) in (u, y) coordinates.
+    ax_, bx_ = -geo.a0x, -geo.b0x
+    d = bx_ - ax_
+    if d == 0.0:
+        raise SimulationError("hinges A and B coincide: the free configuration is undefined")
+    xa = (l1 * l1 - l2 * l2 + d * d) / (2.0 * d)
+    yy = l1 * l1 - xa * xa
+    if yy < 0.0:
+        raise SimulationError(f"the unloaded legs (lengths {l1:.6g} m, {l2:.6g} m) cannot meet over "
+                              f"hinges {abs(d):.6g} m apart")
+    height = math.sqrt(yy)
+    return ax_ + xa, height - geo.h

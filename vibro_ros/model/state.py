@@ -1,0 +1,96 @@
+"""Records the model returns: the contact mode, the energy ledger and the full state."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+
+class Mode(enum.IntEnum):
+    """Contact mode of the feet (the values are the ROS ``contact_mode`` codes)."""
+
+    STICK = 0
+    SLIP_FORWARD = 1   # feet slide forward (+x), friction acts backward
+    SLIP_BACKWARD = 2  # feet slide backward (-x)
+    FLIGHT = 3         # feet off the ground (or unloaded), no ground reaction
+
+    @property
+    def in_contact(self) -> bool:
+        return self is not Mode.FLIGHT
+
+
+@dataclass(frozen=True)
+class EnergyLedger:
+    """Energy account since the last reset [J]; all zero at rest.
+
+    work_in: work of the excitation F1 (generator + external) on the body.
+    kinetic, spring, gravity: current kinetic energy, spring potential (preload included:
+        P*dL + k*dL^2/2 per leg) and gravity potential relative to rest.
+    damper_loss, friction_loss: energy dissipated by the dampers and by sliding friction.
+    impact_loss: energy lost at the discrete events of idealized massless feet (instant leg
+        relaxation at lift-off, touchdown) or in plastic touchdown of massive feet.
+    residual: work_in - (kinetic + spring + gravity + losses); zero for an exact solution.
+    """
+
+    work_in: float = 0.0
+    kinetic: float = 0.0
+    spring: float = 0.0
+    gravity: float = 0.0
+    damper_loss: float = 0.0
+    friction_loss: float = 0.0
+    impact_loss: float = 0.0
+
+    @property
+    def stored(self) -> float:
+        """Kinetic + spring + gravity energy [J]."""
+        return self.kinetic + self.spring + self.gravity
+
+    @property
+    def dissipated(self) -> float:
+        """Damper + friction + impact losses [J]."""
+        return self.damper_loss + self.friction_loss + self.impact_loss
+
+    @property
+    def residual(self) -> float:
+        return self.work_in - self.stored - self.dissipated
+
+    def relative_residual(self) -> float:
+        """|residual| relative to the largest energy flow in the ledger (0 when all are zero)."""
+        scale = max(abs(self.work_in), self.dissipated, abs(self.kinetic), abs(self.spring),
+                    abs(self.gravity))
+        return abs(self.residual) / scale if scale > 0.0 else 0.0
+
+
+@dataclass(frozen=True)
+class State:
+    """Everything the model knows after a step (SI, paper axes: x forward, y up).
+
+    t [s]; body mass centre x, y [m] relative to rest, vx, vy [m/s], ax, ay [m/s^2];
+    feet_x, feet_z [m]: feet position along and above the ground; feet_vx [m/s]: slip velocity
+    (exactly 0 in STICK); mode; normal_force N [N] (ground on feet, up) and friction_force T [N]
+    (ground on feet, forward); friction_utilization |T|/(mu_s*N) (0 in flight);
+    leg_lengths (L1 A-D, L2 B-D) [m] and leg_forces (S1, S2) [N], compression positive;
+    excitation: total force on the body (generator + external) [N]; external: the commanded part;
+    energy: the ledger; events: mode switches during the step that produced this state.
+    """
+
+    t: float
+    x: float
+    y: float
+    vx: float
+    vy: float
+    ax: float
+    ay: float
+    feet_x: float
+    feet_z: float
+    feet_vx: float
+    mode: Mode
+    normal_force: float
+    friction_force: float
+    friction_utilization: float
+    leg_lengths: tuple[float, float]
+    leg_forces: tuple[float, float]
+    excitation: tuple[float, float]
+    external: tuple[float, float]
+    energy: EnergyLedger
+    events: int = 0
