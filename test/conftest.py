@@ -1,0 +1,100 @@
+"""Shared fixtures: an isolated ROS context per test, its executor, and waiting helpers.
+
+At import this sets the process environment so that nothing in the test run talks DDS
+beyond loopback or to another run: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
+ROS_DOMAIN_ID of this run's own (from the pid, 1..101; override with VIBRO_TEST_DOMAIN_ID).
+Subprocesses get the same variables from the ``ros_env`` fixture.
+
+Never sleep for a fixed time waiting on DDS: use ``spin_until`` (or ``wait_matched``).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Callable
+
+import pytest
+
+DOMAIN_ID = int(os.environ.get("VIBRO_TEST_DOMAIN_ID", 1 + os.getpid() % 101))
+REPO_ROOT = Path(__file__).resolve().parents[1]
+VENV_BIN = Path(sys.executable).parent  # console scripts of `pip install -e .` live here
+
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
+_prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+if sys.prefix not in _prefixes:
+    os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(_prefixes + [sys.prefix])
+
+import rclpy  # noqa: E402  (after the environment is set)
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+
+DEFAULT_TIMEOUT = 10.0  # [s] wall time for any DDS wait; generous for a loaded 2-core CI box
+
+
+def spin_until(executor, predicate: Callable[[], bool], timeout: float = DEFAULT_TIMEOUT,
+               step: float = 0.01) -> bool:
+    """Spin ``executor`` until ``predicate()`` is true; return False after ``timeout`` [s]."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=step)
+    return True
+
+
+def wait_matched(executor, endpoint, count: int = 1, timeout: float = DEFAULT_TIMEOUT) -> bool:
+    """Spin until a publisher sees ``count`` subscriptions, or a subscription ``count`` publishers."""
+    if hasattr(endpoint, "get_subscription_count"):
+        matched = endpoint.get_subscription_count
+    else:
+        matched = endpoint.get_publisher_count
+    return spin_until(executor, lambda: matched() >= count, timeout)
+
+
+@pytest.fixture
+def ros_context():
+    """An rclpy context of its own, on this run's domain; shut down after the test."""
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    try:
+        yield ctx
+    finally:
+        ctx.try_shutdown()
+
+
+@pytest.fixture
+def executor(ros_context):
+    """A SingleThreadedExecutor on ``ros_context``. Tests add (and destroy) their own nodes."""
+    ex = SingleThreadedExecutor(context=ros_context)
+    try:
+        yield ex
+    finally:
+        ex.shutdown(timeout_sec=1.0)
+
+
+@pytest.fixture(name="spin_until")
+def spin_until_fixture():
+    """``spin_until(executor, predicate, timeout=10.0) -> bool``."""
+    return spin_until
+
+
+@pytest.fixture(name="wait_matched")
+def wait_matched_fixture():
+    """``wait_matched(executor, publisher_or_subscription, count=1, timeout=10.0) -> bool``."""
+    return wait_matched
+
+
+@pytest.fixture
+def ros_env() -> dict[str, str]:
+    """Environment for subprocesses (installed scripts, ``python -m ...``): same DDS isolation,
+    AMENT_PREFIX_PATH, the venv's bin first on PATH, unbuffered output."""
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
+    env["PATH"] = os.pathsep.join([str(VENV_BIN), env.get("PATH", "")])
+    env["PYTHONUNBUFFERED"] = "1"
+    return env

@@ -1,0 +1,89 @@
+"""The package builds with colcon (from the venv) and its installed scripts run.
+
+This is the ROS-native workflow of the README: ``colcon build``, ``source install/setup.bash``,
+then the executables in ``install/vibro_ros/lib/vibro_ros`` (what ``ros2 run vibro_ros sim``
+starts), with the venv's Python.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+VENV_BIN = Path(sys.executable).parent
+EXECUTABLES = ("sim", "drive", "record", "play")
+NOT_SOURCE = ("build", "install", "log", "bags", "__pycache__", "*.egg-info", ".*")
+# Guard for the parallel build-up of the package only: the node module lands separately.
+needs_sim_node = pytest.mark.skipif(not (REPO_ROOT / "vibro_ros/ros/sim_node.py").is_file(),
+                                    reason="vibro_ros/ros/sim_node.py does not exist yet")
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory):
+    """A colcon workspace with a copy of this source tree, built once for the module."""
+    ws = tmp_path_factory.mktemp("colcon_ws")
+    shutil.copytree(REPO_ROOT, ws / "src" / "vibro_ros", ignore=shutil.ignore_patterns(*NOT_SOURCE))
+    cmd = [str(VENV_BIN / "colcon"), "--log-base", str(ws / "log"), "build",
+           "--base-paths", str(ws / "src"), "--build-base", str(ws / "build"),
+           "--install-base", str(ws / "install"), "--event-handlers", "console_direct+"]
+    env = dict(os.environ, PATH=os.pathsep.join([str(VENV_BIN), os.environ.get("PATH", "")]))
+    done = subprocess.run(cmd, cwd=ws, env=env, stdin=subprocess.DEVNULL, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, f"colcon build failed:\n{done.stdout}\n{done.stderr}"
+    return ws
+
+
+def in_workspace(ws, command, env, timeout=60):
+    """Run a shell ``command`` after sourcing the workspace's install/setup.bash."""
+    script = f'source "{ws}/install/setup.bash" && {command}'
+    return subprocess.run(["bash", "-c", script], cwd=ws, env=env, stdin=subprocess.DEVNULL,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_install_layout(workspace):
+    prefix = workspace / "install" / "vibro_ros"
+    assert (prefix / "share/ament_index/resource_index/packages/vibro_ros").is_file()
+    assert (prefix / "share/vibro_ros/package.xml").is_file()
+    assert (prefix / "share/vibro_ros/config/default.yaml").is_file()
+    for name in EXECUTABLES:
+        exe = prefix / "lib" / "vibro_ros" / name
+        assert exe.is_file() and os.access(exe, os.X_OK), exe
+        shebang = exe.read_text().splitlines()[0]
+        assert Path(shebang[2:].strip()).parent == VENV_BIN, f"{exe} runs {shebang!r}"
+
+
+def test_ament_index_resolves_the_installed_package(workspace, ros_env):
+    """What ``ros2 run vibro_ros sim`` does to find the executable, and the code that runs."""
+    probe = ("from ament_index_python.packages import get_package_prefix as p, "
+             "get_package_share_directory as s; import vibro_ros; "
+             "print(p('vibro_ros')); print(s('vibro_ros')); print(vibro_ros.__file__)")
+    done = in_workspace(workspace, f'"{sys.executable}" -c "{probe}"', ros_env)
+    assert done.returncode == 0, done.stderr
+    prefix, share, module = done.stdout.split()
+    install = workspace / "install" / "vibro_ros"
+    assert Path(prefix) == install
+    assert Path(share) == install / "share" / "vibro_ros"
+    assert Path(module).is_relative_to(install), module
+
+
+@needs_sim_node
+def test_sim_help(workspace, ros_env):
+    prefix = workspace / "install" / "vibro_ros"
+    done = in_workspace(workspace, f'"{prefix}/lib/vibro_ros/sim" --help', ros_env)
+    assert done.returncode == 0, done.stderr
+    text = done.stdout + done.stderr
+    assert "--duration" in text and "real_time_factor" in text, text
+
+
+@needs_sim_node
+def test_sim_short_run(workspace, ros_env):
+    """One simulated second as fast as possible on the installed default scenario: exit 0."""
+    prefix = workspace / "install" / "vibro_ros"
+    params = prefix / "share" / "vibro_ros" / "config" / "default.yaml"
+    done = in_workspace(workspace, f'"{prefix}/lib/vibro_ros/sim" --duration 1.0 '
+                        f'--ros-args --params-file "{params}" -p real_time_factor:=0.0', ros_env)
+    assert done.returncode == 0, f"{done.stdout}\n{done.stderr}"
