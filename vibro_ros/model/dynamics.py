@@ -25,6 +25,8 @@ from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import Mode
 
 STATE_SIZE = 11
+# Normal force, relative to the weight, counted as zero when choosing a landing mode.
+CONTACT_TOLERANCE = 1e-9
 STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT = Mode.STICK, Mode.SLIP_FORWARD, Mode.SLIP_BACKWARD, Mode.FLIGHT
 # Names of each mode's switching functions, in the order switching() returns them.
 SWITCH_NAMES = {
@@ -199,13 +201,30 @@ class SuspensionDynamics:
 
     # ------------------------------------------------------------- transition
     def contact_mode(self, t: float, s, fx_ext: float, fy_ext: float) -> Mode:
-        """The consistent contact mode for feet at rest on the ground (vxf = 0)."""
+        """The consistent contact mode for feet on the ground (massive feet: at rest, vxf = 0).
+
+        STICK if the feet at rest are pressed down and friction can hold them; else the slip
+        direction whose solved feet velocity and normal force agree with it (massless feet
+        may land already sliding); FLIGHT if no contact mode is consistent.
+        """
         f = self.forces(t, s, STICK, fx_ext, fy_ext, None)
-        if f.normal <= 0.0:
-            return FLIGHT
-        if abs(f.friction) <= self.params.mu_s * f.normal:
+        if f.normal > 0.0 and abs(f.friction) <= self.params.mu_s * f.normal:
             return STICK
-        return SLIP_BACKWARD if f.friction > 0.0 else SLIP_FORWARD
+        # Friction opposes the slip, so the feet slide the way the legs push them (-T) first.
+        first, second = (SLIP_BACKWARD, SLIP_FORWARD) if f.friction > 0.0 else (SLIP_FORWARD, SLIP_BACKWARD)
+        if not self.massless:
+            return first if f.normal > 0.0 else FLIGHT
+        for candidate in (first, second):
+            try:
+                g = self.forces(t, s, candidate, fx_ext, fy_ext, None)
+            except SimulationError:
+                continue  # no determinate slip velocity in this direction
+            direction = 1.0 if candidate is SLIP_FORWARD else -1.0
+            # Landing with unloaded legs can give N = 0 exactly (up to rounding): the feet
+            # slide along unloaded until the springs take up load, so N ~ 0 is accepted.
+            if g.normal > -CONTACT_TOLERANCE * self.params.m1 * self.params.g and direction * g.slip > 0.0:
+                return candidate
+        return FLIGHT
 
     def transition(self, t: float, s: list[float], mode: Mode, event: str, fx_ext: float,
                    fy_ext: float, shape: FlightShape | None = None
@@ -228,15 +247,7 @@ class SuspensionDynamics:
                 new = SLIP_BACKWARD if mode is SLIP_FORWARD else SLIP_FORWARD
         elif event == "liftoff":
             if self.massless:
-                before = self.spring_energy(t, s, mode, fx_ext, fy_ext, None)
-                shape = self.flight_shape(t, s, mode, fx_ext, fy_ext)
-                s[4] = s[0] - shape.u
-                # Feet hang at the unloaded shape, never below the ground they just left.
-                s[5] = max(s[1] - shape.y, 0.0)
-                s[6] = s[2]
-                s[7] = s[3]
-                loss = before - self.spring_energy(t, s, FLIGHT, fx_ext, fy_ext, shape)
-                return FLIGHT, s, shape, loss
+                return self._massless_liftoff(t, s, mode, fx_ext, fy_ext)
             new = FLIGHT
         elif event == "touchdown":
             s[5] = 0.0
@@ -262,6 +273,31 @@ class SuspensionDynamics:
         else:
             raise ValueError(f"unknown event {event!r}")
         return new, s, None, loss
+
+    def _massless_liftoff(self, t: float, s: list[float], mode: Mode, fx_ext: float,
+                          fy_ext: float) -> tuple[Mode, list[float], FlightShape | None, float]:
+        """Massless feet unload: the legs relax at once to their unloaded shape (MODEL.md).
+
+        If that shape reaches below the ground (a damper was still loaded at N = 0), the feet
+        cannot hang there: they land at once, shifted to the unloaded shape's horizontal place,
+        and contact resumes. If the legs would then pull them up, the idealization has no
+        answer and the run stops with a SimulationError.
+        """
+        before = self.spring_energy(t, s, mode, fx_ext, fy_ext, None)
+        shape = self.flight_shape(t, s, mode, fx_ext, fy_ext)
+        s[4] = s[0] - shape.u
+        s[5] = s[1] - shape.y
+        s[6], s[7] = s[2], s[3]
+        if s[5] > 0.0:
+            return FLIGHT, s, shape, before - self.spring_energy(t, s, FLIGHT, fx_ext, fy_ext, shape)
+        s[5] = s[6] = s[7] = 0.0
+        new = self.contact_mode(t, s, fx_ext, fy_ext)
+        if new is FLIGHT:
+            raise SimulationError(
+                f"lift-off at t = {t:.9f} s: massless feet would hang {-(s[1] - shape.y):.3g} m below "
+                "the ground and the legs cannot press them down either; the massless-feet model "
+                "has no answer here, set foot_mass > 0")
+        return new, s, None, before - self.spring_energy(t, s, STICK, fx_ext, fy_ext, None)
 
     def flight_shape(self, t: float, s, mode: Mode, fx_ext: float, fy_ext: float) -> FlightShape:
         """Unloaded leg shape taken by massless feet at lift-off from (t, s, mode)."""

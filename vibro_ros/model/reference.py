@@ -116,6 +116,9 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
             out_s[sel] = sol.sol(t_eval[sel]).T
             out_mode[sel] = int(mode)
         mode_time[mode.name] += t_stop - t
+        if np.any(sol.y[1] - sol.y[5] + dyn.geometry.h <= 0.0):
+            status, message = -1, "the suspension bottomed out (hinge D reached the hinge line)"
+            break
         if sol.status == 0:
             s = sol.y[:, -1]
             t = duration

@@ -86,6 +86,7 @@ class Stepper:
         self.params = params
         self.period = float(period)
         self.dynamics = SuspensionDynamics(params)
+        self._hinge_height = self.dynamics.geometry.h
         self.event_cap_hits = 0
         self.reset()
 
@@ -174,6 +175,10 @@ class Stepper:
             self._jump_loss += loss
             g0 = None
             events += 1
+        if s[1] - s[5] + self._hinge_height <= 0.0:
+            raise SimulationError(
+                f"the suspension bottomed out at t = {t_end:.6f} s: hinge D reached the feet's hinge "
+                f"line (y1 - zf = {s[1] - s[5]:.6g} m); the excitation is too large for the legs")
         self._steps += 1
         self._t = t_end
         self._s = s
