@@ -215,16 +215,20 @@ class SuspensionDynamics:
         if not self.massless:
             return first if f.normal > 0.0 else FLIGHT
         for candidate in (first, second):
-            try:
-                g = self.forces(t, s, candidate, fx_ext, fy_ext, None)
-            except SimulationError:
-                continue  # no determinate slip velocity in this direction
-            direction = 1.0 if candidate is SLIP_FORWARD else -1.0
-            # Landing with unloaded legs can give N = 0 exactly (up to rounding): the feet
-            # slide along unloaded until the springs take up load, so N ~ 0 is accepted.
-            if g.normal > -CONTACT_TOLERANCE * self.params.m1 * self.params.g and direction * g.slip > 0.0:
+            if self._slip_consistent(t, s, candidate, fx_ext, fy_ext):
                 return candidate
         return FLIGHT
+
+    def _slip_consistent(self, t: float, s, mode: Mode, fx_ext: float, fy_ext: float) -> bool:
+        """Massless feet: does slipping in ``mode`` give a slip velocity of its own sign and a
+        non-negative normal force? (Landing with unloaded legs can give N = 0 up to rounding:
+        the feet then slide along unloaded until the springs take up load.)"""
+        try:
+            g = self.forces(t, s, mode, fx_ext, fy_ext, None)
+        except SimulationError:
+            return False  # no determinate slip velocity in this direction
+        direction = 1.0 if mode is SLIP_FORWARD else -1.0
+        return g.normal > -CONTACT_TOLERANCE * self.params.m1 * self.params.g and direction * g.slip > 0.0
 
     def transition(self, t: float, s: list[float], mode: Mode, event: str, fx_ext: float,
                    fy_ext: float, shape: FlightShape | None = None
@@ -236,10 +240,12 @@ class SuspensionDynamics:
         s = list(s)
         p = self.params
         loss = 0.0
-        if event == "slip_backward":
-            new = SLIP_BACKWARD
-        elif event == "slip_forward":
-            new = SLIP_FORWARD
+        if event in ("slip_backward", "slip_forward"):
+            new = SLIP_BACKWARD if event == "slip_backward" else SLIP_FORWARD
+            if self.massless and not self._slip_consistent(t, s, new, fx_ext, fy_ext):
+                # Near the Painleve limit the slip law of massless feet can demand N < 0:
+                # the feet unload instead, i.e. they lift off.
+                return self._massless_liftoff(t, s, mode, fx_ext, fy_ext)
         elif event == "stop":
             s[6] = 0.0
             new = self.contact_mode(t, s, fx_ext, fy_ext)
@@ -264,7 +270,10 @@ class SuspensionDynamics:
             else:
                 loss = 0.5 * p.foot_mass * s[7] * s[7]
                 s[7] = 0.0
-                if s[6] > 0.0:
+                if self.forces(t, s, STICK, fx_ext, fy_ext, None).normal <= 0.0:
+                    # The legs pull the stopped feet up harder than gravity: they leave again.
+                    new = FLIGHT
+                elif s[6] > 0.0:
                     new = SLIP_FORWARD
                 elif s[6] < 0.0:
                     new = SLIP_BACKWARD

@@ -1,0 +1,164 @@
+"""The real-time stepper: exact rest, analytic cases, the friction law, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vibro_ros.model.analysis import analyze
+from vibro_ros.model.params import Excitation, Params
+from vibro_ros.model.simulate import simulate, summarize
+from vibro_ros.model.state import Mode
+from vibro_ros.model.stepper import EVENT_TOLERANCE, Stepper, find_switch
+
+QUIET = Excitation()  # no built-in excitation
+
+
+def test_rest_is_exact_for_ten_seconds(default_params):
+    stepper = Stepper(default_params.replace(excitation=QUIET))
+    for _ in range(10_000):
+        s = stepper.step()
+    assert (s.x, s.y, s.vx, s.vy, s.feet_x, s.feet_vx) == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert s.mode is Mode.STICK and s.t == pytest.approx(10.0)
+    assert s.normal_force == pytest.approx(30 * 9.81) and s.friction_force == 0.0
+
+
+def test_horizontal_push_below_the_limit_never_slips(default_params):
+    """A push ramped slowly to 90 % of mu_s*N and held: the feet never move."""
+    p = default_params.replace(excitation=QUIET)
+    stepper = Stepper(p)
+    limit = p.mu_s * p.m1 * p.g
+    for i in range(8000):
+        push = 0.9 * limit * min(i / 5000.0, 1.0)
+        s = stepper.step((push, 0.0))
+        assert s.mode is Mode.STICK and s.feet_x == 0.0 and s.feet_vx == 0.0
+    assert s.friction_utilization == pytest.approx(0.9, abs=0.03)
+    assert s.x > 0.0  # the legs deflect forward under the push
+
+
+def test_horizontal_push_above_the_limit_slides_at_the_closed_form_rate():
+    """Constant push F > mu_s*m1*g: once the suspension's transient has decayed the robot
+    slides with a = (F - mu_k*m1*g)/m1 and the feet carry |T| = mu_k*N."""
+    p = Params(c1=400.0, c2=400.0, excitation=QUIET)
+    force = 1.5 * p.mu_s * p.m1 * p.g
+    stepper = Stepper(p)
+    states = [stepper.step((force, 0.0)) for _ in range(6000)]
+    late = states[4000:]
+    assert all(s.mode is Mode.SLIP_FORWARD for s in late)
+    accel = (late[-1].vx - late[0].vx) / (late[-1].t - late[0].t)
+    expected = (force - p.mu_k * p.m1 * p.g) / p.m1
+    assert accel == pytest.approx(expected, rel=1e-4)
+    assert late[-1].feet_vx == pytest.approx(late[-1].vx, rel=1e-3)
+
+
+def test_small_vertical_oscillation_at_the_predicted_natural_frequency():
+    """Symmetric legs decouple the vertical mode; a small vertical offset rings at its
+    damped natural frequency (analysis) within 0.1 %."""
+    p = Params(k1=3e4, k2=3e4, c1=1.0, c2=1.0, phi10=math.pi / 4, phi20=math.pi / 4,
+               excitation=QUIET)
+    vertical = max(analyze(p).modes, key=lambda m: abs(m.direction[1]))
+    assert abs(vertical.direction[0]) < 1e-9
+    stepper = Stepper(p)
+    stepper.reset(y=1e-5)
+    ys = [stepper.y if False else stepper.step().y for _ in range(3000)]
+    t = np.arange(1, 3001) * 1e-3
+    ys = np.array(ys)
+    up = np.nonzero((ys[:-1] < 0) & (ys[1:] >= 0))[0]
+    # Linear interpolation of the upward zero crossings.
+    crossings = t[up] - ys[up] * (t[up + 1] - t[up]) / (ys[up + 1] - ys[up])
+    period = (crossings[-1] - crossings[0]) / (len(crossings) - 1)
+    assert 2 * math.pi / period == pytest.approx(vertical.damped_omega, rel=1e-3)
+    assert len(crossings) > 10
+
+
+@pytest.mark.parametrize("scenario", ["default", "backward", "hopping", "hopping_massive"])
+def test_friction_law_holds_at_every_step(default_params, scenario):
+    p = {
+        "default": default_params,
+        "backward": default_params.with_excitation(x_offset=-120.0),
+        "hopping": default_params.with_excitation(y_amplitude=250.0),
+        "hopping_massive": default_params.with_excitation(y_amplitude=250.0).replace(foot_mass=1.0),
+    }[scenario]
+    stepper = Stepper(p)
+    seen = set()
+    for _ in range(3000):
+        s = stepper.step()
+        seen.add(s.mode)
+        assert all(map(math.isfinite, (s.x, s.y, s.vx, s.vy, s.normal_force, s.friction_force)))
+        N, T = s.normal_force, s.friction_force
+        if s.mode is Mode.STICK:
+            assert s.feet_vx == 0.0
+            assert abs(T) <= p.mu_s * N * (1 + 1e-9) and N > 0
+        elif s.mode is Mode.FLIGHT:
+            assert N == 0.0 and T == 0.0
+        else:
+            assert abs(T) == pytest.approx(p.mu_k * N, rel=1e-12, abs=1e-9)
+            direction = 1.0 if s.mode is Mode.SLIP_FORWARD else -1.0
+            assert direction * s.feet_vx >= 0.0 and -direction * T >= -1e-9
+    if scenario.startswith("hopping"):
+        assert Mode.FLIGHT in seen
+    if scenario == "backward":
+        assert Mode.SLIP_BACKWARD in seen
+
+
+def test_default_scenario_walks_forward_in_contact(default_run):
+    summary = summarize(default_run)
+    assert np.all(np.isfinite(default_run.data))
+    assert summary.mean_speed > 0.1
+    assert summary.mode_share["FLIGHT"] == 0.0 and not summary.detached
+    assert summary.mode_share["STICK"] > 0.3 and summary.mode_share["SLIP_FORWARD"] > 0.2
+
+
+def test_same_inputs_give_bit_identical_outputs(default_params):
+    a = simulate(default_params, 1.0, force=(3.0, -2.0))
+    b = simulate(default_params, 1.0, force=(3.0, -2.0))
+    assert a.data.tobytes() == b.data.tobytes()
+
+
+def test_reset_returns_to_rest_and_runs_identically(default_params):
+    stepper = Stepper(default_params)
+    first = [stepper.step() for _ in range(500)][-1]
+    stepper.reset()
+    assert stepper.state.x == 0.0 and stepper.time == 0.0
+    again = [stepper.step() for _ in range(500)][-1]
+    assert first == again
+
+
+def test_switch_is_located_to_the_event_tolerance():
+    g = lambda t: math.cos(40.0 * t) - 0.3  # noqa: E731
+    root = math.acos(0.3) / 40.0
+    hi = find_switch(g, g(0.0), g(0.05), 0.05)
+    assert g(hi) <= 0.0 and 0.0 <= hi - root <= EVENT_TOLERANCE
+
+
+def test_events_match_the_reference(default_params, default_reference):
+    """Every mode switch of the stepper happens where the reference puts it (to 1 us)."""
+    stepper = Stepper(default_params)
+    switches = []
+    for _ in range(4000):
+        before = stepper.mode
+        s = stepper.step()
+        if s.mode is not before:
+            switches.append((s.t, before, s.mode))
+    ref = [(e.t, e.before, e.after) for e in default_reference.events]
+    assert [(b, a) for _, b, a in switches] == [(b, a) for _, b, a in ref]
+    for (t_step, _, _), (t_ref, _, _) in zip(switches, ref):
+        # The stepper reports a switch at the end of the period that contains it.
+        assert 0.0 <= t_step - t_ref < 1e-3 + 1e-6
+
+
+def test_excitation_can_change_between_steps(default_params):
+    stepper = Stepper(default_params)
+    stepper.step()
+    stepper.set_excitation(QUIET)
+    s = stepper.step()
+    assert s.excitation == (0.0, 0.0)
+    with pytest.raises(TypeError):
+        stepper.set_excitation({"x": 1})
+
+
+def test_bad_period_is_refused(default_params):
+    with pytest.raises(ValueError, match="period"):
+        Stepper(default_params, period=0.0)

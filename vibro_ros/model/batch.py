@@ -1,0 +1,583 @@
+"""Batch stepper: many parameter sets ("lanes") advanced at once with numpy arrays.
+
+The same physics and the same algorithm as :class:`vibro_ros.model.stepper.Stepper`, lane by
+lane: a fixed period; one classical RK4 step over the rest of the period in the current
+mode; a mode switch located by the Illinois method on RK4 sub-steps from the segment's start
+to the same ``EVENT_TOLERANCE``; the state taken at the bracket's far side; the transition
+rules of :meth:`SuspensionDynamics.transition` (called for the switching lane, so they are
+the very same code); the same event cap per period and the same bottoming-out check.
+
+Vectorization by masking: every lane integrates to the period end; lanes whose switching
+functions crossed are re-integrated from the segment start to their own switch instant
+(root finding runs on all crossing (lane, function) pairs at once), switch mode, and go
+round again from there. The forces below mirror ``SuspensionDynamics.forces`` operation for
+operation, so a lane reproduces the single stepper to rounding (bit for bit on IEEE
+hardware, see test/model/test_batch.py).
+
+A lane that the single stepper would stop with an error (Painleve slip, bottoming out, an
+undefined flight, a non-finite state) is frozen and reported in ``status``, never raising.
+State layout: ``S[i, lane]`` with the rows of ``dynamics`` (x1, y1, vx1, vy1, xf, zf, vxf,
+vzf, work_in, damper_loss, friction_loss).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from vibro_ros.exceptions import SimulationError, WellPosednessError
+from vibro_ros.model.analysis import check_well_posed
+from vibro_ros.model.dynamics import STATE_SIZE, SWITCH_NAMES, SuspensionDynamics
+from vibro_ros.model.params import Params
+from vibro_ros.model.state import Mode
+from vibro_ros.model.stepper import EVENT_TOLERANCE, MAX_EVENTS_PER_STEP, ROOT_ITERATIONS
+
+_ROWS = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
+         "l20", "p1", "p2", "rx", "ry", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo", "fx", "fy")
+_R = {name: i for i, name in enumerate(_ROWS)}
+_SGN = np.array([0.0, 1.0, -1.0, 0.0])           # slip direction of each Mode code
+_FLIGHT = int(Mode.FLIGHT)
+_INF = math.inf
+
+
+class _Lanes:
+    """Parameter rows (and mode data) of a set of lanes, as attributes; ``idx``: lane numbers."""
+
+    def __init__(self, P: np.ndarray, idx: np.ndarray, mode: np.ndarray, shape_l: np.ndarray,
+                 massless: np.ndarray, errors: dict) -> None:
+        for name, row in zip(_ROWS, P):
+            setattr(self, name, row)
+        self.idx = idx
+        self.errors = errors
+        self.sgn = _SGN[mode]
+        self.flight = mode == _FLIGHT
+        self.any_flight = bool(self.flight.any())
+        self.stick = mode == 0
+        self.slip = self.sgn != 0.0
+        self.massless = massless
+        self.all_massless = bool(massless.all())
+        self.sl1, self.sl2 = shape_l
+
+    def take(self, sel: np.ndarray) -> "_Lanes":
+        """The lanes at positions ``sel`` of this set (repeats allowed)."""
+        out = object.__new__(_Lanes)
+        for name, value in self.__dict__.items():
+            out.__dict__[name] = value[sel] if isinstance(value, np.ndarray) else value
+        out.any_flight = bool(out.flight.any())
+        out.all_massless = bool(out.massless.all())
+        return out
+
+
+def _forces(L: _Lanes, t, S: np.ndarray):
+    """SuspensionDynamics.forces, vectorized: (fh, fv, normal, friction, slip, l1, l2, l1dot,
+    l2dot, f1x, f1y) for the lanes ``L`` in their modes."""
+    f1x = L.xa * np.sin(L.xw * t + L.xp) + L.xo + L.fx
+    f1y = L.ya * np.sin(L.yw * t + L.yp) + L.yo + L.fy
+    u = S[0] - S[4]
+    y = S[1] - S[5]
+    du = S[2] if L.all_massless else np.where(L.massless, S[2], S[2] - S[6])
+    dy = S[3] - S[7]
+    r1x = L.a0x + u
+    r2x = L.b0x + u
+    ry = L.h + y
+    ry2 = ry * ry
+    l1 = np.sqrt(r1x * r1x + ry2)
+    l2 = np.sqrt(r2x * r2x + ry2)
+    e1x, e1y, e2x, e2y = r1x / l1, ry / l1, r2x / l2, ry / l2
+    l1dot = e1x * du + e1y * dy
+    l2dot = e2x * du + e2y * dy
+    s1 = L.p1 + L.k1 * (L.l10 - l1) - L.c1 * l1dot
+    s2 = L.p2 + L.k2 * (L.l20 - l2) - L.c2 * l2dot
+    fh = s1 * e1x + s2 * e2x - L.rx
+    fv = s1 * e1y + s2 * e2y - L.ry
+    sliding = L.slip if L.all_massless else L.slip & L.massless
+    if sliding.any():
+        # Massless feet slipping: v from F_h(v) = -mu_k*sign(v)*N(v) (linear in v).
+        mk = L.mu_k * L.sgn
+        chh = L.c1 * e1x * e1x + L.c2 * e2x * e2x
+        chv = L.c1 * e1x * e1y + L.c2 * e2x * e2y
+        den = chh + mk * chv
+        bad = sliding & ~(den > 0.0)
+        if bad.any():
+            for j in L.idx[bad]:
+                L.errors.setdefault(int(j), "massless feet slipping: the slip velocity is "
+                                    "indeterminate (Painleve paradox); set foot_mass > 0")
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slip = np.where(sliding, -(fh + mk * fv) / den, 0.0)
+        fh = fh + slip * chh
+        fv = fv + slip * chv
+        l1dot = l1dot - e1x * slip
+        l2dot = l2dot - e2x * slip
+    else:
+        slip = np.zeros_like(fh)
+    if L.all_massless:
+        normal, friction = fv, fh
+    else:
+        normal = np.where(L.massless, fv, fv + L.mf * L.g)
+        slip = np.where(L.massless, slip, S[6])
+        friction = np.where(L.massless | L.stick, fh, -L.mu_k * normal * L.sgn)
+    if L.any_flight:
+        fl = L.flight
+        free = fl & L.massless
+        zero = np.zeros_like(fh)
+        normal = np.where(fl, zero, normal)
+        friction = np.where(fl, zero, friction)
+        fh = np.where(free, zero, fh)
+        fv = np.where(free, zero, fv)
+        slip = np.where(free, S[2], slip)
+        l1 = np.where(free, L.sl1, l1)
+        l2 = np.where(free, L.sl2, l2)
+        l1dot = np.where(free, zero, l1dot)
+        l2dot = np.where(free, zero, l2dot)
+    return fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y
+
+
+def _rates(L: _Lanes, t, S: np.ndarray) -> np.ndarray:
+    """SuspensionDynamics.derivative, vectorized: dS/dt, shape (STATE_SIZE, lanes)."""
+    fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y = _forces(L, t, S)
+    vx, vy = S[2], S[3]
+    D = np.empty_like(S)
+    D[0] = vx
+    D[1] = vy
+    D[2] = (fh + f1x) / L.m1
+    D[3] = (fv + f1y) / L.m1 - L.g
+    D[8] = f1x * vx + f1y * vy
+    D[9] = L.c1 * l1dot * l1dot + L.c2 * l2dot * l2dot
+    if L.all_massless:
+        D[4] = slip
+        D[5] = np.where(L.flight, vy, 0.0) if L.any_flight else 0.0
+        D[6] = 0.0
+        D[7] = 0.0
+        D[10] = -friction * slip
+        return D
+    ml, fl, st = L.massless, L.flight, L.stick
+    mf = np.where(ml, 1.0, L.mf)
+    D[4] = np.where(ml, slip, np.where(st, 0.0, S[6]))
+    D[5] = np.where(fl, np.where(ml, vy, S[7]), 0.0)
+    D[6] = np.where(ml | st, 0.0, np.where(fl, -fh / mf, (friction - fh) / mf))
+    D[7] = np.where(fl & ~ml, -fv / mf - L.g, 0.0)
+    D[10] = np.where(ml, -friction * slip, np.where(L.slip, -friction * S[6], 0.0))
+    return D
+
+
+def _switching(L: _Lanes, S: np.ndarray, F) -> np.ndarray:
+    """SuspensionDynamics.switching_from, vectorized, shape (3, lanes); unused entries +inf."""
+    normal, friction, slip = F[2], F[3], F[4]
+    limit = L.mu_s * normal
+    G = np.empty((3, S.shape[1]))
+    G[0] = np.where(L.stick, limit - friction, np.where(L.flight, S[5], L.sgn * slip))
+    G[1] = np.where(L.stick, limit + friction, np.where(L.flight, _INF, normal))
+    G[2] = np.where(L.stick, normal, _INF)
+    return G
+
+
+def _rk4(L: _Lanes, t, S: np.ndarray, h) -> np.ndarray:
+    """stepper.rk4, vectorized (``t``, ``h``: scalars or per-lane arrays)."""
+    k1 = _rates(L, t, S)
+    half = 0.5 * h
+    k2 = _rates(L, t + half, S + half * k1)
+    k3 = _rates(L, t + half, S + half * k2)
+    k4 = _rates(L, t + h, S + h * k3)
+    sixth = h / 6.0
+    return S + sixth * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def _find_switch(L: _Lanes, t, S, row, g_lo, g_hi, h, tolerance=EVENT_TOLERANCE):
+    """stepper.find_switch for many (lane, function) pairs at once; returns the brackets' right
+    ends. Pairs that have converged keep their bracket while the others iterate."""
+    lo = np.zeros_like(h)
+    hi = h.copy()
+    side = np.zeros(h.shape, dtype=np.int8)
+    cols = np.arange(h.size)
+    active = np.ones(h.shape, dtype=bool)
+    for _ in range(ROOT_ITERATIONS):
+        active &= ~(hi - lo <= tolerance)
+        if not active.any():
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        width = hi - lo
+        mid = np.minimum(np.maximum(mid, lo + 0.01 * tolerance), hi - 0.01 * tolerance)
+        mid = np.where(width < 4.0 * tolerance, 0.5 * (lo + hi), mid)
+        mid = np.where(active, mid, hi)
+        S_mid = _rk4(L, t, S, mid)
+        gm = _switching(L, S_mid, _forces(L, t + mid, S_mid))[row, cols]
+        up = active & (gm > 0.0)
+        down = active & ~(gm > 0.0)
+        g_hi = np.where(up & (side == 1), g_hi * 0.5, g_hi)
+        g_lo = np.where(down & (side == -1), g_lo * 0.5, g_lo)
+        lo = np.where(up, mid, lo)
+        g_lo = np.where(up, gm, g_lo)
+        hi = np.where(down, mid, hi)
+        g_hi = np.where(down, gm, g_hi)
+        side = np.where(up, 1, np.where(down, -1, side)).astype(np.int8)
+    return hi
+
+
+class BatchStepper:
+    """Advances ``len(params)`` independent parameter sets in fixed periods, vectorized.
+
+    Parameters
+    ----------
+    params : the lanes' parameter sets (any mix of massless and massive feet).
+    period : physics period [s], as for Stepper.
+    allow_invalid : a lane without a stable rest state (and not ``allow_unstable``) is frozen
+        and reported in ``status`` instead of raising WellPosednessError.
+
+    Attributes: ``S`` (STATE_SIZE, n) state; ``mode`` (n,) Mode codes; ``valid`` (n,) bool;
+    ``status`` list of "ok" or the reason a lane stopped; ``time`` [s].
+    """
+
+    def __init__(self, params: Sequence[Params], period: float = 1e-3, *,
+                 allow_invalid: bool = False) -> None:
+        if not (isinstance(period, (int, float)) and 0.0 < period <= 0.1):
+            raise ValueError(f"period must be in (0, 0.1] s, got {period!r}")
+        params = list(params)
+        if not params:
+            raise ValueError("params must hold at least one parameter set")
+        self.params = params
+        self.period = float(period)
+        self.n = len(params)
+        self.status = ["ok"] * self.n
+        self._dyn: list[SuspensionDynamics] = []
+        P = np.zeros((len(_ROWS), self.n))
+        for j, p in enumerate(params):
+            if not isinstance(p, Params):
+                raise TypeError(f"params[{j}] must be a Params, got {p!r}")
+            report = check_well_posed(p)
+            if not report.ok and not p.allow_unstable:
+                if not allow_invalid:
+                    raise WellPosednessError(f"lane {j}: {report.message}")
+                self.status[j] = report.message
+            dyn = SuspensionDynamics(p)
+            self._dyn.append(dyn)
+            geo, ex = dyn.geometry, dyn.excitation
+            P[:, j] = (p.m1, p.g, p.k1, p.k2, p.c1, p.c2, p.mu_s, p.mu_k, p.foot_mass,
+                       geo.a0x, geo.b0x, geo.h, geo.l10, geo.l20, geo.p1, geo.p2, dyn._rx, dyn._ry,
+                       ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset,
+                       ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset, 0.0, 0.0)
+        self.P = P
+        self.massless = P[_R["mf"]] == 0.0
+        self._load_status = tuple(self.status)
+        self.reset()
+
+    # ----------------------------------------------------------------- control
+    def reset(self) -> None:
+        """All lanes back to rest at t = 0 (lanes refused at load stay invalid)."""
+        self._steps = 0
+        self.S = np.zeros((STATE_SIZE, self.n))
+        self.mode = np.zeros(self.n, dtype=np.int64)
+        self.shape_l = np.full((2, self.n), np.nan)
+        self._shapes: list = [None] * self.n
+        self.jump_loss = np.zeros(self.n)
+        self.G = np.zeros((3, self.n))
+        self.g_valid = np.zeros(self.n, dtype=bool)
+        self.cap_hits = np.zeros(self.n, dtype=np.int64)
+        self.liftoffs = np.zeros(self.n, dtype=np.int64)
+        self.status = list(self._load_status)
+        self.valid = np.array([s == "ok" for s in self.status])
+        for j, dyn in enumerate(self._dyn):
+            if self.valid[j]:
+                self.mode[j] = int(dyn.contact_mode(0.0, [0.0] * STATE_SIZE, 0.0, 0.0))
+        self._errors: dict[int, str] = {}
+        self.count_liftoffs_from = 0.0
+
+    def set_external(self, fx, fy) -> None:
+        """Constant external force on each body [N] (scalars or (n,) arrays), paper axes."""
+        self.P[_R["fx"]] = fx
+        self.P[_R["fy"]] = fy
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s] (an integer number of periods)."""
+        return self._steps * self.period
+
+    def _lanes(self, idx: np.ndarray | None) -> _Lanes:
+        if idx is None:
+            return _Lanes(self.P, np.arange(self.n), self.mode, self.shape_l, self.massless,
+                          self._errors)
+        return _Lanes(self.P[:, idx], idx, self.mode[idx], self.shape_l[:, idx],
+                      self.massless[idx], self._errors)
+
+    # -------------------------------------------------------------------- step
+    def step(self, n_steps: int = 1) -> None:
+        """Advance every valid lane by ``n_steps`` periods."""
+        for _ in range(n_steps):
+            self._step()
+
+    def _step(self) -> None:
+        t_end = (self._steps + 1) * self.period
+        t_lane = np.full(self.n, self._steps * self.period)
+        events = np.zeros(self.n, dtype=np.int64)
+        todo = None if self.valid.all() else np.flatnonzero(self.valid)
+        while todo is None or todo.size:
+            idx = np.arange(self.n) if todo is None else todo
+            t0 = t_lane[idx]
+            h = t_end - t0
+            if not (h > 0.0).all():
+                idx, t0, h = idx[h > 0.0], t0[h > 0.0], h[h > 0.0]
+                todo = idx
+                if not idx.size:
+                    break
+            L = self._lanes(todo)
+            S0 = self.S[:, idx]
+            # The first pass of a period starts every lane at the same instant.
+            t_arg = t0[0] if todo is None else t0
+            S1 = _rk4(L, t_arg, S0, h)
+            capped = events[idx] >= MAX_EVENTS_PER_STEP
+            if capped.any():
+                self.cap_hits[idx[capped]] += 1
+            stale = ~self.g_valid[idx]
+            g0 = self.G[:, idx]
+            if stale.any():
+                sub = np.flatnonzero(stale)
+                Ls = L.take(sub)
+                g0[:, sub] = _switching(Ls, S0[:, sub], _forces(Ls, t0[sub], S0[:, sub]))
+            g1 = _switching(L, S1, _forces(L, t_end, S1))
+            crossed = (g0 > 0.0) & (g1 <= 0.0) & ~capped
+            hit = crossed.any(axis=0)
+            done = ~hit
+            dj = idx[done]
+            self.S[:, dj] = S1[:, done]
+            self.G[:, dj] = g1[:, done]
+            self.g_valid[dj] = ~capped[done]
+            t_lane[dj] = t_end
+            if not hit.any():
+                break
+            pos = np.flatnonzero(hit)
+            todo = self._switch(L, idx, pos, t0[pos], S0[:, pos], h[pos], g0[:, pos],
+                                g1[:, pos], crossed[:, pos], t_lane, events)
+        self._steps += 1
+        self._check(t_end)
+
+    def _switch(self, L: _Lanes, idx, pos, t0, S0, h, g0, g1, crossed, t_lane, events):
+        """Locate and apply the first switch of the lanes ``idx[pos]``; returns those still to
+        finish the period."""
+        rows, cols = np.nonzero(crossed)          # the crossing (function, lane) pairs
+        Lp = L.take(pos[cols])
+        theta = _find_switch(Lp, t0[cols], S0[:, cols], rows, g0[rows, cols], g1[rows, cols],
+                             h[cols])
+        best = np.full((3, pos.size), _INF)
+        best[rows, cols] = theta
+        best_i = np.argmin(best, axis=0)
+        best_h = np.minimum(h, best[best_i, np.arange(pos.size)])
+        Le = L.take(pos)
+        S_ev = _rk4(Le, t0, S0, best_h)
+        t_ev = t0 + best_h
+        lanes = idx[pos]
+        keep = []
+        for k, j in enumerate(lanes):
+            j = int(j)
+            events[j] += 1
+            t_lane[j] = t_ev[k]
+            self.g_valid[j] = False
+            mode = Mode(int(self.mode[j]))
+            name = SWITCH_NAMES[mode][int(best_i[k])]
+            fx, fy = float(self.P[_R["fx"], j]), float(self.P[_R["fy"], j])
+            try:
+                new, s, shape, loss = self._dyn[j].transition(
+                    float(t_ev[k]), S_ev[:, k].tolist(), mode, name, fx, fy, self._shapes[j])
+            except SimulationError as exc:
+                self._stop(j, str(exc))
+                continue
+            if new is Mode.FLIGHT and name == "liftoff" and t_ev[k] >= self.count_liftoffs_from:
+                self.liftoffs[j] += 1
+            self.S[:, j] = s
+            self.mode[j] = int(new)
+            shape = shape if new is Mode.FLIGHT else None
+            self._shapes[j] = shape
+            self.shape_l[:, j] = (shape.l1, shape.l2) if shape is not None else (np.nan, np.nan)
+            self.jump_loss[j] += loss
+            keep.append(j)
+        return np.array(keep, dtype=np.int64)
+
+    def _check(self, t_end: float) -> None:
+        """Stop lanes the single stepper would stop: errors met while stepping, bottoming out,
+        non-finite states."""
+        for j, why in self._errors.items():
+            self._stop(j, why)
+        self._errors.clear()
+        S = self.S
+        with np.errstate(invalid="ignore"):
+            bottom = self.valid & (S[1] - S[5] + self.P[_R["h"]] <= 0.0)
+            broken = self.valid & ~np.isfinite(S).all(axis=0)
+        for j in np.flatnonzero(bottom | broken):
+            why = ("the suspension bottomed out (hinge D reached the feet's hinge line)"
+                   if bottom[j] else "the state became non-finite")
+            self._stop(int(j), why)
+
+    def _stop(self, j: int, why: str) -> None:
+        if self.valid[j]:
+            self.valid[j] = False
+            self.status[j] = f"t = {self.time:.6f} s: {why}"
+
+    # ------------------------------------------------------------------ output
+    def output(self) -> dict[str, np.ndarray]:
+        """Per-lane quantities of the current state (SI, paper axes): x, y, vx, vy, feet_x,
+        feet_z, feet_vx (0 in STICK), mode, normal_force, friction_force and the energy ledger
+        terms (work_in, kinetic, spring, gravity, damper_loss, friction_loss, impact_loss,
+        residual, relative_residual)."""
+        L = self._lanes(None)
+        S = self.S
+        with np.errstate(all="ignore"):
+            F = _forces(L, self.time, S)
+            mf = L.mf
+            kinetic = 0.5 * L.m1 * (S[2] * S[2] + S[3] * S[3]) + 0.5 * mf * (S[6] * S[6] + S[7] * S[7])
+            d1, d2 = L.l10 - F[5], L.l20 - F[6]
+            spring = L.p1 * d1 + 0.5 * L.k1 * d1 * d1 + L.p2 * d2 + 0.5 * L.k2 * d2 * d2
+            gravity = L.g * (L.m1 * S[1] + mf * S[5])
+            work, damp, fric = S[8], S[9], S[10]
+            stored = kinetic + spring + gravity
+            lost = damp + fric + self.jump_loss
+            residual = work - stored - lost
+            scale = np.maximum.reduce([np.abs(work), lost, np.abs(kinetic), np.abs(spring),
+                                       np.abs(gravity)])
+            relative = np.where(scale > 0.0, np.abs(residual) / np.where(scale > 0, scale, 1.0), 0.0)
+        return dict(x=S[0].copy(), y=S[1].copy(), vx=S[2].copy(), vy=S[3].copy(),
+                    feet_x=S[4].copy(), feet_z=S[5].copy(),
+                    feet_vx=np.where(L.stick, 0.0, F[4]), mode=self.mode.copy(),
+                    normal_force=F[2], friction_force=F[3], work_in=work.copy(), kinetic=kinetic,
+                    spring=spring, gravity=gravity, damper_loss=damp.copy(),
+                    friction_loss=fric.copy(), impact_loss=self.jump_loss.copy(),
+                    residual=residual, relative_residual=relative)
+
+    # --------------------------------------------------------------------- run
+    def run(self, duration: float, transient: float = 0.0, *,
+            progress: Callable[[int, int], None] | None = None) -> BatchResult:
+        """Reset, step ``duration`` [s] and summarize the window after ``transient`` [s].
+
+        Mean speed is measured over a whole number of excitation periods inside the window
+        where the excitation is periodic (see :func:`window_steps`); maxima and mode shares
+        are sampled at every period end in the window. ``progress(done, total)`` is called
+        about a hundred times.
+        """
+        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
+        if not (isinstance(transient, (int, float)) and 0.0 <= transient < duration):
+            raise ValueError(f"transient must be in [0, duration) s, got {transient!r}")
+        self.reset()
+        n_total = int(round(duration / self.period))
+        n_tr = int(round(transient / self.period))
+        if n_total <= n_tr:
+            raise ValueError(f"duration {duration!r} s leaves no period after the transient")
+        self.count_liftoffs_from = n_tr * self.period
+        w = window_steps(self.P[_R["xw"]], self.P[_R["yw"]], self.P[_R["xa"]], self.P[_R["ya"]],
+                         n_total - n_tr, self.period)
+        end_at = n_tr + w
+        x_a = self.S[0].copy()
+        x_b = np.full(self.n, np.nan)
+        y_hi = np.full(self.n, -_INF)
+        y_lo = np.full(self.n, _INF)
+        vx_hi = np.full(self.n, -_INF)
+        vy_abs = np.zeros(self.n)
+        counts = np.zeros((4, self.n))
+        lanes = np.arange(self.n)
+        every = max(1, n_total // 100)
+        for k in range(1, n_total + 1):
+            self._step()
+            S = self.S
+            if k == n_tr:
+                x_a = S[0].copy()
+            if k > n_tr:
+                np.maximum(y_hi, S[1], out=y_hi)
+                np.minimum(y_lo, S[1], out=y_lo)
+                np.maximum(vx_hi, S[2], out=vx_hi)
+                np.maximum(vy_abs, np.abs(S[3]), out=vy_abs)
+                counts[self.mode, lanes] += 1.0
+                ends = end_at == k
+                if ends.any():
+                    x_b[ends] = S[0, ends]
+            if progress is not None and (k % every == 0 or k == n_total):
+                progress(k, n_total)
+        out = self.output()
+        return BatchResult.build(self, x_a, x_b, w, y_lo, y_hi, vx_hi, vy_abs,
+                                 counts / (n_total - n_tr), out, duration, transient)
+
+
+def window_steps(wx, wy, ax, ay, available: int, period: float) -> np.ndarray:
+    """Steps of each lane's speed window: the largest whole number of excitation periods that
+    fits in ``available`` steps (rounded to a step) when the excitation is periodic with one
+    frequency, else all ``available`` steps. wx, wy [rad/s], ax, ay [N]: per-lane arrays."""
+    wx, wy = np.asarray(wx, float), np.asarray(wy, float)
+    on_x = (np.asarray(ax) != 0.0) & (wx > 0.0)
+    on_y = (np.asarray(ay) != 0.0) & (wy > 0.0)
+    omega = np.where(on_x, wx, wy)
+    periodic = (on_x | on_y) & (~(on_x & on_y) | (wx == wy))
+    with np.errstate(divide="ignore"):
+        T = np.where(periodic, 2.0 * math.pi / np.where(periodic, omega, 1.0), np.inf)
+    cycles = np.floor(available * period / T)
+    w = np.where(cycles >= 1.0, np.rint(cycles * T / period), available)
+    return np.clip(w, 1, available).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Figures of a batch run, one entry per lane (SI, paper axes).
+
+    valid: the lane ran to the end; status: "ok" or why it stopped (its figures are then NaN).
+    mean_speed [m/s]: body displacement over the window / window length (window [s]: whole
+    excitation periods after the transient). y_amplitude [m]: half the peak-to-peak body
+    height; y_max_abs [m]; vx_max, vy_max_abs [m/s] (period-end samples after the transient).
+    mode_share (n, 4): fraction of period ends in STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT.
+    detached: a lift-off into flight after the transient; liftoffs: their number.
+    energy_residual: |ledger residual| / largest energy flow at the end (as State.energy).
+    cap_hits: periods finished at the event cap; x_final [m].
+    """
+
+    duration: float
+    transient: float
+    period: float
+    valid: np.ndarray
+    status: tuple[str, ...]
+    mean_speed: np.ndarray
+    window: np.ndarray
+    y_amplitude: np.ndarray
+    y_max_abs: np.ndarray
+    vx_max: np.ndarray
+    vy_max_abs: np.ndarray
+    mode_share: np.ndarray
+    detached: np.ndarray
+    liftoffs: np.ndarray
+    energy_residual: np.ndarray
+    cap_hits: np.ndarray
+    x_final: np.ndarray
+
+    COLUMNS = ("valid", "status", "mean_speed", "window", "y_amplitude", "y_max_abs", "vx_max",
+               "vy_max_abs", "share_stick", "share_slip_forward", "share_slip_backward",
+               "share_flight", "detached", "liftoffs", "energy_residual", "cap_hits", "x_final")
+
+    def __len__(self) -> int:
+        return len(self.valid)
+
+    @classmethod
+    def build(cls, st: "BatchStepper", x_a, x_b, w, y_lo, y_hi, vx_hi, vy_abs, share, out,
+              duration, transient) -> "BatchResult":
+        bad = ~st.valid
+
+        def clean(a, fill=np.nan):
+            a = np.asarray(a, dtype=float).copy()
+            a[bad] = fill
+            return a
+        window = w * st.period
+        share = share.T.copy()
+        share[bad] = np.nan
+        return cls(duration, transient, st.period, st.valid.copy(), tuple(st.status),
+                   clean((x_b - x_a) / window), window, clean(0.5 * (y_hi - y_lo)),
+                   clean(np.maximum(np.abs(y_hi), np.abs(y_lo))), clean(vx_hi), clean(vy_abs),
+                   share, st.liftoffs > 0, st.liftoffs.copy(), clean(out["relative_residual"]),
+                   st.cap_hits.copy(), clean(out["x"]))
+
+    def row(self, j: int) -> dict:
+        """Lane ``j`` as a flat dict in ``COLUMNS`` order."""
+        values = [bool(self.valid[j]), self.status[j], *(float(getattr(self, n)[j]) for n in
+                  ("mean_speed", "window", "y_amplitude", "y_max_abs", "vx_max", "vy_max_abs")),
+                  *(float(v) for v in self.mode_share[j]), bool(self.detached[j]),
+                  int(self.liftoffs[j]), float(self.energy_residual[j]), int(self.cap_hits[j]),
+                  float(self.x_final[j])]
+        return dict(zip(self.COLUMNS, values))
+
+
+__all__ = ["BatchStepper", "BatchResult", "window_steps"]
