@@ -17,9 +17,6 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 VENV_BIN = Path(sys.executable).parent
 EXECUTABLES = ("sim", "drive", "record", "play")
 NOT_SOURCE = ("build", "install", "log", "bags", "__pycache__", "*.egg-info", ".*")
-# Guard for the parallel build-up of the package only: the node module lands separately.
-needs_sim_node = pytest.mark.skipif(not (REPO_ROOT / "vibro_ros/ros/sim_node.py").is_file(),
-                                    reason="vibro_ros/ros/sim_node.py does not exist yet")
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +67,6 @@ def test_ament_index_resolves_the_installed_package(workspace, ros_env):
     assert Path(module).is_relative_to(install), module
 
 
-@needs_sim_node
 def test_sim_help(workspace, ros_env):
     prefix = workspace / "install" / "vibro_ros"
     done = in_workspace(workspace, f'"{prefix}/lib/vibro_ros/sim" --help', ros_env)
@@ -79,11 +75,11 @@ def test_sim_help(workspace, ros_env):
     assert "--duration" in text and "real_time_factor" in text, text
 
 
-@needs_sim_node
 def test_sim_short_run(workspace, ros_env):
     """One simulated second as fast as possible on the installed default scenario: exit 0."""
     prefix = workspace / "install" / "vibro_ros"
     params = prefix / "share" / "vibro_ros" / "config" / "default.yaml"
     done = in_workspace(workspace, f'"{prefix}/lib/vibro_ros/sim" --duration 1.0 '
-                        f'--ros-args --params-file "{params}" -p real_time_factor:=0.0', ros_env)
+                        f'--real-time-factor 0 --ros-args --params-file "{params}"', ros_env)
     assert done.returncode == 0, f"{done.stdout}\n{done.stderr}"
+    assert "Traceback" not in done.stderr, done.stderr
