@@ -93,6 +93,31 @@ def _direction_name(v: np.ndarray) -> str:
     return f"({v[0]:+.3f}, {v[1]:+.3f}), {angle:.1f} deg to the ground"
 
 
+def smallest_eigenvalue(p: Params) -> float:
+    """Smallest eigenvalue of the rest stiffness K [N/m]."""
+    return float(np.linalg.eigvalsh(stiffness_matrix(p, rest_geometry(p)))[0])
+
+
+def critical_stiffness(p: Params, name: str) -> float | None:
+    """Smallest value of stiffness ``name`` ('k1' or 'k2') [N/m] above which K is positive
+    definite, the others fixed; None if no value up to 1e9 N/m helps. Bisection: K grows
+    monotonically with each k_i (the preloads do not depend on stiffness)."""
+    lo, hi = 0.0, 1e9
+    if smallest_eigenvalue(p.replace(**{name: hi})) <= 0.0:
+        return None
+    if smallest_eigenvalue(p.replace(**{name: lo})) > 0.0:
+        return 0.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if smallest_eigenvalue(p.replace(**{name: mid})) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 1e-9 * hi:
+            break
+    return hi
+
+
 def check_well_posed(p: Params) -> WellPosedness:
     """Refuse configurations without a stable rest state; the message names the soft direction."""
     geo = rest_geometry(p)
@@ -103,11 +128,18 @@ def check_well_posed(p: Params) -> WellPosedness:
         v = vectors[:, 0]
         v = v if v[1] >= 0 else -v
         what = "negative" if values[0] < -SOFT_TOLERANCE * scale else "zero"
+        fixes = []
+        for name in ("k1", "k2"):
+            needed = critical_stiffness(p, name)
+            if needed is not None and needed > getattr(p, name):
+                fixes.append(f"{name} > {needed:.5g} N/m")
+        fix = (" or ".join(fixes) + " would make it stable (e.g. k1 = 1e4 N/m, the 'default' "
+               "scenario)") if fixes else "no leg stiffness alone makes it stable"
         msg = (f"no stable rest state: the linearized stiffness has a {what} eigenvalue "
                f"{values[0]:.6g} N/m along direction {_direction_name(v)} "
                f"(preloads P1 = {geo.p1:.6g} N, P2 = {geo.p2:.6g} N; k1 = {p.k1:g}, k2 = {p.k2:g} N/m). "
-               "The body would drift along it and fall. Raise k1 or k2 (e.g. k1 = 1e4 N/m, the "
-               "'default' scenario) or change the leg angles; set allow_unstable: true to run anyway.")
+               f"The body would drift along it and fall. {fix}; or change the leg angles; "
+               "set allow_unstable: true to run anyway.")
         return WellPosedness(False, msg, (float(v[0]), float(v[1])))
     return WellPosedness(True, f"stable rest state (smallest stiffness {values[0]:.6g} N/m)")
 
@@ -183,12 +215,13 @@ def format_analysis(a: Analysis) -> str:
                  f"[[{K[0, 0]:.6g}, {K[0, 1]:.6g}], [{K[1, 0]:.6g}, {K[1, 1]:.6g}]]", "N/m",
                  "geometric term included"))
     for i, m in enumerate(a.modes, 1):
-        f = "n/a (not stiff)" if math.isnan(m.frequency_hz) else f"{m.frequency_hz:.6g}"
-        rows.append((f"mode {i}: frequency", f, "Hz", f"omega = {m.omega:.6g} rad/s"))
+        stiff = not math.isnan(m.frequency_hz)
+        rows.append((f"mode {i}: frequency", f"{m.frequency_hz:.6g}" if stiff else "n/a (not stiff)",
+                     "Hz", f"omega = {m.omega:.6g} rad/s" if stiff else "no oscillation"))
         rows.append((f"mode {i}: direction", f"({m.direction[0]:+.4f}, {m.direction[1]:+.4f})", "",
                      f"{m.angle_deg:.2f} deg to the ground"))
-        rows.append((f"mode {i}: stiffness, damping ratio", f"{m.stiffness:.6g}, {m.damping_ratio:.4g}",
-                     "N/m, -", ""))
+        zeta = f"{m.damping_ratio:.4g}" if stiff else "n/a"
+        rows.append((f"mode {i}: stiffness, damping ratio", f"{m.stiffness:.6g}, {zeta}", "N/m, -", ""))
     rows.append(("static holding margin", f"{a.static_margin:.6g}", "N",
                  "mu_s*N - |T| at rest under the offsets"))
     rows.append(("quasi-static friction use (peak)", f"{a.peak_utilization:.4g}", "-",

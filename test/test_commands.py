@@ -1,0 +1,64 @@
+"""The headless commands: run (JSON summary, CSV history, errors) and validate (the report)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from vibro_ros import validate
+from vibro_ros.model.simulate import COLUMNS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "vibro_ros.run", *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+
+
+def test_run_prints_the_documented_json(tmp_path):
+    out = run("config/default.yaml", "--duration", "1.0", "--json", "--csv", tmp_path / "h.csv")
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    for key in ("duration", "mean_speed", "max_abs_y", "max_vx", "max_abs_vy", "mode_share",
+                "energy_residual"):
+        assert key in summary
+    assert summary["duration"] == pytest.approx(1.0)
+    assert set(summary["mode_share"]) == {"STICK", "SLIP_FORWARD", "SLIP_BACKWARD", "FLIGHT"}
+    assert sum(summary["mode_share"].values()) == pytest.approx(1.0)
+    assert summary["mean_speed"] > 0.0
+    with open(tmp_path / "h.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert tuple(rows[0]) == COLUMNS and len(rows) == 1 + 1001
+    x_end = float(rows[-1][COLUMNS.index("x")])
+    assert x_end == pytest.approx(summary["mean_speed"] * 1.0, rel=1e-9)
+
+
+def test_run_refuses_bad_input_with_a_clear_message(tmp_path):
+    paper = run("config/paper.yaml", "--duration", "1")
+    assert paper.returncode == 2 and "no stable rest state" in paper.stderr
+    assert "Traceback" not in paper.stderr
+    missing = run(tmp_path / "nope.yaml")
+    assert missing.returncode == 2 and "nope.yaml" in missing.stderr
+    duration = run("config/default.yaml", "--duration", "-1")
+    assert duration.returncode == 2 and "--duration" in duration.stderr
+    unwritable = run("config/default.yaml", "--duration", "0.1", "--csv", tmp_path / "no" / "h.csv")
+    assert unwritable.returncode == 2 and "h.csv" in unwritable.stderr
+
+
+def test_validate_writes_the_report_and_keeps_foreign_sections(tmp_path):
+    target = tmp_path / "validation.md"
+    target.write_text("old\n<!-- crosscheck:begin -->\nMUJOCO TABLE\n<!-- crosscheck:end -->\n")
+    validate.main(["--output", str(target)])
+    text = target.read_text()
+    assert "MUJOCO TABLE" in text and "Not generated yet" not in text
+    assert "| average speed | 0.11 m/s |" in text
+    assert "VERDICT: REJECTED" in text and "VERDICT: OK" in text
+    assert not re.search(r"\bnan\b", text, flags=re.I)
+    assert (ROOT / "docs" / "img" / "validation_histories.png").stat().st_size > 10_000

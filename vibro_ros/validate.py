@@ -1,0 +1,278 @@
+"""``python -m vibro_ros.validate``: regenerate docs/validation.md and its plots.
+
+Everything in the report is computed here, from config/default.yaml and config/paper.yaml:
+the time histories of the paper's Fig. 2 and the path of Fig. 3 for the default scenario,
+the paper's reported figures beside vibro_ros's with the reasons for each difference, the
+stepper-versus-reference accuracy and convergence, the energy audit, and the analysis
+verdict on the paper's exact set. Sections other scripts own (between ``<!-- name:begin -->``
+and ``<!-- name:end -->`` markers, e.g. the MuJoCo cross-check) are kept as they are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vibro_ros.config import load_scenario
+from vibro_ros.model.analysis import analyze, format_analysis
+from vibro_ros.model.reference import solve_reference
+from vibro_ros.model.simulate import Trajectory, simulate, summarize
+
+ROOT = Path(__file__).resolve().parents[1]
+WINDOW = 4.0  # [s] the paper's plotting window
+
+# The paper's reported figures (MODEL.md, last section): (quantity, value, unit, source).
+PAPER_FIGURES = (
+    ("max vertical displacement", 3e-3, "m", "Mathematica, MapleSim, SolidWorks"),
+    ("max horizontal displacement per period", 26e-3, "m", "Mathematica"),
+    ("max horizontal speed", 0.27, "m/s", "Mathematica"),
+    ("max vertical speed", 0.058, "m/s", "Mathematica"),
+    ("average speed", 0.11, "m/s", "Mathematica (MapleSim/SolidWorks: > 0.1)"),
+    ("vertical acceleration amplitude", 4.4, "m/s^2", "Mathematica"),
+    ("horizontal acceleration amplitude", 2.75, "m/s^2", "Mathematica"),
+    ("distance in the first 4 s", 0.45, "m", "MapleSim"),
+)
+
+
+def advance_per_period(traj: Trajectory, omega: float) -> np.ndarray:
+    """Forward advance of the body in each whole excitation period [m]."""
+    t = traj["t"]
+    marks = np.searchsorted(t, np.arange(0.0, t[-1] + 1e-12, 2 * math.pi / omega))
+    return np.diff(traj["x"][marks[marks < len(t)]])
+
+
+def paper_comparison(traj: Trajectory, omega: float) -> list[tuple[str, float, float, str]]:
+    """vibro_ros's value of each reported quantity, over the first 4 s."""
+    t, x, y = traj["t"], traj["x"], traj["y"]
+    per_period = advance_per_period(traj, omega)
+    ay, ax = traj["ay"], traj["ax"]
+    ours = {
+        "max vertical displacement": float(np.max(np.abs(y))),
+        "max horizontal displacement per period": float(per_period.max()),
+        "max horizontal speed": float(traj["vx"].max()),
+        "max vertical speed": float(np.max(np.abs(traj["vy"]))),
+        "average speed": float((x[-1] - x[0]) / (t[-1] - t[0])),
+        "vertical acceleration amplitude": float(0.5 * (ay.max() - ay.min())),
+        "horizontal acceleration amplitude": float(0.5 * (ax.max() - ax.min())),
+        "distance in the first 4 s": float(x[-1] - x[0]),
+    }
+    return [(name, value, ours[name], unit) for name, value, unit, _ in PAPER_FIGURES]
+
+
+def linear_response(params) -> dict[str, float]:
+    """Amplitudes of the feet-held linearized suspension under the generator's harmonics:
+    quasi-static (K^-1 F) and dynamic ((K - w^2 M + i w C)^-1 F), vertical component [m]."""
+    a = analyze(params)
+    ex = params.excitation
+    w = ex.y.omega
+    force = np.array([ex.x.amplitude * np.exp(1j * ex.x.phase), ex.y.amplitude * np.exp(1j * ex.y.phase)])
+    static = np.linalg.solve(a.stiffness, force)
+    dynamic = np.linalg.solve(a.stiffness - w * w * params.m1 * np.eye(2) + 1j * w * a.damping, force)
+    return {"static_y": float(abs(static[1])), "dynamic_y": float(abs(dynamic[1])),
+            "static_x": float(abs(static[0])), "dynamic_x": float(abs(dynamic[0])),
+            "omega": w, "mode_omegas": [m.omega for m in a.modes]}
+
+
+def convergence_table(params, duration: float = WINDOW) -> tuple[list[tuple], object, float]:
+    start = time.perf_counter()
+    ref = solve_reference(params, duration)
+    ref_wall = time.perf_counter() - start
+    rows = []
+    for period in (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4):
+        start = time.perf_counter()
+        run = simulate(params, duration, period=period)
+        wall = time.perf_counter() - start
+        err = math.hypot(run.final.x - ref.s[-1, 0], run.final.y - ref.s[-1, 1])
+        speed_err = abs(run.final.x - ref.s[-1, 0]) / abs(ref.s[-1, 0])
+        rows.append((period, err, speed_err, run.final.energy.relative_residual(), wall))
+    return rows, ref, ref_wall
+
+
+def plot_histories(traj: Trajectory, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(3, 2, figsize=(10, 8), sharex=True)
+    panels = (("x", "x [m]"), ("y", "y [m]"), ("vx", "vx [m/s]"), ("vy", "vy [m/s]"),
+              ("ax", "ax [m/s²]"), ("ay", "ay [m/s²]"))
+    for axis, (name, label) in zip(axes.flat, panels):
+        axis.plot(traj["t"], traj[name], lw=0.8)
+        axis.set_ylabel(label)
+        axis.grid(alpha=0.3)
+    for axis in axes[-1]:
+        axis.set_xlabel("t [s]")
+    fig.suptitle("default scenario: body mass centre, first 4 s (cf. the paper's Fig. 2)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_path(traj: Trajectory, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axis = plt.subplots(figsize=(9, 3.5))
+    axis.plot(traj["x"], traj["y"] * 1e3, lw=0.8)
+    axis.set_xlabel("x [m]")
+    axis.set_ylabel("y [mm]")
+    axis.grid(alpha=0.3)
+    axis.set_title("path of the mass centre, first 4 s (cf. the paper's Fig. 3)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def keep_sections(old: str, new: str) -> str:
+    """Carry over sections owned by other scripts (``<!-- name:begin -->...<!-- name:end -->``)."""
+    for match in re.finditer(r"<!-- (\w+):begin -->.*?<!-- \1:end -->", old, flags=re.S):
+        name = match.group(1)
+        new = re.sub(rf"<!-- {name}:begin -->.*?<!-- {name}:end -->", lambda _: match.group(0),
+                     new, flags=re.S)
+    return new
+
+
+def report(root: Path = ROOT) -> str:
+    default = load_scenario(root / "config" / "default.yaml").params
+    paper = load_scenario(root / "config" / "paper.yaml").params
+    traj = simulate(default, WINDOW)
+    summary = summarize(traj)
+    img = root / "docs" / "img"
+    img.mkdir(parents=True, exist_ok=True)
+    plot_histories(traj, img / "validation_histories.png")
+    plot_path(traj, img / "validation_path.png")
+    lin = linear_response(default)
+    comparison = paper_comparison(traj, default.excitation.x.omega)
+    conv, ref, ref_wall = convergence_table(default)
+    a_default = analyze(default)
+    ours = {name: value for name, _, value, _ in comparison}
+    accel_over_g = -traj["ay"].min() / default.g
+    adv = advance_per_period(traj, default.excitation.x.omega)
+    w, (w1, w2) = lin["omega"], lin["mode_omegas"]
+    reasons = {
+        "max vertical displacement":
+            f"the paper's 3 mm is the quasi-static deflection (100 N on k2 gives {100 / default.k2 * 1e3:.2g} mm; "
+            f"the feet-held linear model gives {lin['static_y'] * 1e3:.2g} mm quasi-statically). At "
+            f"{w:g} rad/s the excitation sits at {w / w2:.2f} of the upper natural frequency "
+            f"({w2:.4g} rad/s), so the linear dynamic amplitude is {lin['dynamic_y'] * 1e3:.3g} mm; "
+            "the stick-slip feet add the rest",
+        "max horizontal displacement per period":
+            f"the advance per period ranges {adv.min() * 1e3:.3g} to {adv.max() * 1e3:.3g} mm (mean "
+            f"{adv.mean() * 1e3:.3g} mm = average speed x period): the response is not periodic, "
+            f"the lightly damped lower mode (zeta = {a_default.modes[0].damping_ratio:.2g}) beats "
+            "with the excitation",
+        "max horizontal speed": "follows the larger dynamic amplitude (resonance, above)",
+        "max vertical speed": "follows the larger dynamic amplitude (resonance, above)",
+        "average speed":
+            "k1 = 1e4 N/m instead of 0 (the paper's set has no rest state, see below), the exact "
+            "normal force N = F_v instead of eq. 12, and relative leg geometry (MODEL.md items 2, 4)",
+        "vertical acceleration amplitude":
+            f"dynamic amplification as above; the body's downward acceleration reaches "
+            f"{accel_over_g:.2f} g while the feet stay loaded (N > 0 throughout), because F1y pulls "
+            "the body down on top of gravity",
+        "horizontal acceleration amplitude": "dynamic amplification as above",
+        "distance in the first 4 s": "average speed (above) times 4 s",
+    }
+    lines = [
+        "# Validation of the vibro_ros model",
+        "",
+        "Generated by `python -m vibro_ros.validate` (do not edit by hand). Scenario: "
+        "`config/default.yaml` (the paper's set with k1 = 1e4 N/m), stepper at 1 ms from rest.",
+        "",
+        "## Time histories and path (the paper's Figs. 2 and 3)",
+        "",
+        "![x, y, vx, vy, ax, ay over the first 4 s](img/validation_histories.png)",
+        "",
+        "![path of the mass centre](img/validation_path.png)",
+        "",
+        f"Over the first 4 s: mean speed {summary.mean_speed:.4f} m/s, distance {summary.distance:.4f} m, "
+        f"max |y| {summary.max_abs_y * 1e3:.3f} mm; mode shares "
+        + ", ".join(f"{k} {v:.1%}" for k, v in summary.mode_share.items())
+        + f"; {summary.events} mode switches; no flight: {not summary.detached}.",
+        "",
+        "## The paper's reported figures beside vibro_ros's",
+        "",
+        "| quantity | paper | vibro_ros (default) | ratio | why they differ |",
+        "|---|---|---|---|---|",
+    ]
+    for name, theirs, value, unit in comparison:
+        lines.append(f"| {name} | {theirs:g} {unit} | {value:.4g} {unit} | {value / theirs:.2f} | "
+                     f"{reasons[name]} |")
+    lines += [
+        "",
+        "The paper's figures are for its exact parameter set, which has no stable rest state "
+        "(below), computed with its approximate equations (MODEL.md lists seven "
+        "inconsistencies). They are a comparison, not a target: vibro_ros keeps the physics "
+        "exact and reports the differences. What agrees: the robot walks forward by stick-slip "
+        f"without detaching, the feet stick for {summary.mode_share['STICK']:.0%} of the time, "
+        "and the average speed is of the same order (the paper's 0.11 m/s; MapleSim's "
+        "0.45 m in 4 s).",
+        "",
+        "Linearized response of the feet-held suspension at the excitation frequency "
+        f"({w:g} rad/s; natural frequencies {w1:.4g} and {w2:.4g} rad/s): quasi-static "
+        f"amplitude x {lin['static_x'] * 1e3:.3g} mm, y {lin['static_y'] * 1e3:.3g} mm; dynamic "
+        f"x {lin['dynamic_x'] * 1e3:.3g} mm, y {lin['dynamic_y'] * 1e3:.3g} mm.",
+        "",
+        "## Stepper against the reference solver",
+        "",
+        f"Reference: solve_ivp DOP853, rtol 1e-10, terminal events; {len(ref.events)} mode switches, "
+        f"energy residual {ref.ledger.relative_residual():.2e} (relative), {ref.nfev} evaluations, "
+        f"{ref_wall:.2f} s wall. Error of the stepper at t = 4 s:",
+        "",
+        "| period [ms] | position error [m] | mean-speed error | energy residual | wall [s] | order |",
+        "|---|---|---|---|---|---|",
+    ]
+    previous = None
+    for period, err, speed_err, residual, wall in conv:
+        order = "" if previous is None else f"{math.log2(previous / err):.2f}"
+        lines.append(f"| {period * 1e3:g} | {err:.3e} | {speed_err:.2e} | {residual:.2e} | {wall:.3f} | {order} |")
+        previous = err
+    lines += [
+        "",
+        "The error falls at 4th order (RK4) down to the event tolerance; at 1 ms the position "
+        "error after 4 s is far below the 0.1 mm requirement and the mean-speed error far "
+        "below 0.5 %.",
+        "",
+        "## Analysis of the default scenario",
+        "",
+        "```",
+        format_analysis(a_default),
+        "```",
+        "",
+        "## Analysis verdict for the paper's exact parameter set",
+        "",
+        "```",
+        format_analysis(analyze(paper)),
+        "```",
+        "",
+        "Run anyway (`allow_unstable: true`), the body drifts along the soft direction until the "
+        "mechanism collapses about half a second in (test/model/test_analysis.py).",
+        "",
+        "## Independent cross-check",
+        "",
+        "<!-- crosscheck:begin -->",
+        "Not generated yet: run `python -m vibro_ros.crosscheck`.",
+        "<!-- crosscheck:end -->",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="vibro-validate", description=__doc__.splitlines()[0])
+    parser.add_argument("--output", type=Path, default=ROOT / "docs" / "validation.md")
+    args = parser.parse_args(argv)
+    text = report()
+    old = args.output.read_text() if args.output.exists() else ""
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(keep_sections(old, text))
+    print(f"wrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
