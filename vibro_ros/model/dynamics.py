@@ -77,53 +77,63 @@ class SuspensionDynamics:
         self.params = params
         self.geometry: RestGeometry = rest_geometry(params)
         self.excitation = excitation or params.excitation
-        self._k = (params.k1, params.k2, params.c1, params.c2)
         self.massless = params.foot_mass == 0.0
+        geo = self.geometry
+        # Constants of the hot path as one tuple: a single attribute read per evaluation.
+        self._legs = (geo.a0x, geo.b0x, geo.h, geo.l10, geo.l20, geo.p1, geo.p2,
+                      params.k1, params.k2, params.c1, params.c2, 0.0, 0.0)
         # Rounding of the preload balance, measured with the same arithmetic the forces use,
         # so that the rest state is an exact fixed point (no creep).
-        self._rx = 0.0
-        self._ry = 0.0
         f = self.forces(0.0, [0.0] * STATE_SIZE, STICK, 0.0, 0.0, None)
-        self._rx = f.fh
-        self._ry = f.fv - params.m1 * params.g
+        self._legs = self._legs[:11] + (f.fh, f.fv - params.m1 * params.g)
+
+    @property
+    def excitation(self) -> Excitation:
+        """The built-in generator in use (replaceable between steps)."""
+        return self._excitation
+
+    @excitation.setter
+    def excitation(self, ex: Excitation) -> None:
+        self._excitation = ex
+        self._ex = (ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset,
+                    ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset)
 
     # ----------------------------------------------------------------- forces
     def forces(self, t: float, s, mode: Mode, fx_ext: float, fy_ext: float,
                shape: FlightShape | None) -> Forces:
         """All forces of ``mode`` at time ``t`` [s] and state ``s`` with external force [N]."""
-        p = self.params
-        geo = self.geometry
-        ex = self.excitation
-        f1x = ex.x.amplitude * math.sin(ex.x.omega * t + ex.x.phase) + ex.x.offset + fx_ext
-        f1y = ex.y.amplitude * math.sin(ex.y.omega * t + ex.y.phase) + ex.y.offset + fy_ext
-        k1, k2, c1, c2 = self._k
-        if mode is FLIGHT and self.massless:
+        ax_, wx, phx, ox, ay_, wy, phy, oy = self._ex
+        f1x = ax_ * math.sin(wx * t + phx) + ox + fx_ext
+        f1y = ay_ * math.sin(wy * t + phy) + oy + fy_ext
+        massless = self.massless
+        if mode is FLIGHT and massless:
             if shape is None:
                 raise SimulationError("massless feet in flight need their flight shape")
             return Forces(0.0, 0.0, 0.0, 0.0, s[2], 0.0, 0.0, shape.l1, shape.l2, 0.0, 0.0, f1x, f1y)
+        a0x, b0x, h, l10, l20, p1, p2, k1, k2, c1, c2, rx, ry_ = self._legs
         u = s[0] - s[4]
         y = s[1] - s[5]
-        du = s[2] - s[6] if not self.massless else s[2]
+        du = s[2] if massless else s[2] - s[6]
         dy = s[3] - s[7]
-        r1x = geo.a0x + u
-        r2x = geo.b0x + u
-        ry = geo.h + y
+        r1x = a0x + u
+        r2x = b0x + u
+        ry = h + y
         l1 = math.sqrt(r1x * r1x + ry * ry)
         l2 = math.sqrt(r2x * r2x + ry * ry)
         e1x, e1y, e2x, e2y = r1x / l1, ry / l1, r2x / l2, ry / l2
         l1dot = e1x * du + e1y * dy
         l2dot = e2x * du + e2y * dy
-        s1 = geo.p1 + k1 * (geo.l10 - l1) - c1 * l1dot
-        s2 = geo.p2 + k2 * (geo.l20 - l2) - c2 * l2dot
-        fh = s1 * e1x + s2 * e2x - self._rx
-        fv = s1 * e1y + s2 * e2y - self._ry
-        if self.massless:
+        s1 = p1 + k1 * (l10 - l1) - c1 * l1dot
+        s2 = p2 + k2 * (l20 - l2) - c2 * l2dot
+        fh = s1 * e1x + s2 * e2x - rx
+        fv = s1 * e1y + s2 * e2y - ry_
+        if massless:
             normal, friction, slip = fv, fh, 0.0
             if mode is SLIP_FORWARD or mode is SLIP_BACKWARD:
                 # Feet velocity v from the feet's force balance F_h(v) = -mu_k*sign(v)*N(v);
                 # the forces depend on v linearly through the dampers (du = vx1 - v).
                 sgn = 1.0 if mode is SLIP_FORWARD else -1.0
-                mk = p.mu_k * sgn
+                mk = self.params.mu_k * sgn
                 chh = c1 * e1x * e1x + c2 * e2x * e2x
                 chv = c1 * e1x * e1y + c2 * e2x * e2y
                 den = chh + mk * chv
@@ -141,6 +151,7 @@ class SuspensionDynamics:
                 l2dot -= e2x * slip
                 normal, friction = fv, fh
         else:
+            p = self.params
             normal = fv + p.foot_mass * p.g
             slip = s[6]
             if mode is STICK:

@@ -24,9 +24,12 @@ MAX_EVENTS_PER_STEP = 16     # mode switches per period before the period is fin
 ROOT_ITERATIONS = 100        # Illinois iterations per switch (converges in ~10)
 
 
-def rk4(fun: Callable, t: float, s: Sequence[float], h: float) -> list[float]:
-    """One classical Runge-Kutta step of ``ds/dt = fun(t, s)`` of size ``h`` [s]."""
-    k1 = fun(t, s)
+def rk4(fun: Callable, t: float, s: Sequence[float], h: float,
+        k1: Sequence[float] | None = None) -> list[float]:
+    """One classical Runge-Kutta step of ``ds/dt = fun(t, s)`` of size ``h`` [s];
+    ``k1`` = fun(t, s) when the caller already has it."""
+    if k1 is None:
+        k1 = fun(t, s)
     half = 0.5 * h
     k2 = fun(t + half, [a + half * b for a, b in zip(s, k1)])
     k3 = fun(t + half, [a + half * b for a, b in zip(s, k2)])
@@ -100,6 +103,7 @@ class Stepper:
         self._jump_loss = 0.0
         self._fext = (0.0, 0.0)
         self._g = None
+        self._f_end, self._f_end_force = None, None
         self._mode = self.dynamics.contact_mode(0.0, self._s, 0.0, 0.0)
         if self._mode is FLIGHT:
             raise SimulationError(f"the initial state (x={x}, y={y}, vx={vx}, vy={vy}) has no "
@@ -113,6 +117,7 @@ class Stepper:
             raise TypeError(f"excitation must be an Excitation, got {excitation!r}")
         self.params = self.params.replace(excitation=excitation)
         self.dynamics.excitation = excitation
+        self._f_end = None  # it holds the old generator's force
 
     @property
     def state(self) -> State:
@@ -141,25 +146,31 @@ class Stepper:
         mode = self._mode
         shape = self._shape
         g0 = self._g
+        # First-same-as-last: the forces at the end of the last period are this period's first
+        # RK4 stage when the commanded force is unchanged (same arithmetic, same bits).
+        f_start = self._f_end if self._f_end_force == (fx, fy) else None
+        f_end = None
         events = 0
         while True:
             h = t_end - t
             if h <= 0.0:
                 break
             fun = _bind(dyn.derivative, mode, fx, fy, shape)
-            s_new = rk4(fun, t, s, h)
+            k1 = None if f_start is None else dyn.rates(s, mode, f_start)
+            s_new = rk4(fun, t, s, h, k1)
+            f_end = dyn.forces(t_end, s_new, mode, fx, fy, shape)
             if events >= MAX_EVENTS_PER_STEP:
                 self.event_cap_hits += 1
                 s, t = s_new, t_end
                 break
             if g0 is None:
                 g0 = dyn.switching(t, s, mode, fx, fy, shape)
-            f_end = dyn.forces(t_end, s_new, mode, fx, fy, shape)
             g1 = dyn.switching_from(s_new, mode, f_end)
             crossed = [i for i, (a, b) in enumerate(zip(g0, g1)) if a > 0.0 >= b]
             if not crossed:
                 s, t, g0 = s_new, t_end, g1
                 break
+            f_start = f_end = None
             best_h, best_i = h, crossed[0]
             for i in crossed:
                 def g_i(theta: float, i=i) -> float:
@@ -187,6 +198,7 @@ class Stepper:
         # Switching values depend on the state alone (not on time or the excitation), so the
         # values at the end of this period are the next period's starting values.
         self._g = g0 if events < MAX_EVENTS_PER_STEP else None
+        self._f_end, self._f_end_force = f_end, (fx, fy)
         if record:
             self._state = self._record(events)
             return self._state
@@ -196,7 +208,7 @@ class Stepper:
         dyn = self.dynamics
         s, mode, shape = self._s, self._mode, self._shape
         fx, fy = self._fext
-        f = dyn.forces(self._t, s, mode, fx, fy, shape)
+        f = self._f_end if self._f_end is not None else dyn.forces(self._t, s, mode, fx, fy, shape)
         d = dyn.rates(s, mode, f)
         if dyn.massless and mode is not FLIGHT:
             s[6] = f.slip
