@@ -33,7 +33,8 @@ from vibro_ros.model.analysis import check_well_posed
 from vibro_ros.model.dynamics import STATE_SIZE, SWITCH_NAMES, SuspensionDynamics
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
-from vibro_ros.model.stepper import EVENT_TOLERANCE, MAX_EVENTS_PER_STEP, ROOT_ITERATIONS
+from vibro_ros.model.stepper import (EVENT_TOLERANCE, MAX_EVENTS_PER_STEP, ROOT_ITERATIONS,
+                                     find_switch, rk4)
 
 _ROWS = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
          "l20", "p1", "p2", "rx", "ry", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo", "fx", "fy")
@@ -41,15 +42,20 @@ _R = {name: i for i, name in enumerate(_ROWS)}
 _SGN = np.array([0.0, 1.0, -1.0, 0.0])           # slip direction of each Mode code
 _FLIGHT = int(Mode.FLIGHT)
 _INF = math.inf
+# Below this many crossing (lane, function) pairs in a pass, switches are located per pair with
+# the single stepper's scalar code (identical arithmetic; numpy's per-call overhead would
+# dominate such small arrays).
+SCALAR_PAIRS = 6
 
 
 class _Lanes:
     """Parameter rows (and mode data) of a set of lanes, as attributes; ``idx``: lane numbers."""
 
     def __init__(self, P: np.ndarray, idx: np.ndarray, mode: np.ndarray, shape_l: np.ndarray,
-                 massless: np.ndarray, errors: dict) -> None:
+                 massless: np.ndarray, errors: dict, shifted: bool) -> None:
         for name, row in zip(_ROWS, P):
             setattr(self, name, row)
+        self.shifted = shifted
         self.idx = idx
         self.errors = errors
         self.sgn = _SGN[mode]
@@ -71,11 +77,23 @@ class _Lanes:
         return out
 
 
-def _forces(L: _Lanes, t, S: np.ndarray):
+def _excitation(L: _Lanes, t):
+    """(F1x, F1y) [N] of the lanes at ``t`` (generator + external), as SuspensionDynamics."""
+    fx = L.xa * np.sin(L.xw * t + L.xp)
+    fy = L.ya * np.sin(L.yw * t + L.yp)
+    # Adding zeros changes no bits, so the common all-zero offsets are skipped.
+    if L.shifted:
+        fx = fx + L.xo + L.fx
+        fy = fy + L.yo + L.fy
+    return fx, fy
+
+
+def _forces(L: _Lanes, S: np.ndarray, ex=None):
     """SuspensionDynamics.forces, vectorized: (fh, fv, normal, friction, slip, l1, l2, l1dot,
-    l2dot, f1x, f1y) for the lanes ``L`` in their modes."""
-    f1x = L.xa * np.sin(L.xw * t + L.xp) + L.xo + L.fx
-    f1y = L.ya * np.sin(L.yw * t + L.yp) + L.yo + L.fy
+    l2dot, f1x, f1y) for the lanes ``L`` in their modes; ``ex`` = (F1x, F1y) from
+    :func:`_excitation` (None where only the switching values are wanted: they do not depend
+    on the excitation)."""
+    f1x, f1y = ex if ex is not None else (None, None)
     u = S[0] - S[4]
     y = S[1] - S[5]
     du = S[2] if L.all_massless else np.where(L.massless, S[2], S[2] - S[6])
@@ -135,9 +153,9 @@ def _forces(L: _Lanes, t, S: np.ndarray):
     return fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y
 
 
-def _rates(L: _Lanes, t, S: np.ndarray) -> np.ndarray:
+def _rates(L: _Lanes, S: np.ndarray, ex) -> np.ndarray:
     """SuspensionDynamics.derivative, vectorized: dS/dt, shape (STATE_SIZE, lanes)."""
-    fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y = _forces(L, t, S)
+    fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y = _forces(L, S, ex)
     vx, vy = S[2], S[3]
     D = np.empty_like(S)
     D[0] = vx
@@ -176,11 +194,12 @@ def _switching(L: _Lanes, S: np.ndarray, F) -> np.ndarray:
 
 def _rk4(L: _Lanes, t, S: np.ndarray, h) -> np.ndarray:
     """stepper.rk4, vectorized (``t``, ``h``: scalars or per-lane arrays)."""
-    k1 = _rates(L, t, S)
+    k1 = _rates(L, S, _excitation(L, t))
     half = 0.5 * h
-    k2 = _rates(L, t + half, S + half * k1)
-    k3 = _rates(L, t + half, S + half * k2)
-    k4 = _rates(L, t + h, S + h * k3)
+    ex = _excitation(L, t + half)     # k2 and k3 share their instant
+    k2 = _rates(L, S + half * k1, ex)
+    k3 = _rates(L, S + half * k2, ex)
+    k4 = _rates(L, S + h * k3, _excitation(L, t + h))
     sixth = h / 6.0
     return S + sixth * (k1 + 2.0 * (k2 + k3) + k4)
 
@@ -204,7 +223,7 @@ def _find_switch(L: _Lanes, t, S, row, g_lo, g_hi, h, tolerance=EVENT_TOLERANCE)
         mid = np.where(width < 4.0 * tolerance, 0.5 * (lo + hi), mid)
         mid = np.where(active, mid, hi)
         S_mid = _rk4(L, t, S, mid)
-        gm = _switching(L, S_mid, _forces(L, t + mid, S_mid))[row, cols]
+        gm = _switching(L, S_mid, _forces(L, S_mid))[row, cols]
         up = active & (gm > 0.0)
         down = active & ~(gm > 0.0)
         g_hi = np.where(up & (side == 1), g_hi * 0.5, g_hi)
@@ -256,12 +275,21 @@ class BatchStepper:
             self._dyn.append(dyn)
             geo, ex = dyn.geometry, dyn.excitation
             P[:, j] = (p.m1, p.g, p.k1, p.k2, p.c1, p.c2, p.mu_s, p.mu_k, p.foot_mass,
-                       geo.a0x, geo.b0x, geo.h, geo.l10, geo.l20, geo.p1, geo.p2, dyn._rx, dyn._ry,
+                       geo.a0x, geo.b0x, geo.h, geo.l10, geo.l20, geo.p1, geo.p2, 0.0, 0.0,
                        ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset,
                        ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset, 0.0, 0.0)
         self.P = P
         self.massless = P[_R["mf"]] == 0.0
+        # Rounding of the preload balance, measured as SuspensionDynamics measures it (the same
+        # arithmetic), so that the rest state is an exact fixed point in every lane.
+        self._shifted = False
+        rest = _Lanes(P, np.arange(self.n), np.zeros(self.n, dtype=np.int64),
+                      np.full((2, self.n), np.nan), self.massless, {}, False)
+        F = _forces(rest, np.zeros((STATE_SIZE, self.n)))
+        P[_R["rx"]] = F[0]
+        P[_R["ry"]] = F[1] - P[_R["m1"]] * P[_R["g"]]
         self._load_status = tuple(self.status)
+        self.set_external(0.0, 0.0)
         self.reset()
 
     # ----------------------------------------------------------------- control
@@ -289,6 +317,7 @@ class BatchStepper:
         """Constant external force on each body [N] (scalars or (n,) arrays), paper axes."""
         self.P[_R["fx"]] = fx
         self.P[_R["fy"]] = fy
+        self._shifted = bool(np.any(self.P[[_R["xo"], _R["yo"], _R["fx"], _R["fy"]]]))
 
     @property
     def time(self) -> float:
@@ -296,11 +325,12 @@ class BatchStepper:
         return self._steps * self.period
 
     def _lanes(self, idx: np.ndarray | None) -> _Lanes:
+        shifted = self._shifted
         if idx is None:
             return _Lanes(self.P, np.arange(self.n), self.mode, self.shape_l, self.massless,
-                          self._errors)
+                          self._errors, shifted)
         return _Lanes(self.P[:, idx], idx, self.mode[idx], self.shape_l[:, idx],
-                      self.massless[idx], self._errors)
+                      self.massless[idx], self._errors, shifted)
 
     # -------------------------------------------------------------------- step
     def step(self, n_steps: int = 1) -> None:
@@ -335,8 +365,8 @@ class BatchStepper:
             if stale.any():
                 sub = np.flatnonzero(stale)
                 Ls = L.take(sub)
-                g0[:, sub] = _switching(Ls, S0[:, sub], _forces(Ls, t0[sub], S0[:, sub]))
-            g1 = _switching(L, S1, _forces(L, t_end, S1))
+                g0[:, sub] = _switching(Ls, S0[:, sub], _forces(Ls, S0[:, sub]))
+            g1 = _switching(L, S1, _forces(L, S1))
             crossed = (g0 > 0.0) & (g1 <= 0.0) & ~capped
             hit = crossed.any(axis=0)
             done = ~hit
@@ -357,17 +387,23 @@ class BatchStepper:
         """Locate and apply the first switch of the lanes ``idx[pos]``; returns those still to
         finish the period."""
         rows, cols = np.nonzero(crossed)          # the crossing (function, lane) pairs
-        Lp = L.take(pos[cols])
-        theta = _find_switch(Lp, t0[cols], S0[:, cols], rows, g0[rows, cols], g1[rows, cols],
-                             h[cols])
+        lanes = idx[pos]
+        if rows.size < SCALAR_PAIRS:
+            theta = np.array([self._scalar_switch(int(lanes[c]), t0[c], S0[:, c], r, g0[r, c],
+                                                  g1[r, c], h[c]) for r, c in zip(rows, cols)])
+        else:
+            theta = _find_switch(L.take(pos[cols]), t0[cols], S0[:, cols], rows,
+                                 g0[rows, cols], g1[rows, cols], h[cols])
         best = np.full((3, pos.size), _INF)
         best[rows, cols] = theta
         best_i = np.argmin(best, axis=0)
         best_h = np.minimum(h, best[best_i, np.arange(pos.size)])
-        Le = L.take(pos)
-        S_ev = _rk4(Le, t0, S0, best_h)
+        if pos.size < SCALAR_PAIRS:
+            S_ev = np.array([self._scalar_rk4(int(j), t0[k], S0[:, k], best_h[k])
+                             for k, j in enumerate(lanes)]).T
+        else:
+            S_ev = _rk4(L.take(pos), t0, S0, best_h)
         t_ev = t0 + best_h
-        lanes = idx[pos]
         keep = []
         for k, j in enumerate(lanes):
             j = int(j)
@@ -393,6 +429,35 @@ class BatchStepper:
             self.jump_loss[j] += loss
             keep.append(j)
         return np.array(keep, dtype=np.int64)
+
+    def _scalar_rates(self, j: int):
+        """Lane ``j``'s derivative as the single stepper binds it (for scalar fallbacks)."""
+        dyn, mode, shape = self._dyn[j], Mode(int(self.mode[j])), self._shapes[j]
+        fx, fy = float(self.P[_R["fx"], j]), float(self.P[_R["fy"], j])
+        return lambda t, s: dyn.derivative(t, s, mode, fx, fy, shape)
+
+    def _scalar_rk4(self, j: int, t0: float, s0: np.ndarray, h: float) -> list[float]:
+        try:
+            return rk4(self._scalar_rates(j), float(t0), s0.tolist(), float(h))
+        except SimulationError as exc:
+            self._errors.setdefault(j, str(exc))
+            return [math.nan] * STATE_SIZE
+
+    def _scalar_switch(self, j: int, t0: float, s0: np.ndarray, row: int, g_lo: float,
+                       g_hi: float, h: float) -> float:
+        """Switch instant of one (lane, function) pair with the single stepper's own code."""
+        dyn, mode, shape = self._dyn[j], Mode(int(self.mode[j])), self._shapes[j]
+        fx, fy = float(self.P[_R["fx"], j]), float(self.P[_R["fy"], j])
+        fun = self._scalar_rates(j)
+        s0, t0 = s0.tolist(), float(t0)
+
+        def g(theta: float) -> float:
+            return dyn.switching(t0 + theta, rk4(fun, t0, s0, theta), mode, fx, fy, shape)[row]
+        try:
+            return find_switch(g, float(g_lo), float(g_hi), float(h))
+        except SimulationError as exc:
+            self._errors.setdefault(j, str(exc))
+            return float(h)
 
     def _check(self, t_end: float) -> None:
         """Stop lanes the single stepper would stop: errors met while stepping, bottoming out,
@@ -423,7 +488,7 @@ class BatchStepper:
         L = self._lanes(None)
         S = self.S
         with np.errstate(all="ignore"):
-            F = _forces(L, self.time, S)
+            F = _forces(L, S, _excitation(L, self.time))
             mf = L.mf
             kinetic = 0.5 * L.m1 * (S[2] * S[2] + S[3] * S[3]) + 0.5 * mf * (S[6] * S[6] + S[7] * S[7])
             d1, d2 = L.l10 - F[5], L.l20 - F[6]
@@ -467,7 +532,7 @@ class BatchStepper:
         w = window_steps(self.P[_R["xw"]], self.P[_R["yw"]], self.P[_R["xa"]], self.P[_R["ya"]],
                          n_total - n_tr, self.period)
         end_at = n_tr + w
-        x_a = self.S[0].copy()
+        x_a = self.S[4].copy()     # the feet's travel: no bias from the body's oscillation
         x_b = np.full(self.n, np.nan)
         y_hi = np.full(self.n, -_INF)
         y_lo = np.full(self.n, _INF)
@@ -480,7 +545,7 @@ class BatchStepper:
             self._step()
             S = self.S
             if k == n_tr:
-                x_a = S[0].copy()
+                x_a = S[4].copy()
             if k > n_tr:
                 np.maximum(y_hi, S[1], out=y_hi)
                 np.minimum(y_lo, S[1], out=y_lo)
@@ -489,7 +554,7 @@ class BatchStepper:
                 counts[self.mode, lanes] += 1.0
                 ends = end_at == k
                 if ends.any():
-                    x_b[ends] = S[0, ends]
+                    x_b[ends] = S[4, ends]
             if progress is not None and (k % every == 0 or k == n_total):
                 progress(k, n_total)
         out = self.output()
@@ -506,9 +571,8 @@ def window_steps(wx, wy, ax, ay, available: int, period: float) -> np.ndarray:
     on_y = (np.asarray(ay) != 0.0) & (wy > 0.0)
     omega = np.where(on_x, wx, wy)
     periodic = (on_x | on_y) & (~(on_x & on_y) | (wx == wy))
-    with np.errstate(divide="ignore"):
-        T = np.where(periodic, 2.0 * math.pi / np.where(periodic, omega, 1.0), np.inf)
-    cycles = np.floor(available * period / T)
+    T = 2.0 * math.pi / np.where(periodic, omega, 1.0)
+    cycles = np.where(periodic, np.floor(available * period / T), 0.0)
     w = np.where(cycles >= 1.0, np.rint(cycles * T / period), available)
     return np.clip(w, 1, available).astype(np.int64)
 
@@ -518,8 +582,9 @@ class BatchResult:
     """Figures of a batch run, one entry per lane (SI, paper axes).
 
     valid: the lane ran to the end; status: "ok" or why it stopped (its figures are then NaN).
-    mean_speed [m/s]: body displacement over the window / window length (window [s]: whole
-    excitation periods after the transient). y_amplitude [m]: half the peak-to-peak body
+    mean_speed [m/s]: the feet's displacement over the window / window length (window [s]:
+    whole excitation periods after the transient; over whole periods of a periodic motion the
+    body travels the same, but the feet carry no bias from a slowly decaying body oscillation). y_amplitude [m]: half the peak-to-peak body
     height; y_max_abs [m]; vx_max, vy_max_abs [m/s] (period-end samples after the transient).
     mode_share (n, 4): fraction of period ends in STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT.
     detached: a lift-off into flight after the transient; liftoffs: their number.

@@ -1,0 +1,152 @@
+"""BatchStepper against the single Stepper, lane by lane (the same algorithm, vectorized)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from vibro_ros.exceptions import WellPosednessError
+from vibro_ros.model.batch import BatchResult, BatchStepper, window_steps
+from vibro_ros.model.params import Params
+from vibro_ros.model.state import Mode
+from vibro_ros.model.stepper import Stepper
+
+BASE = Params()
+# name -> (params, the modes the lane must visit in the first 3 s)
+CASES = {
+    "default": (BASE, {Mode.STICK, Mode.SLIP_FORWARD}),
+    "slips_backward": (BASE.with_excitation(x_offset=-90.0, x_amplitude=100.0, x_omega=20.0,
+                                            y_omega=20.0), {Mode.SLIP_BACKWARD}),
+    "flies": (BASE.with_excitation(y_amplitude=250.0, y_phase=math.pi), {Mode.FLIGHT}),
+    "massive_flies": (BASE.replace(foot_mass=1.0).with_excitation(y_amplitude=300.0),
+                      {Mode.FLIGHT, Mode.SLIP_BACKWARD}),
+    "massive_backward": (BASE.replace(foot_mass=1.0).with_excitation(x_offset=-150.0),
+                         {Mode.SLIP_BACKWARD, Mode.FLIGHT}),
+    "two_frequencies": (BASE.with_excitation(y_omega=45.0, y_amplitude=150.0), {Mode.SLIP_FORWARD}),
+    "damped_legs": (BASE.replace(c1=10.0, c2=80.0, mu_s=0.5, mu_k=0.4), {Mode.SLIP_FORWARD}),
+}
+STEPS = 3000            # 3 s at the default 1 ms period
+TOL = 1e-9              # [m], [m/s]: the required agreement (observed: bit-for-bit)
+
+
+def _single(params, steps):
+    st = Stepper(params)
+    modes, states = set(), []
+    for _ in range(steps):
+        s = st.step()
+        modes.add(s.mode)
+        states.append(s)
+    return st, modes, states
+
+
+@pytest.fixture(scope="module")
+def batch():
+    b = BatchStepper([p for p, _ in CASES.values()])
+    b.step(STEPS)
+    return b
+
+
+@pytest.mark.parametrize("j,name", list(enumerate(CASES)))
+def test_lane_matches_single_stepper(batch, j, name):
+    params, visits = CASES[name]
+    st, modes, _ = _single(params, STEPS)
+    assert batch.valid[j], batch.status[j]
+    assert visits <= modes, f"{name}: the case no longer visits {visits - modes}"
+    s = st.state
+    got = batch.output()
+    for key, ref in (("x", s.x), ("y", s.y), ("vx", s.vx), ("vy", s.vy), ("feet_x", s.feet_x),
+                     ("feet_z", s.feet_z), ("feet_vx", s.feet_vx)):
+        assert abs(got[key][j] - ref) <= TOL, f"{name}: {key} {got[key][j]!r} vs {ref!r}"
+    assert batch.mode[j] == int(s.mode)
+    assert abs(got["normal_force"][j] - s.normal_force) <= 1e-6
+    e = s.energy
+    assert got["relative_residual"][j] == pytest.approx(e.relative_residual(), rel=1e-6, abs=1e-12)
+    assert batch.cap_hits[j] == st.event_cap_hits
+
+
+def test_run_figures_match_single_stepper():
+    """run()'s record against the same figures computed from single-stepper states."""
+    params = [CASES["default"][0], CASES["flies"][0], CASES["slips_backward"][0]]
+    duration, transient = 2.0, 0.5
+    res = BatchStepper(params).run(duration, transient)
+    assert isinstance(res, BatchResult) and len(res) == 3 and res.valid.all()
+    n, n_tr = 2000, 500
+    for j, p in enumerate(params):
+        _, _, states = _single(p, n)
+        win = states[n_tr:]
+        w = int(window_steps([p.excitation.x.omega], [p.excitation.y.omega],
+                             [p.excitation.x.amplitude], [p.excitation.y.amplitude], n - n_tr, 1e-3)[0])
+        speed = (states[n_tr + w - 1].feet_x - states[n_tr - 1].feet_x) / (w * 1e-3)
+        assert res.mean_speed[j] == pytest.approx(speed, abs=1e-9)
+        ys = np.array([s.y for s in win])
+        assert res.y_amplitude[j] == pytest.approx(0.5 * (ys.max() - ys.min()), abs=1e-12)
+        assert res.y_max_abs[j] == pytest.approx(np.abs(ys).max(), abs=1e-12)
+        assert res.vx_max[j] == pytest.approx(max(s.vx for s in win), abs=1e-12)
+        assert res.vy_max_abs[j] == pytest.approx(max(abs(s.vy) for s in win), abs=1e-12)
+        share = np.bincount([int(s.mode) for s in win], minlength=4) / len(win)
+        np.testing.assert_allclose(res.mode_share[j], share, atol=1e-12)
+        assert res.detached[j] == (share[Mode.FLIGHT] > 0)
+        assert res.energy_residual[j] == pytest.approx(states[-1].energy.relative_residual(),
+                                                       rel=1e-6, abs=1e-12)
+    # The default robot walks forward in contact; the flying one detaches.
+    assert res.mean_speed[0] > 0.1 and not res.detached[0]
+    assert res.detached[1] and res.liftoffs[1] >= 1
+    assert res.row(0)["status"] == "ok" and set(res.row(0)) == set(BatchResult.COLUMNS)
+
+
+def test_lanes_are_independent():
+    """A lane gives the same bits alone and among others (chunking cannot change results)."""
+    params = [p for p, _ in CASES.values()]
+    together = BatchStepper(params)
+    together.step(800)
+    for j in (1, 3):
+        alone = BatchStepper([params[j]])
+        alone.step(800)
+        np.testing.assert_array_equal(alone.S[:, 0], together.S[:, j])
+
+
+def test_invalid_lanes_are_reported_not_raised():
+    paper = BASE.replace(k1=0.0)                        # no stable rest state
+    painleve = BASE.with_excitation(x_offset=-150.0)    # massless feet: indeterminate slip
+    with pytest.raises(WellPosednessError, match="lane 1"):
+        BatchStepper([BASE, paper])
+    res = BatchStepper([BASE, paper, painleve], allow_invalid=True).run(2.0, 0.5)
+    assert res.valid.tolist() == [True, False, False]
+    assert "no stable rest state" in res.status[1]
+    assert "Painleve" in res.status[2] and res.status[2].startswith("t = ")
+    assert math.isnan(res.mean_speed[1]) and math.isnan(res.mean_speed[2])
+    assert res.mean_speed[0] > 0.1
+
+
+def test_window_is_whole_excitation_periods():
+    w = window_steps([30.0, 30.0, 30.0, 0.0], [30.0, 45.0, 30.0, 0.0], [100.0, 100.0, 0.0, 0.0],
+                     [100.0, 100.0, 0.0, 0.0], 2000, 1e-3)
+    period_steps = 2 * math.pi / 30.0 / 1e-3
+    assert w[0] == round(9 * period_steps)     # 9 whole periods fit in 2 s
+    assert w[1] == 2000                        # two frequencies: the whole window
+    assert w[2] == 2000 and w[3] == 2000       # no excitation at all
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="period"):
+        BatchStepper([BASE], period=0.0)
+    with pytest.raises(ValueError, match="at least one"):
+        BatchStepper([])
+    with pytest.raises(TypeError, match=r"params\[0\]"):
+        BatchStepper([{"m1": 30.0}])
+    b = BatchStepper([BASE])
+    with pytest.raises(ValueError, match="transient"):
+        b.run(1.0, 1.0)
+    with pytest.raises(ValueError, match="duration"):
+        b.run(-1.0)
+
+
+def test_external_force_matches_single_stepper():
+    b = BatchStepper([BASE, BASE])
+    b.set_external(np.array([40.0, -40.0]), 10.0)
+    b.step(1000)
+    for j, fx in enumerate((40.0, -40.0)):
+        st = Stepper(BASE)
+        for _ in range(1000):
+            st.step((fx, 10.0), record=False)
+        assert abs(st._s[0] - b.S[0, j]) <= TOL and abs(st._s[2] - b.S[2, j]) <= TOL
