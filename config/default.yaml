@@ -1,6 +1,6 @@
 # The `default` scenario: the paper's parameter set with k1 = 1e4 N/m, so that the
 # body has a stable rest state (see docs/model.md and `vibro-analyze config/paper.yaml`).
-vibro_sim:
+/**/vibro_sim:  # any namespace (e.g. /robot1/vibro_sim)
   ros__parameters:
     m1: 30.0          # body mass [kg]
     foot_mass: 0.0    # massless feet, as in the paper [kg]

@@ -1,6 +1,6 @@
 # The `paper` scenario: the exact parameter set of the paper (k1 = 0). It has no stable
 # rest state, so the simulator rejects it unless allow_unstable is true (docs/model.md).
-vibro_sim:
+/**/vibro_sim:  # any namespace (e.g. /robot1/vibro_sim)
   ros__parameters:
     m1: 30.0          # body mass [kg]
     foot_mass: 0.0    # massless feet, as in the paper [kg]

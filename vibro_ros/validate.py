@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import time
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from vibro_ros.config import load_scenario
 from vibro_ros.model.analysis import analyze, format_analysis
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.simulate import Trajectory, simulate, summarize
+from vibro_ros.reporting import keep_sections
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = 4.0  # [s] the paper's plotting window
@@ -125,15 +125,6 @@ def plot_path(traj: Trajectory, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def keep_sections(old: str, new: str) -> str:
-    """Carry over sections owned by other scripts (``<!-- name:begin -->...<!-- name:end -->``)."""
-    for match in re.finditer(r"<!-- (\w+):begin -->.*?<!-- \1:end -->", old, flags=re.S):
-        name = match.group(1)
-        new = re.sub(rf"<!-- {name}:begin -->.*?<!-- {name}:end -->", lambda _: match.group(0),
-                     new, flags=re.S)
-    return new
 
 
 def report(root: Path = ROOT) -> str:
