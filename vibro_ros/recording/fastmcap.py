@@ -1,0 +1,67 @@
+"""``mcap.writer.Writer`` with a cheaper ``add_message`` for chunked files.
+
+The stock ``add_message`` builds a ``Message`` record object and writes its fields one
+``struct.pack`` at a time (about 4 us a message); recording the sim's topics at 1 kHz
+calls it 7000 times a second. :class:`FastWriter` appends the same record bytes with one
+``pack`` and updates the same statistics, message index and chunk state, so the file is
+byte for byte what the stock writer makes (``test_recording_writer`` checks that). It
+relies on the writer's private state of mcap 1.6 and falls back to the stock method
+where that state is not found.
+"""
+
+from __future__ import annotations
+
+import struct
+from typing import Any
+
+from mcap.records import MessageIndex
+from mcap.writer import Writer
+
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log, publish
+_MESSAGE_OPCODE = 0x05
+_PRIVATE = ("_Writer__statistics", "_Writer__chunk_builder", "_Writer__chunk_size")
+
+
+class FastWriter(Writer):
+    """An MCAP writer whose ``add_message`` is about three times cheaper (same output)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        builder = getattr(self, "_Writer__chunk_builder", None)
+        self.fast = (all(hasattr(self, name) for name in _PRIVATE) and builder is not None
+                     and hasattr(getattr(builder, "record_writer", None), "_buffer"))
+
+    @property
+    def statistics(self) -> Any:
+        """The Statistics record being accumulated (message counts, start and end time)."""
+        return getattr(self, "_Writer__statistics", None)
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
+                    sequence: int = 0) -> None:
+        if not self.fast:
+            super().add_message(channel_id, log_time, data, publish_time, sequence)
+            return
+        stats = self._Writer__statistics  # type: ignore[attr-defined]
+        if stats.message_count == 0 or log_time < stats.message_start_time:
+            stats.message_start_time = log_time
+        if log_time > stats.message_end_time:
+            stats.message_end_time = log_time
+        stats.channel_message_counts[channel_id] += 1
+        stats.message_count += 1
+        chunk = self._Writer__chunk_builder  # type: ignore[attr-defined]
+        if chunk.num_messages == 0 or log_time < chunk.message_start_time:
+            chunk.message_start_time = log_time
+        if log_time > chunk.message_end_time:
+            chunk.message_end_time = log_time
+        index = chunk.message_indices.get(channel_id)
+        if index is None:
+            index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+        buffer = chunk.record_writer._buffer
+        offset = buffer.tell()
+        index.records.append((log_time, offset))
+        chunk.num_messages += 1
+        buffer.write(_MESSAGE_HEAD.pack(_MESSAGE_OPCODE, 22 + len(data), channel_id, sequence,
+                                        log_time, publish_time))
+        buffer.write(data)
+        if buffer.tell() > self._Writer__chunk_size:  # type: ignore[attr-defined]
+            self._Writer__finalize_chunk()  # type: ignore[attr-defined]

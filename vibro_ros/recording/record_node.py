@@ -1,0 +1,205 @@
+"""``ros2 run vibro_ros record``: record topics from the ROS graph into an MCAP bag.
+
+By default it records the sim's topics (docs/CONTRACT.md) under ``--namespace``; or the
+topics given. A topic's type comes from the graph once a publisher appears (checked every
+``--poll`` seconds), or from ``--type TOPIC=pkg/msg/Type``. Subscriptions are raw, so the
+exact CDR payload is stored; they ask for the reliability and durability every publisher
+offers, with a deep queue so that nothing is dropped. ``log_time`` is the receive time on
+the node's clock, ``publish_time`` the message's header stamp where it has one.
+
+SIGINT or SIGTERM end the recording and finalize the bag (file summary and metadata.yaml).
+After SIGKILL, ``ros2 run vibro_ros recover BAG`` restores everything up to the last
+complete chunk (at most ``--flush-interval`` seconds are lost).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import time
+from datetime import datetime
+from functools import partial
+from typing import Any, Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from vibro_ros.exceptions import RecordingError
+from vibro_ros.recording.derive import stamp_reader
+from vibro_ros.recording.qos import QosProfile
+from vibro_ros.recording.recorder import Recorder, resolve_topic
+from vibro_ros.recording.schema import normalize_type_name
+from vibro_ros.recording.writer import COMPRESSIONS
+
+# The sim's topics (relative names resolve in --namespace). /tf only where tf2_msgs exists;
+# otherwise it is derived from odom.
+SIM_TOPICS = ("/tf", "wrench", "odom", "contact", "friction_state", "contact_mode",
+              "robot_markers", "diagnostics", "/clock")
+NODE_NAME = "vibro_record"
+
+
+def import_message(type_name: str) -> type:
+    """The Python class of a message type, or a RecordingError saying why it is not importable."""
+    name = normalize_type_name(type_name)
+    package, _, cls_name = name.split("/")
+    try:
+        return getattr(importlib.import_module(f"{package}.msg"), cls_name)
+    except (ImportError, AttributeError) as err:
+        raise RecordingError(f"message type {name} is not importable here ({err})") from err
+
+
+def subscription_qos(offers: Sequence[QosProfile], depth: int) -> QoSProfile:
+    """What to ask of publishers: reliable / transient_local only if every publisher offers it."""
+    reliable = bool(offers) and all(o.reliability == "reliable" for o in offers)
+    latched = bool(offers) and all(o.durability == "transient_local" for o in offers)
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+class RecordNode(Node):
+    """Subscribes to the topics to record and hands every payload to a :class:`Recorder`."""
+
+    def __init__(self, options: argparse.Namespace, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        self.options = options
+        topics = options.topics or SIM_TOPICS
+        self.forced = {resolve_topic(t, options.namespace): normalize_type_name(ty)
+                       for t, ty in options.types.items()}
+        self.wanted = [resolve_topic(t, options.namespace) for t in topics]
+        self.wanted += [t for t in self.forced if t not in self.wanted]
+        self.recorder = Recorder(
+            options.output, compression=options.compression, chunk_size=options.chunk_size,
+            overwrite=options.overwrite, split_size=options.split_size,
+            split_duration=int(options.split_duration * 1e9), derive_tf=not options.no_tf,
+            flush_interval=options.flush_interval)
+        for type_name in self.forced.values():  # an unknown --type fails before the bag exists
+            import_message(type_name)
+            self.recorder.definitions.schema_text(type_name)
+        self.recorder.open()
+        self.subscriptions_by_topic: dict[str, Any] = {}
+        self.skipped: set[str] = set()
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.discover_callback()
+        self.discovery_timer = self.create_timer(options.poll, self.discover_callback)
+        self.get_logger().info(f"recording to {options.output}: {', '.join(self.wanted)}")
+
+    def discover_callback(self) -> None:
+        """Subscribe to every wanted topic that now has a type (from --type or the graph)."""
+        graph = dict(self.get_topic_names_and_types())
+        for topic in self.wanted:
+            if topic in self.subscriptions_by_topic or topic in self.skipped:
+                continue
+            type_name = self.forced.get(topic) or (graph.get(topic) or [None])[0]
+            if type_name is None:
+                continue
+            try:
+                self.subscribe(topic, normalize_type_name(type_name))
+            except RecordingError as err:
+                self.skipped.add(topic)
+                self.get_logger().error(f"not recording {topic}: {err}")
+
+    def subscribe(self, topic: str, type_name: str) -> None:
+        cls = import_message(type_name)
+        infos = self.get_publishers_info_by_topic(topic)
+        offers = [QosProfile.from_rclpy(i.qos_profile) for i in infos
+                  if normalize_type_name(i.topic_type) == type_name]
+        self.recorder.add_topic(topic, type_name, offers or None)
+        stamp = stamp_reader(self.recorder.definitions, type_name)
+        callback = partial(self.message_callback, topic, stamp, self.clock_ns())
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            cls, topic, callback, subscription_qos(offers, self.options.queue_depth), raw=True)
+        self.get_logger().info(f"subscribed to {topic} [{type_name}]")
+
+    def clock_ns(self) -> Callable[[], int]:
+        """Receive time: the node's ROS clock (sim time under use_sim_time, else system time)."""
+        if self.sim_time:
+            clock = self.get_clock()
+            return lambda: clock.now().nanoseconds
+        return time.time_ns
+
+    def message_callback(self, topic: str, stamp: Callable[[bytes], int | None] | None,
+                         now: Callable[[], int], data: bytes) -> None:
+        log_time = now()
+        self.recorder.record_raw(topic, data, log_time, stamp(data) if stamp is not None else None)
+
+    def close(self) -> None:
+        """Finish the bag (safe to call twice) and log what was recorded."""
+        self.recorder.close()
+        received, written = self.recorder.received(), self.recorder.written()
+        summary = ", ".join(f"{t}: {written.get(t, 0)}" for t in received)
+        # After SIGINT/SIGTERM the context is shut down and /rosout is gone: log to the console.
+        logger = self.get_logger() if self.context.ok() else rclpy.logging.get_logger(NODE_NAME)
+        level = logger.info if received == written else logger.error
+        level(f"bag {self.options.output} closed, {sum(written.values())} messages ({summary})")
+
+
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="ros2 run vibro_ros record", description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("topics", nargs="*", help="topics to record (default: the sim's topics)")
+    parser.add_argument("-o", "--output", default=datetime.now().strftime("vibro_%Y_%m_%d-%H_%M_%S"),
+                        help="bag directory to create")
+    parser.add_argument("--namespace", default="/", help="namespace of relative topic names")
+    parser.add_argument("--type", action="append", default=[], metavar="TOPIC=TYPE",
+                        help="record TOPIC as TYPE without waiting for the graph")
+    parser.add_argument("--compression", choices=sorted(COMPRESSIONS), default="zstd")
+    parser.add_argument("--chunk-size", type=int, default=1024 * 1024, help="bytes per chunk")
+    parser.add_argument("--split-size", type=int, default=0, help="bytes per file (0 = one file)")
+    parser.add_argument("--split-duration", type=float, default=0.0, help="seconds per file")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    parser.add_argument("--no-tf", action="store_true", help="do not derive /tf from odom")
+    parser.add_argument("--queue-depth", type=int, default=1000, help="subscription queue depth")
+    parser.add_argument("--flush-interval", type=float, default=1.0,
+                        help="seconds between chunk flushes (what SIGKILL can lose)")
+    parser.add_argument("--poll", type=float, default=0.1, help="seconds between graph checks")
+    options = parser.parse_args(argv)
+    types = {}
+    for item in options.type:
+        topic, sep, type_name = item.partition("=")
+        if not sep or not topic or not type_name:
+            parser.error(f"--type wants TOPIC=pkg/msg/Type, got {item!r}")
+        types[topic] = type_name
+    options.types = types
+    if not options.namespace.startswith("/"):
+        parser.error(f"--namespace must be absolute, got {options.namespace!r}")
+    return options
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv if args is None else args)
+    options = parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    try:
+        try:
+            node = RecordNode(options)
+        except RecordingError as err:
+            print(f"record: {err}", file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            try:
+                node.close()
+            except RecordingError as err:
+                print(f"record: {err}", file=sys.stderr)
+                return 1
+            finally:
+                node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,336 @@
+"""In-process recording: the sim node hands each message it publishes to a :class:`Recorder`.
+
+No DDS round trip: ``record(topic, msg, stamp_ns)`` encodes the message to exact CDR at
+once (so the caller may reuse or change ``msg`` right after) and queues the bytes; a
+background thread writes them to the bag (MCAP framing, chunk compression, file I/O) and
+ends a chunk at least every ``flush_interval`` seconds, so that a killed process loses at
+most that much. Nothing is dropped: when the queue is full the caller waits.
+
+Times are integer nanoseconds. ``stamp_ns`` is the message's stamp (its header stamp, or
+the sim time it was published at) and becomes the MCAP ``publish_time``; ``log_time``
+defaults to the same sim time, which is the recorder's clock in-process (pass
+``log_time_ns`` to log another clock).
+
+Every nav_msgs/Odometry recorded on a topic named ``odom`` also yields a /tf message
+(odom -> base_link, from the pose) unless ``derive_tf=False``, or the caller records /tf
+itself.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from vibro_ros.exceptions import RecordingError
+from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.recording.derive import ODOMETRY, TF_MESSAGE, TF_QOS, TF_TOPIC, tf_from_odometry
+from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+from vibro_ros.recording.writer import DEFAULT_CHUNK_SIZE, MIN_FREE_BYTES, BagWriter
+
+WAKE_PERIOD = 0.02  # s between writer-thread wake-ups
+MAX_PENDING = 100_000  # queued messages before record() waits for the writer thread
+
+
+@dataclass
+class _Entry:
+    name: str  # absolute topic name
+    type: str
+    cls: type | None
+    encode: Callable[[Any], bytes] | None
+    tf_source: bool
+
+
+def resolve_topic(topic: str, namespace: str) -> str:
+    """Absolute topic name of ``topic`` in ``namespace`` (relative names get the namespace)."""
+    if not isinstance(topic, str) or not topic or topic.startswith("~") or "//" in topic:
+        raise RecordingError(f"invalid topic name {topic!r}")
+    if topic.startswith("/"):
+        return topic
+    return f"{namespace.rstrip('/')}/{topic}"
+
+
+class Recorder:
+    """Writes a bag from inside a process; see the module docstring.
+
+    Parameters
+    ----------
+    path : bag directory to create (see :class:`~.writer.BagWriter` for the checks).
+    namespace : namespace for relative topic names (the sim node's namespace).
+    qos : offered QoS per topic (absolute or relative name) for the channel metadata.
+    derive_tf : write /tf from odometry recorded on topics named ``tf_source``.
+    background : write on a background thread (False: write inside ``record``).
+    flush_interval : end a chunk at least this often [s of wall time] (0 = only when full).
+    Other keywords go to :class:`~.writer.BagWriter`.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, namespace: str = "/",
+                 compression: str = "zstd", chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 overwrite: bool = False, split_size: int = 0, split_duration: int = 0,
+                 qos: dict[str, Any] | None = None, derive_tf: bool = True,
+                 tf_source: str = "odom", background: bool = True, flush_interval: float = 1.0,
+                 max_pending: int = MAX_PENDING, definitions: MessageDefinitions | None = None,
+                 min_free_bytes: int = MIN_FREE_BYTES,
+                 custom_data: dict[str, str] | None = None) -> None:
+        if not namespace.startswith("/"):
+            raise RecordingError(f"namespace must be absolute, got {namespace!r}")
+        if flush_interval < 0 or max_pending < 1:
+            raise RecordingError(f"flush_interval must be >= 0 and max_pending >= 1, got "
+                                 f"{flush_interval!r}, {max_pending!r}")
+        self.namespace = namespace
+        self.definitions = definitions or MessageDefinitions()
+        self._encoders = CdrEncoders(self.definitions)
+        self._writer = BagWriter(path, compression=compression, chunk_size=chunk_size,
+                                 overwrite=overwrite, split_size=split_size,
+                                 split_duration=split_duration, definitions=self.definitions,
+                                 min_free_bytes=min_free_bytes, custom_data=custom_data)
+        self._qos = {resolve_topic(k, namespace): v for k, v in (qos or {}).items()}
+        self.derive_tf = derive_tf
+        self.tf_source = tf_source
+        self.background = background
+        self.flush_interval = flush_interval
+        self.max_pending = max_pending
+        self._entries: dict[str, _Entry] = {}
+        self._pending: deque[tuple[Any, ...]] = deque()
+        self._received: dict[str, int] = {}
+        self._wake = threading.Event()
+        self._stop = False
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+        self._state = "new"
+
+    @property
+    def path(self) -> Any:
+        return self._writer.path
+
+    # lifecycle -----------------------------------------------------------------------
+    def open(self) -> "Recorder":
+        """Create the bag (errors for a bad path come from here) and start the writer thread."""
+        if self._state != "new":
+            raise RecordingError(f"recorder for {self.path} was already opened")
+        self._writer.open()
+        self._state = "open"
+        if self.background:
+            self._thread = threading.Thread(target=self._run, name="vibro_ros-recorder", daemon=True)
+            self._thread.start()
+        atexit.register(self.close)
+        return self
+
+    def __enter__(self) -> "Recorder":
+        return self.open() if self._state == "new" else self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Write everything queued, finish the bag and its metadata (safe to call twice)."""
+        if self._state != "open":
+            return
+        self._state = "closing"
+        atexit.unregister(self.close)
+        if self._thread is not None:
+            self._stop = True
+            self._wake.set()
+            self._thread.join()
+        else:
+            self._drain()
+        self._state = "closed"
+        try:
+            self._writer.close()
+        finally:
+            if self._error is not None:
+                raise RecordingError(f"recording to {self.path} failed: {self._error}") from self._error
+
+    def flush(self) -> None:
+        """Block until everything recorded so far is written and its chunk is in the file."""
+        self._check()
+        if self._thread is None:
+            self._drain()
+            self._writer.flush()
+            return
+        done = threading.Event()
+        self._pending.append((None, done))
+        self._wake.set()
+        while not done.wait(0.05):
+            self._check()
+
+    # recording -----------------------------------------------------------------------
+    def add_topic(self, topic: str, type_name: object, qos: Any | None = None) -> str:
+        """Declare a topic before its first message (optional); returns its absolute name."""
+        self._check()
+        entry = self._entries.get(topic)
+        if entry is None:
+            entry = self._register(topic, normalize_type_name(type_name), None, qos)
+        return entry.name
+
+    def record(self, topic: str, msg: Any, stamp_ns: int, log_time_ns: int | None = None) -> None:
+        """Record one message published on ``topic`` (relative or absolute) at ``stamp_ns``."""
+        entry = self._entries.get(topic)
+        if entry is None or entry.cls is not type(msg):
+            entry = self._entry_for(topic, msg)
+        data = entry.encode(msg)  # type: ignore[misc]
+        log_time = stamp_ns if log_time_ns is None else log_time_ns
+        self._push(entry, data, log_time, stamp_ns)
+
+    __call__ = record
+
+    def record_raw(self, topic: str, data: bytes, log_time_ns: int,
+                   publish_time_ns: int | None = None, type_name: object | None = None) -> None:
+        """Record serialized CDR bytes (e.g. a raw DDS payload); the topic must be known or typed."""
+        entry = self._entries.get(topic)
+        if entry is None:
+            if type_name is None:
+                raise RecordingError(f"topic {topic!r} has no type: add_topic() it or pass type_name")
+            entry = self._register(topic, normalize_type_name(type_name), None, None)
+        self._push(entry, data, log_time_ns, log_time_ns if publish_time_ns is None else publish_time_ns)
+
+    def received(self) -> dict[str, int]:
+        """Messages handed to the recorder per topic (derived /tf counted under /tf)."""
+        return dict(self._received)
+
+    def written(self) -> dict[str, int]:
+        """Messages in the bag per topic (equals received() once closed or flushed)."""
+        return self._writer.counts()
+
+    # internals -----------------------------------------------------------------------
+    def _check(self) -> None:
+        if self._error is not None:
+            raise RecordingError(f"recording to {self.path} failed: {self._error}") from self._error
+        if self._state != "open":
+            raise RecordingError(f"recorder for {self.path} is {self._state}, not open")
+
+    def _entry_for(self, topic: str, msg: Any) -> _Entry:
+        self._check()
+        entry = self._entries.get(topic)
+        if entry is not None and entry.cls is None and entry.type == normalize_type_name(msg):
+            entry.cls, entry.encode = type(msg), self._encoders.encoder(entry.type, rclpy=True)
+            return entry
+        if entry is not None:
+            raise RecordingError(f"topic {entry.name!r} records {entry.type}, "
+                                 f"got a {type(msg).__module__}.{type(msg).__name__}")
+        return self._register(topic, normalize_type_name(msg), type(msg), None)
+
+    def _register(self, topic: str, type_name: str, cls: type | None, qos: Any) -> _Entry:
+        name = resolve_topic(topic, self.namespace)
+        for entry in self._entries.values():
+            if entry.name == name:
+                if entry.type != type_name:
+                    raise RecordingError(f"topic {name!r} records {entry.type}, not {type_name}")
+                self._entries[topic] = entry
+                return entry
+        self.definitions.schema_text(type_name)  # an unknown type fails here, in the caller
+        encode = self._encoders.encoder(type_name, rclpy=True) if cls is not None else None
+        tf_source = (self.derive_tf and type_name == ODOMETRY
+                     and name.rsplit("/", 1)[-1] == self.tf_source)
+        if name == TF_TOPIC:
+            self.derive_tf = False
+            for other in self._entries.values():
+                other.tf_source = False
+        entry = _Entry(name, type_name, cls, encode, tf_source)
+        self._entries[topic] = entry
+        self._received.setdefault(name, 0)
+        self._enqueue((None, "topic", name, type_name, qos if qos is not None else self._qos.get(name)))
+        if tf_source and TF_TOPIC not in self._received:
+            self._received[TF_TOPIC] = 0
+            self._enqueue((None, "topic", TF_TOPIC, TF_MESSAGE, TF_QOS))
+        return entry
+
+    def _push(self, entry: _Entry, data: bytes, log_time: int, publish_time: int) -> None:
+        if self._error is not None or self._state != "open":
+            self._check()
+        if publish_time < 0:
+            publish_time = log_time
+        self._received[entry.name] += 1
+        self._enqueue((entry.name, data, log_time, publish_time))
+        if entry.tf_source and self.derive_tf:
+            self._received[TF_TOPIC] += 1
+            self._enqueue((TF_TOPIC, tf_from_odometry(data), log_time, publish_time))
+
+    def _enqueue(self, item: tuple[Any, ...]) -> None:
+        self._pending.append(item)
+        self._after_enqueue()
+
+    def _after_enqueue(self) -> None:
+        pending = self._pending
+        if self._thread is None:
+            self._drain()
+        elif len(pending) >= self.max_pending:
+            self._wake.set()
+            while len(pending) >= self.max_pending // 2 and self._error is None:
+                time.sleep(0.001)
+            self._check()
+
+    def _drain(self) -> None:
+        """Write out the queue in order: messages in batches, topic and flush commands between."""
+        pending, writer = self._pending, self._writer
+        batch: list[tuple[Any, ...]] = []
+        while pending:
+            item = pending.popleft()
+            if item[0] is not None:
+                batch.append(item)
+                continue
+            writer.write_many(batch)
+            batch = []
+            if item[1] == "topic":
+                writer.add_topic(item[2], item[3], item[4])
+            else:
+                writer.flush()
+                item[1].set()
+        writer.write_many(batch)
+
+    def _run(self) -> None:
+        last_flush = time.monotonic()
+        try:
+            while True:
+                self._wake.wait(WAKE_PERIOD)
+                self._wake.clear()
+                self._drain()
+                if self._stop:
+                    self._drain()
+                    return
+                if self.flush_interval and time.monotonic() - last_flush >= self.flush_interval:
+                    self._writer.flush()
+                    last_flush = time.monotonic()
+        except BaseException as err:  # noqa: BLE001 - reported to the caller by record()/close()
+            self._error = err
+
+
+class SimRecorder(Recorder):
+    """The recorder of the sim node: ``write_state(state, stamp_ns, messages)`` records a
+    publish instant, ``messages`` mapping topic (as the sim names it) to the message."""
+
+    def write_state(self, state: Any, stamp_ns: int, messages: dict[str, Any]) -> None:
+        """Record every message of one publish instant (the hot path: one queue operation)."""
+        if self._error is not None or self._state != "open":
+            self._check()
+        entries, received, items = self._entries, self._received, []
+        for topic, msg in messages.items():
+            entry = entries.get(topic)
+            if entry is None or entry.cls is not type(msg):
+                entry = self._entry_for(topic, msg)
+            data = entry.encode(msg)  # type: ignore[misc]
+            items.append((entry.name, data, stamp_ns, stamp_ns))
+            received[entry.name] += 1
+            if entry.tf_source and self.derive_tf:
+                items.append((TF_TOPIC, tf_from_odometry(data), stamp_ns, stamp_ns))
+                received[TF_TOPIC] += 1
+        self._pending.extend(items)
+        self._after_enqueue()
+
+
+def open_sim_recorder(path: str | os.PathLike[str], node: Any, **options: Any) -> SimRecorder:
+    """Open the in-process recorder for a node (the sim's ``record`` setting).
+
+    Topic names resolve in the node's namespace; each channel gets the QoS the node's
+    publisher of that topic offers; /tf is derived from odom unless the node publishes /tf.
+    ``options`` go to :class:`Recorder`.
+    """
+    publishers = list(getattr(node, "publishers", []))
+    qos = {p.topic_name: p.qos_profile for p in publishers}
+    options.setdefault("derive_tf", TF_TOPIC not in qos)
+    options.setdefault("custom_data", {"recorded_by": node.get_fully_qualified_name()})
+    return SimRecorder(path, namespace=node.get_namespace(), qos=qos, **options).open()

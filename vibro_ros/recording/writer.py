@@ -1,0 +1,353 @@
+"""A rosbag2-compatible MCAP bag writer: a bag directory with ``<name>_<i>.mcap`` files and
+``metadata.yaml``.
+
+Each file is what rosbag2's MCAP storage writes: profile ``ros2``; one schema per type named
+``pkg/msg/Type``, encoding ``ros2msg`` (see :mod:`.schema`); one channel per topic, message
+encoding ``cdr``, metadata ``offered_qos_profiles`` and ``topic_type_hash``; chunked
+(zstd by default), with message indexes, statistics, summary and a ``rosbag2`` metadata
+record. Times are integer nanoseconds: ``log_time`` is when the message was received,
+``publish_time`` its header (or sim) stamp.
+
+The file is written without user-space buffering, so every finished chunk is in the
+operating system once written: after a crash the file is readable up to its last
+complete chunk (see :mod:`.recover`). ``flush()`` ends the current chunk early.
+
+Lifecycle: ``open()`` -> ``add_topic()`` / ``write()`` -> ``close()`` (safe to call twice);
+also a context manager. Every failure is a :class:`~vibro_ros.exceptions.RecordingError`
+naming the path and the cause.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+from mcap.writer import CompressionType
+
+from vibro_ros import __version__
+from vibro_ros.exceptions import RecordingError
+from vibro_ros.recording.fastmcap import FastWriter
+from vibro_ros.recording.metadata import BagInfo, FileInfo, TopicInfo, dump_metadata, write_metadata
+from vibro_ros.recording.qos import QosProfile, coerce_profile, dump_profiles
+from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+
+COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+DEFAULT_CHUNK_SIZE = 1024 * 1024  # bytes of uncompressed messages per chunk
+MIN_FREE_BYTES = 16 * 1024 * 1024  # refuse to start with less free space than this
+LIBRARY = f"vibro_ros {__version__}"
+
+
+class _Sink:
+    """An unbuffered binary file with the write/tell/flush the MCAP writer needs."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.size = 0
+        try:
+            self._file = open(path, "xb", buffering=0)  # noqa: SIM115
+        except OSError as err:
+            raise RecordingError(f"cannot create {path}: {err.strerror or err}") from err
+
+    def write(self, data: Any) -> int:
+        view = memoryview(data)
+        while view:
+            try:
+                written = self._file.write(view)
+            except OSError as err:
+                raise RecordingError(
+                    f"writing {self.path} failed after {self.size} bytes: {err.strerror or err} "
+                    f"(complete chunks are kept; `ros2 run vibro_ros recover {self.path.parent}` "
+                    "restores them)") from err
+            view = view[written:]
+            self.size += written
+        return len(data)
+
+    def tell(self) -> int:
+        return self.size
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self._file.close()
+
+
+@dataclass
+class _Topic:
+    info: TopicInfo
+    channel: int = 0  # channel id in the current file
+
+
+def _prepare_directory(path: Path, overwrite: bool, min_free_bytes: int) -> None:
+    parent = path.parent
+    if not parent.is_dir():
+        raise RecordingError(f"output folder does not exist: {parent} (for bag {path})")
+    if path.exists() or path.is_symlink():
+        if not overwrite:
+            raise RecordingError(f"bag already exists: {path} (refusing to overwrite; "
+                                 "choose another name or pass overwrite=True)")
+        if not path.is_dir():
+            raise RecordingError(f"cannot overwrite {path}: it is not a bag directory")
+        entries = list(path.iterdir())
+        foreign = [e.name for e in entries if not (e.name == "metadata.yaml" or e.suffix == ".mcap")]
+        if foreign:
+            raise RecordingError(f"cannot overwrite {path}: it holds files that are not "
+                                 f"part of a bag: {sorted(foreign)[:5]}")
+        for entry in entries:
+            entry.unlink()
+    try:
+        path.mkdir(exist_ok=True)
+    except OSError as err:
+        raise RecordingError(f"cannot create bag directory {path}: {err.strerror or err}") from err
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise RecordingError(f"bag directory is not writable: {path}")
+    free = shutil.disk_usage(path).free
+    if free < min_free_bytes:
+        raise RecordingError(f"not enough free space for bag {path}: {free} bytes free, "
+                             f"at least {min_free_bytes} needed")
+
+
+class BagWriter:
+    """Writes one rosbag2 MCAP bag.
+
+    Parameters
+    ----------
+    path : the bag directory to create (its parent must exist).
+    compression : chunk compression, 'zstd' (default), 'lz4' or 'none'.
+    chunk_size : uncompressed bytes per chunk.
+    overwrite : replace an existing bag at ``path`` instead of refusing.
+    split_size : start a new file once the current one reaches this many bytes (0 = never).
+    split_duration : start a new file once it spans this many ns of log time (0 = never).
+    definitions : where message definitions come from (default: the installed packages).
+    custom_data : extra string pairs for metadata.yaml's ``custom_data``.
+    min_free_bytes : refuse to open with less free disk space than this.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, compression: str = "zstd",
+                 chunk_size: int = DEFAULT_CHUNK_SIZE, overwrite: bool = False,
+                 split_size: int = 0, split_duration: int = 0,
+                 definitions: MessageDefinitions | None = None,
+                 custom_data: dict[str, str] | None = None,
+                 min_free_bytes: int = MIN_FREE_BYTES) -> None:
+        if compression not in COMPRESSIONS:
+            raise RecordingError(f"compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}")
+        for name, value in (("chunk_size", chunk_size), ("split_size", split_size),
+                            ("split_duration", split_duration), ("min_free_bytes", min_free_bytes)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise RecordingError(f"{name} must be an integer >= 0, got {value!r}")
+        self.path = Path(path)
+        self.compression = compression
+        self.chunk_size = chunk_size
+        self.overwrite = overwrite
+        self.split_size = split_size
+        self.split_duration = split_duration
+        self.definitions = definitions or MessageDefinitions()
+        self.min_free_bytes = min_free_bytes
+        self.custom_data = {"mcap_chunk_compression": compression, "recorder": LIBRARY,
+                            **(custom_data or {})}
+        self._topics: dict[str, _Topic] = {}
+        self._files: list[FileInfo] = []
+        self._schemas: dict[str, int] = {}
+        self._sink: _Sink | None = None
+        self._mcap: FastWriter | None = None
+        self._file: FileInfo | None = None
+        self._splits = bool(split_size or split_duration)
+        self._state = "new"
+
+    # lifecycle -----------------------------------------------------------------------
+    def open(self) -> "BagWriter":
+        """Create the bag directory and its first file; checks the path first."""
+        if self._state != "new":
+            raise RecordingError(f"bag writer for {self.path} was already opened")
+        _prepare_directory(self.path, self.overwrite, self.min_free_bytes)
+        self._state = "open"
+        self._start_file()
+        return self
+
+    def __enter__(self) -> "BagWriter":
+        return self.open() if self._state == "new" else self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def is_open(self) -> bool:
+        return self._state == "open"
+
+    def close(self) -> BagInfo:
+        """Finish the current file and write metadata.yaml (does nothing the second time)."""
+        if self._state == "open":
+            self._finish_file()
+            self._state = "closed"
+            write_metadata(self.path, self.info())
+        return self.info()
+
+    # topics and messages ---------------------------------------------------------------
+    def add_topic(self, topic: str, type_name: object,
+                  qos: Iterable[Any] | Any | None = None) -> None:
+        """Declare a topic (absolute name) with its type and offered QoS profile(s)."""
+        self._check_open()
+        if not isinstance(topic, str) or not topic.startswith("/"):
+            raise RecordingError(f"topic names in a bag are absolute, got {topic!r}")
+        name = normalize_type_name(type_name)
+        if topic in self._topics:
+            if self._topics[topic].info.type != name:
+                raise RecordingError(f"topic {topic!r} was added as {self._topics[topic].info.type}, "
+                                     f"not {name}")
+            return
+        self.definitions.schema_text(name)  # fail now for an unknown type
+        if qos is None:
+            profiles = [QosProfile()]
+        elif isinstance(qos, (list, tuple)):
+            profiles = [coerce_profile(q) for q in qos]
+        else:
+            profiles = [coerce_profile(qos)]
+        info = TopicInfo(topic, name, profiles, self.definitions.type_hash(name))
+        self._topics[topic] = entry = _Topic(info)
+        self._register(entry)
+
+    def has_topic(self, topic: str) -> bool:
+        return topic in self._topics
+
+    def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
+        """Write one message's CDR bytes; times in integer ns (publish_time defaults to log_time)."""
+        entry = self._topics.get(topic)
+        mcap = self._mcap
+        if entry is None or mcap is None:
+            self._check_open()
+            raise RecordingError(f"topic {topic!r} was not added to bag {self.path}")
+        if self._splits and self._split_due(log_time):
+            self._split()
+            mcap = self._mcap
+            assert mcap is not None
+        try:
+            mcap.add_message(entry.channel, log_time, data,
+                             log_time if publish_time is None else publish_time)
+        except RecordingError:
+            self._fail()
+            raise
+        entry.info.message_count += 1
+
+    def write_many(self, items: Iterable[tuple[str, bytes, int, int]]) -> None:
+        """Write ``(topic, data, log_time, publish_time)`` tuples (same as repeated ``write``)."""
+        if self._splits:
+            for item in items:
+                self.write(*item)
+            return
+        topics, mcap = self._topics, self._mcap
+        if mcap is None:
+            self._check_open()
+        add = mcap.add_message  # type: ignore[union-attr]
+        try:
+            for topic, data, log_time, publish_time in items:
+                entry = topics.get(topic)
+                if entry is None:
+                    raise RecordingError(f"topic {topic!r} was not added to bag {self.path}")
+                add(entry.channel, log_time, data, publish_time)
+                entry.info.message_count += 1
+        except RecordingError as err:
+            if "was not added" not in str(err):
+                self._fail()
+            raise
+
+    def flush(self) -> None:
+        """End the current chunk so that everything written so far is in the file."""
+        if self._mcap is not None:
+            try:
+                self._mcap.flush()
+            except RecordingError:
+                self._fail()
+                raise
+
+    # state ---------------------------------------------------------------------------
+    @property
+    def message_count(self) -> int:
+        return sum(t.info.message_count for t in self._topics.values())
+
+    def counts(self) -> dict[str, int]:
+        """Messages written per topic."""
+        return {name: t.info.message_count for name, t in self._topics.items()}
+
+    def info(self) -> BagInfo:
+        """What metadata.yaml says (or will say) about the bag."""
+        self._update_file_info()
+        return BagInfo([t.info for t in self._topics.values()], list(self._files),
+                       dict(self.custom_data))
+
+    # internals -----------------------------------------------------------------------
+    def _check_open(self) -> None:
+        if self._state != "open":
+            raise RecordingError(f"bag {self.path} is {self._state}, not open for writing")
+
+    def _fail(self) -> None:
+        """After a write error: close the file, keep what is on disk (``recover`` restores it)."""
+        if self._sink is not None:
+            self._sink.close()
+        self._sink = self._mcap = None
+        self._state = "failed"
+
+    def _update_file_info(self) -> None:
+        """Copy the current file's message count and time span from the MCAP statistics."""
+        stats = self._mcap.statistics if self._mcap is not None else None
+        if stats is not None and self._file is not None:
+            count = stats.message_count
+            self._file.message_count = count
+            self._file.starting_time = stats.message_start_time if count else 0
+            self._file.duration = stats.message_end_time - stats.message_start_time if count else 0
+
+    def _split_due(self, log_time: int) -> bool:
+        stats = self._mcap.statistics if self._mcap is not None else None
+        if stats is None or stats.message_count == 0:
+            return False
+        return bool((self.split_size and self._sink is not None and self._sink.size >= self.split_size)
+                    or (self.split_duration
+                        and log_time - stats.message_start_time >= self.split_duration))
+
+    def _start_file(self) -> None:
+        name = f"{self.path.name}_{len(self._files)}.mcap"
+        self._sink = _Sink(self.path / name)
+        self._file = FileInfo(name)
+        self._files.append(self._file)
+        self._schemas = {}
+        self._mcap = FastWriter(self._sink, chunk_size=self.chunk_size,
+                                compression=COMPRESSIONS[self.compression])
+        try:
+            self._mcap.start(profile="ros2", library=LIBRARY)
+            for entry in self._topics.values():
+                self._register(entry)
+        except RecordingError:
+            self._fail()
+            raise
+
+    def _register(self, entry: _Topic) -> None:
+        assert self._mcap is not None
+        info = entry.info
+        if info.type not in self._schemas:
+            text = self.definitions.schema_text(info.type).encode("utf-8")
+            self._schemas[info.type] = self._mcap.register_schema(info.type, "ros2msg", text)
+        entry.channel = self._mcap.register_channel(
+            info.name, "cdr", self._schemas[info.type],
+            {"offered_qos_profiles": dump_profiles(info.offered_qos_profiles),
+             "topic_type_hash": info.type_description_hash})
+
+    def _finish_file(self) -> None:
+        if self._mcap is None or self._sink is None:
+            return
+        self._update_file_info()
+        try:
+            self._mcap.add_metadata("rosbag2", {"serialized_metadata": dump_metadata(self.info()),
+                                                "ROS_DISTRO": self.info().ros_distro})
+            self._mcap.finish()
+        except RecordingError:
+            self._fail()
+            raise
+        self._sink.close()
+        self._sink = self._mcap = None
+
+    def _split(self) -> None:
+        self._finish_file()
+        write_metadata(self.path, self.info())
+        self._start_file()
