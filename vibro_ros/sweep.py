@@ -234,6 +234,38 @@ def run_chunk(params: Sequence[Params], duration: float, transient: float,
     return [res.row(j) for j in range(len(res))]
 
 
+def run_lanes(params: Sequence[Params], duration: float, transient: float, *,
+              period: float = 1e-3, chunk: int = CHUNK, progress: Callable | None = None,
+              client=None) -> list[dict]:
+    """Run ``params`` in chunks of ``chunk`` lanes, here or on the Dask ``client``; one
+    BatchResult row per lane, in order. ``progress(done, total)`` counts lane-steps."""
+    chunks = [list(params[k:k + chunk]) for k in range(0, len(params), chunk)]
+    steps = int(round(duration / period))
+    total = max(1, len(params) * steps)
+    rows: list[list[dict]] = [[] for _ in chunks]
+    done = 0
+    if client is None:
+        for c, part in enumerate(chunks):
+            def tick(k, n, done=done, size=len(part)):
+                if progress:
+                    progress(done + k * size, total)
+            res = BatchStepper(part, period, allow_invalid=True).run(duration, transient,
+                                                                     progress=tick)
+            rows[c] = [res.row(j) for j in range(len(res))]
+            done += len(part) * steps
+    else:
+        from distributed import as_completed
+        futures = {client.submit(run_chunk, part, duration, transient, period, pure=False): c
+                   for c, part in enumerate(chunks)}
+        for fut in as_completed(list(futures)):
+            c = futures[fut]
+            rows[c] = fut.result()
+            done += len(chunks[c]) * steps
+            if progress:
+                progress(done, total)
+    return [r for part in rows for r in part]
+
+
 @dataclass(frozen=True)
 class SweepResult:
     """The sweep's table: ``columns[name]`` arrays over lanes (grid order: the last axis
@@ -274,31 +306,9 @@ def sweep(base: Params, axes: Sequence[Axis], duration: float = 4.0, transient: 
             lanes.append((i, apply(base, dict(zip(names, point)))))
         except ConfigError as exc:
             errors[i] = f"invalid parameters: {exc}"
-    chunks = [lanes[k:k + chunk] for k in range(0, len(lanes), chunk)]
-    steps = int(round(duration / period))
-    total = max(1, len(lanes) * steps)
-    rows: dict[int, dict] = {}
-    if client is None:
-        done = 0
-        for part in chunks:
-            def tick(k, n, done=done, size=len(part)):
-                if progress:
-                    progress(done + k * size, total)
-            res = BatchStepper([p for _, p in part], period, allow_invalid=True).run(
-                duration, transient, progress=tick)
-            rows.update({i: res.row(j) for j, (i, _) in enumerate(part)})
-            done += len(part) * steps
-    else:
-        from distributed import as_completed
-        futures = {client.submit(run_chunk, [p for _, p in part], duration, transient, period,
-                                 pure=False): part for part in chunks}
-        done = 0
-        for fut in as_completed(list(futures)):
-            part = futures[fut]
-            rows.update({i: r for (i, _), r in zip(part, fut.result())})
-            done += len(part) * steps
-            if progress:
-                progress(done, total)
+    found = run_lanes([p for _, p in lanes], duration, transient, period=period, chunk=chunk,
+                      progress=progress, client=client)
+    rows = {i: r for (i, _), r in zip(lanes, found)}
     blank = {c: np.nan for c in BatchResult.COLUMNS} | {"valid": False, "detached": False,
                                                        "liftoffs": 0, "cap_hits": 0}
     table: dict[str, list] = {"lane": list(range(len(points)))}

@@ -1,0 +1,94 @@
+"""vibro-optimize: bounds input, the vectorized objective, constraints, saved scenario."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from vibro_ros.config import load_scenario
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.model.batch import BatchStepper
+from vibro_ros.model.params import Params
+from vibro_ros.optimize import (DETACHED, INVALID, Bound, Objective, base_value, main, optimize,
+                                parse_bound)
+
+BASE = Params()
+CONFIG = "config/default.yaml"
+
+
+def test_bounds():
+    assert parse_bound("omega=10:40") == Bound("omega", 10.0, 40.0)
+    assert parse_bound("phase_shift=-pi:pi") == Bound("phase_shift", -math.pi, math.pi)
+    for spec, match in (("omga=1:2", "unknown sweep parameter 'omga'"), ("omega=5:5", "empty range"),
+                        ("omega=1:2:3", "must be LO:HI"), ("k1=-1:5", "outside the range"),
+                        ("omega", "must look like NAME=LO:HI")):
+        with pytest.raises(ConfigError, match=match):
+            parse_bound(spec)
+
+
+def test_base_values():
+    assert base_value(BASE, "omega") == 30.0
+    assert base_value(BASE, "freq_hz") == pytest.approx(30.0 / (2 * math.pi))
+    assert base_value(BASE, "force") == pytest.approx(100 * math.sqrt(2))
+    assert base_value(BASE, "force_angle") == pytest.approx(math.pi / 4)
+    assert base_value(BASE, "phase_shift") == 0.0 and base_value(BASE, "k1") == 1e4
+
+
+def test_objective_ranks_candidates():
+    bounds = [Bound("amp_y", 0.0, 400.0), Bound("k1", 0.0, 2e4)]
+    obj = Objective(BASE, bounds, 1.5, 0.5, no_detach=True, period=1e-3)
+    X = np.array([[100.0, 250.0, 100.0],      # walks / detaches (250 N vertical) / k1 = 0
+                  [1e4, 1e4, 0.0]])
+    values = obj(X)
+    ref = BatchStepper([BASE]).run(1.5, 0.5)
+    assert values[0] == -ref.mean_speed[0]
+    assert DETACHED < values[1] <= DETACHED + 1.0     # penalized: it lifts off
+    assert values[2] == INVALID                        # no stable rest state
+    assert obj.evaluations == 3
+    free = Objective(BASE, bounds, 1.5, 0.5, no_detach=False, period=1e-3)
+    assert free(X[:, 1:2])[0] < 0.0                    # allowed to hop: ranked by its speed
+    budget = obj.budget(X)
+    assert budget.shape == (1, 3) and budget[0, 0] == pytest.approx(math.hypot(100.0, 100.0))
+
+
+def test_optimize_beats_the_base_within_the_budget():
+    opt = optimize(BASE, [Bound("omega", 15.0, 45.0), Bound("force_angle", 0.2, 1.4)],
+                   duration=1.5, transient=0.5, budget=150.0, no_detach=True, popsize=4,
+                   maxiter=3, seed=1)
+    ref = BatchStepper([BASE]).run(1.5, 0.5).mean_speed[0]
+    assert opt.base_speed == ref
+    assert opt.mean_speed >= ref and opt.gain >= 1.0      # the base is in the first population
+    assert opt.amplitude_norm <= 150.0 + 1e-9 and not opt.detached
+    assert 15.0 <= opt.values["omega"] <= 45.0
+    assert opt.params.excitation.x.omega == opt.values["omega"]
+    assert opt.evaluations >= 8 and opt.generations >= 1
+    assert math.isfinite(opt.confirm_speed)
+
+
+def test_cli_saves_a_loadable_scenario(tmp_path, capsys):
+    out = tmp_path / "best.yaml"
+    rc = main([CONFIG, "-b", "omega=20:35", "--duration", "1.2", "--transient", "0.4",
+               "--popsize", "3", "--maxiter", "2", "--budget", "200", "--out", str(out), "--quiet"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "optimum: omega = " in text and "gain" in text and "base scenario" in text
+    summary = json.loads((tmp_path / "best.json").read_text())
+    loaded = load_scenario(out)
+    assert loaded.params.excitation.x.omega == pytest.approx(summary["optimum"]["omega"])
+    assert loaded.params.excitation.y.omega == loaded.params.excitation.x.omega
+    assert loaded.settings.physics_rate == 1000.0
+    assert summary["mean_speed"] >= summary["base_speed"] and summary["budget"] == 200.0
+    assert out.read_text().startswith("# Written by vibro-optimize")
+
+
+@pytest.mark.parametrize("args,match", [
+    ([], "nothing to optimize"),
+    (["-b", "omega=20:35", "--budget", "-5"], "--budget must be a positive force"),
+    (["-b", "omega=20:35", "-b", "omega=1:2"], "given twice"),
+    (["-b", "bogus=1:2"], "unknown sweep parameter 'bogus'"),
+])
+def test_cli_bad_input(tmp_path, capsys, args, match):
+    with pytest.raises(SystemExit) as exc:
+        main([CONFIG, "--out", str(tmp_path / "o.yaml"), "--quiet", *args])
+    assert exc.value.code == 2 and match in capsys.readouterr().err

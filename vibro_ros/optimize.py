@@ -1,0 +1,303 @@
+"""``vibro-optimize CONFIG -b NAME=LO:HI ...``: maximise the average forward speed.
+
+Differential evolution (scipy.optimize.differential_evolution, vectorized: each generation's
+whole population runs at once in the batch stepper) over bounded parameters, with the names
+of ``vibro-sweep`` (``omega``, ``phase_shift``, ``force``, ``force_angle``, ``amp_x``, ``k1``,
+...). Optional constraints: ``--budget F`` (amplitude norm sqrt(Ax^2 + Ay^2) of the periodic
+force <= F newtons, a constraint the optimizer handles without simulating infeasible
+candidates) and ``--no-detach`` (a candidate whose feet lift off after the transient is
+ranked below every one that stays on the ground). Invalid candidates (no stable rest state,
+a run the model cannot continue) rank last.
+
+Prints the optimum and its gain over the base scenario (``config/default.yaml``: the paper's
+excitation), confirms it with a run twice as long, and saves it as a scenario file
+(``--out``, ROS 2 params YAML, loadable by every vibro_ros tool) plus a JSON summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import yaml
+
+from vibro_ros.config import NODE_NAME, Scenario
+from vibro_ros.exceptions import ConfigError, VibroError
+from vibro_ros.model.params import Params, params_to_flat
+from vibro_ros.sweep import ALIASES, CHUNK, apply, check_value, connect, parse_number, run_lanes, targets
+
+INVALID = 10.0       # objective of a candidate that cannot be simulated
+DETACHED = 1.0       # objective offset of a detaching candidate under --no-detach (> any -speed)
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A bounded optimization variable (name as in vibro-sweep, SI units)."""
+
+    name: str
+    low: float
+    high: float
+
+
+def parse_bound(spec: str) -> Bound:
+    """``NAME=LO:HI`` -> Bound; ConfigError naming the problem."""
+    name, sep, rhs = spec.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise ConfigError(f"bound {spec!r} must look like NAME=LO:HI")
+    targets(name)
+    parts = rhs.split(":")
+    if len(parts) != 2:
+        raise ConfigError(f"bound {name!r}: {rhs!r} must be LO:HI")
+    lo, hi = (parse_number(v, f"bound {name!r}") for v in parts)
+    if not lo < hi:
+        raise ConfigError(f"bound {name!r}: empty range {lo:g}:{hi:g} (LO must be < HI)")
+    check_value(name, lo)
+    check_value(name, hi)
+    return Bound(name, lo, hi)
+
+
+def base_value(p: Params, name: str) -> float:
+    """The value ``name`` (a vibro-sweep name) has in ``p``."""
+    flat = params_to_flat(p)
+    ex = p.excitation
+    if name == "phase_shift":
+        return ex.y.phase - ex.x.phase
+    if name == "force":
+        return amplitude_norm(p)
+    if name == "force_angle":
+        return math.atan2(ex.y.amplitude, ex.x.amplitude)
+    if name in ALIASES:
+        names, factor = ALIASES[name]
+        return flat[names[0]] / factor
+    return float(flat[name])
+
+
+def amplitude_norm(p: Params) -> float:
+    """sqrt(Ax^2 + Ay^2) of the periodic force [N]."""
+    return math.hypot(p.excitation.x.amplitude, p.excitation.y.amplitude)
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """The optimizer's answer (SI): values per bound name, the optimum's parameters and
+    figures, the base scenario's figures, and the search's counters."""
+
+    values: dict
+    params: Params
+    mean_speed: float
+    confirm_speed: float
+    detached: bool
+    base_speed: float
+    amplitude_norm: float
+    evaluations: int
+    generations: int
+    message: str
+
+    @property
+    def gain(self) -> float:
+        """Optimum speed / base speed (nan if the base does not move forward)."""
+        return self.mean_speed / self.base_speed if self.base_speed > 0 else math.nan
+
+
+class Objective:
+    """Vectorized objective for differential evolution: x (n_bounds, S) -> (S,) values,
+    minus the mean speed of each candidate, all candidates in one batch run."""
+
+    def __init__(self, base: Params, bounds: Sequence[Bound], duration: float, transient: float,
+                 *, no_detach: bool, period: float, client=None, chunk: int = CHUNK) -> None:
+        self.base, self.bounds = base, list(bounds)
+        self.duration, self.transient, self.period = duration, transient, period
+        self.no_detach, self.client, self.chunk = no_detach, client, chunk
+        self.evaluations = 0
+
+    def candidate(self, x: Sequence[float]) -> Params:
+        return apply(self.base, {b.name: float(v) for b, v in zip(self.bounds, x)})
+
+    def rows(self, X: np.ndarray) -> list[dict | None]:
+        """Batch-run the candidates (columns of X); None for an invalid parameter set."""
+        lanes, where = [], []
+        for k in range(X.shape[1]):
+            try:
+                lanes.append(self.candidate(X[:, k]))
+                where.append(k)
+            except ConfigError:
+                pass
+        out: list[dict | None] = [None] * X.shape[1]
+        found = run_lanes(lanes, self.duration, self.transient, period=self.period,
+                          chunk=self.chunk, client=self.client) if lanes else []
+        for k, row in zip(where, found):
+            out[k] = row
+        self.evaluations += X.shape[1]
+        return out
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=float).T).T   # (n, S) even for one candidate
+        values = np.empty(X.shape[1])
+        for k, row in enumerate(self.rows(X)):
+            if row is None or not row["valid"]:
+                values[k] = INVALID
+            elif self.no_detach and row["detached"]:
+                values[k] = DETACHED + row["share_flight"]
+            else:
+                values[k] = -row["mean_speed"]
+        return values
+
+    def budget(self, X: np.ndarray) -> np.ndarray:
+        """Amplitude norm of each candidate (constraint function), shape (1, S)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float).T).T
+        out = []
+        for k in range(X.shape[1]):
+            try:
+                out.append(amplitude_norm(self.candidate(X[:, k])))
+            except ConfigError:
+                out.append(math.inf)
+        return np.array([out])
+
+
+def optimize(base: Params, bounds: Sequence[Bound], *, duration: float = 3.0,
+             transient: float = 1.0, budget: float | None = None, no_detach: bool = False,
+             popsize: int = 10, maxiter: int = 20, tol: float = 0.01, seed: int = 0,
+             period: float = 1e-3, client=None, log=None) -> Optimum:
+    """Maximise the mean speed of ``base`` over ``bounds`` (see the module doc)."""
+    from scipy.optimize import NonlinearConstraint, differential_evolution
+
+    bounds = list(bounds)
+    if not bounds:
+        raise ConfigError("nothing to optimize: give at least one -b NAME=LO:HI")
+    names = [b.name for b in bounds]
+    if len(set(names)) != len(names):
+        raise ConfigError(f"a bound is given twice: {names}")
+    if budget is not None and not (math.isfinite(budget) and budget > 0):
+        raise ConfigError(f"--budget must be a positive force [N], got {budget!r}")
+    if not (math.isfinite(duration) and duration > 0 and 0 <= transient < duration):
+        raise ConfigError(f"need duration > 0 and 0 <= transient < duration, got {duration!r}, "
+                          f"{transient!r}")
+    obj = Objective(base, bounds, duration, transient, no_detach=no_detach, period=period,
+                    client=client)
+    constraints = ()
+    if budget is not None:
+        constraints = (NonlinearConstraint(obj.budget, -np.inf, budget),)
+    state = {"gen": 0}
+    # The base scenario is one of the first candidates (where it lies inside the bounds), so
+    # the optimum is never worse than the base.
+    x0 = np.array([base_value(base, b.name) for b in bounds])
+    inside = all(b.low <= v <= b.high for b, v in zip(bounds, x0))
+
+    def callback(intermediate_result):
+        state["gen"] += 1
+        if log:
+            x = ", ".join(f"{n} = {v:.5g}" for n, v in zip(names, intermediate_result.x))
+            log(f"generation {state['gen']:3d}: best {-intermediate_result.fun:.4f} m/s at {x}")
+
+    res = differential_evolution(obj, [(b.low, b.high) for b in bounds], popsize=popsize,
+                                 maxiter=maxiter, tol=tol, seed=seed, vectorized=True,
+                                 updating="deferred", polish=False, constraints=constraints,
+                                 callback=callback, x0=x0 if inside else None)
+    best = obj.candidate(res.x)
+    check = run_lanes([best, base], duration, transient, period=period, client=client)
+    long = run_lanes([best], 2 * duration, transient, period=period, client=client)[0]
+    speed = check[0]["mean_speed"] if check[0]["valid"] else math.nan
+    return Optimum(values=dict(zip(names, map(float, res.x))), params=best, mean_speed=speed,
+                   confirm_speed=long["mean_speed"] if long["valid"] else math.nan,
+                   detached=bool(check[0]["detached"]), base_speed=check[1]["mean_speed"],
+                   amplitude_norm=amplitude_norm(best), evaluations=obj.evaluations,
+                   generations=state["gen"], message=str(res.message))
+
+
+def scenario_document(params: Params, scenario: Scenario, comment: str) -> str:
+    """A ROS 2 params-file YAML of ``params`` with ``scenario``'s node settings."""
+    flat = params_to_flat(params)
+    tree: dict = {}
+    for key, value in flat.items():
+        node = tree
+        *path, leaf = key.split(".")
+        for part in path:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    tree.update(dataclasses.asdict(scenario.settings))
+    body = yaml.safe_dump({NODE_NAME: {"ros__parameters": tree}}, sort_keys=False)
+    return "".join(f"# {line}\n" for line in comment.splitlines()) + body
+
+
+def main(argv: list[str] | None = None) -> int:
+    from vibro_ros.cli import add_scenario_argument, fail, scenario_or_exit
+
+    parser = argparse.ArgumentParser(prog="vibro-optimize", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_scenario_argument(parser)
+    parser.add_argument("-b", "--bound", action="append", default=[], metavar="NAME=LO:HI",
+                        help="an optimization variable and its bounds (repeat)")
+    parser.add_argument("--budget", type=float, help="amplitude norm limit of the periodic force [N]")
+    parser.add_argument("--no-detach", action="store_true", help="the feet must stay on the ground")
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated time per candidate [s] (3)")
+    parser.add_argument("--transient", type=float, default=1.0, help="time before measuring [s] (1)")
+    parser.add_argument("--popsize", type=int, default=10, help="population per variable (10)")
+    parser.add_argument("--maxiter", type=int, default=20, help="generations at most (20)")
+    parser.add_argument("--tol", type=float, default=0.01, help="relative convergence tolerance (0.01)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (0)")
+    parser.add_argument("--period", type=float, default=None, help="physics period [s]")
+    parser.add_argument("--out", default="optimum.yaml", help="scenario file of the optimum")
+    parser.add_argument("--json", default=None, help="JSON summary (default: --out with .json)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="evaluate on this Dask scheduler")
+    parser.add_argument("--quiet", action="store_true", help="no per-generation lines")
+    args = parser.parse_args(argv)
+    scenario = scenario_or_exit(args)
+    period = args.period or 1.0 / scenario.settings.physics_rate
+    client = None
+    try:
+        bounds = [parse_bound(spec) for spec in args.bound]
+        client = connect(args.scheduler) if args.scheduler else None
+        for path in (args.out, args.json):
+            if path:
+                open(path, "a").close()        # fail before the search, not after it
+        log = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+        opt = optimize(scenario.params, bounds, duration=args.duration, transient=args.transient,
+                       budget=args.budget, no_detach=args.no_detach, popsize=args.popsize,
+                       maxiter=args.maxiter, tol=args.tol, seed=args.seed, period=period,
+                       client=client, log=log)
+    except (VibroError, ValueError, OSError) as exc:
+        fail(exc)
+    finally:
+        if client is not None:
+            client.close()
+    values = ", ".join(f"{k} = {v:.6g}" for k, v in opt.values.items())
+    gain = f"{opt.gain:.2f}x" if math.isfinite(opt.gain) else "n/a (the base does not walk forward)"
+    lines = [f"optimum: {values}",
+             f"mean speed {opt.mean_speed:.4f} m/s (over {args.duration:g} s; "
+             f"{opt.confirm_speed:.4f} m/s over {2 * args.duration:g} s), "
+             f"{'detaches' if opt.detached else 'no detachment'}, "
+             f"amplitude norm {opt.amplitude_norm:.1f} N",
+             f"base scenario ({scenario.source}): {opt.base_speed:.4f} m/s; gain {gain}",
+             f"{opt.evaluations} candidates in {opt.generations} generations ({opt.message})"]
+    print("\n".join(lines))
+    constraints = ", ".join(filter(None, [f"budget {args.budget:g} N" if args.budget else "",
+                                          "no detachment" if args.no_detach else ""])) or "none"
+    comment = (f"Written by vibro-optimize from {scenario.source}: maximum mean speed over "
+               + ", ".join(f"{b.name} in [{b.low:g}, {b.high:g}]" for b in bounds)
+               + f"; constraints: {constraints}.\n" + "\n".join(lines))
+    with open(args.out, "w") as fh:
+        fh.write(scenario_document(opt.params, scenario, comment))
+    summary = {"scenario": scenario.source, "bounds": {b.name: [b.low, b.high] for b in bounds},
+               "budget": args.budget, "no_detach": args.no_detach, "duration": args.duration,
+               "transient": args.transient, "optimum": opt.values,
+               "mean_speed": opt.mean_speed, "confirm_speed": opt.confirm_speed,
+               "detached": opt.detached, "amplitude_norm": opt.amplitude_norm,
+               "base_speed": opt.base_speed, "gain": opt.gain if math.isfinite(opt.gain) else None,
+               "evaluations": opt.evaluations, "generations": opt.generations,
+               "message": opt.message, "params": params_to_flat(opt.params)}
+    json_path = args.json or args.out.rsplit(".", 1)[0] + ".json"
+    with open(json_path, "w") as fh:
+        json.dump(summary, fh, indent=2)
+    print(f"saved {args.out} and {json_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
