@@ -45,7 +45,7 @@ _INF = math.inf
 # Below this many crossing (lane, function) pairs in a pass, switches are located per pair with
 # the single stepper's scalar code (identical arithmetic; numpy's per-call overhead would
 # dominate such small arrays).
-SCALAR_PAIRS = 6
+SCALAR_PAIRS = 10
 
 
 class _Lanes:
@@ -192,9 +192,11 @@ def _switching(L: _Lanes, S: np.ndarray, F) -> np.ndarray:
     return G
 
 
-def _rk4(L: _Lanes, t, S: np.ndarray, h) -> np.ndarray:
-    """stepper.rk4, vectorized (``t``, ``h``: scalars or per-lane arrays)."""
-    k1 = _rates(L, S, _excitation(L, t))
+def _rk4(L: _Lanes, t, S: np.ndarray, h, k1=None) -> np.ndarray:
+    """stepper.rk4, vectorized (``t``, ``h``: scalars or per-lane arrays); ``k1``: the rates
+    at (t, S) when the caller has them."""
+    if k1 is None:
+        k1 = _rates(L, S, _excitation(L, t))
     half = 0.5 * h
     ex = _excitation(L, t + half)     # k2 and k3 share their instant
     k2 = _rates(L, S + half * k1, ex)
@@ -212,6 +214,7 @@ def _find_switch(L: _Lanes, t, S, row, g_lo, g_hi, h, tolerance=EVENT_TOLERANCE)
     side = np.zeros(h.shape, dtype=np.int8)
     cols = np.arange(h.size)
     active = np.ones(h.shape, dtype=bool)
+    k1 = _rates(L, S, _excitation(L, t))    # every trial step starts from (t, S)
     for _ in range(ROOT_ITERATIONS):
         active &= ~(hi - lo <= tolerance)
         if not active.any():
@@ -222,7 +225,7 @@ def _find_switch(L: _Lanes, t, S, row, g_lo, g_hi, h, tolerance=EVENT_TOLERANCE)
         mid = np.minimum(np.maximum(mid, lo + 0.01 * tolerance), hi - 0.01 * tolerance)
         mid = np.where(width < 4.0 * tolerance, 0.5 * (lo + hi), mid)
         mid = np.where(active, mid, hi)
-        S_mid = _rk4(L, t, S, mid)
+        S_mid = _rk4(L, t, S, mid, k1)
         gm = _switching(L, S_mid, _forces(L, S_mid))[row, cols]
         up = active & (gm > 0.0)
         down = active & ~(gm > 0.0)
