@@ -164,7 +164,7 @@ class BagReader:
     def _iter(self, file: Path, reader: SeekingReader, start_time: int | None,
               topics: list[str] | None) -> Iterator[BagMessage]:
         try:
-            for schema, channel, message in reader.iter_messages(topics=topics, start_time=start_time):
+            for schema, channel, message in reader.iter_messages(topics=topics, starting_at=start_time):
                 yield BagMessage(channel.topic, schema.name if schema else "", message.data,
                                  message.log_time, message.publish_time)
         except READ_ERRORS as err:

@@ -4,10 +4,12 @@ By default it records the sim's topics (docs/CONTRACT.md) under ``--namespace``;
 topics given. A topic's type comes from the graph once a publisher appears (checked every
 ``--poll`` seconds), or from ``--type TOPIC=pkg/msg/Type``. Subscriptions are raw, so the
 exact CDR payload is stored; they ask for the reliability and durability every publisher
-offers, with a deep queue so that nothing is dropped. ``log_time`` is the receive time on
-the node's clock, ``publish_time`` the message's header stamp where it has one.
+offers, with a deep queue so that nothing is dropped. ``log_time`` is the receive time (the node's
+clock under use_sim_time), ``publish_time`` the message's header stamp where it has one,
+else the time the publisher sent it.
 
-SIGINT or SIGTERM end the recording and finalize the bag (file summary and metadata.yaml).
+SIGINT or SIGTERM end the recording: messages already delivered to the node are still
+taken and written, then the bag is finalized (file summary and metadata.yaml).
 After SIGKILL, ``ros2 run vibro_ros recover BAG`` restores everything up to the last
 complete chunk (at most ``--flush-interval`` seconds are lost).
 """
@@ -16,16 +18,19 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 import time
 from datetime import datetime
 from functools import partial
 from typing import Any, Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from vibro_ros.exceptions import RecordingError
@@ -117,16 +122,33 @@ class RecordNode(Node):
         self.get_logger().info(f"subscribed to {topic} [{type_name}]")
 
     def clock_ns(self) -> Callable[[], int]:
-        """Receive time: the node's ROS clock (sim time under use_sim_time, else system time)."""
+        """Receive time: when the node takes the message, on its ROS clock (sim time under
+        use_sim_time, else system time), so that the file is in log-time order."""
         if self.sim_time:
             clock = self.get_clock()
             return lambda: clock.now().nanoseconds
         return time.time_ns
 
     def message_callback(self, topic: str, stamp: Callable[[bytes], int | None] | None,
-                         now: Callable[[], int], data: bytes) -> None:
-        log_time = now()
-        self.recorder.record_raw(topic, data, log_time, stamp(data) if stamp is not None else None)
+                         now: Callable[[], int], data: bytes,
+                         info: dict[str, int]) -> None:
+        """Record one payload: publish_time is its header stamp, else when it was sent."""
+        published = stamp(data) if stamp is not None else None
+        if published is None:
+            published = info["source_timestamp"]
+        self.recorder.record_raw(topic, data, now(), published)
+
+    def drain(self, executor: Executor, quiet: float = 0.2, limit: float = 5.0) -> None:
+        """Take what DDS has already delivered: spin until nothing arrives for ``quiet`` s."""
+        deadline = time.monotonic() + limit
+        count, since = sum(self.recorder.received().values()), time.monotonic()
+        while time.monotonic() < deadline and self.context.ok():
+            executor.spin_once(timeout_sec=0.02)
+            now = sum(self.recorder.received().values())
+            if now != count:
+                count, since = now, time.monotonic()
+            elif time.monotonic() - since > quiet:
+                return
 
     def close(self) -> None:
         """Finish the bag (safe to call twice) and log what was recorded."""
@@ -175,7 +197,11 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
 def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
     options = parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    # Our own SIGINT/SIGTERM handling: stop spinning, take what is delivered, then finalize.
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     try:
         try:
             node = RecordNode(options)
@@ -185,7 +211,9 @@ def main(args: Sequence[str] | None = None) -> int:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         try:
-            executor.spin()
+            while not stop.is_set() and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+            node.drain(executor)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
