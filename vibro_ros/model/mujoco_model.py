@@ -1,35 +1,44 @@
-"""The suspension mechanism rebuilt in MuJoCo, generated from a :class:`Params` (cross-check).
+"""The suspension mechanism rebuilt in MuJoCo from a :class:`Params` (independent cross-check).
 
 An independent implementation of the same mechanism with a general-purpose engine, used by
-``python -m vibro_ros.crosscheck`` and by the benchmarks. ``mujoco`` is a test/dev extra
-(requirements-dev.txt), never a runtime dependency: it is imported lazily inside the functions
-that need it, so importing this module costs nothing and works without it.
+``python -m vibro_ros.crosscheck`` (docs/validation.md) and by the benchmarks. ``mujoco`` is a
+test/dev extra (requirements-dev.txt), never a runtime dependency of the model: it is imported
+lazily inside the functions that need it, so importing this module works without it.
 
-The model (MuJoCo z up = paper y up; x forward; the plane is the ground):
+The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the ground):
 
-* ``body``: mass m1 on two slide joints (x, z), no rotation (as in the model). Hinge D is
-  the site ``D`` at the body's origin.
-* ``feet``: one rigid foot assembly with a small mass m_f (MuJoCo needs one; ``params.foot_mass``
-  when it is > 0, else ``MujocoSettings.foot_mass_ratio * m1``) on two slide joints (x, z),
-  carrying the sites ``A`` and ``B`` and a contact sphere that touches the plane.
-* legs: spatial tendons D-A (leg 1) and D-B (leg 2) with stiffness k_i, damping c_i and spring
-  length L_i0 + P_i/k_i, so that at the rest geometry each leg pushes with its preload P_i
-  (compression positive, as in the model). A leg with k_i = 0 and a preload gets its
-  preload from a constant-force actuator on its tendon (bias term only, no control).
-* ground: a plane with the friction coefficient ``mu`` (one coefficient: MuJoCo has no
-  separate static/kinetic friction), elliptic cone, soft contact (``solref``/``solimp``),
-  ``impratio`` and ``noslip_iterations`` against stick creep.
-* excitation: F1 = ``params.excitation`` applied each step through ``qfrc_applied`` on the
-  body's slide joints, evaluated at the middle of the step.
+* ``body{i}``: mass m1 on two slide joints (x, z), no rotation (as in the model); hinge D is
+  the site ``D{i}`` at the body's origin, at height h above the hinges A, B.
+* ``feet{i}``: the rigid foot assembly on two slide joints (x, z) with a small mass m_f
+  (MuJoCo needs one): ``params.foot_mass`` when > 0, else ``MujocoSettings.foot_mass_ratio*m1``.
+  It carries the hinge sites ``A{i}``, ``B{i}`` and a contact sphere resting on the plane.
+* legs: spatial tendons A-D (leg 1) and B-D (leg 2) with stiffness k_i, damping c_i and spring
+  length L_i0 + P_i/k_i, so that at the rest geometry each leg pushes with its preload P_i.
+  A leg with k_i = 0 and a preload gets it from a constant-force actuator on its tendon
+  (bias term only, no control input). Tendon and actuator force are positive when they
+  lengthen the leg, i.e. compression positive, as in the model.
+* ground: the plane, friction coefficient ``mu`` (MuJoCo has one coefficient, no separate
+  static/kinetic friction), elliptic cone, soft contact (``solref``/``solimp``), ``impratio``.
+* excitation F1 = ``params.excitation`` (plus an optional constant force) enters each step
+  through ``qfrc_applied`` on the body's slide joints, evaluated at the step's midpoint.
 
-``n_robots`` independent copies can share one model (for throughput benchmarks): robot ``i``
-has bodies ``body{i}`` / ``feet{i}``; the copies do not touch each other (contype/conaffinity).
+Several robots (each with its own Params, or ``n_robots`` copies of one) can share one model
+for throughput benchmarks; they do not touch each other (contype/conaffinity). Typical use::
+
+    robots = build_model(params)               # compiled and settled at the rest state, t = 0
+    robots.step(5000)                          # 1 s at the default 0.2 ms step
+    robots.x(), robots.y(), robots.modes()     # per robot: body position, contact mode
+
+    run = run_mujoco(params, duration=8.0)     # one robot, sampled every 1 ms (MujocoRun)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -37,11 +46,14 @@ from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import Mode
 
+STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT = (int(Mode.STICK), int(Mode.SLIP_FORWARD),
+                                              int(Mode.SLIP_BACKWARD), int(Mode.FLIGHT))
+
 
 def import_mujoco():
-    """``import mujoco`` with a message that says how to get it (a dev extra)."""
+    """``import mujoco``, with a message that says how to get it (a dev extra)."""
     try:
-        import mujoco  # noqa: PLC0415  (lazy on purpose)
+        import mujoco  # noqa: PLC0415  (lazy on purpose: not a runtime dependency)
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("the MuJoCo cross-check needs the 'mujoco' package, a dev extra: "
                           "pip install -r requirements-dev.txt") from exc
@@ -59,25 +71,29 @@ def mujoco_available() -> bool:
 
 @dataclass(frozen=True)
 class MujocoSettings:
-    """Numerical settings of the MuJoCo twin (SI).
+    """Numerical settings of the MuJoCo twin (SI). The defaults are the cross-check's choice
+    (docs/validation.md explains it with measurements).
 
-    timestep [s]: MuJoCo step. integrator: MuJoCo integrator name.
+    timestep [s]: MuJoCo step; integrator: MuJoCo integrator name.
     mu: ground friction coefficient; None = ``params.mu_k``.
-    foot_mass_ratio: feet mass as a fraction of m1 when ``params.foot_mass`` is 0.
-    foot_radius [m]: radius of the contact sphere of the feet.
+    foot_mass_ratio: feet mass as a fraction of m1 where ``params.foot_mass`` is 0.
+    foot_radius [m]: radius of the feet's contact sphere.
     cone, impratio, noslip_iterations, noslip_tolerance, iterations, tolerance: solver options.
-    solref, solimp: contact softness (MuJoCo's (timeconst, dampratio) and impedance).
+    solref, solimp: contact softness (MuJoCo's (timeconst [s], dampratio) and impedance).
     settle [s]: time the model settles under gravity (no excitation) before t = 0.
     stick_velocity [m/s]: |feet vx| below this counts as STICK when classifying modes.
+    flight_gap [m]: the feet count as in FLIGHT only when they carry no normal force and
+        their sphere is more than this above the plane (shorter contact losses are the
+        soft contact's micro-bounces; see ``MujocoRobots.modes``).
     """
 
-    timestep: float = 1.0e-4
+    timestep: float = 2.0e-4
     integrator: str = "implicitfast"
     mu: float | None = None
     foot_mass_ratio: float = 0.01
     foot_radius: float = 0.01
     cone: str = "elliptic"
-    impratio: float = 10.0
+    impratio: float = 100.0
     noslip_iterations: int = 20
     noslip_tolerance: float = 1.0e-10
     iterations: int = 100
@@ -86,6 +102,7 @@ class MujocoSettings:
     solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
     settle: float = 0.3
     stick_velocity: float = 1.0e-3
+    flight_gap: float = 1.0e-4
 
     def foot_mass(self, params: Params) -> float:
         """Feet mass [kg] the MuJoCo model uses for ``params``."""
@@ -96,8 +113,12 @@ class MujocoSettings:
         return params.mu_k if self.mu is None else float(self.mu)
 
     def replace(self, **changes) -> "MujocoSettings":
-        import dataclasses  # noqa: PLC0415
+        """A copy with ``changes`` applied."""
         return dataclasses.replace(self, **changes)
+
+    def describe(self) -> str:
+        """One line with every setting (for reports)."""
+        return ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in dataclasses.fields(self))
 
 
 DEFAULT_SETTINGS = MujocoSettings()
@@ -107,25 +128,31 @@ def _f(value: float) -> str:
     return repr(float(value))
 
 
-def build_mjcf(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS, n_robots: int = 1) -> str:
-    """MJCF text of ``n_robots`` copies of the mechanism of ``params`` (see the module doc)."""
-    if n_robots < 1:
-        raise ValueError(f"n_robots must be >= 1, got {n_robots!r}")
-    geo = rest_geometry(params)
-    mf = settings.foot_mass(params)
-    mu = settings.friction(params)
+def _as_list(params: Params | Sequence[Params], n_robots: int) -> list[Params]:
+    if isinstance(params, Params):
+        if n_robots < 1:
+            raise ValueError(f"n_robots must be >= 1, got {n_robots!r}")
+        return [params] * n_robots
+    plist = list(params)
+    if not plist or not all(isinstance(p, Params) for p in plist):
+        raise ValueError("params must be a Params or a non-empty sequence of Params")
+    if len({p.g for p in plist}) != 1:
+        raise ValueError("robots sharing one MuJoCo model must share the gravity g")
+    return plist
+
+
+def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEFAULT_SETTINGS,
+               n_robots: int = 1) -> str:
+    """MJCF text of the mechanism: ``n_robots`` copies of ``params``, or one robot per entry
+    of a sequence of Params (see the module docstring)."""
+    plist = _as_list(params, n_robots)
     r = settings.foot_radius
-    # Hinges A, B at the feet origin's height; D at height h above them.
-    legs = []
-    for i, (k, c, pre, l0) in enumerate(((params.k1, params.c1, geo.p1, geo.l10),
-                                         (params.k2, params.c2, geo.p2, geo.l20)), 1):
-        if k > 0.0:
-            legs.append((i, k, c, l0 + pre / k, 0.0))
-        else:
-            legs.append((i, 0.0, c, l0, pre))   # constant force element carries the preload
-    light = 1e-6 * params.m1  # inertia of translating bodies is irrelevant but must be > 0
     bodies, tendons, actuators = [], [], []
-    for n in range(n_robots):
+    for n, p in enumerate(plist):
+        geo = rest_geometry(p)
+        mf = settings.foot_mass(p)
+        mu = settings.friction(p)
+        light = 1e-6 * p.m1  # rotational inertia: irrelevant (no rotation) but must be > 0
         yoff = 0.5 * n
         bodies.append(f"""
     <body name="feet{n}" pos="0 {_f(yoff)} {_f(r)}">
@@ -140,28 +167,29 @@ def build_mjcf(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS, n_ro
     <body name="body{n}" pos="0 {_f(yoff)} {_f(r + geo.h)}">
       <joint name="body{n}_x" type="slide" axis="1 0 0"/>
       <joint name="body{n}_z" type="slide" axis="0 0 1"/>
-      <inertial pos="0 0 0" mass="{_f(params.m1)}" diaginertia="{_f(light)} {_f(light)} {_f(light)}"/>
+      <inertial pos="0 0 0" mass="{_f(p.m1)}" diaginertia="{_f(light)} {_f(light)} {_f(light)}"/>
       <geom type="box" size="0.05 0.03 0.02" contype="0" conaffinity="0" mass="0" rgba=".8 .3 .3 1"/>
       <site name="D{n}" pos="0 0 0" size="0.005"/>
     </body>""")
-        for i, k, c, springlength, force in legs:
-            hinge = "A" if i == 1 else "B"
+        for i, hinge, k, c, pre, l0 in ((1, "A", p.k1, p.c1, geo.p1, geo.l10),
+                                        (2, "B", p.k2, p.c2, geo.p2, geo.l20)):
+            springlength = l0 + pre / k if k > 0.0 else l0
             tendons.append(f"""
     <spatial name="leg{i}_{n}" stiffness="{_f(k)}" damping="{_f(c)}" springlength="{_f(springlength)}"
              width="0.003">
       <site site="{hinge}{n}"/>
       <site site="D{n}"/>
     </spatial>""")
-            if force != 0.0:
-                # Constant axial force (compression positive = lengthening the tendon).
+            if k == 0.0 and pre != 0.0:
+                # Constant axial force: the preload of a leg that has no stiffness.
                 actuators.append(f"""
     <general name="preload{i}_{n}" tendon="leg{i}_{n}" gaintype="fixed" gainprm="0"
-             biastype="affine" biasprm="{_f(force)} 0 0" ctrllimited="false"/>""")
+             biastype="affine" biasprm="{_f(pre)} 0 0" ctrllimited="false"/>""")
     solref = " ".join(_f(v) for v in settings.solref)
     solimp = " ".join(_f(v) for v in settings.solimp)
     return f"""<mujoco model="vibro_ros_suspension">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(settings.timestep)}" gravity="0 0 {_f(-params.g)}"
+  <option timestep="{_f(settings.timestep)}" gravity="0 0 {_f(-plist[0].g)}"
           integrator="{settings.integrator}" cone="{settings.cone}" impratio="{_f(settings.impratio)}"
           noslip_iterations="{int(settings.noslip_iterations)}"
           noslip_tolerance="{_f(settings.noslip_tolerance)}"
@@ -171,7 +199,7 @@ def build_mjcf(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS, n_ro
   </default>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" contype="0" conaffinity="1"
-          friction="{_f(mu)} 0 0" condim="3"/>{''.join(bodies)}
+          friction="{_f(settings.friction(plist[0]))} 0 0" condim="3"/>{''.join(bodies)}
   </worldbody>
   <tendon>{''.join(tendons)}
   </tendon>
@@ -181,150 +209,180 @@ def build_mjcf(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS, n_ro
 """
 
 
-@dataclass
 class MujocoRobots:
-    """A compiled MuJoCo model of ``n`` robots and its data, with index arrays to step it.
+    """A compiled MuJoCo model of ``n`` robots and its data, with what is needed to step it.
 
-    Attributes: model, data (MjModel, MjData); n; settings; params; z0 (settled body height of
-    each robot [m], the rest reference of ``y``); t (time since the settled rest state [s]).
+    Attributes: ``model``, ``data`` (the raw MjModel / MjData); ``n``; ``params`` (one per
+    robot); ``settings``; ``t``: time since the settled rest state [s]; ``z0``, ``x0``: each
+    body's position at that rest state [m] (the references of ``y()`` and ``x()``).
     """
 
-    params: Params
-    settings: MujocoSettings
-    n: int
-    model: object
-    data: object
-    body_x: np.ndarray = field(default=None)   # qpos/dof addresses of each robot's joints
-    body_z: np.ndarray = field(default=None)
-    feet_x: np.ndarray = field(default=None)
-    feet_z: np.ndarray = field(default=None)
-    body_xd: np.ndarray = field(default=None)
-    body_zd: np.ndarray = field(default=None)
-    feet_xd: np.ndarray = field(default=None)
-    feet_zd: np.ndarray = field(default=None)
-    foot_geoms: np.ndarray = field(default=None)
-    z0: np.ndarray = field(default=None)
-    x0: np.ndarray = field(default=None)
-    t: float = 0.0
-    excitation: Excitation | None = None
+    def __init__(self, params: list[Params], settings: MujocoSettings, model, data) -> None:
+        mujoco = import_mujoco()
+        self.params = params
+        self.settings = settings
+        self.n = len(params)
+        self.model = model
+        self.data = data
+        self.t = 0.0
+
+        def joint(name):
+            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            return int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])
+
+        idx = {}
+        for key in ("body{}_x", "body{}_z", "feet{}_x", "feet{}_z"):
+            pairs = [joint(key.format(i)) for i in range(self.n)]
+            idx[key] = (np.array([a for a, _ in pairs]), np.array([b for _, b in pairs]))
+        self.q_bx, self.v_bx = idx["body{}_x"]
+        self.q_bz, self.v_bz = idx["body{}_z"]
+        self.q_fx, self.v_fx = idx["feet{}_x"]
+        self.q_fz, self.v_fz = idx["feet{}_z"]
+        foot_geoms = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"foot{i}")
+                      for i in range(self.n)]
+        self._robot_of_geom = np.full(model.ngeom, -1, dtype=int)
+        self._robot_of_geom[foot_geoms] = np.arange(self.n)
+        self._pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+        ex = [p.excitation for p in params]
+        self._ex = np.array([[e.x.amplitude, e.x.omega, e.x.phase, e.x.offset,
+                              e.y.amplitude, e.y.omega, e.y.phase, e.y.offset] for e in ex]).T
+        self.z0 = data.qpos[self.q_bz].copy()
+        self.x0 = data.qpos[self.q_bx].copy()
+        mujoco.mj_forward(model, data)
 
     # ------------------------------------------------------------ quantities
-    def y(self) -> np.ndarray:
-        """Body height relative to the settled rest state, per robot [m]."""
-        return self.data.qpos[self.body_z] - self.z0
-
     def x(self) -> np.ndarray:
-        """Body forward position relative to the start, per robot [m]."""
-        return self.data.qpos[self.body_x] - self.x0
+        """Body forward position relative to the rest state, per robot [m]."""
+        return self.data.qpos[self.q_bx] - self.x0
+
+    def y(self) -> np.ndarray:
+        """Body height relative to the rest state, per robot [m]."""
+        return self.data.qpos[self.q_bz] - self.z0
+
+    def feet_x(self) -> np.ndarray:
+        """Feet forward position relative to the rest state, per robot [m]."""
+        return self.data.qpos[self.q_fx] - self.x0
 
     def feet_vx(self) -> np.ndarray:
-        return self.data.qvel[self.feet_xd]
+        """Feet forward velocity, per robot [m/s]."""
+        return self.data.qvel[self.v_fx].copy()
+
+    def feet_gap(self) -> np.ndarray:
+        """Height of the feet's sphere above the plane, per robot [m] (< 0: it sinks in)."""
+        return self.data.qpos[self.q_fz].copy()
 
     def normal_forces(self) -> np.ndarray:
-        """Ground normal force on each robot's feet [N] (0 without contact)."""
+        """Normal force of the ground on each robot's feet [N] (0 without contact), from the
+        contacts the last step solved."""
         d = self.data
         out = np.zeros(self.n)
         ncon = d.ncon
         if ncon:
             geoms = d.contact.geom[:ncon]
+            robot = self._robot_of_geom[geoms].max(axis=1)
             addr = d.contact.efc_address[:ncon]
-            force = d.efc_force[addr]
-            lookup = self._geom_robot
-            for g_pair, f in zip(geoms, force):
-                for g in g_pair:
-                    i = lookup.get(int(g))
-                    if i is not None:
-                        out[i] += f
+            if self._pyramidal:   # normal = sum of the pyramid's edge forces
+                dims = d.contact.dim[:ncon]
+                force = np.array([d.efc_force[a:a + 2 * (k - 1)].sum() for a, k in zip(addr, dims)])
+            else:
+                force = d.efc_force[addr]
+            ok = (robot >= 0) & (addr >= 0)
+            np.add.at(out, robot[ok], force[ok])
         return out
 
     def modes(self, normal: np.ndarray | None = None) -> np.ndarray:
-        """Contact mode of each robot (Mode codes): no normal force -> FLIGHT, |feet vx| below
-        ``stick_velocity`` -> STICK, else the slip direction."""
+        """Contact mode of each robot (Mode codes) after the last step.
+
+        FLIGHT when the feet carry no normal force and hover more than ``flight_gap`` above
+        the plane; otherwise STICK when |feet vx| < ``stick_velocity``, else the slip
+        direction. (A contact lost by less than ``flight_gap`` is one of the soft contact's
+        micro-bounces while sliding; :meth:`dropouts` reports those.)
+        """
         normal = self.normal_forces() if normal is None else normal
-        v = self.feet_vx()
-        out = np.where(v > 0.0, int(Mode.SLIP_FORWARD), int(Mode.SLIP_BACKWARD))
-        out = np.where(np.abs(v) < self.settings.stick_velocity, int(Mode.STICK), out)
-        return np.where(normal > 0.0, out, int(Mode.FLIGHT))
+        v = self.data.qvel[self.v_fx]
+        out = np.where(v > 0.0, SLIP_FORWARD, SLIP_BACKWARD)
+        out = np.where(np.abs(v) < self.settings.stick_velocity, STICK, out)
+        airborne = (normal <= 0.0) & (self.data.qpos[self.q_fz] > self.settings.flight_gap)
+        return np.where(airborne, FLIGHT, out)
+
+    def dropouts(self, normal: np.ndarray | None = None) -> np.ndarray:
+        """True per robot where the feet carry no normal force but are within ``flight_gap``
+        of the plane (a micro-bounce, not a flight)."""
+        normal = self.normal_forces() if normal is None else normal
+        return (normal <= 0.0) & (self.data.qpos[self.q_fz] <= self.settings.flight_gap)
 
     # -------------------------------------------------------------- stepping
-    def apply_excitation(self, t_mid: float, extra: tuple[float, float] = (0.0, 0.0)) -> None:
-        ex = self.excitation or self.params.excitation
-        fx, fy = ex.force(t_mid)
-        self.data.qfrc_applied[self.body_xd] = fx + extra[0]
-        self.data.qfrc_applied[self.body_zd] = fy + extra[1]
+    def excitation_forces(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Built-in excitation (F1x, F1y) of every robot at time ``t`` [s] [N]."""
+        e = self._ex
+        fx = e[0] * np.sin(e[1] * t + e[2]) + e[3]
+        fy = e[4] * np.sin(e[5] * t + e[6]) + e[7]
+        return fx, fy
+
+    def set_excitation(self, excitation: Excitation, robot: int | None = None) -> None:
+        """Replace the built-in generator of one robot (or all)."""
+        row = [excitation.x.amplitude, excitation.x.omega, excitation.x.phase, excitation.x.offset,
+               excitation.y.amplitude, excitation.y.omega, excitation.y.phase, excitation.y.offset]
+        cols = slice(None) if robot is None else robot
+        self._ex[:, cols] = np.array(row)[:, None] if robot is None else np.array(row)
 
     def step(self, n_steps: int = 1, force: tuple[float, float] = (0.0, 0.0),
              excite: bool = True) -> None:
-        """Advance ``n_steps`` MuJoCo steps with the excitation (if ``excite``) plus ``force``
-        [N] on every body."""
+        """Advance ``n_steps`` MuJoCo steps with the built-in excitation (if ``excite``) plus
+        the constant ``force`` (fx, fy) [N] on every body."""
         mujoco = import_mujoco()
-        dt = self.model.opt.timestep
+        m, d = self.model, self.data
+        dt = m.opt.timestep
+        fx0, fy0 = float(force[0]), float(force[1])
         for _ in range(n_steps):
             if excite:
-                self.apply_excitation(self.t + 0.5 * dt, force)
+                fx, fy = self.excitation_forces(self.t + 0.5 * dt)
+                d.qfrc_applied[self.v_bx] = fx + fx0
+                d.qfrc_applied[self.v_bz] = fy + fy0
             else:
-                self.data.qfrc_applied[self.body_xd] = force[0]
-                self.data.qfrc_applied[self.body_zd] = force[1]
-            mujoco.mj_step(self.model, self.data)
+                d.qfrc_applied[self.v_bx] = fx0
+                d.qfrc_applied[self.v_bz] = fy0
+            mujoco.mj_step(m, d)
             self.t += dt
 
     def settle(self, duration: float | None = None, rounds: int = 3) -> None:
-        """Let the contact take the weight without excitation, then zero the velocities and
-        start the clock: the rest state (springs at the rest geometry, feet on the plane)."""
+        """Let the contacts take the weight (no excitation), put each body back at the rest
+        geometry over its feet and zero all velocities; repeat ``rounds`` times; then start
+        the clock at t = 0. The result is the static rest state: the legs carry m1*g at
+        their rest lengths, the feet sit in the plane by the soft contact's penetration."""
         mujoco = import_mujoco()
         duration = self.settings.settle if duration is None else duration
-        d, m = self.data, self.model
+        m, d = self.model, self.data
         steps = max(1, int(round(duration / rounds / m.opt.timestep)))
         for _ in range(rounds):
             self.step(steps, excite=False)
-            # Body back at the rest geometry over the feet (the legs carry m1*g exactly).
-            d.qpos[self.body_x] = d.qpos[self.feet_x]
-            d.qpos[self.body_z] = d.qpos[self.feet_z]
+            d.qpos[self.q_bx] = d.qpos[self.q_fx]
+            d.qpos[self.q_bz] = d.qpos[self.q_fz]   # both joints read 0 at the rest geometry
             d.qvel[:] = 0.0
             mujoco.mj_forward(m, d)
         d.qfrc_applied[:] = 0.0
         d.time = 0.0
         self.t = 0.0
-        self.z0 = d.qpos[self.body_z].copy()
-        self.x0 = d.qpos[self.body_x].copy()
+        self.z0 = d.qpos[self.q_bz].copy()
+        self.x0 = d.qpos[self.q_bx].copy()
         mujoco.mj_forward(m, d)
 
-    @property
-    def _geom_robot(self) -> dict[int, int]:
-        return {int(g): i for i, g in enumerate(self.foot_geoms)}
-
     def penetration(self) -> np.ndarray:
-        """How deep each foot sphere sits in the plane [m] (soft contact)."""
-        return -self.data.qpos[self.feet_z].copy()
+        """How deep each foot sphere sits in the plane [m] (soft contact; at rest after settle)."""
+        return -self.data.qpos[self.q_fz].copy()
 
 
-def build_model(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS, n_robots: int = 1,
-                settle: bool = True) -> MujocoRobots:
-    """Compile the MuJoCo twin of ``params`` (``n_robots`` copies) and, if ``settle``, bring it
-    to the settled rest state at t = 0. ``robots.model`` / ``robots.data`` are the raw
-    MjModel / MjData; ``robots.step(n)`` advances with the excitation applied."""
+def build_model(params: Params | Sequence[Params], settings: MujocoSettings = DEFAULT_SETTINGS,
+                n_robots: int = 1, settle: bool = True) -> MujocoRobots:
+    """Compile the MuJoCo twin: ``n_robots`` copies of ``params``, or one robot per entry of a
+    sequence of Params. With ``settle`` it starts at the settled rest state at t = 0.
+    ``robots.model`` / ``robots.data`` are the raw MjModel / MjData; ``robots.step(n)``
+    advances n MuJoCo steps with each robot's excitation applied."""
     mujoco = import_mujoco()
-    model = mujoco.MjModel.from_xml_string(build_mjcf(params, settings, n_robots))
+    plist = _as_list(params, n_robots)
+    model = mujoco.MjModel.from_xml_string(build_mjcf(plist, settings))
     data = mujoco.MjData(model)
-
-    def addr(kind, names, dof):
-        out = []
-        for name in names:
-            j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
-            out.append(model.jnt_dofadr[j] if dof else model.jnt_qposadr[j])
-        return np.array(out, dtype=int)
-
-    robots = MujocoRobots(params=params, settings=settings, n=n_robots, model=model, data=data)
-    for attr, suffix in (("body_x", "body{}_x"), ("body_z", "body{}_z"),
-                         ("feet_x", "feet{}_x"), ("feet_z", "feet{}_z")):
-        names = [suffix.format(i) for i in range(n_robots)]
-        setattr(robots, attr, addr("q", names, False))
-        setattr(robots, attr + "d", addr("v", names, True))
-    robots.foot_geoms = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"foot{i}")
-                                  for i in range(n_robots)], dtype=int)
-    robots.z0 = data.qpos[robots.body_z].copy()
-    robots.x0 = data.qpos[robots.body_x].copy()
-    mujoco.mj_forward(model, data)
+    robots = MujocoRobots(plist, settings, model, data)
     if settle:
         robots.settle()
     return robots
@@ -332,11 +390,13 @@ def build_model(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS, n_r
 
 @dataclass(frozen=True)
 class MujocoRun:
-    """Samples of one MuJoCo run of a single robot, every ``sample`` seconds (SI, paper axes).
+    """Samples of one MuJoCo run of a single robot (SI, paper axes), every ``sample`` [s].
 
-    t, x, y (body, relative to the settled rest), feet_x, feet_vx, normal [N], mode (Mode codes,
-    classified at every MuJoCo step and sampled), mode_share: fraction of MuJoCo steps in each
-    mode after ``t0`` (STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT); penetration [m] at rest.
+    t, x, y: body position relative to the settled rest; feet_x, feet_vx, normal [N];
+    mode: Mode codes at the samples. Over the MuJoCo steps after ``t0``: mode_share (STICK,
+    SLIP_FORWARD, SLIP_BACKWARD, FLIGHT fractions) and dropout_share (steps without normal
+    force within ``flight_gap`` of the plane: micro-bounces, counted in their slip/stick mode).
+    penetration [m]: of the feet at rest; wall [s]: time the run took; steps: MuJoCo steps.
     """
 
     t: np.ndarray
@@ -347,52 +407,171 @@ class MujocoRun:
     normal: np.ndarray
     mode: np.ndarray
     mode_share: tuple[float, float, float, float]
+    dropout_share: float
     penetration: float
+    wall: float
+    steps: int
     settings: MujocoSettings
 
 
 def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAULT_SETTINGS,
-               sample: float = 1.0e-3, t0: float = 0.0,
-               force: tuple[float, float] = (0.0, 0.0), excite: bool = True) -> MujocoRun:
-    """Simulate one robot for ``duration`` [s] from the settled rest state; sample every
-    ``sample`` [s]; count the mode shares over MuJoCo steps after ``t0`` [s]. ``force``: a
-    constant extra force on the body [N]; ``excite``: apply ``params.excitation``."""
-    robots = build_model(params, settings, 1)
-    dt = robots.model.opt.timestep
+               sample: float = 1.0e-3, t0: float = 0.0, force: tuple[float, float] = (0.0, 0.0),
+               excite: bool = True) -> MujocoRun:
+    """Simulate one robot for ``duration`` [s] from the settled rest state and sample it every
+    ``sample`` [s] (a whole number of MuJoCo steps); count the modes at every MuJoCo step after
+    ``t0`` [s]. ``force``: constant extra force on the body [N]; ``excite``: apply the
+    built-in excitation ``params.excitation``."""
+    start = time.perf_counter()
+    robots = build_model(params, settings)
+    mujoco = import_mujoco()
+    m, d = robots.model, robots.data
+    dt = m.opt.timestep
     per_sample = max(1, int(round(sample / dt)))
     n_samples = int(round(duration / (per_sample * dt)))
-    cols = {k: np.empty(n_samples + 1) for k in ("t", "x", "y", "fx", "fv", "n", "m")}
+    cols = {k: np.empty(n_samples + 1) for k in ("t", "x", "y", "fx", "fv", "n")}
+    mode_col = np.empty(n_samples + 1, dtype=int)
     counts = np.zeros(4)
+    dropouts = 0
     penetration = float(robots.penetration()[0])
+    qbx, qbz, qfx, qfz = (int(a[0]) for a in (robots.q_bx, robots.q_bz, robots.q_fx, robots.q_fz))
+    vbx, vbz, vfx = (int(a[0]) for a in (robots.v_bx, robots.v_bz, robots.v_fx))
+    x0, z0 = float(robots.x0[0]), float(robots.z0[0])
+    ex = params.excitation
+    ax, wx, px, ox = ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset
+    ay, wy, py, oy = ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset
+    fx0, fy0 = float(force[0]), float(force[1])
+    v_stick, gap = settings.stick_velocity, settings.flight_gap
+    pyramidal = robots._pyramidal
+    qfrc, qpos, qvel, efc = d.qfrc_applied, d.qpos, d.qvel, d.efc_force
 
-    def record(j):
-        normal = robots.normal_forces()
-        cols["t"][j] = robots.t
-        cols["x"][j] = robots.x()[0]
-        cols["y"][j] = robots.y()[0]
-        cols["fx"][j] = robots.data.qpos[robots.feet_x[0]]
-        cols["fv"][j] = robots.feet_vx()[0]
-        cols["n"][j] = normal[0]
-        cols["m"][j] = robots.modes(normal)[0]
+    def normal_now() -> float:
+        # One robot, one foot sphere on the plane: at most one contact.
+        if d.ncon == 0:
+            return 0.0
+        a = int(d.contact.efc_address[0])
+        if a < 0:
+            return 0.0
+        return float(efc[a:a + 4].sum()) if pyramidal else float(efc[a])
 
-    record(0)
+    def classify(normal: float) -> int:
+        v = qvel[vfx]
+        if normal <= 0.0 and qpos[qfz] > gap:
+            return FLIGHT
+        if abs(v) < v_stick:
+            return STICK
+        return SLIP_FORWARD if v > 0.0 else SLIP_BACKWARD
+
+    def record(j: int, t: float) -> None:
+        normal = normal_now()
+        cols["t"][j] = t
+        cols["x"][j] = qpos[qbx] - x0
+        cols["y"][j] = qpos[qbz] - z0
+        cols["fx"][j] = qpos[qfx] - x0
+        cols["fv"][j] = qvel[vfx]
+        cols["n"][j] = normal
+        mode_col[j] = classify(normal)
+
+    record(0, 0.0)
+    step = 0
     for j in range(1, n_samples + 1):
         for _ in range(per_sample):
-            robots.step(1, force, excite)
-            if robots.t > t0 + 0.5 * dt:
-                counts[robots.modes()[0]] += 1
-        record(j)
-    share = tuple(float(c) for c in counts / max(counts.sum(), 1.0))
-    return MujocoRun(cols["t"], cols["x"], cols["y"], cols["fx"], cols["fv"], cols["n"],
-                     cols["m"].astype(int), share, penetration, settings)
+            tm = (step + 0.5) * dt
+            if excite:
+                qfrc[vbx] = ax * math.sin(wx * tm + px) + ox + fx0
+                qfrc[vbz] = ay * math.sin(wy * tm + py) + oy + fy0
+            else:
+                qfrc[vbx] = fx0
+                qfrc[vbz] = fy0
+            mujoco.mj_step(m, d)
+            step += 1
+            if step * dt > t0 + 0.5 * dt:
+                normal = normal_now()
+                counts[classify(normal)] += 1
+                if normal <= 0.0 and qpos[qfz] <= gap:
+                    dropouts += 1
+        record(j, step * dt)
+    robots.t = step * dt
+    total = max(counts.sum(), 1.0)
+    return MujocoRun(cols["t"], cols["x"], cols["y"], cols["fx"], cols["fv"], cols["n"], mode_col,
+                     tuple(float(c) for c in counts / total), dropouts / total, penetration,
+                     time.perf_counter() - start, step, settings)
 
 
-def stick_creep(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS, fraction: float = 0.5,
-                duration: float = 2.0) -> float:
-    """Creep velocity of the feet [m/s] under a constant horizontal push on the body of
-    ``fraction`` of the holding limit mu*(m1 + m_f)*g, no excitation (ideal Coulomb: 0)."""
+# ------------------------------------------------------------------ stick creep
+def block_creep(settings: MujocoSettings = DEFAULT_SETTINGS, mass: float = 30.3, mu: float = 0.5,
+                g: float = 9.81, fraction: float = 0.5, duration: float = 1.0) -> float:
+    """Stick creep of MuJoCo's friction with ``settings`` [m/s]: a rigid block of ``mass``
+    [kg] on the same contact sphere, pushed sideways with ``fraction`` of mu*m*g (ideal Coulomb
+    friction: 0). Measured over the second half of ``duration`` [s]."""
+    mujoco = import_mujoco()
+    r = settings.foot_radius
+    solref = " ".join(_f(v) for v in settings.solref)
+    solimp = " ".join(_f(v) for v in settings.solimp)
+    xml = f"""<mujoco>
+  <option timestep="{_f(settings.timestep)}" gravity="0 0 {_f(-g)}" integrator="{settings.integrator}"
+          cone="{settings.cone}" impratio="{_f(settings.impratio)}"
+          noslip_iterations="{int(settings.noslip_iterations)}" noslip_tolerance="{_f(settings.noslip_tolerance)}"
+          iterations="{int(settings.iterations)}" tolerance="{_f(settings.tolerance)}"/>
+  <worldbody>
+    <geom type="plane" size="0 0 1" friction="{_f(mu)} 0 0" condim="3" solref="{solref}" solimp="{solimp}"/>
+    <body pos="0 0 {_f(r)}">
+      <joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 0 1"/>
+      <inertial pos="0 0 0" mass="{_f(mass)}" diaginertia="1e-5 1e-5 1e-5"/>
+      <geom type="sphere" size="{_f(r)}" friction="{_f(mu)} 0 0" condim="3" solref="{solref}" solimp="{solimp}"/>
+    </body>
+  </worldbody>
+</mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    n_settle = int(round(0.1 / m.opt.timestep))
+    for _ in range(n_settle):
+        mujoco.mj_step(m, d)
+    d.qfrc_applied[0] = fraction * mu * mass * g
+    half = int(round(0.5 * duration / m.opt.timestep))
+    for _ in range(half):
+        mujoco.mj_step(m, d)
+    x0 = d.qpos[0]
+    for _ in range(half):
+        mujoco.mj_step(m, d)
+    return float((d.qpos[0] - x0) / (half * m.opt.timestep))
+
+
+def mechanism_creep(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS,
+                    fraction: float = 0.25, duration: float = 4.0) -> float:
+    """Stick creep of the feet of the whole mechanism [m/s]: no excitation, a constant
+    forward push on the body of ``fraction`` of mu*(m1 + m_f)*g (sub-threshold: the exact
+    model sticks), averaged over the second half of ``duration`` [s] (the lightly damped
+    suspension keeps swinging under the step load; the average is over many swings)."""
     mu = settings.friction(params)
     push = fraction * mu * (params.m1 + settings.foot_mass(params)) * params.g
-    run = run_mujoco(params, duration, settings, sample=1e-3, force=(push, 0.0), excite=False)
-    half = len(run.t) // 2   # after the body has taken its static offset
+    run = run_mujoco(params, duration, settings, force=(push, 0.0), excite=False)
+    half = len(run.t) // 2
     return float((run.feet_x[-1] - run.feet_x[half]) / (run.t[-1] - run.t[half]))
+
+
+# ------------------------------------------------------------------ throughput
+def throughput(params: Params | Sequence[Params], n_robots: int = 1, sim_time: float = 1.0,
+               settings: MujocoSettings = DEFAULT_SETTINGS) -> dict[str, float]:
+    """Time MuJoCo stepping ``n_robots`` robots (or one per Params of a sequence) in one model
+    for ``sim_time`` simulated seconds, excitation applied each step, from the settled rest.
+
+    Returns {"robots", "mujoco_steps", "timestep", "wall_s", "robot_seconds_per_s" (simulated
+    robot-seconds per wall second), "robot_steps_per_s" (MuJoCo robot-steps per wall second),
+    "robot_ms_per_s" (simulated robot-milliseconds per wall second, comparable with 1 ms
+    physics periods)}. Compilation and settling are not timed.
+    """
+    robots = build_model(params, settings, n_robots)
+    steps = int(round(sim_time / robots.model.opt.timestep))
+    start = time.perf_counter()
+    robots.step(steps)
+    wall = time.perf_counter() - start
+    n = robots.n
+    simulated = steps * robots.model.opt.timestep
+    return {"robots": float(n), "mujoco_steps": float(steps), "timestep": robots.model.opt.timestep,
+            "wall_s": wall, "robot_seconds_per_s": n * simulated / wall,
+            "robot_steps_per_s": n * steps / wall, "robot_ms_per_s": 1000.0 * n * simulated / wall}
+
+
+__all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "MujocoRobots", "MujocoRun", "build_mjcf",
+           "build_model", "run_mujoco", "block_creep", "mechanism_creep", "throughput",
+           "import_mujoco", "mujoco_available"]

@@ -1,0 +1,187 @@
+"""The MuJoCo cross-check: the generated model, its settings, and agreement (short version).
+
+``mujoco`` is a dev extra: every test that needs it is skipped cleanly where it is missing.
+The full comparison is ``python -m vibro_ros.crosscheck`` (docs/validation.md); here the quick
+version (three scenarios, 4 s windows) must pass the same acceptance rules.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from vibro_ros.model.mujoco_model import DEFAULT_SETTINGS, mujoco_available
+
+needs_mujoco = pytest.mark.skipif(not mujoco_available(), reason="mujoco (a dev extra) is not installed")
+
+
+def test_model_package_does_not_need_mujoco():
+    """Importing the model (and the MuJoCo module itself) never imports mujoco; without it the
+    module says so instead of failing at import."""
+    code = ("import sys\n"
+            "import vibro_ros.model, vibro_ros.model.stepper, vibro_ros.model.mujoco_model as mm\n"
+            "assert 'mujoco' not in sys.modules, 'mujoco imported eagerly'\n"
+            "sys.modules['mujoco'] = None  # as if not installed\n"
+            "assert not mm.mujoco_available()\n"
+            "try:\n"
+            "    mm.build_mjcf  # generating text needs no mujoco\n"
+            "    mm.import_mujoco()\n"
+            "except ImportError as exc:\n"
+            "    assert 'requirements-dev' in str(exc)\n"
+            "else:\n"
+            "    raise AssertionError('expected ImportError')\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_mjcf_is_generated_without_mujoco(default_params):
+    from vibro_ros.model.mujoco_model import build_mjcf
+    xml = build_mjcf(default_params, n_robots=2)
+    assert xml.count("<spatial") == 4 and 'name="body1"' in xml
+    assert "preload" not in xml   # both legs have stiffness: spring lengths carry the preloads
+
+
+def _body_force(robots):
+    """Generalized force of legs, preload actuators and gravity on each body joint [N]."""
+    d = robots.data
+    total = d.qfrc_passive + d.qfrc_actuator
+    m1 = robots.params[0].m1
+    return total[robots.v_bx], total[robots.v_bz] - m1 * robots.params[0].g
+
+
+@needs_mujoco
+@pytest.mark.parametrize("offset", [(0.0, 0.0), (0.004, -0.003), (-0.01, 0.006)])
+@pytest.mark.parametrize("scenario", ["default", "paper"])
+def test_leg_forces_match_the_model(offset, scenario, default_params, paper_params):
+    """At any body offset and velocity, MuJoCo's tendon springs, dampers and preload actuator
+    push the body exactly as vibro_ros's legs do (geometry, preloads, compression sign)."""
+    mujoco = pytest.importorskip("mujoco")
+    from vibro_ros.model.dynamics import STATE_SIZE, STICK, SuspensionDynamics
+    from vibro_ros.model.mujoco_model import build_model
+    params = default_params if scenario == "default" else paper_params.replace(allow_unstable=True)
+    robots = build_model(params, settle=False)
+    d = robots.data
+    u, y = offset
+    vx, vy = 0.05, -0.03
+    d.qpos[robots.q_bx], d.qpos[robots.q_bz] = u, y
+    d.qvel[robots.v_bx], d.qvel[robots.v_bz] = vx, vy
+    mujoco.mj_forward(robots.model, d)
+    fx, fz = _body_force(robots)
+    dyn = SuspensionDynamics(params.replace(foot_mass=0.3))
+    s = [0.0] * STATE_SIZE
+    s[0], s[1], s[2], s[3] = u, y, vx, vy
+    f = dyn.forces(0.0, s, STICK, 0.0, 0.0, None)
+    weight = params.m1 * params.g
+    assert fx[0] == pytest.approx(f.fh, abs=1e-9 * weight)
+    assert fz[0] == pytest.approx(f.fv - weight, abs=1e-9 * weight)
+    if scenario == "paper":   # k1 = 0: the preload comes from the constant-force actuator
+        assert robots.model.nu == 1 and d.actuator_force[0] == pytest.approx(dyn.geometry.p1)
+
+
+@needs_mujoco
+def test_settled_rest_state_is_static(default_params):
+    from vibro_ros.model.mujoco_model import build_model
+    robots = build_model(default_params)
+    assert robots.t == 0.0
+    pen = robots.penetration()[0]
+    assert 0.0 < pen < 1e-4   # soft contact: micrometres
+    assert robots.normal_forces()[0] == pytest.approx(
+        (default_params.m1 + DEFAULT_SETTINGS.foot_mass(default_params)) * default_params.g, rel=1e-6)
+    robots.step(2000, excite=False)   # 0.4 s without excitation: nothing moves
+    assert abs(robots.x()[0]) < 1e-9 and abs(robots.y()[0]) < 1e-9
+    assert robots.modes()[0] == 0
+
+
+@needs_mujoco
+def test_stick_creep_is_negligible(default_params):
+    """MuJoCo's soft friction creeps under a sub-threshold push; with the chosen settings far
+    slower than anything the comparison measures."""
+    from vibro_ros.model.mujoco_model import block_creep, mechanism_creep
+    assert 0.0 <= block_creep(fraction=0.5) < 1e-6
+    creep = mechanism_creep(default_params, duration=2.0)
+    assert abs(creep) < 1e-4   # m/s; the robot walks at ~0.2 m/s
+
+
+@needs_mujoco
+def test_robots_in_one_model_are_independent(default_params):
+    from vibro_ros.model.mujoco_model import build_model, throughput
+    other = default_params.replace(k1=2e4)
+    both = build_model([default_params, other])
+    single = [build_model(p) for p in (default_params, other)]
+    for r in [both] + single:
+        r.step(2500)
+    x_single = np.array([r.x()[0] for r in single])
+    assert np.allclose(both.x(), x_single, atol=1e-6)
+    assert both.x()[0] != pytest.approx(both.x()[1], abs=1e-3)
+    stats = throughput(default_params, n_robots=4, sim_time=0.05)
+    assert stats["robots"] == 4 and stats["robot_steps_per_s"] > 0
+
+
+@pytest.fixture(scope="module")
+def quick_results(default_params):
+    if not mujoco_available():
+        pytest.skip("mujoco (a dev extra) is not installed")
+    from vibro_ros.crosscheck import compute
+    return compute(default_params, quick=True)
+
+
+@needs_mujoco
+def test_quick_crosscheck_agrees(quick_results):
+    from vibro_ros.crosscheck import ENGINE_TOLERANCE, SPEED_TOLERANCE, verdicts
+    vs = verdicts(quick_results)
+    assert [v.name for v in vs] == ["default", "omega25", "k1_2e4"]
+    for res, v in zip(quick_results.scenarios, vs):
+        assert not v.failures, (v.name, v.failures)
+        assert v.tight, v.name
+        assert v.distance <= SPEED_TOLERANCE, v.name
+        # Same physics choices in both engines: speeds and amplitudes agree closely.
+        assert abs(v.engine_k) < ENGINE_TOLERANCE and abs(v.engine_s) < ENGINE_TOLERANCE
+        assert abs(v.amplitude_k) < 0.03
+        # The split is exact and the modes agree.
+        total = res.runs["mj_k"].speed / res.runs["model"].speed - 1.0
+        assert v.friction_term + v.foot_term + v.engine_term == pytest.approx(total, abs=1e-12)
+        for a, b in zip(res.runs["twin_k"].share, res.runs["mj_k"].share):
+            assert a == pytest.approx(b, abs=0.03)
+        assert res.runs["model"].share[3] == 0.0 and res.runs["mj_k"].share[3] < 0.005
+    # The mechanism's creep is negligible against the speeds.
+    slowest = min(abs(r.runs["model"].speed) for r in quick_results.scenarios)
+    assert abs(quick_results.mechanism_creep) < 1e-3 * slowest
+
+
+@needs_mujoco
+def test_section_is_generated_between_markers(quick_results, tmp_path):
+    """The script writes only its own section and keeps the rest of validation.md."""
+    from vibro_ros.crosscheck import SECTION, format_section, plot
+    from vibro_ros.reporting import write_section
+    doc = tmp_path / "validation.md"
+    doc.write_text("# Validation\n\nlead's text\n\n<!-- crosscheck:begin -->\nold\n<!-- crosscheck:end -->\n\ntail\n")
+    name = plot(quick_results, tmp_path / "img" / "crosscheck_default.png")
+    write_section(doc, SECTION, format_section(quick_results, f"img/{name}"))
+    text = doc.read_text()
+    assert text.startswith("# Validation\n\nlead's text") and text.rstrip().endswith("tail")
+    assert "old" not in text and text.count("<!-- crosscheck:begin -->") == 1
+    assert "| default |" in text and "MuJoCo settings:" in text and "stick creep" in text
+    assert (tmp_path / "img" / "crosscheck_default.png").stat().st_size > 10_000
+
+
+@needs_mujoco
+def test_command_line_runs(tmp_path, capsys):
+    from vibro_ros.crosscheck import main
+    doc = tmp_path / "v.md"
+    assert main(["--quick", "--scenario", "default", "--jobs", "1", "--doc", str(doc)]) == 0
+    out = capsys.readouterr().out
+    assert "default" in out and "wall time" in out
+    assert "<!-- crosscheck:begin -->" in doc.read_text()
+    assert main(["--scenario", "nonsense", "--no-write"]) == 2
+
+
+def test_window_is_whole_periods(default_params):
+    from vibro_ros.crosscheck import window_for
+    w = window_for(default_params, 4.0, 20.0)
+    period = 2 * math.pi / 30.0
+    assert w.t0 >= 4.0 and (w.t1 - w.t0) <= 20.0
+    assert (w.t0 / period) == pytest.approx(round(w.t0 / period))
+    assert ((w.t1 - w.t0) / period) == pytest.approx(round((w.t1 - w.t0) / period))
