@@ -232,3 +232,31 @@ def test_play_reader_refuses_damaged_and_foreign_files(tmp_path):
         BagReader(tmp_path / "empty")
     rng = random.Random(0)
     assert fill(UInt8(), rng) is not None
+
+
+def test_sim_recorder_paths_give_the_same_bag(tmp_path):
+    """write_state (messages) and encode + write_encoded (bytes the node publishes raw) agree,
+    and both match recording message by message."""
+    node = types.SimpleNamespace(publishers=[], get_namespace=lambda: "/",
+                                 get_fully_qualified_name=lambda: "/vibro_sim")
+    ways = {}
+    for way in ("state", "encoded", "single"):
+        recorder = open_sim_recorder(tmp_path / way, node, chunk_size=2000)
+        for i in range(120):
+            messages = {"odom": odometry(i), "contact_mode": UInt8(data=i % 4), "/clock": Clock()}
+            if way == "state":
+                recorder.write_state(None, i * 1000, messages)
+            elif way == "encoded":
+                recorder.write_encoded(i * 1000, {t: recorder.encode(t, m) for t, m in messages.items()})
+            else:
+                for topic, msg in messages.items():
+                    recorder.record(topic, msg, i * 1000)
+        recorder.close()
+        assert recorder.received() == recorder.written() == {"/odom": 120, "/tf": 120,
+                                                             "/contact_mode": 120, "/clock": 120}
+        ways[way] = [(r["topic"], r["log_time"], r["data"]) for r in read_mcap_ros2(tmp_path / way)]
+    assert ways["state"] == ways["encoded"] == ways["single"]
+    recorder = open_sim_recorder(tmp_path / "bad", node)
+    with pytest.raises(RecordingError, match="'odom' has no type"):
+        recorder.write_encoded(0, {"odom": b""})
+    recorder.close()

@@ -70,6 +70,18 @@ def _raw(values: Any, code: str, size: int, length: int | None = None) -> bytes:
     return struct.pack(f"<{len(values)}{code}", *values)
 
 
+STRING_CACHE_SIZE = 4096  # distinct strings kept encoded per CdrEncoders (frame ids, names...)
+
+
+def _string(text: str, cache: dict[str, bytes]) -> bytes:
+    """The CDR form of a string (uint32 length with the NUL, UTF-8, NUL), cached if room."""
+    raw = text.encode()
+    data = _U32.pack(len(raw) + 1) + raw + b"\x00"
+    if len(cache) < STRING_CACHE_SIZE:
+        cache[text] = data
+    return data
+
+
 def _meet(a: tuple[int, int], b: tuple[int, int]) -> tuple[int, int]:
     """The alignment knowledge common to two states (modulus, offset mod modulus)."""
     mod = min(a[0], b[0])
@@ -133,12 +145,13 @@ class _Gen:
         self.advance(size)
 
     def string(self, expr: str) -> None:
-        text = self.var("t")
-        self.emit(f"{text} = {expr}.encode()")
-        self.scalar("I", 4, f"len({text}) + 1")
+        """A string: its whole CDR form (length, UTF-8, NUL) from a cache of recent strings."""
+        self.align(4)
         self.flush()
+        text = self.var("t")
+        self.emit(f"{text} = _SC.get({expr})")
+        self.emit(f"if {text} is None: {text} = _string({expr}, _SC)")
         self.emit(f"b += {text}")
-        self.emit("b += b'\\x00'")
         self.mod, self.rem = 1, 0
 
     def message(self, type_name: str, expr: str, depth: int = 0) -> None:
@@ -149,11 +162,11 @@ class _Gen:
             self.fmt.append("x")  # an empty struct is one zero octet
             self.advance(1)
             return
-        prefix = "_" if self.slots(type_name) else ""
+        trusted = self.slots(type_name)  # an rclpy class: its setters checked every value
         for field in fields:
-            self.field(type_name, field, f"{expr}.{prefix}{field.name}", depth)
+            self.field(type_name, field, f"{expr}.{'_' if trusted else ''}{field.name}", depth, trusted)
 
-    def field(self, owner: str, field: Field, expr: str, depth: int) -> None:
+    def field(self, owner: str, field: Field, expr: str, depth: int, trusted: bool = False) -> None:
         if field.type == "wstring":
             raise RecordingError(f"wstring fields are not supported: {owner}.{field.name}")
         if field.array == "":
@@ -172,27 +185,31 @@ class _Gen:
         if field.array == "sequence":
             self.scalar("I", 4, f"len({items})")
         if field.is_primitive and field.type != "string":
-            self.primitive_array(field, items)
+            self.primitive_array(field, items, trusted)
         else:
             self.loop(field, items, depth)
 
-    def primitive_array(self, field: Field, items: str) -> None:
+    def primitive_array(self, field: Field, items: str, trusted: bool = False) -> None:
         code, size = _PRIMITIVES[field.type]
+        # rclpy keeps numeric arrays as numpy arrays (fixed) or array.array (sequences) of
+        # the field's own type, so their bytes can be taken as they are.
+        copy = (f"{items}.tobytes()" if trusted and field.type not in ("bool", "byte", "char")
+                else f"_raw({items}, {code!r}, {size}{', ' + str(field.length) if field.array == 'fixed' else ''})")
         if field.array == "fixed":
             self.align(size)
             self.flush()
-            self.emit(f"b += _raw({items}, {code!r}, {size}, {field.length})")
+            self.emit(f"b += {copy}")
             self.advance(size * (field.length or 0))
             return
         before = (self.mod, self.rem)
         self.flush()
         if self.mod >= size:
             pad = -self.rem % size
-            self.emit(f"if {items}: b += _raw({items}, {code!r}, {size})" if not pad else
-                      f"if {items}: b += {self.const('_Z', bytes(pad))} + _raw({items}, {code!r}, {size})")
+            self.emit(f"if {items}: b += {copy}" if not pad else
+                      f"if {items}: b += {self.const('_Z', bytes(pad))} + {copy}")
             self.rem = (self.rem + pad) % self.mod
         else:
-            self.emit(f"if {items}: b += _PAD[(4 - len(b)) & {size - 1}] + _raw({items}, {code!r}, {size})")
+            self.emit(f"if {items}: b += _PAD[(4 - len(b)) & {size - 1}] + {copy}")
             self.mod, self.rem = size, 0
         mod = min(self.mod, size)
         self.mod, self.rem = _meet(before, (mod, self.rem % mod))
@@ -240,6 +257,7 @@ class CdrEncoders:
         self.definitions = definitions or MessageDefinitions()
         self._encoders: dict[tuple[str, bool], Encoder] = {}
         self._slots: dict[str, bool] = {}
+        self._strings: dict[str, bytes] = {}
 
     def encoder(self, type_name: object, rclpy: bool = False) -> Encoder:
         """The encoder of a type: ``encode(message) -> bytes`` (CDR with its header)."""
@@ -262,7 +280,8 @@ class CdrEncoders:
         return self._slots[type_name]
 
     def _generate(self, name: str, rclpy: bool) -> tuple[str, dict[str, Any]]:
-        consts: dict[str, Any] = {"_PAD": _PAD, "_raw": _raw, "_byte": _byte}
+        consts: dict[str, Any] = {"_PAD": _PAD, "_raw": _raw, "_byte": _byte, "_string": _string,
+                                  "_SC": self._strings}
         slots = self._uses_slots if rclpy else (lambda _name: False)
         gen = _Gen(self.definitions, consts, [0], (8, 0), 1, slots)
         gen.message(name, "m")

@@ -65,3 +65,46 @@ class FastWriter(Writer):
         buffer.write(data)
         if buffer.tell() > self._Writer__chunk_size:  # type: ignore[attr-defined]
             self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+
+    def add_messages(self, log_time: int, publish_time: int, items: list[tuple[int, bytes]]) -> None:
+        """Add ``(channel_id, data)`` messages that share their log and publish times.
+
+        Same records as one ``add_message`` each, written with one buffer write; the chunk
+        is ended after the batch rather than after the message that filled it.
+        """
+        if not self.fast:
+            for channel_id, data in items:
+                super().add_message(channel_id, log_time, data, publish_time)
+            return
+        if not items:
+            return
+        stats = self._Writer__statistics  # type: ignore[attr-defined]
+        if stats.message_count == 0 or log_time < stats.message_start_time:
+            stats.message_start_time = log_time
+        if log_time > stats.message_end_time:
+            stats.message_end_time = log_time
+        stats.message_count += len(items)
+        counts = stats.channel_message_counts
+        chunk = self._Writer__chunk_builder  # type: ignore[attr-defined]
+        if chunk.num_messages == 0 or log_time < chunk.message_start_time:
+            chunk.message_start_time = log_time
+        if log_time > chunk.message_end_time:
+            chunk.message_end_time = log_time
+        chunk.num_messages += len(items)
+        indices = chunk.message_indices
+        buffer = chunk.record_writer._buffer
+        offset = buffer.tell()
+        pack = _MESSAGE_HEAD.pack
+        parts = []
+        for channel_id, data in items:
+            counts[channel_id] += 1
+            index = indices.get(channel_id)
+            if index is None:
+                index = indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index.records.append((log_time, offset))
+            parts.append(pack(_MESSAGE_OPCODE, 22 + len(data), channel_id, 0, log_time, publish_time))
+            parts.append(data)
+            offset += 31 + len(data)
+        buffer.write(b"".join(parts))
+        if offset > self._Writer__chunk_size:  # type: ignore[attr-defined]
+            self._Writer__finalize_chunk()  # type: ignore[attr-defined]

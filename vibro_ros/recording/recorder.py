@@ -265,7 +265,9 @@ class Recorder:
             self._check()
 
     def _drain(self) -> None:
-        """Write out the queue in order: messages in batches, topic and flush commands between."""
+        """Write out the queue in order. Items: ``(topic, data, log_time, publish_time)``;
+        ``(None, "instant", log_time, publish_time, [(topic, data), ...])``;
+        ``(None, "topic", name, type, qos)``; ``(None, event)`` (flush, then set the event)."""
         pending, writer = self._pending, self._writer
         batch: list[tuple[Any, ...]] = []
         while pending:
@@ -273,14 +275,19 @@ class Recorder:
             if item[0] is not None:
                 batch.append(item)
                 continue
-            writer.write_many(batch)
-            batch = []
-            if item[1] == "topic":
+            if batch:
+                writer.write_many(batch)
+                batch = []
+            kind = item[1]
+            if kind == "instant":
+                writer.write_instant(item[2], item[3], item[4])
+            elif kind == "topic":
                 writer.add_topic(item[2], item[3], item[4])
             else:
                 writer.flush()
-                item[1].set()
-        writer.write_many(batch)
+                kind.set()
+        if batch:
+            writer.write_many(batch)
 
     def _run(self) -> None:
         last_flush = time.monotonic()
@@ -300,25 +307,54 @@ class Recorder:
 
 
 class SimRecorder(Recorder):
-    """The recorder of the sim node: ``write_state(state, stamp_ns, messages)`` records a
-    publish instant, ``messages`` mapping topic (as the sim names it) to the message."""
+    """The recorder of the sim node. ``write_state(state, stamp_ns, messages)`` records one
+    publish instant, ``messages`` mapping topic (as the sim names it) to the message.
+
+    A node that publishes serialized messages (``publisher.publish(data)`` costs a tenth of
+    publishing the message object) can encode once with :meth:`encode` and record the same
+    bytes with :meth:`write_encoded`.
+    """
 
     def write_state(self, state: Any, stamp_ns: int, messages: dict[str, Any]) -> None:
         """Record every message of one publish instant (the hot path: one queue operation)."""
         if self._error is not None or self._state != "open":
             self._check()
-        entries, received, items = self._entries, self._received, []
+        entries, received, pairs = self._entries, self._received, []
         for topic, msg in messages.items():
             entry = entries.get(topic)
             if entry is None or entry.cls is not type(msg):
                 entry = self._entry_for(topic, msg)
             data = entry.encode(msg)  # type: ignore[misc]
-            items.append((entry.name, data, stamp_ns, stamp_ns))
+            pairs.append((entry.name, data))
             received[entry.name] += 1
             if entry.tf_source and self.derive_tf:
-                items.append((TF_TOPIC, tf_from_odometry(data), stamp_ns, stamp_ns))
+                pairs.append((TF_TOPIC, tf_from_odometry(data)))
                 received[TF_TOPIC] += 1
-        self._pending.extend(items)
+        self._pending.append((None, "instant", stamp_ns, stamp_ns, pairs))
+        self._after_enqueue()
+
+    def encode(self, topic: str, msg: Any) -> bytes:
+        """The exact CDR of ``msg`` (declaring ``topic`` on first use), for publishing raw."""
+        entry = self._entries.get(topic)
+        if entry is None or entry.cls is not type(msg):
+            entry = self._entry_for(topic, msg)
+        return entry.encode(msg)  # type: ignore[misc]
+
+    def write_encoded(self, stamp_ns: int, encoded: dict[str, bytes]) -> None:
+        """Record one publish instant given as CDR bytes per topic (from :meth:`encode`)."""
+        if self._error is not None or self._state != "open":
+            self._check()
+        entries, received, pairs = self._entries, self._received, []
+        for topic, data in encoded.items():
+            entry = entries.get(topic)
+            if entry is None:
+                raise RecordingError(f"topic {topic!r} has no type: encode() or add_topic() it first")
+            pairs.append((entry.name, data))
+            received[entry.name] += 1
+            if entry.tf_source and self.derive_tf:
+                pairs.append((TF_TOPIC, tf_from_odometry(data)))
+                received[TF_TOPIC] += 1
+        self._pending.append((None, "instant", stamp_ns, stamp_ns, pairs))
         self._after_enqueue()
 
 

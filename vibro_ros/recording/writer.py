@@ -253,6 +253,25 @@ class BagWriter:
                 self._fail()
             raise
 
+    def write_instant(self, log_time: int, publish_time: int, pairs: list[tuple[str, bytes]]) -> None:
+        """Write ``(topic, data)`` pairs that share their times (one publish instant of the sim)."""
+        mcap = self._mcap
+        if self._splits or mcap is None:
+            self.write_many([(topic, data, log_time, publish_time) for topic, data in pairs])
+            return
+        topics = self._topics
+        entries = [topics.get(topic) for topic, _ in pairs]
+        if None in entries:
+            missing = [t for (t, _), e in zip(pairs, entries) if e is None]
+            raise RecordingError(f"topics {missing} were not added to bag {self.path}")
+        try:
+            mcap.add_messages(log_time, publish_time, [(e.channel, d) for e, (_, d) in zip(entries, pairs)])
+        except RecordingError:
+            self._fail()
+            raise
+        for entry in entries:
+            entry.info.message_count += 1  # type: ignore[union-attr]
+
     def flush(self) -> None:
         """End the current chunk so that everything written so far is in the file."""
         if self._mcap is not None:
