@@ -361,10 +361,10 @@ def read_csv(path: str) -> dict[str, np.ndarray]:
 
 
 def plot(result: SweepResult, path: str, *, marks: dict[str, float] | None = None,
-         title: str | None = None) -> str | None:
+         title: str | None = None, overlay: Callable | None = None) -> str | None:
     """PNG of mean speed, vertical amplitude and flight share over one or two swept axes
-    (line plots / heat maps); invalid lanes grey. ``marks``: vertical lines (label -> x) on
-    line plots. Returns the path, or None for more than two axes."""
+    (line plots / heat maps); invalid lanes grey. ``marks``: vertical lines (label -> x);
+    ``overlay(ax)``: drawn on every panel. Returns the path, or None for more than two axes."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -390,9 +390,12 @@ def plot(result: SweepResult, path: str, *, marks: dict[str, float] | None = Non
                 ax.plot(x[~valid], np.zeros((~valid).sum()), "x", color="grey", label="invalid")
             for name, xv in (marks or {}).items():
                 ax.axvline(xv, color="k", ls="--", lw=0.8)
-                ax.text(xv, ax.get_ylim()[1], f" {name}", va="top", fontsize=8)
+                ax.text(xv, ax.get_ylim()[1], f"{name} ", va="top", ha="right", fontsize=8,
+                        rotation=90)
             if col == "mean_speed":
                 ax.axhline(0.0, color="k", lw=0.5)
+            if overlay:
+                overlay(ax)
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
         subs[-1].set_xlabel(axes[0].label)
@@ -415,10 +418,16 @@ def plot(result: SweepResult, path: str, *, marks: dict[str, float] | None = Non
             if 0 < np.nansum(det[valid]) < valid.sum():
                 ax.contour(xa, ya, np.where(valid, det, 0.0), levels=[0.5], colors="w",
                            linewidths=1.0, linestyles="--")
+            for name, xv in (marks or {}).items():
+                ax.axvline(xv, color="k", ls="--", lw=0.8)
+            if overlay:
+                overlay(ax)
             ax.set_xlabel(axes[1].label)
             ax.set_ylabel(axes[0].label)
-    fig.suptitle(title or f"vibro_ros sweep ({result.duration:g} s, after {result.transient:g} s)"
-                 + ("; grey: invalid lanes" if (~valid).any() else ""), fontsize=10)
+    import textwrap
+    text = (title or f"vibro_ros sweep ({result.duration:g} s, after {result.transient:g} s)") \
+        + ("; grey: invalid lanes" if (~valid).any() else "")
+    fig.suptitle(textwrap.fill(text, 90 if len(axes) == 1 else 180), fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -490,12 +499,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="seconds to wait for the Dask scheduler (10)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--list", action="store_true", help="list the parameter names and exit")
+    parser.add_argument("--report", nargs="?", const="docs/exploration.md", metavar="PATH",
+                        help="run the exploration maps from CONFIG and write the report "
+                             "(docs/exploration.md + img/explore_*.png; see vibro_ros.explore)")
     args = parser.parse_args(argv)
     if args.list:
         for name in known_names():
             print(f"{name:28s} sets {', '.join(targets(name))}")
         return 0
     scenario = scenario_or_exit(args)
+    if args.report:
+        from vibro_ros.explore import main as explore_main
+        return explore_main(["--config", args.config, "--out", args.report]
+                            + (["--quiet"] if args.quiet else []))
     period = args.period or 1.0 / scenario.settings.physics_rate
     client = None
     try:
