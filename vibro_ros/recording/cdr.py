@@ -193,8 +193,9 @@ class _Gen:
         code, size = _PRIMITIVES[field.type]
         # rclpy keeps numeric arrays as numpy arrays (fixed) or array.array (sequences) of
         # the field's own type, so their bytes can be taken as they are.
+        length = f", {field.length}" if field.array == "fixed" else ""
         copy = (f"{items}.tobytes()" if trusted and field.type not in ("bool", "byte", "char")
-                else f"_raw({items}, {code!r}, {size}{', ' + str(field.length) if field.array == 'fixed' else ''})")
+                else f"_raw({items}, {code!r}, {size}{length})")
         if field.array == "fixed":
             self.align(size)
             self.flush()

@@ -64,9 +64,9 @@ def stamp_reader(definitions: MessageDefinitions,
                  type_name: object) -> Callable[[bytes], int | None] | None:
     """A function giving a message's stamp (ns) from its CDR, or None if the type has none.
 
-    The function returns None where a message carries no stamp. A type is stamped when its first field is a ``std_msgs/Header`` or a
-    ``builtin_interfaces/Time`` (``rosgraph_msgs/Clock``); for ``TFMessage`` the first
-    transform's stamp is used.
+    The function returns None where a message carries no stamp. A type is stamped when
+    its first field is a ``std_msgs/Header`` or a ``builtin_interfaces/Time``
+    (``rosgraph_msgs/Clock``); for ``TFMessage`` the first transform's stamp is used.
     """
     name = normalize_type_name(type_name)
     fields = definitions.fields(name)
