@@ -7,8 +7,9 @@ Writes the ``recording`` section of docs/performance.md (``--no-write``: print o
 
 1. In-process: the sim node stepped in this process (no timer, real-time factor 0) with
    ``publish_rate`` 1000 Hz, so every topic is published at the full physics rate; CPU time
-   per step with and without ``record`` (the in-process recorder, writer thread included).
-   The extra CPU at 1 kHz real time is that per-step difference times 1000 steps/s.
+   per step without ``record``, with it, and with it but the recorder's writes discarded
+   (the sim then still encodes and publishes the bytes): the last two differ by what
+   recording itself costs (queue, writer thread, MCAP, compression, file).
 2. Record node: a publisher process sends the sim's topic mix (odom, contact,
    friction_state, contact_mode, /clock in turn) at 5 kHz, reliable, for 60 s;
    ``ros2 run vibro_ros record`` (as ``python -m``) records it; drops = published - recorded.
@@ -56,13 +57,16 @@ def machine() -> str:
             versions.append(f"{dist} {importlib.metadata.version(dist)}")
         except importlib.metadata.PackageNotFoundError:
             pass
-    return (f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
+    load = ", load average %.1f at the start" % os.getloadavg()[0] if hasattr(os, "getloadavg") else ""
+    return (f"{cpu}, {os.cpu_count()} cores{load}, {platform.system()} {platform.release()}, "
             f"Python {platform.python_version()}, ROS 2 Jazzy (rclpy wheels, Fast DDS), " + ", ".join(versions))
 
 
 # --------------------------------------------------------------------- 1. in-process
-def sim_cpu(record: str, seconds: float, publish_rate: float, compression: str = "zstd") -> float:
-    """CPU seconds of stepping the sim node for ``seconds`` of sim time (recording or not)."""
+def sim_cpu(record: str, seconds: float, publish_rate: float, compression: str = "zstd",
+            discard: bool = False) -> float:
+    """CPU seconds of stepping the sim node for ``seconds`` of sim time (recording or not;
+    ``discard``: the recorder encodes but writes nothing)."""
     import rclpy
     from rclpy.context import Context
     from rclpy.parameter import Parameter
@@ -71,8 +75,13 @@ def sim_cpu(record: str, seconds: float, publish_rate: float, compression: str =
     from vibro_ros.ros.sim_node import VibroSim
 
     original = recorder_module.open_sim_recorder
-    recorder_module.open_sim_recorder = lambda path, node, **kw: original(
-        path, node, compression=compression, **kw)
+
+    def open_recorder(path, node, **kw):
+        recorder = original(path, node, compression=compression, **kw)
+        if discard:
+            recorder.write_encoded = recorder.write_state = lambda *args: None
+        return recorder
+    recorder_module.open_sim_recorder = open_recorder
     context = Context()
     rclpy.init(context=context)
     try:
@@ -94,17 +103,19 @@ def sim_cpu(record: str, seconds: float, publish_rate: float, compression: str =
 
 def bench_in_process(seconds: float, repeats: int, tmp: Path) -> dict[str, float]:
     steps = seconds * 1000
-    base, rec = [], []
+    base, rec, discarded = [], [], []
     for i in range(repeats):
         base.append(sim_cpu("", seconds, 1000.0))
         path = tmp / f"inproc_{i}"
         rec.append(sim_cpu(str(path), seconds, 1000.0))
         messages = sum(1 for _ in _messages(path))
         shutil.rmtree(path)
-    base_us, rec_us = min(base) / steps * 1e6, min(rec) / steps * 1e6
-    return {"base_us": base_us, "rec_us": rec_us, "extra_us": rec_us - base_us,
-            "extra_core": (rec_us - base_us) * 1000 / 1e6, "relative": (rec_us - base_us) / base_us,
-            "messages_per_step": messages / steps}
+        discarded.append(sim_cpu(str(path), seconds, 1000.0, discard=True))
+        shutil.rmtree(path)
+    base_us, rec_us, enc_us = (min(v) / steps * 1e6 for v in (base, rec, discarded))
+    return {"base_us": base_us, "rec_us": rec_us, "enc_us": enc_us, "extra_us": rec_us - enc_us,
+            "extra_core": (rec_us - enc_us) * 1000 / 1e6, "relative": (rec_us - enc_us) / enc_us,
+            "vs_base": (rec_us - base_us) / base_us, "messages_per_step": messages / steps}
 
 
 def _messages(path: Path):
@@ -238,7 +249,7 @@ def bench_sizes(seconds: float, tmp: Path) -> list[tuple[float, str, float, int]
 
 def report(inproc: dict | None, node: dict | None, sizes: list | None, publish: list | None,
            args: argparse.Namespace) -> str:
-    lines = [BEGIN, "## Recording (bench/bench_recording.py)", "", f"Machine: {machine()}.", ""]
+    lines = [BEGIN, "## Recording (bench/bench_recording.py)", "", f"Machine: {args.machine}.", ""]
     if inproc is not None:
         lines += [
             f"**In-process recording at 1 kHz.** The sim node stepped in-process for {args.sim_seconds:g} s "
@@ -246,12 +257,18 @@ def report(inproc: dict | None, node: dict | None, sizes: list | None, publish: 
             f"{inproc['messages_per_step']:.0f} messages per step with the derived /tf), best of "
             f"{args.repeats}; CPU time of the whole process, the recorder's writer thread included.", "",
             "| | CPU per 1 ms step | CPU at 1 kHz real time |", "|---|---:|---:|",
-            f"| sim, not recording | {inproc['base_us']:.0f} us | {inproc['base_us'] / 10:.1f} % of a core |",
-            f"| sim, recording in-process (zstd) | {inproc['rec_us']:.0f} us | "
-            f"{inproc['rec_us'] / 10:.1f} % of a core |",
-            f"| **extra for recording** | **{inproc['extra_us']:.0f} us** | "
-            f"**{100 * inproc['extra_core']:.1f} % of a core** "
-            f"({100 * inproc['relative']:.0f} % of the sim's own CPU) |", ""]
+            f"| sim, not recording (publishes message objects) | {inproc['base_us']:.0f} us | "
+            f"{inproc['base_us'] / 10:.1f} % of a core |",
+            f"| sim, recording (zstd): encodes once, publishes the bytes, records them | "
+            f"{inproc['rec_us']:.0f} us | {inproc['rec_us'] / 10:.1f} % of a core |",
+            f"| the same with the recorder's writes discarded | {inproc['enc_us']:.0f} us | "
+            f"{inproc['enc_us'] / 10:.1f} % of a core |",
+            f"| **recording itself** (the last two rows' difference) | **{inproc['extra_us']:.0f} us** | "
+            f"**{100 * inproc['extra_core']:.1f} % of a core** |", "",
+            f"Recording itself adds {100 * inproc['relative']:.0f} % to the CPU of a sim that publishes "
+            f"bytes; the recording sim as a whole uses {100 * inproc['vs_base']:+.0f} % of the CPU of the "
+            "sim not recording, which publishes message objects (rclpy's conversion of a message "
+            "object costs more than encoding it here, see the last table).", ""]
     if node is not None:
         lines += [
             f"**Record node.** A publisher process sent the sim's topic mix at {node['rate']:,.0f} "
@@ -293,13 +310,14 @@ def write_section(text: str) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sim-seconds", type=float, default=10.0, help="sim time per in-process run")
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--node-rate", type=float, default=5000.0, help="messages/s to the record node")
     parser.add_argument("--node-seconds", type=float, default=60.0)
     parser.add_argument("--size-seconds", type=float, default=10.0)
     parser.add_argument("--skip", nargs="*", default=[], choices=["inproc", "node", "sizes", "publish"])
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args()
+    args.machine = machine()
     with tempfile.TemporaryDirectory(prefix="vibro_bench_") as tmp_name:
         tmp = Path(tmp_name)
         inproc = None if "inproc" in args.skip else bench_in_process(args.sim_seconds, args.repeats, tmp)
