@@ -56,7 +56,8 @@ def test_horizontal_push_above_the_limit_slides_at_the_closed_form_rate():
 def test_small_vertical_oscillation_at_the_predicted_natural_frequency():
     """Symmetric legs decouple the vertical mode; a small vertical offset rings at its
     damped natural frequency (analysis) within 0.1 %."""
-    p = Params(k1=3e4, k2=3e4, c1=1.0, c2=1.0, phi10=math.pi / 4, phi20=math.pi / 4,
+    # Light damping; feet with mass, so that the (unused) slip law stays resolvable at 1 ms.
+    p = Params(k1=3e4, k2=3e4, c1=1.0, c2=1.0, phi10=math.pi / 4, phi20=math.pi / 4, foot_mass=1.0,
                excitation=QUIET)
     vertical = max(analyze(p).modes, key=lambda m: abs(m.direction[1]))
     assert abs(vertical.direction[0]) < 1e-9
@@ -162,3 +163,26 @@ def test_excitation_can_change_between_steps(default_params):
 def test_bad_period_is_refused(default_params):
     with pytest.raises(ValueError, match="period"):
         Stepper(default_params, period=0.0)
+
+
+def test_equal_friction_coefficients_never_slip_the_wrong_way(default_params):
+    """mu_s == mu_k puts the stop and re-slip switches exactly on the friction limit (a
+    switching function starting at 0): the slip direction must still agree with the feet."""
+    p = default_params.with_excitation(x_omega=20.0, y_omega=20.0).replace(
+        mu_s=0.5, mu_k=0.5, foot_mass=0.9)
+    stepper = Stepper(p)
+    for _ in range(8000):
+        s = stepper.step()
+        if s.mode in (Mode.SLIP_FORWARD, Mode.SLIP_BACKWARD):
+            direction = 1.0 if s.mode is Mode.SLIP_FORWARD else -1.0
+            assert direction * s.feet_vx >= 0.0, s
+        if s.mode is Mode.STICK:
+            assert abs(s.friction_force) <= p.mu_s * s.normal_force * (1 + 1e-9)
+
+
+def test_a_period_too_long_for_the_fastest_dynamics_is_refused(default_params):
+    from vibro_ros.exceptions import WellPosednessError
+    light = default_params.replace(c1=1.0, c2=1.0)
+    with pytest.raises(WellPosednessError, match=r"period 0.001 s is too long.*massless feet sliding"):
+        Stepper(light)
+    Stepper(light, period=5e-5)  # a short enough period resolves it

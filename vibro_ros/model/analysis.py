@@ -144,6 +144,48 @@ def check_well_posed(p: Params) -> WellPosedness:
     return WellPosedness(True, f"stable rest state (smallest stiffness {values[0]:.6g} N/m)")
 
 
+# RK4 is stable for |lambda*h| up to about 2.6-2.8 (real and imaginary axes). The rates are
+# taken at rest; a deformed suspension can be faster (a slip denominator shrinks as a leg
+# steepens), so runs near this bound should be checked with a shorter period.
+RK4_STABLE_LAMBDA_H = 2.5
+
+
+def fastest_rates(p: Params) -> list[tuple[float, str]]:
+    """Magnitudes |lambda| [1/s] of the fastest linear dynamics the stepper must resolve, each
+    with what it is: the body on held feet, the feet on their legs (massive feet, flight), and
+    the relaxation of massless feet sliding against their dampers (both directions)."""
+    geo = rest_geometry(p)
+    K, C = stiffness_matrix(p, geo), damping_matrix(p, geo)
+    rates = []
+    body = np.block([[np.zeros((2, 2)), np.eye(2)], [-K / p.m1, -C / p.m1]])
+    rates.append((float(np.max(np.abs(np.linalg.eigvals(body)))), "body on its legs"))
+    if p.foot_mass > 0.0:
+        Kf = np.block([[K, -K], [-K, K]])
+        Cf = np.block([[C, -C], [-C, C]])
+        minv = np.diag(1.0 / np.array([p.m1, p.m1, p.foot_mass, p.foot_mass]))
+        full = np.block([[np.zeros((4, 4)), np.eye(4)], [-minv @ Kf, -minv @ Cf]])
+        rates.append((float(np.max(np.abs(np.linalg.eigvals(full)))), "feet on their legs"))
+    else:
+        for sign, name in ((1.0, "forward"), (-1.0, "backward")):
+            den = C[0, 0] + sign * p.mu_k * C[0, 1]
+            stiff = K[0, 0] + sign * p.mu_k * K[0, 1]
+            if den > 0.0:
+                rates.append((abs(stiff) / den, f"massless feet sliding {name} against the dampers"))
+    return rates
+
+
+def check_period(p: Params, period: float) -> WellPosedness:
+    """Can explicit RK4 at ``period`` [s] resolve the model's fastest dynamics?"""
+    rate, what = max(fastest_rates(p))
+    if rate * period > RK4_STABLE_LAMBDA_H:
+        return WellPosedness(False, (
+            f"the physics period {period:g} s is too long for the fastest dynamics ({what}: "
+            f"time constant {1.0 / rate:.3g} s, |lambda*h| = {rate * period:.3g} > "
+            f"{RK4_STABLE_LAMBDA_H:g}; RK4 goes unstable near 2.8): use a period below "
+            f"{RK4_STABLE_LAMBDA_H / rate:.3g} s, more leg damping, or foot_mass > 0"))
+    return WellPosedness(True, f"period {period:g} s resolves {what} (|lambda*h| = {rate * period:.3g})")
+
+
 def natural_modes(p: Params, geo: RestGeometry, K: np.ndarray, C: np.ndarray) -> tuple[NaturalMode, ...]:
     """Undamped modes of M*x'' + K*x = 0 (M = m1*I) with damping ratios from the damped problem."""
     values, vectors = np.linalg.eigh(K)

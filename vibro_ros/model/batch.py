@@ -5,12 +5,12 @@ lane: a fixed period; one classical RK4 step over the rest of the period in the 
 mode; a mode switch located by the Illinois method on RK4 sub-steps from the segment's start
 to the same ``EVENT_TOLERANCE``; the state taken at the bracket's far side; the transition
 rules of :meth:`SuspensionDynamics.transition` (called for the switching lane, so they are
-the very same code); the same event cap per period and the same bottoming-out check.
+the very same code); the same limit on switches per period and the same bottoming-out check.
 
 Vectorization by masking: every lane integrates to the period end; lanes whose switching
 functions crossed are re-integrated from the segment start to their own switch instant
 (root finding runs on all crossing (lane, function) pairs at once), switch mode, and go
-round again from there. The forces below mirror ``SuspensionDynamics.forces`` operation for
+round again from there. The kernels (batch_kernel) mirror ``SuspensionDynamics`` operation for
 operation, so a lane reproduces the single stepper to rounding (bit for bit on IEEE
 hardware, see test/model/test_batch.py).
 
@@ -30,213 +30,18 @@ import numpy as np
 
 from vibro_ros.exceptions import SimulationError, WellPosednessError
 from vibro_ros.model.analysis import check_well_posed
+from vibro_ros.model.batch_kernel import ROWS, R, Lanes, excitation, forces, switching
+from vibro_ros.model.batch_kernel import find_switch as kfind_switch
+from vibro_ros.model.batch_kernel import rk4 as krk4
 from vibro_ros.model.dynamics import STATE_SIZE, SWITCH_NAMES, SuspensionDynamics
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
-from vibro_ros.model.stepper import (EVENT_TOLERANCE, MAX_EVENTS_PER_STEP, ROOT_ITERATIONS,
-                                     find_switch, rk4)
+from vibro_ros.model.stepper import MAX_EVENTS_PER_STEP, find_switch, rk4
 
-_ROWS = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
-         "l20", "p1", "p2", "rx", "ry", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo", "fx", "fy")
-_R = {name: i for i, name in enumerate(_ROWS)}
-_SGN = np.array([0.0, 1.0, -1.0, 0.0])           # slip direction of each Mode code
-_FLIGHT = int(Mode.FLIGHT)
-_INF = math.inf
 # Below this many crossing (lane, function) pairs in a pass, switches are located per pair with
 # the single stepper's scalar code (identical arithmetic; numpy's per-call overhead would
 # dominate such small arrays).
 SCALAR_PAIRS = 10
-
-
-class _Lanes:
-    """Parameter rows (and mode data) of a set of lanes, as attributes; ``idx``: lane numbers."""
-
-    def __init__(self, P: np.ndarray, idx: np.ndarray, mode: np.ndarray, shape_l: np.ndarray,
-                 massless: np.ndarray, errors: dict, shifted: bool) -> None:
-        for name, row in zip(_ROWS, P):
-            setattr(self, name, row)
-        self.shifted = shifted
-        self.idx = idx
-        self.errors = errors
-        self.sgn = _SGN[mode]
-        self.flight = mode == _FLIGHT
-        self.any_flight = bool(self.flight.any())
-        self.stick = mode == 0
-        self.slip = self.sgn != 0.0
-        self.massless = massless
-        self.all_massless = bool(massless.all())
-        self.sl1, self.sl2 = shape_l
-
-    def take(self, sel: np.ndarray) -> "_Lanes":
-        """The lanes at positions ``sel`` of this set (repeats allowed)."""
-        out = object.__new__(_Lanes)
-        for name, value in self.__dict__.items():
-            out.__dict__[name] = value[sel] if isinstance(value, np.ndarray) else value
-        out.any_flight = bool(out.flight.any())
-        out.all_massless = bool(out.massless.all())
-        return out
-
-
-def _excitation(L: _Lanes, t):
-    """(F1x, F1y) [N] of the lanes at ``t`` (generator + external), as SuspensionDynamics."""
-    fx = L.xa * np.sin(L.xw * t + L.xp)
-    fy = L.ya * np.sin(L.yw * t + L.yp)
-    # Adding zeros changes no bits, so the common all-zero offsets are skipped.
-    if L.shifted:
-        fx = fx + L.xo + L.fx
-        fy = fy + L.yo + L.fy
-    return fx, fy
-
-
-def _forces(L: _Lanes, S: np.ndarray, ex=None):
-    """SuspensionDynamics.forces, vectorized: (fh, fv, normal, friction, slip, l1, l2, l1dot,
-    l2dot, f1x, f1y) for the lanes ``L`` in their modes; ``ex`` = (F1x, F1y) from
-    :func:`_excitation` (None where only the switching values are wanted: they do not depend
-    on the excitation)."""
-    f1x, f1y = ex if ex is not None else (None, None)
-    u = S[0] - S[4]
-    y = S[1] - S[5]
-    du = S[2] if L.all_massless else np.where(L.massless, S[2], S[2] - S[6])
-    dy = S[3] - S[7]
-    r1x = L.a0x + u
-    r2x = L.b0x + u
-    ry = L.h + y
-    ry2 = ry * ry
-    l1 = np.sqrt(r1x * r1x + ry2)
-    l2 = np.sqrt(r2x * r2x + ry2)
-    e1x, e1y, e2x, e2y = r1x / l1, ry / l1, r2x / l2, ry / l2
-    l1dot = e1x * du + e1y * dy
-    l2dot = e2x * du + e2y * dy
-    s1 = L.p1 + L.k1 * (L.l10 - l1) - L.c1 * l1dot
-    s2 = L.p2 + L.k2 * (L.l20 - l2) - L.c2 * l2dot
-    fh = s1 * e1x + s2 * e2x - L.rx
-    fv = s1 * e1y + s2 * e2y - L.ry
-    sliding = L.slip if L.all_massless else L.slip & L.massless
-    if sliding.any():
-        # Massless feet slipping: v from F_h(v) = -mu_k*sign(v)*N(v) (linear in v).
-        mk = L.mu_k * L.sgn
-        chh = L.c1 * e1x * e1x + L.c2 * e2x * e2x
-        chv = L.c1 * e1x * e1y + L.c2 * e2x * e2y
-        den = chh + mk * chv
-        bad = sliding & ~(den > 0.0)
-        if bad.any():
-            for j in L.idx[bad]:
-                L.errors.setdefault(int(j), "massless feet slipping: the slip velocity is "
-                                    "indeterminate (Painleve paradox); set foot_mass > 0")
-        with np.errstate(divide="ignore", invalid="ignore"):
-            slip = np.where(sliding, -(fh + mk * fv) / den, 0.0)
-        fh = fh + slip * chh
-        fv = fv + slip * chv
-        l1dot = l1dot - e1x * slip
-        l2dot = l2dot - e2x * slip
-    else:
-        slip = np.zeros_like(fh)
-    if L.all_massless:
-        normal, friction = fv, fh
-    else:
-        normal = np.where(L.massless, fv, fv + L.mf * L.g)
-        slip = np.where(L.massless, slip, S[6])
-        friction = np.where(L.massless | L.stick, fh, -L.mu_k * normal * L.sgn)
-    if L.any_flight:
-        fl = L.flight
-        free = fl & L.massless
-        zero = np.zeros_like(fh)
-        normal = np.where(fl, zero, normal)
-        friction = np.where(fl, zero, friction)
-        fh = np.where(free, zero, fh)
-        fv = np.where(free, zero, fv)
-        slip = np.where(free, S[2], slip)
-        l1 = np.where(free, L.sl1, l1)
-        l2 = np.where(free, L.sl2, l2)
-        l1dot = np.where(free, zero, l1dot)
-        l2dot = np.where(free, zero, l2dot)
-    return fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y
-
-
-def _rates(L: _Lanes, S: np.ndarray, ex) -> np.ndarray:
-    """SuspensionDynamics.derivative, vectorized: dS/dt, shape (STATE_SIZE, lanes)."""
-    fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y = _forces(L, S, ex)
-    vx, vy = S[2], S[3]
-    D = np.empty_like(S)
-    D[0] = vx
-    D[1] = vy
-    D[2] = (fh + f1x) / L.m1
-    D[3] = (fv + f1y) / L.m1 - L.g
-    D[8] = f1x * vx + f1y * vy
-    D[9] = L.c1 * l1dot * l1dot + L.c2 * l2dot * l2dot
-    if L.all_massless:
-        D[4] = slip
-        D[5] = np.where(L.flight, vy, 0.0) if L.any_flight else 0.0
-        D[6] = 0.0
-        D[7] = 0.0
-        D[10] = -friction * slip
-        return D
-    ml, fl, st = L.massless, L.flight, L.stick
-    mf = np.where(ml, 1.0, L.mf)
-    D[4] = np.where(ml, slip, np.where(st, 0.0, S[6]))
-    D[5] = np.where(fl, np.where(ml, vy, S[7]), 0.0)
-    D[6] = np.where(ml | st, 0.0, np.where(fl, -fh / mf, (friction - fh) / mf))
-    D[7] = np.where(fl & ~ml, -fv / mf - L.g, 0.0)
-    D[10] = np.where(ml, -friction * slip, np.where(L.slip, -friction * S[6], 0.0))
-    return D
-
-
-def _switching(L: _Lanes, S: np.ndarray, F) -> np.ndarray:
-    """SuspensionDynamics.switching_from, vectorized, shape (3, lanes); unused entries +inf."""
-    normal, friction, slip = F[2], F[3], F[4]
-    limit = L.mu_s * normal
-    G = np.empty((3, S.shape[1]))
-    G[0] = np.where(L.stick, limit - friction, np.where(L.flight, S[5], L.sgn * slip))
-    G[1] = np.where(L.stick, limit + friction, np.where(L.flight, _INF, normal))
-    G[2] = np.where(L.stick, normal, _INF)
-    return G
-
-
-def _rk4(L: _Lanes, t, S: np.ndarray, h, k1=None) -> np.ndarray:
-    """stepper.rk4, vectorized (``t``, ``h``: scalars or per-lane arrays); ``k1``: the rates
-    at (t, S) when the caller has them."""
-    if k1 is None:
-        k1 = _rates(L, S, _excitation(L, t))
-    half = 0.5 * h
-    ex = _excitation(L, t + half)     # k2 and k3 share their instant
-    k2 = _rates(L, S + half * k1, ex)
-    k3 = _rates(L, S + half * k2, ex)
-    k4 = _rates(L, S + h * k3, _excitation(L, t + h))
-    sixth = h / 6.0
-    return S + sixth * (k1 + 2.0 * (k2 + k3) + k4)
-
-
-def _find_switch(L: _Lanes, t, S, row, g_lo, g_hi, h, tolerance=EVENT_TOLERANCE):
-    """stepper.find_switch for many (lane, function) pairs at once; returns the brackets' right
-    ends. Pairs that have converged keep their bracket while the others iterate."""
-    lo = np.zeros_like(h)
-    hi = h.copy()
-    side = np.zeros(h.shape, dtype=np.int8)
-    cols = np.arange(h.size)
-    active = np.ones(h.shape, dtype=bool)
-    k1 = _rates(L, S, _excitation(L, t))    # every trial step starts from (t, S)
-    for _ in range(ROOT_ITERATIONS):
-        active &= ~(hi - lo <= tolerance)
-        if not active.any():
-            break
-        with np.errstate(divide="ignore", invalid="ignore"):
-            mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
-        width = hi - lo
-        mid = np.minimum(np.maximum(mid, lo + 0.01 * tolerance), hi - 0.01 * tolerance)
-        mid = np.where(width < 4.0 * tolerance, 0.5 * (lo + hi), mid)
-        mid = np.where(active, mid, hi)
-        S_mid = _rk4(L, t, S, mid, k1)
-        gm = _switching(L, S_mid, _forces(L, S_mid))[row, cols]
-        up = active & (gm > 0.0)
-        down = active & ~(gm > 0.0)
-        g_hi = np.where(up & (side == 1), g_hi * 0.5, g_hi)
-        g_lo = np.where(down & (side == -1), g_lo * 0.5, g_lo)
-        lo = np.where(up, mid, lo)
-        g_lo = np.where(up, gm, g_lo)
-        hi = np.where(down, mid, hi)
-        g_hi = np.where(down, gm, g_hi)
-        side = np.where(up, 1, np.where(down, -1, side)).astype(np.int8)
-    return hi
 
 
 class BatchStepper:
@@ -265,7 +70,7 @@ class BatchStepper:
         self.n = len(params)
         self.status = ["ok"] * self.n
         self._dyn: list[SuspensionDynamics] = []
-        P = np.zeros((len(_ROWS), self.n))
+        P = np.zeros((len(ROWS), self.n))
         for j, p in enumerate(params):
             if not isinstance(p, Params):
                 raise TypeError(f"params[{j}] must be a Params, got {p!r}")
@@ -282,15 +87,15 @@ class BatchStepper:
                        ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset,
                        ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset, 0.0, 0.0)
         self.P = P
-        self.massless = P[_R["mf"]] == 0.0
+        self.massless = P[R["mf"]] == 0.0
         # Rounding of the preload balance, measured as SuspensionDynamics measures it (the same
         # arithmetic), so that the rest state is an exact fixed point in every lane.
         self._shifted = False
-        rest = _Lanes(P, np.arange(self.n), np.zeros(self.n, dtype=np.int64),
+        rest = Lanes(P, np.arange(self.n), np.zeros(self.n, dtype=np.int64),
                       np.full((2, self.n), np.nan), self.massless, {}, False)
-        F = _forces(rest, np.zeros((STATE_SIZE, self.n)))
-        P[_R["rx"]] = F[0]
-        P[_R["ry"]] = F[1] - P[_R["m1"]] * P[_R["g"]]
+        F = forces(rest, np.zeros((STATE_SIZE, self.n)))
+        P[R["rx"]] = F[0]
+        P[R["ry"]] = F[1] - P[R["m1"]] * P[R["g"]]
         self._load_status = tuple(self.status)
         self.set_external(0.0, 0.0)
         self.reset()
@@ -306,7 +111,6 @@ class BatchStepper:
         self.jump_loss = np.zeros(self.n)
         self.G = np.zeros((3, self.n))
         self.g_valid = np.zeros(self.n, dtype=bool)
-        self.cap_hits = np.zeros(self.n, dtype=np.int64)
         self.liftoffs = np.zeros(self.n, dtype=np.int64)
         self.status = list(self._load_status)
         self.valid = np.array([s == "ok" for s in self.status])
@@ -314,25 +118,26 @@ class BatchStepper:
             if self.valid[j]:
                 self.mode[j] = int(dyn.contact_mode(0.0, [0.0] * STATE_SIZE, 0.0, 0.0))
         self._errors: dict[int, str] = {}
+        self._S_start = self.S
         self.count_liftoffs_from = 0.0
 
     def set_external(self, fx, fy) -> None:
         """Constant external force on each body [N] (scalars or (n,) arrays), paper axes."""
-        self.P[_R["fx"]] = fx
-        self.P[_R["fy"]] = fy
-        self._shifted = bool(np.any(self.P[[_R["xo"], _R["yo"], _R["fx"], _R["fy"]]]))
+        self.P[R["fx"]] = fx
+        self.P[R["fy"]] = fy
+        self._shifted = bool(np.any(self.P[[R["xo"], R["yo"], R["fx"], R["fy"]]]))
 
     @property
     def time(self) -> float:
         """Simulated time [s] (an integer number of periods)."""
         return self._steps * self.period
 
-    def _lanes(self, idx: np.ndarray | None) -> _Lanes:
+    def _lanes(self, idx: np.ndarray | None) -> Lanes:
         shifted = self._shifted
         if idx is None:
-            return _Lanes(self.P, np.arange(self.n), self.mode, self.shape_l, self.massless,
+            return Lanes(self.P, np.arange(self.n), self.mode, self.shape_l, self.massless,
                           self._errors, shifted)
-        return _Lanes(self.P[:, idx], idx, self.mode[idx], self.shape_l[:, idx],
+        return Lanes(self.P[:, idx], idx, self.mode[idx], self.shape_l[:, idx],
                       self.massless[idx], self._errors, shifted)
 
     # -------------------------------------------------------------------- step
@@ -345,6 +150,7 @@ class BatchStepper:
         t_end = (self._steps + 1) * self.period
         t_lane = np.full(self.n, self._steps * self.period)
         events = np.zeros(self.n, dtype=np.int64)
+        self._S_start = self.S.copy()    # a lane stopped in this period goes back to it
         todo = None if self.valid.all() else np.flatnonzero(self.valid)
         while todo is None or todo.size:
             idx = np.arange(self.n) if todo is None else todo
@@ -359,24 +165,30 @@ class BatchStepper:
             S0 = self.S[:, idx]
             # The first pass of a period starts every lane at the same instant.
             t_arg = t0[0] if todo is None else t0
-            S1 = _rk4(L, t_arg, S0, h)
+            S1 = krk4(L, t_arg, S0, h)
             capped = events[idx] >= MAX_EVENTS_PER_STEP
             if capped.any():
-                self.cap_hits[idx[capped]] += 1
+                # The single stepper stops such a run (chattering), the state as it was.
+                for j in idx[capped]:
+                    self._stop(int(j), f"chattering: {MAX_EVENTS_PER_STEP} mode switches within "
+                               f"one period at t = {t_lane[j]:.9f} s (now "
+                               f"{Mode(int(self.mode[j])).name}); set foot_mass > 0 or lower "
+                               "the excitation")
             stale = ~self.g_valid[idx]
             g0 = self.G[:, idx]
             if stale.any():
                 sub = np.flatnonzero(stale)
                 Ls = L.take(sub)
-                g0[:, sub] = _switching(Ls, S0[:, sub], _forces(Ls, S0[:, sub]))
-            g1 = _switching(L, S1, _forces(L, S1))
-            crossed = (g0 > 0.0) & (g1 <= 0.0) & ~capped
+                g0[:, sub] = switching(Ls, S0[:, sub], forces(Ls, S0[:, sub]))
+            g1 = switching(L, S1, forces(L, S1))
+            # A mode ends when a switching function goes from >= 0 to < 0 (as in Stepper).
+            crossed = (g0 >= 0.0) & (g1 < 0.0) & ~capped
             hit = crossed.any(axis=0)
-            done = ~hit
+            done = ~hit & ~capped
             dj = idx[done]
             self.S[:, dj] = S1[:, done]
             self.G[:, dj] = g1[:, done]
-            self.g_valid[dj] = ~capped[done]
+            self.g_valid[dj] = True
             t_lane[dj] = t_end
             if not hit.any():
                 break
@@ -386,7 +198,7 @@ class BatchStepper:
         self._steps += 1
         self._check(t_end)
 
-    def _switch(self, L: _Lanes, idx, pos, t0, S0, h, g0, g1, crossed, t_lane, events):
+    def _switch(self, L: Lanes, idx, pos, t0, S0, h, g0, g1, crossed, t_lane, events):
         """Locate and apply the first switch of the lanes ``idx[pos]``; returns those still to
         finish the period."""
         rows, cols = np.nonzero(crossed)          # the crossing (function, lane) pairs
@@ -395,17 +207,17 @@ class BatchStepper:
             theta = np.array([self._scalar_switch(int(lanes[c]), t0[c], S0[:, c], r, g0[r, c],
                                                   g1[r, c], h[c]) for r, c in zip(rows, cols)])
         else:
-            theta = _find_switch(L.take(pos[cols]), t0[cols], S0[:, cols], rows,
+            theta = kfind_switch(L.take(pos[cols]), t0[cols], S0[:, cols], rows,
                                  g0[rows, cols], g1[rows, cols], h[cols])
-        best = np.full((3, pos.size), _INF)
+        best = np.full((3, pos.size), math.inf)
         best[rows, cols] = theta
         best_i = np.argmin(best, axis=0)
         best_h = np.minimum(h, best[best_i, np.arange(pos.size)])
         if pos.size < SCALAR_PAIRS:
-            S_ev = np.array([self._scalar_rk4(int(j), t0[k], S0[:, k], best_h[k])
+            S_ev = np.array([self._scalarkrk4(int(j), t0[k], S0[:, k], best_h[k])
                              for k, j in enumerate(lanes)]).T
         else:
-            S_ev = _rk4(L.take(pos), t0, S0, best_h)
+            S_ev = krk4(L.take(pos), t0, S0, best_h)
         t_ev = t0 + best_h
         keep = []
         for k, j in enumerate(lanes):
@@ -415,7 +227,7 @@ class BatchStepper:
             self.g_valid[j] = False
             mode = Mode(int(self.mode[j]))
             name = SWITCH_NAMES[mode][int(best_i[k])]
-            fx, fy = float(self.P[_R["fx"], j]), float(self.P[_R["fy"], j])
+            fx, fy = float(self.P[R["fx"], j]), float(self.P[R["fy"], j])
             try:
                 new, s, shape, loss = self._dyn[j].transition(
                     float(t_ev[k]), S_ev[:, k].tolist(), mode, name, fx, fy, self._shapes[j])
@@ -433,15 +245,15 @@ class BatchStepper:
             keep.append(j)
         return np.array(keep, dtype=np.int64)
 
-    def _scalar_rates(self, j: int):
+    def _scalarrates(self, j: int):
         """Lane ``j``'s derivative as the single stepper binds it (for scalar fallbacks)."""
         dyn, mode, shape = self._dyn[j], Mode(int(self.mode[j])), self._shapes[j]
-        fx, fy = float(self.P[_R["fx"], j]), float(self.P[_R["fy"], j])
+        fx, fy = float(self.P[R["fx"], j]), float(self.P[R["fy"], j])
         return lambda t, s: dyn.derivative(t, s, mode, fx, fy, shape)
 
-    def _scalar_rk4(self, j: int, t0: float, s0: np.ndarray, h: float) -> list[float]:
+    def _scalarkrk4(self, j: int, t0: float, s0: np.ndarray, h: float) -> list[float]:
         try:
-            return rk4(self._scalar_rates(j), float(t0), s0.tolist(), float(h))
+            return rk4(self._scalarrates(j), float(t0), s0.tolist(), float(h))
         except SimulationError as exc:
             self._errors.setdefault(j, str(exc))
             return [math.nan] * STATE_SIZE
@@ -450,8 +262,8 @@ class BatchStepper:
                        g_hi: float, h: float) -> float:
         """Switch instant of one (lane, function) pair with the single stepper's own code."""
         dyn, mode, shape = self._dyn[j], Mode(int(self.mode[j])), self._shapes[j]
-        fx, fy = float(self.P[_R["fx"], j]), float(self.P[_R["fy"], j])
-        fun = self._scalar_rates(j)
+        fx, fy = float(self.P[R["fx"], j]), float(self.P[R["fy"], j])
+        fun = self._scalarrates(j)
         s0, t0 = s0.tolist(), float(t0)
 
         def g(theta: float) -> float:
@@ -470,7 +282,7 @@ class BatchStepper:
         self._errors.clear()
         S = self.S
         with np.errstate(invalid="ignore"):
-            bottom = self.valid & (S[1] - S[5] + self.P[_R["h"]] <= 0.0)
+            bottom = self.valid & (S[1] - S[5] + self.P[R["h"]] <= 0.0)
             broken = self.valid & ~np.isfinite(S).all(axis=0)
         for j in np.flatnonzero(bottom | broken):
             why = ("the suspension bottomed out (hinge D reached the feet's hinge line)"
@@ -478,8 +290,10 @@ class BatchStepper:
             self._stop(int(j), why)
 
     def _stop(self, j: int, why: str) -> None:
+        """Freeze lane ``j`` at the start of the period it failed in (as Stepper raises)."""
         if self.valid[j]:
             self.valid[j] = False
+            self.S[:, j] = self._S_start[:, j]
             self.status[j] = f"t = {self.time:.6f} s: {why}"
 
     # ------------------------------------------------------------------ output
@@ -491,7 +305,7 @@ class BatchStepper:
         L = self._lanes(None)
         S = self.S
         with np.errstate(all="ignore"):
-            F = _forces(L, S, _excitation(L, self.time))
+            F = forces(L, S, excitation(L, self.time))
             mf = L.mf
             kinetic = 0.5 * L.m1 * (S[2] * S[2] + S[3] * S[3]) + 0.5 * mf * (S[6] * S[6] + S[7] * S[7])
             d1, d2 = L.l10 - F[5], L.l20 - F[6]
@@ -532,14 +346,14 @@ class BatchStepper:
         if n_total <= n_tr:
             raise ValueError(f"duration {duration!r} s leaves no period after the transient")
         self.count_liftoffs_from = n_tr * self.period
-        w = window_steps(self.P[_R["xw"]], self.P[_R["yw"]], self.P[_R["xa"]], self.P[_R["ya"]],
+        w = window_steps(self.P[R["xw"]], self.P[R["yw"]], self.P[R["xa"]], self.P[R["ya"]],
                          n_total - n_tr, self.period)
         end_at = n_tr + w
         x_a = self.S[4].copy()     # the feet's travel: no bias from the body's oscillation
         x_b = np.full(self.n, np.nan)
-        y_hi = np.full(self.n, -_INF)
-        y_lo = np.full(self.n, _INF)
-        vx_hi = np.full(self.n, -_INF)
+        y_hi = np.full(self.n, -math.inf)
+        y_lo = np.full(self.n, math.inf)
+        vx_hi = np.full(self.n, -math.inf)
         vy_abs = np.zeros(self.n)
         counts = np.zeros((4, self.n))
         lanes = np.arange(self.n)
@@ -592,7 +406,7 @@ class BatchResult:
     mode_share (n, 4): fraction of period ends in STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT.
     detached: a lift-off into flight after the transient; liftoffs: their number.
     energy_residual: |ledger residual| / largest energy flow at the end (as State.energy).
-    cap_hits: periods finished at the event cap; x_final [m].
+    x_final [m]: body position at the end.
     """
 
     duration: float
@@ -610,12 +424,11 @@ class BatchResult:
     detached: np.ndarray
     liftoffs: np.ndarray
     energy_residual: np.ndarray
-    cap_hits: np.ndarray
     x_final: np.ndarray
 
     COLUMNS = ("valid", "status", "mean_speed", "window", "y_amplitude", "y_max_abs", "vx_max",
                "vy_max_abs", "share_stick", "share_slip_forward", "share_slip_backward",
-               "share_flight", "detached", "liftoffs", "energy_residual", "cap_hits", "x_final")
+               "share_flight", "detached", "liftoffs", "energy_residual", "x_final")
 
     def __len__(self) -> int:
         return len(self.valid)
@@ -636,15 +449,14 @@ class BatchResult:
                    clean((x_b - x_a) / window), window, clean(0.5 * (y_hi - y_lo)),
                    clean(np.maximum(np.abs(y_hi), np.abs(y_lo))), clean(vx_hi), clean(vy_abs),
                    share, st.liftoffs > 0, st.liftoffs.copy(), clean(out["relative_residual"]),
-                   st.cap_hits.copy(), clean(out["x"]))
+                   clean(out["x"]))
 
     def row(self, j: int) -> dict:
         """Lane ``j`` as a flat dict in ``COLUMNS`` order."""
         values = [bool(self.valid[j]), self.status[j], *(float(getattr(self, n)[j]) for n in
                   ("mean_speed", "window", "y_amplitude", "y_max_abs", "vx_max", "vy_max_abs")),
                   *(float(v) for v in self.mode_share[j]), bool(self.detached[j]),
-                  int(self.liftoffs[j]), float(self.energy_residual[j]), int(self.cap_hits[j]),
-                  float(self.x_final[j])]
+                  int(self.liftoffs[j]), float(self.energy_residual[j]), float(self.x_final[j])]
         return dict(zip(self.COLUMNS, values))
 
 

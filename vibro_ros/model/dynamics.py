@@ -10,7 +10,7 @@ is larger than the arithmetic. The hybrid state vector ``s`` (length ``STATE_SIZ
     8 work_in, 9 damper_loss, 10 friction_loss   energy quadratures [J]
 
 A switching function is a plain ``g(t, s) -> float``; a mode switch happens when one of the
-mode's functions goes from positive to <= 0 (see :meth:`SuspensionDynamics.switching`).
+mode's functions goes from >= 0 to < 0 (see :meth:`SuspensionDynamics.switching`).
 """
 
 from __future__ import annotations
@@ -78,6 +78,7 @@ class SuspensionDynamics:
         self.geometry: RestGeometry = rest_geometry(params)
         self.excitation = excitation or params.excitation
         self.massless = params.foot_mass == 0.0
+        self._unload_margin = CONTACT_TOLERANCE * params.m1 * params.g
         geo = self.geometry
         # Constants of the hot path as one tuple: a single attribute read per evaluation.
         self._legs = (geo.a0x, geo.b0x, geo.h, geo.l10, geo.l20, geo.p1, geo.p2,
@@ -139,7 +140,7 @@ class SuspensionDynamics:
                 den = chh + mk * chv
                 if den <= 0.0:
                     raise SimulationError(
-                        f"massless feet slipping {mode.name}: the dampers' horizontal action "
+                        f"at t = {t:.9f} s massless feet slipping {mode.name}: the dampers' horizontal action "
                         f"({chh:.6g}) is overcome by friction coupling ({-mk * chv:.6g} N*s/m), so the "
                         "slip velocity is indeterminate (Painleve paradox); set foot_mass > 0")
                 slip = -(fh + mk * fv) / den
@@ -195,7 +196,7 @@ class SuspensionDynamics:
     def switching(self, t: float, s, mode: Mode, fx_ext: float, fy_ext: float,
                   shape: FlightShape | None) -> tuple[float, ...]:
         """Values of ``mode``'s switching functions (names in ``SWITCH_NAMES[mode]``); the mode
-        ends when one goes from > 0 to <= 0."""
+        ends when one goes from >= 0 to < 0."""
         if mode is FLIGHT:
             return (s[5],)
         return self.switching_from(s, mode, self.forces(t, s, mode, fx_ext, fy_ext, shape))
@@ -204,11 +205,14 @@ class SuspensionDynamics:
         """Switching values from forces already evaluated for (s, mode)."""
         if mode is FLIGHT:
             return (s[5],)
+        # Lift-off at N = -CONTACT_TOLERANCE*m1*g, not at 0, so that a landing accepted with
+        # N ~ 0 (see _slip_consistent) starts with its lift-off function armed (>= 0).
+        unload = f.normal + self._unload_margin
         if mode is STICK:
             limit = self.params.mu_s * f.normal
-            return (limit - f.friction, limit + f.friction, f.normal)
+            return (limit - f.friction, limit + f.friction, unload)
         direction = 1.0 if mode is SLIP_FORWARD else -1.0
-        return (direction * f.slip, f.normal)
+        return (direction * f.slip, unload)
 
     # ------------------------------------------------------------- transition
     def contact_mode(self, t: float, s, fx_ext: float, fy_ext: float) -> Mode:
@@ -239,7 +243,7 @@ class SuspensionDynamics:
         except SimulationError:
             return False  # no determinate slip velocity in this direction
         direction = 1.0 if mode is SLIP_FORWARD else -1.0
-        return g.normal > -CONTACT_TOLERANCE * self.params.m1 * self.params.g and direction * g.slip > 0.0
+        return g.normal >= -self._unload_margin and direction * g.slip > 0.0
 
     def transition(self, t: float, s: list[float], mode: Mode, event: str, fx_ext: float,
                    fy_ext: float, shape: FlightShape | None = None
@@ -299,25 +303,15 @@ class SuspensionDynamics:
         """Massless feet unload: the legs relax at once to their unloaded shape (MODEL.md).
 
         If that shape reaches below the ground (a damper was still loaded at N = 0), the feet
-        cannot hang there: they land at once, shifted to the unloaded shape's horizontal place,
-        and contact resumes. If the legs would then pull them up, the idealization has no
-        answer and the run stops with a SimulationError.
+        cannot hang there: they stay on the ground, unloaded, at the shape's horizontal place,
+        and the ground is met again when the body comes back to its lift-off height.
         """
         before = self.spring_energy(t, s, mode, fx_ext, fy_ext, None)
         shape = self.flight_shape(t, s, mode, fx_ext, fy_ext)
         s[4] = s[0] - shape.u
-        s[5] = s[1] - shape.y
+        s[5] = max(s[1] - shape.y, 0.0)
         s[6], s[7] = s[2], s[3]
-        if s[5] > 0.0:
-            return FLIGHT, s, shape, before - self.spring_energy(t, s, FLIGHT, fx_ext, fy_ext, shape)
-        s[5] = s[6] = s[7] = 0.0
-        new = self.contact_mode(t, s, fx_ext, fy_ext)
-        if new is FLIGHT:
-            raise SimulationError(
-                f"lift-off at t = {t:.9f} s: massless feet would hang {-(s[1] - shape.y):.3g} m below "
-                "the ground and the legs cannot press them down either; the massless-feet model "
-                "has no answer here, set foot_mass > 0")
-        return new, s, None, before - self.spring_energy(t, s, STICK, fx_ext, fy_ext, None)
+        return FLIGHT, s, shape, before - self.spring_energy(t, s, FLIGHT, fx_ext, fy_ext, shape)
 
     def flight_shape(self, t: float, s, mode: Mode, fx_ext: float, fy_ext: float) -> FlightShape:
         """Unloaded leg shape taken by massless feet at lift-off from (t, s, mode)."""

@@ -53,8 +53,9 @@ def rest_geometry(p: Params) -> RestGeometry:
     h = p.l_db0 * math.sin(p.phi10)
     a0x = -h * math.cos(p.phi20) / math.sin(p.phi20)
     b0x = p.l_db0 * math.cos(p.phi10)
-    l10 = math.hypot(a0x, h)
-    l20 = math.hypot(b0x, h)
+    # Same expression as the dynamics' lengths, so that dL = 0 exactly at rest.
+    l10 = math.sqrt(a0x * a0x + h * h)
+    l20 = math.sqrt(b0x * b0x + h * h)
     e1 = (a0x / l10, h / l10)
     e2 = (b0x / l20, h / l20)
     # P1*e1 + P2*e2 = (0, m1*g): the legs alone carry the body's weight (eq. 13, exact).

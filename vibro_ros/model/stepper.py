@@ -1,11 +1,12 @@
 """Real-time stepper: fixed physics periods, RK4 inside each smooth mode, exact mode switches.
 
 Each ``step()`` advances one period (default 1 ms). Within it the current mode is integrated
-with the classical 4th-order Runge-Kutta method; when a switching function changes sign the
+with the classical 4th-order Runge-Kutta method; when a switching function goes from >= 0 to < 0 the
 switch instant is bracketed by the Illinois (modified regula falsi) method on RK4 sub-steps
 from the period's start until the bracket is shorter than ``EVENT_TOLERANCE``, the state is
 taken at the bracket's far side, and integration restarts in the new mode. Work per period
-is bounded by ``MAX_EVENTS_PER_STEP``. No regularization: in STICK the feet velocity is 0.
+is bounded by ``MAX_EVENTS_PER_STEP`` (more switches in one period stop the run with a
+SimulationError rather than break the friction law). No regularization: in STICK the feet velocity is 0.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 from typing import Callable, Sequence
 
 from vibro_ros.exceptions import SimulationError, WellPosednessError
-from vibro_ros.model.analysis import check_well_posed
+from vibro_ros.model.analysis import check_period, check_well_posed
 from vibro_ros.model.dynamics import (FLIGHT, STATE_SIZE, STICK, SWITCH_NAMES, FlightShape,
                                       SuspensionDynamics)
 from vibro_ros.model.params import Excitation, Params
@@ -40,9 +41,9 @@ def rk4(fun: Callable, t: float, s: Sequence[float], h: float,
 
 def find_switch(g: Callable[[float], float], g_lo: float, g_hi: float, h: float,
                 tolerance: float = EVENT_TOLERANCE) -> float:
-    """Smallest-bracket root of ``g`` on (0, h] with ``g(0) = g_lo > 0 >= g(h) = g_hi``.
+    """Smallest-bracket root of ``g`` on (0, h] with ``g(0) = g_lo >= 0 > g(h) = g_hi``.
 
-    Returns the bracket's right end (where ``g <= 0``), so that the state there is just past
+    Returns the bracket's right end (where ``g < 0``), so that the state there is just past
     the switch. Illinois method: superlinear, never leaves the bracket.
     """
     lo, hi = 0.0, h
@@ -57,7 +58,7 @@ def find_switch(g: Callable[[float], float], g_lo: float, g_hi: float, h: float,
         if width < 4.0 * tolerance:
             mid = 0.5 * (lo + hi)
         gm = g(mid)
-        if gm > 0.0:
+        if gm >= 0.0:
             lo, g_lo = mid, gm
             if side == 1:
                 g_hi *= 0.5
@@ -83,14 +84,13 @@ class Stepper:
     def __init__(self, params: Params, period: float = 1e-3) -> None:
         if not (isinstance(period, (int, float)) and 0.0 < period <= 0.1):
             raise ValueError(f"period must be in (0, 0.1] s, got {period!r}")
-        report = check_well_posed(params)
-        if not report.ok and not params.allow_unstable:
-            raise WellPosednessError(report.message)
+        for report in (check_well_posed(params), check_period(params, period)):
+            if not report.ok and not params.allow_unstable:
+                raise WellPosednessError(report.message)
         self.params = params
         self.period = float(period)
         self.dynamics = SuspensionDynamics(params)
         self._hinge_height = self.dynamics.geometry.h
-        self.event_cap_hits = 0
         self.reset()
 
     # ----------------------------------------------------------------- control
@@ -160,13 +160,16 @@ class Stepper:
             s_new = rk4(fun, t, s, h, k1)
             f_end = dyn.forces(t_end, s_new, mode, fx, fy, shape)
             if events >= MAX_EVENTS_PER_STEP:
-                self.event_cap_hits += 1
-                s, t = s_new, t_end
-                break
+                # Finishing the period without switches would break the friction law, and
+                # looping on would never end: stop, saying where (the state stays as it was).
+                raise SimulationError(
+                    f"chattering: {events} mode switches within one period at t = {t:.9f} s "
+                    f"(now {mode.name}); the massless-feet idealization grazes lift-off here: "
+                    "set foot_mass > 0 or lower the excitation")
             if g0 is None:
                 g0 = dyn.switching(t, s, mode, fx, fy, shape)
             g1 = dyn.switching_from(s_new, mode, f_end)
-            crossed = [i for i, (a, b) in enumerate(zip(g0, g1)) if a > 0.0 >= b]
+            crossed = [i for i, (a, b) in enumerate(zip(g0, g1)) if a >= 0.0 > b]
             if not crossed:
                 s, t, g0 = s_new, t_end, g1
                 break
