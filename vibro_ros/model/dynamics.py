@@ -283,8 +283,15 @@ class SuspensionDynamics:
                         f"touchdown at t = {t:.9f} s with legs pulling the feet up (normal force "
                         "would be negative): massless feet cannot resolve this; set foot_mass > 0")
             else:
-                loss = 0.5 * p.foot_mass * s[7] * s[7]
-                s[7] = 0.0
+                # Plastic impact with Coulomb friction: the normal impulse m_f*|vz| also brings
+                # a tangential one of at most mu times it (stopping the feet if mu_s allows).
+                vz, vx = abs(s[7]), s[6]
+                if abs(vx) <= p.mu_s * vz:
+                    new_vx = 0.0
+                else:
+                    new_vx = vx - math.copysign(p.mu_k * vz, vx)
+                loss = 0.5 * p.foot_mass * (vz * vz + vx * vx - new_vx * new_vx)
+                s[6], s[7] = new_vx, 0.0
                 if self.forces(t, s, STICK, fx_ext, fy_ext, None).normal <= 0.0:
                     # The legs pull the stopped feet up harder than gravity: they leave again.
                     new = FLIGHT
