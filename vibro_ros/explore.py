@@ -78,6 +78,21 @@ def reasons(result) -> dict[str, int]:
     return out
 
 
+def run_optimum(base, quick: bool, progress: bool):
+    """The fastest excitation under the paper's force budget, feet on the ground."""
+    from vibro_ros.optimize import Bound, optimize
+    budget = math.hypot(base.excitation.x.amplitude, base.excitation.y.amplitude)
+    bounds = [Bound("omega", 15.0, 60.0), Bound("phase_shift", -math.pi, math.pi),
+              Bound("force", 20.0, 300.0), Bound("force_angle", 0.0, math.pi / 2)]
+    duration, transient = (2.5, 1.0) if quick else (4.0, 1.5)
+    log = (lambda line: print(f"explore optimum: {line}", file=sys.stderr)) if progress else None
+    opt = optimize(base, bounds, duration=duration, transient=transient, budget=budget * 1.0001,
+                   no_detach=True, popsize=3 if quick else 8, maxiter=2 if quick else 15,
+                   seed=0, log=log)
+    return {"opt": opt, "bounds": bounds, "budget": budget, "duration": duration,
+            "transient": transient, "popsize": 3 if quick else 8, "maxiter": 2 if quick else 15}
+
+
 def findings(base, maps) -> dict:
     """Every figure the report quotes, from the maps and the modal analysis."""
     f: dict = {}
@@ -255,6 +270,32 @@ def _counts(d: dict[str, int]) -> str:
     return "; ".join(f"{n} × {k}" for k, n in sorted(d.items(), key=lambda kv: -kv[1])) or "none"
 
 
+def optimum_section(o) -> list[str]:
+    """The optimisation result as Markdown lines."""
+    opt = o["opt"]
+    v = opt.values
+    return [
+        "## Optimisation under the paper's force budget",
+        "",
+        f"`optimize(...)` (as `vibro-optimize --no-detach --budget {o['budget']:.2f}`): "
+        "differential evolution over "
+        + ", ".join(f"{b.name} ∈ [{b.low:.3g}, {b.high:.3g}]" for b in o["bounds"])
+        + f", amplitude norm at most the paper's {o['budget']:.1f} N, feet never lifting off; "
+        f"population {o['popsize']} per variable, at most {o['maxiter']} generations, "
+        f"{o['duration']:g} s per candidate (transient {o['transient']:g} s).",
+        "",
+        f"- Optimum: ω = {v['omega']:.2f} rad/s ({v['omega'] / o['w2']:.2f} ω2), phase shift "
+        f"{v['phase_shift']:+.2f} rad, amplitude norm {opt.amplitude_norm:.1f} N at "
+        f"{math.degrees(v['force_angle']):.0f}° (F1x = {opt.params.excitation.x.amplitude:.1f} N, "
+        f"F1y = {opt.params.excitation.y.amplitude:.1f} N).",
+        f"- Mean speed {opt.mean_speed:.3f} m/s ({opt.confirm_speed:.3f} m/s over a run twice "
+        f"as long) against {opt.base_speed:.3f} m/s for the paper's excitation: "
+        f"{opt.gain:.2f}× with the same force budget; "
+        f"{'it stays on the ground' if not opt.detached else 'it lifts off'}. "
+        f"{opt.evaluations} candidates in {opt.generations} generations.",
+    ]
+
+
 def report(base, maps, f, figs, meta) -> str:
     """docs/exploration.md (Markdown); every number from ``f`` / ``maps``."""
     r, p, q, k = maps["resonance"], maps["phase"], maps["force"], maps["k1"]
@@ -411,9 +452,21 @@ def report(base, maps, f, figs, meta) -> str:
         f"- Hopping sets in at about {f['fo_hop_min']:g} N at {f['w0']:g} rad/s; beyond it the "
         "massless-feet model soon runs out of validity.",
         "",
-        "`vibro-optimize` searches these spaces directly (e.g. `vibro-optimize "
-        "config/default.yaml -b omega=15:60 -b phase_shift=-pi:pi -b force=50:300 -b "
-        "force_angle=0:pi/2 --budget 141.43 --no-detach`).",
+        "",
+        *optimum_section(meta["optimum"]),
+        "",
+        "## Making your own maps",
+        "",
+        "- `vibro-sweep config/default.yaml -p omega=10:60:51 -p phase_shift=-pi:pi:25 --csv "
+        "map.csv` writes one CSV row per lane (the swept values, the natural frequencies, "
+        "valid/status, mean speed, amplitudes, mode shares, detachment, energy residual) and "
+        "`map.png`; `vibro-sweep --list` names every parameter and alias.",
+        "- Large grids: start a Dask cluster (e.g. `dask scheduler --host 127.0.0.1` and "
+        "`dask worker tcp://127.0.0.1:8786`) and add `--scheduler tcp://127.0.0.1:8786`; the "
+        "chunks of lanes then run on the workers and the CSV is the same, bit for bit.",
+        "- `vibro-optimize config/default.yaml -b omega=15:60 -b phase_shift=-pi:pi -b "
+        "force=20:300 -b force_angle=0:pi/2 --budget 141.43 --no-detach` searches directly and "
+        "saves the optimum as a scenario file for `vibro-run` or the sim node.",
     ]
     return "\n".join(lines) + "\n"
 
@@ -432,11 +485,14 @@ def main(argv: list[str] | None = None) -> int:
     start = time.monotonic()
     maps = run_maps(base, args.quick, not args.quiet)
     wall = time.monotonic() - start
+    optimum = run_optimum(base, args.quick, not args.quiet)
+    wall = time.monotonic() - start
     f = findings(base, maps)
+    optimum["w2"] = f["w2"]
     out = Path(args.out)
     figs = figures(base, maps, f, out.parent / "img")
-    meta = {"lanes": sum(len(m["lane"]) for m in maps.values()), "wall": wall,
-            "machine": machine_info(("numpy",))}
+    meta = {"lanes": sum(len(m["lane"]) for m in maps.values()) + optimum["opt"].evaluations,
+            "wall": wall, "machine": machine_info(("numpy", "scipy")), "optimum": optimum}
     out.write_text(report(base, maps, f, figs, meta))
     print(f"wrote {out} and {', '.join(figs.values())}")
     return 0

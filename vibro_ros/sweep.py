@@ -310,7 +310,7 @@ def sweep(base: Params, axes: Sequence[Axis], duration: float = 4.0, transient: 
                       progress=progress, client=client)
     rows = {i: r for (i, _), r in zip(lanes, found)}
     blank = {c: np.nan for c in BatchResult.COLUMNS} | {"valid": False, "detached": False,
-                                                       "liftoffs": 0, "cap_hits": 0}
+                                                       "liftoffs": 0}
     table: dict[str, list] = {"lane": list(range(len(points)))}
     for k, name in enumerate(names):
         table[name] = [pt[k] for pt in points]

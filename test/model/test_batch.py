@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vibro_ros.exceptions import WellPosednessError
+from vibro_ros.exceptions import SimulationError, WellPosednessError
 from vibro_ros.model.batch import BatchResult, BatchStepper, window_steps
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
@@ -15,13 +15,14 @@ BASE = Params()
 # name -> (params, the modes the lane must visit in the first 3 s)
 CASES = {
     "default": (BASE, {Mode.STICK, Mode.SLIP_FORWARD}),
-    "slips_backward": (BASE.with_excitation(x_offset=-90.0, x_amplitude=100.0, x_omega=20.0,
-                                            y_omega=20.0), {Mode.SLIP_BACKWARD}),
+    "slips_backward": (BASE.with_excitation(x_offset=-100.0, x_amplitude=60.0, y_amplitude=60.0,
+                                            x_omega=10.0, y_omega=10.0, y_phase=math.pi / 2),
+                       {Mode.SLIP_BACKWARD}),
     "flies": (BASE.with_excitation(y_amplitude=250.0, y_phase=math.pi), {Mode.FLIGHT}),
     "massive_flies": (BASE.replace(foot_mass=1.0).with_excitation(y_amplitude=300.0),
                       {Mode.FLIGHT, Mode.SLIP_BACKWARD}),
-    "massive_backward": (BASE.replace(foot_mass=1.0).with_excitation(x_offset=-150.0),
-                         {Mode.SLIP_BACKWARD, Mode.FLIGHT}),
+    "massive_backward": (BASE.replace(foot_mass=1.0).with_excitation(
+        x_offset=-100.0, x_amplitude=60.0, x_omega=10.0, y_omega=10.0), {Mode.SLIP_BACKWARD}),
     "two_frequencies": (BASE.with_excitation(y_omega=45.0, y_amplitude=150.0), {Mode.SLIP_FORWARD}),
     "damped_legs": (BASE.replace(c1=10.0, c2=80.0, mu_s=0.5, mu_k=0.4), {Mode.SLIP_FORWARD}),
 }
@@ -61,7 +62,6 @@ def test_lane_matches_single_stepper(batch, j, name):
     assert abs(got["normal_force"][j] - s.normal_force) <= 1e-6
     e = s.energy
     assert got["relative_residual"][j] == pytest.approx(e.relative_residual(), rel=1e-6, abs=1e-12)
-    assert batch.cap_hits[j] == st.event_cap_hits
 
 
 def test_run_figures_match_single_stepper():
@@ -107,15 +107,45 @@ def test_lanes_are_independent():
 
 def test_invalid_lanes_are_reported_not_raised():
     paper = BASE.replace(k1=0.0)                        # no stable rest state
-    painleve = BASE.with_excitation(x_offset=-150.0)    # massless feet: indeterminate slip
+    stops = BASE.with_excitation(x_offset=-150.0)       # massless feet cannot go on
     with pytest.raises(WellPosednessError, match="lane 1"):
         BatchStepper([BASE, paper])
-    res = BatchStepper([BASE, paper, painleve], allow_invalid=True).run(2.0, 0.5)
+    res = BatchStepper([BASE, paper, stops], allow_invalid=True).run(2.0, 0.5)
     assert res.valid.tolist() == [True, False, False]
     assert "no stable rest state" in res.status[1]
-    assert "Painleve" in res.status[2] and res.status[2].startswith("t = ")
+    assert res.status[2].startswith("t = ") and ("chattering" in res.status[2]
+                                                 or "Painleve" in res.status[2])
     assert math.isnan(res.mean_speed[1]) and math.isnan(res.mean_speed[2])
     assert res.mean_speed[0] > 0.1
+
+
+STOP_KINDS = ("Painleve", "bottomed out", "pulling the feet up", "chattering", "would hang")
+
+
+@pytest.mark.parametrize("params", [
+    BASE.with_excitation(y_amplitude=250.0, x_omega=10.0, y_omega=10.0),
+    BASE.replace(foot_mass=1.0).with_excitation(y_amplitude=250.0, x_omega=10.0, y_omega=10.0),
+    BASE.with_excitation(x_offset=-150.0),
+], ids=["touchdown_pulls", "bottoms_out", "painleve"])
+def test_lane_stops_where_the_single_stepper_raises(params):
+    """Runs the single stepper cannot continue stop the lane in the same period, with the same
+    kind of reason, frozen at the state the stepper keeps (the period's start)."""
+    st = Stepper(params)
+    for k in range(3000):
+        try:
+            st.step(record=False)
+        except SimulationError as exc:
+            message = str(exc)
+            break
+    else:
+        pytest.fail("the case no longer stops the single stepper")
+    b = BatchStepper([BASE, params])
+    b.step(k + 1)
+    assert b.valid.tolist() == [True, False]
+    assert b.status[1].split(": ")[0] in (f"t = {k * 1e-3:.6f} s", f"t = {(k + 1) * 1e-3:.6f} s")
+    kind = [w for w in STOP_KINDS if w in message]
+    assert kind and kind[0] in b.status[1], (message, b.status[1])
+    np.testing.assert_array_equal(b.S[:6, 1], st._s[:6])
 
 
 def test_window_is_whole_excitation_periods():
@@ -150,3 +180,41 @@ def test_external_force_matches_single_stepper():
         for _ in range(1000):
             st.step((fx, 10.0), record=False)
         assert abs(st._s[0] - b.S[0, j]) <= TOL and abs(st._s[2] - b.S[2, j]) <= TOL
+
+
+def test_random_parameter_sets_match_lane_by_lane():
+    """Random lanes (massless and massive feet, any phase, strong forces): each lane ends like
+    the single stepper, or stops at the same period with the same kind of error."""
+    rng = np.random.default_rng(7)
+    params = []
+    for _ in range(14):
+        mu_s = float(rng.uniform(0.3, 0.9))
+        params.append(BASE.replace(
+            k1=float(rng.uniform(5e3, 4e4)), c2=float(rng.uniform(30, 120)), mu_s=mu_s,
+            mu_k=float(mu_s * rng.uniform(0.6, 1.0)),
+            foot_mass=float(rng.choice([0.0, 0.0, 0.5, 2.0]))).with_excitation(
+            x_amplitude=float(rng.uniform(-200, 200)), y_amplitude=float(rng.uniform(0, 320)),
+            x_omega=(w := float(rng.uniform(10, 60))), y_omega=w,
+            y_phase=float(rng.uniform(-math.pi, math.pi)), x_offset=float(rng.uniform(-60, 60))))
+    steps = 1500
+    b = BatchStepper(params, allow_invalid=True)
+    b.step(steps)
+    stopped = 0
+    for j, p in enumerate(params):
+        try:
+            st = Stepper(p)
+        except WellPosednessError:
+            assert not b.valid[j]
+            continue
+        for k in range(steps):
+            try:
+                st.step(record=False)
+            except SimulationError as exc:
+                stopped += 1
+                assert not b.valid[j], f"lane {j}: the stepper stopped ({exc}), the batch did not"
+                assert b.status[j].split(": ")[0] in (f"t = {k * 1e-3:.6f} s", f"t = {(k + 1) * 1e-3:.6f} s")
+                break
+        else:
+            assert b.valid[j], f"lane {j}: {b.status[j]}"
+        np.testing.assert_array_equal(b.S[:6, j], st._s[:6], err_msg=f"lane {j}")
+    assert 0 < stopped < len(params) - 3          # the mix exercises both outcomes

@@ -29,11 +29,12 @@ from typing import Callable, Sequence
 import numpy as np
 
 from vibro_ros.exceptions import SimulationError, WellPosednessError
-from vibro_ros.model.analysis import check_well_posed
+from vibro_ros.model.analysis import check_period, check_well_posed
 from vibro_ros.model.batch_kernel import ROWS, R, Lanes, excitation, forces, switching
 from vibro_ros.model.batch_kernel import find_switch as kfind_switch
 from vibro_ros.model.batch_kernel import rk4 as krk4
-from vibro_ros.model.dynamics import STATE_SIZE, SWITCH_NAMES, SuspensionDynamics
+from vibro_ros.model.dynamics import (CONTACT_TOLERANCE, STATE_SIZE, SWITCH_NAMES,
+                                      SuspensionDynamics)
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import MAX_EVENTS_PER_STEP, find_switch, rk4
@@ -74,18 +75,20 @@ class BatchStepper:
         for j, p in enumerate(params):
             if not isinstance(p, Params):
                 raise TypeError(f"params[{j}] must be a Params, got {p!r}")
-            report = check_well_posed(p)
-            if not report.ok and not p.allow_unstable:
-                if not allow_invalid:
-                    raise WellPosednessError(f"lane {j}: {report.message}")
-                self.status[j] = report.message
+            for report in (check_well_posed(p), check_period(p, self.period)):
+                if not report.ok and not p.allow_unstable:
+                    if not allow_invalid:
+                        raise WellPosednessError(f"lane {j}: {report.message}")
+                    if self.status[j] == "ok":
+                        self.status[j] = report.message
             dyn = SuspensionDynamics(p)
             self._dyn.append(dyn)
             geo, ex = dyn.geometry, dyn.excitation
             P[:, j] = (p.m1, p.g, p.k1, p.k2, p.c1, p.c2, p.mu_s, p.mu_k, p.foot_mass,
                        geo.a0x, geo.b0x, geo.h, geo.l10, geo.l20, geo.p1, geo.p2, 0.0, 0.0,
                        ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset,
-                       ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset, 0.0, 0.0)
+                       ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset, 0.0, 0.0,
+                       CONTACT_TOLERANCE * p.m1 * p.g)
         self.P = P
         self.massless = P[R["mf"]] == 0.0
         # Rounding of the preload balance, measured as SuspensionDynamics measures it (the same
@@ -404,7 +407,8 @@ class BatchResult:
     body travels the same, but the feet carry no bias from a slowly decaying body oscillation). y_amplitude [m]: half the peak-to-peak body
     height; y_max_abs [m]; vx_max, vy_max_abs [m/s] (period-end samples after the transient).
     mode_share (n, 4): fraction of period ends in STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT.
-    detached: a lift-off into flight after the transient; liftoffs: their number.
+    detached: in flight after the transient (a lift-off then, or a period end in FLIGHT);
+    liftoffs: lift-offs into flight after the transient.
     energy_residual: |ledger residual| / largest energy flow at the end (as State.energy).
     x_final [m]: body position at the end.
     """
@@ -448,7 +452,8 @@ class BatchResult:
         return cls(duration, transient, st.period, st.valid.copy(), tuple(st.status),
                    clean((x_b - x_a) / window), window, clean(0.5 * (y_hi - y_lo)),
                    clean(np.maximum(np.abs(y_hi), np.abs(y_lo))), clean(vx_hi), clean(vy_abs),
-                   share, st.liftoffs > 0, st.liftoffs.copy(), clean(out["relative_residual"]),
+                   share, (st.liftoffs > 0) | (np.nan_to_num(share[:, 3]) > 0),
+                   st.liftoffs.copy(), clean(out["relative_residual"]),
                    clean(out["x"]))
 
     def row(self, j: int) -> dict:

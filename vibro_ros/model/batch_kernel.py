@@ -15,7 +15,8 @@ from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import EVENT_TOLERANCE, ROOT_ITERATIONS
 
 ROWS = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
-        "l20", "p1", "p2", "rx", "ry", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo", "fx", "fy")
+        "l20", "p1", "p2", "rx", "ry", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo", "fx", "fy",
+        "um")   # um: unload margin, the normal force [N] below which the feet lift off
 R = {name: i for i, name in enumerate(ROWS)}
 _SGN = np.array([0.0, 1.0, -1.0, 0.0])           # slip direction of each Mode code
 _FLIGHT = int(Mode.FLIGHT)
@@ -156,13 +157,15 @@ def rates(L: Lanes, S: np.ndarray, ex) -> np.ndarray:
 
 
 def switching(L: Lanes, S: np.ndarray, F) -> np.ndarray:
-    """SuspensionDynamics.switching_from, vectorized, shape (3, lanes); unused entries +inf."""
+    """SuspensionDynamics.switching_from, vectorized, shape (3, lanes); unused entries +inf.
+    Lift-off when N + um goes below 0 (the dynamics' margin ``CONTACT_TOLERANCE*m1*g``)."""
     normal, friction, slip = F[2], F[3], F[4]
     limit = L.mu_s * normal
+    unload = normal + L.um
     G = np.empty((3, S.shape[1]))
     G[0] = np.where(L.stick, limit - friction, np.where(L.flight, S[5], L.sgn * slip))
-    G[1] = np.where(L.stick, limit + friction, np.where(L.flight, _INF, normal))
-    G[2] = np.where(L.stick, normal, _INF)
+    G[1] = np.where(L.stick, limit + friction, np.where(L.flight, _INF, unload))
+    G[2] = np.where(L.stick, unload, _INF)
     return G
 
 
