@@ -8,6 +8,7 @@ for a fixed time.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import subprocess
 import sys
@@ -32,6 +33,8 @@ from vibro_ros.recording.recorder import Recorder
 
 REPO = Path(__file__).resolve().parents[2]
 TIMEOUT = 20.0
+# A namespace of this run's own, so that another run on the same ROS domain is not recorded.
+NS = f"/rec_test_{os.getpid()}"
 
 
 def odometry(i: int) -> Odometry:
@@ -70,16 +73,16 @@ def finish(proc: subprocess.Popen, signum: int | None = None) -> tuple[int, str]
 
 @pytest.fixture
 def publisher_node(ros_context, executor):
-    node = rclpy_node("recording_test_publisher", ros_context)
+    node = rclpy_node("recording_test_publisher", ros_context, NS)
     executor.add_node(node)
     yield node
     executor.remove_node(node)
     node.destroy_node()
 
 
-def rclpy_node(name: str, context):
+def rclpy_node(name: str, context, namespace: str = "/"):
     from rclpy.node import Node
-    return Node(name, context=context)
+    return Node(name, context=context, namespace=namespace)
 
 
 def publish_all(executor, node, wait_matched, count: int) -> None:
@@ -101,12 +104,13 @@ def publish_all(executor, node, wait_matched, count: int) -> None:
 def check_bag(path: Path, count: int) -> None:
     info = read_metadata(path)
     counts = {t.name: t.message_count for t in info.topics}
-    assert counts == {"/odom": count, "/tf": count, "/contact_mode": count, "/wrench": count}
+    assert counts == {f"{NS}/odom": count, "/tf": count, f"{NS}/contact_mode": count, f"{NS}/wrench": count}
     by_mcap = read_mcap_ros2(path)
-    odom = [r["value"] for r in by_mcap if r["topic"] == "/odom"]
+    odom = [r["value"] for r in by_mcap if r["topic"] == f"{NS}/odom"]
     assert odom == [plain(odometry(i)) for i in range(count)]
-    assert [r["value"] for r in by_mcap if r["topic"] == "/wrench"] == [plain(wrench(i)) for i in range(count)]
-    assert [r["publish_time"] for r in by_mcap if r["topic"] == "/odom"] == \
+    assert [r["value"] for r in by_mcap if r["topic"] == f"{NS}/wrench"] == \
+        [plain(wrench(i)) for i in range(count)]
+    assert [r["publish_time"] for r in by_mcap if r["topic"] == f"{NS}/odom"] == \
         [i * 1_000_000 + 7 for i in range(count)]
     assert len(read_rosbags(path)) == 4 * count
     times = [r["log_time"] for r in by_mcap]
@@ -116,7 +120,7 @@ def check_bag(path: Path, count: int) -> None:
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_record_node_finalizes_on_sigint_and_sigterm(tmp_path, ros_env, executor, publisher_node,
                                                      wait_matched, signum):
-    proc = start("record_node", ros_env, "-o", str(tmp_path / "bag"))
+    proc = start("record_node", ros_env, "-o", str(tmp_path / "bag"), "--namespace", NS)
     try:
         publish_all(executor, publisher_node, wait_matched, 150)
     finally:
@@ -128,7 +132,7 @@ def test_record_node_finalizes_on_sigint_and_sigterm(tmp_path, ros_env, executor
 
 def test_record_node_after_sigkill_recovers_to_the_last_chunk(tmp_path, ros_env, executor,
                                                              publisher_node, wait_matched):
-    proc = start("record_node", ros_env, "-o", str(tmp_path / "bag"), "--flush-interval", "0.1",
+    proc = start("record_node", ros_env, "-o", str(tmp_path / "bag"), "--flush-interval", "0.1", "--namespace", NS,
                  "odom", "contact_mode", "wrench")
     try:
         publish_all(executor, publisher_node, wait_matched, 100)
@@ -149,13 +153,14 @@ def test_record_node_after_sigkill_recovers_to_the_last_chunk(tmp_path, ros_env,
 
 
 def test_record_play_record_gives_identical_messages(tmp_path, ros_env):
-    with Recorder(tmp_path / "first", background=False) as recorder:
+    with Recorder(tmp_path / "first", background=False, namespace=NS) as recorder:
         for i in range(200):
             stamp = i * 1_000_000 + 7
             recorder.record("odom", odometry(i), stamp)
             recorder.record("contact_mode", UInt8(data=i % 4), stamp)
             recorder.record("wrench", wrench(i), stamp)
-    rec = start("record_node", ros_env, "-o", str(tmp_path / "second"), "odom", "contact_mode", "wrench")
+    rec = start("record_node", ros_env, "-o", str(tmp_path / "second"), "--namespace", NS,
+                "odom", "contact_mode", "wrench")
     play = start("play", ros_env, str(tmp_path / "first"), "--wait-for-subscribers", str(TIMEOUT))
     code, out = finish(play)
     assert code == 0, out
@@ -163,7 +168,7 @@ def test_record_play_record_gives_identical_messages(tmp_path, ros_env):
     code, out = finish(rec, signal.SIGINT)
     assert code == 0, out
     first, second = read_mcap_ros2(tmp_path / "first"), read_mcap_ros2(tmp_path / "second")
-    for topic in ("/odom", "/contact_mode", "/wrench", "/tf"):
+    for topic in (f"{NS}/odom", f"{NS}/contact_mode", f"{NS}/wrench", "/tf"):
         a = [r for r in first if r["topic"] == topic]
         b = [r for r in second if r["topic"] == topic]
         assert [r["value"] for r in a] == [r["value"] for r in b], topic
@@ -171,10 +176,10 @@ def test_record_play_record_gives_identical_messages(tmp_path, ros_env):
         for x, y in zip(a, b):
             exact, sent = x["data"], y["data"]
             assert sent[:len(exact)] == exact and sent[len(exact):] == bytes(-len(exact) % 4), topic
-        if topic != "/contact_mode":  # stamped: publish_time is the header stamp
+        if topic != f"{NS}/contact_mode":  # stamped: publish_time is the header stamp
             assert [r["publish_time"] for r in a] == [r["publish_time"] for r in b], topic
     # replayed with the recorded timing: 0.2 s of log time spans about 0.2 s of receive time
-    received = [r["log_time"] for r in second if r["topic"] == "/odom"]
+    received = [r["log_time"] for r in second if r["topic"] == f"{NS}/odom"]
     assert 0.1e9 < received[-1] - received[0] < 2.0e9
 
 
@@ -214,14 +219,14 @@ def play_options(**values) -> argparse.Namespace:
 
 
 def test_player_rate_offset_loop_and_clock(tmp_path, ros_context, executor, wait_matched, spin_until):
-    with Recorder(tmp_path / "bag", background=False, derive_tf=False) as recorder:
+    with Recorder(tmp_path / "bag", background=False, derive_tf=False, namespace=NS) as recorder:
         for i in range(50):  # 0.49 s of log time
             recorder.record("contact_mode", UInt8(data=i), i * 10_000_000)
     listener = rclpy_node("recording_test_listener", ros_context)
     executor.add_node(listener)
     got, clocks = [], []
     from rosgraph_msgs.msg import Clock
-    listener.create_subscription(UInt8, "/contact_mode", lambda m: got.append(m.data), 1000)
+    listener.create_subscription(UInt8, f"{NS}/contact_mode", lambda m: got.append(m.data), 1000)
     listener.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), 1000)
     spinning = threading.Event()
 
@@ -232,7 +237,7 @@ def test_player_rate_offset_loop_and_clock(tmp_path, ros_context, executor, wait
     with BagReader(tmp_path / "bag") as bag:
         player = Player(bag, play_options(rate=4.0, start_offset=0.25, clock=100.0), context=ros_context)
         executor.add_node(player)
-        assert wait_matched(executor, player.publishers_by_topic["/contact_mode"], timeout=TIMEOUT)
+        assert wait_matched(executor, player.publishers_by_topic[f"{NS}/contact_mode"], timeout=TIMEOUT)
         thread = threading.Thread(target=spin)
         thread.start()
         try:
@@ -242,7 +247,8 @@ def test_player_rate_offset_loop_and_clock(tmp_path, ros_context, executor, wait
             assert spin_until_quiet(lambda: len(got) >= 25)
             assert got == list(range(25, 50))
             assert 0.03 < took < 1.0  # 0.24 s of log time at 4x
-            assert clocks and clocks == sorted(clocks) and clocks[0] >= 250_000_000
+            ours = [c for c in clocks if 250_000_000 <= c <= 490_000_000]  # (/clock is global)
+            assert len(ours) >= 5 and ours == sorted(ours)
             player.options.loop = True
             player.play(lambda: len(got) < 75)  # loops until two more passes have arrived
             assert got[25:75] == list(range(25, 50)) * 2
