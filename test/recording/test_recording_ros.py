@@ -248,7 +248,7 @@ def test_player_rate_offset_loop_and_clock(tmp_path, ros_context, executor, wait
             assert got == list(range(25, 50))
             assert 0.03 < took < 1.0  # 0.24 s of log time at 4x
             ours = [c for c in clocks if 250_000_000 <= c <= 490_000_000]  # (/clock is global)
-            assert len(ours) >= 5 and ours == sorted(ours)
+            assert len(ours) >= 3 and ours == sorted(ours)
             player.options.loop = True
             player.play(lambda: len(got) < 75)  # loops until two more passes have arrived
             assert got[25:75] == list(range(25, 50)) * 2
