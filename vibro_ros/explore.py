@@ -55,18 +55,25 @@ def run_maps(base, quick: bool, progress: bool):
 
 
 CATEGORIES = ("no stable rest state (load-time check)", "the suspension bottomed out",
+              "massless feet land with the legs pulling them up (no consistent contact)",
               "massless feet cannot lift off cleanly (they would hang below the ground)",
-              "indeterminate slip of massless feet (Painleve)", "invalid parameter combination",
-              "other")
+              "indeterminate slip of massless feet (Painleve)", "chattering (too many switches "
+              "in one period)", "invalid parameter combination", "other")
 
 
 def category(status: str) -> str:
     """The kind of reason a lane stopped (for counting)."""
-    for key, cat in (("no stable rest state", 0), ("bottomed out", 1), ("would hang", 2),
-                     ("Painleve", 3), ("invalid parameters", 4)):
+    for key, cat in (("no stable rest state", 0), ("bottomed out", 1), ("pulling the feet up", 2),
+                     ("would hang", 3), ("Painleve", 4), ("chattering", 5),
+                     ("invalid parameters", 6)):
         if key in status:
             return CATEGORIES[cat]
     return CATEGORIES[-1]
+
+
+def massless_stops(counts: dict[str, int]) -> int:
+    """How many of the counted stops are limits of the massless-feet idealization."""
+    return sum(n for k, n in counts.items() if k in CATEGORIES[2:6])
 
 
 def reasons(result) -> dict[str, int]:
@@ -182,6 +189,8 @@ def findings(base, maps) -> dict:
     mb = np.unravel_index(np.nanargmax(nd), nd.shape)
     f["fo_max_nd_v"], f["fo_max_nd_at"] = float(nd[mb]), (float(np.degrees(qa[mb[0]])), qf[mb[1]])
     f["fo_invalid"] = int((~q.grid("valid")).sum())
+    qbad = ~q.grid("valid")
+    f["fo_invalid_min_force"] = float(np.broadcast_to(qf, qbad.shape)[qbad].min()) if qbad.any() else math.nan
     f["fo_lanes"] = qv.size
     f["fo_invalid_reasons"] = reasons(q)
     f["ph_invalid_reasons"] = reasons(p)
@@ -299,9 +308,9 @@ def optimum_section(o) -> list[str]:
 def report(base, maps, f, figs, meta) -> str:
     """docs/exploration.md (Markdown); every number from ``f`` / ``maps``."""
     r, p, q, k = maps["resonance"], maps["phase"], maps["force"], maps["k1"]
-    res_det = (f"The feet leave the ground only at {', '.join(f'{w:g}' for w in f['res_det_w'])} "
-               f"rad/s (≈ {np.mean(f['res_det_w']) / f['w1']:.1f} ω1; vertical amplitude up to "
-               f"{f['res_det_amp'] * 1e3:.0f} mm there)."
+    res_det = (f"The feet leave the ground only at "
+               + ", ".join(f"{w:g} rad/s ({w / f['w1']:.2f} ω1)" for w in f["res_det_w"])
+               + f"; the vertical amplitude there reaches {f['res_det_amp'] * 1e3:.0f} mm."
                if f["res_det_w"] else "The feet never leave the ground along this line.")
     low = f["res_low_peak"]
     res_low = (f" A second, small speed peak sits at ω = {low[0]:.3g} rad/s near ω1 "
@@ -385,9 +394,9 @@ def report(base, maps, f, figs, meta) -> str:
         f"{f['ph_w0_anti_v']:.3f} m/s: pushing the body down while pushing it forward stalls it.",
         f"- {rev_ph}",
         f"- {f['ph_detached']} lanes hop; invalid lanes: {_counts(f['ph_invalid_reasons'])}"
-        + (f", all at ω = {f['ph_invalid_w'][0]:g}…{f['ph_invalid_w'][1]:g} rad/s, around the "
-           f"lightly damped lower mode ω1." if f["ph_invalid_w"] and f["ph_invalid_w"][1]
-           < 1.5 * f["w1"] else "."),
+        + (f"; all of them at ω = {f['ph_invalid_w'][0]:g}…{f['ph_invalid_w'][1]:g} rad/s, "
+           "around the lightly damped lower mode ω1." if f["ph_invalid_w"] and
+           f["ph_invalid_w"][1] < 1.5 * f["w1"] else "."),
         "",
         "## Force amplitude and direction: where the robot starts to hop",
         "",
@@ -405,10 +414,12 @@ def report(base, maps, f, figs, meta) -> str:
         f"the fastest that never lifts off makes {f['fo_max_nd_v']:.3f} m/s at "
         f"{f['fo_max_nd_at'][0]:.0f}° and {f['fo_max_nd_at'][1]:g} N.",
         f"- {fo_rev}",
-        f"- Invalid lanes ({f['fo_invalid']} of {f['fo_lanes']}): {_counts(f['fo_invalid_reasons'])}. "
-        "Large forces stop the massless-feet idealization (the legs cannot relax to their "
-        "unloaded shape without the feet going through the ground) or compress the suspension "
-        "to the hinge line; set `foot_mass` > 0 to study hopping gaits further.",
+        f"- Invalid lanes ({f['fo_invalid']} of {f['fo_lanes']}, all at F ≥ "
+        f"{f['fo_invalid_min_force']:g} N): "
+        f"{_counts(f['fo_invalid_reasons'])}."
+        + (f" {massless_stops(f['fo_invalid_reasons'])} of them are where the massless-feet "
+           "idealization has no answer; hopping gaits beyond this edge need feet with mass "
+           "(`foot_mass` > 0)." if massless_stops(f["fo_invalid_reasons"]) else ""),
         "",
         "## Leg stiffness k1 against frequency: the optimum follows ω2",
         "",
