@@ -157,6 +157,12 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
     assert "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in capsys.readouterr().err
 
 
+def test_list_names(capsys):
+    assert main(["--list"]) == 0
+    out = capsys.readouterr().out
+    assert "phase_shift" in out and "excitation.y.phase" in out and "k1" in out
+
+
 def test_axis_label_units():
     assert Axis("omega", (1.0,)).label == "omega [rad/s]"
     assert Axis("excitation.x.phase", (1.0,)).label == "excitation.x.phase"

@@ -502,11 +502,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--report", nargs="?", const="docs/exploration.md", metavar="PATH",
                         help="run the exploration maps from CONFIG and write the report "
                              "(docs/exploration.md + img/explore_*.png; see vibro_ros.explore)")
-    args = parser.parse_args(argv)
-    if args.list:
+    if "--list" in (sys.argv[1:] if argv is None else argv):   # needs no scenario
         for name in known_names():
             print(f"{name:28s} sets {', '.join(targets(name))}")
         return 0
+    args = parser.parse_args(argv)
     scenario = scenario_or_exit(args)
     if args.report:
         from vibro_ros.explore import main as explore_main
