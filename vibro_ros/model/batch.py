@@ -84,11 +84,14 @@ class BatchStepper:
             dyn = SuspensionDynamics(p)
             self._dyn.append(dyn)
             geo, ex = dyn.geometry, dyn.excitation
-            P[:, j] = (p.m1, p.g, p.k1, p.k2, p.c1, p.c2, p.mu_s, p.mu_k, p.foot_mass,
-                       geo.a0x, geo.b0x, geo.h, geo.l10, geo.l20, geo.p1, geo.p2, 0.0, 0.0,
-                       ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset,
-                       ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset, 0.0, 0.0,
-                       CONTACT_TOLERANCE * p.m1 * p.g)
+            values = dict(m1=p.m1, g=p.g, k1=p.k1, k2=p.k2, c1=p.c1, c2=p.c2, mu_s=p.mu_s,
+                          mu_k=p.mu_k, mf=p.foot_mass, a0x=geo.a0x, b0x=geo.b0x, h=geo.h,
+                          l10=geo.l10, l20=geo.l20, p1=geo.p1, p2=geo.p2,
+                          xa=ex.x.amplitude, xw=ex.x.omega, xp=ex.x.phase, xo=ex.x.offset,
+                          ya=ex.y.amplitude, yw=ex.y.omega, yp=ex.y.phase, yo=ex.y.offset,
+                          um=CONTACT_TOLERANCE * p.m1 * p.g)
+            for name, value in values.items():
+                P[R[name], j] = value
         self.P = P
         self.massless = P[R["mf"]] == 0.0
         # Rounding of the preload balance, measured as SuspensionDynamics measures it (the same
@@ -96,9 +99,9 @@ class BatchStepper:
         self._shifted = False
         rest = Lanes(P, np.arange(self.n), np.zeros(self.n, dtype=np.int64),
                       np.full((2, self.n), np.nan), self.massless, {}, False)
-        F = forces(rest, np.zeros((STATE_SIZE, self.n)))
-        P[R["rx"]] = F[0]
-        P[R["ry"]] = F[1] - P[R["m1"]] * P[R["g"]]
+        FHV = forces(rest, np.zeros((STATE_SIZE, self.n)))[0]
+        P[R["rx"]] = FHV[0]
+        P[R["ry"]] = FHV[1] - P[R["m1"]] * P[R["g"]]
         self._load_status = tuple(self.status)
         self.set_external(0.0, 0.0)
         self.reset()
@@ -311,7 +314,7 @@ class BatchStepper:
             F = forces(L, S, excitation(L, self.time))
             mf = L.mf
             kinetic = 0.5 * L.m1 * (S[2] * S[2] + S[3] * S[3]) + 0.5 * mf * (S[6] * S[6] + S[7] * S[7])
-            d1, d2 = L.l10 - F[5], L.l20 - F[6]
+            d1, d2 = L.l10 - F[4][0], L.l20 - F[4][1]
             spring = L.p1 * d1 + 0.5 * L.k1 * d1 * d1 + L.p2 * d2 + 0.5 * L.k2 * d2 * d2
             gravity = L.g * (L.m1 * S[1] + mf * S[5])
             work, damp, fric = S[8], S[9], S[10]
@@ -323,8 +326,8 @@ class BatchStepper:
             relative = np.where(scale > 0.0, np.abs(residual) / np.where(scale > 0, scale, 1.0), 0.0)
         return dict(x=S[0].copy(), y=S[1].copy(), vx=S[2].copy(), vy=S[3].copy(),
                     feet_x=S[4].copy(), feet_z=S[5].copy(),
-                    feet_vx=np.where(L.stick, 0.0, F[4]), mode=self.mode.copy(),
-                    normal_force=F[2], friction_force=F[3], work_in=work.copy(), kinetic=kinetic,
+                    feet_vx=np.where(L.stick, 0.0, F[3]), mode=self.mode.copy(),
+                    normal_force=F[1], friction_force=F[2], work_in=work.copy(), kinetic=kinetic,
                     spring=spring, gravity=gravity, damper_loss=damp.copy(),
                     friction_loss=fric.copy(), impact_loss=self.jump_loss.copy(),
                     residual=residual, relative_residual=relative)

@@ -14,22 +14,32 @@ import numpy as np
 from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import EVENT_TOLERANCE, ROOT_ITERATIONS
 
-ROWS = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
-        "l20", "p1", "p2", "rx", "ry", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo", "fx", "fy",
-        "um")   # um: unload margin, the normal force [N] below which the feet lift off
+# Parameter rows. Pairs that the kernels use together are adjacent, so that a slice is a
+# (2, lanes) view: the two legs (a0x/b0x ... c1/c2), the two excitation axes (xa/ya ...),
+# the force pair (rx/ry: the preload balance's rounding) and the gravity pair (zero/g).
+ROWS = ("m1", "mu_s", "mu_k", "mf", "h", "um", "zero", "g", "rx", "ry",
+        "a0x", "b0x", "l10", "l20", "p1", "p2", "k1", "k2", "c1", "c2",
+        "xa", "ya", "xw", "yw", "xp", "yp", "xo", "yo", "fx", "fy")
 R = {name: i for i, name in enumerate(ROWS)}
+# um: unload margin, the normal force [N] below which the feet lift off (CONTACT_TOLERANCE*m1*g)
+_PAIRS = {"G2": "zero", "RXY": "rx", "X0": "a0x", "L0": "l10", "P0": "p1", "K": "k1", "C": "c1",
+          "EA": "xa", "EW": "xw", "EP": "xp", "EO": "xo", "EF": "fx"}
 _SGN = np.array([0.0, 1.0, -1.0, 0.0])           # slip direction of each Mode code
 _FLIGHT = int(Mode.FLIGHT)
 _INF = math.inf
 
 
 class Lanes:
-    """Parameter rows (and mode data) of a set of lanes, as attributes; ``idx``: lane numbers."""
+    """Parameter rows (single rows by name, pairs as (2, lanes) views) and mode data of a set
+    of lanes; ``idx``: their lane numbers; ``SL``: flight-shape leg lengths, shape (2, lanes)."""
 
     def __init__(self, P: np.ndarray, idx: np.ndarray, mode: np.ndarray, shape_l: np.ndarray,
                  massless: np.ndarray, errors: dict, shifted: bool) -> None:
+        self.P, self.mode, self.SL = P, mode, shape_l
         for name, row in zip(ROWS, P):
             setattr(self, name, row)
+        for pair, first in _PAIRS.items():
+            setattr(self, pair, P[R[first]:R[first] + 2])
         self.shifted = shifted
         self.idx = idx
         self.errors = errors
@@ -40,116 +50,103 @@ class Lanes:
         self.slip = self.sgn != 0.0
         self.massless = massless
         self.all_massless = bool(massless.all())
-        self.sl1, self.sl2 = shape_l
 
     def take(self, sel: np.ndarray) -> "Lanes":
         """The lanes at positions ``sel`` of this set (repeats allowed)."""
-        out = object.__new__(Lanes)
-        for name, value in self.__dict__.items():
-            out.__dict__[name] = value[sel] if isinstance(value, np.ndarray) else value
-        out.any_flight = bool(out.flight.any())
-        out.all_massless = bool(out.massless.all())
-        return out
+        return Lanes(self.P[:, sel], self.idx[sel], self.mode[sel], self.SL[:, sel],
+                     self.massless[sel], self.errors, self.shifted)
 
 
-def excitation(L: Lanes, t):
-    """(F1x, F1y) [N] of the lanes at ``t`` (generator + external), as SuspensionDynamics."""
-    fx = L.xa * np.sin(L.xw * t + L.xp)
-    fy = L.ya * np.sin(L.yw * t + L.yp)
+def excitation(L: Lanes, t) -> np.ndarray:
+    """(F1x, F1y) [N] of the lanes at ``t`` (generator + external), shape (2, lanes), as
+    SuspensionDynamics computes them."""
+    f1 = L.EA * np.sin(L.EW * t + L.EP)
     # Adding zeros changes no bits, so the common all-zero offsets are skipped.
     if L.shifted:
-        fx = fx + L.xo + L.fx
-        fy = fy + L.yo + L.fy
-    return fx, fy
+        f1 = f1 + L.EO + L.EF
+    return f1
 
 
-def forces(L: Lanes, S: np.ndarray, ex=None):
-    """SuspensionDynamics.forces, vectorized: (fh, fv, normal, friction, slip, l1, l2, l1dot,
-    l2dot, f1x, f1y) for the lanes ``L`` in their modes; ``ex`` = (F1x, F1y) from
-    :func:`excitation` (None where only the switching values are wanted: they do not depend
-    on the excitation)."""
-    f1x, f1y = ex if ex is not None else (None, None)
+def forces(L: Lanes, S: np.ndarray, f1=None):
+    """SuspensionDynamics.forces, vectorized: (FHV, normal, friction, slip, l, ldot, f1) for
+    the lanes ``L`` in their modes; FHV = (F_h, F_v), l and ldot: (2, lanes) leg lengths and
+    rates. ``f1`` from :func:`excitation` (None where only the switching values are wanted:
+    they do not depend on the excitation). Each operation is the scalar code's, two legs or
+    two axes at a time, so every lane gets the scalar results bit for bit."""
     u = S[0] - S[4]
     y = S[1] - S[5]
     du = S[2] if L.all_massless else np.where(L.massless, S[2], S[2] - S[6])
     dy = S[3] - S[7]
-    r1x = L.a0x + u
-    r2x = L.b0x + u
+    rx = L.X0 + u                               # r1x, r2x
     ry = L.h + y
-    ry2 = ry * ry
-    l1 = np.sqrt(r1x * r1x + ry2)
-    l2 = np.sqrt(r2x * r2x + ry2)
-    e1x, e1y, e2x, e2y = r1x / l1, ry / l1, r2x / l2, ry / l2
-    l1dot = e1x * du + e1y * dy
-    l2dot = e2x * du + e2y * dy
-    s1 = L.p1 + L.k1 * (L.l10 - l1) - L.c1 * l1dot
-    s2 = L.p2 + L.k2 * (L.l20 - l2) - L.c2 * l2dot
-    fh = s1 * e1x + s2 * e2x - L.rx
-    fv = s1 * e1y + s2 * e2y - L.ry
+    l = np.sqrt(rx * rx + ry * ry)              # l1, l2
+    E = np.empty((2,) + l.shape)                # E[0] = (e1x, e2x), E[1] = (e1y, e2y)
+    E[0] = rx
+    E[1] = ry
+    E /= l
+    ldot = E[0] * du + E[1] * dy
+    s = L.P0 + L.K * (L.L0 - l) - L.C * ldot    # axial leg forces s1, s2
+    SE = E * s
+    FHV = SE[:, 0] + SE[:, 1] - L.RXY           # (fh, fv)
     sliding = L.slip if L.all_massless else L.slip & L.massless
     if sliding.any():
         # Massless feet slipping: v from F_h(v) = -mu_k*sign(v)*N(v) (linear in v).
         mk = L.mu_k * L.sgn
-        chh = L.c1 * e1x * e1x + L.c2 * e2x * e2x
-        chv = L.c1 * e1x * e1y + L.c2 * e2x * e2y
-        den = chh + mk * chv
+        CH = (L.C * E[0]) * E
+        CHV = CH[:, 0] + CH[:, 1]               # (chh, chv)
+        den = CHV[0] + mk * CHV[1]
         bad = sliding & ~(den > 0.0)
         if bad.any():
             for j in L.idx[bad]:
                 L.errors.setdefault(int(j), "massless feet slipping: the slip velocity is "
                                     "indeterminate (Painleve paradox); set foot_mass > 0")
-        with np.errstate(divide="ignore", invalid="ignore"):
-            slip = np.where(sliding, -(fh + mk * fv) / den, 0.0)
-        fh = fh + slip * chh
-        fv = fv + slip * chv
-        l1dot = l1dot - e1x * slip
-        l2dot = l2dot - e2x * slip
+        num = -(FHV[0] + mk * FHV[1])
+        slip = np.divide(num, den, out=np.zeros_like(num), where=sliding & (den != 0.0))
+        FHV = FHV + slip * CHV
+        ldot = ldot - E[0] * slip
     else:
-        slip = np.zeros_like(fh)
+        slip = np.zeros_like(u)
     if L.all_massless:
-        normal, friction = fv, fh
+        normal, friction = FHV[1], FHV[0]
     else:
-        normal = np.where(L.massless, fv, fv + L.mf * L.g)
+        normal = np.where(L.massless, FHV[1], FHV[1] + L.mf * L.g)
         slip = np.where(L.massless, slip, S[6])
-        friction = np.where(L.massless | L.stick, fh, -L.mu_k * normal * L.sgn)
+        friction = np.where(L.massless | L.stick, FHV[0], -L.mu_k * normal * L.sgn)
     if L.any_flight:
         fl = L.flight
         free = fl & L.massless
-        zero = np.zeros_like(fh)
-        normal = np.where(fl, zero, normal)
-        friction = np.where(fl, zero, friction)
-        fh = np.where(free, zero, fh)
-        fv = np.where(free, zero, fv)
+        normal = np.where(fl, 0.0, normal)
+        friction = np.where(fl, 0.0, friction)
+        FHV = np.where(free, 0.0, FHV)
         slip = np.where(free, S[2], slip)
-        l1 = np.where(free, L.sl1, l1)
-        l2 = np.where(free, L.sl2, l2)
-        l1dot = np.where(free, zero, l1dot)
-        l2dot = np.where(free, zero, l2dot)
-    return fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y
+        l = np.where(free, L.SL, l)
+        ldot = np.where(free, 0.0, ldot)
+    return FHV, normal, friction, slip, l, ldot, f1
 
 
-def rates(L: Lanes, S: np.ndarray, ex) -> np.ndarray:
+def rates(L: Lanes, S: np.ndarray, f1) -> np.ndarray:
     """SuspensionDynamics.derivative, vectorized: dS/dt, shape (STATE_SIZE, lanes)."""
-    fh, fv, normal, friction, slip, l1, l2, l1dot, l2dot, f1x, f1y = forces(L, S, ex)
-    vx, vy = S[2], S[3]
+    FHV, normal, friction, slip, l, ldot, f1 = forces(L, S, f1)
+    V = S[2:4]
     D = np.empty_like(S)
-    D[0] = vx
-    D[1] = vy
-    D[2] = (fh + f1x) / L.m1
-    D[3] = (fv + f1y) / L.m1 - L.g
-    D[8] = f1x * vx + f1y * vy
-    D[9] = L.c1 * l1dot * l1dot + L.c2 * l2dot * l2dot
+    D[0:2] = V
+    D[2:4] = (FHV + f1) / L.m1 - L.G2           # (ax, ay): ay has the - g
+    P = f1 * V
+    D[8] = P[0] + P[1]                          # power of F1
+    CL = L.C * ldot * ldot
+    D[9] = CL[0] + CL[1]                        # damper dissipation
     if L.all_massless:
         D[4] = slip
-        D[5] = np.where(L.flight, vy, 0.0) if L.any_flight else 0.0
+        D[5] = np.where(L.flight, V[1], 0.0) if L.any_flight else 0.0
         D[6] = 0.0
         D[7] = 0.0
         D[10] = -friction * slip
         return D
     ml, fl, st = L.massless, L.flight, L.stick
     mf = np.where(ml, 1.0, L.mf)
+    fh, fv = FHV
     D[4] = np.where(ml, slip, np.where(st, 0.0, S[6]))
-    D[5] = np.where(fl, np.where(ml, vy, S[7]), 0.0)
+    D[5] = np.where(fl, np.where(ml, V[1], S[7]), 0.0)
     D[6] = np.where(ml | st, 0.0, np.where(fl, -fh / mf, (friction - fh) / mf))
     D[7] = np.where(fl & ~ml, -fv / mf - L.g, 0.0)
     D[10] = np.where(ml, -friction * slip, np.where(L.slip, -friction * S[6], 0.0))
@@ -159,7 +156,7 @@ def rates(L: Lanes, S: np.ndarray, ex) -> np.ndarray:
 def switching(L: Lanes, S: np.ndarray, F) -> np.ndarray:
     """SuspensionDynamics.switching_from, vectorized, shape (3, lanes); unused entries +inf.
     Lift-off when N + um goes below 0 (the dynamics' margin ``CONTACT_TOLERANCE*m1*g``)."""
-    normal, friction, slip = F[2], F[3], F[4]
+    normal, friction, slip = F[1], F[2], F[3]
     limit = L.mu_s * normal
     unload = normal + L.um
     G = np.empty((3, S.shape[1]))
