@@ -1,0 +1,118 @@
+"""The ``drive`` example node: a periodic force on ``wrench`` (``ros2 run vibro_ros drive``).
+
+Publishes ``F = amplitude*sin(omega*t + phase) + offset`` per axis (``x`` forward, ``z`` up,
+ROS axes) at ``rate`` Hz, where t is the node's time since its first tick. It is the
+README's example of another node driving the sim: run the sim with its built-in generator
+off (``-p excitation.x.amplitude:=0.0 -p excitation.y.amplitude:=0.0``) and this node with
+``-p use_sim_time:=true`` so that its timer and its t follow the sim's /clock. The defaults
+reproduce the built-in generator of the default scenario (100 N at 30 rad/s on both axes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+from vibro_ros.ros import convert
+
+DRIVE_DEFAULTS = {
+    "x.amplitude": 100.0, "x.omega": 30.0, "x.phase": 0.0, "x.offset": 0.0,
+    "z.amplitude": 100.0, "z.omega": 30.0, "z.phase": 0.0, "z.offset": 0.0,
+}
+UNITS = {"amplitude": "N", "omega": "rad/s", "phase": "rad", "offset": "N"}
+
+
+class Drive(Node):
+    """Publishes the periodic wrench; the force parameters can change at run time."""
+
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("drive", **node_kwargs)
+        for name, default in DRIVE_DEFAULTS.items():
+            axis, _, field = name.partition(".")
+            desc = ParameterDescriptor(description=f"{'forward' if axis == 'x' else 'up'} force "
+                                                   f"{field} [{UNITS[field]}]")
+            if field == "omega":
+                desc.floating_point_range = [FloatingPointRange(from_value=0.0, to_value=math.inf)]
+            self.declare_parameter(name, default, desc)
+        self.declare_parameter("rate", 100.0, ParameterDescriptor(
+            description="publishing rate [Hz] (node clock: sim time with use_sim_time)",
+            read_only=True, floating_point_range=[FloatingPointRange(from_value=1.0, to_value=10000.0)]))
+        self.add_on_set_parameters_callback(self.parameters_callback)
+        self._values = {name: self.get_parameter(name).value for name in DRIVE_DEFAULTS}
+        self._msg = WrenchStamped()
+        self._start_ns: int | None = None
+        self.published = 0
+        self._pub = self.create_publisher(WrenchStamped, "wrench", QoSProfile(depth=10))
+        self.create_timer(1.0 / self.get_parameter("rate").value, self.timer_callback)
+
+    def force(self, t: float) -> tuple[float, float]:
+        """(forward, up) force [N] at time ``t`` [s] since the first tick."""
+        v = self._values
+        return tuple(v[f"{a}.amplitude"] * math.sin(v[f"{a}.omega"] * t + v[f"{a}.phase"])
+                     + v[f"{a}.offset"] for a in ("x", "z"))
+
+    def timer_callback(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        if self._start_ns is None:
+            self._start_ns = now
+        force = self.force((now - self._start_ns) * 1e-9)
+        self._pub.publish(convert.force_to_wrench(force, now, self._msg))
+        self.published += 1
+
+    def parameters_callback(self, changes) -> SetParametersResult:
+        updated = dict(self._values)
+        for p in changes:
+            if p.name in updated:
+                value = float(p.value) if isinstance(p.value, int) and not isinstance(p.value, bool) else p.value
+                if not isinstance(value, float) or not math.isfinite(value):
+                    return SetParametersResult(successful=False,
+                                               reason=f"{p.name} must be a finite number, got {p.value!r}")
+                updated[p.name] = value
+        self._values = updated
+        return SetParametersResult(successful=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``drive [--ros-args ...]``: publish until Ctrl-C (exit status 0)."""
+    argv = list(sys.argv if argv is None else argv)
+    parser = argparse.ArgumentParser(
+        prog="drive",
+        description="Publish a periodic wrench command F = amplitude*sin(omega*t + phase) + offset "
+                    "per axis (x forward, z up) on 'wrench'.",
+        epilog="Parameters: " + ", ".join(f"{k} (default {v:g})" for k, v in DRIVE_DEFAULTS.items())
+               + ", rate (default 100 Hz). Example: drive --ros-args -p use_sim_time:=true "
+               "-p x.amplitude:=80.0")
+    parser.add_argument("--duration", type=float, default=None, metavar="SEC",
+                        help="stop after this many seconds of node time (default: until Ctrl-C)")
+    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    node = None
+    try:
+        rclpy.init(args=argv)
+        node = Drive()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        if args.duration is None:
+            executor.spin()
+        else:
+            end = node.get_clock().now().nanoseconds + int(args.duration * 1e9)
+            while node.get_clock().now().nanoseconds < end:
+                executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
