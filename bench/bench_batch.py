@@ -33,6 +33,7 @@ from vibro_ros.reporting import machine_info, write_section
 ROOT = Path(__file__).resolve().parents[1]
 WARMUP = 300          # periods stepped before timing (the start-up from rest)
 WORK = 200_000        # lane-steps per timed batch run (at least 100, at most 1000 periods)
+FAILED: dict[int, str] = {}   # robot count -> why MuJoCo could not be timed
 
 
 def lanes(base, n: int):
@@ -78,7 +79,11 @@ def time_mujoco(base, n: int, timestep: float | None = None) -> float | None:
     if not mujoco_available():
         return None
     settings = DEFAULT_SETTINGS if timestep is None else DEFAULT_SETTINGS.replace(timestep=timestep)
-    robots = build_model(base, settings, n_robots=n, settle=timestep is None)
+    try:
+        robots = build_model(base, settings, n_robots=n, settle=timestep is None)
+    except (ValueError, MemoryError) as exc:      # e.g. "Could not allocate memory"
+        FAILED[n] = str(exc).splitlines()[0]
+        return None
     robots.step(50)
     steps = int(min(5000, max(100, 2 * WORK // n)))
     start = time.perf_counter()
@@ -86,11 +91,13 @@ def time_mujoco(base, n: int, timestep: float | None = None) -> float | None:
     return n * steps / (time.perf_counter() - start)
 
 
-def crossover(rows, ahead, what: str) -> str:
-    """A sentence: from which measured lane count on ``ahead(row)`` holds."""
+def crossover(rows, ahead, what: str, negated: str) -> str:
+    """A sentence: from which measured lane count on ``ahead(row)`` holds (rows where it
+    cannot be judged, ``ahead`` None, are left out)."""
+    rows = [r for r in rows if ahead(r) is not None]
     ok = [r[0] for r in rows if ahead(r)]
     if not ok:
-        return f"In none of the measured counts {what}."
+        return f"At none of the measured counts {negated}."
     first = min(ok)
     later = all(ahead(r) for r in rows if r[0] >= first)
     return (f"From {first} lanes on {what}." if later else
@@ -106,7 +113,10 @@ def fmt(v: float | None, digits: int = 3) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--lanes", default="1,10,100,1000", help="lane counts (1,10,100,1000)")
+    parser.add_argument("--lanes", default="1,10,100,1000,10000",
+                        help="lane counts (1,10,100,1000,10000)")
+    parser.add_argument("--mujoco-max", type=int, default=1000,
+                        help="largest robot count MuJoCo is timed at (its settling grows with it)")
     parser.add_argument("--repeats", type=int, default=3, help="batch runs per count (median)")
     parser.add_argument("--loop-lanes", type=int, default=20,
                         help="lanes the single-stepper loop is timed on (its cost is linear)")
@@ -125,8 +135,8 @@ def main(argv=None) -> int:
         loop, loop_final = time_loop(sample, steps)
         picked = [params.index(p) for p in sample]
         worst = max(worst, float(np.max(np.abs(final[:, picked] - loop_final))))
-        mj = time_mujoco(base, n)
-        mj1 = time_mujoco(base, n, timestep=period)
+        mj = time_mujoco(base, n) if n <= args.mujoco_max else None
+        mj1 = time_mujoco(base, n, timestep=period) if n <= args.mujoco_max else None
         rows.append((n, batch, loop, mj, mj1))
         print(f"{n:5d} lanes: batch {batch:12,.0f} steps/s, loop {loop:10,.0f}, "
               f"mujoco 0.1 ms {fmt(mj):>10}, mujoco 1 ms {fmt(mj1):>10}", flush=True)
@@ -154,7 +164,9 @@ def main(argv=None) -> int:
         "**sim-s/s** (simulated robot-seconds per wall second) is the like-for-like figure. "
         "MuJoCo steps n copies of the equivalent model in one MjModel (the cross-check's "
         "builder), the excitation applied every step; its last column repeats that at a 1 ms "
-        "step for a step-for-step count (its accuracy there is not validated).",
+        "step for a step-for-step count (its accuracy there is not validated)."
+        + "".join(f" n/a at {n}: MuJoCo could not build the model ({why})." for n, why in FAILED.items())
+        + (f" Not timed beyond {args.mujoco_max} robots." if max(counts) > args.mujoco_max else ""),
         "",
         *table,
         "",
@@ -164,11 +176,14 @@ def main(argv=None) -> int:
         "",
         f"Fastest batch: {fmt(best[1])} lane-steps/s at {best[0]} lanes "
         f"({fmt(best[1] * period)} simulated seconds per wall second). "
-        + crossover(rows, lambda r: r[1] > r[2], "the batch is ahead of the single-Stepper loop")
-        + " " + crossover(rows, lambda r: r[3] is not None and r[1] * period > r[3] * mj_dt,
-                          "it is ahead of MuJoCo in simulated time")
-        + " " + crossover(rows, lambda r: r[4] is not None and r[1] > r[4],
-                          "it is ahead of MuJoCo step for step (1 ms steps)")
+        + crossover(rows, lambda r: r[1] > r[2], "the batch is ahead of the single-Stepper loop",
+                    "is the batch ahead of the single-Stepper loop")
+        + " " + crossover(rows, lambda r: None if r[3] is None else r[1] * period > r[3] * mj_dt,
+                          "it is ahead of MuJoCo in simulated time",
+                          "is it ahead of MuJoCo in simulated time")
+        + " " + crossover(rows, lambda r: None if r[4] is None else r[1] > r[4],
+                          "it is ahead of MuJoCo step for step (1 ms steps)",
+                          "is it ahead of MuJoCo step for step (1 ms steps)")
         + " With few lanes the batch pays numpy's per-call overhead on tiny arrays; with many, "
         "the root finding of the lanes that switch mode in a period (Illinois iterations, each "
         "an RK4 trial step) is the larger part of its time.",
