@@ -313,9 +313,10 @@ def test_published_bytes_are_the_messages(make_sim):
     """The sim publishes CDR bytes from the recorder's encoders: they decode to its messages."""
     sim = make_sim()
     sim.advance(0.37)
-    assert set(sim._encoders) == set(sim._msgs)
-    for topic, msg in sim._msgs.items():
-        data = sim._encoders[topic](msg)
+    outputs = sim.outputs
+    assert set(outputs.encoders) == set(outputs.messages) == set(outputs.publishers)
+    for topic, msg in outputs.messages.items():
+        data = outputs.encoders[topic](msg)
         # (compared through rclpy's own round trip: float32 fields such as colours round)
         expected = deserialize_message(serialize_message(msg), type(msg))
         assert deserialize_message(data, type(msg)) == expected, topic

@@ -19,6 +19,7 @@ from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from vibro_ros.ros import convert
@@ -44,7 +45,9 @@ class Drive(Node):
             self.declare_parameter(name, default, desc)
         self.declare_parameter("rate", 100.0, ParameterDescriptor(
             description="publishing rate [Hz] (node clock: sim time with use_sim_time)",
-            read_only=True, floating_point_range=[FloatingPointRange(from_value=1.0, to_value=10000.0)]))
+            read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=10000.0)]))
+        self.add_pre_set_parameters_callback(self.coerce_callback)
         self.add_on_set_parameters_callback(self.parameters_callback)
         self._values = {name: self.get_parameter(name).value for name in DRIVE_DEFAULTS}
         self._msg = WrenchStamped()
@@ -67,14 +70,20 @@ class Drive(Node):
         self._pub.publish(convert.force_to_wrench(force, now, self._msg))
         self.published += 1
 
-    def parameters_callback(self, changes) -> SetParametersResult:
+    def coerce_callback(self, changes: list[Parameter]) -> list[Parameter]:
+        """Integers become floats (``ros2 param set /drive x.amplitude 80``)."""
+        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+                if p.type_ == Parameter.Type.INTEGER and p.name in self._values else p
+                for p in changes]
+
+    def parameters_callback(self, changes: list[Parameter]) -> SetParametersResult:
         updated = dict(self._values)
         for p in changes:
             if p.name in updated:
-                value = float(p.value) if isinstance(p.value, int) and not isinstance(p.value, bool) else p.value
+                value = p.value
                 if not isinstance(value, float) or not math.isfinite(value):
-                    return SetParametersResult(successful=False,
-                                               reason=f"{p.name} must be a finite number, got {p.value!r}")
+                    reason = f"{p.name} must be a finite number, got {p.value!r}"
+                    return SetParametersResult(successful=False, reason=reason)
                 updated[p.name] = value
         self._values = updated
         return SetParametersResult(successful=True)

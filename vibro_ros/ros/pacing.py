@@ -63,6 +63,8 @@ class Window:
     distance: float = 0.0
     modes: list[int] = field(default_factory=lambda: [0] * N_MODES)
     latencies: list[float] = field(default_factory=list)
+    overruns: int = 0
+    rejected: int = 0
 
 
 @dataclass
@@ -129,7 +131,8 @@ class RunStats:
     def window(self, distance: float) -> Window:
         """A snapshot to measure the next window against."""
         return Window(wall=time.monotonic(), cpu=time.process_time(), steps=self.steps,
-                      distance=distance, modes=list(self.mode_steps))
+                      distance=distance, modes=list(self.mode_steps), overruns=self.overruns,
+                      rejected=self.rejected_total)
 
 
 def shares(modes_now: list[int], modes_then: list[int]) -> list[float]:
@@ -147,7 +150,8 @@ def quantile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, max(0, math.ceil(q * len(ordered)) - 1))]
 
 
-def tick_period(publish_rate: float, real_time_factor: float, shortest: float, longest: float) -> float:
+def tick_period(publish_rate: float, real_time_factor: float, shortest: float,
+                longest: float) -> float:
     """Wall period [s] of the pacing timer: the publish period in wall time, divided into
     equal parts no longer than ``longest`` (so that ticks stay aligned with publish instants),
     and at least ``shortest``."""

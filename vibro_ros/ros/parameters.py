@@ -31,8 +31,8 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
     # name: (description, lowest, highest); lower bounds marked (exclusive) are checked by
     # SimSettings, a FloatingPointRange being inclusive.
     "physics_rate": ("model steps per simulated second [Hz]", 10.0, 100000.0),
-    "publish_rate": ("odom/contact/markers/clock rate in sim time [Hz], <= physics_rate (exclusive 0)",
-                     0.0, 100000.0),
+    "publish_rate": ("odom/contact/markers/clock rate in sim time [Hz], <= physics_rate "
+                     "(exclusive 0)", 0.0, 100000.0),
     "real_time_factor": ("sim seconds per wall second; 0 = as fast as possible", 0.0, math.inf),
     "command_timeout": ("a wrench command older than this (sim time) drops to zero [s] "
                         "(exclusive 0)", 0.0, math.inf),
@@ -63,7 +63,7 @@ def descriptors() -> dict[str, ParameterDescriptor]:
     out: dict[str, ParameterDescriptor] = {}
     for name, (lower, upper, inclusive, what) in SCALAR_RANGES.items():
         note = "" if inclusive else " (lower bound exclusive)"
-        out[name] = _descriptor(name, f"{what}{note}; read-only", lower, upper)
+        out[name] = _descriptor(name, f"{what}{note}", lower, upper)
     for axis, label in (("x", "forward (ROS x)"), ("y", "up (ROS z)")):
         for field in EXCITATION_FIELDS:
             name = f"excitation.{axis}.{field}"
@@ -74,7 +74,7 @@ def descriptors() -> dict[str, ParameterDescriptor]:
             else:
                 out[name] = _descriptor(name, what)
     out["allow_unstable"] = _descriptor(
-        "allow_unstable", "run even if the rest state is not stable (explicit override); read-only")
+        "allow_unstable", "run even if the rest state is not stable (explicit override)")
     for name, (what, lower, upper) in SETTING_INFO.items():
         if name in ("publish_clock", "record"):
             out[name] = _descriptor(name, what)
@@ -130,8 +130,9 @@ def check(flat: Mapping[str, Any], source: str = "parameters") -> Scenario:
     return scenario_from_flat(flat, source=source)
 
 
-def check_change(flat: Mapping[str, Any], changes: Iterable[Parameter]) -> tuple[Scenario | None, str]:
-    """Validate a run-time change of ``flat`` by ``changes``: (new Scenario, "") or (None, reason)."""
+def check_change(flat: Mapping[str, Any],
+                 changes: Iterable[Parameter]) -> tuple[Scenario | None, str]:
+    """Validate a run-time change of ``flat``: (new Scenario, "") or (None, reason)."""
     updated = dict(flat)
     for p in changes:
         if p.name not in updated:

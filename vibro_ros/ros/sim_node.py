@@ -1,4 +1,5 @@
-"""The ``vibro_sim`` node: the suspension model as a virtual ROS 2 device (``ros2 run vibro_ros sim``).
+"""The ``vibro_sim`` node: the suspension model as a virtual ROS 2 device (``ros2 run vibro_ros
+sim``).
 
 It steps :class:`~vibro_ros.model.stepper.Stepper` at ``physics_rate`` in batches, one batch
 per timer tick, catching up to the wall clock times ``real_time_factor`` (0 = as fast as
@@ -20,45 +21,29 @@ import time
 from pathlib import Path
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterNotDeclaredException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
 from rclpy.task import Future
-from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
-from std_msgs.msg import UInt8
 from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import MarkerArray
 
 from vibro_ros.config import NODE_NAME, Scenario, load_scenario
-from vibro_ros.exceptions import ConfigError, RecordingError, SimulationError, VibroError
+from vibro_ros.exceptions import SimulationError, VibroError
 from vibro_ros.model.geometry import rest_geometry
-from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.recording.cdr import CdrEncoders
-from vibro_ros.ros import convert, parameters
-from vibro_ros.ros.pacing import (MAX_CATCH_UP, Pacer, RunStats, quantile, shares,
-                                  tick_period)
-
-try:  # only a full ROS install has tf2_msgs; the wheels used by the tests do not
-    from tf2_msgs.msg import TFMessage
-except ImportError:  # pragma: no cover - depends on the installation
-    TFMessage = None
+from vibro_ros.ros import convert, parameters, reports
+from vibro_ros.ros.outputs import QOS, SimOutputs
+from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
 
 SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tick_period)
 LONGEST_TICK = 0.02
 LATE_FRACTION = 0.5       # a publish later than this fraction of its wall period is late
 LOG_THROTTLE = 2.0        # [s] wall between repeated warnings (rejected commands, watchdog)
-RTF_WARN_FRACTION = 0.05  # diagnostics warn when the achieved factor is off by more
-MODE_LABELS = {Mode.STICK: "stick", Mode.SLIP_FORWARD: "slip+", Mode.SLIP_BACKWARD: "slip-",
-               Mode.FLIGHT: "flight"}
 
 
 def default_scenario_path() -> Path:
@@ -81,72 +66,63 @@ class VibroSim(Node):
     ROS parameter overrides win. With ``run_timer=False`` nothing steps by itself: call
     :meth:`advance` (in-process tests). Other keyword arguments go to :class:`Node`."""
 
-    def __init__(self, *, scenario: Scenario | None = None, run_timer: bool = True, **node_kwargs) -> None:
+    def __init__(self, *, scenario: Scenario | None = None, run_timer: bool = True,
+                 **node_kwargs) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
         scenario = scenario or load_scenario(default_scenario_path())
         defaults_source = scenario.source
         defaults = parameters.scenario_defaults(scenario)
         parameters.declare(self, defaults, self._parameter_overrides)
         self._flat = parameters.current(self, defaults)
-        scenario = parameters.check(self._flat, source=f"parameters of {self.get_fully_qualified_name()}")
+        scenario = parameters.check(self._flat, f"parameters of {self.get_fully_qualified_name()}")
         self.settings = settings = scenario.settings
         self.stepper = Stepper(scenario.params, period=1.0 / settings.physics_rate)
         self.geometry = rest_geometry(scenario.params)
         self.stats = RunStats()
         self.paused = False
-        self.fault: str | None = None      # set when the model fails; cleared by ~/reset
+        self.fault: str | None = None      # the model failure, if any; cleared by ~/reset
         self._ns_per_step = 1e9 / settings.physics_rate
-        self._publish_index = 1            # publish instants are 1/publish_rate apart, from t = 0
+        self._publish_index = 1            # publish instants: k/publish_rate of sim time, k >= 1
         self._next_publish = self._publish_step(1)
-        self._command: tuple[float, float] | None = None
-        self._command_expiry = 0
+        self._command: tuple[float, float] | None = None   # held external force (paper axes)
+        self._command_expiry = 0           # step count at which the watchdog drops it
         self._stop_step: int | None = None
         self._finished: Future | None = None
-        self._recorder = None
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.odom_frame, self.base_frame = convert.frame_names(self.get_namespace())
+        self._closed = False
 
-        qos = QoSProfile(depth=10)
-        self._pubs = {
-            "odom": self.create_publisher(Odometry, "odom", qos),
-            "contact": self.create_publisher(WrenchStamped, "contact", qos),
-            "friction_state": self.create_publisher(JointState, "friction_state", qos),
-            "contact_mode": self.create_publisher(UInt8, "contact_mode", qos),
-            "robot_markers": self.create_publisher(MarkerArray, "robot_markers", qos),
-        }
-        if settings.publish_clock:
-            self._pubs["/clock"] = self.create_publisher(ClockMsg, "/clock", qos)
-        if TFMessage is not None:
-            self._pubs["/tf"] = self.create_publisher(TFMessage, "/tf", QoSProfile(depth=100))
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", qos)
-        self._msgs = self._new_messages()
-        self._encoders = self._new_encoders()
-        self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, qos)
+        self.outputs = SimOutputs(self, self.geometry, self.stepper.state,
+                                  publish_clock=settings.publish_clock, record=settings.record)
+        self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", QOS)
+        self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS)
         self.create_service(Trigger, "~/reset", self.reset_callback)
         self.create_service(SetBool, "~/pause", self.pause_callback)
         self.add_pre_set_parameters_callback(self.coerce_callback)
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.add_post_set_parameters_callback(self.parameters_applied_callback)
 
+        # Timers run on the steady clock: the sim is the source of /clock, never its client.
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._diag_window = self.stats.window(0.0)
         self._status_window = self.stats.window(0.0)
-        self._tick_timer = None
-        self._status_timer = None
         self._run_timer = run_timer
+        self._tick_timer = self._status_timer = None
         self._pacer: Pacer | None = None
-        self._steps_per_tick = 0.0
-        self._late_after = 0.0
-        self.create_timer(1.0 / settings.diagnostics_rate, self.diagnostics_callback, clock=self._steady)
+        self._steps_per_tick = self._late_after = 0.0
+        self.create_timer(1.0 / settings.diagnostics_rate, self.diagnostics_callback,
+                          clock=self._steady)
         self._retime()
-        self._open_recorder()
+
+        log = self.get_logger()
         if self.get_parameter("use_sim_time").value:
-            self.get_logger().warning("use_sim_time is true, but the sim is the clock source: "
-                                      "its pacing uses the wall clock regardless")
-        self.get_logger().info(
-            f"defaults from {defaults_source}, overridden by ROS parameters: physics {settings.physics_rate:g} Hz, publishing "
-            f"{settings.publish_rate:g} Hz, real-time factor {settings.real_time_factor:g}"
-            f"{' (as fast as possible)' if settings.real_time_factor == 0 else ''}, "
-            f"frames {self.odom_frame} -> {self.base_frame}")
+            log.warning("use_sim_time is true, but the sim is the clock source: "
+                        "its pacing uses the wall clock regardless")
+        fast = " (as fast as possible)" if settings.real_time_factor == 0 else ""
+        log.info(f"defaults from {defaults_source} and the ROS parameters: physics "
+                 f"{settings.physics_rate:g} Hz, publishing {settings.publish_rate:g} Hz, "
+                 f"real-time factor {settings.real_time_factor:g}{fast}, frames "
+                 f"{self.odom_frame} -> {self.base_frame}"
+                 + (f", recording to {settings.record}" if settings.record else ""))
 
     # ------------------------------------------------------------------ public API
     @property
@@ -177,12 +153,10 @@ class VibroSim(Node):
 
     def close(self) -> None:
         """Finish the recording (if any) and log a summary. Safe to call twice."""
-        if self._recorder is not None:
-            recorder, self._recorder = self._recorder, None
-            try:
-                recorder.close()
-            except RecordingError as exc:
-                self.get_logger().error(f"recording could not be finished: {exc}")
+        if self._closed:
+            return
+        self._closed = True
+        self.outputs.close()
         wall = time.monotonic() - self.stats.start_wall
         cpu = time.process_time() - self.stats.start_cpu
         # After Ctrl-C the context is shut down and /rosout is gone: log to the console only.
@@ -264,26 +238,7 @@ class VibroSim(Node):
         self._advance_to(pacer.target(now))
 
     def _publish(self, state) -> None:
-        stamp = round(self.stats.steps * self._ns_per_step)
-        m, geo = self._msgs, self.geometry
-        out = {
-            "odom": convert.odometry(state, stamp, geo, m["odom"], self.odom_frame, self.base_frame),
-            "contact": convert.contact(state, stamp, m["contact"], self.odom_frame),
-            "friction_state": convert.friction_state(state, stamp, m["friction_state"]),
-            "contact_mode": convert.contact_mode(state, m["contact_mode"]),
-            "robot_markers": convert.markers(state, stamp, geo, m["robot_markers"], self.odom_frame),
-        }
-        if "/clock" in m:
-            out["/clock"] = convert.clock(stamp, m["/clock"])
-        if "/tf" in m:
-            convert.transform(state, stamp, geo, m["/tf"].transforms[0], self.odom_frame, self.base_frame)
-            out["/tf"] = m["/tf"]
-        if self._recorder is None:
-            encoders = self._encoders
-            for topic, msg in out.items():
-                self._pubs[topic].publish(encoders[topic](msg) if encoders else msg)
-        else:
-            self._publish_recorded(stamp, out)
+        self.outputs.publish(state, round(self.stats.steps * self._ns_per_step))
         if self._tick_timer is not None and self._pacer is not None:
             late = time.monotonic() - self._pacer.due(self.stats.steps)
             self.stats.latency(late, self._late_after, self._diag_window)
@@ -291,34 +246,8 @@ class VibroSim(Node):
         self._next_publish = self._publish_step(self._publish_index)
 
     def _publish_step(self, index: int) -> int:
-        """Step count of publish instant ``index`` (the first step at or after index/publish_rate)."""
+        """Step count of publish instant ``index``: first step at or after index/publish_rate."""
         return math.ceil(index * self.settings.physics_rate / self.settings.publish_rate - 1e-9)
-
-    def _new_messages(self) -> dict:
-        state, geo, stamp = self.stepper.state, self.geometry, 0
-        m = {
-            "odom": convert.odometry(state, stamp, geo),
-            "contact": convert.contact(state, stamp),
-            "friction_state": convert.friction_state(state, stamp),
-            "contact_mode": convert.contact_mode(state),
-            "robot_markers": convert.markers(state, stamp, geo),
-        }
-        if "/clock" in self._pubs:
-            m["/clock"] = convert.clock(stamp)
-        if "/tf" in self._pubs:
-            m["/tf"] = TFMessage(transforms=[convert.transform(state, stamp, geo)])
-        return m
-
-    def _new_encoders(self) -> dict:
-        """CDR encoders of the published messages: publishing their bytes costs a fraction
-        of rclpy's conversion of a message object (docs/performance.md). Empty, so that
-        message objects are published, where a message definition cannot be found."""
-        try:
-            cdr = CdrEncoders()
-            return {topic: cdr.encoder(type(msg), rclpy=True) for topic, msg in self._msgs.items()}
-        except RecordingError as exc:
-            self.get_logger().warning(f"publishing message objects (no CDR encoder: {exc})")
-            return {}
 
     def _retime(self) -> None:
         """(Re)start the pacing and status timers for the current settings."""
@@ -328,7 +257,8 @@ class VibroSim(Node):
             self._tick_timer = None
         if self._run_timer:
             if s.real_time_factor > 0.0:
-                period = tick_period(s.publish_rate, s.real_time_factor, SHORTEST_TICK, LONGEST_TICK)
+                period = tick_period(s.publish_rate, s.real_time_factor, SHORTEST_TICK,
+                                     LONGEST_TICK)
                 self._steps_per_tick = period * s.real_time_factor * s.physics_rate
                 self._late_after = LATE_FRACTION / (s.publish_rate * s.real_time_factor)
                 # Anchor on the last publish instant so that ticks fall on publish instants.
@@ -349,12 +279,12 @@ class VibroSim(Node):
     def wrench_callback(self, msg: WrenchStamped) -> None:
         """A wrench command: validate, then hold it until command_timeout of sim time passes."""
         self.stats.commands += 1
-        self._record("wrench", msg)
+        self.outputs.record("wrench", msg, self.sim_time_ns)
         force, reason = convert.wrench_to_force(msg, self.settings.max_force)
         if force is None:
             total = self.stats.reject(reason.partition(":")[0])
-            self.get_logger().warning(f"rejected wrench command ({total} rejected so far): {reason}",
-                                      throttle_duration_sec=LOG_THROTTLE)
+            self.get_logger().warning(f"rejected wrench command ({total} rejected so far): "
+                                      f"{reason}", throttle_duration_sec=LOG_THROTTLE)
             return
         self._command = force
         self._command_expiry = self.stats.steps + max(
@@ -367,7 +297,8 @@ class VibroSim(Node):
                                "sim time: external force back to zero",
                                throttle_duration_sec=LOG_THROTTLE)
 
-    def reset_callback(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+    def reset_callback(self, request: Trigger.Request,
+                       response: Trigger.Response) -> Trigger.Response:
         """~/reset: the model back to rest (sim time keeps running; the command is dropped)."""
         self.stats.distance += self.stepper.state.x
         self.stepper.reset()
@@ -382,7 +313,8 @@ class VibroSim(Node):
         self.get_logger().info(response.message)
         return response
 
-    def pause_callback(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+    def pause_callback(self, request: SetBool.Request,
+                       response: SetBool.Response) -> SetBool.Response:
         """~/pause: true stops stepping (sim time and /clock stand still), false resumes."""
         was = self.paused
         self.paused = bool(request.data)
@@ -390,7 +322,8 @@ class VibroSim(Node):
             self._retime()  # re-anchor the pacing on the wall clock
         response.success = True
         response.message = (f"{'paused' if self.paused else 'running'} at sim time "
-                            f"{self.sim_time:.6f} s" + ("" if was != self.paused else " (unchanged)"))
+                            f"{self.sim_time:.6f} s"
+                            + ("" if was != self.paused else " (unchanged)"))
         return response
 
     # ------------------------------------------------------------------ parameters
@@ -442,7 +375,8 @@ class VibroSim(Node):
         if not changes:
             return
         for p in changes:
-            self._flat[p.name] = float(p.value) if isinstance(self._flat[p.name], float) else p.value
+            is_float = isinstance(self._flat[p.name], float)
+            self._flat[p.name] = float(p.value) if is_float else p.value
         scenario = parameters.check(self._flat)
         old, self.settings = self.settings, scenario.settings
         if scenario.params.excitation != self.stepper.params.excitation:
@@ -450,105 +384,33 @@ class VibroSim(Node):
         if (old.real_time_factor, old.status_period) != (self.settings.real_time_factor,
                                                          self.settings.status_period):
             self._retime()
-        self.get_logger().info("parameters changed: " + ", ".join(f"{p.name}={p.value!r}" for p in changes))
+        self.get_logger().info("parameters changed: "
+                               + ", ".join(f"{p.name}={p.value!r}" for p in changes))
 
     # ------------------------------------------------------------------ reporting
+    def condition(self) -> reports.Condition:
+        return reports.Condition(sim_time=self.sim_time, distance=self.distance, paused=self.paused,
+                                 fault=self.fault, command_active=self._command is not None)
+
     def diagnostics_callback(self) -> None:
-        """diagnostics (wall-time rate): achieved factor, overruns, late publishes, commands, modes."""
-        stats, w = self.stats, self._diag_window
-        now = stats.window(self.distance)
-        wall = max(now.wall - w.wall, 1e-9)
-        achieved = (now.steps - w.steps) / self.settings.physics_rate / wall
-        mode_share = shares(now.modes, w.modes)
-        target = self.settings.real_time_factor
-        problems = [f"model failure: {self.fault}"] if self.fault else []
-        if stats.overruns:
-            problems.append(f"{stats.overruns} step overruns")
-        if stats.rejected_total:
-            problems.append(f"{stats.rejected_total} commands rejected")
-        if not (self.paused or self.fault) and target > 0 and abs(achieved - target) > RTF_WARN_FRACTION * target:
-            problems.append(f"real-time factor {achieved:.3f} instead of {target:g}")
-        status = DiagnosticStatus(
-            level=(DiagnosticStatus.ERROR if self.fault else
-                   DiagnosticStatus.WARN if problems else DiagnosticStatus.OK),
+        """diagnostics (wall time): achieved factor, overruns, late publishes, commands, modes."""
+        now = self.stats.window(self.distance)
+        status = reports.diagnostic_status(
+            self.stats, self._diag_window, now, self.settings, self.condition(),
             name=f"{self.get_fully_qualified_name()}: simulation",
-            hardware_id=f"vibro_ros sim {self.get_namespace()}",
-            message="; ".join(problems) or ("paused" if self.paused else "running"))
-        values = {
-            "sim_time": f"{self.sim_time:.6f}", "steps": stats.steps,
-            "wall_time": f"{now.wall - stats.start_wall:.6f}",
-            "cpu_time": f"{now.cpu - stats.start_cpu:.6f}",
-            "physics_rate": self.settings.physics_rate, "paused": self.paused,
-            "real_time_factor_target": target, "real_time_factor": f"{achieved:.4f}",
-            "real_time_factor_total": f"{self.sim_time / max(now.wall - stats.start_wall, 1e-9):.4f}",
-            "cpu_percent": f"{100.0 * (now.cpu - w.cpu) / wall:.2f}",
-            "step_overruns": stats.overruns, "dropped_time": f"{stats.dropped_time:.6f}",
-            "publishes": stats.publishes, "late_publishes": stats.late_publishes,
-            "publish_latency_p99_ms": f"{1e3 * quantile(w.latencies, 0.99):.3f}",
-            "publish_latency_max_ms": f"{1e3 * max(w.latencies, default=0.0):.3f}",
-            "commands_received": stats.commands, "commands_rejected": stats.rejected_total,
-            **{f"rejected_{k.replace('-', '_').replace(' ', '_')}": v for k, v in stats.rejected.items()},
-            "parameter_sets_refused": stats.refused_parameters,
-            "watchdog_timeouts": stats.watchdog_timeouts, "command_active": self._command is not None,
-            "fault": self.fault or "", "resets": stats.resets, "distance": f"{self.distance:.6f}",
-            **{f"mode_share_{m.name.lower()}": f"{share:.4f}" for m, share in zip(Mode, mode_share)},
-        }
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+            hardware_id=f"vibro_ros sim {self.get_namespace()}")
         msg = DiagnosticArray(status=[status])
         convert.to_stamp(self.sim_time_ns, msg.header.stamp)
         self._diagnostics_pub.publish(msg)
-        self._record("diagnostics", msg)
+        self.outputs.record("diagnostics", msg, self.sim_time_ns)
         self._diag_window = now
 
     def status_callback(self) -> None:
         """The one-line status log: sim time, travel, mean speed, mode shares, real-time factor."""
-        w, now = self._status_window, self.stats.window(self.distance)
-        wall = max(now.wall - w.wall, 1e-9)
-        achieved = (now.steps - w.steps) / self.settings.physics_rate / wall
-        mode_share = shares(now.modes, w.modes)
-        speed = self.distance / self.sim_time if self.sim_time > 0 else 0.0
-        modes = " ".join(f"{MODE_LABELS[m]} {100 * s:.0f}%" for m, s in zip(Mode, mode_share))
-        self.get_logger().info(
-            f"sim {self.sim_time:8.2f} s | travelled {self.distance:7.3f} m, mean {speed:.3f} m/s | "
-            f"{modes} | RTF {achieved:.2f}{' (paused)' if self.paused else ''}")
+        now = self.stats.window(self.distance)
+        self.get_logger().info(reports.status_line(self._status_window, now, self.settings,
+                                                   self.condition()))
         self._status_window = now
-
-    def _publish_recorded(self, stamp: int, out: dict) -> None:
-        """Publish the CDR bytes the recorder encodes, and record the same bytes."""
-        try:
-            encoded = {topic: self._recorder.encode(topic, msg) for topic, msg in out.items()}
-            for topic, data in encoded.items():
-                self._pubs[topic].publish(data)
-            self._recorder.write_encoded(stamp, encoded)
-        except RecordingError as exc:
-            self.get_logger().error(f"recording stopped: {exc}")
-            recorder, self._recorder = self._recorder, None
-            try:
-                recorder.close()
-            except RecordingError:
-                pass
-            for topic, msg in out.items():
-                self._pubs[topic].publish(msg)
-
-    def _record(self, topic: str, msg) -> None:
-        """Record one message (a received command, diagnostics) at the current sim time."""
-        if self._recorder is not None:
-            try:
-                self._recorder.record(topic, msg, self.sim_time_ns)
-            except RecordingError as exc:
-                self.get_logger().error(f"recording stopped: {exc}")
-                self._recorder = None
-
-    def _open_recorder(self) -> None:
-        if not self.settings.record:
-            return
-        try:
-            from vibro_ros.recording.recorder import open_sim_recorder
-        except ImportError as exc:
-            raise ConfigError(f"record = {self.settings.record!r}: in-process recording is not "
-                              f"available ({exc})") from exc
-        self._recorder = open_sim_recorder(self.settings.record, self)
-        self.get_logger().info(f"recording to {self.settings.record}")
 
 
 def _interrupt(signum, frame) -> None:

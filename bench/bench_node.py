@@ -1,0 +1,281 @@
+"""Node benchmark: the sim at real-time factor 1, and as fast as possible, publishing.
+
+Writes the ``node`` section of docs/performance.md (``--no-write``: print only). Run::
+
+    python bench/bench_node.py                          # full run (about 80 s)
+    python bench/bench_node.py --seconds 10 --no-write  # a quick look
+
+1. Real time: ``sim`` (the installed script, default scenario, physics 1 kHz, publishing
+   100 Hz) runs as a subprocess; this process subscribes odom and diagnostics. Over
+   ``--seconds`` of wall time after a warm-up the node's own reports give the achieved
+   real-time factor and CPU time (``time.process_time`` of the sim process, all its threads),
+   step overruns, late publishes and the publish latency (how long after its wall-clock due
+   time each publish happened: the publish jitter). The odom arrival times here give the
+   jitter as a subscriber sees it (DDS and this process's scheduling included). The CPU
+   from ``resource.getrusage(RUSAGE_CHILDREN)`` (start-up included) is the cross-check.
+2. As fast as possible: the same with ``--real-time-factor 0`` for ``--fast-seconds`` of sim
+   time, every topic published (and odom received here).
+3. Where the CPU goes: the physics step, one publish instant (7 messages), measured warm in
+   a loop in this process; the rest is rclpy's executor, the DDS threads and cold caches.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import resource
+import signal
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 80))
+os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+
+import rclpy  # noqa: E402  (after the environment is set)
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import QoSProfile  # noqa: E402
+
+from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+
+TARGETS = {"rtf": 0.01, "jitter_ms": 2.0, "overruns": 0, "cpu": 25.0, "fast": 10.0}
+START_TIMEOUT = 60.0
+
+
+class Listener(Node):
+    """Keeps odom arrival times (monotonic) with their stamps, and every diagnostics report."""
+
+    def __init__(self) -> None:
+        super().__init__("bench_node_listener")
+        self.odom: list[tuple[float, float]] = []
+        self.reports: list[dict[str, str]] = []
+        self.create_subscription(Odometry, "odom", self.odom_callback, QoSProfile(depth=1000))
+        self.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics_callback, 10)
+
+    def odom_callback(self, msg: Odometry) -> None:
+        stamp = msg.header.stamp
+        self.odom.append((time.monotonic(), stamp.sec + 1e-9 * stamp.nanosec))
+
+    def diagnostics_callback(self, msg: DiagnosticArray) -> None:
+        self.reports.append({kv.key: kv.value for kv in msg.status[0].values})
+
+
+def sim_command() -> list[str]:
+    script = Path(sys.executable).parent / "sim"
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "vibro_ros.ros.sim_node"]
+
+
+def run_sim(args: list[str], until, listener: Listener, executor) -> tuple[subprocess.Popen, str]:
+    """Start the sim, spin until ``until()`` (or it exits), stop it; return it and its output."""
+    env = dict(os.environ, PYTHONPATH=str(REPO), PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([*sim_command(), *args], env=env, cwd=REPO, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + START_TIMEOUT
+    while not listener.odom:
+        if time.monotonic() > deadline or proc.poll() is not None:
+            proc.kill()
+            raise SystemExit(f"bench: the sim did not start:\n{proc.communicate()[0]}")
+        executor.spin_once(timeout_sec=0.05)
+    while proc.poll() is None and not until():
+        executor.spin_once(timeout_sec=0.05)
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=START_TIMEOUT)
+    if proc.returncode != 0:
+        raise SystemExit(f"bench: the sim exited with {proc.returncode}:\n{out}")
+    return proc, out
+
+
+def window(reports: list[dict[str, str]], start: float) -> tuple[dict, dict]:
+    """The first report at or after ``start`` s of the node's wall time, and the last one."""
+    first = next(r for r in reports if float(r["wall_time"]) >= start)
+    return first, reports[-1]
+
+
+def delta(a: dict, b: dict, key: str) -> float:
+    return float(b[key]) - float(a[key])
+
+
+def percentile(values: list[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, max(0, int(round(q * len(ordered))) - 1))] if ordered else 0.0
+
+
+def real_time(seconds: float, warmup: float) -> dict:
+    rclpy.init()
+    listener = Listener()
+    executor = SingleThreadedExecutor()
+    executor.add_node(listener)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    started = time.monotonic()
+    _, out = run_sim(["--duration", f"{warmup + seconds + 1.5:g}", "--ros-args", "-p", "status_period:=0.0"],
+                     lambda: False, listener, executor)
+    wall_total = time.monotonic() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    executor.remove_node(listener)
+    listener.destroy_node()
+    rclpy.shutdown()
+    a, b = window(listener.reports, warmup)
+    wall = delta(a, b, "wall_time")
+    # Subscriber-side jitter: arrival minus stamp, relative to its median, in the window.
+    t0 = float(a["sim_time"])
+    lags = [arrived - stamp for arrived, stamp in listener.odom if t0 <= stamp <= float(b["sim_time"])]
+    median = percentile(lags, 0.5)
+    jitter = [abs(x - median) for x in lags]
+    cpu_children = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    return {
+        "wall": wall, "sim": delta(a, b, "sim_time"), "rtf": delta(a, b, "sim_time") / wall,
+        "cpu": 100.0 * delta(a, b, "cpu_time") / wall, "overruns": delta(a, b, "step_overruns"),
+        "late": delta(a, b, "late_publishes"), "publishes": delta(a, b, "publishes"),
+        "dropped": delta(a, b, "dropped_time"),
+        "node_p99_ms": float(b["publish_latency_p99_total_ms"]),
+        "window_p99_max_ms": max(float(r["publish_latency_p99_ms"]) for r in listener.reports
+                                 if float(r["wall_time"]) > float(a["wall_time"])),
+        "window_max_ms": max(float(r["publish_latency_max_ms"]) for r in listener.reports
+                             if float(r["wall_time"]) > float(a["wall_time"])),
+        "sub_p99_ms": 1e3 * percentile(jitter, 0.99), "sub_max_ms": 1e3 * max(jitter),
+        "odom": len(lags), "cpu_total": 100.0 * cpu_children / wall_total, "wall_total": wall_total,
+        "summary": next((line for line in out.splitlines() if "stopped at sim time" in line), ""),
+    }
+
+
+def fast(sim_seconds: float) -> dict:
+    rclpy.init()
+    listener = Listener()
+    executor = SingleThreadedExecutor()
+    executor.add_node(listener)
+    run_sim(["--duration", f"{sim_seconds:g}", "--real-time-factor", "0", "--ros-args",
+             "-p", "status_period:=0.0"], lambda: False, listener, executor)
+    executor.remove_node(listener)
+    listener.destroy_node()
+    rclpy.shutdown()
+    a, b = window(listener.reports, 1.0)
+    wall = delta(a, b, "wall_time")
+    return {"rtf": delta(a, b, "sim_time") / wall, "cpu": 100.0 * delta(a, b, "cpu_time") / wall,
+            "wall": wall, "received": len(listener.odom), "published": round(sim_seconds * 100)}
+
+
+def breakdown() -> dict:
+    """Warm per-operation costs in this process: a physics step and one publish instant."""
+    from rclpy.parameter import Parameter
+
+    from vibro_ros.ros.sim_node import VibroSim
+
+    rclpy.init()
+    node = VibroSim(run_timer=False, parameter_overrides=[Parameter("status_period", value=0.0)])
+    node.advance(1.0)
+    stepper, n = node.stepper, 5000
+    t = time.process_time()
+    for _ in range(n):
+        stepper.step((0.0, 0.0), record=False)
+    step = (time.process_time() - t) / n
+    state, m = node.stepper.state, 2000
+    t = time.process_time()
+    for _ in range(m):
+        node._publish(state)
+    publish = (time.process_time() - t) / m
+    node.destroy_node()
+    rclpy.shutdown()
+    return {"step_us": 1e6 * step, "publish_us": 1e6 * publish,
+            "physics_pct": 100.0 * step * 1000.0, "publish_pct": 100.0 * publish * 100.0}
+
+
+def versions() -> str:
+    out = []
+    for dist in ("rclpy", "ros-jazzy-rclpy", "ros-rmw-fastrtps-cpp"):
+        try:
+            out.append(f"{dist} {metadata.version(dist)}")
+        except metadata.PackageNotFoundError:
+            pass
+    rmw = os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp (default)")
+    return ", ".join(out) + f", RMW {rmw}"
+
+
+def mark(ok: bool) -> str:
+    return "yes" if ok else "**no**"
+
+
+def report(rt: dict, fa: dict, bd: dict, load: float, seconds: float) -> str:
+    t = TARGETS
+    rows = [
+        ("achieved real-time factor", f"{rt['rtf']:.4f}", "1 +- 1 %", mark(abs(rt["rtf"] - 1) <= t["rtf"])),
+        ("publish jitter p99, node side (latency after due time)", f"{rt['node_p99_ms']:.1f} ms "
+         f"(worst 1-s window {rt['window_p99_max_ms']:.2f} ms, max {rt['window_max_ms']:.2f} ms)",
+         "< 2 ms", mark(rt["node_p99_ms"] < t["jitter_ms"])),
+        ("publish jitter p99, subscriber side (odom arrivals)", f"{rt['sub_p99_ms']:.2f} ms "
+         f"(max {rt['sub_max_ms']:.2f} ms)", "(< 2 ms)", mark(rt["sub_p99_ms"] < t["jitter_ms"])),
+        ("step overruns", f"{rt['overruns']:.0f}", "0", mark(rt["overruns"] == 0)),
+        ("late publishes (> 5 ms after due)", f"{rt['late']:.0f} of {rt['publishes']:.0f}", "", ""),
+        ("sim time dropped", f"{rt['dropped']:.3f} s", "0", mark(rt["dropped"] == 0)),
+        ("CPU (node's process_time, all threads)", f"{rt['cpu']:.1f} % of a core", "< 25 %",
+         mark(rt["cpu"] < t["cpu"])),
+        ("CPU incl. start-up (getrusage of the child)", f"{rt['cpu_total']:.1f} % over "
+         f"{rt['wall_total']:.0f} s", "", ""),
+        ("as fast as possible, publishing", f"{fa['rtf']:.1f}x real time ({fa['cpu']:.0f} % CPU; "
+         f"{fa['received']} of {fa['published']} odom received here)", ">= 10x",
+         mark(fa["rtf"] >= t["fast"])),
+    ]
+    table = ["| measure | result | target | met |", "|---|---|---|---|"]
+    table += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
+    other = rt["cpu"] - bd["physics_pct"] - bd["publish_pct"]
+    return "\n".join([
+        "## Sim node (bench/bench_node.py)",
+        "",
+        f"Machine: {machine_info(('numpy', 'scipy'))}; load average {load:.1f} at the start "
+        f"(the box is shared, so scheduling noise shows in the jitter); {versions()}.",
+        "",
+        f"Workload: `sim` as a subprocess on the default scenario, physics 1000 Hz, publishing "
+        f"odom, contact, friction_state, contact_mode, robot_markers and /clock at 100 Hz "
+        f"(sim time), diagnostics at 1 Hz; {seconds:g} s of wall time measured after a warm-up, "
+        "from the node's own reports; a subscriber in the bench process. Then the same as fast "
+        "as possible (`--real-time-factor 0`).",
+        "",
+        *table,
+        "",
+        f"Where the CPU at real time goes (warm, in a loop): a physics step {bd['step_us']:.1f} us "
+        f"(x 1000/s = {bd['physics_pct']:.1f} % of a core), one publish instant "
+        f"{bd['publish_us']:.1f} us (7 messages as CDR bytes, x 100/s = {bd['publish_pct']:.1f} %); "
+        f"the remaining {max(other, 0.0):.1f} % is rclpy's executor (it rebuilds its wait set "
+        "every wake-up, 100+ times a second), Fast DDS's threads and the cost of running each "
+        "10 ms batch with cold caches. The node publishes CDR bytes made by the recorder's "
+        "encoders; rclpy's conversion of message objects would cost about 4x more per instant.",
+        "",
+        f"Sim log: `{rt['summary'].split(']: ')[-1]}`",
+    ])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=60.0, help="measured wall time at real time [s]")
+    parser.add_argument("--warmup", type=float, default=2.0, help="wall time before measuring [s]")
+    parser.add_argument("--fast-seconds", type=float, default=120.0, help="sim time of the fast run [s]")
+    parser.add_argument("--output", type=Path, default=REPO / "docs" / "performance.md")
+    parser.add_argument("--no-write", action="store_true", help="print only")
+    args = parser.parse_args(argv)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"bench_node: {platform.node()}, load {load:.2f}; real time for {args.seconds:g} s ...", flush=True)
+    rt = real_time(args.seconds, args.warmup)
+    print(f"  rtf {rt['rtf']:.4f}, cpu {rt['cpu']:.1f} %, overruns {rt['overruns']:.0f}, "
+          f"node p99 {rt['node_p99_ms']:.1f} ms, subscriber p99 {rt['sub_p99_ms']:.2f} ms", flush=True)
+    fa = fast(args.fast_seconds)
+    print(f"  fast: {fa['rtf']:.1f}x real time", flush=True)
+    bd = breakdown()
+    body = report(rt, fa, bd, load, args.seconds)
+    print(body)
+    if not args.no_write:
+        write_section(args.output, "node", body)
+        print(f"bench_node: wrote the 'node' section of {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""The example driver node: its force law, parameters and command line."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from geometry_msgs.msg import WrenchStamped
+from rclpy.parameter import Parameter
+
+from vibro_ros.ros import convert
+from vibro_ros.ros.drive_node import DRIVE_DEFAULTS, Drive, main
+
+
+@pytest.fixture
+def drive(ros_context, executor):
+    node = Drive(context=ros_context)
+    executor.add_node(node)
+    yield node
+    executor.remove_node(node)
+    node.destroy_node()
+
+
+def test_force_follows_the_parameters(drive):
+    assert drive.force(0.0) == (0.0, 0.0)
+    t = 0.0123
+    assert drive.force(t) == pytest.approx((100.0 * math.sin(30.0 * t), 100.0 * math.sin(30.0 * t)))
+    results = drive.set_parameters([Parameter("x.amplitude", value=50), Parameter("x.offset", value=-5.0),
+                                    Parameter("z.phase", value=math.pi / 2)])
+    assert all(r.successful for r in results)
+    assert drive.force(t) == pytest.approx((50.0 * math.sin(30.0 * t) - 5.0, 100.0 * math.cos(30.0 * t)))
+
+
+def test_bad_parameters_are_refused(drive):
+    assert not drive.set_parameters([Parameter("x.amplitude", value=math.nan)])[0].successful
+    assert not drive.set_parameters([Parameter("z.omega", value=-1.0)])[0].successful
+    assert not drive.set_parameters([Parameter("rate", value=10.0)])[0].successful  # read-only
+    assert drive.force(0.1) == pytest.approx((100.0 * math.sin(3.0),) * 2)
+
+
+def test_publishes_wrench_commands_the_sim_accepts(drive, probe, executor, spin_until, wait_matched):
+    sub = probe.listen("wrench", WrenchStamped)
+    assert wait_matched(executor, sub)
+    assert spin_until(executor, lambda: len(probe.received["wrench"]) >= 5)
+    for msg in probe.received["wrench"]:
+        force, reason = convert.wrench_to_force(msg, max_force=1000.0)
+        assert reason == "" and msg.header.frame_id == "base_link"
+    assert drive.published >= 5
+
+
+def test_help_lists_the_parameters(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["drive", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in DRIVE_DEFAULTS) and "use_sim_time" in out

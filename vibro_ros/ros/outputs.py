@@ -1,0 +1,132 @@
+"""The sim's outputs at each publish instant: its publishers, the messages they reuse, the
+CDR encoders that turn those into bytes, and the in-process recorder (``record`` setting).
+
+Publishing a message's CDR bytes costs a fraction of rclpy's conversion of a message object
+(docs/performance.md); the encoders are the recorder's (vibro_ros.recording.cdr), so a
+recording sim encodes once, publishes the bytes and records the same bytes.
+"""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import UInt8
+from visualization_msgs.msg import MarkerArray
+
+from vibro_ros.exceptions import RecordingError
+from vibro_ros.model.geometry import RestGeometry
+from vibro_ros.model.state import State
+from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.ros import convert
+
+try:  # only a full ROS install has tf2_msgs; the PyPI wheels do not
+    from tf2_msgs.msg import TFMessage
+except ImportError:  # pragma: no cover - depends on the installation
+    TFMessage = None
+
+QOS = QoSProfile(depth=10)          # reliable, volatile, keep last 10: the ROS default
+TF_QOS = QoSProfile(depth=100)
+
+
+class SimOutputs:
+    """Publishes one publish instant of ``node`` (and records it when ``record`` is a path).
+
+    Topics: odom, contact, friction_state, contact_mode, robot_markers (relative names),
+    /clock when ``publish_clock``, /tf where tf2_msgs exists. Frames from the namespace.
+    """
+
+    def __init__(self, node: Node, geometry: RestGeometry, state: State, *, publish_clock: bool,
+                 record: str = "") -> None:
+        self.node = node
+        self.geometry = geometry
+        self.odom_frame, self.base_frame = convert.frame_names(node.get_namespace())
+        types = {"odom": Odometry, "contact": WrenchStamped, "friction_state": JointState,
+                 "contact_mode": UInt8, "robot_markers": MarkerArray}
+        if publish_clock:
+            types["/clock"] = Clock
+        if TFMessage is not None:
+            types["/tf"] = TFMessage
+        self.publishers = {
+            topic: node.create_publisher(cls, topic, TF_QOS if topic == "/tf" else QOS)
+            for topic, cls in types.items()}
+        self.messages = self._fill(state, 0, {})
+        self.encoders = self._new_encoders()
+        self.recorder = None
+        if record:
+            from vibro_ros.recording.recorder import open_sim_recorder
+
+            self.recorder = open_sim_recorder(record, node)
+
+    def _fill(self, state: State, stamp: int, m: dict) -> dict:
+        """The messages of one instant, filled in place in ``m`` (made when missing)."""
+        geo, odom, base = self.geometry, self.odom_frame, self.base_frame
+        out = {
+            "odom": convert.odometry(state, stamp, geo, m.get("odom"), odom, base),
+            "contact": convert.contact(state, stamp, m.get("contact"), odom),
+            "friction_state": convert.friction_state(state, stamp, m.get("friction_state")),
+            "contact_mode": convert.contact_mode(state, m.get("contact_mode")),
+            "robot_markers": convert.markers(state, stamp, geo, m.get("robot_markers"), odom),
+        }
+        if "/clock" in self.publishers:
+            out["/clock"] = convert.clock(stamp, m.get("/clock"))
+        if "/tf" in self.publishers:
+            tf = m.get("/tf") or TFMessage(transforms=[convert.transform(state, stamp, geo)])
+            convert.transform(state, stamp, geo, tf.transforms[0], odom, base)
+            out["/tf"] = tf
+        return out
+
+    def _new_encoders(self) -> dict:
+        """One CDR encoder per topic; empty (publish message objects) without the definitions."""
+        try:
+            cdr = CdrEncoders()
+            return {topic: cdr.encoder(type(msg), rclpy=True)
+                    for topic, msg in self.messages.items()}
+        except RecordingError as exc:
+            self.node.get_logger().warning(f"publishing message objects (no CDR encoder: {exc})")
+            return {}
+
+    def publish(self, state: State, stamp_ns: int) -> None:
+        """Publish (and record) every topic for ``state`` at sim time ``stamp_ns``."""
+        out = self._fill(state, stamp_ns, self.messages)
+        pubs = self.publishers
+        if self.recorder is not None:
+            try:
+                encoded = {topic: self.recorder.encode(topic, msg) for topic, msg in out.items()}
+                for topic, data in encoded.items():
+                    pubs[topic].publish(data)
+                self.recorder.write_encoded(stamp_ns, encoded)
+                return
+            except RecordingError as exc:
+                self._stop_recording(exc)
+        encoders = self.encoders
+        for topic, msg in out.items():
+            pubs[topic].publish(encoders[topic](msg) if encoders else msg)
+
+    def record(self, topic: str, msg, stamp_ns: int) -> None:
+        """Record one more message (a received command, diagnostics) when recording."""
+        if self.recorder is not None:
+            try:
+                self.recorder.record(topic, msg, stamp_ns)
+            except RecordingError as exc:
+                self._stop_recording(exc)
+
+    def _stop_recording(self, exc: Exception) -> None:
+        self.node.get_logger().error(f"recording stopped: {exc}")
+        recorder, self.recorder = self.recorder, None
+        try:
+            recorder.close()
+        except RecordingError:
+            pass
+
+    def close(self) -> None:
+        """Finish the recording, if any (safe to call twice)."""
+        if self.recorder is not None:
+            recorder, self.recorder = self.recorder, None
+            try:
+                recorder.close()
+            except RecordingError as exc:
+                self.node.get_logger().error(f"recording could not be finished: {exc}")
