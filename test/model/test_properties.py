@@ -25,7 +25,9 @@ params_strategy = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Derandomized: CI runs the same examples every time (explore with --hypothesis-seed).
+@settings(max_examples=60, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(params_strategy)
 def test_any_parameter_set_is_refused_clearly_or_runs_lawfully(d):
     try:

@@ -36,7 +36,7 @@ from vibro_ros.model.batch_kernel import rk4 as krk4
 from vibro_ros.model.dynamics import (CONTACT_TOLERANCE, STATE_SIZE, SWITCH_NAMES,
                                       SuspensionDynamics)
 from vibro_ros.model.params import Params
-from vibro_ros.model.state import Mode
+from vibro_ros.model.state import ENERGY_FLOOR, Mode
 from vibro_ros.model.stepper import MAX_EVENTS_PER_STEP, find_switch, rk4
 
 # Below this many crossing (lane, function) pairs in a pass, switches are located per pair with
@@ -322,8 +322,8 @@ class BatchStepper:
             lost = damp + fric + self.jump_loss
             residual = work - stored - lost
             scale = np.maximum.reduce([np.abs(work), lost, np.abs(kinetic), np.abs(spring),
-                                       np.abs(gravity)])
-            relative = np.where(scale > 0.0, np.abs(residual) / np.where(scale > 0, scale, 1.0), 0.0)
+                                       np.abs(gravity), np.full_like(work, ENERGY_FLOOR)])
+            relative = np.abs(residual) / scale
         return dict(x=S[0].copy(), y=S[1].copy(), vx=S[2].copy(), vy=S[3].copy(),
                     feet_x=S[4].copy(), feet_z=S[5].copy(),
                     feet_vx=np.where(L.stick, 0.0, F[3]), mode=self.mode.copy(),

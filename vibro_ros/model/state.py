@@ -5,6 +5,9 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
+# Energy [J] below which a ledger is taken as empty when forming relative residuals.
+ENERGY_FLOOR = 1e-9
+
 
 class Mode(enum.IntEnum):
     """Contact mode of the feet (the values are the ROS ``contact_mode`` codes)."""
@@ -55,10 +58,11 @@ class EnergyLedger:
         return self.work_in - self.stored - self.dissipated
 
     def relative_residual(self) -> float:
-        """|residual| relative to the largest energy flow in the ledger (0 when all are zero)."""
+        """|residual| relative to the largest energy flow in the ledger, that scale floored at
+        ``ENERGY_FLOOR`` so that rounding in a ledger of ~1e-16 J does not count as an error."""
         scale = max(abs(self.work_in), self.dissipated, abs(self.kinetic), abs(self.spring),
-                    abs(self.gravity))
-        return abs(self.residual) / scale if scale > 0.0 else 0.0
+                    abs(self.gravity), ENERGY_FLOOR)
+        return abs(self.residual) / scale
 
 
 @dataclass(frozen=True)
