@@ -25,7 +25,7 @@ params_strategy = st.builds(
 )
 
 
-# Derandomized: CI runs the same examples every time (explore with --hypothesis-seed).
+# Derandomized: CI runs the same examples every time (set derandomize=False to explore).
 @settings(max_examples=60, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(params_strategy)
