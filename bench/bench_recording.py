@@ -22,9 +22,7 @@ Writes the ``recording`` section of docs/performance.md (``--no-write``: print o
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import os
-import platform
 import re
 import shutil
 import signal
@@ -33,6 +31,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from vibro_ros.reporting import machine_info
 
 REPO = Path(__file__).resolve().parents[1]
 PERFORMANCE = REPO / "docs" / "performance.md"
@@ -43,23 +43,9 @@ os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 
 
 def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    versions = []
-    for dist in ("mcap", "mcap-ros2-support", "zstandard", "lz4"):
-        try:
-            versions.append(f"{dist} {importlib.metadata.version(dist)}")
-        except importlib.metadata.PackageNotFoundError:
-            pass
     load = ", load average %.1f at the start" % os.getloadavg()[0] if hasattr(os, "getloadavg") else ""
-    return (f"{cpu}, {os.cpu_count()} cores{load}, {platform.system()} {platform.release()}, "
-            f"Python {platform.python_version()}, ROS 2 Jazzy (rclpy wheels, Fast DDS), " + ", ".join(versions))
+    return (machine_info(("mcap", "mcap-ros2-support", "zstandard", "lz4")) + load
+            + ", ROS 2 Jazzy (rclpy wheels, Fast DDS)")
 
 
 # --------------------------------------------------------------------- 1. in-process

@@ -319,19 +319,7 @@ class SimRecorder(Recorder):
         """Record every message of one publish instant (the hot path: one queue operation)."""
         if self._error is not None or self._state != "open":
             self._check()
-        entries, received, pairs = self._entries, self._received, []
-        for topic, msg in messages.items():
-            entry = entries.get(topic)
-            if entry is None or entry.cls is not type(msg):
-                entry = self._entry_for(topic, msg)
-            data = entry.encode(msg)  # type: ignore[misc]
-            pairs.append((entry.name, data))
-            received[entry.name] += 1
-            if entry.tf_source and self.derive_tf:
-                pairs.append((TF_TOPIC, tf_from_odometry(data)))
-                received[TF_TOPIC] += 1
-        self._pending.append((None, "instant", stamp_ns, stamp_ns, pairs))
-        self._after_enqueue()
+        self.write_encoded(stamp_ns, {topic: self.encode(topic, msg) for topic, msg in messages.items()})
 
     def encode(self, topic: str, msg: Any) -> bytes:
         """The exact CDR of ``msg`` (declaring ``topic`` on first use), for publishing raw."""
