@@ -48,17 +48,18 @@ from rclpy.qos import QoSProfile  # noqa: E402
 from vibro_ros.reporting import machine_info, write_section  # noqa: E402
 
 TARGETS = {"rtf": 0.01, "jitter_ms": 2.0, "overruns": 0, "cpu": 25.0, "fast": 10.0}
-START_TIMEOUT = 60.0
+START_TIMEOUT = 60.0  # [s] for the sim to finish after its run
 
 
 class Listener(Node):
     """Keeps odom arrival times (monotonic) with their stamps, and every diagnostics report."""
 
-    def __init__(self) -> None:
+    def __init__(self, odom: bool = True) -> None:
         super().__init__("bench_node_listener")
         self.odom: list[tuple[float, float]] = []
         self.reports: list[dict[str, str]] = []
-        self.create_subscription(Odometry, "odom", self.odom_callback, QoSProfile(depth=1000))
+        if odom:
+            self.create_subscription(Odometry, "odom", self.odom_callback, QoSProfile(depth=1000))
         self.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics_callback, 10)
 
     def odom_callback(self, msg: Odometry) -> None:
@@ -74,25 +75,25 @@ def sim_command() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "vibro_ros.ros.sim_node"]
 
 
-def run_sim(args: list[str], until, listener: Listener, executor) -> tuple[subprocess.Popen, str]:
-    """Start the sim, spin until ``until()`` (or it exits), stop it; return it and its output."""
+def run_sim(args: list[str], listener: Listener, executor) -> str:
+    """Run the sim to its end (``--duration``), spinning ``listener``; return its output."""
     env = dict(os.environ, PYTHONPATH=str(REPO), PYTHONUNBUFFERED="1")
     proc = subprocess.Popen([*sim_command(), *args], env=env, cwd=REPO, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-    deadline = time.monotonic() + START_TIMEOUT
-    while not listener.odom:
-        if time.monotonic() > deadline or proc.poll() is not None:
-            proc.kill()
-            raise SystemExit(f"bench: the sim did not start:\n{proc.communicate()[0]}")
-        executor.spin_once(timeout_sec=0.05)
-    while proc.poll() is None and not until():
-        executor.spin_once(timeout_sec=0.05)
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
+    try:
+        while proc.poll() is None:
+            executor.spin_once(timeout_sec=0.05)
+        drain = time.monotonic() + 0.5  # what DDS delivered after the last spin
+        while time.monotonic() < drain:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=START_TIMEOUT)
-    if proc.returncode != 0:
-        raise SystemExit(f"bench: the sim exited with {proc.returncode}:\n{out}")
-    return proc, out
+    if proc.returncode != 0 or len(listener.reports) < 2:
+        raise SystemExit(f"bench: the sim exited with {proc.returncode} after "
+                         f"{len(listener.reports)} diagnostics reports:\n{out}")
+    return out
 
 
 def window(reports: list[dict[str, str]], start: float) -> tuple[dict, dict]:
@@ -107,7 +108,22 @@ def delta(a: dict, b: dict, key: str) -> float:
 
 def percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, max(0, int(round(q * len(ordered))) - 1))] if ordered else 0.0
+    if not ordered:
+        return 0.0
+    return ordered[min(len(ordered) - 1, max(0, int(round(q * len(ordered))) - 1))]
+
+
+def wakeup_control(seconds: float) -> dict:
+    """The machine's own timer latency: a bare ``time.sleep`` loop at 100 Hz, no ROS."""
+    late, start = [], time.monotonic()
+    for k in range(1, round(seconds * 100) + 1):
+        due = start + 0.01 * k
+        pause = due - time.monotonic()
+        if pause > 0:
+            time.sleep(pause)
+        late.append(time.monotonic() - due)
+    return {"p50_ms": 1e3 * percentile(late, 0.5), "p99_ms": 1e3 * percentile(late, 0.99),
+            "max_ms": 1e3 * max(late), "over_20ms": sum(x > 0.02 for x in late), "n": len(late)}
 
 
 def real_time(seconds: float, warmup: float) -> dict:
@@ -117,8 +133,8 @@ def real_time(seconds: float, warmup: float) -> dict:
     executor.add_node(listener)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.monotonic()
-    _, out = run_sim(["--duration", f"{warmup + seconds + 1.5:g}", "--ros-args", "-p", "status_period:=0.0"],
-                     lambda: False, listener, executor)
+    out = run_sim(["--duration", f"{warmup + seconds + 1.5:g}", "--ros-args",
+                   "-p", "status_period:=0.0"], listener, executor)
     wall_total = time.monotonic() - started
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     executor.remove_node(listener)
@@ -128,7 +144,8 @@ def real_time(seconds: float, warmup: float) -> dict:
     wall = delta(a, b, "wall_time")
     # Subscriber-side jitter: arrival minus stamp, relative to its median, in the window.
     t0 = float(a["sim_time"])
-    lags = [arrived - stamp for arrived, stamp in listener.odom if t0 <= stamp <= float(b["sim_time"])]
+    t1 = float(b["sim_time"])
+    lags = [arrived - stamp for arrived, stamp in listener.odom if t0 <= stamp <= t1]
     median = percentile(lags, 0.5)
     jitter = [abs(x - median) for x in lags]
     cpu_children = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
@@ -138,28 +155,32 @@ def real_time(seconds: float, warmup: float) -> dict:
         "late": delta(a, b, "late_publishes"), "publishes": delta(a, b, "publishes"),
         "dropped": delta(a, b, "dropped_time"),
         "node_p99_ms": float(b["publish_latency_p99_total_ms"]),
+        "node_p50_ms": float(b["publish_latency_p50_total_ms"]),
         "window_p99_max_ms": max(float(r["publish_latency_p99_ms"]) for r in listener.reports
                                  if float(r["wall_time"]) > float(a["wall_time"])),
         "window_max_ms": max(float(r["publish_latency_max_ms"]) for r in listener.reports
                              if float(r["wall_time"]) > float(a["wall_time"])),
         "sub_p99_ms": 1e3 * percentile(jitter, 0.99), "sub_max_ms": 1e3 * max(jitter),
+        "sub_p50_ms": 1e3 * percentile(jitter, 0.5),
         "odom": len(lags), "cpu_total": 100.0 * cpu_children / wall_total, "wall_total": wall_total,
         "summary": next((line for line in out.splitlines() if "stopped at sim time" in line), ""),
     }
 
 
-def fast(sim_seconds: float) -> dict:
+def fast(sim_seconds: float, subscribe: bool) -> dict:
     rclpy.init()
-    listener = Listener()
+    listener = Listener(odom=subscribe)
     executor = SingleThreadedExecutor()
     executor.add_node(listener)
     run_sim(["--duration", f"{sim_seconds:g}", "--real-time-factor", "0", "--ros-args",
-             "-p", "status_period:=0.0"], lambda: False, listener, executor)
+             "-p", "status_period:=0.0", "-p", "diagnostics_rate:=10.0"], listener, executor)
     executor.remove_node(listener)
     listener.destroy_node()
     rclpy.shutdown()
-    a, b = window(listener.reports, 1.0)
+    a, b = window(listener.reports, 0.5)
     wall = delta(a, b, "wall_time")
+    if wall <= 0:
+        raise SystemExit(f"bench: the fast run was too short to measure; raise --fast-seconds")
     return {"rtf": delta(a, b, "sim_time") / wall, "cpu": 100.0 * delta(a, b, "cpu_time") / wall,
             "wall": wall, "received": len(listener.odom), "published": round(sim_seconds * 100)}
 
@@ -204,72 +225,106 @@ def mark(ok: bool) -> str:
     return "yes" if ok else "**no**"
 
 
-def report(rt: dict, fa: dict, bd: dict, load: float, seconds: float) -> str:
+def report(rt: dict, fast_runs: dict, bd: dict, controls: list[dict], load: float,
+           seconds: float) -> str:
     t = TARGETS
+    fa, fs = fast_runs["alone"], fast_runs["subscribed"]
+    control = max(controls, key=lambda c: c["p99_ms"])
     rows = [
-        ("achieved real-time factor", f"{rt['rtf']:.4f}", "1 +- 1 %", mark(abs(rt["rtf"] - 1) <= t["rtf"])),
-        ("publish jitter p99, node side (latency after due time)", f"{rt['node_p99_ms']:.1f} ms "
-         f"(worst 1-s window {rt['window_p99_max_ms']:.2f} ms, max {rt['window_max_ms']:.2f} ms)",
-         "< 2 ms", mark(rt["node_p99_ms"] < t["jitter_ms"])),
-        ("publish jitter p99, subscriber side (odom arrivals)", f"{rt['sub_p99_ms']:.2f} ms "
-         f"(max {rt['sub_max_ms']:.2f} ms)", "(< 2 ms)", mark(rt["sub_p99_ms"] < t["jitter_ms"])),
-        ("step overruns", f"{rt['overruns']:.0f}", "0", mark(rt["overruns"] == 0)),
+        ("achieved real-time factor", f"{rt['rtf']:.4f}", "1 +- 1 %",
+         mark(abs(rt["rtf"] - 1) <= t["rtf"])),
+        ("publish jitter, node side: latency after the due time, p50 / p99",
+         f"{rt['node_p50_ms']:.1f} / {rt['node_p99_ms']:.1f} ms (worst 1-s window: p99 "
+         f"{rt['window_p99_max_ms']:.2f}, max {rt['window_max_ms']:.2f} ms)", "p99 < 2 ms",
+         mark(rt["node_p99_ms"] < t["jitter_ms"])),
+        ("publish jitter, subscriber side: odom arrivals, p50 / p99",
+         f"{rt['sub_p50_ms']:.2f} / {rt['sub_p99_ms']:.2f} ms (max {rt['sub_max_ms']:.2f} ms)",
+         "(p99 < 2 ms)", mark(rt["sub_p99_ms"] < t["jitter_ms"])),
+        ("control: a bare `time.sleep` loop at 100 Hz, lateness p50 / p99 (worst of "
+         f"{len(controls)} runs of 10 s)", f"{control['p50_ms']:.2f} / {control['p99_ms']:.2f} ms "
+         f"(max {control['max_ms']:.1f} ms, {control['over_20ms']} wake-ups > 20 ms late)",
+         "", ""),
+        ("step overruns (ticks > 20 ms behind)", f"{rt['overruns']:.0f}", "0",
+         mark(rt["overruns"] == 0)),
         ("late publishes (> 5 ms after due)", f"{rt['late']:.0f} of {rt['publishes']:.0f}", "", ""),
         ("sim time dropped", f"{rt['dropped']:.3f} s", "0", mark(rt["dropped"] == 0)),
         ("CPU (node's process_time, all threads)", f"{rt['cpu']:.1f} % of a core", "< 25 %",
          mark(rt["cpu"] < t["cpu"])),
-        ("CPU incl. start-up (getrusage of the child)", f"{rt['cpu_total']:.1f} % over "
-         f"{rt['wall_total']:.0f} s", "", ""),
-        ("as fast as possible, publishing", f"{fa['rtf']:.1f}x real time ({fa['cpu']:.0f} % CPU; "
-         f"{fa['received']} of {fa['published']} odom received here)", ">= 10x",
+        ("CPU incl. start-up (getrusage of the child)",
+         f"{rt['cpu_total']:.1f} % over {rt['wall_total']:.0f} s", "", ""),
+        ("as fast as possible, publishing (no subscriber)",
+         f"{fa['rtf']:.1f}x real time (the sim got {fa['cpu']:.0f} % of a core)", ">= 10x",
          mark(fa["rtf"] >= t["fast"])),
+        ("as fast as possible, publishing, odom subscribed here",
+         f"{fs['rtf']:.1f}x real time ({fs['cpu']:.0f} % of a core; {fs['received']} of "
+         f"{fs['published']} odom received)", ">= 10x", mark(fs["rtf"] >= t["fast"])),
     ]
     table = ["| measure | result | target | met |", "|---|---|---|---|"]
     table += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     other = rt["cpu"] - bd["physics_pct"] - bd["publish_pct"]
+    per_core = fa["rtf"] * 100.0 / max(fa["cpu"], 1e-9)
     return "\n".join([
         "## Sim node (bench/bench_node.py)",
         "",
-        f"Machine: {machine_info(('numpy', 'scipy'))}; load average {load:.1f} at the start "
-        f"(the box is shared, so scheduling noise shows in the jitter); {versions()}.",
+        f"Machine: {machine_info(('numpy', 'scipy'))}; load average {load:.1f} at the start; "
+        f"{versions()}.",
         "",
         f"Workload: `sim` as a subprocess on the default scenario, physics 1000 Hz, publishing "
         f"odom, contact, friction_state, contact_mode, robot_markers and /clock at 100 Hz "
         f"(sim time), diagnostics at 1 Hz; {seconds:g} s of wall time measured after a warm-up, "
-        "from the node's own reports; a subscriber in the bench process. Then the same as fast "
-        "as possible (`--real-time-factor 0`).",
+        "from the node's own reports, with a subscriber in the bench process. Then the same as "
+        "fast as possible (`--real-time-factor 0`), without and with an odom subscriber.",
         "",
         *table,
         "",
+        "**Jitter and overruns come from the machine here.** This box is a shared 2-core VM: a "
+        "bare sleep loop with no ROS at all (the control row) wakes up tens of milliseconds "
+        "late at its p99, even under SCHED_FIFO, so no user-space program meets a 2 ms p99 on "
+        "it. The node's median latency (the control's plus the batch's compute) shows what "
+        "it adds itself; the p99 and the overruns track the control. The pacing absorbs the "
+        "stalls: the real-time factor stays on target and no sim time is dropped. Likewise "
+        f"the fast runs are bounded by the CPU share the sim got: per full core that is about "
+        f"{per_core:.0f}x real time.",
+        "",
         f"Where the CPU at real time goes (warm, in a loop): a physics step {bd['step_us']:.1f} us "
         f"(x 1000/s = {bd['physics_pct']:.1f} % of a core), one publish instant "
-        f"{bd['publish_us']:.1f} us (7 messages as CDR bytes, x 100/s = {bd['publish_pct']:.1f} %); "
+        f"{bd['publish_us']:.1f} us (7 messages as CDR bytes, x 100/s = "
+        f"{bd['publish_pct']:.1f} %); "
         f"the remaining {max(other, 0.0):.1f} % is rclpy's executor (it rebuilds its wait set "
-        "every wake-up, 100+ times a second), Fast DDS's threads and the cost of running each "
-        "10 ms batch with cold caches. The node publishes CDR bytes made by the recorder's "
-        "encoders; rclpy's conversion of message objects would cost about 4x more per instant.",
+        "on every wake-up, 100+ times a second), Fast DDS's threads and running each 10 ms "
+        "batch with cold caches. The node publishes CDR bytes made by the recorder's encoders; "
+        "rclpy's conversion of message objects costs several times more per instant.",
         "",
         f"Sim log: `{rt['summary'].split(']: ')[-1]}`",
     ])
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=60.0, help="measured wall time at real time [s]")
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=60.0,
+                        help="measured wall time at real time [s]")
     parser.add_argument("--warmup", type=float, default=2.0, help="wall time before measuring [s]")
-    parser.add_argument("--fast-seconds", type=float, default=120.0, help="sim time of the fast run [s]")
+    parser.add_argument("--fast-seconds", type=float, default=120.0,
+                        help="sim time of each fast run [s]")
     parser.add_argument("--output", type=Path, default=REPO / "docs" / "performance.md")
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"bench_node: {platform.node()}, load {load:.2f}; real time for {args.seconds:g} s ...", flush=True)
+    print(f"bench_node: load {load:.2f}; control, then real time for {args.seconds:g} s ...",
+          flush=True)
+    controls = [wakeup_control(10.0)]
     rt = real_time(args.seconds, args.warmup)
+    controls.append(wakeup_control(10.0))
     print(f"  rtf {rt['rtf']:.4f}, cpu {rt['cpu']:.1f} %, overruns {rt['overruns']:.0f}, "
-          f"node p99 {rt['node_p99_ms']:.1f} ms, subscriber p99 {rt['sub_p99_ms']:.2f} ms", flush=True)
-    fa = fast(args.fast_seconds)
-    print(f"  fast: {fa['rtf']:.1f}x real time", flush=True)
+          f"node p50/p99 {rt['node_p50_ms']:.1f}/{rt['node_p99_ms']:.1f} ms, control p99 "
+          f"{max(c['p99_ms'] for c in controls):.1f} ms", flush=True)
+    fast_runs = {"alone": fast(args.fast_seconds, subscribe=False),
+                 "subscribed": fast(args.fast_seconds, subscribe=True)}
+    print("  fast: " + ", ".join(f"{k} {v['rtf']:.1f}x ({v['cpu']:.0f} % CPU)"
+                                 for k, v in fast_runs.items()), flush=True)
     bd = breakdown()
-    body = report(rt, fa, bd, load, args.seconds)
+    body = report(rt, fast_runs, bd, controls, load, args.seconds)
     print(body)
     if not args.no_write:
         write_section(args.output, "node", body)

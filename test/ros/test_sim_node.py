@@ -4,6 +4,7 @@ sim time is stepped as fast as possible with ``advance`` (or the timer at factor
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -320,3 +321,17 @@ def test_published_bytes_are_the_messages(make_sim):
         # (compared through rclpy's own round trip: float32 fields such as colours round)
         expected = deserialize_message(serialize_message(msg), type(msg))
         assert deserialize_message(data, type(msg)) == expected, topic
+
+
+def test_real_time_factor_changes_at_run_time(make_sim, executor, spin_until):
+    """From as fast as possible to real time and back, while the timer runs."""
+    sim = make_sim(run_timer=True, real_time_factor=0.0)
+    assert spin_until(executor, lambda: sim.sim_time >= 1.0)
+    assert sim.set_parameters([Parameter("real_time_factor", value=1.0)])[0].successful
+    start_sim, start_wall = sim.sim_time, time.monotonic()
+    assert spin_until(executor, lambda: time.monotonic() - start_wall >= 0.5)
+    paced = (sim.sim_time - start_sim) / (time.monotonic() - start_wall)
+    assert 0.5 < paced < 1.3, paced   # a loaded CI box may stall it, never speed it up
+    assert sim.set_parameters([Parameter("real_time_factor", value=0.0)])[0].successful
+    before = sim.sim_time
+    assert spin_until(executor, lambda: sim.sim_time >= before + 1.0)

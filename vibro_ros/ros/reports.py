@@ -68,6 +68,7 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
         "publishes": stats.publishes, "late_publishes": stats.late_publishes,
         "publish_latency_p99_ms": f"{1e3 * quantile(latencies, 0.99):.3f}",
         "publish_latency_max_ms": f"{1e3 * max(latencies, default=0.0):.3f}",
+        "publish_latency_p50_total_ms": f"{1e3 * stats.latency_quantile(0.5):.1f}",
         "publish_latency_p99_total_ms": f"{1e3 * stats.latency_quantile(0.99):.1f}",
         "commands_received": stats.commands, "commands_rejected": stats.rejected_total,
         **{f"rejected_{kind.replace('-', '_').replace(' ', '_')}": count
