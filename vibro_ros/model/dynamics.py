@@ -274,14 +274,19 @@ class SuspensionDynamics:
             s[5] = 0.0
             if self.massless:
                 # The feet land where they hang; the legs take the body's current height.
-                before = self.spring_energy(t, s, FLIGHT, fx_ext, fy_ext, shape)
-                s[6] = s[7] = 0.0
-                loss = before - self.spring_energy(t, s, STICK, fx_ext, fy_ext, None)
-                new = self.contact_mode(t, s, fx_ext, fy_ext)
+                landed = s[:6] + [0.0, 0.0] + s[8:]
+                new = self.contact_mode(t, landed, fx_ext, fy_ext)
                 if new is FLIGHT:
+                    if s[3] >= 0.0:
+                        # A grazing touch at the body's lowest point: touch and go.
+                        return FLIGHT, s, shape, 0.0
                     raise SimulationError(
-                        f"touchdown at t = {t:.9f} s with legs pulling the feet up (normal force "
-                        "would be negative): massless feet cannot resolve this; set foot_mass > 0")
+                        f"touchdown at t = {t:.9f} s with legs pulling the feet up (no contact "
+                        "mode gives a normal force >= 0; a steep leg makes the slip law of "
+                        "massless feet indeterminate): set foot_mass > 0")
+                loss = (self.spring_energy(t, s, FLIGHT, fx_ext, fy_ext, shape)
+                        - self.spring_energy(t, landed, STICK, fx_ext, fy_ext, None))
+                s = landed
             else:
                 # Plastic impact with Coulomb friction: the normal impulse m_f*|vz| also brings
                 # a tangential one of at most mu times it (stopping the feet if mu_s allows).
