@@ -9,7 +9,7 @@ timed after a 0.3 s start-up. Throughput = lanes x periods / wall second; "sim-s
 simulated robot-seconds per wall second (steps/s x step size), the figure to compare across
 engines with different step sizes. The same lanes are also stepped one by one with the
 single Stepper (the loop the batch replaces) and compared state by state. MuJoCo steps
-``n`` copies of the equivalent model (vibro_ros.model.mujoco_model, the cross-check's
+``n`` copies of the equivalent model (vibro_ros.crosscheck.mujoco_model, the cross-check's
 builder, its settings: 0.1 ms steps, noslip iterations) in one MjModel with the excitation
 applied every step, and once more at the batch's 1 ms step (same step count; MuJoCo's
 accuracy at that step is not validated).
@@ -73,7 +73,7 @@ def time_loop(params, steps: int) -> tuple[float, np.ndarray]:
 def time_mujoco(base, n: int, timestep: float | None = None) -> float | None:
     """Robot-steps/s of MuJoCo stepping ``n`` copies of the model (None without mujoco)."""
     try:
-        from vibro_ros.model.mujoco_model import DEFAULT_SETTINGS, build_model, mujoco_available
+        from vibro_ros.crosscheck.mujoco_model import DEFAULT_SETTINGS, build_model, mujoco_available
     except ImportError:
         return None
     if not mujoco_available():

@@ -1,4 +1,6 @@
-"""Shared fixtures: an isolated ROS context per test, its executor, and waiting helpers.
+"""Shared fixtures: an isolated ROS context per test, its executor, and waiting helpers; the
+shipped scenario files and their parameter sets (``config_dir``, ``default_params``,
+``paper_params``).
 
 At import this sets the process environment so that nothing in the test run talks DDS
 beyond loopback or to another run: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
@@ -31,6 +33,8 @@ if sys.prefix not in _prefixes:
 import rclpy  # noqa: E402  (after the environment is set)
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+
+from vibro_ros.config import load_scenario  # noqa: E402
 
 DEFAULT_TIMEOUT = 10.0  # [s] wall time for any DDS wait; generous for a loaded 2-core CI box
 
@@ -86,6 +90,22 @@ def spin_until_fixture():
 def wait_matched_fixture():
     """``wait_matched(executor, publisher_or_subscription, count=1, timeout=10.0) -> bool``."""
     return wait_matched
+
+
+@pytest.fixture(scope="session")
+def config_dir() -> Path:
+    """The shipped scenario files."""
+    return REPO_ROOT / "config"
+
+
+@pytest.fixture(scope="session")
+def default_params(config_dir):
+    return load_scenario(config_dir / "default.yaml").params
+
+
+@pytest.fixture(scope="session")
+def paper_params(config_dir):
+    return load_scenario(config_dir / "paper.yaml").params
 
 
 @pytest.fixture

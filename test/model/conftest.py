@@ -1,33 +1,13 @@
-"""Fixtures of the model tests: the shipped scenarios, and runs shared by several tests."""
+"""Fixtures of the model tests: runs shared by several tests (the shipped scenarios'
+parameter sets come from test/conftest.py)."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from vibro_ros.config import load_scenario
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.simulate import simulate
-
-CONFIG = Path(__file__).resolve().parents[2] / "config"
-
-
-@pytest.fixture(scope="session")
-def config_dir() -> Path:
-    """The shipped scenario files."""
-    return CONFIG
-
-
-@pytest.fixture(scope="session")
-def default_params():
-    return load_scenario(CONFIG / "default.yaml").params
-
-
-@pytest.fixture(scope="session")
-def paper_params():
-    return load_scenario(CONFIG / "paper.yaml").params
 
 
 @pytest.fixture(scope="session")

@@ -1,9 +1,10 @@
 """The suspension mechanism rebuilt in MuJoCo from a :class:`Params` (independent cross-check).
 
 An independent implementation of the same mechanism with a general-purpose engine, used by
-``python -m vibro_ros.crosscheck`` (docs/validation.md) and by the benchmarks. ``mujoco`` is a
-test/dev extra (requirements-dev.txt), never a runtime dependency of the model: it is imported
-lazily inside the functions that need it, so importing this module works without it.
+``python -m vibro_ros.crosscheck`` (docs/validation.md) and by the benchmarks. It lives outside
+``vibro_ros.model`` (pure numpy/scipy). ``mujoco`` is a test/dev extra (requirements-dev.txt),
+never a runtime dependency of the model: it is imported lazily inside the functions that need
+it, so importing this module works without it.
 
 The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the ground):
 
@@ -128,6 +129,28 @@ def _f(value: float) -> str:
     return repr(float(value))
 
 
+def _option_xml(settings: MujocoSettings, g: float) -> str:
+    """The ``<option>`` element: step, gravity ``g`` [m/s^2] along -z, integrator, solver."""
+    return f"""<option timestep="{_f(settings.timestep)}" gravity="0 0 {_f(-g)}"
+          integrator="{settings.integrator}" cone="{settings.cone}" impratio="{_f(settings.impratio)}"
+          noslip_iterations="{int(settings.noslip_iterations)}"
+          noslip_tolerance="{_f(settings.noslip_tolerance)}"
+          iterations="{int(settings.iterations)}" tolerance="{_f(settings.tolerance)}"/>"""
+
+
+def _softness_xml(settings: MujocoSettings) -> str:
+    """The contact softness attributes ``solref="..." solimp="..."``."""
+    solref = " ".join(_f(v) for v in settings.solref)
+    solimp = " ".join(_f(v) for v in settings.solimp)
+    return f'solref="{solref}" solimp="{solimp}"'
+
+
+def _excitation_row(e: Excitation) -> list[float]:
+    """(amplitude, omega, phase, offset) of F1x then F1y: one column of ``MujocoRobots._ex``."""
+    return [e.x.amplitude, e.x.omega, e.x.phase, e.x.offset,
+            e.y.amplitude, e.y.omega, e.y.phase, e.y.offset]
+
+
 def _as_list(params: Params | Sequence[Params], n_robots: int) -> list[Params]:
     if isinstance(params, Params):
         if n_robots < 1:
@@ -185,17 +208,11 @@ def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEF
                 actuators.append(f"""
     <general name="preload{i}_{n}" tendon="leg{i}_{n}" gaintype="fixed" gainprm="0"
              biastype="affine" biasprm="{_f(pre)} 0 0" ctrllimited="false"/>""")
-    solref = " ".join(_f(v) for v in settings.solref)
-    solimp = " ".join(_f(v) for v in settings.solimp)
     return f"""<mujoco model="vibro_ros_suspension">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{_f(settings.timestep)}" gravity="0 0 {_f(-plist[0].g)}"
-          integrator="{settings.integrator}" cone="{settings.cone}" impratio="{_f(settings.impratio)}"
-          noslip_iterations="{int(settings.noslip_iterations)}"
-          noslip_tolerance="{_f(settings.noslip_tolerance)}"
-          iterations="{int(settings.iterations)}" tolerance="{_f(settings.tolerance)}"/>
+  {_option_xml(settings, plist[0].g)}
   <default>
-    <geom solref="{solref}" solimp="{solimp}"/>
+    <geom {_softness_xml(settings)}/>
   </default>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" contype="0" conaffinity="1"
@@ -243,9 +260,7 @@ class MujocoRobots:
         self._robot_of_geom = np.full(model.ngeom, -1, dtype=int)
         self._robot_of_geom[foot_geoms] = np.arange(self.n)
         self._pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
-        ex = [p.excitation for p in params]
-        self._ex = np.array([[e.x.amplitude, e.x.omega, e.x.phase, e.x.offset,
-                              e.y.amplitude, e.y.omega, e.y.phase, e.y.offset] for e in ex]).T
+        self._ex = np.array([_excitation_row(p.excitation) for p in params]).T
         self.z0 = data.qpos[self.q_bz].copy()
         self.x0 = data.qpos[self.q_bx].copy()
         mujoco.mj_forward(model, data)
@@ -321,8 +336,7 @@ class MujocoRobots:
 
     def set_excitation(self, excitation: Excitation, robot: int | None = None) -> None:
         """Replace the built-in generator of one robot (or all)."""
-        row = [excitation.x.amplitude, excitation.x.omega, excitation.x.phase, excitation.x.offset,
-               excitation.y.amplitude, excitation.y.omega, excitation.y.phase, excitation.y.offset]
+        row = _excitation_row(excitation)
         cols = slice(None) if robot is None else robot
         self._ex[:, cols] = np.array(row)[:, None] if robot is None else np.array(row)
 
@@ -505,19 +519,15 @@ def block_creep(settings: MujocoSettings = DEFAULT_SETTINGS, mass: float = 30.3,
     friction: 0). Measured over the second half of ``duration`` [s]."""
     mujoco = import_mujoco()
     r = settings.foot_radius
-    solref = " ".join(_f(v) for v in settings.solref)
-    solimp = " ".join(_f(v) for v in settings.solimp)
+    soft = _softness_xml(settings)
     xml = f"""<mujoco>
-  <option timestep="{_f(settings.timestep)}" gravity="0 0 {_f(-g)}" integrator="{settings.integrator}"
-          cone="{settings.cone}" impratio="{_f(settings.impratio)}"
-          noslip_iterations="{int(settings.noslip_iterations)}" noslip_tolerance="{_f(settings.noslip_tolerance)}"
-          iterations="{int(settings.iterations)}" tolerance="{_f(settings.tolerance)}"/>
+  {_option_xml(settings, g)}
   <worldbody>
-    <geom type="plane" size="0 0 1" friction="{_f(mu)} 0 0" condim="3" solref="{solref}" solimp="{solimp}"/>
+    <geom type="plane" size="0 0 1" friction="{_f(mu)} 0 0" condim="3" {soft}/>
     <body pos="0 0 {_f(r)}">
       <joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="{_f(mass)}" diaginertia="1e-5 1e-5 1e-5"/>
-      <geom type="sphere" size="{_f(r)}" friction="{_f(mu)} 0 0" condim="3" solref="{solref}" solimp="{solimp}"/>
+      <geom type="sphere" size="{_f(r)}" friction="{_f(mu)} 0 0" condim="3" {soft}/>
     </body>
   </worldbody>
 </mujoco>"""

@@ -10,20 +10,23 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from vibro_ros.model.mujoco_model import DEFAULT_SETTINGS, mujoco_available
+import vibro_ros.model
+from vibro_ros.crosscheck.mujoco_model import DEFAULT_SETTINGS, mujoco_available
 
 needs_mujoco = pytest.mark.skipif(not mujoco_available(), reason="mujoco (a dev extra) is not installed")
 
 
 def test_model_package_does_not_need_mujoco():
-    """Importing the model (and the MuJoCo module itself) never imports mujoco; without it the
-    module says so instead of failing at import."""
+    """Importing the model (and the cross-check with its MuJoCo module) never imports mujoco;
+    without it the module says so instead of failing at import."""
     code = ("import sys\n"
-            "import vibro_ros.model, vibro_ros.model.stepper, vibro_ros.model.mujoco_model as mm\n"
+            "import vibro_ros.model, vibro_ros.model.stepper, vibro_ros.crosscheck\n"
+            "import vibro_ros.crosscheck.mujoco_model as mm\n"
             "assert 'mujoco' not in sys.modules, 'mujoco imported eagerly'\n"
             "sys.modules['mujoco'] = None  # as if not installed\n"
             "assert not mm.mujoco_available()\n"
@@ -37,8 +40,25 @@ def test_model_package_does_not_need_mujoco():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_model_package_holds_no_engine():
+    """vibro_ros.model stays pure numpy/scipy: the MuJoCo twin lives in vibro_ros.crosscheck."""
+    model_dir = Path(vibro_ros.model.__file__).parent
+    assert not (model_dir / "mujoco_model.py").exists()
+    assert not [f.name for f in model_dir.glob("*.py") if "import mujoco" in f.read_text()]
+
+
+def test_module_and_console_script_start():
+    """``python -m vibro_ros.crosscheck`` and ``vibro-crosscheck`` reach the argument parser."""
+    run = subprocess.run([sys.executable, "-m", "vibro_ros.crosscheck", "--help"],
+                         capture_output=True, text=True, check=True)
+    assert run.stdout.startswith("usage: vibro-crosscheck") and "--quick" in run.stdout
+    script = Path(sys.executable).parent / "vibro-crosscheck"
+    if script.exists():
+        assert subprocess.run([str(script), "--help"], capture_output=True).returncode == 0
+
+
 def test_mjcf_is_generated_without_mujoco(default_params):
-    from vibro_ros.model.mujoco_model import build_mjcf
+    from vibro_ros.crosscheck.mujoco_model import build_mjcf
     xml = build_mjcf(default_params, n_robots=2)
     assert xml.count("<spatial") == 4 and 'name="body1"' in xml
     assert "preload" not in xml   # both legs have stiffness: spring lengths carry the preloads
@@ -59,8 +79,8 @@ def test_leg_forces_match_the_model(offset, scenario, default_params, paper_para
     """At any body offset and velocity, MuJoCo's tendon springs, dampers and preload actuator
     push the body exactly as vibro_ros's legs do (geometry, preloads, compression sign)."""
     mujoco = pytest.importorskip("mujoco")
+    from vibro_ros.crosscheck.mujoco_model import build_model
     from vibro_ros.model.dynamics import STATE_SIZE, STICK, SuspensionDynamics
-    from vibro_ros.model.mujoco_model import build_model
     params = default_params if scenario == "default" else paper_params.replace(allow_unstable=True)
     robots = build_model(params, settle=False)
     d = robots.data
@@ -83,7 +103,7 @@ def test_leg_forces_match_the_model(offset, scenario, default_params, paper_para
 
 @needs_mujoco
 def test_settled_rest_state_is_static(default_params):
-    from vibro_ros.model.mujoco_model import build_model
+    from vibro_ros.crosscheck.mujoco_model import build_model
     robots = build_model(default_params)
     assert robots.t == 0.0
     pen = robots.penetration()[0]
@@ -99,7 +119,7 @@ def test_settled_rest_state_is_static(default_params):
 def test_stick_creep_is_negligible(default_params):
     """MuJoCo's soft friction creeps under a sub-threshold push; with the chosen settings far
     slower than anything the comparison measures."""
-    from vibro_ros.model.mujoco_model import block_creep, mechanism_creep
+    from vibro_ros.crosscheck.mujoco_model import block_creep, mechanism_creep
     assert 0.0 <= block_creep(fraction=0.5) < 1e-6
     creep = mechanism_creep(default_params, duration=2.0)
     assert abs(creep) < 1e-4   # m/s; the robot walks at ~0.2 m/s
@@ -107,7 +127,7 @@ def test_stick_creep_is_negligible(default_params):
 
 @needs_mujoco
 def test_robots_in_one_model_are_independent(default_params):
-    from vibro_ros.model.mujoco_model import build_model, throughput
+    from vibro_ros.crosscheck.mujoco_model import build_model, throughput
     other = default_params.replace(k1=2e4)
     both = build_model([default_params, other])
     single = [build_model(p) for p in (default_params, other)]
@@ -130,7 +150,7 @@ def quick_results(default_params):
 
 @needs_mujoco
 def test_quick_crosscheck_agrees(quick_results):
-    from vibro_ros.crosscheck import ENGINE_TOLERANCE, SPEED_TOLERANCE, verdicts
+    from vibro_ros.crosscheck.verdicts import ENGINE_TOLERANCE, SPEED_TOLERANCE, verdicts
     vs = verdicts(quick_results)
     assert [v.name for v in vs] == ["default", "omega25", "k1_2e4"]
     for res, v in zip(quick_results.scenarios, vs):
@@ -154,7 +174,8 @@ def test_quick_crosscheck_agrees(quick_results):
 @needs_mujoco
 def test_section_is_generated_between_markers(quick_results, tmp_path):
     """The script writes only its own section and keeps the rest of validation.md."""
-    from vibro_ros.crosscheck import SECTION, format_section, plot
+    from vibro_ros.crosscheck.cli import SECTION
+    from vibro_ros.crosscheck.report import format_section, plot
     from vibro_ros.reporting import write_section
     doc = tmp_path / "validation.md"
     doc.write_text("# Validation\n\nlead's text\n\n<!-- crosscheck:begin -->\nold\n<!-- crosscheck:end -->\n\ntail\n")
@@ -179,7 +200,7 @@ def test_command_line_runs(tmp_path, capsys):
 
 
 def test_window_is_whole_periods(default_params):
-    from vibro_ros.crosscheck import window_for
+    from vibro_ros.crosscheck.scenarios import window_for
     w = window_for(default_params, 4.0, 20.0)
     period = 2 * math.pi / 30.0
     assert w.t0 >= 4.0 and (w.t1 - w.t0) <= 20.0

@@ -1,0 +1,67 @@
+"""``python -m vibro_ros.crosscheck``: vibro_ros against an independent MuJoCo model.
+
+The command line (``vibro-crosscheck``): runs
+:func:`~vibro_ros.crosscheck.compute.compute`, prints the table and a sentence per scenario,
+and writes the section ``crosscheck`` of docs/validation.md (between its markers; the rest of
+the file belongs to ``vibro_ros.validate``) and docs/img/crosscheck_default.png. Exit status 1
+when a check fails (:func:`~vibro_ros.crosscheck.verdicts.verdict`), 2 for bad input or a
+missing ``mujoco``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from vibro_ros.config import load_scenario
+from vibro_ros.crosscheck.compute import compute
+from vibro_ros.crosscheck.report import explain, format_section, format_table, plot
+from vibro_ros.crosscheck.scenarios import QUICK_SCENARIOS
+from vibro_ros.crosscheck.verdicts import verdicts
+from vibro_ros.exceptions import VibroError
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_CONFIG = REPO / "config" / "default.yaml"
+DEFAULT_DOC = REPO / "docs" / "validation.md"
+DEFAULT_IMG = REPO / "docs" / "img" / "crosscheck_default.png"
+SECTION = "crosscheck"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line (see the module docstring); returns the exit status."""
+    parser = argparse.ArgumentParser(prog="vibro-crosscheck", description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("config", nargs="?", default=str(DEFAULT_CONFIG),
+                        help="base scenario file (the variants change it)")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"short windows and the scenarios {', '.join(QUICK_SCENARIOS)} (test size)")
+    parser.add_argument("--scenario", action="append", metavar="NAME", help="run only NAME (repeatable)")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: up to 2)")
+    parser.add_argument("--doc", default=str(DEFAULT_DOC), help="Markdown file whose crosscheck section is written")
+    parser.add_argument("--no-write", action="store_true", help="print only; leave the docs alone")
+    args = parser.parse_args(argv)
+    try:
+        base = load_scenario(args.config).params
+        results = compute(base, quick=args.quick, names=tuple(args.scenario) if args.scenario else None,
+                          jobs=args.jobs)
+    except (ImportError, VibroError, ValueError) as exc:   # no mujoco, bad scenario or input
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(format_table(results))
+    vs = verdicts(results)
+    for res, v in zip(results.scenarios, vs):
+        print("  " + explain(res, v).replace("`", ""))
+    print(f"stick creep (block, chosen settings, 25/50/90 % of mu*N): "
+          + ", ".join(f"{c:.2e}" for n, _, c_list in results.block_creep if "chosen" in n for c in c_list)
+          + f" m/s; mechanism at 25 %: {results.mechanism_creep:.2e} m/s")
+    print(f"wall time {results.wall:.1f} s ({results.jobs} processes)")
+    if not args.no_write:
+        from vibro_ros.reporting import write_section   # noqa: PLC0415
+        doc = Path(args.doc)
+        img = doc.parent / "img" / DEFAULT_IMG.name
+        name = plot(results, img)
+        write_section(doc, SECTION, format_section(results, f"img/{name}" if name else None),
+                      title="# Validation of the vibro_ros model")
+        print(f"wrote the {SECTION} section of {doc}" + (f" and {img}" if name else ""))
+    return 1 if any(v.failures for v in vs) else 0

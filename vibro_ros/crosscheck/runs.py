@@ -1,0 +1,167 @@
+"""The runs of the cross-check and their figures: vibro_ros's Stepper and the MuJoCo twin,
+each from rest over a :class:`~vibro_ros.crosscheck.scenarios.Window`, and the process pool
+that runs many of them (:func:`run_specs`)."""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vibro_ros.crosscheck.mujoco_model import (MujocoSettings, block_creep, mechanism_creep,
+                                               run_mujoco)
+from vibro_ros.crosscheck.scenarios import Window
+from vibro_ros.exceptions import VibroError
+from vibro_ros.model.dynamics import SuspensionDynamics
+from vibro_ros.model.params import Params
+from vibro_ros.model.state import Mode
+from vibro_ros.model.stepper import Stepper
+
+FLIGHT_SHARE = 0.005       # a run "flies" above this share of flight
+
+
+@dataclass
+class Metrics:
+    """Figures of one run over its window (SI). ``error``: why the run failed, else ''."""
+
+    label: str
+    speed: float = math.nan
+    amplitude: float = math.nan
+    share: tuple[float, float, float, float] = (math.nan,) * 4
+    speed_spread: float = math.nan   # half the range of 10-period window speeds [m/s]
+    dropout: float = 0.0             # MuJoCo: share of micro-bounce steps
+    penetration: float = 0.0         # MuJoCo: feet penetration at rest [m]
+    wall: float = 0.0
+    error: str = ""
+    inconsistent: int = 0            # vibro_ros: steps in a slip mode whose feet move the other way
+    series: dict = field(default_factory=dict)   # last seconds of t, x, y, feet_x (plots)
+
+    @property
+    def ok(self) -> bool:
+        return not self.error
+
+    @property
+    def flies(self) -> bool:
+        return self.ok and self.share[3] > FLIGHT_SHARE
+
+
+def _metrics(label: str, t, x, y, feet_x, share, win: Window, omega: float, wall: float,
+             keep_series: bool, **extra) -> Metrics:
+    i0 = int(round(win.t0 / 1e-3))
+    i1 = int(round(win.t1 / 1e-3))
+    speed = (x[i1] - x[i0]) / (t[i1] - t[i0])
+    amplitude = 0.5 * float(np.ptp(y[i0:i1 + 1]))
+    spread = math.nan
+    if omega > 0:
+        n = int(round(10 * 2 * math.pi / omega / 1e-3))
+        w = [(x[j + n] - x[j]) / (t[j + n] - t[j]) for j in range(i0, i1 - n + 1, n)]
+        if len(w) > 1:
+            spread = 0.5 * (max(w) - min(w))
+    series = {}
+    if keep_series:
+        j0 = max(i0, i1 - 1500)
+        series = {"t": t[j0:i1 + 1].copy(), "x": x[j0:i1 + 1].copy(), "y": y[j0:i1 + 1].copy(),
+                  "feet_x": feet_x[j0:i1 + 1].copy()}
+    return Metrics(label, float(speed), amplitude, tuple(float(s) for s in share), spread,
+                   wall=wall, series=series, **extra)
+
+
+def twin_period(params: Params) -> float:
+    """Stepper period for feet of mass m_f: 1 ms, divided until h*sqrt((k1+k2)/m_f) <= 0.5
+    (RK4 then resolves the feet's own oscillation; needed only for light feet)."""
+    if params.foot_mass <= 0.0:
+        return 1e-3
+    omega = math.sqrt((params.k1 + params.k2) / params.foot_mass)
+    return 1e-3 / max(1, math.ceil(1e-3 * omega / 0.5))
+
+
+class CoulombTouchdown(SuspensionDynamics):
+    """What-if variant of the model's feet with mass (a diagnostic, not the model): at a plastic
+    touchdown the ground's normal impulse m_f*|vz| also brings a Coulomb friction impulse of up
+    to mu_k*m_f*|vz| against the feet's sliding, as in MuJoCo's contact. vibro_ros keeps the
+    feet's horizontal velocity through the touchdown."""
+
+    def transition(self, t, s, mode, event, fx_ext, fy_ext, shape=None):
+        if event == "touchdown" and not self.massless:
+            s = list(s)
+            dv = self.params.mu_k * abs(s[7])
+            s[6] = math.copysign(max(abs(s[6]) - dv, 0.0), s[6])
+        return super().transition(t, s, mode, event, fx_ext, fy_ext, shape)
+
+
+def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False,
+              coulomb_touchdown: bool = False) -> Metrics:
+    """vibro_ros's Stepper from rest to ``win.t1``, sampled every 1 ms. Counts the steps that
+    end in a slip mode with the feet moving the other way (``Metrics.inconsistent``)."""
+    start = time.perf_counter()
+    period = twin_period(params)
+    sub = int(round(1e-3 / period))
+    n = int(round(win.t1 / 1e-3))
+    t = np.arange(n + 1) * 1e-3
+    x, y, fx = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
+    modes = np.zeros(n * sub, dtype=int)
+    inconsistent = 0
+    fwd, bwd = Mode.SLIP_FORWARD, Mode.SLIP_BACKWARD
+    try:
+        st = Stepper(params, period)
+        if coulomb_touchdown:
+            st.dynamics = CoulombTouchdown(params)
+        for j in range(1, n + 1):
+            for k in range(sub):
+                s = st.step()
+                modes[(j - 1) * sub + k] = int(s.mode)
+                if (s.mode is fwd and s.feet_vx < -1e-6) or (s.mode is bwd and s.feet_vx > 1e-6):
+                    inconsistent += 1
+            x[j], y[j], fx[j] = s.x, s.y, s.feet_x
+    except VibroError as exc:
+        return Metrics(label, error=f"{type(exc).__name__}: {exc}", inconsistent=inconsistent,
+                       wall=time.perf_counter() - start)
+    after = modes[int(round(win.t0 / period)):]
+    share = np.bincount(after, minlength=4)[:4] / max(len(after), 1)
+    omega = max(params.excitation.x.omega, params.excitation.y.omega)
+    return _metrics(label, t, x, y, fx, share, win, omega, time.perf_counter() - start, keep_series,
+                    inconsistent=inconsistent)
+
+
+def run_mj(label: str, params: Params, win: Window, settings: MujocoSettings,
+           keep_series: bool = False) -> Metrics:
+    """The MuJoCo twin from its settled rest state to ``win.t1``, sampled every 1 ms."""
+    start = time.perf_counter()
+    run = run_mujoco(params, win.t1, settings, sample=1e-3, t0=win.t0)
+    omega = max(params.excitation.x.omega, params.excitation.y.omega)
+    return _metrics(label, run.t, run.x, run.y, run.feet_x, run.mode_share, win, omega,
+                    time.perf_counter() - start, keep_series, dropout=run.dropout_share,
+                    penetration=run.penetration)
+
+
+def _job(spec):
+    """One run of ``spec`` = (kind, *arguments); kind: vibro, mujoco, block_creep, mechanism_creep."""
+    kind, args = spec[0], spec[1:]
+    if kind == "vibro":
+        return run_vibro(*args)
+    if kind == "mujoco":
+        return run_mj(*args)
+    if kind == "block_creep":
+        settings, fractions, mass, mu, g = args
+        return [block_creep(settings, mass, mu, g, f) for f in fractions]
+    if kind == "mechanism_creep":
+        params, settings, fraction = args
+        return mechanism_creep(params, settings, fraction)
+    raise ValueError(kind)
+
+
+def run_specs(specs: list, jobs: int) -> list:
+    """Run ``specs`` in ``jobs`` processes, MuJoCo runs first; results in the given order."""
+    order = sorted(range(len(specs)), key=lambda i: 0 if specs[i][0] == "mujoco" else 1)
+    outputs: list = [None] * len(specs)
+    if jobs > 1 and len(specs) > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for i, out in zip(order, pool.map(_job, [specs[i] for i in order])):
+                outputs[i] = out
+    else:
+        for i in order:
+            outputs[i] = _job(specs[i])
+    return outputs

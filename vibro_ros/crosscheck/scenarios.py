@@ -1,0 +1,77 @@
+"""What the cross-check runs: the scenarios, their evaluation windows, and the MuJoCo settings
+variants (stick creep, alternative settings, stiffer contacts where the feet fly)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from vibro_ros.model.params import Params
+
+
+@dataclass(frozen=True)
+class CrossScenario:
+    """A scenario of the cross-check: ``name``, what it varies, its parameter set."""
+
+    name: str
+    varied: str
+    params: Params
+
+
+def scenarios(base: Params) -> list[CrossScenario]:
+    """The default scenario and its variants (frequency, amplitude, phase, k1, friction)."""
+    return [
+        CrossScenario("default", "config/default.yaml", base),
+        CrossScenario("omega25", "excitation 25 rad/s", base.with_excitation(x_omega=25.0, y_omega=25.0)),
+        CrossScenario("omega40", "excitation 40 rad/s", base.with_excitation(x_omega=40.0, y_omega=40.0)),
+        CrossScenario("amp60", "amplitudes 60 N", base.with_excitation(x_amplitude=60.0, y_amplitude=60.0)),
+        CrossScenario("amp150x", "F1x amplitude 150 N", base.with_excitation(x_amplitude=150.0)),
+        CrossScenario("phase90", "F1y phase +pi/2", base.with_excitation(y_phase=math.pi / 2)),
+        CrossScenario("k1_2e4", "k1 = 2e4 N/m", base.replace(k1=2.0e4)),
+        CrossScenario("mu04_03", "mu_s 0.4, mu_k 0.3", base.replace(mu_s=0.4, mu_k=0.3)),
+        CrossScenario("mu08_05", "mu_s 0.8, mu_k 0.5", base.replace(mu_s=0.8)),
+        CrossScenario("omega20", "excitation 20 rad/s (hops)", base.with_excitation(x_omega=20.0, y_omega=20.0)),
+    ]
+
+
+QUICK_SCENARIOS = ("default", "omega25", "k1_2e4")
+
+
+@dataclass(frozen=True)
+class Window:
+    """Evaluation window [t0, t1] [s], whole excitation periods, on the 1 ms sample grid."""
+
+    t0: float
+    t1: float
+
+
+def window_for(params: Params, transient: float, length: float) -> Window:
+    """Whole excitation periods: t0 >= ``transient``, t1 - t0 <= ``length`` [s]."""
+    omega = max(params.excitation.x.omega, params.excitation.y.omega)
+    if omega <= 0.0:
+        return Window(transient, transient + length)
+    period = 2.0 * math.pi / omega
+    t0 = math.ceil(transient / period) * period
+    return Window(t0, t0 + math.floor(length / period) * period)
+
+
+# Contact settings of the stick-creep block test: (label, MujocoSettings changes).
+CREEP_VARIANTS = (
+    ("elliptic, impratio 1, noslip 0", dict(cone="elliptic", impratio=1.0, noslip_iterations=0)),
+    ("elliptic, impratio 10, noslip 0", dict(cone="elliptic", impratio=10.0, noslip_iterations=0)),
+    ("elliptic, impratio 100, noslip 0", dict(cone="elliptic", impratio=100.0, noslip_iterations=0)),
+    ("elliptic, impratio 100, noslip 20 (chosen)", dict(cone="elliptic", impratio=100.0, noslip_iterations=20)),
+    ("pyramidal, noslip 0", dict(cone="pyramidal", noslip_iterations=0)),
+    ("pyramidal, noslip 20", dict(cone="pyramidal", noslip_iterations=20)),
+)
+CREEP_FRACTIONS = (0.25, 0.5, 0.9)   # block push as a share of mu*m*g
+# Other MuJoCo settings tried on the default scenario (mu = mu_k), against the chosen ones.
+ALTERNATIVES = (
+    ("pyramidal cone, noslip 20", dict(cone="pyramidal")),
+    ("elliptic, impratio 10", dict(impratio=10.0)),
+    ("no noslip iterations", dict(noslip_iterations=0)),
+    ("step 0.1 ms", dict(timestep=1e-4)),
+    ("step 1 ms, solref 2 ms", dict(timestep=1e-3, solref=(0.002, 1.0))),
+)
+# Stiffer contacts for scenarios where the feet fly: (solref time constant, MuJoCo step) [s].
+CONTACT_LADDER = ((0.002, 2e-4), (0.0005, 1e-4), (0.00025, 5e-5))
