@@ -13,6 +13,8 @@ Writes the ``node`` section of docs/performance.md (``--no-write``: print only).
    time each publish happened: the publish jitter). The odom arrival times here give the
    jitter as a subscriber sees it (DDS and this process's scheduling included). The CPU
    from ``resource.getrusage(RUSAGE_CHILDREN)`` (start-up included) is the cross-check.
+   Controls: a bare ``time.sleep`` loop at 100 Hz (no ROS) before and after, and under
+   SCHED_FIFO; and a shorter second run of the sim under ``chrt -f 10`` where allowed.
 2. As fast as possible: the same with ``--real-time-factor 0`` for ``--fast-seconds`` of sim
    time, every topic published (and odom received here).
 3. Where the CPU goes: the physics step, one publish instant (7 messages), measured warm in
@@ -23,8 +25,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import resource
+import shutil
 import signal
 import subprocess
 import sys
@@ -75,10 +77,10 @@ def sim_command() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "vibro_ros.ros.sim_node"]
 
 
-def run_sim(args: list[str], listener: Listener, executor) -> str:
+def run_sim(args: list[str], listener: Listener, executor, prefix: tuple[str, ...] = ()) -> str:
     """Run the sim to its end (``--duration``), spinning ``listener``; return its output."""
     env = dict(os.environ, PYTHONPATH=str(REPO), PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([*sim_command(), *args], env=env, cwd=REPO, text=True,
+    proc = subprocess.Popen([*prefix, *sim_command(), *args], env=env, cwd=REPO, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
         while proc.poll() is None:
@@ -126,7 +128,60 @@ def wakeup_control(seconds: float) -> dict:
             "max_ms": 1e3 * max(late), "over_20ms": sum(x > 0.02 for x in late), "n": len(late)}
 
 
-def real_time(seconds: float, warmup: float) -> dict:
+CONTROL_SCRIPT = """
+import sys, time
+late, start = [], time.monotonic()
+for k in range(1, round(float(sys.argv[1]) * 100) + 1):
+    due = start + 0.01 * k
+    pause = due - time.monotonic()
+    if pause > 0:
+        time.sleep(pause)
+    late.append(time.monotonic() - due)
+late.sort()
+print(1e3 * late[len(late) // 2], 1e3 * late[int(0.99 * len(late)) - 1], 1e3 * late[-1])
+"""
+
+
+def wakeup_control_fifo(seconds: float) -> dict | None:
+    """The control loop under SCHED_FIFO (``chrt -f 10``), where that is allowed."""
+    chrt = shutil.which("chrt")
+    if chrt is None:
+        return None
+    run = subprocess.run([chrt, "-f", "10", sys.executable, "-c", CONTROL_SCRIPT, str(seconds)],
+                         capture_output=True, text=True, timeout=seconds + START_TIMEOUT)
+    if run.returncode != 0:
+        return None
+    p50, p99, worst = (float(v) for v in run.stdout.split())
+    return {"p50_ms": p50, "p99_ms": p99, "max_ms": worst}
+
+
+def executor_baseline(seconds: float = 5.0) -> float:
+    """CPU [% of a core] of a bare rclpy node whose only work is a 100 Hz steady timer."""
+    from rclpy.clock import Clock, ClockType
+
+    rclpy.init()
+    node = Node("bench_executor_baseline")
+    node.create_timer(0.01, lambda: None, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    cpu, start = time.process_time(), time.monotonic()
+    while time.monotonic() - start < seconds:
+        executor.spin_once(timeout_sec=0.1)
+    used = 100.0 * (time.process_time() - cpu) / (time.monotonic() - start)
+    node.destroy_node()
+    rclpy.shutdown()
+    return used
+
+
+def fifo_prefix() -> tuple[str, ...] | None:
+    """``chrt -f 10`` where SCHED_FIFO is allowed, else None."""
+    chrt = shutil.which("chrt")
+    if chrt is None or subprocess.run([chrt, "-f", "10", "true"]).returncode != 0:
+        return None
+    return (chrt, "-f", "10")
+
+
+def real_time(seconds: float, warmup: float, prefix: tuple[str, ...] = ()) -> dict:
     rclpy.init()
     listener = Listener()
     executor = SingleThreadedExecutor()
@@ -134,7 +189,7 @@ def real_time(seconds: float, warmup: float) -> dict:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.monotonic()
     out = run_sim(["--duration", f"{warmup + seconds + 1.5:g}", "--ros-args",
-                   "-p", "status_period:=0.0"], listener, executor)
+                   "-p", "status_period:=0.0"], listener, executor, prefix)
     wall_total = time.monotonic() - started
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     executor.remove_node(listener)
@@ -207,6 +262,7 @@ def breakdown() -> dict:
     node.destroy_node()
     rclpy.shutdown()
     return {"step_us": 1e6 * step, "publish_us": 1e6 * publish,
+            "executor_pct": executor_baseline(),
             "physics_pct": 100.0 * step * 1000.0, "publish_pct": 100.0 * publish * 100.0}
 
 
@@ -225,8 +281,8 @@ def mark(ok: bool) -> str:
     return "yes" if ok else "**no**"
 
 
-def report(rt: dict, fast_runs: dict, bd: dict, controls: list[dict], load: float,
-           seconds: float) -> str:
+def report(rt: dict, rt_fifo: dict | None, fast_runs: dict, bd: dict, controls: list[dict],
+           fifo: dict | None, load: float, seconds: float) -> str:
     t = TARGETS
     fa, fs = fast_runs["alone"], fast_runs["subscribed"]
     control = max(controls, key=lambda c: c["p99_ms"])
@@ -244,6 +300,13 @@ def report(rt: dict, fast_runs: dict, bd: dict, controls: list[dict], load: floa
          f"{len(controls)} runs of 10 s)", f"{control['p50_ms']:.2f} / {control['p99_ms']:.2f} ms "
          f"(max {control['max_ms']:.1f} ms, {control['over_20ms']} wake-ups > 20 ms late)",
          "", ""),
+        ("the same under SCHED_FIFO (`chrt -f 10`)",
+         f"{fifo['p50_ms']:.2f} / {fifo['p99_ms']:.2f} ms (max {fifo['max_ms']:.1f} ms)"
+         if fifo else "not allowed here", "", ""),
+        ("the sim itself under SCHED_FIFO: publish latency p50 / p99; overruns",
+         f"{rt_fifo['node_p50_ms']:.1f} / {rt_fifo['node_p99_ms']:.1f} ms; "
+         f"{rt_fifo['overruns']:.0f} in {rt_fifo['wall']:.0f} s (real-time factor "
+         f"{rt_fifo['rtf']:.4f}, CPU {rt_fifo['cpu']:.1f} %)" if rt_fifo else "not run", "", ""),
         ("step overruns (ticks > 20 ms behind)", f"{rt['overruns']:.0f}", "0",
          mark(rt["overruns"] == 0)),
         ("late publishes (> 5 ms after due)", f"{rt['late']:.0f} of {rt['publishes']:.0f}", "", ""),
@@ -278,22 +341,23 @@ def report(rt: dict, fast_runs: dict, bd: dict, controls: list[dict], load: floa
         *table,
         "",
         "**Jitter and overruns come from the machine here.** This box is a shared 2-core VM: a "
-        "bare sleep loop with no ROS at all (the control row) wakes up tens of milliseconds "
-        "late at its p99, even under SCHED_FIFO, so no user-space program meets a 2 ms p99 on "
-        "it. The node's median latency (the control's plus the batch's compute) shows what "
-        "it adds itself; the p99 and the overruns track the control. The pacing absorbs the "
-        "stalls: the real-time factor stays on target and no sim time is dropped. Likewise "
-        f"the fast runs are bounded by the CPU share the sim got: per full core that is about "
-        f"{per_core:.0f}x real time.",
+        "bare sleep loop with no ROS at all (the control rows) wakes up tens of milliseconds "
+        "late at its p99, and still about as late under SCHED_FIFO (so the stalls are the "
+        "VM's, not the Linux scheduler's); no user-space program meets a 2 ms p99 on it. The node's median latency (the control's "
+        "plus the batch's compute) shows what it adds itself; the p99 and the overruns track "
+        "the control. The pacing absorbs the stalls: the real-time factor stays on target and "
+        "no sim time is dropped. Likewise the fast runs are bounded by the CPU share the sim "
+        f"got: per full core that is about {per_core:.0f}x real time.",
         "",
         f"Where the CPU at real time goes (warm, in a loop): a physics step {bd['step_us']:.1f} us "
         f"(x 1000/s = {bd['physics_pct']:.1f} % of a core), one publish instant "
         f"{bd['publish_us']:.1f} us (7 messages as CDR bytes, x 100/s = "
-        f"{bd['publish_pct']:.1f} %); "
-        f"the remaining {max(other, 0.0):.1f} % is rclpy's executor (it rebuilds its wait set "
-        "on every wake-up, 100+ times a second), Fast DDS's threads and running each 10 ms "
-        "batch with cold caches. The node publishes CDR bytes made by the recorder's encoders; "
-        "rclpy's conversion of message objects costs several times more per instant.",
+        f"{bd['publish_pct']:.1f} %); the remaining {max(other, 0.0):.1f} % is rclpy's executor "
+        "(it rebuilds its wait set on every wake-up: a bare rclpy node with nothing but a "
+        f"100 Hz timer uses {bd['executor_pct']:.1f} % of a core on this machine), Fast DDS's "
+        "threads and running each 10 ms batch with cold caches. The node publishes CDR bytes "
+        "made by the recorder's encoders; rclpy's conversion of message objects costs several "
+        "times more per instant.",
         "",
         f"Sim log: `{rt['summary'].split(']: ')[-1]}`",
     ])
@@ -307,6 +371,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--warmup", type=float, default=2.0, help="wall time before measuring [s]")
     parser.add_argument("--fast-seconds", type=float, default=120.0,
                         help="sim time of each fast run [s]")
+    parser.add_argument("--fifo-seconds", type=float, default=20.0,
+                        help="a second real-time run under SCHED_FIFO (chrt -f 10) [s]; 0 = none")
     parser.add_argument("--output", type=Path, default=REPO / "docs" / "performance.md")
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args(argv)
@@ -314,7 +380,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"bench_node: load {load:.2f}; control, then real time for {args.seconds:g} s ...",
           flush=True)
     controls = [wakeup_control(10.0)]
+    fifo = wakeup_control_fifo(10.0)
     rt = real_time(args.seconds, args.warmup)
+    prefix = fifo_prefix()
+    rt_fifo = None
+    if prefix and args.fifo_seconds > 0:
+        rt_fifo = real_time(args.fifo_seconds, args.warmup, prefix)
     controls.append(wakeup_control(10.0))
     print(f"  rtf {rt['rtf']:.4f}, cpu {rt['cpu']:.1f} %, overruns {rt['overruns']:.0f}, "
           f"node p50/p99 {rt['node_p50_ms']:.1f}/{rt['node_p99_ms']:.1f} ms, control p99 "
@@ -324,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
     print("  fast: " + ", ".join(f"{k} {v['rtf']:.1f}x ({v['cpu']:.0f} % CPU)"
                                  for k, v in fast_runs.items()), flush=True)
     bd = breakdown()
-    body = report(rt, fast_runs, bd, controls, load, args.seconds)
+    body = report(rt, rt_fifo, fast_runs, bd, controls, fifo, load, args.seconds)
     print(body)
     if not args.no_write:
         write_section(args.output, "node", body)

@@ -204,6 +204,8 @@ class VibroSim(Node):
         if self._stop_step is not None and stats.steps >= self._stop_step:
             if self._finished is not None and not self._finished.done():
                 self._finished.set_result(self.sim_time)
+            if self._tick_timer is not None:
+                self._tick_timer.cancel()  # nothing left to step (at factor 0 it would spin)
 
     def _fail(self, exc: SimulationError) -> None:
         """The model reached a state it does not define: stop stepping until ~/reset."""
