@@ -326,6 +326,17 @@ def report(rt: dict, rt_fifo: dict | None, fast_runs: dict, bd: dict, controls: 
     table += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     other = rt["cpu"] - bd["physics_pct"] - bd["publish_pct"]
     per_core = fa["rtf"] * 100.0 / max(fa["cpu"], 1e-9)
+    fifo_note = (f"{fifo['p99_ms']:.0f} ms under SCHED_FIFO (so the stalls are mostly the VM's, "
+                 "not the Linux scheduler's)" if fifo else "no better at a higher priority")
+    machine_note = (
+        "**Jitter and overruns come from the machine here.** This box is a shared 2-core VM: a "
+        f"bare sleep loop with no ROS at all (the control rows) wakes up {control['p99_ms']:.0f} "
+        f"ms late at its p99, and {fifo_note}; no user-space program meets a 2 ms p99 on it. "
+        "The node's median latency (the control's plus the batch's compute) shows what it adds "
+        "itself; the p99 and the overruns track the control. The pacing absorbs the stalls: "
+        "the real-time factor stays on target and no sim time is dropped. Likewise the fast "
+        f"runs are bounded by the CPU share the sim got: per full core that is about "
+        f"{per_core:.0f}x real time.")
     return "\n".join([
         "## Sim node (bench/bench_node.py)",
         "",
@@ -340,14 +351,7 @@ def report(rt: dict, rt_fifo: dict | None, fast_runs: dict, bd: dict, controls: 
         "",
         *table,
         "",
-        "**Jitter and overruns come from the machine here.** This box is a shared 2-core VM: a "
-        "bare sleep loop with no ROS at all (the control rows) wakes up tens of milliseconds "
-        "late at its p99, and still about as late under SCHED_FIFO (so the stalls are the "
-        "VM's, not the Linux scheduler's); no user-space program meets a 2 ms p99 on it. The node's median latency (the control's "
-        "plus the batch's compute) shows what it adds itself; the p99 and the overruns track "
-        "the control. The pacing absorbs the stalls: the real-time factor stays on target and "
-        "no sim time is dropped. Likewise the fast runs are bounded by the CPU share the sim "
-        f"got: per full core that is about {per_core:.0f}x real time.",
+        machine_note,
         "",
         f"Where the CPU at real time goes (warm, in a loop): a physics step {bd['step_us']:.1f} us "
         f"(x 1000/s = {bd['physics_pct']:.1f} % of a core), one publish instant "
