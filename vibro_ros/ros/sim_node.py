@@ -90,10 +90,11 @@ class VibroSim(Node):
         self._finished: Future | None = None
         self._closed = False
 
+        # (diagnostics first: the recorder takes each channel's QoS from the node's publishers)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", QOS)
         self.outputs = SimOutputs(self, self.geometry, self.stepper.state,
                                   publish_clock=settings.publish_clock, record=settings.record)
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", QOS)
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS)
         self.create_service(Trigger, "~/reset", self.reset_callback)
         self.create_service(SetBool, "~/pause", self.pause_callback)
