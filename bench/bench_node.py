@@ -2,7 +2,7 @@
 
 Writes the ``node`` section of docs/performance.md (``--no-write``: print only). Run::
 
-    python bench/bench_node.py                          # full run (about 80 s)
+    python bench/bench_node.py                          # full run (about 3 minutes)
     python bench/bench_node.py --seconds 10 --no-write  # a quick look
 
 1. Real time: ``sim`` (the installed script, default scenario, physics 1 kHz, publishing
@@ -14,7 +14,8 @@ Writes the ``node`` section of docs/performance.md (``--no-write``: print only).
    jitter as a subscriber sees it (DDS and this process's scheduling included). The CPU
    from ``resource.getrusage(RUSAGE_CHILDREN)`` (start-up included) is the cross-check.
    Controls: a bare ``time.sleep`` loop at 100 Hz (no ROS) before and after, and under
-   SCHED_FIFO; and a shorter second run of the sim under ``chrt -f 10`` where allowed.
+   SCHED_FIFO; shorter runs of the sim with ``--executor events`` and under ``chrt -f 10``
+   (where allowed).
 2. As fast as possible: the same with ``--real-time-factor 0`` for ``--fast-seconds`` of sim
    time, every topic published (and odom received here).
 3. Where the CPU goes: the physics step, one publish instant (7 messages), measured warm in
@@ -181,15 +182,16 @@ def fifo_prefix() -> tuple[str, ...] | None:
     return (chrt, "-f", "10")
 
 
-def real_time(seconds: float, warmup: float, prefix: tuple[str, ...] = ()) -> dict:
+def real_time(seconds: float, warmup: float, prefix: tuple[str, ...] = (),
+              executor_name: str = "single") -> dict:
     rclpy.init()
     listener = Listener()
     executor = SingleThreadedExecutor()
     executor.add_node(listener)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.monotonic()
-    out = run_sim(["--duration", f"{warmup + seconds + 1.5:g}", "--ros-args",
-                   "-p", "status_period:=0.0"], listener, executor, prefix)
+    out = run_sim(["--duration", f"{warmup + seconds + 1.5:g}", "--executor", executor_name,
+                   "--ros-args", "-p", "status_period:=0.0"], listener, executor, prefix)
     wall_total = time.monotonic() - started
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     executor.remove_node(listener)
@@ -281,8 +283,8 @@ def mark(ok: bool) -> str:
     return "yes" if ok else "**no**"
 
 
-def report(rt: dict, rt_fifo: dict | None, fast_runs: dict, bd: dict, controls: list[dict],
-           fifo: dict | None, load: float, seconds: float) -> str:
+def report(rt: dict, rt_events: dict, rt_fifo: dict | None, fast_runs: dict, bd: dict,
+           controls: list[dict], fifo: dict | None, load: float, seconds: float) -> str:
     t = TARGETS
     fa, fs = fast_runs["alone"], fast_runs["subscribed"]
     control = max(controls, key=lambda c: c["p99_ms"])
@@ -311,8 +313,13 @@ def report(rt: dict, rt_fifo: dict | None, fast_runs: dict, bd: dict, controls: 
          mark(rt["overruns"] == 0)),
         ("late publishes (> 5 ms after due)", f"{rt['late']:.0f} of {rt['publishes']:.0f}", "", ""),
         ("sim time dropped", f"{rt['dropped']:.3f} s", "0", mark(rt["dropped"] == 0)),
-        ("CPU (node's process_time, all threads)", f"{rt['cpu']:.1f} % of a core", "< 25 %",
+        ("CPU (node's process_time, all threads; default executor)",
+         f"{rt['cpu']:.1f} % of a core", "< 25 %",
          mark(rt["cpu"] < t["cpu"])),
+        (f"CPU with `--executor events` ({rt_events['wall']:.0f} s; real-time factor "
+         f"{rt_events['rtf']:.4f}, latency p50 / p99 {rt_events['node_p50_ms']:.1f} / "
+         f"{rt_events['node_p99_ms']:.1f} ms)", f"{rt_events['cpu']:.1f} % of a core", "< 25 %",
+         mark(rt_events["cpu"] < t["cpu"])),
         ("CPU incl. start-up (getrusage of the child)",
          f"{rt['cpu_total']:.1f} % over {rt['wall_total']:.0f} s", "", ""),
         ("as fast as possible, publishing (no subscriber)",
@@ -359,7 +366,9 @@ def report(rt: dict, rt_fifo: dict | None, fast_runs: dict, bd: dict, controls: 
         f"{bd['publish_pct']:.1f} %); the remaining {max(other, 0.0):.1f} % is rclpy's executor "
         "(it rebuilds its wait set on every wake-up: a bare rclpy node with nothing but a "
         f"100 Hz timer uses {bd['executor_pct']:.1f} % of a core on this machine), Fast DDS's "
-        "threads and running each 10 ms batch with cold caches. The node publishes CDR bytes "
+        "threads and running each 10 ms batch with cold caches. rclpy's C++ EventsExecutor "
+        "(`--executor events`, experimental in rclpy) dispatches for much less. The node "
+        "publishes CDR bytes "
         "made by the recorder's encoders; rclpy's conversion of message objects costs several "
         "times more per instant.",
         "",
@@ -375,6 +384,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--warmup", type=float, default=2.0, help="wall time before measuring [s]")
     parser.add_argument("--fast-seconds", type=float, default=120.0,
                         help="sim time of each fast run [s]")
+    parser.add_argument("--events-seconds", type=float, default=30.0,
+                        help="a real-time run with --executor events [s]")
     parser.add_argument("--fifo-seconds", type=float, default=20.0,
                         help="a second real-time run under SCHED_FIFO (chrt -f 10) [s]; 0 = none")
     parser.add_argument("--output", type=Path, default=REPO / "docs" / "performance.md")
@@ -387,6 +398,7 @@ def main(argv: list[str] | None = None) -> int:
     fifo = wakeup_control_fifo(10.0)
     rt = real_time(args.seconds, args.warmup)
     prefix = fifo_prefix()
+    rt_events = real_time(args.events_seconds, args.warmup, executor_name="events")
     rt_fifo = None
     if prefix and args.fifo_seconds > 0:
         rt_fifo = real_time(args.fifo_seconds, args.warmup, prefix)
@@ -399,7 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     print("  fast: " + ", ".join(f"{k} {v['rtf']:.1f}x ({v['cpu']:.0f} % CPU)"
                                  for k, v in fast_runs.items()), flush=True)
     bd = breakdown()
-    body = report(rt, rt_fifo, fast_runs, bd, controls, fifo, load, args.seconds)
+    body = report(rt, rt_events, rt_fifo, fast_runs, bd, controls, fifo, load, args.seconds)
     print(body)
     if not args.no_write:
         write_section(args.output, "node", body)

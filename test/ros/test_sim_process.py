@@ -31,10 +31,14 @@ def sim_seconds(msgs) -> list[float]:
     return [convert.stamp_to_ns(m.clock if isinstance(m, Clock) else m.header.stamp) * 1e-9 for m in msgs]
 
 
+EXECUTORS = pytest.mark.parametrize("sim_executor", ["single", "events"])
+
+
+@EXECUTORS
 def test_sim_process_publishes_at_its_rates_and_is_driven_over_dds(
-        ros_context, executor, probe, spin_until, sim_process, params_file):
+        ros_context, executor, probe, spin_until, sim_process, params_file, sim_executor):
     path = params_file(status_period=1.0, command_timeout=0.3, **NO_GENERATOR)
-    proc = sim_process("--ros-args", "--params-file", str(path))
+    proc = sim_process("--executor", sim_executor, "--ros-args", "--params-file", str(path))
     for topic, msg_type in (("odom", Odometry), ("contact", WrenchStamped), ("contact_mode", UInt8),
                             ("/clock", Clock), ("diagnostics", DiagnosticArray)):
         probe.listen(topic, msg_type)
@@ -72,9 +76,10 @@ def test_sim_process_publishes_at_its_rates_and_is_driven_over_dds(
     assert "travelled" in out and "RTF" in out  # the status line ran (status_period 1 s)
 
 
+@EXECUTORS
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_signals_end_the_sim_cleanly(executor, probe, spin_until, sim_process, sig):
-    proc = sim_process()
+def test_signals_end_the_sim_cleanly(executor, probe, spin_until, sim_process, sig, sim_executor):
+    proc = sim_process("--executor", sim_executor)
     probe.listen("odom", Odometry)
     wait_for(executor, spin_until, probe, "odom")
     rc, out = finish(proc, sig)

@@ -44,6 +44,7 @@ SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tic
 LONGEST_TICK = 0.02
 LATE_FRACTION = 0.5       # a publish later than this fraction of its wall period is late
 LOG_THROTTLE = 2.0        # [s] wall between repeated warnings (rejected commands, watchdog)
+SPIN_TIMEOUT = 0.1        # [s] longest wait of main's spin loop (for --duration and signals)
 
 
 def default_scenario_path() -> Path:
@@ -416,12 +417,24 @@ class VibroSim(Node):
         self._status_window = now
 
 
+def _events_executor():
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+EXECUTORS = {"single": SingleThreadedExecutor, "events": _events_executor}
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``sim [--duration SEC] [--real-time-factor F] [--ros-args ...]``; exit status 0 on Ctrl-C."""
+    """``sim [--duration SEC] [--real-time-factor F] [--executor E] [--ros-args ...]``.
+
+    Exit status 0 when stopped by Ctrl-C/SIGTERM or at --duration; 1 if the model failed
+    during a --duration run; 2 for a bad parameter, scenario or record path."""
     argv = list(sys.argv if argv is None else argv)
     parser = argparse.ArgumentParser(
         prog="sim",
@@ -434,6 +447,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="stop after this much sim time (default: run until Ctrl-C)")
     parser.add_argument("--real-time-factor", type=float, default=None, metavar="F",
                         help="override the real_time_factor parameter (0 = as fast as possible)")
+    parser.add_argument("--executor", choices=sorted(EXECUTORS), default="single",
+                        help="rclpy executor: 'single' (SingleThreadedExecutor, default) or "
+                             "'events' (rclpy.experimental.EventsExecutor: about a third less "
+                             "CPU at real time, see docs/performance.md)")
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     if args.duration is not None and not args.duration >= 0:
         parser.error(f"--duration must be >= 0, got {args.duration}")
@@ -447,14 +464,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         rclpy.init(args=argv)
         node = VibroSim(parameter_overrides=overrides)
-        executor = SingleThreadedExecutor()
+        executor = EXECUTORS[args.executor]()
         executor.add_node(node)
-        if args.duration is None:
-            executor.spin()
-        else:
-            executor.spin_until_future_complete(node.stop_after(args.duration))
-            if node.fault is not None:
-                return 1
+        done = node.stop_after(args.duration) if args.duration is not None else None
+        # spin_once in a loop rather than spin(): the EventsExecutor's spin() does not return
+        # on a signal; with it, rclpy.ok() turns false when the signal shuts the context down.
+        while rclpy.ok() and not (done is not None and done.done()):
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+        if node.fault is not None and done is not None:
+            return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except VibroError as exc:  # a bad parameter or scenario, an unusable record path
