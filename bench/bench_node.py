@@ -243,7 +243,7 @@ def fast(sim_seconds: float, subscribe: bool) -> dict:
 
 
 def breakdown() -> dict:
-    """Warm per-operation costs in this process: a physics step and one publish instant."""
+    """Warm per-operation costs in this process (best of 3): a physics step, a publish instant."""
     from rclpy.parameter import Parameter
 
     from vibro_ros.ros.sim_node import VibroSim
@@ -251,16 +251,19 @@ def breakdown() -> dict:
     rclpy.init()
     node = VibroSim(run_timer=False, parameter_overrides=[Parameter("status_period", value=0.0)])
     node.advance(1.0)
-    stepper, n = node.stepper, 5000
-    t = time.process_time()
-    for _ in range(n):
-        stepper.step((0.0, 0.0), record=False)
-    step = (time.process_time() - t) / n
-    state, m = node.stepper.state, 2000
-    t = time.process_time()
-    for _ in range(m):
-        node._publish(state)
-    publish = (time.process_time() - t) / m
+    stepper, state = node.stepper, node.stepper.state
+
+    def best(run, n: int) -> float:  # best of 3: the least disturbed by the shared machine
+        times = []
+        for _ in range(3):
+            t = time.process_time()
+            for _ in range(n):
+                run()
+            times.append((time.process_time() - t) / n)
+        return min(times)
+
+    step = best(lambda: stepper.step((0.0, 0.0), record=False), 3000)
+    publish = best(lambda: node._publish(state), 1000)
     node.destroy_node()
     rclpy.shutdown()
     return {"step_us": 1e6 * step, "publish_us": 1e6 * publish,

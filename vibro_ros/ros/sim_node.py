@@ -449,8 +449,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="override the real_time_factor parameter (0 = as fast as possible)")
     parser.add_argument("--executor", choices=sorted(EXECUTORS), default="single",
                         help="rclpy executor: 'single' (SingleThreadedExecutor, default) or "
-                             "'events' (rclpy.experimental.EventsExecutor: about a third less "
-                             "CPU at real time, see docs/performance.md)")
+                             "'events' (rclpy.experimental.EventsExecutor: usually less CPU, "
+                             "see docs/performance.md)")
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     if args.duration is not None and not args.duration >= 0:
         parser.error(f"--duration must be >= 0, got {args.duration}")
