@@ -243,7 +243,7 @@ def report(inproc: dict | None, node: dict | None, sizes: list | None, publish: 
             f"{inproc['messages_per_step']:.0f} messages per step with the derived /tf), best of "
             f"{args.repeats}; CPU time of the whole process, the recorder's writer thread included.", "",
             "| | CPU per 1 ms step | CPU at 1 kHz real time |", "|---|---:|---:|",
-            f"| sim, not recording (publishes message objects) | {inproc['base_us']:.0f} us | "
+            f"| sim, not recording (publishes the CDR bytes of its encoders) | {inproc['base_us']:.0f} us | "
             f"{inproc['base_us'] / 10:.1f} % of a core |",
             f"| sim, recording (zstd): encodes once, publishes the bytes, records them | "
             f"{inproc['rec_us']:.0f} us | {inproc['rec_us'] / 10:.1f} % of a core |",
@@ -251,10 +251,11 @@ def report(inproc: dict | None, node: dict | None, sizes: list | None, publish: 
             f"{inproc['enc_us'] / 10:.1f} % of a core |",
             f"| **recording itself** (the last two rows' difference) | **{inproc['extra_us']:.0f} us** | "
             f"**{100 * inproc['extra_core']:.1f} % of a core** |", "",
-            f"Recording itself adds {100 * inproc['relative']:.0f} % to the CPU of a sim that publishes "
-            f"bytes; the recording sim as a whole uses {100 * inproc['vs_base']:+.0f} % of the CPU of the "
-            "sim not recording, which publishes message objects (rclpy's conversion of a message "
-            "object costs more than encoding it here, see the last table).", ""]
+            f"Recording itself costs {100 * inproc['extra_core']:.1f} % of a core at 1 kHz (the "
+            "target: under 10 % extra CPU); relative to a sim that publishes every topic at 1 kHz "
+            f"that is {100 * inproc['relative']:.0f} % more, and the recording sim as a whole uses "
+            f"{100 * inproc['vs_base']:+.0f} % of the CPU of the sim not recording (the rows differ "
+            "by run-to-run noise as well as by the recorder).", ""]
     if node is not None:
         lines += [
             f"**Record node.** A publisher process sent the sim's topic mix at {node['rate']:,.0f} "
