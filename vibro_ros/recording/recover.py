@@ -56,27 +56,25 @@ def rewrite(path: Path, compression: str = "zstd") -> FileReport:
         writer.start(profile="ros2", library=LIBRARY)
         schema_ids: dict[int, int] = {}
         channel_ids: dict[int, int] = {}
+
+        def register(channel, schema) -> None:
+            if schema is not None and schema.id not in schema_ids:
+                schema_ids[schema.id] = writer.register_schema(schema.name, schema.encoding,
+                                                               schema.data)
+            channel_ids[channel.id] = writer.register_channel(
+                channel.topic, channel.message_encoding,
+                schema_ids.get(channel.schema_id, 0), dict(channel.metadata))
+
         count = 0
         for channel, schema, message in salvage.messages():
             if channel.id not in channel_ids:
-                if schema is not None and schema.id not in schema_ids:
-                    schema_ids[schema.id] = writer.register_schema(schema.name, schema.encoding,
-                                                                   schema.data)
-                channel_ids[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding,
-                    schema_ids.get(channel.schema_id, 0), dict(channel.metadata))
+                register(channel, schema)
             writer.add_message(channel_ids[channel.id], message.log_time, message.data,
                                message.publish_time, message.sequence)
             count += 1
         for channel in salvage.channels.values():  # topics that got no complete chunk
             if channel.id not in channel_ids:
-                schema = salvage.schemas.get(channel.schema_id)
-                if schema is not None and schema.id not in schema_ids:
-                    schema_ids[schema.id] = writer.register_schema(schema.name, schema.encoding,
-                                                                   schema.data)
-                channel_ids[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding,
-                    schema_ids.get(channel.schema_id, 0), dict(channel.metadata))
+                register(channel, salvage.schemas.get(channel.schema_id))
         writer.finish()
     except BaseException:
         sink.close()
