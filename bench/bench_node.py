@@ -237,7 +237,7 @@ def fast(sim_seconds: float, subscribe: bool) -> dict:
     a, b = window(listener.reports, 0.5)
     wall = delta(a, b, "wall_time")
     if wall <= 0:
-        raise SystemExit(f"bench: the fast run was too short to measure; raise --fast-seconds")
+        raise SystemExit("bench: the fast run was too short to measure; raise --fast-seconds")
     return {"rtf": delta(a, b, "sim_time") / wall, "cpu": 100.0 * delta(a, b, "cpu_time") / wall,
             "wall": wall, "received": len(listener.odom), "published": round(sim_seconds * 100)}
 

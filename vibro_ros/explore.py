@@ -308,7 +308,7 @@ def optimum_section(o) -> list[str]:
 def report(base, maps, f, figs, meta) -> str:
     """docs/exploration.md (Markdown); every number from ``f`` / ``maps``."""
     r, p, q, k = maps["resonance"], maps["phase"], maps["force"], maps["k1"]
-    res_det = (f"The feet leave the ground only at "
+    res_det = ("The feet leave the ground only at "
                + ", ".join(f"{w:g} rad/s ({w / f['w1']:.2f} ω1)" for w in f["res_det_w"])
                + f"; the vertical amplitude there reaches {f['res_det_amp'] * 1e3:.0f} mm."
                if f["res_det_w"] else "The feet never leave the ground along this line.")

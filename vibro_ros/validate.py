@@ -140,7 +140,6 @@ def report(root: Path = ROOT) -> str:
     comparison = paper_comparison(traj, default.excitation.x.omega)
     conv, ref, ref_wall = convergence_table(default)
     a_default = analyze(default)
-    ours = {name: value for name, _, value, _ in comparison}
     accel_over_g = -traj["ay"].min() / default.g
     adv = advance_per_period(traj, default.excitation.x.omega)
     w, (w1, w2) = lin["omega"], lin["mode_omegas"]

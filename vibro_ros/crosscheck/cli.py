@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     vs = verdicts(results)
     for res, v in zip(results.scenarios, vs):
         print("  " + explain(res, v).replace("`", ""))
-    print(f"stick creep (block, chosen settings, 25/50/90 % of mu*N): "
+    print("stick creep (block, chosen settings, 25/50/90 % of mu*N): "
           + ", ".join(f"{c:.2e}" for n, _, c_list in results.block_creep if "chosen" in n for c in c_list)
           + f" m/s; mechanism at 25 %: {results.mechanism_creep:.2e} m/s")
     print(f"wall time {results.wall:.1f} s ({results.jobs} processes)")

@@ -236,4 +236,4 @@ def _bind(derivative: Callable, mode: Mode, fx: float, fy: float, shape: FlightS
     return fun
 
 
-__all__ = ["Stepper", "rk4", "find_switch", "EVENT_TOLERANCE", "MAX_EVENTS_PER_STEP", "STICK"]
+__all__ = ["Stepper", "rk4", "find_switch", "EVENT_TOLERANCE", "MAX_EVENTS_PER_STEP"]
