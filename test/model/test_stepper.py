@@ -186,3 +186,18 @@ def test_a_period_too_long_for_the_fastest_dynamics_is_refused(default_params):
     with pytest.raises(WellPosednessError, match=r"period 0.001 s is too long.*massless feet sliding"):
         Stepper(light)
     Stepper(light, period=5e-5)  # a short enough period resolves it
+
+
+def test_a_failed_step_leaves_the_last_completed_state(paper_params):
+    """A SimulationError inside a period changes nothing: the time and the hybrid state stay
+    those of the last completed period, so trying again fails the same way at the same time."""
+    from vibro_ros.exceptions import SimulationError
+    stepper = Stepper(paper_params.replace(allow_unstable=True))
+    with pytest.raises(SimulationError) as first:
+        for _ in range(2000):
+            stepper.step()
+    t_failed, last = stepper.time, stepper.state
+    with pytest.raises(SimulationError) as again:
+        stepper.step()
+    assert str(again.value) == str(first.value)
+    assert stepper.time == t_failed == last.t and stepper.state is last

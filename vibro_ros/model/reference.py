@@ -145,7 +145,5 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
     ledger = EnergyLedger(work_in=float(s[8]), kinetic=dyn.kinetic_energy(s),
                           spring=dyn.spring_energy_from(f), gravity=dyn.gravity_energy(s),
                           damper_loss=float(s[9]), friction_loss=float(s[10]), impact_loss=jump_loss)
-    if mode is not FLIGHT and dyn.massless:
-        out_s[-1:, 6] = f.slip if t_eval[-1] == t else out_s[-1:, 6]
     return ReferenceResult(t_eval, out_s, out_mode, tuple(events), ledger, status, message, nfev,
                            mode_time)

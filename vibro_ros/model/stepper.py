@@ -138,7 +138,6 @@ class Stepper:
         (paper axes), held constant over the period. Returns the new State (None when
         ``record`` is False, for batch runs that read ``state`` only at the end)."""
         fx, fy = float(force_ext[0]), float(force_ext[1])
-        self._fext = (fx, fy)
         dyn = self.dynamics
         t = self._t
         t_end = (self._steps + 1) * self.period
@@ -151,6 +150,7 @@ class Stepper:
         f_start = self._f_end if self._f_end_force == (fx, fy) else None
         f_end = None
         events = 0
+        jump_loss = 0.0  # committed with the state at the end, so an error leaves both as they were
         while True:
             h = t_end - t
             if h <= 0.0:
@@ -186,7 +186,7 @@ class Stepper:
             event = SWITCH_NAMES[mode][best_i]
             mode, s, new_shape, loss = dyn.transition(t, s_event, mode, event, fx, fy, shape)
             shape = new_shape if mode is FLIGHT else None
-            self._jump_loss += loss
+            jump_loss += loss
             g0 = None
             events += 1
         if s[1] - s[5] + self._hinge_height <= 0.0:
@@ -195,12 +195,14 @@ class Stepper:
                 f"line (y1 - zf = {s[1] - s[5]:.6g} m); the excitation is too large for the legs")
         self._steps += 1
         self._t = t_end
+        self._fext = (fx, fy)
+        self._jump_loss += jump_loss
         self._s = s
         self._mode = mode
         self._shape = shape
         # Switching values depend on the state alone (not on time or the excitation), so the
         # values at the end of this period are the next period's starting values.
-        self._g = g0 if events < MAX_EVENTS_PER_STEP else None
+        self._g = g0
         self._f_end, self._f_end_force = f_end, (fx, fy)
         if record:
             self._state = self._record(events)
@@ -213,8 +215,6 @@ class Stepper:
         fx, fy = self._fext
         f = self._f_end if self._f_end is not None else dyn.forces(self._t, s, mode, fx, fy, shape)
         d = dyn.rates(s, mode, f)
-        if dyn.massless and mode is not FLIGHT:
-            s[6] = f.slip
         ledger = EnergyLedger(
             work_in=s[8], kinetic=dyn.kinetic_energy(s),
             spring=dyn.spring_energy_from(f),
