@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import vibro_ros.model
-from vibro_ros.crosscheck.mujoco_model import DEFAULT_SETTINGS, mujoco_available
+from vibro_ros.crosscheck.mjcf import DEFAULT_SETTINGS, mujoco_available
 
 needs_mujoco = pytest.mark.skipif(not mujoco_available(), reason="mujoco (a dev extra) is not installed")
 
@@ -26,7 +26,7 @@ def test_model_package_does_not_need_mujoco():
     without it the module says so instead of failing at import."""
     code = ("import sys\n"
             "import vibro_ros.model, vibro_ros.model.stepper, vibro_ros.crosscheck\n"
-            "import vibro_ros.crosscheck.mujoco_model as mm\n"
+            "import vibro_ros.crosscheck.mjcf as mm, vibro_ros.crosscheck.mujoco_model\n"
             "assert 'mujoco' not in sys.modules, 'mujoco imported eagerly'\n"
             "sys.modules['mujoco'] = None  # as if not installed\n"
             "assert not mm.mujoco_available()\n"
@@ -58,7 +58,7 @@ def test_module_and_console_script_start():
 
 
 def test_mjcf_is_generated_without_mujoco(default_params):
-    from vibro_ros.crosscheck.mujoco_model import build_mjcf
+    from vibro_ros.crosscheck.mjcf import build_mjcf
     xml = build_mjcf(default_params, n_robots=2)
     assert xml.count("<spatial") == 4 and 'name="body1"' in xml
     assert "preload" not in xml   # both legs have stiffness: spring lengths carry the preloads
@@ -119,7 +119,7 @@ def test_settled_rest_state_is_static(default_params):
 def test_stick_creep_is_negligible(default_params):
     """MuJoCo's soft friction creeps under a sub-threshold push; with the chosen settings far
     slower than anything the comparison measures."""
-    from vibro_ros.crosscheck.mujoco_model import block_creep, mechanism_creep
+    from vibro_ros.crosscheck.probes import block_creep, mechanism_creep
     assert 0.0 <= block_creep(fraction=0.5) < 1e-6
     creep = mechanism_creep(default_params, duration=2.0)
     assert abs(creep) < 1e-4   # m/s; the robot walks at ~0.2 m/s
@@ -127,7 +127,8 @@ def test_stick_creep_is_negligible(default_params):
 
 @needs_mujoco
 def test_robots_in_one_model_are_independent(default_params):
-    from vibro_ros.crosscheck.mujoco_model import build_model, throughput
+    from vibro_ros.crosscheck.mujoco_model import build_model
+    from vibro_ros.crosscheck.probes import throughput
     other = default_params.replace(k1=2e4)
     both = build_model([default_params, other])
     single = [build_model(p) for p in (default_params, other)]

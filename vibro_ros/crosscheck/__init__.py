@@ -1,6 +1,6 @@
 """vibro_ros against an independent MuJoCo model (``python -m vibro_ros.crosscheck``).
 
-The same mechanism is rebuilt in MuJoCo from each parameter set (:mod:`.mujoco_model`) and
+The same mechanism is rebuilt in MuJoCo from each parameter set (:mod:`.mjcf`) and
 both are run from the static rest state on the default scenario and on variants of it
 (excitation frequency, amplitude, phase, k1, friction). Compared after a transient: average
 speed (x(T) - x(t0))/(T - t0), vertical amplitude (half the peak-to-peak of y) and the share
@@ -18,8 +18,9 @@ scenario runs:
 The difference model -> mj_k is then split exactly into friction law (model -> model_k),
 feet mass (model_k -> twin_k) and engine (twin_k -> mj_k).
 
-Modules: :mod:`.mujoco_model` (MJCF builder and stepping; ``mujoco`` imported lazily, a dev
-extra), :mod:`.scenarios` (scenarios, windows, MuJoCo settings variants), :mod:`.runs` (one
+Modules: :mod:`.mjcf` (the MJCF text and the MuJoCo settings; ``mujoco`` imported lazily, a
+dev extra), :mod:`.mujoco_model` (the compiled twin and its stepping), :mod:`.mujoco_run` (one
+sampled run), :mod:`.probes` (MuJoCo's stick creep, throughput), :mod:`.scenarios` (scenarios, windows, MuJoCo settings variants), :mod:`.runs` (one
 run of either engine and its :class:`~.runs.Metrics`; the process pool), :mod:`.compute`
 (every comparison -> :class:`~.compute.Results`), :mod:`.verdicts` (acceptance rules),
 :mod:`.report` (terminal table, the Markdown section of docs/validation.md, the plot),

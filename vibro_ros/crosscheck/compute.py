@@ -10,7 +10,7 @@ import os
 import time
 from dataclasses import dataclass, field
 
-from vibro_ros.crosscheck.mujoco_model import DEFAULT_SETTINGS, MujocoSettings, import_mujoco
+from vibro_ros.crosscheck.mjcf import DEFAULT_SETTINGS, MujocoSettings, import_mujoco
 from vibro_ros.crosscheck.runs import Metrics, run_specs
 from vibro_ros.crosscheck.scenarios import (ALTERNATIVES, CONTACT_LADDER, CREEP_FRACTIONS,
                                             CREEP_VARIANTS, QUICK_SCENARIOS, CrossScenario,

@@ -11,8 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vibro_ros.crosscheck.mujoco_model import (MujocoSettings, block_creep, mechanism_creep,
-                                               run_mujoco)
+from vibro_ros.crosscheck.mjcf import MujocoSettings
+from vibro_ros.crosscheck.mujoco_run import run_mujoco
+from vibro_ros.crosscheck.probes import block_creep, mechanism_creep
 from vibro_ros.crosscheck.scenarios import Window
 from vibro_ros.exceptions import VibroError
 from vibro_ros.model.dynamics import SuspensionDynamics

@@ -1,0 +1,218 @@
+"""The MJCF text of the suspension mechanism built from a :class:`Params`, and the MuJoCo
+settings it uses (independent cross-check; no ``mujoco`` needed to generate the text).
+
+``mujoco`` is a test/dev extra (requirements-dev.txt), never a runtime dependency of the model:
+:func:`import_mujoco` imports it lazily where it is needed, so importing this package works
+without it.
+
+The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the ground):
+
+* ``body{i}``: mass m1 on two slide joints (x, z), no rotation (as in the model); hinge D is
+  the site ``D{i}`` at the body's origin, at height h above the hinges A, B.
+* ``feet{i}``: the rigid foot assembly on two slide joints (x, z) with a small mass m_f
+  (MuJoCo needs one): ``params.foot_mass`` when > 0, else ``MujocoSettings.foot_mass_ratio*m1``.
+  It carries the hinge sites ``A{i}``, ``B{i}`` and a contact sphere resting on the plane.
+* legs: spatial tendons A-D (leg 1) and B-D (leg 2) with stiffness k_i, damping c_i and spring
+  length L_i0 + P_i/k_i, so that at the rest geometry each leg pushes with its preload P_i.
+  A leg with k_i = 0 and a preload gets it from a constant-force actuator on its tendon
+  (bias term only, no control input). Tendon and actuator force are positive when they
+  lengthen the leg, i.e. compression positive, as in the model.
+* ground: the plane, friction coefficient ``mu`` (MuJoCo has one coefficient, no separate
+  static/kinetic friction), elliptic cone, soft contact (``solref``/``solimp``), ``impratio``.
+* excitation F1 = ``params.excitation`` (plus an optional constant force) enters each step
+  through ``qfrc_applied`` on the body's slide joints, evaluated at the step's midpoint.
+
+Several robots (each with its own Params, or ``n_robots`` copies of one) can share one model
+for throughput benchmarks; they do not touch each other (contype/conaffinity).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Sequence
+
+from vibro_ros.model.geometry import rest_geometry
+from vibro_ros.model.params import Excitation, Params
+from vibro_ros.model.state import Mode
+
+STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT = (int(Mode.STICK), int(Mode.SLIP_FORWARD),
+                                              int(Mode.SLIP_BACKWARD), int(Mode.FLIGHT))
+
+
+def import_mujoco():
+    """``import mujoco``, with a message that says how to get it (a dev extra)."""
+    try:
+        import mujoco  # noqa: PLC0415  (lazy on purpose: not a runtime dependency)
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("the MuJoCo cross-check needs the 'mujoco' package, a dev extra: "
+                          "pip install -r requirements-dev.txt") from exc
+    return mujoco
+
+
+def mujoco_available() -> bool:
+    """True when ``mujoco`` can be imported."""
+    try:
+        import_mujoco()
+    except ImportError:
+        return False
+    return True
+
+
+@dataclass(frozen=True)
+class MujocoSettings:
+    """Numerical settings of the MuJoCo twin (SI). The defaults are the cross-check's choice
+    (docs/validation.md explains it with measurements).
+
+    timestep [s]: MuJoCo step; integrator: MuJoCo integrator name.
+    mu: ground friction coefficient; None = ``params.mu_k``.
+    foot_mass_ratio: feet mass as a fraction of m1 where ``params.foot_mass`` is 0.
+    foot_radius [m]: radius of the feet's contact sphere.
+    cone, impratio, noslip_iterations, noslip_tolerance, iterations, tolerance: solver options.
+    solref, solimp: contact softness (MuJoCo's (timeconst [s], dampratio) and impedance).
+    settle [s]: time the model settles under gravity (no excitation) before t = 0.
+    stick_velocity [m/s]: |feet vx| below this counts as STICK when classifying modes.
+    flight_gap [m]: the feet count as in FLIGHT only when they carry no normal force and
+        their sphere is more than this above the plane (shorter contact losses are the
+        soft contact's micro-bounces; see ``MujocoRobots.modes``).
+    """
+
+    timestep: float = 2.0e-4
+    integrator: str = "implicitfast"
+    mu: float | None = None
+    foot_mass_ratio: float = 0.01
+    foot_radius: float = 0.01
+    cone: str = "elliptic"
+    impratio: float = 100.0
+    noslip_iterations: int = 20
+    noslip_tolerance: float = 1.0e-10
+    iterations: int = 100
+    tolerance: float = 1.0e-10
+    solref: tuple[float, float] = (0.001, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
+    settle: float = 0.3
+    stick_velocity: float = 1.0e-3
+    flight_gap: float = 1.0e-4
+
+    def foot_mass(self, params: Params) -> float:
+        """Feet mass [kg] the MuJoCo model uses for ``params``."""
+        return params.foot_mass if params.foot_mass > 0.0 else self.foot_mass_ratio * params.m1
+
+    def friction(self, params: Params) -> float:
+        """Ground friction coefficient [-] the MuJoCo model uses for ``params``."""
+        return params.mu_k if self.mu is None else float(self.mu)
+
+    def replace(self, **changes) -> "MujocoSettings":
+        """A copy with ``changes`` applied."""
+        return dataclasses.replace(self, **changes)
+
+    def describe(self) -> str:
+        """One line with every setting (for reports)."""
+        return ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in dataclasses.fields(self))
+
+
+DEFAULT_SETTINGS = MujocoSettings()
+
+
+def xml_float(value: float) -> str:
+    return repr(float(value))
+
+
+def option_xml(settings: MujocoSettings, g: float) -> str:
+    """The ``<option>`` element: step, gravity ``g`` [m/s^2] along -z, integrator, solver."""
+    return f"""<option timestep="{xml_float(settings.timestep)}" gravity="0 0 {xml_float(-g)}"
+          integrator="{settings.integrator}" cone="{settings.cone}" impratio="{xml_float(settings.impratio)}"
+          noslip_iterations="{int(settings.noslip_iterations)}"
+          noslip_tolerance="{xml_float(settings.noslip_tolerance)}"
+          iterations="{int(settings.iterations)}" tolerance="{xml_float(settings.tolerance)}"/>"""
+
+
+def softness_xml(settings: MujocoSettings) -> str:
+    """The contact softness attributes ``solref="..." solimp="..."``."""
+    solref = " ".join(xml_float(v) for v in settings.solref)
+    solimp = " ".join(xml_float(v) for v in settings.solimp)
+    return f'solref="{solref}" solimp="{solimp}"'
+
+
+def excitation_row(e: Excitation) -> list[float]:
+    """(amplitude, omega, phase, offset) of F1x then F1y: one column of ``MujocoRobots._ex``."""
+    return [e.x.amplitude, e.x.omega, e.x.phase, e.x.offset,
+            e.y.amplitude, e.y.omega, e.y.phase, e.y.offset]
+
+
+def as_list(params: Params | Sequence[Params], n_robots: int) -> list[Params]:
+    if isinstance(params, Params):
+        if n_robots < 1:
+            raise ValueError(f"n_robots must be >= 1, got {n_robots!r}")
+        return [params] * n_robots
+    plist = list(params)
+    if not plist or not all(isinstance(p, Params) for p in plist):
+        raise ValueError("params must be a Params or a non-empty sequence of Params")
+    if len({p.g for p in plist}) != 1:
+        raise ValueError("robots sharing one MuJoCo model must share the gravity g")
+    return plist
+
+
+def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEFAULT_SETTINGS,
+               n_robots: int = 1) -> str:
+    """MJCF text of the mechanism: ``n_robots`` copies of ``params``, or one robot per entry
+    of a sequence of Params (see the module docstring)."""
+    plist = as_list(params, n_robots)
+    r = settings.foot_radius
+    bodies, tendons, actuators = [], [], []
+    for n, p in enumerate(plist):
+        geo = rest_geometry(p)
+        mf = settings.foot_mass(p)
+        mu = settings.friction(p)
+        light = 1e-6 * p.m1  # rotational inertia: irrelevant (no rotation) but must be > 0
+        yoff = 0.5 * n
+        bodies.append(f"""
+    <body name="feet{n}" pos="0 {xml_float(yoff)} {xml_float(r)}">
+      <joint name="feet{n}_x" type="slide" axis="1 0 0"/>
+      <joint name="feet{n}_z" type="slide" axis="0 0 1"/>
+      <inertial pos="0 0 0" mass="{xml_float(mf)}" diaginertia="{xml_float(light)} {xml_float(light)} {xml_float(light)}"/>
+      <geom name="foot{n}" type="sphere" size="{xml_float(r)}" contype="1" conaffinity="0"
+            friction="{xml_float(mu)} 0 0" condim="3" rgba=".3 .3 .8 1"/>
+      <site name="A{n}" pos="{xml_float(-geo.a0x)} 0 0" size="0.005"/>
+      <site name="B{n}" pos="{xml_float(-geo.b0x)} 0 0" size="0.005"/>
+    </body>
+    <body name="body{n}" pos="0 {xml_float(yoff)} {xml_float(r + geo.h)}">
+      <joint name="body{n}_x" type="slide" axis="1 0 0"/>
+      <joint name="body{n}_z" type="slide" axis="0 0 1"/>
+      <inertial pos="0 0 0" mass="{xml_float(p.m1)}" diaginertia="{xml_float(light)} {xml_float(light)} {xml_float(light)}"/>
+      <geom type="box" size="0.05 0.03 0.02" contype="0" conaffinity="0" mass="0" rgba=".8 .3 .3 1"/>
+      <site name="D{n}" pos="0 0 0" size="0.005"/>
+    </body>""")
+        for i, hinge, k, c, pre, l0 in ((1, "A", p.k1, p.c1, geo.p1, geo.l10),
+                                        (2, "B", p.k2, p.c2, geo.p2, geo.l20)):
+            springlength = l0 + pre / k if k > 0.0 else l0
+            tendons.append(f"""
+    <spatial name="leg{i}_{n}" stiffness="{xml_float(k)}" damping="{xml_float(c)}" springlength="{xml_float(springlength)}"
+             width="0.003">
+      <site site="{hinge}{n}"/>
+      <site site="D{n}"/>
+    </spatial>""")
+            if k == 0.0 and pre != 0.0:
+                # Constant axial force: the preload of a leg that has no stiffness.
+                actuators.append(f"""
+    <general name="preload{i}_{n}" tendon="leg{i}_{n}" gaintype="fixed" gainprm="0"
+             biastype="affine" biasprm="{xml_float(pre)} 0 0" ctrllimited="false"/>""")
+    return f"""<mujoco model="vibro_ros_suspension">
+  <compiler angle="radian" autolimits="true"/>
+  {option_xml(settings, plist[0].g)}
+  <default>
+    <geom {softness_xml(settings)}/>
+  </default>
+  <worldbody>
+    <geom name="ground" type="plane" size="0 0 1" contype="0" conaffinity="1"
+          friction="{xml_float(settings.friction(plist[0]))} 0 0" condim="3"/>{''.join(bodies)}
+  </worldbody>
+  <tendon>{''.join(tendons)}
+  </tendon>
+  <actuator>{''.join(actuators)}
+  </actuator>
+</mujoco>
+"""
+
+
+__all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "build_mjcf", "import_mujoco", "mujoco_available"]
