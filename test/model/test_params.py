@@ -42,6 +42,11 @@ def test_default_scenario_is_the_paper_set_with_stiff_leg_1(default_params, pape
     ("k1", "stiff", ["'k1'", "number", "'stiff'"]),
     ("k1", True, ["'k1'", "number"]),
     ("allow_unstable", "yes", ["allow_unstable"]),
+    ("stop_min_ratio", 1.0, ["'stop_min_ratio'", "range"]),
+    ("stop_max_ratio", 0.9, ["'stop_max_ratio'", "range"]),
+    ("stop_stiffness", -1.0, ["'stop_stiffness'"]),
+    ("ground_stiffness", 0.0, ["'ground_stiffness'", "range"]),
+    ("body_clearance", 0.2, ["'body_clearance'", "hinge height"]),
 ])
 def test_bad_value_is_refused_naming_it(tmp_path, name, value, words):
     with pytest.raises(ConfigError) as info:

@@ -60,6 +60,13 @@ class Params:
     l_db0 : rest length of leg 2 (D-B) [m]
     phi10, phi20 : rest angles of leg 2 and leg 1 to the ground [rad], in (0, pi)
     g : gravity [m/s^2];  excitation : built-in periodic force on the body
+    stop_min_ratio, stop_max_ratio : each leg's length is kept within
+        [stop_min_ratio*L_i0, stop_max_ratio*L_i0] (L_i0: its rest length) by an end stop [-]
+    stop_stiffness [N/m], stop_damping [N*s/m] : the end stops' unilateral spring-damper
+        (the force never pulls); stop_stiffness = 0 removes the stops
+    body_clearance : gap between the body's bottom and the floor at rest [m] (< hinge height)
+    ground_stiffness [N/m], ground_damping [N*s/m] : the floor's compliant, unilateral
+        contact with the body's bottom (Coulomb friction mu_s/mu_k, exact stick/slip)
     allow_unstable : run even if the rest state is not stable (explicit override)
     """
 
@@ -75,6 +82,13 @@ class Params:
     phi20: float = math.pi / 2
     g: float = 9.81
     foot_mass: float = 0.0
+    stop_min_ratio: float = 0.5
+    stop_max_ratio: float = 1.5
+    stop_stiffness: float = 1.0e5
+    stop_damping: float = 100.0
+    body_clearance: float = 0.06
+    ground_stiffness: float = 1.0e6
+    ground_damping: float = 2000.0
     excitation: Excitation = PAPER_EXCITATION
     allow_unstable: bool = False
 
@@ -112,6 +126,13 @@ SCALAR_RANGES: dict[str, tuple[float, float, bool, str]] = {
     "phi10": (0.0, math.pi, False, "rest angle of leg 2 to the ground [rad]"),
     "phi20": (0.0, math.pi, False, "rest angle of leg 1 to the ground [rad]"),
     "g": (0.0, math.inf, False, "gravity [m/s^2]"),
+    "stop_min_ratio": (0.0, 1.0, False, "shortest leg length / rest length (end stop) [-]"),
+    "stop_max_ratio": (1.0, math.inf, False, "longest leg length / rest length (end stop) [-]"),
+    "stop_stiffness": (0.0, math.inf, True, "end-stop stiffness [N/m], 0 = no end stops"),
+    "stop_damping": (0.0, math.inf, True, "end-stop damping [N*s/m]"),
+    "body_clearance": (0.0, math.inf, False, "gap body bottom - floor at rest [m], < hinge height"),
+    "ground_stiffness": (0.0, math.inf, False, "floor contact stiffness under the body [N/m]"),
+    "ground_damping": (0.0, math.inf, True, "floor contact damping under the body [N*s/m]"),
 }
 EXCITATION_FIELDS = ("amplitude", "omega", "phase", "offset")
 EXCITATION_UNITS = {"amplitude": "N", "omega": "rad/s", "phase": "rad", "offset": "N"}
@@ -150,6 +171,11 @@ def _validate(p: Params) -> None:
         if ax.omega < 0.0:
             raise ConfigError(f"parameter 'excitation.{axis}.omega' = {ax.omega!r} must be >= 0 "
                               "(use the phase to flip the sign)")
+    hinge_height = p.l_db0 * math.sin(p.phi10)
+    if p.body_clearance >= hinge_height:
+        raise ConfigError(f"parameter 'body_clearance' = {p.body_clearance!r} m must be below the "
+                          f"hinge height l_db0*sin(phi10) = {hinge_height:.6g} m (the body's bottom "
+                          "is under hinge D)")
     # Parallel legs cannot carry the weight (eq. 13 has no solution).
     if abs(math.sin(p.phi10 - (math.pi - p.phi20))) < 1e-9:
         raise ConfigError(f"legs are parallel (phi10 = {p.phi10!r}, phi20 = {p.phi20!r} give "
