@@ -22,6 +22,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
+from vibro_ros.exceptions import VibroError
+from vibro_ros.process import RosProcess
 from vibro_ros.ros import convert
 
 DRIVE_DEFAULTS = {
@@ -90,7 +92,8 @@ class Drive(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``drive [--ros-args ...]``: publish until Ctrl-C (exit status 0)."""
+    """``drive [--duration SEC] [--ros-args ...]``: publish until Ctrl-C/SIGTERM or --duration
+    (exit status 0); 2 for bad arguments."""
     argv = list(sys.argv if argv is None else argv)
     parser = argparse.ArgumentParser(
         prog="drive",
@@ -102,24 +105,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=None, metavar="SEC",
                         help="stop after this many seconds of node time (default: until Ctrl-C)")
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    if args.duration is not None and not args.duration >= 0:
+        parser.error(f"--duration must be >= 0, got {args.duration}")
     node = None
     try:
-        rclpy.init(args=argv)
-        node = Drive()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        if args.duration is None:
-            executor.spin()
-        else:
-            end = node.get_clock().now().nanoseconds + int(args.duration * 1e9)
-            while node.get_clock().now().nanoseconds < end:
-                executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with RosProcess("drive", argv) as process:
+            try:
+                node = Drive()
+                executor = SingleThreadedExecutor()
+                executor.add_node(node)
+                until = None
+                if args.duration is not None and math.isfinite(args.duration):
+                    end = node.get_clock().now().nanoseconds + round(args.duration * 1e9)
+                    until = lambda: node.get_clock().now().nanoseconds >= end  # noqa: E731
+                process.spin(executor, until=until)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            finally:
+                if node is not None:
+                    node.destroy_node()
+    except VibroError as exc:  # bad ROS arguments
+        print(f"drive: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import sys
 import time
 from pathlib import Path
@@ -36,6 +35,7 @@ from vibro_ros.config import NODE_NAME, Scenario, load_scenario
 from vibro_ros.exceptions import SimulationError, VibroError
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.stepper import Stepper
+from vibro_ros.process import RosProcess
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
@@ -44,7 +44,6 @@ SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tic
 LONGEST_TICK = 0.02
 LATE_FRACTION = 0.5       # a publish later than this fraction of its wall period is late
 LOG_THROTTLE = 2.0        # [s] wall between repeated warnings (rejected commands, watchdog)
-SPIN_TIMEOUT = 0.1        # [s] longest wait of main's spin loop (for --duration and signals)
 
 
 def default_scenario_path() -> Path:
@@ -426,15 +425,12 @@ def _events_executor():
 EXECUTORS = {"single": SingleThreadedExecutor, "events": _events_executor}
 
 
-def _interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt(f"signal {signum}")
-
-
 def main(argv: list[str] | None = None) -> int:
     """``sim [--duration SEC] [--real-time-factor F] [--executor E] [--ros-args ...]``.
 
     Exit status 0 when stopped by Ctrl-C/SIGTERM or at --duration; 1 if the model failed
-    during a --duration run; 2 for a bad parameter, scenario or record path."""
+    during a --duration run (without auto_reset); 2 for bad ROS arguments, a bad parameter,
+    scenario or record path."""
     argv = list(sys.argv if argv is None else argv)
     parser = argparse.ArgumentParser(
         prog="sim",
@@ -444,7 +440,8 @@ def main(argv: list[str] | None = None) -> int:
         epilog="ROS arguments follow --ros-args, e.g. --ros-args --params-file "
                "config/default.yaml -p excitation.x.amplitude:=0.0 -r __ns:=/robot1")
     parser.add_argument("--duration", type=float, default=None, metavar="SEC",
-                        help="stop after this much sim time (default: run until Ctrl-C)")
+                        help="stop after this much sim time (default: run until Ctrl-C; "
+                             "inf: the same)")
     parser.add_argument("--real-time-factor", type=float, default=None, metavar="F",
                         help="override the real_time_factor parameter (0 = as fast as possible)")
     parser.add_argument("--executor", choices=sorted(EXECUTORS), default="single",
@@ -454,35 +451,31 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     if args.duration is not None and not args.duration >= 0:
         parser.error(f"--duration must be >= 0, got {args.duration}")
-    # SIGTERM ends the run like Ctrl-C, also before rclpy.init installs its own handler
-    # (which shuts the context down and then calls this one).
-    signal.signal(signal.SIGTERM, _interrupt)
+    if args.duration == math.inf:
+        args.duration = None
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
     node = None
     try:
-        rclpy.init(args=argv)
-        node = VibroSim(parameter_overrides=overrides)
-        executor = EXECUTORS[args.executor]()
-        executor.add_node(node)
-        done = node.stop_after(args.duration) if args.duration is not None else None
-        # spin_once in a loop rather than spin(): the EventsExecutor's spin() does not return
-        # on a signal; with it, rclpy.ok() turns false when the signal shuts the context down.
-        while rclpy.ok() and not (done is not None and done.done()):
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
-        if node.fault is not None and done is not None:
-            return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except VibroError as exc:  # a bad parameter or scenario, an unusable record path
+        with RosProcess("sim", argv) as process:
+            try:
+                node = VibroSim(parameter_overrides=overrides)
+                executor = EXECUTORS[args.executor]()
+                executor.add_node(node)
+                done = node.stop_after(args.duration) if args.duration is not None else None
+                process.spin(executor, until=done.done if done is not None else None)
+                if node.fault is not None and done is not None:
+                    return 1
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            finally:
+                if node is not None:
+                    node.close()
+                    node.destroy_node()
+    except VibroError as exc:  # bad ROS arguments, parameter or scenario, unusable record path
         print(f"sim: {exc}", file=sys.stderr)
         return 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
     return 0
 
 

@@ -1,0 +1,185 @@
+"""Start, spin and stop a ROS process cleanly: the life cycle every executable shares (sim,
+drive, record, play).
+
+rclpy's own signal handlers shut the context down the moment SIGINT arrives, whatever the
+process is doing, so a publish or a wait in flight then fails with ``RCLError`` ("publisher's
+context is invalid", "failed to initialize wait set") and the program exits 1 with a
+traceback. :class:`RosProcess` instead initialises rclpy without signal handlers and installs
+its own for SIGINT and SIGTERM that only set a flag. The spin loop checks that flag between
+callbacks (at most ``SPIN_TIMEOUT`` later), the program then finishes its work with a valid
+context (closes its bag, logs its summary, lets reliable subscribers take the last messages),
+destroys its nodes, and the context is shut down last. A second signal raises
+``KeyboardInterrupt`` at once, for a user who does not want to wait for that.
+
+Usage::
+
+    with RosProcess("sim", argv) as process:     # ConfigError for bad ROS arguments
+        node = ...; executor.add_node(node)
+        process.spin(executor, until=lambda: done.done())
+        node.close(); node.destroy_node()
+
+This module imports no other part of vibro_ros except its exceptions, so the recording
+package and the ROS node both use it without importing each other.
+"""
+
+from __future__ import annotations
+
+import re
+import signal
+import threading
+from pathlib import Path
+from typing import Callable, Sequence
+
+import rclpy
+from rclpy.executors import Executor
+from rclpy.signals import SignalHandlerOptions
+import yaml
+
+from vibro_ros.exceptions import ConfigError
+
+SPIN_TIMEOUT = 0.1      # [s] longest wait of one spin_once: how late a signal is noticed
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def ros_argument_error(argv: Sequence[str]) -> str | None:
+    """Why the params files among ``argv``'s ROS arguments cannot work, checked before rcl
+    parses them (rcl's own error is a second log line with C source locations and, for an
+    empty ``ros__parameters:``, misleading), or None when they look fine."""
+    args = list(argv)
+    in_ros = False
+    for i, arg in enumerate(args):
+        if arg in ("--ros-args", "--"):
+            in_ros = arg == "--ros-args"
+        elif in_ros and arg == "--params-file":
+            if i + 1 >= len(args):
+                return "--params-file needs a file name"
+            reason = params_file_error(Path(args[i + 1]))
+            if reason is not None:
+                return reason
+    return None
+
+
+def params_file_error(path: Path) -> str | None:
+    """Why ``path`` is no usable ROS 2 params file (missing, unreadable, not YAML, not a
+    ``node: {ros__parameters: {...}}`` mapping), or None."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return f"params file {str(path)!r} does not exist"
+    except UnicodeDecodeError:
+        return f"params file {str(path)!r} is not a YAML text file (not UTF-8)"
+    except OSError as exc:
+        return f"params file {str(path)!r} cannot be read: {exc.strerror or exc}"
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        return f"params file {str(path)!r} is not valid YAML{where}: {problem}"
+    if not isinstance(document, dict) or not document:
+        return f"params file {str(path)!r} is not a mapping of node names to ros__parameters"
+    return _section_error(path, document, "")
+
+
+def _section_error(path: Path, sections: dict, prefix: str) -> str | None:
+    """The first node section (possibly nested under namespace keys) without parameters."""
+    for key, section in sections.items():
+        name = f"{prefix}/{key}" if prefix else str(key)
+        if isinstance(section, dict) and "ros__parameters" not in section and section:
+            reason = _section_error(path, section, name)   # a namespace level
+        elif not (isinstance(section, dict)
+                  and isinstance(section.get("ros__parameters"), dict)
+                  and section["ros__parameters"]):
+            reason = (f"params file {str(path)!r}: {name!r} needs a non-empty "
+                      "'ros__parameters:' mapping")
+        else:
+            reason = None
+        if reason is not None:
+            return reason
+    return None
+
+
+def clean_rcl_error(message: str) -> str:
+    """rcl's error text on one line without its C source locations."""
+    message = re.sub(r",? at [^,]*\.c:\d+", "", str(message))
+    message = message.replace("failed to initialize rcl: ", "")
+    return " ".join(message.split())
+
+
+class RosProcess:
+    """The ROS life cycle of one executable, as a context manager (see the module docstring).
+
+    Parameters
+    ----------
+    prog : str
+        The program's name, for messages.
+    argv : sequence of str
+        The full command line (``sys.argv``), ROS arguments included.
+    """
+
+    def __init__(self, prog: str, argv: Sequence[str]) -> None:
+        self.prog = prog
+        self.argv = list(argv)
+        self.signal: int | None = None         # the first stop signal received, if any
+        self._stop = threading.Event()
+        self._previous: dict[int, object] = {}
+
+    # ------------------------------------------------------------------ life cycle
+    def __enter__(self) -> RosProcess:
+        reason = ros_argument_error(self.argv)
+        if reason is not None:
+            raise ConfigError(f"invalid ROS arguments: {reason}")
+        for signum in SIGNALS:
+            self._previous[signum] = signal.signal(signum, self._on_signal)
+        try:
+            rclpy.init(args=self.argv, signal_handler_options=SignalHandlerOptions.NO)
+        except RuntimeError as exc:  # RCLError: unparseable -p, params file rcl refuses
+            self._restore()
+            raise ConfigError(f"invalid ROS arguments: {clean_rcl_error(exc)}") from None
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        try:
+            rclpy.try_shutdown()
+        finally:
+            self._restore()
+
+    def _restore(self) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous.clear()
+
+    def _on_signal(self, signum: int, frame) -> None:
+        if self._stop.is_set():
+            raise KeyboardInterrupt(f"signal {signum} again: stopping at once")
+        self.signal = signum
+        self._stop.set()
+
+    # ------------------------------------------------------------------ while running
+    @property
+    def stopping(self) -> bool:
+        """True once SIGINT/SIGTERM arrived or :meth:`request_stop` was called."""
+        return self._stop.is_set()
+
+    def request_stop(self) -> None:
+        """Stop the spin loop as a signal would (e.g. from a callback)."""
+        self._stop.set()
+
+    def ok(self) -> bool:
+        """Neither a stop request nor a shut-down context: go on working."""
+        return not self._stop.is_set() and rclpy.ok()
+
+    def sleep(self, seconds: float) -> bool:
+        """Wait ``seconds`` [s] or until a stop request; True if the full time passed."""
+        return not self._stop.wait(max(seconds, 0.0))
+
+    def spin(self, executor: Executor, until: Callable[[], bool] | None = None,
+             timeout: float = SPIN_TIMEOUT) -> None:
+        """Serve ``executor``'s callbacks until a stop request or ``until()`` turns true.
+
+        Uses ``spin_once`` in a loop (``spin()`` of the EventsExecutor does not return on a
+        signal); each wait lasts at most ``timeout`` [s].
+        """
+        while self.ok() and not (until is not None and until()):
+            executor.spin_once(timeout_sec=timeout)
