@@ -44,7 +44,8 @@ def main(argv: list[str] | None = None) -> int:
             "modes": [m.__dict__ for m in a.modes], "free_lengths": a.free_lengths,
             "touchdown_height": a.touchdown_height, "static_margin": a.static_margin,
             "peak_utilization": a.peak_utilization,
-            "large_motion": None if motion is None else {**motion.__dict__, "ok": motion.ok},
+            "large_motion": None if motion is None else {
+                **{k: None if v != v else v for k, v in motion.__dict__.items()}, "ok": motion.ok},
         }, indent=2, default=float))
     else:
         print(format_analysis(a))

@@ -115,7 +115,9 @@ def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
     figures = dict(duration=t, mean_speed=state.x / t if t > 0.0 else 0.0, y_min=y_min,
                    y_max=y_max, flight_share=flights / max(done, 1), stop_share=stops / max(done, 1))
     if failure is not None:
-        return MotionCheck("fails", f"the model stopped at t = {t + period:.3f} s: "
+        before = ("" if math.isnan(touched) else
+                  f" (the body's bottom had reached the floor at t = {touched:.3f} s)")
+        return MotionCheck("fails", f"the model stopped at t = {t + period:.3f} s{before}: "
                            f"{type(failure).__name__}: {failure}", t + period, **figures)
     if not math.isnan(touched):
         return MotionCheck("collapses", f"the body's bottom reached the floor at t = {touched:.3f} s "
