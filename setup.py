@@ -41,6 +41,7 @@ setup(
             "vibro-sweep = vibro_ros.sweep:main",
             "vibro-optimize = vibro_ros.optimize:main",
             "vibro-crosscheck = vibro_ros.crosscheck:main",
+            "vibro-robustness = vibro_ros.robustness.cli:main",
         ],
     },
 )

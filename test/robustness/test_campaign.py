@@ -1,0 +1,86 @@
+"""The robustness campaign: its random programs, its runs and checks, and a small seeded
+campaign on the default scenario (the full one is ``python -m vibro_ros.robustness``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vibro_ros.config import load_scenario
+from vibro_ros.robustness.campaign import campaign, criteria, run_one
+from vibro_ros.robustness.programs import KINDS, Component, random_program
+from vibro_ros.robustness.report import format_section
+
+SMALL_RUNS = 12          # the suite's campaign: 12 seeded runs of 5 s (the full one: 1000 x 20 s)
+SMALL_DURATION = 5.0
+
+
+def test_programs_stay_within_max_force_and_cover_every_kind():
+    rng = np.random.default_rng(7)
+    programs = [random_program(rng, 1000.0, 20.0) for _ in range(200)]
+    kinds = {c.kind for p in programs for c in p.components}
+    assert kinds == set(KINDS)
+    peak = max(math.hypot(*p.force(t)) for p in programs for t in np.linspace(0.0, 20.0, 401))
+    assert peak <= 1000.0 * (1 + 1e-12)
+    assert peak > 990.0   # the extremes are drawn, not only moderate pushes
+    angles = [c.direction for p in programs for c in p.components]
+    assert min(angles) < -3.0 and max(angles) > 3.0   # any planar direction
+
+
+def test_component_shapes():
+    step = Component("step", 0.0, 100.0, t0=1.0)
+    assert step.scale(0.999) == 0.0 and step.scale(1.0) == 100.0
+    ramp = Component("ramp", 0.0, 100.0, t0=1.0, t1=3.0)
+    assert ramp.scale(2.0) == pytest.approx(50.0) and ramp.scale(10.0) == 100.0
+    pulse = Component("impulse", math.pi / 2, 80.0, t0=2.0, t1=2.01)
+    assert pulse.scale(2.005) == 80.0 and pulse.scale(2.01) == 0.0
+    wave = Component("sinusoid", 0.0, 10.0, t0=0.0, omega=2.0, phase=0.5)
+    assert wave.scale(1.0) == pytest.approx(10.0 * math.sin(2.5))
+    with pytest.raises(ValueError, match="kind"):
+        Component("wobble", 0.0, 1.0).scale(0.0)
+
+
+def test_a_run_is_determined_by_its_seed(default_params):
+    a = run_one(default_params, 5, 3, duration=1.0)
+    b = run_one(default_params, 5, 3, duration=1.0)
+    c = run_one(default_params, 5, 4, duration=1.0)
+    assert a == b and a.program != c.program
+
+
+def test_parallel_campaign_equals_serial(default_params):
+    serial = campaign(default_params, runs=4, duration=0.5, jobs=1)
+    parallel = campaign(default_params, runs=4, duration=0.5, jobs=2)
+    assert repr(serial.records) == repr(parallel.records)   # repr: exact floats, nan == nan
+
+
+def test_checks_report_failing_runs(config_dir, tmp_path):
+    """On the paper's massless feet a 1000 N command program makes the model stop: the
+    campaign records it, the check misses and the generated text says so."""
+    massless = load_scenario(config_dir / "massless.yaml").params
+    result = campaign(massless, runs=6, duration=1.0, jobs=1)
+    failed = [r.index for r in result.records if r.failure is not None]
+    assert failed, "expected the massless model to fail under some 1000 N programs"
+    first = next(c for c in criteria(result) if c.name == "model failures")
+    assert not first.meets and list(first.bad) == failed
+    text = format_section(result)
+    assert "| model failures | 0 runs |" in text and "| misses |" in text
+    assert "Campaign result: misses model failures" in text
+
+
+@pytest.mark.parametrize("bad", [dict(runs=0), dict(duration=-1.0), dict(max_force=math.nan)])
+def test_bad_campaign_arguments_are_refused(default_params, bad):
+    with pytest.raises(ValueError):
+        campaign(default_params, **bad)
+
+
+def test_small_seeded_campaign_on_the_default_scenario(default_params, request):
+    """Every check of the campaign holds on the default device (issue 10: a device that never
+    stops). Until the default has feet with mass, the massless model fails: marked so."""
+    if default_params.foot_mass == 0.0:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="default scenario still has "
+                                              "massless feet: the model stops under large commands"))
+    result = campaign(default_params, runs=SMALL_RUNS, duration=SMALL_DURATION, jobs=1)
+    missed = {c.name: (c.worst, c.bad) for c in criteria(result) if not c.meets}
+    assert not missed, missed
