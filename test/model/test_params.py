@@ -9,7 +9,7 @@ import yaml
 
 from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.model.params import Params
+from vibro_ros.model.params import FORCE_LIMIT_WEIGHTS, Params, force_limit
 
 
 
@@ -117,3 +117,13 @@ def test_frozen_and_replace_revalidates(default_params):
     assert default_params.with_excitation(x_omega=25.0).excitation.x.omega == 25.0
     with pytest.raises(ConfigError, match="unknown excitation entry"):
         default_params.with_excitation(z_omega=1.0)
+
+
+@pytest.mark.parametrize("axis, field", [("x", "offset"), ("y", "offset"), ("y", "amplitude")])
+def test_forces_beyond_what_the_model_integrates_are_refused(axis, field):
+    base = Params()
+    limit = force_limit(base)
+    assert limit == pytest.approx(FORCE_LIMIT_WEIGHTS * base.m1 * base.g)
+    base.with_excitation(**{f"{axis}_{field}": limit / 2})  # within the bound: accepted
+    with pytest.raises(ConfigError, match=rf"excitation.{axis}: .* exceeds .*body's weight"):
+        base.with_excitation(**{f"{axis}_{field}": 1e200})

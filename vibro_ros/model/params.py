@@ -135,7 +135,17 @@ SCALAR_RANGES: dict[str, tuple[float, float, bool, str]] = {
     "ground_damping": (0.0, math.inf, True, "floor contact damping under the body [N*s/m]"),
 }
 EXCITATION_FIELDS = ("amplitude", "omega", "phase", "offset")
+# Largest force per axis the model is asked to integrate, in body weights (m1*g): a finite
+# force is not enough (1e200 N turns the state into inf/NaN within one period), and beyond
+# ~1000 g the body moves metres per millisecond, outside anything the legs can represent.
+FORCE_LIMIT_WEIGHTS = 1000.0
 EXCITATION_UNITS = {"amplitude": "N", "omega": "rad/s", "phase": "rad", "offset": "N"}
+
+
+def force_limit(p: Params) -> float:
+    """Largest force [N] per axis the model integrates: FORCE_LIMIT_WEIGHTS body weights.
+    Bounds the built-in generator (``|amplitude| + |offset|``) and the node's ``max_force``."""
+    return FORCE_LIMIT_WEIGHTS * p.m1 * p.g
 
 
 def _check_number(name: str, value: Any) -> float:
@@ -171,6 +181,11 @@ def _validate(p: Params) -> None:
         if ax.omega < 0.0:
             raise ConfigError(f"parameter 'excitation.{axis}.omega' = {ax.omega!r} must be >= 0 "
                               "(use the phase to flip the sign)")
+        peak, limit = abs(ax.amplitude) + abs(ax.offset), force_limit(p)
+        if peak > limit:
+            raise ConfigError(f"excitation.{axis}: |amplitude| + |offset| = {peak!r} N exceeds "
+                              f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight "
+                              "m1*g), more than the model can integrate")
     hinge_height = p.l_db0 * math.sin(p.phi10)
     if p.body_clearance >= hinge_height:
         raise ConfigError(f"parameter 'body_clearance' = {p.body_clearance!r} m must be below the "
