@@ -98,7 +98,47 @@ def test_leg_forces_match_the_model(offset, scenario, default_params, paper_para
     assert fx[0] == pytest.approx(f.fh, abs=1e-9 * weight)
     assert fz[0] == pytest.approx(f.fv - weight, abs=1e-9 * weight)
     if scenario == "paper":   # k1 = 0: the preload comes from the constant-force actuator
-        assert robots.model.nu == 1 and d.actuator_force[0] == pytest.approx(dyn.geometry.p1)
+        j = mujoco.mj_name2id(robots.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "preload1_0")
+        assert d.actuator_force[j] == pytest.approx(dyn.geometry.p1)
+
+
+@needs_mujoco
+@pytest.mark.parametrize("depth, rate", [(0.004, 0.0), (0.004, 0.5), (0.004, -0.5), (0.0004, -0.5),
+                                         (-0.004, 0.0)])
+def test_end_stops_push_like_the_model(default_params, depth, rate):
+    """Leg 1 (vertical) pushed ``depth`` [m] past its short stop, shortening at ``rate``
+    [m/s]: the stop actuators give k*depth + c*rate, never pulling (0 where that is < 0 or
+    the leg is inside its range); the long stop stays silent."""
+    mujoco = pytest.importorskip("mujoco")
+    from vibro_ros.crosscheck.mujoco_model import build_model
+    from vibro_ros.model.motion_check import leg_stop_lengths
+    p = default_params.replace(body_clearance=0.01)
+    robots = build_model(p, settle=False)
+    m, d = robots.model, robots.data
+    (lo, _), _ = leg_stop_lengths(p)
+    h = lo / p.stop_min_ratio            # leg 1 is vertical: its rest length is the hinge height
+    d.qpos[robots.q_bz] = lo - depth - h  # body down: leg 1 = lo - depth
+    d.qvel[robots.v_bz] = -rate
+    mujoco.mj_forward(m, d)
+    leg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "leg1_0")
+    assert d.ten_length[leg] == pytest.approx(lo - depth, abs=1e-12)
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"stop_{side}_leg1_0")
+           for side in ("short", "long")]
+    expected = max(0.0, p.stop_stiffness * depth + p.stop_damping * rate) if depth > 0 else 0.0
+    assert d.actuator_force[ids[0]] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    assert d.actuator_force[ids[1]] == 0.0
+
+
+def test_body_bottom_sits_body_clearance_above_the_floor(default_params):
+    """The MJCF's bottom box: its underside is body_clearance above the plane at rest."""
+    import re
+    from vibro_ros.crosscheck.mjcf import BOTTOM_HALF, DEFAULT_SETTINGS, build_mjcf
+    from vibro_ros.model.geometry import rest_geometry
+    xml = build_mjcf(default_params)
+    z_body = DEFAULT_SETTINGS.foot_radius + rest_geometry(default_params).h
+    offset = float(re.search(r'name="bottom0".*?pos="0 0 ([-0-9.e]+)"', xml, re.S).group(1))
+    assert z_body + offset - BOTTOM_HALF == pytest.approx(default_params.body_clearance, abs=1e-12)
+    assert f'solref="{-default_params.ground_stiffness / default_params.m1!r}' in xml
 
 
 @needs_mujoco

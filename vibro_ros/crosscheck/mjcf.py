@@ -19,6 +19,11 @@ The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the
   lengthen the leg, i.e. compression positive, as in the model.
 * ground: the plane, friction coefficient ``mu`` (MuJoCo has one coefficient, no separate
   static/kinetic friction), elliptic cone, soft contact (``solref``/``solimp``), ``impratio``.
+* leg end stops (``stop_stiffness`` > 0): per leg two actuators on its tendon, a unilateral
+  spring-damper past ``stop_min_ratio*L_i0`` and ``stop_max_ratio*L_i0`` (:func:`stops_xml`).
+* the body's bottom: a box under hinge D whose underside is ``body_clearance`` above the plane
+  at rest, touching only the plane, with the feet's friction and a softness set from
+  ``ground_stiffness`` / ``ground_damping`` (:func:`floor_xml`).
 * excitation F1 = ``params.excitation`` (plus an optional constant force) enters each step
   through ``qfrc_applied`` on the body's slide joints, evaluated at the step's midpoint.
 
@@ -134,6 +139,33 @@ def softness_xml(settings: MujocoSettings) -> str:
     return f'solref="{solref}" solimp="{solimp}"'
 
 
+BOTTOM_HALF = 0.01   # half height of the body's bottom box [m] (its underside is what touches)
+UNLIMITED = 1e12     # [N]: the open side of a one-sided force range
+
+
+def stops_xml(tendon: str, p: Params, l0: float) -> str:
+    """The end stops of one leg: two actuators on its tendon whose force is the affine bias
+    k*(L_stop - L) - c*dL/dt (k = stop_stiffness, c = stop_damping), clamped by their force
+    range to push only: the short stop lengthens the leg (force >= 0), the long one shortens
+    it (force <= 0), so each acts only past its stop and never pulls, as in the model."""
+    k, c = p.stop_stiffness, p.stop_damping
+    out = []
+    for side, ratio, lo, hi in (("short", p.stop_min_ratio, 0.0, UNLIMITED),
+                                ("long", p.stop_max_ratio, -UNLIMITED, 0.0)):
+        out.append(f"""
+    <general name="stop_{side}_{tendon}" tendon="{tendon}" gaintype="fixed" gainprm="0"
+             biastype="affine" biasprm="{xml_float(k * ratio * l0)} {xml_float(-k)} {xml_float(-c)}"
+             ctrllimited="false" forcelimited="true" forcerange="{xml_float(lo)} {xml_float(hi)}"/>""")
+    return "".join(out)
+
+
+def floor_xml(p: Params) -> str:
+    """Contact softness of the body's bottom on the floor: MuJoCo's direct (stiffness,
+    damping) reference, which is per unit of the mass the contact moves, so the model's
+    ground_stiffness [N/m] and ground_damping [N*s/m] are divided by m1."""
+    return (f'solref="{xml_float(-p.ground_stiffness / p.m1)} {xml_float(-p.ground_damping / p.m1)}"')
+
+
 def excitation_row(e: Excitation) -> list[float]:
     """(amplitude, omega, phase, offset) of F1x then F1y: one column of ``MujocoRobots._ex``."""
     return [e.x.amplitude, e.x.omega, e.x.phase, e.x.offset,
@@ -180,7 +212,9 @@ def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEF
       <joint name="body{n}_x" type="slide" axis="1 0 0"/>
       <joint name="body{n}_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="{xml_float(p.m1)}" diaginertia="{xml_float(light)} {xml_float(light)} {xml_float(light)}"/>
-      <geom type="box" size="0.05 0.03 0.02" contype="0" conaffinity="0" mass="0" rgba=".8 .3 .3 1"/>
+      <geom name="bottom{n}" type="box" size="0.05 0.03 {xml_float(BOTTOM_HALF)}"
+            pos="0 0 {xml_float(p.body_clearance - r - geo.h + BOTTOM_HALF)}" contype="1" conaffinity="0"
+            mass="0" friction="{xml_float(mu)} 0 0" condim="3" {floor_xml(p)} rgba=".8 .3 .3 1"/>
       <site name="D{n}" pos="0 0 0" size="0.005"/>
     </body>""")
         for i, hinge, k, c, pre, l0 in ((1, "A", p.k1, p.c1, geo.p1, geo.l10),
@@ -192,6 +226,8 @@ def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEF
       <site site="{hinge}{n}"/>
       <site site="D{n}"/>
     </spatial>""")
+            if p.stop_stiffness > 0.0:
+                actuators.append(stops_xml(f"leg{i}_{n}", p, l0))
             if k == 0.0 and pre != 0.0:
                 # Constant axial force: the preload of a leg that has no stiffness.
                 actuators.append(f"""

@@ -16,6 +16,7 @@ import numpy as np
 from vibro_ros.crosscheck.mjcf import (DEFAULT_SETTINGS, FLIGHT, SLIP_BACKWARD, SLIP_FORWARD,
                                        STICK, MujocoSettings, import_mujoco)
 from vibro_ros.crosscheck.mujoco_model import build_model
+from vibro_ros.model.motion_check import leg_stop_lengths
 from vibro_ros.model.params import Params
 
 
@@ -27,7 +28,10 @@ class MujocoRun:
     mode: Mode codes at the samples. Over the MuJoCo steps after ``t0``: mode_share (STICK,
     SLIP_FORWARD, SLIP_BACKWARD, FLIGHT fractions) and dropout_share (steps without normal
     force within ``flight_gap`` of the plane: micro-bounces, counted in their slip/stick mode).
-    penetration [m]: of the feet at rest; wall [s]: time the run took; steps: MuJoCo steps.
+    stop_share, floor_share: share of those steps with a leg past one of its end stops / with
+    the body's bottom at or below the floor (y <= -body_clearance), the same tests as for
+    vibro_ros's runs. penetration [m]: of the feet at rest; wall [s]: time the run took;
+    steps: MuJoCo steps.
     """
 
     t: np.ndarray
@@ -39,6 +43,8 @@ class MujocoRun:
     mode: np.ndarray
     mode_share: tuple[float, float, float, float]
     dropout_share: float
+    stop_share: float
+    floor_share: float
     penetration: float
     wall: float
     steps: int
@@ -47,11 +53,12 @@ class MujocoRun:
 
 def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAULT_SETTINGS,
                sample: float = 1.0e-3, t0: float = 0.0, force: tuple[float, float] = (0.0, 0.0),
-               excite: bool = True) -> MujocoRun:
+               excite: bool = True, command=None, command_period: float = 1e-3) -> MujocoRun:
     """Simulate one robot for ``duration`` [s] from the settled rest state and sample it every
     ``sample`` [s] (a whole number of MuJoCo steps); count the modes at every MuJoCo step after
     ``t0`` [s]. ``force``: constant extra force on the body [N]; ``excite``: apply the
-    built-in excitation ``params.excitation``."""
+    built-in excitation ``params.excitation``; ``command``: an object whose ``force(t)`` [N]
+    is added, held over each ``command_period`` [s] from its start as the Stepper holds it."""
     start = time.perf_counter()
     robots = build_model(params, settings)
     mujoco = import_mujoco()
@@ -62,7 +69,12 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
     cols = {k: np.empty(n_samples + 1) for k in ("t", "x", "y", "fx", "fv", "n")}
     mode_col = np.empty(n_samples + 1, dtype=int)
     counts = np.zeros(4)
-    dropouts = 0
+    dropouts = stops = floors = 0
+    floor = -params.body_clearance
+    limits = leg_stop_lengths(params) if params.stop_stiffness > 0.0 else ()
+    tendons = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"leg{i}_0") for i in (1, 2)]
+    foot = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "foot0")
+    held_key, held = None, (0.0, 0.0)
     penetration = float(robots.penetration()[0])
     qbx, qbz, qfx, qfz = (int(a[0]) for a in (robots.q_bx, robots.q_bz, robots.q_fx, robots.q_fz))
     vbx, vbz, vfx = (int(a[0]) for a in (robots.v_bx, robots.v_bz, robots.v_fx))
@@ -76,13 +88,21 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
     qfrc, qpos, qvel, efc = d.qfrc_applied, d.qpos, d.qvel, d.efc_force
 
     def normal_now() -> float:
-        # One robot, one foot sphere on the plane: at most one contact.
-        if d.ncon == 0:
+        # One robot: at most one contact of its foot sphere (the others are the body's bottom).
+        n = d.ncon
+        if n == 0:
             return 0.0
-        a = int(d.contact.efc_address[0])
+        geoms = d.contact.geom[:n]
+        hits = np.flatnonzero((geoms[:, 0] == foot) | (geoms[:, 1] == foot))
+        if not hits.size:
+            return 0.0
+        a = int(d.contact.efc_address[hits[0]])
         if a < 0:
             return 0.0
         return float(efc[a:a + 4].sum()) if pyramidal else float(efc[a])
+
+    def beyond_stop() -> bool:
+        return any(not lo <= d.ten_length[j] <= hi for j, (lo, hi) in zip(tendons, limits))
 
     def classify(normal: float) -> int:
         v = qvel[vfx]
@@ -107,6 +127,11 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
     for j in range(1, n_samples + 1):
         for _ in range(per_sample):
             tm = (step + 0.5) * dt
+            if command is not None:
+                key = int(step * dt / command_period + 1e-9)
+                if key != held_key:
+                    held_key, held = key, command.force(key * command_period)
+                fx0, fy0 = float(force[0]) + held[0], float(force[1]) + held[1]
             if excite:
                 qfrc[vbx] = ax * math.sin(wx * tm + px) + ox + fx0
                 qfrc[vbz] = ay * math.sin(wy * tm + py) + oy + fy0
@@ -120,11 +145,14 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
                 counts[classify(normal)] += 1
                 if normal <= 0.0 and qpos[qfz] <= gap:
                     dropouts += 1
+                stops += bool(limits) and beyond_stop()
+                floors += qpos[qbz] - z0 <= floor
         record(j, step * dt)
     robots.t = step * dt
     total = max(counts.sum(), 1.0)
     return MujocoRun(cols["t"], cols["x"], cols["y"], cols["fx"], cols["fv"], cols["n"], mode_col,
-                     tuple(float(c) for c in counts / total), dropouts / total, penetration,
+                     tuple(float(c) for c in counts / total), dropouts / total, stops / total,
+                     floors / total, penetration,
                      time.perf_counter() - start, step, settings)
 
 
