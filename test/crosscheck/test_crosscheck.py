@@ -203,7 +203,9 @@ def test_quick_crosscheck_agrees(quick_results):
         assert abs(v.amplitude_k) < 0.03
         # The split is exact and the modes agree.
         total = res.runs["mj_k"].speed / res.runs["model"].speed - 1.0
-        assert v.friction_term + v.foot_term + v.engine_term == pytest.approx(total, abs=1e-12)
+        assert sum(v.speed_terms) == pytest.approx(total, abs=1e-12)
+        a_total = res.runs["mj_k"].amplitude / res.runs["model"].amplitude - 1.0
+        assert sum(v.amp_terms) == pytest.approx(a_total, abs=1e-12)
         for a, b in zip(res.runs["twin_k"].share, res.runs["mj_k"].share):
             assert a == pytest.approx(b, abs=0.03)
         assert res.runs["model"].share[3] == 0.0 and res.runs["mj_k"].share[3] < 0.005

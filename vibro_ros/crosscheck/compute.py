@@ -1,7 +1,7 @@
 """Every comparison of the cross-check (:func:`compute`) and the records it returns: per
-scenario the six runs (model, model_k, twin_k, twin_s, mj_k, mj_s), where the feet fly the
-stiffer-contact and touchdown-impulse runs, the feet-mass study, the stick creep and the
-alternative MuJoCo settings."""
+scenario the six runs (model, model_k, twin_k, twin_s, mj_k, mj_s), where impacts shape the
+motion (flight, end stops, body on the floor) MuJoCo with stiffer contacts, the feet-mass
+study, the stick creep and the alternative MuJoCo settings."""
 
 from __future__ import annotations
 
@@ -21,19 +21,22 @@ from vibro_ros.model.params import Params
 @dataclass
 class ScenarioResult:
     """All runs of one scenario: ``runs`` (model, model_k, twin_k, twin_s, mj_k, mj_s) and,
-    where the feet fly, ``contact`` (MuJoCo speed per contact time constant, per mu) and
-    ``impulse`` (the twins with a Coulomb friction impulse at touchdown)."""
+    where impacts shape the motion, ``contact`` (MuJoCo runs per feet-contact time constant,
+    per mu)."""
 
     scenario: CrossScenario
     window: Window
     foot_mass: float
     runs: dict[str, Metrics]
     contact: dict[str, list[tuple[float, Metrics]]] = field(default_factory=dict)
-    impulse: dict[str, Metrics] = field(default_factory=dict)
 
     @property
     def flies(self) -> bool:
         return any(m.flies for m in self.runs.values())
+
+    @property
+    def impacts(self) -> bool:
+        return any(m.impacts for m in self.runs.values())
 
 
 @dataclass
@@ -80,13 +83,14 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
         win = window_for(p, transient, length)
         mf = settings.foot_mass(p)
         keep = sc.name == "default"
+        cmd = sc.command
         k_set, s_set = settings.replace(mu=p.mu_k), settings.replace(mu=p.mu_s)
-        for spec in (("vibro", "model", p, win, keep),
-                     ("vibro", "model_k", p.replace(mu_s=p.mu_k), win),
-                     ("vibro", "twin_k", p.replace(foot_mass=mf, mu_s=p.mu_k), win, keep),
-                     ("vibro", "twin_s", p.replace(foot_mass=mf, mu_k=p.mu_s), win),
-                     ("mujoco", "mj_k", p, win, k_set, keep),
-                     ("mujoco", "mj_s", p, win, s_set, keep)):
+        for spec in (("vibro", "model", p, win, keep, cmd),
+                     ("vibro", "model_k", p.replace(mu_s=p.mu_k), win, False, cmd),
+                     ("vibro", "twin_k", p.replace(foot_mass=mf, mu_s=p.mu_k), win, keep, cmd),
+                     ("vibro", "twin_s", p.replace(foot_mass=mf, mu_k=p.mu_s), win, False, cmd),
+                     ("mujoco", "mj_k", p, win, k_set, keep, cmd),
+                     ("mujoco", "mj_s", p, win, s_set, keep, cmd)):
             specs.append(spec)
             keys.append(("scenario", sc.name, spec[1]))
     default = next((s for s in chosen if s.name == "default"), chosen[0])
@@ -128,26 +132,21 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
     results = [ScenarioResult(sc, window_for(sc.params, transient, length),
                               settings.foot_mass(sc.params), by_scenario[sc.name]) for sc in chosen]
 
-    # Where the feet fly, impacts matter: stiffen MuJoCo's contact step by step, and give the
-    # twins the friction impulse a touchdown brings in MuJoCo.
+    # Where impacts shape the motion, MuJoCo's soft feet contact is a modelling difference:
+    # stiffen it step by step (the model's touchdown is a plastic impact).
     specs, keys = [], []
     for res in results:
-        if not res.flies:
+        if not res.impacts:
             continue
         p = res.scenario.params
-        for tag, mu, twin in (("k", p.mu_k, p.replace(foot_mass=res.foot_mass, mu_s=p.mu_k)),
-                              ("s", p.mu_s, p.replace(foot_mass=res.foot_mass, mu_k=p.mu_s))):
+        for tag, mu in (("k", p.mu_k), ("s", p.mu_s)):
             for tc, dt in CONTACT_LADDER:
                 specs.append(("mujoco", f"mj_{tag}@{tc}", p, res.window,
-                              settings.replace(mu=mu, solref=(tc, settings.solref[1]), timestep=dt)))
-                keys.append((res, "contact", tag, tc))
-            specs.append(("vibro", f"twin_{tag}+impulse", twin, res.window, False, True))
-            keys.append((res, "impulse", tag, None))
-    for (res, kind, tag, tc), out in zip(keys, run_specs(specs, jobs)):
-        if kind == "contact":
-            res.contact.setdefault(tag, []).append((tc, out))
-        else:
-            res.impulse[tag] = out
+                              settings.replace(mu=mu, solref=(tc, settings.solref[1]), timestep=dt),
+                              False, res.scenario.command))
+                keys.append((res, tag, tc))
+    for (res, tag, tc), out in zip(keys, run_specs(specs, jobs)):
+        res.contact.setdefault(tag, []).append((tc, out))
     for res in results:
         for tag in res.contact:
             res.contact[tag].append((settings.solref[0], res.runs[f"mj_{tag}"]))

@@ -12,9 +12,10 @@ import numpy as np
 from vibro_ros.crosscheck.compute import Results, ScenarioResult
 from vibro_ros.crosscheck.mjcf import import_mujoco
 from vibro_ros.crosscheck.runs import FLIGHT_SHARE, Metrics
-from vibro_ros.crosscheck.verdicts import (AMPLITUDE_TOLERANCE, ENGINE_TOLERANCE,
-                                           ENGINE_TOLERANCE_FLIGHT, SPEED_TOLERANCE,
-                                           TIGHT_BRACKET, Verdict, rel, verdicts)
+from vibro_ros.crosscheck.verdicts import (AMPLITUDE_AGREEMENT, AMPLITUDE_TOLERANCE,
+                                           ENGINE_TOLERANCE, ENGINE_TOLERANCE_IMPACT,
+                                           SHARE_TOLERANCE, SPEED_TOLERANCE, TERMS, TIGHT_BRACKET,
+                                           Verdict, largest, rel, verdicts)
 
 
 def _pct(x: float, digits: int = 1) -> str:
@@ -35,61 +36,58 @@ def _mm(m: Metrics) -> str:
     return f"{1000 * m.amplitude:.2f}" if m.ok else "error"
 
 
+def _terms_text(terms) -> str:
+    return " + ".join(f"{k} {_pct(x, 2)}" for k, x in zip(TERMS, terms))
+
+
+def _where_in_bracket(v: float, at_k: float, at_s: float) -> str:
+    """Where ``v`` lies between the mu_k and mu_s ends of a bracket (computed, in words)."""
+    if at_s == at_k:
+        return "at both ends (the bracket has no width)"
+    f = (v - at_k) / (at_s - at_k)
+    if 0.0 <= f <= 1.0:
+        nearer = "mu_k" if f < 0.5 else "mu_s" if f > 0.5 else "neither"
+        return f"{f:.0%} of the way from the mu_k end to the mu_s end (nearer the {nearer} end)"
+    return f"outside it, beyond the {'mu_k' if f < 0.0 else 'mu_s'} end"
+
+
 def explain(res: ScenarioResult, v: Verdict) -> str:
-    """Generated sentences per scenario: what the numbers say."""
+    """Generated sentences per scenario: what the numbers say (each one computed)."""
     r = res.runs
     name = res.scenario.name
     if not all(m.ok for m in r.values()):
         return f"`{name}`: **check failed**: " + "; ".join(v.failures) + "."
     parts = []
     total = rel(r["mj_k"].speed, r["model"].speed)
-    terms = {"friction law": v.friction_term, f"feet mass ({res.foot_mass:g} kg)": v.foot_term,
-             "engine": v.engine_term}
-    biggest = max(terms, key=lambda k: abs(terms[k]))
-    parts.append(f"`{name}`: MuJoCo (mu_k) is {_pct(total, 2)} from the model = "
-                 + " + ".join(f"{k} {_pct(x, 2)}" for k, x in terms.items())
-                 + f"; the largest part is the {biggest.split(' (')[0]}.")
-    am = rel(r["mj_k"].amplitude, r["model"].amplitude)
-    if abs(am) > 0.05:
-        parts.append(f"Vertical amplitude: MuJoCo {_pct(am, 1)} from the model; model_k "
-                     f"{_pct(rel(r['model_k'].amplitude, r['model'].amplitude), 1)} (friction law), "
-                     f"twin_k {_pct(rel(r['twin_k'].amplitude, r['model'].amplitude), 1)} (plus feet "
-                     f"mass), MuJoCo vs twin_k {_pct(v.amplitude_k, 1)} (engine).")
+    parts.append(f"`{name}`: speed: MuJoCo (mu_k) is {_pct(total, 2)} from the model = "
+                 f"{_terms_text(v.speed_terms)}; the largest part is the {largest(v.speed_terms)}; "
+                 + ("the model is inside MuJoCo's bracket." if v.distance == 0.0 else
+                    f"the model is {v.distance:.1%} outside MuJoCo's bracket "
+                    f"({'within' if v.speed_ok else 'beyond'} the {SPEED_TOLERANCE:.0%} tolerance)."))
+    a_lo, a_hi = v.amp_bracket
+    parts.append(f"Amplitude: model {_mm(r['model'])} mm, MuJoCo {1000 * a_lo:.2f}..{1000 * a_hi:.2f} mm "
+                 + ("(inside" if v.amp_distance == 0.0 else f"({v.amp_distance:.1%} outside")
+                 + f"; {'within' if v.amplitude_ok else 'beyond'} {AMPLITUDE_AGREEMENT:.0%}); MuJoCo (mu_k) "
+                 f"- model = {_terms_text(v.amp_terms)}, the largest part the {largest(v.amp_terms)}.")
     if not v.tight:
-        parts.append(f"The bracket is wide ({v.width:.1%} of the speed): with mu = mu_s the feet "
-                     f"also slide against mu_s (twin_s {r['twin_s'].speed:.4f} m/s); the model "
-                     "breaks away at mu_s but slides against mu_k, so it sits near the mu_k end "
-                     f"(model_k is {_pct(rel(r['model_k'].speed, r['model'].speed), 2)} from it).")
-    if v.flight:
-        fly = ", ".join(f"{k} {m.share[3]:.1%}" for k, m in r.items() if m.flies)
-        parts.append(f"The feet fly ({fly} of the time): impacts matter.")
+        parts.append(f"The speed bracket is wide ({v.width:.1%} of the speed); the model sits "
+                     + _where_in_bracket(r["model"].speed, r["mj_k"].speed, r["mj_s"].speed) + ".")
+    if v.impacts:
+        shares = ", ".join(f"{n} {twin:.1%} / {mj:.1%}" for n, twin, mj in v.shares)
+        parts.append(f"Time shares twin_k / MuJoCo (mu_k): {shares}.")
         for tag, mu in (("k", "mu_k"), ("s", "mu_s")):
             ladder = res.contact.get(tag, [])
             twin = r[f"twin_{tag}"]
-            imp = res.impulse.get(tag)
             steps = ", ".join(f"{1000 * tc:g} ms {_pct(rel(m.speed, twin.speed), 1)}"
                               for tc, m in ladder if m.ok)
-            sentence = (f"At mu = {mu}, MuJoCo against twin_{tag} by contact time constant: {steps}")
-            if imp is not None and imp.ok:
-                sentence += (f"; twin_{tag} with a Coulomb friction impulse at touchdown (which "
-                             f"vibro_ros's feet with mass omit) is {_pct(rel(imp.speed, twin.speed), 1)} "
-                             f"from twin_{tag}, and MuJoCo is {_pct(rel(r[f'mj_{tag}'].speed, imp.speed), 1)} "
-                             f"from it")
-            elif imp is not None:
-                sentence += f"; the twin with a touchdown friction impulse failed ({imp.error[:90]})"
-            parts.append(sentence + ".")
-        parts.append(f"Remaining difference with the stiffest contact: mu_k {_pct(v.residual_k, 1)}, "
-                     f"mu_s {_pct(v.residual_s, 1)}. The massless model itself snaps the legs to "
-                     "their free shape at lift-off and lands without an impact; the feet-mass term "
-                     f"({_pct(v.foot_term, 1)}) measures that idealisation.")
+            if steps:
+                parts.append(f"At mu = {mu}, MuJoCo's speed against twin_{tag} by feet-contact time "
+                             f"constant: {steps}.")
     spread = r["model"].speed_spread
     if math.isfinite(spread) and spread > 0.02 * abs(r["model"].speed):
-        parts.append(f"Not periodic: 10-period averages of the model swing by ±{spread:.4f} m/s, so "
-                     "a window average depends on where the window falls (in this family the "
-                     "lightly damped lower suspension mode beats with the excitation); the twins "
-                     "follow the same trajectory as their MuJoCo runs, so compare those for the engine.")
-    labelled = list(r.items()) + [(f"twin_{k}+impulse", m) for k, m in res.impulse.items()]
-    bad = [(k, m.inconsistent) for k, m in labelled if m.inconsistent]
+        parts.append(f"Not periodic: 10-period averages of the model's speed range over "
+                     f"±{spread:.4f} m/s, so a window average depends on where the window falls.")
+    bad = [(k, m.inconsistent) for k, m in r.items() if m.inconsistent]
     if bad:
         parts.append("vibro_ros stepper: " + ", ".join(f"{k} ({n} steps)" for k, n in bad)
                      + " ended steps in a slip mode with the feet moving the other way.")
@@ -131,70 +129,76 @@ def format_section(results: Results, plot: str | None) -> str:
            "of mass m1 on slide joints x, z; feet with a small mass on slide joints x, z carrying a "
            "contact sphere; the legs are spatial tendons between hinge D and hinges A, B with "
            "stiffness k_i, damping c_i and spring length L_i0 + P_i/k_i (the preload; a leg with "
-           "k_i = 0 gets it from a constant-force tendon actuator); F1 enters each step through "
+           "k_i = 0 gets it from a constant-force tendon actuator); each leg's end stops are two "
+           "tendon actuators whose force k*(L_stop - L) - c*dL/dt is clamped to push only; the body "
+           "carries a bottom box that touches the plane when the body is body_clearance below rest, "
+           "with the feet's friction and a direct contact reference ground_stiffness/m1, "
+           "ground_damping/m1 (MuJoCo's contact reference is per unit mass); F1 enters each step through "
            "`qfrc_applied` at the step's midpoint. MuJoCo settles under gravity first (the legs "
            "carry the weight at their rest lengths) and both models start at rest at t = 0.", "",
            "MuJoCo has one friction coefficient, soft contacts and needs a feet mass, so each "
            "scenario runs MuJoCo with mu = mu_k and mu = mu_s (the bracket), and vibro_ros also "
            "with MuJoCo's choices: same feet mass and mu_s = mu_k = mu (the *twins* twin_k, twin_s), "
            "which isolates the two engines' difference from the modelling choices, and with "
-           "massless feet but mu_s = mu_k (model_k). vibro_ros: `Stepper` at 1 ms (for the twins: "
-           "1 ms divided until h*sqrt((k1+k2)/m_f) <= 0.5).", "",
+           "the scenario's own feet but mu_s = mu_k (model_k). vibro_ros: `Stepper` at 1 ms (for "
+           "the twins: 1 ms divided until h*sqrt((k1+k2)/m_f) <= 0.5). External commands (the "
+           "landing scenario's jumps) are held over each 1 ms from its start in both engines.", "",
            f"MuJoCo settings: {s.describe()}.", "",
            "### Results", "",
            f"Window: after a {results.transient:g} s transient, {results.length:g} s of whole "
            "excitation periods. Speeds in m/s, vertical amplitude A (half the peak-to-peak of y) in "
            "mm, modes in % of the time stick/slip+/slip-/flight.", "",
            "| scenario | varied | model v | MuJoCo v, mu=mu_k | MuJoCo v, mu=mu_s | bracket width | "
-           "model outside bracket | status | A model / MuJoCo(mu_k) | modes model | modes MuJoCo(mu_k) |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "model outside bracket | A model / MuJoCo(mu_k) | A outside MuJoCo's | status | modes model | "
+           "modes MuJoCo(mu_k) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for res, v in zip(results.scenarios, vs):
         r = res.runs
         out.append(f"| {res.scenario.name} | {res.scenario.varied} | {_v(r['model'])} | {_v(r['mj_k'])} | "
-                   f"{_v(r['mj_s'])} | {_pct(v.width)} | {_pct(v.distance)} | {v.status} | "
-                   f"{_mm(r['model'])} / {_mm(r['mj_k'])} | {_shares(r['model'])} | {_shares(r['mj_k'])} |")
-    out += ["", f"Acceptance: the model's speed within {SPEED_TOLERANCE:.0%} of MuJoCo's bracket where "
-            f"the bracket is tight (narrower than {TIGHT_BRACKET:.0%} of the speed); the twins within "
-            f"{ENGINE_TOLERANCE:.0%} on speed and {AMPLITUDE_TOLERANCE:.0%} on vertical amplitude; where "
-            f"the feet fly (> {FLIGHT_SHARE:.1%} of the time), within {ENGINE_TOLERANCE_FLIGHT:.0%} once "
-            "the impact mechanisms below are accounted for.", "",
+                   f"{_v(r['mj_s'])} | {_pct(v.width)} | {_pct(v.distance)} | "
+                   f"{_mm(r['model'])} / {_mm(r['mj_k'])} | {_pct(v.amp_distance)} | {v.status} | "
+                   f"{_shares(r['model'])} | {_shares(r['mj_k'])} |")
+    out += ["", f"Status: *agrees* when the model's speed is within {SPEED_TOLERANCE:.0%} of MuJoCo's "
+            f"bracket and its vertical amplitude within {AMPLITUDE_AGREEMENT:.0%} of MuJoCo's amplitudes "
+            "at mu_k and mu_s (*wide bracket* when the speed bracket is wider than "
+            f"{TIGHT_BRACKET:.0%}); otherwise it names what differs and the largest of the three terms "
+            "below. Acceptance (FAIL otherwise): the model's speed within the tolerance where the "
+            f"bracket is tight; the twins within {ENGINE_TOLERANCE:.0%} on speed and "
+            f"{AMPLITUDE_TOLERANCE:.0%} on vertical amplitude; where impacts shape the motion (flight, "
+            f"a leg on its stops or the body on the floor for more than {FLIGHT_SHARE:.1%} of the time), "
+            f"speeds within {ENGINE_TOLERANCE_IMPACT:.0%} (or with MuJoCo's stiffest feet contact) and "
+            f"the time shares of flight, stops and floor within {100 * SHARE_TOLERANCE:.0f} points.", "",
             "### Matched twins and where the differences come from", "",
             "model -> MuJoCo(mu_k), split exactly into friction law (model -> model_k), feet mass "
-            "(model_k -> twin_k) and engine (twin_k -> MuJoCo), each as a share of the model's speed.", "",
+            "(model_k -> twin_k) and engine (twin_k -> MuJoCo), each as a share of the model's speed "
+            "(and, in the sentences below, of its amplitude).", "",
             "| scenario | m_f [kg] | twin_k v | MuJoCo(mu_k) vs twin_k | twin_s v | MuJoCo(mu_s) vs twin_s | "
             "A model / model_k / twin_k / MuJoCo [mm] | friction law | feet mass | engine | total |",
             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for res, v in zip(results.scenarios, vs):
         r = res.runs
-        total = v.friction_term + v.foot_term + v.engine_term
+        total = sum(v.speed_terms)
         amps = " / ".join(_mm(r[k]) for k in ("model", "model_k", "twin_k", "mj_k"))
         out.append(f"| {res.scenario.name} | {res.foot_mass:g} | {_v(r['twin_k'])} | {_pct(v.engine_k, 2)} | "
                    f"{_v(r['twin_s'])} | {_pct(v.engine_s, 2)} | {amps} | "
-                   f"{_pct(v.friction_term, 2)} | {_pct(v.foot_term, 2)} | {_pct(v.engine_term, 2)} | "
+                   + " | ".join(_pct(x, 2) for x in v.speed_terms) + " | "
                    f"{_pct(total, 2)} |")
     out += ["", "What the numbers say, scenario by scenario:", ""]
     out += [f"- {explain(res, v)}" for res, v in zip(results.scenarios, vs)]
     flying = [res for res in results.scenarios if res.contact]
     if flying:
-        out += ["", "Where the feet fly, MuJoCo with stiffer contacts (solref time constant; MuJoCo step "
-                "0.2 ms down to 0.05 ms) and the twins with a Coulomb friction impulse at touchdown:", "",
-                "| scenario | mu | " + " | ".join(f"MuJoCo {1000 * tc:g} ms" for tc, _ in flying[0].contact["k"])
-                + " | twin | twin + touchdown impulse |",
-                "|---|---|" + "---|" * (len(flying[0].contact["k"]) + 2)]
-        for res in flying:
-            for tag, mu in (("k", res.scenario.params.mu_k), ("s", res.scenario.params.mu_s)):
-                out.append(f"| {res.scenario.name} | {mu:g} | "
-                           + " | ".join(_v(m) for _, m in res.contact[tag])
-                           + f" | {_v(res.runs['twin_' + tag])} | {_v(res.impulse.get(tag))} |")
+        out += _impact_tables(flying)
     drop = [res.runs["mj_k"].dropout for res in results.scenarios if res.runs["mj_k"].ok]
+    calm = [abs(v.engine_k) for res, v in zip(results.scenarios, vs) if not res.impacts
+            and math.isfinite(v.engine_k)]
     out += ["", "Contact modes: MuJoCo's mode is classified at every step: feet more than "
             f"{1000 * s.flight_gap:g} mm above the plane without normal force -> flight; |feet vx| < "
-            f"{s.stick_velocity:g} m/s -> stick; else the slip direction. While the light feet slide, "
-            "MuJoCo's soft friction cone adds a normal push that makes them bounce by a few tens of "
-            "micrometres: the contact carries no force in "
-            f"{100 * min(drop):.0f}-{100 * max(drop):.0f} % of the steps (mu = mu_k runs) without the "
-            "feet leaving the ground. These micro-bounces are counted in their slip mode, not as "
-            "flight; the twins' speeds and amplitudes show they do not matter.", ""]
+            f"{s.stick_velocity:g} m/s -> stick; else the slip direction. MuJoCo's feet contact carries "
+            f"no force in {100 * min(drop, default=0):.0f}-{100 * max(drop, default=0):.0f} % of the "
+            f"steps (mu = mu_k runs) with the feet within {1000 * s.flight_gap:g} mm of the plane; these "
+            "steps count in their slip or stick mode, not as flight."
+            + (f" In the scenarios without impacts the twins' speeds differ by at most {max(calm):.2%}."
+               if calm else ""), ""]
     out += ["### Feet mass", "",
             "MuJoCo needs a feet mass; vibro_ros has the same option (`Params(foot_mass=...)`). "
             "Default scenario, mu = mu_k:", "",
@@ -206,12 +210,16 @@ def format_section(results: Results, plot: str | None) -> str:
         out.append(f"| {ratio:g} | {mf:g} | {_v(twin)} | {_v(mj)} | {diff} | {_mm(twin)} / {_mm(mj)} | "
                    f"{1000 * mj.penetration:.4f} |")
     dflt = next((res for res in results.scenarios if res.scenario.name == "default"), None)
-    if dflt is not None and dflt.runs["model_k"].ok:
-        out += ["", f"Massless feet (model_k, the limit m_f -> 0): {dflt.runs['model_k'].speed:.4f} m/s. "
-                "Heavier feet walk slower and vibro_ros's own feet-mass option follows MuJoCo's trend, "
-                "so the feet-mass term above is a property of the mechanism, not of either engine. "
-                "Very light feet make MuJoCo's contact softer (its impedance scales with the mass the "
-                "contact sees), hence the larger penetration and the slightly larger engine difference."]
+    study = [(ratio, twin, mj) for ratio, twin, mj in results.foot_mass_study if twin.ok and mj.ok]
+    if len(study) >= 2:
+        (r0, t0, m0), (r1, t1, m1) = study[0], study[-1]
+        same = (t1.speed - t0.speed) * (m1.speed - m0.speed) > 0.0
+        out += ["", f"From m_f/m1 = {r0:g} to {r1:g} the twin's speed goes from {t0.speed:.4f} to "
+                f"{t1.speed:.4f} m/s and MuJoCo's from {m0.speed:.4f} to {m1.speed:.4f} m/s "
+                f"({'the same direction' if same else 'opposite directions'}); MuJoCo's penetration at "
+                f"rest goes from {1000 * m0.penetration:.4f} to {1000 * m1.penetration:.4f} mm and its "
+                f"difference from the twin from {_pct(rel(m0.speed, t0.speed), 2)} to "
+                f"{_pct(rel(m1.speed, t1.speed), 2)}."]
     if results.alternatives and dflt is not None:
         twin, chosen = dflt.runs["twin_k"], dflt.runs["mj_k"]
         out += ["", "### Other MuJoCo settings", "",
@@ -231,31 +239,7 @@ def format_section(results: Results, plot: str | None) -> str:
             "|---|" + "---|" * len(results.creep_fractions)]
     for name, _, values in results.block_creep:
         out.append(f"| {name} | " + " | ".join(f"{c:.2e}" for c in values) + " |")
-    ell = {n: v for n, _, v in results.block_creep}
-    e0 = ell.get("elliptic, impratio 100, noslip 0")
-    e20 = ell.get("elliptic, impratio 100, noslip 20 (chosen)")
-    p20 = ell.get("pyramidal, noslip 20")
-    inert = e0 is not None and e20 is not None and all(
-        abs(a - b) <= 1e-3 * max(abs(a), 1e-15) for a, b in zip(e0, e20))
-    speeds = [abs(res.runs["model"].speed) for res in results.scenarios if res.runs["model"].ok]
-    slowest = min((v for v in speeds if v > 1e-3), default=math.nan)
-    text = "With the elliptic cone the creep falls as 1/impratio. "
-    if inert:
-        text += "In this MuJoCo version the noslip iterations leave the elliptic cone's creep unchanged. "
-    if p20 is not None:
-        held = [f"{f:.0%}" for f, c in zip(results.creep_fractions, p20) if abs(c) < 1e-12]
-        if held:
-            text += ("With the pyramidal cone they remove it at " + ", ".join(held) + " of the limit. ")
-    chosen_block = e20[0] if e20 else math.nan
-    mf = base.foot_mass
-    text += ("The mechanism's feet creep faster than the block because MuJoCo's friction compliance "
-             "scales with the inverse of the mass the contact moves (the feet; the legs are springs, "
-             f"not constraints): the block's {chosen_block:.2e} m/s at 25 % scaled by "
-             f"{base.scenario.params.m1 + mf:g} kg / {mf:g} kg gives "
-             f"{chosen_block * (base.scenario.params.m1 + mf) / mf:.2e} m/s. The elliptic cone with impratio 100 is "
-             f"kept: the mechanism's creep is {results.mechanism_creep / slowest:.1e} of the slowest "
-             "speed compared (see also the settings table above for the pyramidal cone's contact "
-             "dropouts).")
+    text = _creep_text(results, base)
     out += ["", "Whole mechanism, no excitation, constant push of 25 % of mu*(m1+m_f)*g on the body: "
             f"feet creep {results.mechanism_creep:.2e} m/s with the chosen settings.", "", text, ""]
     if plot:
@@ -308,3 +292,63 @@ def plot(results: Results, path: Path) -> str | None:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path.name
+
+
+def _impact_tables(flying: list[ScenarioResult]) -> list[str]:
+    """Where impacts shape the motion: MuJoCo's speed with stiffer feet contacts, and the time
+    shares of flight, stops and floor in each run."""
+    ladder = [tc for tc, _ in flying[0].contact["k"]]
+    out = ["", "Where impacts shape the motion, MuJoCo with stiffer feet contacts (solref time "
+           "constant; MuJoCo step 0.2 ms down to 0.05 ms) against the twin:", "",
+           "| scenario | mu | " + " | ".join(f"MuJoCo {1000 * tc:g} ms" for tc in ladder) + " | twin |",
+           "|---|---|" + "---|" * (len(ladder) + 1)]
+    for res in flying:
+        for tag, mu in (("k", res.scenario.params.mu_k), ("s", res.scenario.params.mu_s)):
+            out.append(f"| {res.scenario.name} | {mu:g} | " + " | ".join(_v(m) for _, m in res.contact[tag])
+                       + f" | {_v(res.runs['twin_' + tag])} |")
+    out += ["", "Time shares (flight / leg on a stop / body on the floor, % of the window):", "",
+            "| scenario | model | twin_k | MuJoCo(mu_k) | MuJoCo(mu_k), stiffest contact |",
+            "|---|---|---|---|---|"]
+
+    def shares(m: Metrics | None) -> str:
+        if m is None or not m.ok:
+            return "n/a"
+        return " / ".join(f"{100 * x:.1f}" for x in (m.share[3], m.stop_share, m.floor_share))
+
+    for res in flying:
+        r = res.runs
+        out.append(f"| {res.scenario.name} | {shares(r['model'])} | {shares(r['twin_k'])} | "
+                   f"{shares(r['mj_k'])} | {shares(res.contact['k'][-1][1])} |")
+    return out
+
+
+def _creep_text(results: Results, base: ScenarioResult) -> str:
+    """The sentences on MuJoCo's stick creep, computed from the block and mechanism runs."""
+    ell = {n: v for n, _, v in results.block_creep}
+    by_ratio = [(ratio, ell.get(f"elliptic, impratio {ratio:g}, noslip 0")) for ratio in (1, 10, 100)]
+    by_ratio = [(ratio, c[0]) for ratio, c in by_ratio if c is not None and c[0] > 0.0]
+    e0 = ell.get("elliptic, impratio 100, noslip 0")
+    e20 = ell.get("elliptic, impratio 100, noslip 20 (chosen)")
+    p20 = ell.get("pyramidal, noslip 20")
+    text = ""
+    if len(by_ratio) >= 2:
+        (ra, ca), (rb, cb) = by_ratio[0], by_ratio[-1]
+        text += (f"With the elliptic cone, from impratio {ra:g} to {rb:g} the block's creep at 25 % "
+                 f"falls by a factor {ca / cb:.3g}. ")
+    if e0 is not None and e20 is not None and all(
+            abs(a - b) <= 1e-3 * max(abs(a), 1e-15) for a, b in zip(e0, e20)):
+        text += "In this MuJoCo version the noslip iterations leave the elliptic cone's creep unchanged. "
+    if p20 is not None:
+        held = [f"{f:.0%}" for f, c in zip(results.creep_fractions, p20) if abs(c) < 1e-12]
+        if held:
+            text += "With the pyramidal cone they remove it at " + ", ".join(held) + " of the limit. "
+    speeds = [abs(res.runs["model"].speed) for res in results.scenarios if res.runs["model"].ok]
+    slowest = min((v for v in speeds if v > 1e-3), default=math.nan)
+    chosen_block = e20[0] if e20 else math.nan
+    m1, mf = base.scenario.params.m1, base.foot_mass
+    text += (f"The block's {chosen_block:.2e} m/s at 25 % scaled by {m1 + mf:g} kg / {mf:g} kg (if "
+             "MuJoCo's friction compliance scales with the inverse of the mass the contact moves: the "
+             f"feet) gives {chosen_block * (m1 + mf) / mf:.2e} m/s, against the mechanism's measured "
+             f"{results.mechanism_creep:.2e} m/s. With the chosen settings the mechanism's creep is "
+             f"{results.mechanism_creep / slowest:.1e} of the slowest speed compared.")
+    return text

@@ -16,7 +16,7 @@ from vibro_ros.crosscheck.mujoco_run import run_mujoco
 from vibro_ros.crosscheck.probes import block_creep, mechanism_creep
 from vibro_ros.crosscheck.scenarios import Window
 from vibro_ros.exceptions import VibroError
-from vibro_ros.model.dynamics import SuspensionDynamics
+from vibro_ros.model.motion_check import leg_stop_lengths, on_stop
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import Stepper
@@ -33,6 +33,8 @@ class Metrics:
     amplitude: float = math.nan
     share: tuple[float, float, float, float] = (math.nan,) * 4
     speed_spread: float = math.nan   # half the range of 10-period window speeds [m/s]
+    stop_share: float = math.nan     # share of steps with a leg past an end stop
+    floor_share: float = math.nan    # share of steps with the body's bottom on the floor
     dropout: float = 0.0             # MuJoCo: share of micro-bounce steps
     penetration: float = 0.0         # MuJoCo: feet penetration at rest [m]
     wall: float = 0.0
@@ -47,6 +49,12 @@ class Metrics:
     @property
     def flies(self) -> bool:
         return self.ok and self.share[3] > FLIGHT_SHARE
+
+    @property
+    def impacts(self) -> bool:
+        """Flight, a leg on its stops or the body on the floor for more than FLIGHT_SHARE of
+        the time: the regimes where impacts and unilateral contacts shape the motion."""
+        return self.flies or (self.ok and max(self.stop_share, self.floor_share) > FLIGHT_SHARE)
 
 
 def _metrics(label: str, t, x, y, feet_x, share, win: Window, omega: float, wall: float,
@@ -79,24 +87,12 @@ def twin_period(params: Params) -> float:
     return 1e-3 / max(1, math.ceil(1e-3 * omega / 0.5))
 
 
-class CoulombTouchdown(SuspensionDynamics):
-    """What-if variant of the model's feet with mass (a diagnostic, not the model): at a plastic
-    touchdown the ground's normal impulse m_f*|vz| also brings a Coulomb friction impulse of up
-    to mu_k*m_f*|vz| against the feet's sliding, as in MuJoCo's contact. vibro_ros keeps the
-    feet's horizontal velocity through the touchdown."""
-
-    def transition(self, t, s, mode, event, fx_ext, fy_ext, shape=None):
-        if event == "touchdown" and not self.massless:
-            s = list(s)
-            dv = self.params.mu_k * abs(s[7])
-            s[6] = math.copysign(max(abs(s[6]) - dv, 0.0), s[6])
-        return super().transition(t, s, mode, event, fx_ext, fy_ext, shape)
-
-
 def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False,
-              coulomb_touchdown: bool = False) -> Metrics:
-    """vibro_ros's Stepper from rest to ``win.t1``, sampled every 1 ms. Counts the steps that
-    end in a slip mode with the feet moving the other way (``Metrics.inconsistent``)."""
+              command=None) -> Metrics:
+    """vibro_ros's Stepper from rest to ``win.t1``, sampled every 1 ms; ``command``: an object
+    whose ``force(t)`` [N] is applied over each 1 ms from its start. Counts the steps that
+    end in a slip mode with the feet moving the other way (``Metrics.inconsistent``) and
+    those with a leg past an end stop or the body on the floor."""
     start = time.perf_counter()
     period = twin_period(params)
     sub = int(round(1e-3 / period))
@@ -104,38 +100,47 @@ def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False
     t = np.arange(n + 1) * 1e-3
     x, y, fx = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
     modes = np.zeros(n * sub, dtype=int)
+    contacts = np.zeros((2, n * sub), dtype=bool)   # leg on a stop, body on the floor
+    limits = leg_stop_lengths(params)
+    floor = -params.body_clearance
     inconsistent = 0
     fwd, bwd = Mode.SLIP_FORWARD, Mode.SLIP_BACKWARD
     try:
         st = Stepper(params, period)
-        if coulomb_touchdown:
-            st.dynamics = CoulombTouchdown(params)
         for j in range(1, n + 1):
+            force = (0.0, 0.0) if command is None else command.force((j - 1) * 1e-3)
             for k in range(sub):
-                s = st.step()
-                modes[(j - 1) * sub + k] = int(s.mode)
+                s = st.step(force)
+                i = (j - 1) * sub + k
+                modes[i] = int(s.mode)
+                contacts[0, i] = on_stop(params, s.leg_lengths, limits)
+                contacts[1, i] = s.y <= floor
                 if (s.mode is fwd and s.feet_vx < -1e-6) or (s.mode is bwd and s.feet_vx > 1e-6):
                     inconsistent += 1
             x[j], y[j], fx[j] = s.x, s.y, s.feet_x
     except VibroError as exc:
         return Metrics(label, error=f"{type(exc).__name__}: {exc}", inconsistent=inconsistent,
                        wall=time.perf_counter() - start)
-    after = modes[int(round(win.t0 / period)):]
+    i0 = int(round(win.t0 / period))
+    after = modes[i0:]
     share = np.bincount(after, minlength=4)[:4] / max(len(after), 1)
     omega = max(params.excitation.x.omega, params.excitation.y.omega)
     return _metrics(label, t, x, y, fx, share, win, omega, time.perf_counter() - start, keep_series,
-                    inconsistent=inconsistent)
+                    inconsistent=inconsistent, stop_share=float(contacts[0, i0:].mean()),
+                    floor_share=float(contacts[1, i0:].mean()))
 
 
 def run_mj(label: str, params: Params, win: Window, settings: MujocoSettings,
-           keep_series: bool = False) -> Metrics:
-    """The MuJoCo twin from its settled rest state to ``win.t1``, sampled every 1 ms."""
+           keep_series: bool = False, command=None) -> Metrics:
+    """The MuJoCo twin from its settled rest state to ``win.t1``, sampled every 1 ms, with the
+    same ``command`` as :func:`run_vibro`."""
     start = time.perf_counter()
-    run = run_mujoco(params, win.t1, settings, sample=1e-3, t0=win.t0)
+    run = run_mujoco(params, win.t1, settings, sample=1e-3, t0=win.t0, command=command)
     omega = max(params.excitation.x.omega, params.excitation.y.omega)
     return _metrics(label, run.t, run.x, run.y, run.feet_x, run.mode_share, win, omega,
                     time.perf_counter() - start, keep_series, dropout=run.dropout_share,
-                    penetration=run.penetration)
+                    penetration=run.penetration, stop_share=run.stop_share,
+                    floor_share=run.floor_share)
 
 
 def _job(spec):

@@ -10,12 +10,29 @@ from vibro_ros.model.params import Params
 
 
 @dataclass(frozen=True)
+class PulseTrain:
+    """A command program: the force (fx, fy) [N] for ``width`` [s] at the start of every
+    ``every`` [s], zero in between (a robot made to jump, fly and land again and again)."""
+
+    fx: float
+    fy: float
+    width: float
+    every: float
+
+    def force(self, t: float) -> tuple[float, float]:
+        """(fx, fy) [N] at time ``t`` [s]."""
+        return (self.fx, self.fy) if (t % self.every) < self.width - 1e-12 else (0.0, 0.0)
+
+
+@dataclass(frozen=True)
 class CrossScenario:
-    """A scenario of the cross-check: ``name``, what it varies, its parameter set."""
+    """A scenario of the cross-check: ``name``, what it varies, its parameter set and an
+    optional external ``command`` (a :class:`PulseTrain`; None: no external force)."""
 
     name: str
     varied: str
     params: Params
+    command: PulseTrain | None = None
 
 
 def scenarios(base: Params) -> list[CrossScenario]:
@@ -31,6 +48,22 @@ def scenarios(base: Params) -> list[CrossScenario]:
         CrossScenario("mu04_03", "mu_s 0.4, mu_k 0.3", base.replace(mu_s=0.4, mu_k=0.3)),
         CrossScenario("mu08_05", "mu_s 0.8, mu_k 0.5", base.replace(mu_s=0.8)),
         CrossScenario("omega20", "excitation 20 rad/s (hops)", base.with_excitation(x_omega=20.0, y_omega=20.0)),
+    ] + regimes(base)
+
+
+def regimes(base: Params) -> list[CrossScenario]:
+    """The regimes of the total physics, each provoked from the default scenario: feet that
+    hop, a robot that jumps and lands, legs on their end stops, the body on the floor."""
+    weight = (base.m1 + base.foot_mass) * base.g
+    return [
+        CrossScenario("hop", "F1y amplitude 1.5 x weight (feet hop)",
+                      base.with_excitation(y_amplitude=round(1.5 * weight))),
+        CrossScenario("landing", "jumps: 2.5 x weight up, 80 N forward, 0.1 s every 1 s",
+                      base, PulseTrain(80.0, round(2.5 * weight), 0.1, 1.0)),
+        CrossScenario("stops", "end stops at 0.92 / 1.08 x rest length",
+                      base.replace(stop_min_ratio=0.92, stop_max_ratio=1.08)),
+        CrossScenario("floor", "body_clearance 12 mm (body bottoms out)",
+                      base.replace(body_clearance=0.012)),
     ]
 
 
