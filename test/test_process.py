@@ -7,7 +7,9 @@ import os
 import random
 import signal
 import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 import rclpy
@@ -15,8 +17,8 @@ import rclpy
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import RosProcess, clean_rcl_error, params_file_error, ros_argument_error
 
-from conftest import REPO_ROOT, VENV_BIN
-
+REPO_ROOT = Path(__file__).resolve().parents[1]
+VENV_BIN = Path(sys.executable).parent  # console scripts of `pip install -e .`
 PROCESS_TIMEOUT = 60.0   # [s] wall: interpreter start and imports on a busy 2-core box
 
 
@@ -101,7 +103,7 @@ def test_interrupted_at_random_moments_every_executable_exits_cleanly(ros_env, p
         try:
             # Wait until the program runs (its handlers are in place once it logs), then a
             # random moment inside its work.
-            first = proc.stdout.readline() if program == "sim" else ""
+            first = proc.stdout.readline()
             time.sleep(rng.uniform(0.0, 1.5))  # the random moment itself, not a DDS wait
             proc.send_signal(sig)
             out, _ = proc.communicate(timeout=PROCESS_TIMEOUT)

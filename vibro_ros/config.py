@@ -42,6 +42,7 @@ class SimSettings:
     status_period [s]: wall seconds between one-line status logs (0 = never).
     diagnostics_rate [Hz]: diagnostics publishing rate (wall time).
     record: path of an MCAP bag directory to record in-process ('' = off).
+    auto_reset: after a model failure, reset to rest and go on (counted in diagnostics).
     """
 
     physics_rate: float = 1000.0
@@ -53,6 +54,7 @@ class SimSettings:
     status_period: float = 5.0
     diagnostics_rate: float = 1.0
     record: str = ""
+    auto_reset: bool = False
 
     def __post_init__(self) -> None:
         positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
@@ -69,6 +71,8 @@ class SimSettings:
                               f"'physics_rate' = {self.physics_rate!r}")
         if not isinstance(self.publish_clock, bool):
             raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
+        if not isinstance(self.auto_reset, bool):
+            raise ConfigError(f"setting 'auto_reset' must be true or false, got {self.auto_reset!r}")
         if not isinstance(self.record, str):
             raise ConfigError(f"setting 'record' must be a path string, got {self.record!r}")
 

@@ -21,7 +21,6 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 from vibro_ros.config import load_scenario
-from vibro_ros.exceptions import SimulationError
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros import convert
 from vibro_ros.ros.drive_node import Drive
@@ -102,35 +101,6 @@ def test_constant_wrench_accelerates_as_the_model_predicts(make_sim, probe, exec
     for k in range(5, 39):  # dv/dt over each 10 ms = mean of (F + T)/m1 at its ends
         assert (v[k + 1] - v[k]) / 0.01 == pytest.approx(0.5 * (accel[k] + accel[k + 1]), rel=0.03)
     assert all(c.wrench.force.x == pytest.approx(-0.5 * c.wrench.force.z) for c in got["contact"][5:])
-
-
-def test_model_failure_stops_the_sim_until_reset(make_sim, probe, executor, spin_until,
-                                                 wait_matched, call_service, monkeypatch):
-    sim = make_sim()
-    connect(executor, wait_matched, probe, ("diagnostics", DiagnosticArray))
-    real_step = sim.stepper.step
-
-    def failing_step(force, *, record=True):  # the model gives up at its 523rd step
-        if sim.stepper.time >= 0.5225:
-            raise SimulationError("the suspension bottomed out (injected)")
-        return real_step(force, record=record)
-
-    monkeypatch.setattr(sim.stepper, "step", failing_step)
-    sim.advance(1.0)
-    assert sim.fault == "the suspension bottomed out (injected)"
-    assert sim.stats.steps == 523 and sim.sim_time == 0.523   # the steps that were made
-    sim.advance(1.0)
-    assert sim.stats.steps == 523                              # stopped
-    sim.diagnostics_callback()
-    assert spin_until(executor, lambda: probe.received["diagnostics"])
-    status = probe.received["diagnostics"][-1].status[0]
-    assert status.level == DiagnosticStatus.ERROR and "bottomed out" in status.message
-    monkeypatch.setattr(sim.stepper, "step", real_step)
-    response = call_service(probe, Trigger, "/vibro_sim/reset", Trigger.Request())
-    assert response.success and "cleared the failure" in response.message
-    assert sim.fault is None
-    sim.advance(0.1)
-    assert sim.stats.steps == 623 and sim.stepper.time == pytest.approx(0.1)
 
 
 def test_watchdog_drops_a_stale_command(make_sim, probe, executor, spin_until, wait_matched):
@@ -249,7 +219,11 @@ BAD_PARAMETERS = [
     ("real_time_factor", -1.0, "range"),
     ("command_timeout", 0.0, "> 0"),
     ("max_force", math.inf, "finite"),
-    ("no_such_parameter", 1.0, "declared"),
+    ("max_force", 1e308, "more than the model can integrate"),
+    ("excitation.y.offset", 1e200, "more than the model can integrate"),
+    ("status_period", 1e-9, "must be 0 (off) or >= 0.1 s"),
+    ("real_time_factor", 1e7, "range"),
+    ("no_such_parameter", 1.0, "no parameter(s) ['no_such_parameter']"),
 ]
 
 

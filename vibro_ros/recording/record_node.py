@@ -43,7 +43,7 @@ from vibro_ros.recording.writer import COMPRESSIONS
 # The sim's topics (relative names resolve in --namespace). /tf only where tf2_msgs exists;
 # otherwise it is derived from odom.
 SIM_TOPICS = ("/tf", "wrench", "odom", "contact", "friction_state", "contact_mode",
-              "robot_markers", "diagnostics", "/clock")
+              "robot_markers", "/diagnostics", "/clock")
 NODE_NAME = "vibro_record"
 
 

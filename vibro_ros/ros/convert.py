@@ -40,6 +40,7 @@ GROUND_THICKNESS = 0.002
 NON_PLANAR_TOLERANCE = 1e-6
 # Kinds of refused commands; a refusal reason starts with its kind and a colon.
 REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR = "non-finite", "too large", "non-planar"
+REJECT_KINDS = (REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR)
 
 
 def frame_names(namespace: str) -> tuple[str, str]:
@@ -219,8 +220,8 @@ def wrench_to_force(msg: WrenchStamped, max_force: float) -> tuple[tuple[float, 
         return None, f"{REJECT_NON_FINITE}: {', '.join(bad)}"
     magnitude = math.hypot(f.x, f.z)
     if magnitude > max_force:
-        return None, (f"{REJECT_TOO_LARGE}: force magnitude {magnitude:.6g} N exceeds "
-                      f"max_force {max_force:.6g} N")
+        return None, (f"{REJECT_TOO_LARGE}: force magnitude {magnitude!r} N exceeds "
+                      f"max_force {max_force!r} N")
     for name, value in components:
         if name not in ("force.x", "force.z") and abs(value) > NON_PLANAR_TOLERANCE:
             return None, (f"{REJECT_NON_PLANAR}: {name} = {value:.6g}, but the model is planar "

@@ -57,6 +57,11 @@ class Drive(Node):
         self.published = 0
         self._pub = self.create_publisher(WrenchStamped, "wrench", QoSProfile(depth=10))
         self.create_timer(1.0 / self.get_parameter("rate").value, self.timer_callback)
+        v = self._values
+        self.get_logger().info(
+            f"publishing on {self._pub.topic_name} at {self.get_parameter('rate').value:g} Hz: "
+            + ", ".join(f"F{a} = {v[a + '.amplitude']:g}*sin({v[a + '.omega']:g}*t + "
+                        f"{v[a + '.phase']:g}) + {v[a + '.offset']:g} N" for a in ("x", "z")))
 
     def force(self, t: float) -> tuple[float, float]:
         """(forward, up) force [N] at time ``t`` [s] since the first tick."""

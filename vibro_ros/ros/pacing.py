@@ -21,7 +21,7 @@ LEAD_STEPS = 0.25
 # the machine suspended) the backlog is dropped and counted as ``dropped_time``.
 MAX_CATCH_UP = 1.0
 LATENCY_BIN = 1e-4           # publish-latency histogram bin [s]
-LATENCY_BINS = 1000          # 0 .. 100 ms, the last bin holds everything later
+LATENCY_BINS = 1000          # 0 .. 100 ms; the last bin holds everything later (see latency_max)
 N_MODES = len(Mode)
 
 
@@ -78,8 +78,9 @@ class RunStats:
     of wall time after they were due; latency_hist: histogram of that latency;
     commands: wrench messages received; rejected: refused ones by reason kind;
     watchdog_timeouts: commands dropped by the watchdog; refused_parameters: parameter
-    sets refused at run time; resets: ~/reset calls; distance: travel [m] before the
-    last reset (the current run adds the model's x).
+    sets refused at run time; resets: ~/reset calls; model_failures: times the model
+    failed; auto_resets: failures reset by auto_reset; distance: travel [m] before the
+    last reset (the current run adds the model's x); latency_max: the latest publish [s].
     """
 
     steps: int = 0
@@ -94,7 +95,10 @@ class RunStats:
     watchdog_timeouts: int = 0
     refused_parameters: int = 0
     resets: int = 0
+    model_failures: int = 0
+    auto_resets: int = 0
     distance: float = 0.0
+    latency_max: float = 0.0
     start_wall: float = field(default_factory=time.monotonic)
     start_cpu: float = field(default_factory=time.process_time)
 
@@ -113,10 +117,13 @@ class RunStats:
         if seconds > late_after:
             self.late_publishes += 1
         self.latency_hist[min(max(int(seconds / LATENCY_BIN), 0), LATENCY_BINS - 1)] += 1
+        self.latency_max = max(self.latency_max, seconds)
         window.latencies.append(seconds)
 
     def latency_quantile(self, q: float) -> float:
-        """Upper edge [s] of the histogram bin holding quantile ``q`` of all publish latencies."""
+        """Upper edge [s] of the histogram bin holding quantile ``q`` of all publish latencies;
+        in the last bin (beyond the histogram's LATENCY_BINS * LATENCY_BIN) the latest latency
+        seen, an upper bound."""
         total = sum(self.latency_hist)
         if total == 0:
             return 0.0
@@ -125,8 +132,8 @@ class RunStats:
         for i, count in enumerate(self.latency_hist):
             seen += count
             if seen >= need:
-                return (i + 1) * LATENCY_BIN
-        return LATENCY_BINS * LATENCY_BIN
+                return (i + 1) * LATENCY_BIN if i < LATENCY_BINS - 1 else self.latency_max
+        return self.latency_max
 
     def window(self, distance: float) -> Window:
         """A snapshot to measure the next window against."""

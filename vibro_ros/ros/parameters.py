@@ -13,36 +13,46 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+import yaml
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, scenario_from_flat
+from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, flatten, scenario_from_flat
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_UNITS, SCALAR_RANGES,
-                                    params_to_flat)
+                                    FORCE_LIMIT_WEIGHTS, force_limit, params_to_flat)
 
 # Node settings that may change while the sim runs (the others fix rates, topics or files).
-RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period"})
+RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period",
+                              "auto_reset"})
+MIN_STATUS_PERIOD = 0.1       # [s] wall: a shorter status log period would flood the log
 SETTING_INFO: dict[str, tuple[str, float, float]] = {
     # name: (description, lowest, highest); lower bounds marked (exclusive) are checked by
     # SimSettings, a FloatingPointRange being inclusive.
     "physics_rate": ("model steps per simulated second [Hz]", 10.0, 100000.0),
     "publish_rate": ("odom/contact/markers/clock rate in sim time [Hz], <= physics_rate "
                      "(exclusive 0)", 0.0, 100000.0),
-    "real_time_factor": ("sim seconds per wall second; 0 = as fast as possible", 0.0, math.inf),
+    "real_time_factor": ("sim seconds per wall second; 0 = as fast as possible (what the CPU "
+                         "achieves beyond that is reported in diagnostics)", 0.0, 1e6),
     "command_timeout": ("a wrench command older than this (sim time) drops to zero [s] "
                         "(exclusive 0)", 0.0, math.inf),
-    "max_force": ("wrench commands with a larger planar force are rejected [N] (exclusive 0)",
-                  0.0, math.inf),
-    "status_period": ("wall seconds between one-line status logs; 0 = never [s]", 0.0, math.inf),
+    "max_force": ("wrench commands with a larger planar force are rejected [N] (exclusive 0; at "
+                  "most force_limit = 1000 body weights)", 0.0, math.inf),
+    "status_period": (f"wall seconds between one-line status logs; 0 = never, else >= "
+                      f"{MIN_STATUS_PERIOD:g} [s]", 0.0, math.inf),
     "diagnostics_rate": ("diagnostics rate in wall time [Hz] (exclusive 0)", 0.0, 1000.0),
     "publish_clock": ("publish /clock (one sim per ROS domain should)", 0.0, 0.0),
     "record": ("MCAP bag directory recorded in-process; '' = off", 0.0, 0.0),
+    "auto_reset": ("after a model failure reset to rest and go on (counted in diagnostics); "
+                   "false = keep publishing the last state until ~/reset", 0.0, 0.0),
 }
+UNBOUNDED = ("publish_clock", "record", "auto_reset")   # no numeric range
 
 
 def is_runtime(name: str) -> bool:
@@ -76,7 +86,7 @@ def descriptors() -> dict[str, ParameterDescriptor]:
     out["allow_unstable"] = _descriptor(
         "allow_unstable", "run even if the rest state is not stable (explicit override)")
     for name, (what, lower, upper) in SETTING_INFO.items():
-        if name in ("publish_clock", "record"):
+        if name in UNBOUNDED:
             out[name] = _descriptor(name, what)
         else:
             out[name] = _descriptor(name, what, lower, upper)
@@ -91,19 +101,23 @@ def scenario_defaults(scenario: Scenario) -> dict[str, Any]:
 
 
 def declare(node: Node, defaults: Mapping[str, Any],
-            overrides: dict[str, Parameter] | None = None) -> None:
+            overrides: dict[str, Parameter] | None = None,
+            own: set[str] | None = None) -> list[str]:
     """Declare every sim parameter on ``node`` with ``defaults``; raise ConfigError.
 
     ``overrides`` (the node's parameter overrides from ``--params-file``/``-p``) get integer
-    values of floating-point parameters converted (``k1: 10000`` in YAML is an integer), and
-    names that are no sim parameter are refused so that a typo does not pass silently.
+    values of floating-point parameters converted (``k1: 10000`` in YAML is an integer). Names
+    that are no sim parameter are refused when given for this node alone (``own``: from a
+    section naming the node or from ``-p``; None = every override), so that a typo does not
+    pass silently; names from shared wildcard sections are returned, for one warning.
     """
     overrides = {} if overrides is None else overrides
     descs = descriptors()
     unknown = sorted(name for name in set(overrides) - set(descs) - ROS_STANDARD_KEYS
                      if not name.startswith("qos_overrides."))
-    if unknown:
-        raise ConfigError(f"unknown parameter(s) {unknown} for the sim; known: {sorted(descs)}")
+    refused = [name for name in unknown if own is None or name in own]
+    if refused:
+        raise ConfigError(f"unknown parameter(s) {refused} for the sim; known: {sorted(descs)}")
     for name, value in defaults.items():
         override = overrides.get(name)
         if (override is not None and isinstance(value, float)
@@ -118,6 +132,53 @@ def declare(node: Node, defaults: Mapping[str, Any],
                               f"(default {value!r}): {exc}") from exc
         except InvalidParameterValueException as exc:
             raise ConfigError(f"parameter {name!r}: {exc}") from exc
+    return unknown
+
+
+def _section_pattern(key: str) -> re.Pattern:
+    """The node names a params-file section key applies to (rcl's rules: ``/**`` any number
+    of namespace tokens, ``*`` one token, a relative key is absolute)."""
+    parts = [p for p in str(key).split("/") if p]
+    regex = "".join("(/[^/]+)*" if p == "**" else "/[^/]+" if p == "*" else "/" + re.escape(p)
+                    for p in parts)
+    return re.compile(regex or "/")
+
+
+def override_sources(argv: list[str], node_fqn: str) -> tuple[set[str], list[str]]:
+    """Which overrides on the command line ``argv`` are for the node ``node_fqn`` alone.
+
+    Returns (names from ``-p`` and from sections whose key names the node, e.g.
+    ``vibro_sim`` or ``/**/vibro_sim``; notes to log, e.g. a params file with no section for
+    the node). Sections ending in a wildcard (``/**``) are shared with other nodes.
+    """
+    own: set[str] = set()
+    notes: list[str] = []
+    node_name = node_fqn.rsplit("/", 1)[-1]
+    in_ros = False
+    for i, arg in enumerate(argv):
+        if arg in ("--ros-args", "--"):
+            in_ros = arg == "--ros-args"
+        elif in_ros and arg in ("-p", "--param") and i + 1 < len(argv):
+            rule = argv[i + 1].partition(":=")[0]
+            own.add(rule.rpartition(":")[2])
+        elif in_ros and arg == "--params-file" and i + 1 < len(argv):
+            try:
+                document = yaml.safe_load(Path(argv[i + 1]).read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, yaml.YAMLError):
+                continue  # process.params_file_error reported it before rcl started
+            matched = False
+            for key, section in (document or {}).items():
+                if not _section_pattern(key).fullmatch(node_fqn):
+                    continue
+                matched = True
+                if str(key).rstrip("/").rsplit("/", 1)[-1] == node_name and isinstance(
+                        section, Mapping):
+                    own.update(flatten(section.get("ros__parameters") or {}))
+            if not matched:
+                notes.append(f"params file {argv[i + 1]!r} has no section for {node_fqn} "
+                             f"(sections: {sorted(map(str, document or {}))}): it sets nothing "
+                             "here")
+    return own, notes
 
 
 def current(node: Node, names: Iterable[str]) -> dict[str, Any]:
@@ -126,8 +187,19 @@ def current(node: Node, names: Iterable[str]) -> dict[str, Any]:
 
 
 def check(flat: Mapping[str, Any], source: str = "parameters") -> Scenario:
-    """Build and validate a Scenario from flat values; raise ConfigError naming the value."""
-    return scenario_from_flat(flat, source=source)
+    """Build and validate a Scenario from flat values; raise ConfigError naming the value.
+    Besides the scenario's own checks: ``max_force`` within the model's force_limit and
+    ``status_period`` 0 or at least MIN_STATUS_PERIOD."""
+    scenario = scenario_from_flat(flat, source=source)
+    settings, limit = scenario.settings, force_limit(scenario.params)
+    if settings.max_force > limit:
+        raise ConfigError(f"{source}: setting 'max_force' = {settings.max_force!r} N exceeds "
+                          f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight m1*g), more than the "
+                          "model can integrate")
+    if 0.0 < settings.status_period < MIN_STATUS_PERIOD:
+        raise ConfigError(f"{source}: setting 'status_period' = {settings.status_period!r} s "
+                          f"must be 0 (off) or >= {MIN_STATUS_PERIOD:g} s")
+    return scenario
 
 
 def check_change(flat: Mapping[str, Any],

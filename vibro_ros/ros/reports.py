@@ -12,6 +12,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from vibro_ros.config import SimSettings
 from vibro_ros.model.state import Mode
+from vibro_ros.ros.convert import REJECT_KINDS
 from vibro_ros.ros.pacing import RunStats, Window, quantile, shares
 
 RTF_WARN_FRACTION = 0.05  # WARN when the achieved real-time factor is off by more
@@ -30,6 +31,11 @@ class Condition:
     command_active: bool
 
 
+def rejected_key(kind: str) -> str:
+    """Diagnostics key of the count of rejected commands of ``kind`` (``rejected_too_large``)."""
+    return f"rejected_{kind.replace('-', '_').replace(' ', '_')}"
+
+
 def achieved_factor(then: Window, now: Window, physics_rate: float) -> float:
     """Sim seconds per wall second between two snapshots."""
     return (now.steps - then.steps) / physics_rate / max(now.wall - then.wall, 1e-9)
@@ -41,7 +47,7 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
     wall = max(now.wall - then.wall, 1e-9)
     achieved = achieved_factor(then, now, settings.physics_rate)
     target = settings.real_time_factor
-    problems = [f"model failure: {condition.fault}"] if condition.fault else []
+    problems = [condition.fault] if condition.fault else []
     if now.overruns > then.overruns:
         problems.append(f"{now.overruns - then.overruns} step overruns")
     if now.rejected > then.rejected:
@@ -70,12 +76,14 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
         "publish_latency_max_ms": f"{1e3 * max(latencies, default=0.0):.3f}",
         "publish_latency_p50_total_ms": f"{1e3 * stats.latency_quantile(0.5):.1f}",
         "publish_latency_p99_total_ms": f"{1e3 * stats.latency_quantile(0.99):.1f}",
+        "publish_latency_max_total_ms": f"{1e3 * stats.latency_max:.1f}",
         "commands_received": stats.commands, "commands_rejected": stats.rejected_total,
-        **{f"rejected_{kind.replace('-', '_').replace(' ', '_')}": count
-           for kind, count in stats.rejected.items()},
+        **{rejected_key(kind): stats.rejected.get(kind, 0) for kind in REJECT_KINDS},
         "watchdog_timeouts": stats.watchdog_timeouts,
         "command_active": condition.command_active,
         "parameter_sets_refused": stats.refused_parameters, "resets": stats.resets,
+        "model_failures": stats.model_failures, "auto_resets": stats.auto_resets,
+        "auto_reset": settings.auto_reset,
         "distance": f"{condition.distance:.6f}",
         **{f"mode_share_{mode.name.lower()}": f"{share:.4f}"
            for mode, share in zip(Mode, shares(now.modes, then.modes))},
@@ -92,6 +100,6 @@ def status_line(then: Window, now: Window, settings: SimSettings, condition: Con
     modes = " ".join(f"{MODE_LABELS[m]} {100 * s:.0f}%"
                      for m, s in zip(Mode, shares(now.modes, then.modes)))
     state = (" (paused)" if condition.paused
-             else " (stopped: model failure)" if condition.fault else "")
+             else " (model failure: publishing the last state)" if condition.fault else "")
     return (f"sim {condition.sim_time:8.2f} s | travelled {condition.distance:7.3f} m, "
             f"mean {speed:.3f} m/s | {modes} | RTF {achieved:.2f}{state}")

@@ -1,0 +1,93 @@
+"""Run-time parameter sets of the sim node: validation, application and the count of refusals.
+
+:class:`ParameterSets` is a mixin for the node (before :class:`~rclpy.node.Node` in the bases):
+it registers the pre-set, on-set and post-set callbacks and overrides ``set_parameters`` and
+``set_parameters_atomically`` so that every refused set is counted and logged, whether rclpy
+refused it (read-only, range, type, undeclared) or the sim's validation did. The node
+provides ``_flat`` (name -> current value), ``stats`` and ``apply_parameters(scenario, changes)``.
+"""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import ParameterNotDeclaredException
+from rclpy.parameter import Parameter
+
+from vibro_ros.ros import parameters
+
+
+class UndeclaredParameters(ParameterNotDeclaredException):
+    """A set names parameters the sim does not have; the message names them (rclpy's says
+    "Invalid access to undeclared parameter(s): []")."""
+
+    def __init__(self, names: list[str]) -> None:
+        super().__init__(names)
+        self.names = names
+
+    def __str__(self) -> str:
+        return f"the sim has no parameter(s) {self.names} (see ros2 param list)"
+
+
+class ParameterSets:
+    """Mixin of the sim node handling run-time parameter sets (see the module docstring)."""
+
+    def _register_parameter_callbacks(self) -> None:
+        self.add_pre_set_parameters_callback(self.coerce_callback)
+        self.add_on_set_parameters_callback(self.parameters_callback)
+        self.add_post_set_parameters_callback(self.parameters_applied_callback)
+
+    def coerce_callback(self, changes: list[Parameter]) -> list[Parameter]:
+        """Integers for floating-point parameters become floats (``ros2 param set ... 25``)."""
+        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+                if p.type_ == Parameter.Type.INTEGER and isinstance(self._flat.get(p.name), float)
+                else p for p in changes]
+
+    def parameters_callback(self, changes: list[Parameter]) -> SetParametersResult:
+        """Validate a run-time parameter change; refuse it with the reason."""
+        changes = [p for p in changes if p.name in self._flat]
+        if not changes:
+            return SetParametersResult(successful=True)
+        scenario, reason = parameters.check_change(self._flat, changes)
+        return SetParametersResult(successful=scenario is not None, reason=reason)
+
+    def _undeclared(self, parameter_list: list[Parameter]) -> None:
+        names = [p.name for p in parameter_list if not self.has_parameter(p.name)]
+        if names:
+            exc = UndeclaredParameters(names)
+            self._refused(str(exc))
+            raise exc
+
+    def set_parameters(self, parameter_list: list[Parameter]) -> list[SetParametersResult]:
+        self._undeclared(parameter_list)
+        results = super().set_parameters(parameter_list)
+        for result in results:
+            if not result.successful:
+                self._refused(result.reason)
+        return results
+
+    def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
+        self._undeclared(parameter_list)
+        result = super().set_parameters_atomically(parameter_list)
+        if not result.successful:
+            self._refused(result.reason)
+        return result
+
+    def _refused(self, reason: str) -> None:
+        self.stats.refused_parameters += 1
+        self.get_logger().warning(f"refused parameter change ({self.stats.refused_parameters} so "
+                                  f"far): {reason}")
+
+    def parameters_applied_callback(self, changes: list[Parameter]) -> None:
+        """Apply an accepted change: new excitation now, new settings from now on."""
+        if any(p.name == "use_sim_time" and p.value for p in changes):
+            self.get_logger().warning("use_sim_time set to true, but the sim is the clock "
+                                      "source: its pacing uses the wall clock regardless")
+        changes = [p for p in changes if p.name in self._flat]
+        if not changes:
+            return
+        for p in changes:
+            is_float = isinstance(self._flat[p.name], float)
+            self._flat[p.name] = float(p.value) if is_float else p.value
+        self.apply_parameters(parameters.check(self._flat), changes)
+        self.get_logger().info("parameters changed: "
+                               + ", ".join(f"{p.name}={p.value!r}" for p in changes))

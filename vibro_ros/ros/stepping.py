@@ -1,0 +1,178 @@
+"""The sim's stepping loop (plain Python, no ROS): the model between publish instants, the
+held wrench command and its watchdog, and the fault state.
+
+Sim time is the integer step count in :class:`~vibro_ros.ros.pacing.RunStats`. Work is done in
+chunks of at most ``CHUNK_STEPS`` so that a caller's wall-clock ``deadline`` bounds every call
+(the node stays responsive at any real-time factor and publish rate).
+
+When the model fails (it raises, or its state turns non-finite) the loop keeps sim time
+running and publishes the last good state at every publish instant, so /clock and the
+topics never stop; the failure is kept as a :class:`Fault` until :meth:`Stepping.reset`, or
+reset at once when ``auto_reset`` is on.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+from vibro_ros.exceptions import SimulationError
+from vibro_ros.model.state import State
+from vibro_ros.model.stepper import Stepper
+from vibro_ros.ros.pacing import RunStats
+
+CHUNK_STEPS = 100          # physics steps between two looks at the wall-clock deadline
+
+
+@dataclass(frozen=True)
+class Fault:
+    """Why the model stopped: ``kind`` ("model_failure" or "non_finite_state"), sim ``time``
+    [s] since the node started, and the model's ``message``."""
+
+    kind: str
+    time: float
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.kind} at sim time {self.time:.3f} s: {self.message}"
+
+
+def is_finite(state: State) -> bool:
+    """Whether the state's positions, velocities and forces are all finite."""
+    total = (state.x + state.y + state.vx + state.vy + state.feet_x + state.feet_z
+             + state.normal_force + state.friction_force)
+    return math.isfinite(total)
+
+
+class Stepping:
+    """Steps ``stepper`` publish instant by publish instant (see the module docstring).
+
+    Parameters
+    ----------
+    stepper : the model.
+    stats : the node's counters; ``stats.steps`` is sim time in physics steps.
+    physics_rate, publish_rate : [Hz] sim time.
+    publish : ``publish(state, stamp_ns)`` at every publish instant.
+    log : ``log(level, text)`` with level "info", "warning" or "error".
+    """
+
+    def __init__(self, stepper: Stepper, stats: RunStats, physics_rate: float,
+                 publish_rate: float, publish: Callable[[State, int], None],
+                 log: Callable[[str, str], None]) -> None:
+        self.stepper = stepper
+        self.stats = stats
+        self.physics_rate = physics_rate
+        self.publish_rate = publish_rate
+        self.ns_per_step = 1e9 / physics_rate
+        self._publish = publish
+        self._log = log
+        self.fault: Fault | None = None
+        self.auto_reset = False
+        self.last_state = stepper.state      # the last finite state (published while faulted)
+        self.command: tuple[float, float] | None = None   # held external force (paper axes)
+        self.command_expiry = 0              # step count at which the watchdog drops it
+        self.publish_index = 1               # publish instants: k/publish_rate, k >= 1
+        self.next_publish = self.publish_step(1)
+        self.stop_step: int | None = None
+        self.on_stop: Callable[[], None] | None = None
+
+    # ------------------------------------------------------------------ time
+    @property
+    def sim_time(self) -> float:
+        return self.stats.steps / self.physics_rate
+
+    def stamp_ns(self) -> int:
+        return round(self.stats.steps * self.ns_per_step)
+
+    def publish_step(self, index: int) -> int:
+        """Step count of publish instant ``index``: first step at or after index/publish_rate."""
+        return math.ceil(index * self.physics_rate / self.publish_rate - 1e-9)
+
+    # ------------------------------------------------------------------ commands
+    def hold(self, force: tuple[float, float], timeout: float) -> None:
+        """Apply ``force`` [N] (paper axes) until ``timeout`` [s] of sim time passes."""
+        self.command = force
+        self.command_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
+
+    def reset(self) -> Fault | None:
+        """The model back to rest, the command dropped; returns the fault it cleared."""
+        self.stats.distance += self.last_state.x
+        self.stepper.reset()
+        self.last_state = self.stepper.state
+        self.command = None
+        cleared, self.fault = self.fault, None
+        return cleared
+
+    # ------------------------------------------------------------------ stepping
+    def advance_to(self, target: int, deadline: float | None = None) -> None:
+        """Step up to step count ``target``, publishing at each publish instant; return
+        early once ``time.monotonic()`` passes ``deadline`` [s] (checked every chunk)."""
+        stats, stepper = self.stats, self.stepper
+        if self.stop_step is not None:
+            target = min(target, self.stop_step)
+        counts = stats.mode_steps
+        step = stepper.step
+        while stats.steps < target:
+            if deadline is not None and time.monotonic() > deadline:
+                break
+            end = min(target, self.next_publish, stats.steps + CHUNK_STEPS)
+            if self.fault is not None:   # frozen: time runs on, the last state is published
+                stats.steps = end
+                self._published_at(end, self.last_state)
+                continue
+            force = self.command
+            if force is not None:
+                if stats.steps >= self.command_expiry:
+                    self._expire_command()
+                    force = None
+                else:
+                    end = min(end, self.command_expiry)
+            force = force or (0.0, 0.0)
+            start = stepper.time
+            try:
+                for _ in range(end - stats.steps - 1):
+                    step(force, record=False)
+                    counts[stepper.mode] += 1
+                state = step(force)
+                if not is_finite(state):
+                    raise FloatingPointError("the model's state is not finite "
+                                             f"(x = {state.x!r}, y = {state.y!r} m)")
+            except (SimulationError, ArithmeticError, ValueError) as exc:
+                stats.steps += round((stepper.time - start) / stepper.period)
+                self._fail(exc)
+                continue
+            counts[state.mode] += 1
+            stats.steps = end
+            self.last_state = state
+            self._published_at(end, state)
+        if self.stop_step is not None and stats.steps >= self.stop_step and self.on_stop:
+            self.on_stop()
+
+    def _published_at(self, end: int, state: State) -> None:
+        if end == self.next_publish:
+            self._publish(state, self.stamp_ns())
+            self.publish_index += 1
+            self.next_publish = self.publish_step(self.publish_index)
+
+    def _expire_command(self) -> None:
+        self.command = None
+        self.stats.watchdog_timeouts += 1
+        self._log("info", "no wrench command for the command timeout of sim time: "
+                          "external force back to zero")
+
+    def _fail(self, exc: Exception) -> None:
+        """The model reached a state it does not define (or left the finite numbers)."""
+        kind = "model_failure" if isinstance(exc, SimulationError) else "non_finite_state"
+        self.fault = Fault(kind, self.sim_time, str(exc))
+        self.stats.model_failures += 1
+        if self.auto_reset:
+            self.reset()
+            self.stats.auto_resets += 1
+            self._log("error", f"model failure at sim time {self.sim_time:.3f} s: {exc}; "
+                               f"auto_reset: back to rest ({self.stats.auto_resets} so far)")
+        else:
+            self._log("error", f"model failure at sim time {self.sim_time:.3f} s: {exc}; "
+                               "/clock and the last state keep publishing; call ~/reset "
+                               "(or set auto_reset) to restart from rest")
