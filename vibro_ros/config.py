@@ -2,7 +2,7 @@
 
 Shape (what ``ros2 run ... --ros-args --params-file`` reads)::
 
-    vibro_sim:
+    /**/vibro_sim:        # the sim in any namespace; also vibro_sim: or /**:
       ros__parameters:
         m1: 30.0
         excitation:
@@ -21,10 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import MODEL_KEYS, Params, params_from_flat
+from vibro_ros.params_file import node_parameters
 
 NODE_NAME = "vibro_sim"
 
@@ -113,32 +112,8 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
     return Scenario(params=params, settings=settings, source=source)
 
 
-def load_scenario(path: str | Path, node_name: str = NODE_NAME) -> Scenario:
-    """Load a ROS 2 params file (``node_name: ros__parameters: {...}``); raise ConfigError."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc.strerror}") from exc
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(document, Mapping):
-        raise ConfigError(f"{path}: expected a mapping '{node_name}: ros__parameters: ...', "
-                          f"got {type(document).__name__}")
-    # ROS 2 accepts the node name, a namespaced name or the wildcard "/**".
-    section = None
-    for key in (node_name, f"/{node_name}", "/**", "**"):
-        if key in document:
-            section = document[key]
-            break
-    if section is None and len(document) == 1:
-        section = next(iter(document.values()))
-    if not isinstance(section, Mapping) or "ros__parameters" not in section:
-        raise ConfigError(f"{path}: expected '{node_name}: ros__parameters: {{...}}' at the top, "
-                          f"found keys {sorted(map(str, document))}")
-    parameters = section["ros__parameters"]
-    if not isinstance(parameters, Mapping):
-        raise ConfigError(f"{path}: 'ros__parameters' must be a mapping, got {parameters!r}")
-    return scenario_from_flat(flatten(parameters), source=str(path))
+def load_scenario(path: str | Path, node_name: str = NODE_NAME, namespace: str = "") -> Scenario:
+    """Load a ROS 2 params file as the node ``namespace/node_name`` would read it (typing and
+    section matching as in vibro_ros.params_file); raise ConfigError naming the problem."""
+    fqn = f"{namespace.rstrip('/')}/{node_name}" if namespace else f"/{node_name}"
+    return scenario_from_flat(node_parameters(path, fqn), source=str(path))

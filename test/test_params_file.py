@@ -1,0 +1,150 @@
+"""Params files read as the sim node reads them: scalar typing, sections, refusals.
+
+The reference is rclpy itself: a node started with ``--params-file`` on the same file must see
+the same parameters (names, Python types, values) as :func:`node_parameters` returns.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+
+from vibro_ros.config import load_scenario
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.params_file import matches, node_parameters, scalar_value
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Scalars whose type differs between YAML 1.1 (PyYAML) and rcl, and the edge cases of rcl's
+# strtol/strtod typing.
+TRICKY = {"exp_no_dot": "2e4", "hex": "0x10", "octal": "010", "underscore": "1_000",
+          "sexagesimal": "1:30", "overflow": "1e400", "underflow": "1e-400", "yaml_inf": "-.inf",
+          "c_inf": "inf", "dot_end": "1.", "plus": "+3", "yes": "yes", "Off": "Off",
+          "tilde": "~", "big_int": "99999999999999999999", "hexfloat": "0x1p3",
+          "quoted": "'2e4'", "date": "2024-01-01", "null_word": "null"}
+
+
+def write(tmp_path: Path, text: str, name: str = "p.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def rclpy_parameters(path: Path, node_name: str, namespace: str) -> dict:
+    """What an rclpy node named ``namespace/node_name`` gets from ``--params-file path``."""
+    ctx = Context()
+    rclpy.init(args=["--ros-args", "--params-file", str(path)], context=ctx)
+    try:
+        node = Node(node_name, namespace=namespace, context=ctx,
+                    automatically_declare_parameters_from_overrides=True)
+        try:
+            return {name: p.value for name, p in node._parameters.items()
+                    if name not in ("use_sim_time", "start_type_description_service")}
+        finally:
+            node.destroy_node()
+    finally:
+        ctx.try_shutdown()
+
+
+def test_scalars_are_typed_like_rclpy(tmp_path):
+    body = "\n".join(f"    {k}: {v}" for k, v in TRICKY.items())
+    path = write(tmp_path, f"/**/vibro_sim:\n  ros__parameters:\n{body}\n")
+    ours = node_parameters(path, "/vibro_sim")
+    theirs = rclpy_parameters(path, "vibro_sim", "/")
+    assert set(ours) == set(theirs) == set(TRICKY)
+    for name in TRICKY:
+        assert type(ours[name]) is type(theirs[name]), name
+        assert ours[name] == theirs[name] or (ours[name] != ours[name] and theirs[name] != theirs[name])
+    assert ours["exp_no_dot"] == 20000.0 and ours["hex"] == 16 and ours["octal"] == 8
+    assert ours["underscore"] == "1_000" and ours["overflow"] == "1e400"
+
+
+@pytest.mark.parametrize("namespace", ["/", "/robot1", "/a/b"])
+def test_sections_match_like_rclpy(tmp_path, namespace):
+    path = write(tmp_path, "/**:\n  ros__parameters: {m1: 1.0, k1: 1.0}\n"
+                           "vibro_sim:\n  ros__parameters: {k1: 2.0}\n"
+                           "/*/vibro_sim:\n  ros__parameters: {c1: 3.0}\n"
+                           "/**/vibro_sim:\n  ros__parameters: {c2: 4.0}\n"
+                           "robot1:\n  vibro_sim:\n    ros__parameters: {mu_s: 5.0}\n"
+                           "other_node:\n  ros__parameters: {g: 6.0}\n")
+    fqn = namespace.rstrip("/") + "/vibro_sim"
+    assert node_parameters(path, fqn) == rclpy_parameters(path, "vibro_sim", namespace)
+
+
+def test_matching_rule():
+    assert matches("/**/vibro_sim", "/vibro_sim") and matches("/**/vibro_sim", "/r1/vibro_sim")
+    assert matches("/**", "/a/b/c") and matches("/*", "/vibro_sim")
+    assert not matches("/*/vibro_sim", "/vibro_sim") and not matches("/vibro_sim", "/r1/vibro_sim")
+    assert not matches("/vibro.sim", "/vibroXsim")          # a dot is a dot, not a wildcard
+
+
+def test_scalar_rules():
+    assert scalar_value("2e4", False, "x") == 20000.0
+    assert scalar_value("2e4", True, "x") == "2e4"
+    assert math.isnan(scalar_value(".nan", False, "x"))
+    assert scalar_value("0x", False, "x") == "0x"
+    with pytest.raises(ConfigError, match="no value"):
+        scalar_value("", False, "where")
+
+
+@pytest.mark.parametrize("text,match", [
+    ("other_node:\n  ros__parameters: {k1: 2e4}\n", "configures nothing for the node '/vibro_sim'"),
+    ("vibro_sim:\n  ros__parameters: {}\n", "section is empty"),
+    ("vibro_sim:\n  ros__parameters:\n", "must be a mapping"),
+    ("vibro_sim: 5\n", "value before 'ros__parameters'"),
+    ("ros__parameters: {k1: 1.0}\n", "no node name before"),
+    ("vibro_sim:\n  ros__parameters: {k1: &a 1.0, k2: *a}\n", "aliases are not supported"),
+    ("vibro_sim:\n  ros__parameters: {k1: [1, 2.0]}\n", "one type"),
+    ("vibro_sim:\n  ros__parameters: {k1: }\n", "line 2: no value"),
+    ("vibro_sim: [\n", "not valid YAML"),
+    ("", "empty file"),
+    ("[" * 5000 + "]" * 5000, "nested too deeply"),
+])
+def test_bad_files_name_the_problem(tmp_path, text, match):
+    with pytest.raises(ConfigError, match=match):
+        node_parameters(write(tmp_path, text), "/vibro_sim")
+
+
+def test_binary_and_missing_files(tmp_path):
+    binary = tmp_path / "b.yaml"
+    binary.write_bytes(bytes(range(256)))
+    with pytest.raises(ConfigError, match="not a text"):
+        load_scenario(binary)
+    with pytest.raises(ConfigError, match="cannot read scenario file"):
+        load_scenario(tmp_path / "missing.yaml")
+
+
+def test_scenario_from_a_namespaced_section(tmp_path):
+    path = write(tmp_path, "robot1:\n  vibro_sim:\n    ros__parameters: {k1: 2e4}\n")
+    assert load_scenario(path, namespace="/robot1").params.k1 == 20000.0
+    with pytest.raises(ConfigError, match="configures nothing"):
+        load_scenario(path)
+
+
+@pytest.mark.parametrize("tool", ["vibro_ros.run", "vibro_ros.analyze"])
+def test_tools_read_an_exponent_without_dot_as_a_number(tmp_path, tool):
+    """The campaign's case: ``k1: 2e4`` is 20000 to the sim, so every tool must agree."""
+    path = write(tmp_path, "vibro_sim:\n  ros__parameters:\n    k1: 2e4\n")
+    args = ["--duration", "0.05", "--json"] if tool == "vibro_ros.run" else ["--json"]
+    out = subprocess.run([sys.executable, "-m", tool, str(path), *args], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("tool", ["vibro_ros.run", "vibro_ros.analyze", "vibro_ros.sweep",
+                                  "vibro_ros.optimize"])
+def test_tools_refuse_a_file_that_configures_nothing(tmp_path, tool):
+    path = write(tmp_path, "other_node:\n  ros__parameters:\n    k1: 2e4\n")
+    out = subprocess.run([sys.executable, "-m", tool, str(path)], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert "configures nothing for the node '/vibro_sim'" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
