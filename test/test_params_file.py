@@ -98,7 +98,7 @@ def test_scalar_rules():
     ("other_node:\n  ros__parameters: {k1: 2e4}\n", "configures nothing for the node '/vibro_sim'"),
     ("vibro_sim:\n  ros__parameters: {}\n", "section is empty"),
     ("vibro_sim:\n  ros__parameters:\n", "must be a mapping"),
-    ("vibro_sim: 5\n", "value before 'ros__parameters'"),
+    ("vibro_sim: 5\n", "got the value '5' before 'ros__parameters'"),
     ("ros__parameters: {k1: 1.0}\n", "no node name before"),
     ("vibro_sim:\n  ros__parameters: {k1: &a 1.0, k2: *a}\n", "aliases are not supported"),
     ("vibro_sim:\n  ros__parameters: {k1: [1, 2.0]}\n", "one type"),

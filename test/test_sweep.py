@@ -1,6 +1,7 @@
 """vibro-sweep: grid input, lane building, results, CLI, and the Dask path on loopback."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from vibro_ros.sweep import (Axis, apply, check_axes, main, parse_axis, read_csv
 
 BASE = Params()
 CONFIG = "config/default.yaml"
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_axis_specs():
@@ -37,6 +39,8 @@ def test_axis_specs():
     ("k2=0:1e4:3:log", "log range needs positive ends"),
     ("omega 10:20:3", "must look like NAME="),
     ("omega=1e400", "not finite"),
+    ("omega=" + "1," * 1_000_001, "1000001 values, more than the 1000000 lanes"),
+    ("omega=1:2:99999999999", "99999999999 values, more than"),
 ])
 def test_bad_axis_specs_name_the_problem(spec, match):
     with pytest.raises(ConfigError, match=match):
@@ -179,3 +183,51 @@ def test_exploration_report_quick(tmp_path):
         png = tmp_path / "img" / f"explore_{name}.png"
         assert png.stat().st_size > 20_000 and f"(img/explore_{name}.png)" in text
     assert "The speed peaks at ω = " in text and "Hopping starts at " in text
+
+
+def sweep_process(tmp_path, *args):
+    """``python -m vibro_ros.sweep`` as a user runs it, under a 4 GiB address-space limit so an
+    allocation that the lane cap should have prevented fails the test instead of the machine."""
+    import resource
+    import subprocess
+    import sys
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+    return subprocess.run([sys.executable, "-m", "vibro_ros.sweep", str(ROOT / CONFIG),
+                           "--quiet", "--duration", "0.2", "--transient", "0.1", *args],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                          preexec_fn=limit)
+
+
+@pytest.mark.parametrize("args,match", [
+    (["-p", "omega=1:2:10000000000"], "10000000000 values, more than the 1000000 lanes"),
+    (["-p", "omega=1:2:1001", "-p", "k1=1e3:1e4:1001"], "the grid has 1002001 lanes"),
+    (["-p", "omega=" + "9" * 400], "is too long for a number (400 characters"),
+    (["-p", "omega=" + "-" * 5000 + "1"], "is too long for a number (5001 characters"),
+    (["-p", "omega=" + "(" * 49 + "-1" + ")" * 49], "'omega' = -1 must be >= 0"),
+    (["-p", "omega=30", "--plot", "missing/dir/map.png"], "--plot 'missing/dir/map.png': the "
+                                                          "directory 'missing/dir' does not exist"),
+    (["-p", "omega=30", "--csv", "nodir/s.csv"], "the directory 'nodir' does not exist"),
+    (["-p", "omega=30", "--period", "nan"], "--period must be a finite number of seconds > 0"),
+    (["-p", "omega=30", "--period", "0"], "--period must be a finite number of seconds > 0"),
+    (["-p", "omega=30", "--period", "1"], "period must be in (0, duration]"),
+    (["-p", "omega=30", "--duration", "nan"], "duration must be > 0 s"),
+    (["-p", "omega=30", "--chunk", "0"], "chunk must be a whole number >= 1"),
+    (["-p", "omega=30", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "nan"],
+     "--connect-timeout must be a finite number of seconds > 0"),
+])
+def test_hostile_cli_input_is_one_line_and_exit_2_before_any_work(tmp_path, args, match):
+    out = sweep_process(tmp_path, *args)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.startswith("error: ") and len(out.stderr.splitlines()) == 1, out.stderr
+    assert match in out.stderr
+    assert list(tmp_path.iterdir()) == []              # no CSV, no PNG: nothing was started
+
+
+def test_an_unwritable_plot_after_the_sweep_keeps_the_csv_and_figures(tmp_path):
+    """A write that fails at the end (here: the PNG onto a full device) loses nothing else."""
+    out = sweep_process(tmp_path, "-p", "omega=25,35", "--csv", "s.csv", "--plot", "/dev/full")
+    assert out.returncode == 1 and "cannot write --plot '/dev/full'" in out.stderr
+    assert "2 lanes (0 invalid) -> s.csv" in out.stdout and "fastest:" in out.stdout
+    assert read_csv(str(tmp_path / "s.csv"))["omega"].tolist() == [25.0, 35.0]

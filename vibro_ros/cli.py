@@ -1,12 +1,16 @@
-"""Shared pieces of the command-line tools: loading a scenario with a clear exit on error."""
+"""Shared pieces of the command-line tools: loading a scenario with a clear exit on error, and
+the up-front checks every tool makes before it starts work (one line on stderr, exit 2)."""
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
+from pathlib import Path
 
 from vibro_ros.config import Scenario, load_scenario
-from vibro_ros.exceptions import VibroError
+from vibro_ros.exceptions import ConfigError, VibroError
 
 
 def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
@@ -27,6 +31,36 @@ def scenario_or_exit(args: argparse.Namespace) -> Scenario:
         fail(exc)
 
 
-def fail(exc: BaseException, code: int = 2):
-    print(f"error: {exc}", file=sys.stderr)
+def fail(exc: BaseException | str, code: int = 2):
+    """Print ``error: ...`` as one line on stderr and exit with ``code``."""
+    print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
     raise SystemExit(code)
+
+
+def positive_seconds(value: float, option: str) -> float:
+    """``value`` if it is a finite number of seconds > 0, else ConfigError naming ``option``."""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ConfigError(f"{option} must be a finite number of seconds > 0, got {value!r}")
+    return float(value)
+
+
+def physics_period(period: float | None, scenario: Scenario) -> float:
+    """``--period`` if given (checked), else 1/physics_rate of the scenario [s]."""
+    if period is None:
+        return 1.0 / scenario.settings.physics_rate
+    return positive_seconds(period, "--period")
+
+
+def check_writable(path: str | os.PathLike, option: str) -> None:
+    """Fail now, not after the work, if ``path`` cannot be written; creates and truncates
+    nothing (an existing file keeps its content until the tool replaces it)."""
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.is_dir():
+        raise ConfigError(f"{option} {str(path)!r} is a directory")
+    if not parent.is_dir():
+        raise ConfigError(f"{option} {str(path)!r}: the directory {str(parent)!r} does not exist")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise ConfigError(f"{option} {str(path)!r} is not writable")
+    if not p.exists() and not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option} {str(path)!r}: the directory {str(parent)!r} is not writable")

@@ -151,8 +151,9 @@ def _key(node: yaml.Node, source: str) -> str:
 def _sections(node: yaml.Node, source: str, path: tuple[str, ...],
               out: list[tuple[str, dict[str, Any]]]) -> None:
     if not isinstance(node, yaml.MappingNode):
-        raise ConfigError(f"{_where(source, node)}: expected 'NODE_NAME: {PARAMS_KEY}: ...', "
-                          f"got a value before '{PARAMS_KEY}'")
+        got = "a list" if isinstance(node, yaml.SequenceNode) else f"the value {node.value!r}"
+        raise ConfigError(f"{_where(source, node)}: expected a mapping 'NODE_NAME: {PARAMS_KEY}: "
+                          f"...', got {got} before '{PARAMS_KEY}'")
     for key, value in node.value:
         name = _key(key, source)
         if name.startswith(PARAMS_KEY):      # rcl compares the prefix only
