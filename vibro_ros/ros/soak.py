@@ -64,7 +64,8 @@ def soak(duration: float = 600.0, *, context: Context | None = None,
         done = sim.stop_after(duration)
         executor.spin_until_future_complete(done)
         wall = time.perf_counter() - start
-        return SoakResult(sim.sim_time, sim.fault, sim.stats.commands, drive.published,
+        fault = str(sim.fault) if sim.fault is not None else None
+        return SoakResult(sim.sim_time, fault, sim.stats.commands, drive.published,
                           sim.stats.watchdog_timeouts, sim.distance, wall)
     finally:
         for node in (drive, sim):
