@@ -25,7 +25,8 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <!-- Optional: odom -> base_link on /tf is published only where tf2_msgs is importable. -->
+  <!-- /tf. Not among the PyPI wheels: scripts/bootstrap.sh builds it there (interfaces/tf2_msgs). -->
+  <exec_depend>tf2_msgs</exec_depend>
 
   <!-- Python libraries -->
   <exec_depend>python3-numpy</exec_depend>

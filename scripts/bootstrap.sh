@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Create (if missing) and fill the project's virtual environment, then install vibro_ros
-# into it in editable mode. Idempotent: a stamp keyed on a hash of the requirement and
-# packaging files makes a second run return at once when nothing changed.
+# Create (if missing) and fill the project's virtual environment, install vibro_ros into it
+# in editable mode, and build tf2_msgs into it where no tf2_msgs is installed (the PyPI wheels
+# have none; interfaces/tf2_msgs, built with colcon from the rosidl generator wheels; needs a
+# C/C++ compiler, CMake and the Python headers). Idempotent: stamps keyed on hashes of the
+# requirement, packaging and interface files make a second run return at once when nothing
+# changed.
 #
 #   scripts/bootstrap.sh            # uses ./.venv (or $VIBRO_VENV)
 #   VIBRO_FORCE_BOOTSTRAP=1 scripts/bootstrap.sh   # reinstall even if the stamp matches
@@ -13,6 +16,7 @@ VENV="${VIBRO_VENV:-$ROOT/.venv}"
 PYTHON="${PYTHON:-python3}"
 PIP_VERSION="26.3"   # same pip everywhere: a fresh venv's bundled pip depends on the Python
 STAMP="$VENV/.vibro_bootstrap.stamp"
+TF2_STAMP="$VENV/.vibro_tf2_msgs.stamp"
 
 if [[ ! -x "$VENV/bin/python" ]]; then
     echo "bootstrap: creating virtual environment $VENV with $("$PYTHON" --version 2>&1)"
@@ -20,20 +24,63 @@ if [[ ! -x "$VENV/bin/python" ]]; then
 fi
 
 # What the install depends on: the requirement files, the packaging files, the interpreter.
-want="$(cat requirements.txt requirements-dev.txt setup.py setup.cfg package.xml \
-        <(echo "$PIP_VERSION") <("$VENV/bin/python" -c 'import sys; print(sys.version)') \
-        | sha256sum | cut -d' ' -f1)"
-if [[ -z "${VIBRO_FORCE_BOOTSTRAP:-}" && -f "$STAMP" && "$(cat "$STAMP")" == "$want" ]]; then
+want="$(cat requirements.txt requirements-dev.txt requirements-build.txt setup.py setup.cfg \
+        package.xml <(echo "$PIP_VERSION") \
+        <("$VENV/bin/python" -c 'import sys; print(sys.version)') | sha256sum | cut -d' ' -f1)"
+# What the tf2_msgs build depends on: its sources and the installed generators (the stamp above).
+tf2_want="$( (echo "$want"; cat interfaces/tf2_msgs/package.xml interfaces/tf2_msgs/CMakeLists.txt \
+             interfaces/tf2_msgs/msg/*.msg) | sha256sum | cut -d' ' -f1)"
+if [[ -z "${VIBRO_FORCE_BOOTSTRAP:-}" && -f "$STAMP" && "$(cat "$STAMP")" == "$want"
+      && -f "$TF2_STAMP" && "$(cat "$TF2_STAMP")" == "$tf2_want" ]]; then
     exit 0
 fi
 
-echo "bootstrap: installing requirements-dev.txt and vibro_ros (editable) into $VENV"
-rm -f "$STAMP"
-PIP=("$VENV/bin/python" -m pip --disable-pip-version-check)
-"${PIP[@]}" install --quiet "pip==$PIP_VERSION"
-"${PIP[@]}" install --quiet -r requirements-dev.txt
-"${PIP[@]}" install --quiet --no-deps -e .
-"$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, mcap, vibro_ros' \
-    || { echo "bootstrap: the environment in $VENV does not import" >&2; exit 1; }
-echo "$want" > "$STAMP"
+if [[ -n "${VIBRO_FORCE_BOOTSTRAP:-}" || ! -f "$STAMP" || "$(cat "$STAMP")" != "$want" ]]; then
+    echo "bootstrap: installing requirements-dev.txt and vibro_ros (editable) into $VENV"
+    rm -f "$STAMP" "$TF2_STAMP"
+    PIP=("$VENV/bin/python" -m pip --disable-pip-version-check)
+    "${PIP[@]}" install --quiet "pip==$PIP_VERSION"
+    "${PIP[@]}" install --quiet -r requirements-dev.txt
+    "${PIP[@]}" install --quiet --no-deps -e .
+    "$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, mcap, vibro_ros' \
+        || { echo "bootstrap: the environment in $VENV does not import" >&2; exit 1; }
+    echo "$want" > "$STAMP"
+fi
+
+# tf2_msgs: a system one (ROS 2 installed and sourced) is used as it is; otherwise build
+# interfaces/tf2_msgs into the venv itself: its libraries land in $VENV/lib, which the ROS
+# wheels' start-up hook (ros_wheels_bootstrapper) puts on LD_LIBRARY_PATH before Python runs,
+# its Python package in site-packages, its share/ under AMENT_PREFIX_PATH=$VENV.
+system_tf2="$("$VENV/bin/python" -c 'import tf2_msgs.msg, sys; print(tf2_msgs.__file__)' \
+              2>/dev/null || true)"
+if [[ -n "$system_tf2" && "$system_tf2" != "$VENV"/* ]]; then
+    echo "bootstrap: using the installed tf2_msgs ($system_tf2), building none"
+else
+    for tool in cc c++ cmake; do
+        command -v "$tool" >/dev/null || { echo "bootstrap: building tf2_msgs needs $tool" \
+            "(a C/C++ compiler and CMake: e.g. apt-get install build-essential cmake)" >&2; exit 1; }
+    done
+    echo "bootstrap: building tf2_msgs (interfaces/tf2_msgs) into $VENV with colcon"
+    rm -f "$TF2_STAMP"
+    work="$VENV/.vibro_interfaces"
+    rm -rf "$work"
+    mkdir -p "$work/src"
+    # COLCON_IGNORE keeps it out of the workspace builds of this repository: copy without it.
+    cp -r interfaces/tf2_msgs "$work/src/tf2_msgs"
+    rm "$work/src/tf2_msgs/COLCON_IGNORE"
+    log="$work/build.log"
+    if ! (cd "$work" && PATH="$VENV/bin:$PATH" AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV" \
+            "$VENV/bin/colcon" --log-base "$work/log" build --merge-install \
+            --base-paths src --build-base "$work/build" --install-base "$VENV" \
+            --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF \
+            >"$log" 2>&1); then
+        echo "bootstrap: building tf2_msgs failed (it needs a C/C++ compiler, CMake and the" \
+             "Python headers); the log, $log, ends:" >&2
+        tail -n 30 "$log" >&2
+        exit 1
+    fi
+    AMENT_PREFIX_PATH="$VENV" "$VENV/bin/python" -c 'from tf2_msgs.msg import TFMessage' \
+        || { echo "bootstrap: the tf2_msgs built into $VENV does not import" >&2; exit 1; }
+fi
+echo "$tf2_want" > "$TF2_STAMP"
 echo "bootstrap: done"

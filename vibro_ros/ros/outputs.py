@@ -15,6 +15,7 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt8
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from vibro_ros.exceptions import RecordingError
@@ -22,11 +23,6 @@ from vibro_ros.model.geometry import RestGeometry
 from vibro_ros.model.state import State
 from vibro_ros.recording.cdr import CdrEncoders
 from vibro_ros.ros import convert
-
-try:  # only a full ROS install has tf2_msgs; the PyPI wheels do not
-    from tf2_msgs.msg import TFMessage
-except ImportError:  # pragma: no cover - depends on the installation
-    TFMessage = None
 
 QOS = QoSProfile(depth=10)          # reliable, volatile, keep last 10: the ROS default
 TF_QOS = QoSProfile(depth=100)
@@ -36,7 +32,7 @@ class SimOutputs:
     """Publishes one publish instant of ``node`` (and records it when ``record`` is a path).
 
     Topics: odom, contact, friction_state, contact_mode, robot_markers (relative names),
-    /clock when ``publish_clock``, /tf where tf2_msgs exists. Frames from the namespace.
+    /clock when ``publish_clock``, /tf. Frames from the namespace.
     """
 
     def __init__(self, node: Node, geometry: RestGeometry, state: State, *, publish_clock: bool,
@@ -45,11 +41,9 @@ class SimOutputs:
         self.geometry = geometry
         self.odom_frame, self.base_frame = convert.frame_names(node.get_namespace())
         types = {"odom": Odometry, "contact": WrenchStamped, "friction_state": JointState,
-                 "contact_mode": UInt8, "robot_markers": MarkerArray}
+                 "contact_mode": UInt8, "robot_markers": MarkerArray, "/tf": TFMessage}
         if publish_clock:
             types["/clock"] = Clock
-        if TFMessage is not None:
-            types["/tf"] = TFMessage
         self.publishers = {
             topic: node.create_publisher(cls, topic, TF_QOS if topic == "/tf" else QOS)
             for topic, cls in types.items()}
@@ -73,10 +67,9 @@ class SimOutputs:
         }
         if "/clock" in self.publishers:
             out["/clock"] = convert.clock(stamp, m.get("/clock"))
-        if "/tf" in self.publishers:
-            tf = m.get("/tf") or TFMessage(transforms=[convert.transform(state, stamp, geo)])
-            convert.transform(state, stamp, geo, tf.transforms[0], odom, base)
-            out["/tf"] = tf
+        tf = m.get("/tf") or TFMessage(transforms=[convert.transform(state, stamp, geo)])
+        convert.transform(state, stamp, geo, tf.transforms[0], odom, base)
+        out["/tf"] = tf
         return out
 
     def _new_encoders(self) -> dict:

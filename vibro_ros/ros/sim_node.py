@@ -5,7 +5,7 @@ It steps :class:`~vibro_ros.model.stepper.Stepper` at ``physics_rate`` in batche
 per timer tick, catching up to the wall clock times ``real_time_factor`` (0 = as fast as
 possible); sim time is the step count, so it is monotonic and never drifts. Every
 ``1/publish_rate`` of sim time it publishes odom, contact, friction_state, contact_mode,
-robot_markers, /clock and (where tf2_msgs exists) /tf, all stamped with sim time. A wrench
+robot_markers, /clock and /tf, all stamped with sim time. A wrench
 command on ``wrench`` is held until ``command_timeout`` of sim time passes. Topic names are
 relative, so ``-r __ns:=/robot1`` moves everything (frames become ``robot1/odom``) except
 /clock and /tf. See docs/ros_interface.md.

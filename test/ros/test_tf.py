@@ -1,0 +1,45 @@
+"""/tf in every install: the sim publishes tf2_msgs/TFMessage, also where tf2_msgs came from
+the set-up's own build (interfaces/tf2_msgs), and another process receives it over DDS as the
+type ROS 2 Jazzy defines (same type hash)."""
+
+from __future__ import annotations
+
+import signal
+
+from nav_msgs.msg import Odometry
+from simcheck import finish
+from tf2_msgs.msg import TFMessage
+
+from vibro_ros.ros import convert
+
+START_TIMEOUT = 30.0  # [s] wall: interpreter start, imports and DDS discovery on a busy box
+# RIHS01 type hash of tf2_msgs/msg/TFMessage in ROS 2 Jazzy (what /opt/ros/jazzy's
+# tf2_msgs announces): a build whose definition differs would not match Jazzy's nodes.
+JAZZY_TF_MESSAGE_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+
+
+def test_sim_process_publishes_tf_with_the_jazzy_type_hash(executor, probe, spin_until,
+                                                          sim_process):
+    proc = sim_process("--real-time-factor", "0", "--ros-args", "-r", "__ns:=/robot1")
+    probe.listen("/tf", TFMessage)
+    probe.listen("/robot1/odom", Odometry)
+    assert spin_until(executor, lambda: len(probe.received["/tf"]) > 20
+                      and probe.received["/robot1/odom"], timeout=START_TIMEOUT), \
+        "no /tf from the sim process"
+    (info,) = probe.get_publishers_info_by_topic("/tf")
+    assert info.topic_type == "tf2_msgs/msg/TFMessage"
+    assert str(info.topic_type_hash) == JAZZY_TF_MESSAGE_HASH
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0, out
+    # odom -> base_link agrees with the odometry of the same instant.
+    odom = {convert.stamp_to_ns(m.header.stamp): m for m in probe.received["/robot1/odom"]}
+    matched = 0
+    for msg in probe.received["/tf"]:
+        base = next(t for t in msg.transforms if t.child_frame_id == "robot1/base_link")
+        assert base.header.frame_id == "robot1/odom"
+        pose = odom.get(convert.stamp_to_ns(base.header.stamp))
+        if pose is not None:
+            matched += 1
+            assert base.transform.translation.x == pose.pose.pose.position.x
+            assert base.transform.translation.z == pose.pose.pose.position.z
+    assert matched > 10
