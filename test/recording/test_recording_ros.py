@@ -160,11 +160,11 @@ def test_record_play_record_gives_identical_messages(tmp_path, ros_env):
             recorder.record("contact_mode", UInt8(data=i % 4), stamp)
             recorder.record("wrench", wrench(i), stamp)
     rec = start("record_node", ros_env, "-o", str(tmp_path / "second"), "--namespace", NS,
-                "odom", "contact_mode", "wrench")
+                "odom", "contact_mode", "wrench", "/tf")
     play = start("play", ros_env, str(tmp_path / "first"), "--wait-for-subscribers", str(TIMEOUT))
     code, out = finish(play)
     assert code == 0, out
-    assert "published 600 messages" in out
+    assert "published 800 messages" in out  # 200 each of odom, contact_mode, wrench and /tf
     code, out = finish(rec, signal.SIGINT)
     assert code == 0, out
     first, second = read_mcap_ros2(tmp_path / "first"), read_mcap_ros2(tmp_path / "second")
