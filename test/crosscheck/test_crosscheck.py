@@ -249,3 +249,18 @@ def test_window_is_whole_periods(default_params):
     assert w.t0 >= 4.0 and (w.t1 - w.t0) <= 20.0
     assert (w.t0 / period) == pytest.approx(round(w.t0 / period))
     assert ((w.t1 - w.t0) / period) == pytest.approx(round((w.t1 - w.t0) / period))
+
+
+def test_regimes_provoke_what_they_name(default_params):
+    """The regime scenarios: names, what they change, and the jump program's timing."""
+    from vibro_ros.crosscheck.scenarios import PulseTrain, regimes
+    rs = {sc.name: sc for sc in regimes(default_params)}
+    assert list(rs) == ["hop", "landing", "stops", "floor"]
+    weight = (default_params.m1 + default_params.foot_mass) * default_params.g
+    assert rs["hop"].params.excitation.y.amplitude > weight      # lifts the feet off
+    jump = rs["landing"].command
+    assert isinstance(jump, PulseTrain) and jump.fy > weight
+    assert jump.force(0.05) == (jump.fx, jump.fy) and jump.force(0.1) == (0.0, 0.0)
+    assert jump.force(1.0) == (jump.fx, jump.fy) and jump.force(1.5) == (0.0, 0.0)
+    assert rs["stops"].params.stop_max_ratio - rs["stops"].params.stop_min_ratio < 0.2
+    assert rs["floor"].params.body_clearance < default_params.body_clearance
