@@ -1,8 +1,9 @@
 """The robustness campaign: many seeded runs of random command programs on one scenario.
 
 Each run (:func:`run_one`) draws a command program and a built-in excitation from its seed
-(:mod:`.programs`), steps the :class:`~vibro_ros.model.stepper.Stepper` from rest, applying the
-program's force at the start of every period as the node does, and records what a device
+(:mod:`.programs`), advances the :class:`~vibro_ros.model.stepper.Stepper` from rest in chunks
+of periods, each period with the program's force at its start (held over the period as the
+node holds a command), checks every period end, and records what a device
 must never do: a model failure, a non-finite value, the feet below the ground, the body
 sunk into the floor beyond its contact's yield, a leg past its end stop, an energy ledger
 that does not close. :func:`campaign` runs them in parallel processes and
@@ -23,7 +24,7 @@ from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.motion_check import leg_stop_lengths
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
-from vibro_ros.model.stepper import Stepper
+from vibro_ros.model.stepper import Stepper, state_from_row
 from vibro_ros.robustness.programs import ExcitationBox, random_excitation, random_program
 
 # Limits of the campaign (docs/validation.md states them with the results).
@@ -32,6 +33,7 @@ BODY_PENETRATION_SHARE = 0.1    # body sunk below the floor by more than this sh
 STOP_OVERRUN_SHARE = 0.1        # a leg past its stop by more than this share of its rest length
 ENERGY_RESIDUAL_LIMIT = 1e-4    # relative energy residual at any sample (the ledger closes to 0.01 %)
 ENERGY_SAMPLE = 100             # periods between energy-ledger samples
+CHUNK = 1000                    # periods per Stepper.advance call
 
 
 @dataclass(frozen=True)
@@ -89,48 +91,53 @@ def run_one(params: Params, seed: int, index: int, duration: float = 20.0, perio
     ex_text = (f"x {ex.x.amplitude:.0f} N {ex.x.omega:.1f} rad/s {ex.x.offset:+.0f} N, "
                f"y {ex.y.amplitude:.0f} N {ex.y.omega:.1f} rad/s {ex.y.offset:+.0f} N")
     n = int(round(duration / period))
+    forces = np.array([program.force(k * period) for k in range(n)]).reshape(n, 2)
     geo = rest_geometry(p)
-    rest = (geo.l10, geo.l20)
-    limits = leg_stop_lengths(p)
-    stops_on = p.stop_stiffness > 0.0
+    (lo1, hi1), (lo2, hi2) = leg_stop_lengths(p)
     floor = -p.body_clearance
     feet_pen = body_pen = overrun = residual = 0.0
     flights = floor_n = stop_n = 0
     non_finite = math.nan
     failure = None
     done = 0
-    state = None
+    travel = 0.0
     try:
         stepper = Stepper(p, period)
-        state = stepper.state
-        for k in range(n):
-            state = stepper.step(program.force(k * period))
-            done = k + 1
-            values = (state.x, state.y, state.vx, state.vy, state.feet_x, state.feet_z,
-                      state.normal_force, state.friction_force, *state.leg_lengths, *state.leg_forces)
-            if not all(map(math.isfinite, values)):
-                non_finite = state.t
+        while done < n:
+            chunk = stepper.advance(min(CHUNK, n - done), forces[done:done + CHUNK])
+            rows = len(chunk)
+            if rows:
+                bad = ~np.isfinite(chunk.data).all(axis=1)
+                if bad.any():
+                    non_finite = float(chunk["t"][np.argmax(bad)])
+                    done += int(np.argmax(bad)) + 1
+                    break
+                y, l1, l2 = chunk["y"], chunk["leg1_length"], chunk["leg2_length"]
+                feet_pen = max(feet_pen, float(-chunk["feet_z"].min()))
+                depth = floor - y
+                floor_n += int((depth >= 0.0).sum())
+                body_pen = max(body_pen, float(depth.max()))
+                flights += int((chunk["mode"] == int(Mode.FLIGHT)).sum())
+                if p.stop_stiffness > 0.0:
+                    worst = np.maximum(np.maximum(lo1 - l1, l1 - hi1) / geo.l10,
+                                       np.maximum(lo2 - l2, l2 - hi2) / geo.l20)
+                    stop_n += int((worst > 0.0).sum())
+                    overrun = max(overrun, float(worst.max()))
+                for i in range(ENERGY_SAMPLE - 1 - done % ENERGY_SAMPLE, rows, ENERGY_SAMPLE):
+                    residual = max(residual, state_from_row(chunk.data[i]).energy.relative_residual())
+                residual = max(residual, stepper.state.energy.relative_residual())
+                travel = float(chunk["x"][-1])
+                done += rows
+            if not chunk.outcome.ok:
+                o = chunk.outcome
+                failure = Failure(o.kind, o.time, o.message)
                 break
-            feet_pen = max(feet_pen, -state.feet_z)
-            depth = floor - state.y
-            if depth >= 0.0:
-                floor_n += 1
-                body_pen = max(body_pen, depth)
-            flights += state.mode is Mode.FLIGHT
-            if stops_on:
-                worst = max(max(lo - length, length - hi) / l0
-                            for length, (lo, hi), l0 in zip(state.leg_lengths, limits, rest))
-                if worst > 0.0:
-                    stop_n += 1
-                    overrun = max(overrun, worst)
-            if done % ENERGY_SAMPLE == 0 or done == n:
-                residual = max(residual, state.energy.relative_residual())
     except Exception as exc:   # noqa: BLE001 - any exception is a failure the campaign reports
         failure = Failure(type(exc).__name__, (done + 1) * period, str(exc))
     share = 1.0 / max(done, 1)
-    return RunRecord(index, seed, failure, done, non_finite, feet_pen, body_pen, overrun,
-                     residual, flights * share, floor_n * share, stop_n * share,
-                     state.x if state is not None else math.nan, program.describe(), ex_text)
+    return RunRecord(index, seed, failure, done, non_finite, max(feet_pen, 0.0),
+                     max(body_pen, 0.0), max(overrun, 0.0), residual, flights * share,
+                     floor_n * share, stop_n * share, travel, program.describe(), ex_text)
 
 
 def _job(args) -> RunRecord:
@@ -198,7 +205,9 @@ def criteria(result: CampaignResult) -> list[Criterion]:
 
     def worst(values, fmt):
         finite = [v for v in values if math.isfinite(v)]
-        return fmt(max(finite)) if finite else "n/a"
+        if not finite:
+            return "n/a"
+        return f"{fmt(max(finite))} (99th percentile {fmt(float(np.percentile(finite, 99)))})"
 
     return [
         Criterion("model failures", "0 runs", f"{sum(x.failure is not None for x in r)} runs",
