@@ -34,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("config", nargs="?", default=str(DEFAULT_CONFIG),
                         help="base scenario file (the variants change it)")
+    parser.add_argument("--device", default=str(REPO / "config" / "default.yaml"),
+                        help="the device's scenario file: the regimes (hop, landing, stops, floor) "
+                             "are provoked from it")
     parser.add_argument("--quick", action="store_true",
                         help=f"short windows and the scenarios {', '.join(QUICK_SCENARIOS)} (test size)")
     parser.add_argument("--scenario", action="append", metavar="NAME", help="run only NAME (repeatable)")
@@ -43,8 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         base = load_scenario(args.config).params
+        device = load_scenario(args.device).params
         results = compute(base, quick=args.quick, names=tuple(args.scenario) if args.scenario else None,
-                          jobs=args.jobs)
+                          jobs=args.jobs, device=device)
     except (ImportError, VibroError, ValueError) as exc:   # no mujoco, bad scenario or input
         print(f"error: {exc}", file=sys.stderr)
         return 2

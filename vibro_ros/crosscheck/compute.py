@@ -14,7 +14,7 @@ from vibro_ros.crosscheck.mjcf import DEFAULT_SETTINGS, MujocoSettings, import_m
 from vibro_ros.crosscheck.runs import Metrics, run_specs
 from vibro_ros.crosscheck.scenarios import (ALTERNATIVES, CONTACT_LADDER, CREEP_FRACTIONS,
                                             CREEP_VARIANTS, QUICK_SCENARIOS, CrossScenario,
-                                            Window, scenarios, window_for)
+                                            Window, regimes, scenarios, window_for)
 from vibro_ros.model.params import Params
 
 
@@ -61,12 +61,15 @@ class Results:
 
 def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick: bool = False,
             names: tuple[str, ...] | None = None, jobs: int | None = None,
-            foot_mass_ratios: tuple[float, ...] | None = None) -> Results:
-    """Run every comparison (in ``jobs`` processes) and return the figures."""
+            foot_mass_ratios: tuple[float, ...] | None = None,
+            device: Params | None = None) -> Results:
+    """Run every comparison (in ``jobs`` processes) and return the figures: the scenarios
+    varied from ``base`` and, with ``device`` (the device's parameters, feet with mass), the
+    regimes provoked from it (:func:`~vibro_ros.crosscheck.scenarios.regimes`)."""
     start = time.perf_counter()
     import_mujoco()   # fail early with the install hint
     jobs = jobs or min(2, os.cpu_count() or 1)
-    chosen = scenarios(base)
+    chosen = scenarios(base) + (regimes(device) if device is not None else [])
     if names is None and quick:
         names = QUICK_SCENARIOS
     if names is not None:

@@ -12,6 +12,7 @@ import numpy as np
 from vibro_ros.crosscheck.compute import Results, ScenarioResult
 from vibro_ros.crosscheck.mjcf import import_mujoco
 from vibro_ros.crosscheck.runs import FLIGHT_SHARE, Metrics
+from vibro_ros.crosscheck.scenarios import REGIME_NAMES
 from vibro_ros.crosscheck.verdicts import (AMPLITUDE_AGREEMENT, AMPLITUDE_TOLERANCE,
                                            ENGINE_TOLERANCE, ENGINE_TOLERANCE_IMPACT,
                                            SHARE_TOLERANCE, SPEED_TOLERANCE, TERMS, TIGHT_BRACKET,
@@ -143,7 +144,16 @@ def format_section(results: Results, plot: str | None) -> str:
            "the scenario's own feet but mu_s = mu_k (model_k). vibro_ros: `Stepper` at 1 ms (for "
            "the twins: 1 ms divided until h*sqrt((k1+k2)/m_f) <= 0.5). External commands (the "
            "landing scenario's jumps) are held over each 1 ms from its start in both engines.", "",
-           f"MuJoCo settings: {s.describe()}.", "",
+           f"MuJoCo settings: {s.describe()}.", ""]
+    device = [res for res in results.scenarios if res.scenario.name in REGIME_NAMES]
+    if device:
+        out += [f"The regimes {', '.join(res.scenario.name for res in device)} start from the device's "
+                f"parameters (`--device`, feet of {device[0].scenario.params.foot_mass:g} kg, end stops "
+                f"at {device[0].scenario.params.stop_min_ratio:g}..{device[0].scenario.params.stop_max_ratio:g} "
+                "x rest length unless varied, floor "
+                f"{1000 * device[0].scenario.params.body_clearance:g} mm below the body unless varied): "
+                "there the model and MuJoCo have the same feet mass, so the feet-mass term is 0.", ""]
+    out += [
            "### Results", "",
            f"Window: after a {results.transient:g} s transient, {results.length:g} s of whole "
            "excitation periods. Speeds in m/s, vertical amplitude A (half the peak-to-peak of y) in "

@@ -48,7 +48,10 @@ def scenarios(base: Params) -> list[CrossScenario]:
         CrossScenario("mu04_03", "mu_s 0.4, mu_k 0.3", base.replace(mu_s=0.4, mu_k=0.3)),
         CrossScenario("mu08_05", "mu_s 0.8, mu_k 0.5", base.replace(mu_s=0.8)),
         CrossScenario("omega20", "excitation 20 rad/s (hops)", base.with_excitation(x_omega=20.0, y_omega=20.0)),
-    ] + regimes(base)
+    ]
+
+
+REGIME_NAMES = ("hop", "landing", "stops", "floor")
 
 
 def regimes(base: Params) -> list[CrossScenario]:
