@@ -128,21 +128,18 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
     results = [ScenarioResult(sc, window_for(sc.params, transient, length),
                               settings.foot_mass(sc.params), by_scenario[sc.name]) for sc in chosen]
 
-    # Where the feet fly, impacts matter: stiffen MuJoCo's contact step by step, and give the
-    # twins the friction impulse a touchdown brings in MuJoCo.
+    # Where the feet fly, impacts matter: stiffen MuJoCo's contact step by step (the model's
+    # touchdown carries its Coulomb friction impulse itself, so no twin variant is needed).
     specs, keys = [], []
     for res in results:
         if not res.flies:
             continue
         p = res.scenario.params
-        for tag, mu, twin in (("k", p.mu_k, p.replace(foot_mass=res.foot_mass, mu_s=p.mu_k)),
-                              ("s", p.mu_s, p.replace(foot_mass=res.foot_mass, mu_k=p.mu_s))):
+        for tag, mu in (("k", p.mu_k), ("s", p.mu_s)):
             for tc, dt in CONTACT_LADDER:
                 specs.append(("mujoco", f"mj_{tag}@{tc}", p, res.window,
                               settings.replace(mu=mu, solref=(tc, settings.solref[1]), timestep=dt)))
                 keys.append((res, "contact", tag, tc))
-            specs.append(("vibro", f"twin_{tag}+impulse", twin, res.window, False, True))
-            keys.append((res, "impulse", tag, None))
     for (res, kind, tag, tc), out in zip(keys, run_specs(specs, jobs)):
         if kind == "contact":
             res.contact.setdefault(tag, []).append((tc, out))

@@ -16,7 +16,6 @@ from vibro_ros.crosscheck.mujoco_run import run_mujoco
 from vibro_ros.crosscheck.probes import block_creep, mechanism_creep
 from vibro_ros.crosscheck.scenarios import Window
 from vibro_ros.exceptions import VibroError
-from vibro_ros.model.dynamics import SuspensionDynamics
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import Stepper
@@ -79,22 +78,7 @@ def twin_period(params: Params) -> float:
     return 1e-3 / max(1, math.ceil(1e-3 * omega / 0.5))
 
 
-class CoulombTouchdown(SuspensionDynamics):
-    """What-if variant of the model's feet with mass (a diagnostic, not the model): at a plastic
-    touchdown the ground's normal impulse m_f*|vz| also brings a Coulomb friction impulse of up
-    to mu_k*m_f*|vz| against the feet's sliding, as in MuJoCo's contact. vibro_ros keeps the
-    feet's horizontal velocity through the touchdown."""
-
-    def transition(self, t, s, mode, event, fx_ext, fy_ext, shape=None):
-        if event == "touchdown" and not self.massless:
-            s = list(s)
-            dv = self.params.mu_k * abs(s[7])
-            s[6] = math.copysign(max(abs(s[6]) - dv, 0.0), s[6])
-        return super().transition(t, s, mode, event, fx_ext, fy_ext, shape)
-
-
-def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False,
-              coulomb_touchdown: bool = False) -> Metrics:
+def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False) -> Metrics:
     """vibro_ros's Stepper from rest to ``win.t1``, sampled every 1 ms. Counts the steps that
     end in a slip mode with the feet moving the other way (``Metrics.inconsistent``)."""
     start = time.perf_counter()
@@ -108,8 +92,6 @@ def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False
     fwd, bwd = Mode.SLIP_FORWARD, Mode.SLIP_BACKWARD
     try:
         st = Stepper(params, period)
-        if coulomb_touchdown:
-            st.dynamics = CoulombTouchdown(params)
         for j in range(1, n + 1):
             for k in range(sub):
                 s = st.step()

@@ -1,35 +1,43 @@
 """Reference solver: the same hybrid system on scipy.integrate.solve_ivp with terminal events.
 
 Slow and accurate (DOP853, rtol 1e-10 by default); used to validate the real-time stepper.
-Each smooth mode is integrated until one of its switching functions (the same plain
-functions the stepper uses) crosses zero downward; the transition rules are shared too.
+Its integration path is its own (adaptive steps, dense output, scipy's event location); it
+evaluates the kernel's scalar forces, rates and switching functions (:mod:`physics`) and
+applies the same transition rules (:mod:`events`): one model, two integrators.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from vibro_ros.exceptions import SimulationError, WellPosednessError
+from vibro_ros.model import layout as L
 from vibro_ros.model.analysis import check_well_posed
-from vibro_ros.model.dynamics import FLIGHT, STATE_SIZE, SWITCH_NAMES, SuspensionDynamics
+from vibro_ros.model.events import contact_mode, settle, transition
+from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome
 from vibro_ros.model.params import Params
+from vibro_ros.model.physics import (derivative, forces_at, gravity_energy, kinetic_energy,
+                                     spring_energy, switching_at)
 from vibro_ros.model.state import EnergyLedger, Mode
 
 # Events closer together than this are one chattering cluster; more than MAX_ZENO such
 # events in a row stop the solve with a failure status instead of looping.
 ZENO_INTERVAL = 1e-12
 MAX_ZENO = 50
+STATE_SIZE = L.NS
 
 
 @dataclass(frozen=True)
 class SwitchEvent:
-    """One mode switch: time [s], the switching function that fired, modes before/after."""
+    """One mode switch: time [s], the switching function that fired (layout's G_* slot),
+    feet modes before/after."""
 
     t: float
-    name: str
+    index: int
     before: Mode
     after: Mode
 
@@ -38,10 +46,11 @@ class SwitchEvent:
 class ReferenceResult:
     """Result of :func:`solve_reference`, shaped like scipy's OdeResult.
 
-    t : (n,) output times [s];  s : (n, STATE_SIZE) hybrid state (layout in dynamics.py)
-    mode : (n,) Mode codes at ``t``;  events : every mode switch, in order
-    ledger : energy ledger at the final time;  status : 0 success, -1 failure
-    message : solver message;  nfev : right-hand-side evaluations
+    t : (n,) output times [s];  s : (n, NS) hybrid state (layout.py)
+    mode : (n,) feet Mode codes at ``t``;  events : every switch, in order
+    ledger : energy ledger at the final time;  outcome : how the solve ended (Outcome)
+    message : the outcome's message or scipy's;  nfev : right-hand-side evaluations
+    mode_time : time [s] spent in each feet mode
     """
 
     t: np.ndarray
@@ -49,19 +58,45 @@ class ReferenceResult:
     mode: np.ndarray
     events: tuple[SwitchEvent, ...]
     ledger: EnergyLedger
-    status: int
-    message: str
+    outcome: Outcome
     nfev: int
     mode_time: dict[str, float] = field(default_factory=dict)
 
     @property
+    def status(self) -> int:
+        """0 success, -1 failure (scipy's convention)."""
+        return 0 if self.outcome.ok else -1
+
+    @property
+    def message(self) -> str:
+        return self.outcome.message or "reached the final time"
+
+    @property
     def success(self) -> bool:
-        return self.status == 0
+        return self.outcome.ok
 
 
-def _event(dyn: SuspensionDynamics, mode: Mode, index: int, fx: float, fy: float, shape):
+class _Painleve(SimulationError):
+    def __init__(self, t: float) -> None:
+        super().__init__(f"indeterminate slip at t = {t:.9f} s")
+        self.t = t
+
+
+def _rhs(M, P, A, fx, fy):
+    def fun(t: float, s: np.ndarray) -> np.ndarray:
+        out = np.empty(L.NS)
+        if derivative(t, s, M, P, A, fx, fy, out) != 0.0:
+            raise _Painleve(t)
+        return out
+    return fun
+
+
+def _event(M, P, A, fx, fy, index: int):
+    G = np.empty(L.NG)
+
     def g(t: float, s: np.ndarray) -> float:
-        return dyn.switching(t, s, mode, fx, fy, shape)[index]
+        switching_at(t, s, M, P, A, fx, fy, G)
+        return G[index]
     g.terminal = True
     g.direction = -1.0
     return g
@@ -83,67 +118,74 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
     report = check_well_posed(params)
     if not report.ok and not params.allow_unstable:
         raise WellPosednessError(report.message)
-    dyn = SuspensionDynamics(params)
+    P = lane_parameters(params, 1e-3)
     fx, fy = float(force_ext[0]), float(force_ext[1])
     t_eval = np.linspace(0.0, duration, 2) if t_eval is None else np.asarray(t_eval, dtype=float)
     if t_eval.ndim != 1 or np.any(np.diff(t_eval) < 0) or t_eval[0] < 0 or t_eval[-1] > duration:
         raise ValueError("t_eval must be increasing times within [0, duration]")
-    s = np.array(list(initial) + [0.0] * (STATE_SIZE - 4))
-    mode = dyn.contact_mode(0.0, s, fx, fy)
-    shape = None
+    s = np.zeros(L.NS)
+    s[:4] = initial
+    M = np.zeros(L.NM, dtype=np.int64)
+    A = np.zeros(L.NA)
+    M[L.FEET] = contact_mode(0.0, s, M, P, A, fx, fy)
+    G = np.empty(L.NG)
     t = 0.0
-    out_s = np.full((len(t_eval), STATE_SIZE), np.nan)
+    out_s = np.full((len(t_eval), L.NS), np.nan)
     out_mode = np.full(len(t_eval), -1, dtype=int)
     events: list[SwitchEvent] = []
     mode_time = {m.name: 0.0 for m in Mode}
-    jump_loss = 0.0
     nfev = 0
     zeno = 0
-    status, message = 0, "reached the final time"
+    result = OK_OUTCOME
     while t < duration:
-        m, sh = mode, shape
-        fun = lambda tt, ss, m=m, sh=sh: dyn.derivative(tt, ss, m, fx, fy, sh)  # noqa: E731
-        evs = [_event(dyn, mode, i, fx, fy, shape) for i in range(len(SWITCH_NAMES[mode]))]
-        sol = solve_ivp(fun, (t, duration), s, method=method, rtol=rtol, atol=atol,
-                        events=evs, dense_output=True, max_step=max_step)
+        switching_at(t, s, M, P, A, fx, fy, G)
+        armed = [i for i in range(L.NG) if math.isfinite(G[i])]
+        evs = [_event(M, P, A, fx, fy, i) for i in armed]
+        try:
+            sol = solve_ivp(_rhs(M, P, A, fx, fy), (t, duration), s, method=method, rtol=rtol,
+                            atol=atol, events=evs, dense_output=True, max_step=max_step)
+        except _Painleve as exc:
+            result = outcome(L.ERR_PAINLEVE, exc.t, int(M[L.FEET]))
+            break
         nfev += sol.nfev
         if sol.status == -1:
-            status, message = -1, sol.message
+            result = Outcome("solver", t, sol.message)
             break
         t_stop = sol.t[-1]
         sel = (t_eval >= t) & (t_eval <= t_stop)
         if np.any(sel):
             out_s[sel] = sol.sol(t_eval[sel]).T
-            out_mode[sel] = int(mode)
-        mode_time[mode.name] += t_stop - t
-        if np.any(sol.y[1] - sol.y[5] + dyn.geometry.h <= 0.0):
-            status, message = -1, "the suspension bottomed out (hinge D reached the hinge line)"
+            out_mode[sel] = int(M[L.FEET])
+        mode_time[Mode(int(M[L.FEET])).name] += t_stop - t
+        if np.any(sol.y[1] - sol.y[5] + P[L.H] <= 0.0):
+            result = outcome(L.ERR_INVERTED, t, int(M[L.FEET]))
             break
         if sol.status == 0:
-            s = sol.y[:, -1]
+            s = sol.y[:, -1].copy()
             t = duration
             break
-        fired = [(te[0], i) for i, te in enumerate(sol.t_events) if len(te)]
-        t_ev, index = min(fired)
-        s_ev = sol.y_events[index][0]
+        fired = [(te[0], k) for k, te in enumerate(sol.t_events) if len(te)]
+        t_ev, k = min(fired)
+        s = np.array(sol.y_events[k][0])
         zeno = zeno + 1 if t_ev - t < ZENO_INTERVAL else 0
         if zeno > MAX_ZENO:
-            status, message = -1, f"chattering mode switches at t = {t_ev:.12g} s"
+            result = Outcome("chattering", float(t_ev),
+                             f"chattering mode switches at t = {t_ev:.12g} s")
             break
-        name = SWITCH_NAMES[mode][index]
-        try:
-            new, s_list, shape, loss = dyn.transition(t_ev, list(s_ev), mode, name, fx, fy, shape)
-        except SimulationError as exc:
-            status, message = -1, str(exc)
+        before = Mode(int(M[L.FEET]))
+        index = armed[k]
+        code = transition(float(t_ev), s, M, P, A, fx, fy, index)
+        if code == L.OK and index >= L.G_STOP1:
+            code, _ = settle(float(t_ev), s, M, P, A, fx, fy, G, L.MAX_EVENTS_PER_STEP)
+        if code != L.OK:
+            result = outcome(code, float(t_ev), int(before))
             break
-        jump_loss += loss
-        events.append(SwitchEvent(float(t_ev), name, mode, new))
-        mode = new
-        s = np.array(s_list)
+        events.append(SwitchEvent(float(t_ev), index, before, Mode(int(M[L.FEET]))))
         t = float(t_ev)
-    f = dyn.forces(t, s, mode, fx, fy, shape)
-    ledger = EnergyLedger(work_in=float(s[8]), kinetic=dyn.kinetic_energy(s),
-                          spring=dyn.spring_energy_from(f), gravity=dyn.gravity_energy(s),
-                          damper_loss=float(s[9]), friction_loss=float(s[10]), impact_loss=jump_loss)
-    return ReferenceResult(t_eval, out_s, out_mode, tuple(events), ledger, status, message, nfev,
-                           mode_time)
+    F = forces_at(t, s, M, P, A, fx, fy)
+    ledger = EnergyLedger(work_in=float(s[8]), kinetic=kinetic_energy(s, P),
+                          spring=spring_energy(s, M, P, F), gravity=gravity_energy(s, P),
+                          damper_loss=float(s[9]), friction_loss=float(s[10]),
+                          impact_loss=float(A[L.IMPACT]), stop_loss=float(s[11]),
+                          ground_loss=float(s[12]))
+    return ReferenceResult(t_eval, out_s, out_mode, tuple(events), ledger, result, nfev, mode_time)

@@ -17,9 +17,27 @@ class Mode(enum.IntEnum):
     SLIP_BACKWARD = 2  # feet slide backward (-x)
     FLIGHT = 3         # feet off the ground (or unloaded), no ground reaction
 
-    @property
-    def in_contact(self) -> bool:
-        return self is not Mode.FLIGHT
+
+class StopState(enum.IntEnum):
+    """A leg's end stops: clear, pressing on the short / long stop, or released from it (in
+    the stop, but its spring-damper would pull, so it carries no force)."""
+
+    CLEAR = 0
+    SHORT = 1
+    SHORT_RELEASED = 2
+    LONG = 3
+    LONG_RELEASED = 4
+
+
+class BodyContact(enum.IntEnum):
+    """The body's bottom on the floor: clear, pressing and sticking / sliding forward /
+    sliding backward, or released (touching, but the floor's spring-damper would pull)."""
+
+    CLEAR = 0
+    STICK = 1
+    SLIP_FORWARD = 2
+    SLIP_BACKWARD = 3
+    RELEASED = 4
 
 
 @dataclass(frozen=True)
@@ -32,6 +50,8 @@ class EnergyLedger:
     damper_loss, friction_loss: energy dissipated by the dampers and by sliding friction.
     impact_loss: energy lost at the discrete events of idealized massless feet (instant leg
         relaxation at lift-off, touchdown) or in plastic touchdown of massive feet.
+    stop_loss: energy dissipated in the legs' end stops; ground_loss: in the floor's contact
+        damper under the body (its friction is in friction_loss).
     residual: work_in - (kinetic + spring + gravity + losses); zero for an exact solution.
     """
 
@@ -42,6 +62,8 @@ class EnergyLedger:
     damper_loss: float = 0.0
     friction_loss: float = 0.0
     impact_loss: float = 0.0
+    stop_loss: float = 0.0
+    ground_loss: float = 0.0
 
     @property
     def stored(self) -> float:
@@ -50,8 +72,9 @@ class EnergyLedger:
 
     @property
     def dissipated(self) -> float:
-        """Damper + friction + impact losses [J]."""
-        return self.damper_loss + self.friction_loss + self.impact_loss
+        """Damper + friction + impact + stop + floor losses [J]."""
+        return (self.damper_loss + self.friction_loss + self.impact_loss + self.stop_loss
+                + self.ground_loss)
 
     @property
     def residual(self) -> float:
@@ -75,7 +98,10 @@ class State:
     (ground on feet, forward); friction_utilization |T|/(mu_s*N) (0 in flight);
     leg_lengths (L1 A-D, L2 B-D) [m] and leg_forces (S1, S2) [N], compression positive;
     excitation: total force on the body (generator + external) [N]; external: the commanded part;
-    energy: the ledger; events: mode switches during the step that produced this state.
+    energy: the ledger; events: mode switches during the step that produced this state;
+    feet_vz [m/s]: the feet's vertical velocity; body_normal_force, body_friction_force [N]:
+    the floor's reaction on the body's bottom (up, forward; 0 when clear); body_contact
+    (BodyContact) and leg_stops (StopState of leg 1, leg 2): the states of those contacts.
     """
 
     t: float
@@ -98,3 +124,8 @@ class State:
     external: tuple[float, float]
     energy: EnergyLedger
     events: int = 0
+    feet_vz: float = 0.0
+    body_normal_force: float = 0.0
+    body_friction_force: float = 0.0
+    body_contact: BodyContact = BodyContact.CLEAR
+    leg_stops: tuple[StopState, StopState] = (StopState.CLEAR, StopState.CLEAR)

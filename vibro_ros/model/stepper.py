@@ -1,74 +1,58 @@
-"""Real-time stepper: fixed physics periods, RK4 inside each smooth mode, exact mode switches.
+"""Real-time stepper: one lane of the compiled physics kernel (:mod:`vibro_ros.model.kernel`).
 
-Each ``step()`` advances one period (default 1 ms). Within it the current mode is integrated
-with the classical 4th-order Runge-Kutta method; when a switching function goes from >= 0 to < 0 the
-switch instant is bracketed by the Illinois (modified regula falsi) method on RK4 sub-steps
-from the period's start until the bracket is shorter than ``EVENT_TOLERANCE``, the state is
-taken at the bracket's far side, and integration restarts in the new mode. Work per period
-is bounded by ``MAX_EVENTS_PER_STEP`` (more switches in one period stop the run with a
-SimulationError rather than break the friction law). No regularization: in STICK the feet velocity is 0.
+Each ``step()`` advances one fixed period (default 1 ms) and returns a :class:`State`;
+``advance(n)`` advances ``n`` periods in one call and returns every period's end as arrays
+(:class:`Chunk`), the fast path for headless runs and the node. Both are the same kernel
+call, so they give the same bits.
 """
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+import numpy as np
 
 from vibro_ros.exceptions import SimulationError, WellPosednessError
+from vibro_ros.model import layout as L
 from vibro_ros.model.analysis import check_period, check_well_posed
-from vibro_ros.model.dynamics import (FLIGHT, STATE_SIZE, STICK, SWITCH_NAMES, FlightShape,
-                                      SuspensionDynamics)
+from vibro_ros.model.events import contact_mode
+from vibro_ros.model.kernel import advance_lane, lane_work, record
+from vibro_ros.model.physics import forces_at
+from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome, set_excitation_row
 from vibro_ros.model.params import Excitation, Params
-from vibro_ros.model.state import EnergyLedger, Mode, State
+from vibro_ros.model.state import BodyContact, EnergyLedger, Mode, State, StopState
 
-EVENT_TOLERANCE = 1e-10      # switch instants are bracketed to this width [s] (spec: <= 1e-9)
-MAX_EVENTS_PER_STEP = 16     # mode switches per period before the period is finished as is
-ROOT_ITERATIONS = 100        # Illinois iterations per switch (converges in ~10)
-
-
-def rk4(fun: Callable, t: float, s: Sequence[float], h: float,
-        k1: Sequence[float] | None = None) -> list[float]:
-    """One classical Runge-Kutta step of ``ds/dt = fun(t, s)`` of size ``h`` [s];
-    ``k1`` = fun(t, s) when the caller already has it."""
-    if k1 is None:
-        k1 = fun(t, s)
-    half = 0.5 * h
-    k2 = fun(t + half, [a + half * b for a, b in zip(s, k1)])
-    k3 = fun(t + half, [a + half * b for a, b in zip(s, k2)])
-    k4 = fun(t + h, [a + h * b for a, b in zip(s, k3)])
-    sixth = h / 6.0
-    return [a + sixth * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(s, k1, k2, k3, k4)]
+EVENT_TOLERANCE = L.EVENT_TOLERANCE
+MAX_EVENTS_PER_STEP = L.MAX_EVENTS_PER_STEP
+_C = L.R
+_MODES = tuple(Mode)
+_STOPS = tuple(StopState)
+_BODY = tuple(BodyContact)
 
 
-def find_switch(g: Callable[[float], float], g_lo: float, g_hi: float, h: float,
-                tolerance: float = EVENT_TOLERANCE) -> float:
-    """Smallest-bracket root of ``g`` on (0, h] with ``g(0) = g_lo >= 0 > g(h) = g_hi``.
+class Chunk:
+    """Periods advanced by one :meth:`Stepper.advance` call: ``data`` (n, len(RECORD)), one row
+    per period end, columns ``layout.RECORD`` (SI, paper axes); ``chunk["x"]`` is a column.
+    ``outcome``: how the chunk ended (rows stop at a failed period)."""
 
-    Returns the bracket's right end (where ``g < 0``), so that the state there is just past
-    the switch. Illinois method: superlinear, never leaves the bracket.
-    """
-    lo, hi = 0.0, h
-    side = 0
-    for _ in range(ROOT_ITERATIONS):
-        if hi - lo <= tolerance:
-            break
-        mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
-        # Keep the trial point strictly inside so the bracket always shrinks.
-        width = hi - lo
-        mid = min(max(mid, lo + 0.01 * tolerance), hi - 0.01 * tolerance)
-        if width < 4.0 * tolerance:
-            mid = 0.5 * (lo + hi)
-        gm = g(mid)
-        if gm >= 0.0:
-            lo, g_lo = mid, gm
-            if side == 1:
-                g_hi *= 0.5
-            side = 1
-        else:
-            hi, g_hi = mid, gm
-            if side == -1:
-                g_lo *= 0.5
-            side = -1
-    return hi
+    __slots__ = ("data", "outcome")
+
+    def __init__(self, data: np.ndarray, outcome: Outcome) -> None:
+        self.data = data
+        self.outcome = outcome
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[:, _C[name]]
+
+    def __len__(self) -> int:
+        return len(self.data)
+
+
+def state_from_row(r) -> State:
+    """The State of one record row (layout.RECORD)."""
+    e = EnergyLedger(r[23], r[24], r[25], r[26], r[27], r[28], r[29], r[30], r[31])
+    return State(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], _MODES[int(r[11])],
+                 r[12], r[13], r[14], (r[15], r[16]), (r[17], r[18]), (r[19], r[20]),
+                 (r[21], r[22]), e, int(r[37]), r[10], r[32], r[33], _BODY[int(r[34])],
+                 (_STOPS[int(r[35])], _STOPS[int(r[36])]))
 
 
 class Stepper:
@@ -76,9 +60,11 @@ class Stepper:
 
     Parameters
     ----------
-    params : the parameter set; refused with WellPosednessError if the rest state is not
-        stable unless ``params.allow_unstable``.
-    period : physics period [s] (default 1 ms).
+    params : Params
+        The parameter set; refused with WellPosednessError if the rest state is not stable
+        unless ``params.allow_unstable``.
+    period : float
+        Physics period [s] (default 1 ms); stiff contacts are sub-stepped inside it.
     """
 
     def __init__(self, params: Params, period: float = 1e-3) -> None:
@@ -89,26 +75,30 @@ class Stepper:
                 raise WellPosednessError(report.message)
         self.params = params
         self.period = float(period)
-        self.dynamics = SuspensionDynamics(params)
-        self._hinge_height = self.dynamics.geometry.h
+        self._P = lane_parameters(params, self.period)
+        self._one_fx = np.zeros(1)
+        self._one_fy = np.zeros(1)
+        self._one = np.zeros((1, L.NR))
         self.reset()
 
     # ----------------------------------------------------------------- control
     def reset(self, *, x: float = 0.0, y: float = 0.0, vx: float = 0.0, vy: float = 0.0) -> State:
         """Back to rest (or to a body offset [m] / velocity [m/s] with the feet at rest)."""
-        self._steps = 0
-        self._t = 0.0
-        self._s = [x, y, vx, vy] + [0.0] * (STATE_SIZE - 4)
-        self._shape: FlightShape | None = None
-        self._jump_loss = 0.0
-        self._fext = (0.0, 0.0)
-        self._g = None
-        self._f_end, self._f_end_force = None, None
-        self._mode = self.dynamics.contact_mode(0.0, self._s, 0.0, 0.0)
-        if self._mode is FLIGHT:
+        self._S = np.zeros(L.NS)
+        self._S[:4] = (x, y, vx, vy)
+        self._M = np.zeros(L.NM, dtype=np.int64)
+        self._A = np.zeros(L.NA)
+        self._M[L.FEET] = contact_mode(0.0, self._S, self._M, self._P, self._A, 0.0, 0.0)
+        if self._M[L.FEET] == L.FLIGHT:
             raise SimulationError(f"the initial state (x={x}, y={y}, vx={vx}, vy={vy}) has no "
                                   "ground contact")
-        self._state = self._record(0)
+        if y + self.params.body_clearance < 0.0:
+            raise SimulationError(f"the initial state (y={y}) puts the body's bottom below the floor")
+        self._outcome = OK_OUTCOME
+        self._work = lane_work()
+        F = np.array(forces_at(0.0, self._S, self._M, self._P, self._A, 0.0, 0.0))
+        record(self._S, self._M, self._A, self._P, 0.0, 0.0, 0, self._one[0], np.empty(L.NS), F)
+        self._state = state_from_row(self._one[0])
         return self._state
 
     def set_excitation(self, excitation: Excitation) -> None:
@@ -116,8 +106,8 @@ class Stepper:
         if not isinstance(excitation, Excitation):
             raise TypeError(f"excitation must be an Excitation, got {excitation!r}")
         self.params = self.params.replace(excitation=excitation)
-        self.dynamics.excitation = excitation
-        self._f_end = None  # it holds the old generator's force
+        set_excitation_row(self._P, excitation)
+        self._work[2][0] = 0.0   # the carried forces hold the old generator's
 
     @property
     def state(self) -> State:
@@ -126,114 +116,67 @@ class Stepper:
 
     @property
     def mode(self) -> Mode:
-        return self._mode
+        return _MODES[int(self._M[L.FEET])]
 
     @property
     def time(self) -> float:
         """Simulated time [s]: an integer number of periods since the reset."""
-        return self._t
+        return int(self._M[L.STEPS]) * self.period
 
-    def step(self, force_ext: tuple[float, float] = (0.0, 0.0), *, record: bool = True) -> State | None:
+    @property
+    def outcome(self) -> Outcome:
+        """How the last step or advance ended (kind "ok" unless a period failed)."""
+        return self._outcome
+
+    @property
+    def substeps(self) -> int:
+        """RK4 sub-steps per period (more than one where stiff stops need them)."""
+        return int(self._P[L.NSUB])
+
+    def step(self, force_ext: tuple[float, float] = (0.0, 0.0), *, record: bool = True) -> State | None:  # noqa: F811
         """Advance one period with the external force ``force_ext`` = (fx, fy) [N] on the body
-        (paper axes), held constant over the period. Returns the new State (None when
-        ``record`` is False, for batch runs that read ``state`` only at the end)."""
-        fx, fy = float(force_ext[0]), float(force_ext[1])
-        dyn = self.dynamics
-        t = self._t
-        t_end = (self._steps + 1) * self.period
-        s = self._s
-        mode = self._mode
-        shape = self._shape
-        g0 = self._g
-        # First-same-as-last: the forces at the end of the last period are this period's first
-        # RK4 stage when the commanded force is unchanged (same arithmetic, same bits).
-        f_start = self._f_end if self._f_end_force == (fx, fy) else None
-        f_end = None
-        events = 0
-        jump_loss = 0.0  # committed with the state at the end, so an error leaves both as they were
-        while True:
-            h = t_end - t
-            if h <= 0.0:
-                break
-            fun = _bind(dyn.derivative, mode, fx, fy, shape)
-            k1 = None if f_start is None else dyn.rates(s, mode, f_start)
-            s_new = rk4(fun, t, s, h, k1)
-            f_end = dyn.forces(t_end, s_new, mode, fx, fy, shape)
-            if events >= MAX_EVENTS_PER_STEP:
-                # Finishing the period without switches would break the friction law, and
-                # looping on would never end: stop, saying where (the state stays as it was).
-                raise SimulationError(
-                    f"chattering: {events} mode switches within one period at t = {t:.9f} s "
-                    f"(now {mode.name}); the massless-feet idealization grazes lift-off here: "
-                    "set foot_mass > 0 or lower the excitation")
-            if g0 is None:
-                g0 = dyn.switching(t, s, mode, fx, fy, shape)
-            g1 = dyn.switching_from(s_new, mode, f_end)
-            crossed = [i for i, (a, b) in enumerate(zip(g0, g1)) if a >= 0.0 > b]
-            if not crossed:
-                s, t, g0 = s_new, t_end, g1
-                break
-            f_start = f_end = None
-            best_h, best_i = h, crossed[0]
-            for i in crossed:
-                def g_i(theta: float, i=i) -> float:
-                    return dyn.switching(t + theta, rk4(fun, t, s, theta), mode, fx, fy, shape)[i]
-                theta = find_switch(g_i, g0[i], g1[i], h)
-                if theta < best_h:
-                    best_h, best_i = theta, i
-            s_event = rk4(fun, t, s, best_h)
-            t = t + best_h
-            event = SWITCH_NAMES[mode][best_i]
-            mode, s, new_shape, loss = dyn.transition(t, s_event, mode, event, fx, fy, shape)
-            shape = new_shape if mode is FLIGHT else None
-            jump_loss += loss
-            g0 = None
-            events += 1
-        if s[1] - s[5] + self._hinge_height <= 0.0:
-            raise SimulationError(
-                f"the suspension bottomed out at t = {t_end:.6f} s: hinge D reached the feet's hinge "
-                f"line (y1 - zf = {s[1] - s[5]:.6g} m); the excitation is too large for the legs")
-        self._steps += 1
-        self._t = t_end
-        self._fext = (fx, fy)
-        self._jump_loss += jump_loss
-        self._s = s
-        self._mode = mode
-        self._shape = shape
-        # Switching values depend on the state alone (not on time or the excitation), so the
-        # values at the end of this period are the next period's starting values.
-        self._g = g0
-        self._f_end, self._f_end_force = f_end, (fx, fy)
-        if record:
-            self._state = self._record(events)
-            return self._state
-        return None
+        (paper axes), held over the period. Returns the new State (None when ``record`` is
+        False). A failed period raises SimulationError and leaves the stepper as it was."""
+        self._one_fx[0] = force_ext[0]
+        self._one_fy[0] = force_ext[1]
+        if advance_lane(self._S, self._M, self._A, self._P, self._one_fx, self._one_fy,
+                        self._one, *self._work) != 1:
+            self._raise()
+        self._state = state_from_row(self._one[0])
+        return self._state if record else None
 
-    def _record(self, events: int) -> State:
-        dyn = self.dynamics
-        s, mode, shape = self._s, self._mode, self._shape
-        fx, fy = self._fext
-        f = self._f_end if self._f_end is not None else dyn.forces(self._t, s, mode, fx, fy, shape)
-        d = dyn.rates(s, mode, f)
-        ledger = EnergyLedger(
-            work_in=s[8], kinetic=dyn.kinetic_energy(s),
-            spring=dyn.spring_energy_from(f),
-            gravity=dyn.gravity_energy(s), damper_loss=s[9], friction_loss=s[10],
-            impact_loss=self._jump_loss)
-        limit = self.params.mu_s * f.normal
-        utilization = abs(f.friction) / limit if limit > 0.0 else 0.0
-        return State(
-            t=self._t, x=s[0], y=s[1], vx=s[2], vy=s[3], ax=d[2], ay=d[3],
-            feet_x=s[4], feet_z=s[5], feet_vx=f.slip if mode is not STICK else 0.0, mode=mode,
-            normal_force=f.normal, friction_force=f.friction, friction_utilization=utilization,
-            leg_lengths=(f.l1, f.l2), leg_forces=(f.s1, f.s2), excitation=(f.f1x, f.f1y),
-            external=(fx, fy), energy=ledger, events=events)
+    def advance(self, n: int, force_ext=(0.0, 0.0)) -> Chunk:
+        """Advance ``n`` periods in one call; ``force_ext``: (fx, fy) [N] held throughout, or an
+        (n, 2) array of one force per period. Returns the periods' ends (a Chunk); a failed
+        period ends the chunk early (``chunk.outcome``, also ``self.outcome``) without raising."""
+        n = int(n)
+        if n < 0:
+            raise ValueError(f"n must be >= 0 periods, got {n!r}")
+        f = np.asarray(force_ext, dtype=float)
+        if f.shape == (2,):
+            fx, fy = np.full(n, f[0]), np.full(n, f[1])
+        elif f.shape == (n, 2):
+            fx, fy = np.ascontiguousarray(f[:, 0]), np.ascontiguousarray(f[:, 1])
+        else:
+            raise ValueError(f"force_ext must be (fx, fy) or shape ({n}, 2), got shape {f.shape}")
+        rec = np.empty((n, L.NR))
+        done = advance_lane(self._S, self._M, self._A, self._P, fx, fy, rec, *self._work)
+        if done:
+            self._state = state_from_row(rec[done - 1])
+        if done < n:
+            self._set_outcome()
+        return Chunk(rec[:done], self._outcome)
+
+    def _set_outcome(self) -> None:
+        code = int(self._M[L.OUTCOME])
+        self._outcome = outcome(code, self._A[L.FAIL_T], int(self._M[L.FEET]))
+        self._M[L.OUTCOME] = L.OK   # the stepper stays usable as it was before that period
+
+    def _raise(self) -> None:
+        self._set_outcome()
+        exc = SimulationError(self._outcome.message)
+        exc.outcome = self._outcome
+        raise exc
 
 
-def _bind(derivative: Callable, mode: Mode, fx: float, fy: float, shape: FlightShape | None):
-    def fun(t: float, s: Sequence[float]) -> list[float]:
-        return derivative(t, s, mode, fx, fy, shape)
-    return fun
-
-
-__all__ = ["Stepper", "rk4", "find_switch", "EVENT_TOLERANCE", "MAX_EVENTS_PER_STEP"]
+__all__ = ["Stepper", "Chunk", "state_from_row", "EVENT_TOLERANCE", "MAX_EVENTS_PER_STEP"]

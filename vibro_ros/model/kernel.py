@@ -1,0 +1,308 @@
+"""The physics kernel: fixed periods, RK4 inside each smooth mode, exact mode switches.
+
+One source for every stepper: :class:`~vibro_ros.model.stepper.Stepper` runs one lane of it,
+:class:`~vibro_ros.model.batch.BatchStepper` runs many lanes in parallel (``prange``).
+
+Each period (``P[PERIOD]``, split into ``P[NSUB]`` equal sub-steps where stiff stops need
+it) is integrated with the classical 4th-order Runge-Kutta method in the current modes; when
+a switching function goes from >= 0 to < 0 the switch instant is bracketed by the Illinois
+(modified regula falsi) method on RK4 sub-steps from the segment's start until the bracket is
+shorter than ``EVENT_TOLERANCE``, the state is taken at the bracket's far side, the
+transition applied (:mod:`events`), and integration restarts there. Work per period is
+bounded by ``MAX_EVENTS_PER_STEP`` switches per sub-step. A failed period leaves the lane's
+arrays as they were and sets its outcome code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vibro_ros.model.events import settle, transition
+from vibro_ros.model.jit import jit, jit_parallel, prange
+from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
+                                    ERR_PAINLEVE, FAIL_T, FEET, FX, FY, H, IMPACT,
+                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NR, NS, NSUB, OK,
+                                    OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
+                                    BODY)
+from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB,
+                                     F_NORMAL, F_S1, F_S2, F_SLIP, F_TB, excitation, forces,
+                                     forces_at, gravity_energy, kinetic_energy, rates,
+                                     spring_energy, switching, switching_at)
+
+NF = 18                      # entries of the forces tuple (physics.forces)
+# Rows of a lane's work space W (NW, NS).
+K1, K2, K3, K4, TMP, SNEW, SEV, SAVE = range(8)
+NW = 8
+
+
+@jit
+def rk4(t, s, h, M, P, A, fx, fy, W, out):
+    """One classical RK4 step of size ``h`` [s] from (t, s) into ``out``; ``W[K1]`` must hold
+    the rates at (t, s). Returns the Painleve flag of the stages (0.0: none)."""
+    half = 0.5 * h
+    ex, ey = excitation(P, t + half, fx, fy)      # k2 and k3 share their instant
+    k1, k2, k3, k4, tmp = W[K1], W[K2], W[K3], W[K4], W[TMP]
+    for i in range(NS):
+        tmp[i] = s[i] + half * k1[i]
+    F = forces(tmp, M, P, A, ex, ey)
+    err = F[F_ERR]
+    rates(tmp, M, P, F, k2)
+    for i in range(NS):
+        tmp[i] = s[i] + half * k2[i]
+    F = forces(tmp, M, P, A, ex, ey)
+    err += F[F_ERR]
+    rates(tmp, M, P, F, k3)
+    ex, ey = excitation(P, t + h, fx, fy)
+    for i in range(NS):
+        tmp[i] = s[i] + h * k3[i]
+    F = forces(tmp, M, P, A, ex, ey)
+    err += F[F_ERR]
+    rates(tmp, M, P, F, k4)
+    sixth = h / 6.0
+    for i in range(NS):
+        out[i] = s[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+    return err
+
+
+@jit
+def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, G):
+    """Smallest-bracket root of switching function ``i`` on (0, h] with g(0) = g_lo >= 0 >
+    g(h) = g_hi, along RK4 steps from (t, s) (``W[K1]``: the rates there). Returns (the
+    bracket's right end, where g < 0, so that the state there is just past the switch;
+    Painleve flag). Illinois method: superlinear, never leaves the bracket."""
+    lo, hi = 0.0, h
+    side = 0
+    tol = EVENT_TOLERANCE
+    out = W[SEV]
+    for _ in range(ROOT_ITERATIONS):
+        if hi - lo <= tol:
+            break
+        mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        # Keep the trial point strictly inside so the bracket always shrinks.
+        width = hi - lo
+        mid = min(max(mid, lo + 0.01 * tol), hi - 0.01 * tol)
+        if width < 4.0 * tol:
+            mid = 0.5 * (lo + hi)
+        if rk4(t, s, mid, M, P, A, fx, fy, W, out) != 0.0:
+            return hi, 1.0
+        if switching_at(t + mid, out, M, P, A, fx, fy, G) != 0.0:
+            return hi, 1.0
+        gm = G[i]
+        if gm >= 0.0:
+            lo, g_lo = mid, gm
+            if side == 1:
+                g_hi *= 0.5
+            side = 1
+        else:
+            hi, g_hi = mid, gm
+            if side == -1:
+                g_lo *= 0.5
+            side = -1
+    return hi, 0.0
+
+
+@jit
+def _fail(S, M, A, W, Ms, As, code, t):
+    S[:] = W[SAVE]
+    M[:] = Ms
+    A[:] = As
+    M[OUTCOME] = code
+    A[FAIL_T] = t
+    return -1
+
+
+@jit
+def _copy_forces(F, out):
+    for i in range(NF):
+        out[i] = F[i]
+
+
+@jit
+def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
+    """Advance one lane one period with external force (fx, fy) [N].
+
+    Work space: ``W`` (NW, NS), ``GS`` (3, NG), ``Ms`` (NM,), ``As`` (NA,); carried between
+    periods: ``FB`` (2, NF) forces and ``CV`` (3,) = (valid, fx, fy): the forces and switching
+    values at the end of the last period are this period's first (same arithmetic, same
+    bits), valid while the external force is unchanged (set CV[0] = 0 after changing P).
+    Returns the mode switches made, or -1 when the period failed (then S, M, A are as
+    before and M[OUTCOME] says why)."""
+    n_sub = int(P[NSUB])
+    period = P[PERIOD]
+    steps = M[STEPS]
+    t = steps * period
+    W[SAVE, :] = S
+    Ms[:] = M
+    As[:] = A
+    g0, g1, gt = GS[0], GS[1], GS[2]
+    F0, F1 = FB[0], FB[1]
+    k1, s_new, s_ev = W[K1], W[SNEW], W[SEV]
+    events = 0
+    cap = MAX_EVENTS_PER_STEP * n_sub
+    fresh = not (CV[0] == 1.0 and CV[1] == fx and CV[2] == fy)
+    CV[0] = 0.0
+    for k in range(1, n_sub + 1):
+        t_end = (steps + 1) * period if k == n_sub else steps * period + k * (period / n_sub)
+        while True:
+            h = t_end - t
+            if h <= 0.0:
+                break
+            if fresh:
+                _copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
+                switching(S, M, P, F0, g0)
+            rates(S, M, P, F0, k1)
+            bad = F0[F_ERR] + rk4(t, S, h, M, P, A, fx, fy, W, s_new)
+            _copy_forces(forces_at(t_end, s_new, M, P, A, fx, fy), F1)
+            if bad + F1[F_ERR] != 0.0:
+                return _fail(S, M, A, W, Ms, As, ERR_PAINLEVE, t)
+            if events >= cap:
+                # Finishing the period without switches would break the friction law, and
+                # looping on would never end: stop, saying where.
+                return _fail(S, M, A, W, Ms, As, ERR_CHATTER, t)
+            switching(s_new, M, P, F1, g1)
+            best_i = -1
+            best_h = h
+            for i in range(NG):
+                if g0[i] >= 0.0 and g1[i] < 0.0:
+                    if best_i < 0:
+                        best_i = i
+                    theta, err = find_switch(i, g0[i], g1[i], h, t, S, M, P, A, fx, fy, W, gt)
+                    if err != 0.0:
+                        return _fail(S, M, A, W, Ms, As, ERR_PAINLEVE, t)
+                    if theta < best_h:
+                        best_h, best_i = theta, i
+            if best_i < 0:
+                S[:] = s_new
+                t = t_end
+                F0[:] = F1
+                g0[:] = g1
+                fresh = False
+                break
+            if rk4(t, S, best_h, M, P, A, fx, fy, W, s_ev) != 0.0:
+                return _fail(S, M, A, W, Ms, As, ERR_PAINLEVE, t)
+            S[:] = s_ev
+            t = t + best_h
+            code = transition(t, S, M, P, A, fx, fy, best_i)
+            events += 1
+            if code == OK and best_i >= 3:
+                code, more = settle(t, S, M, P, A, fx, fy, g0, cap - events)
+                events += more
+            if code != OK:
+                return _fail(S, M, A, W, Ms, As, code, t)
+            fresh = True
+    if S[1] - S[5] + P[H] <= 0.0:
+        return _fail(S, M, A, W, Ms, As, ERR_INVERTED, t)
+    for i in range(NS):
+        if not np.isfinite(S[i]):
+            return _fail(S, M, A, W, Ms, As, ERR_NONFINITE, t)
+    M[STEPS] = steps + 1
+    if fresh:   # the period ended on a switch: forces at its end in the new modes
+        _copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
+        switching(S, M, P, F0, g0)
+    CV[0], CV[1], CV[2] = 1.0, fx, fy
+    return events
+
+
+@jit
+def record(S, M, A, P, fx, fy, events, row, d, F):
+    """The lane's state after its last period into ``row`` (layout.RECORD), from its forces
+    ``F`` there (see :func:`forces_at`); ``d``: (NS,) work space."""
+    t = M[STEPS] * P[PERIOD]
+    rates(S, M, P, F, d)
+    limit = P[MU_S] * F[F_NORMAL]
+    mode = M[FEET]
+    kinetic = kinetic_energy(S, P)
+    spring = spring_energy(S, M, P, F)
+    gravity = gravity_energy(S, P)
+    row[0], row[1], row[2], row[3], row[4] = t, S[0], S[1], S[2], S[3]
+    row[5], row[6], row[7], row[8] = d[2], d[3], S[4], S[5]
+    row[9] = F[F_SLIP] if mode != STICK else 0.0
+    row[10], row[11], row[12], row[13] = d[5], mode, F[F_NORMAL], F[F_FRICTION]
+    row[14] = abs(F[F_FRICTION]) / limit if limit > 0.0 else 0.0
+    row[15], row[16], row[17], row[18] = F[F_L1], F[F_L2], F[F_S1], F[F_S2]
+    row[19], row[20], row[21], row[22] = F[F_F1X], F[F_F1Y], fx, fy
+    row[23], row[24], row[25], row[26] = S[8], kinetic, spring, gravity
+    row[27], row[28], row[29], row[30], row[31] = S[9], S[10], A[IMPACT], S[11], S[12]
+    row[32], row[33], row[34] = F[F_NB], F[F_TB], M[BODY]
+    row[35], row[36], row[37] = M[STOP1], M[STOP2], events
+
+
+@jit
+def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
+    """Advance one lane len(FXS) periods with external forces FXS[i], FYS[i] [N] in period i,
+    recording each period's end into rec[i] (rec: (n, NR)); GS, FB, CV: carried between
+    calls (see :func:`step_period`). Returns the periods done (fewer than asked when one
+    failed: M[OUTCOME] says why, the arrays are those after the last good period)."""
+    W = np.empty((NW, NS))
+    Ms = np.empty(NM, dtype=np.int64)
+    As = np.empty(NA)
+    d = np.empty(NS)
+    for i in range(FXS.shape[0]):
+        events = step_period(S, M, A, P, FXS[i], FYS[i], W, GS, FB, CV, Ms, As)
+        if events < 0:
+            return i
+        record(S, M, A, P, FXS[i], FYS[i], events, rec[i], d, FB[0])
+    return FXS.shape[0]
+
+
+@jit
+def lane_work():
+    """A lane's carried work space (GS, FB, CV) for :func:`step_period`, nothing cached."""
+    return np.zeros((3, NG)), np.zeros((2, NF)), np.zeros(3)
+
+
+@jit_parallel
+def advance_lanes(S, M, A, P, n):
+    """Advance every lane whose outcome is OK by ``n`` periods (its external force in P[FX],
+    P[FY]), lanes in parallel. S (lanes, NS), M (lanes, NM), A (lanes, NA), P (lanes, NP)."""
+    for j in prange(S.shape[0]):
+        if M[j, OUTCOME] != OK:
+            continue
+        W = np.empty((NW, NS))
+        GS, FB, CV = lane_work()
+        Ms = np.empty(NM, dtype=np.int64)
+        As = np.empty(NA)
+        for _ in range(n):
+            if step_period(S[j], M[j], A[j], P[j], P[j, FX], P[j, FY], W, GS, FB, CV, Ms, As) < 0:
+                break
+
+
+@jit_parallel
+def run_lanes(S, M, A, P, k0, k1, n_tr, end_at, stats):
+    """BatchStepper.run's loop: advance every OK lane from period k0 to k1 and collect its
+    figures after the transient ``n_tr`` into ``stats`` (lanes, 10): feet x at the window's
+    start and end (``end_at`` (lanes,) periods), min/max y, max vx, max |vy|, period ends in
+    each feet mode (4)."""
+    for j in prange(S.shape[0]):
+        if M[j, OUTCOME] != OK:
+            continue
+        W = np.empty((NW, NS))
+        GS, FB, CV = lane_work()
+        Ms = np.empty(NM, dtype=np.int64)
+        As = np.empty(NA)
+        s = S[j]
+        st = stats[j]
+        for k in range(k0 + 1, k1 + 1):
+            if step_period(s, M[j], A[j], P[j], P[j, FX], P[j, FY], W, GS, FB, CV, Ms, As) < 0:
+                break
+            if k == n_tr:
+                st[0] = s[4]
+            if k > n_tr:
+                st[2] = min(st[2], s[1])
+                st[3] = max(st[3], s[1])
+                st[4] = max(st[4], s[2])
+                st[5] = max(st[5], abs(s[3]))
+                st[6 + M[j, FEET]] += 1.0
+                if k == end_at[j]:
+                    st[1] = s[4]
+
+
+@jit_parallel
+def record_lanes(S, M, A, P, rec):
+    """Every lane's current state into rec (lanes, NR), as :func:`record` (events 0)."""
+    for j in prange(S.shape[0]):
+        d = np.empty(NS)
+        F = np.empty(NF)
+        _copy_forces(forces_at(M[j, STEPS] * P[j, PERIOD], S[j], M[j], P[j], A[j], P[j, FX],
+                               P[j, FY]), F)
+        record(S[j], M[j], A[j], P[j], P[j, FX], P[j, FY], 0, rec[j], d, F)

@@ -1,0 +1,129 @@
+"""From Params to the kernel's arrays, and from the kernel's outcome codes to records.
+
+:func:`lane_parameters` fills one lane's parameter row (layout.P_NAMES) with the rest
+geometry, the exact preloads, the end stops, the sub-steps per period and the free lengths;
+:class:`Outcome` is the one typed record of how a run ended, shared by Stepper, BatchStepper
+and the reference solver.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.model import layout as L
+from vibro_ros.model.geometry import rest_geometry
+from vibro_ros.model.physics import forces_at
+from vibro_ros.model.params import Params
+from vibro_ros.model.state import Mode
+
+# Outcome kinds by code (layout.OK, ERR_*), and the reason each gives.
+KINDS = ("ok", "painleve", "touchdown", "chattering", "inverted", "non_finite",
+         "flight_undefined", "free_shape")
+_REASONS = {
+    L.ERR_PAINLEVE: "massless feet slipping: the slip velocity is indeterminate (Painleve "
+                    "paradox: friction coupling overcomes the dampers' horizontal action); set "
+                    "foot_mass > 0",
+    L.ERR_TOUCHDOWN: "touchdown with legs pulling the feet up (no contact mode gives a normal "
+                     "force >= 0; a steep leg makes the slip law of massless feet "
+                     "indeterminate): set foot_mass > 0",
+    L.ERR_CHATTER: f"chattering: {L.MAX_EVENTS_PER_STEP} mode switches within one period; the "
+                   "massless-feet idealization grazes lift-off here: set foot_mass > 0 or lower "
+                   "the excitation",
+    L.ERR_INVERTED: "hinge D reached the feet's hinge line (the legs would fold through it); "
+                    "the suspension bottomed out: the excitation is too large for the legs",
+    L.ERR_NONFINITE: "the state became non-finite",
+    L.ERR_FLIGHT: "a leg with zero stiffness carries a preload: its unloaded length is "
+                  "undefined, so flight of massless feet is undefined; give it stiffness or "
+                  "set foot_mass > 0",
+    L.ERR_SHAPE: "the unloaded legs cannot meet over their hinges: the flight shape of "
+                 "massless feet is undefined",
+}
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a run (or a lane) ended: ``kind`` (one of KINDS, or "invalid" for a parameter set
+    refused at load), ``time`` [s] of the failed period's start (nan when ok or refused),
+    ``message`` (human readable; "" when ok)."""
+
+    kind: str
+    time: float
+    message: str
+
+    @property
+    def ok(self) -> bool:
+        return self.kind == "ok"
+
+
+OK_OUTCOME = Outcome("ok", math.nan, "")
+
+
+def outcome(code: int, t: float, mode: int) -> Outcome:
+    """The Outcome of kernel outcome ``code`` at time ``t`` [s] in feet mode ``mode``."""
+    if code == L.OK:
+        return OK_OUTCOME
+    return Outcome(KINDS[code], float(t),
+                   f"at t = {t:.9f} s (feet {Mode(mode).name}): {_REASONS[code]}")
+
+
+def substeps(p: Params, period: float) -> int:
+    """Sub-steps per period so that RK4 resolves the stiffest contact: |lambda*h| of the end
+    stops (feet or body on them) and of the floor under the body <= SUBSTEP_LAMBDA_H."""
+    ks, cs = p.stop_stiffness, p.stop_damping
+    legs_k, legs_c = p.k1 + p.k2 + 2.0 * ks, p.c1 + p.c2 + 2.0 * cs
+    lam = max(math.sqrt((legs_k + p.ground_stiffness) / p.m1), (legs_c + p.ground_damping) / p.m1)
+    if p.foot_mass > 0.0:
+        lam = max(lam, math.sqrt(legs_k / p.foot_mass), legs_c / p.foot_mass)
+    return max(1, math.ceil(period * lam / L.SUBSTEP_LAMBDA_H - 1e-12))
+
+
+def lane_parameters(p: Params, period: float) -> np.ndarray:
+    """One lane's parameter row (NP,) for ``p`` stepped at ``period`` [s]."""
+    geo = rest_geometry(p)
+    ex = p.excitation
+    row = np.zeros(L.NP)
+    values = dict(m1=p.m1, g=p.g, k1=p.k1, k2=p.k2, c1=p.c1, c2=p.c2, mu_s=p.mu_s, mu_k=p.mu_k,
+                  mf=p.foot_mass, a0x=geo.a0x, b0x=geo.b0x, h=geo.h, l10=geo.l10, l20=geo.l20,
+                  p1=geo.p1, p2=geo.p2, um=L.CONTACT_TOLERANCE * p.m1 * p.g,
+                  xa=ex.x.amplitude, xw=ex.x.omega, xp=ex.x.phase, xo=ex.x.offset,
+                  ya=ex.y.amplitude, yw=ex.y.omega, yp=ex.y.phase, yo=ex.y.offset,
+                  ks=p.stop_stiffness, cs=p.stop_damping,
+                  lmin1=p.stop_min_ratio * geo.l10, lmax1=p.stop_max_ratio * geo.l10,
+                  lmin2=p.stop_min_ratio * geo.l20, lmax2=p.stop_max_ratio * geo.l20,
+                  kg=p.ground_stiffness, cg=p.ground_damping, clear=p.body_clearance,
+                  n_sub=substeps(p, period), period=period)
+    for i, (k, pre, l0) in enumerate(((p.k1, geo.p1, geo.l10), (p.k2, geo.p2, geo.l20))):
+        if k > 0.0:
+            values[f"free{i + 1}"], values[f"fk{i + 1}"] = l0 + pre / k, L.FREE_FIXED
+        elif abs(pre) < 1e-9 * p.m1 * p.g:
+            values[f"fk{i + 1}"] = L.FREE_KEEP
+        else:
+            values[f"fk{i + 1}"] = L.FREE_UNDEFINED
+        free = values.get(f"free{i + 1}")
+        lo, hi = p.stop_min_ratio * l0, p.stop_max_ratio * l0
+        if (p.foot_mass == 0.0 and p.stop_stiffness > 0.0 and free is not None
+                and not lo < free < hi):
+            raise ConfigError(f"leg {i + 1}'s unloaded length {free:.6g} m lies outside its end "
+                              f"stops [{lo:.6g}, {hi:.6g}] m: massless feet in flight would "
+                              "hang in a stop; widen stop_min_ratio/stop_max_ratio")
+    for name, value in values.items():
+        row[L.P_NAMES.index(name)] = value
+    # Rounding of the preload balance, measured with the kernel's own arithmetic, so that the
+    # rest state is an exact fixed point (no creep).
+    F = forces_at(0.0, np.zeros(L.NS), np.zeros(L.NM, dtype=np.int64), row, np.zeros(L.NA),
+                  0.0, 0.0)
+    row[L.RX] = F[0]
+    row[L.RY] = F[1] - p.m1 * p.g
+    return row
+
+
+def set_excitation_row(row: np.ndarray, ex) -> None:
+    """Write the generator ``ex`` (an Excitation) into a lane's parameter row."""
+    for slot, value in ((L.XA, ex.x.amplitude), (L.XW, ex.x.omega), (L.XP, ex.x.phase),
+                        (L.XO, ex.x.offset), (L.YA, ex.y.amplitude), (L.YW, ex.y.omega),
+                        (L.YP, ex.y.phase), (L.YO, ex.y.offset)):
+        row[..., slot] = value
