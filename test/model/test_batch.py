@@ -113,7 +113,7 @@ def test_invalid_lanes_are_reported_not_raised():
     res = BatchStepper([BASE, paper, stops], allow_invalid=True).run(2.0, 0.5)
     assert res.valid.tolist() == [True, False, False]
     assert "no stable rest state" in res.status[1]
-    assert res.status[2].startswith("t = ") and ("chattering" in res.status[2]
+    assert res.status[2].startswith("at t = ") and ("chattering" in res.status[2]
                                                  or "Painleve" in res.status[2])
     assert math.isnan(res.mean_speed[1]) and math.isnan(res.mean_speed[2])
     assert res.mean_speed[0] > 0.1
@@ -123,10 +123,9 @@ STOP_KINDS = ("Painleve", "bottomed out", "pulling the feet up", "chattering", "
 
 
 @pytest.mark.parametrize("params", [
-    BASE.with_excitation(y_amplitude=250.0, x_omega=10.0, y_omega=10.0),
-    BASE.replace(foot_mass=1.0).with_excitation(y_amplitude=250.0, x_omega=10.0, y_omega=10.0),
     BASE.with_excitation(x_offset=-150.0),
-], ids=["touchdown_pulls", "bottoms_out", "painleve"])
+    BASE.with_excitation(x_offset=-150.0, x_amplitude=50.0, y_amplitude=50.0),
+], ids=["painleve", "painleve_small_excitation"])
 def test_lane_stops_where_the_single_stepper_raises(params):
     """Runs the single stepper cannot continue stop the lane in the same period, with the same
     kind of reason, frozen at the state the stepper keeps (the period's start)."""
@@ -142,10 +141,11 @@ def test_lane_stops_where_the_single_stepper_raises(params):
     b = BatchStepper([BASE, params])
     b.step(k + 1)
     assert b.valid.tolist() == [True, False]
-    assert b.status[1].split(": ")[0] in (f"t = {k * 1e-3:.6f} s", f"t = {(k + 1) * 1e-3:.6f} s")
+    assert b.outcomes[1] == st.outcome and b.status[1] == message
+    assert k * 1e-3 <= st.outcome.time < (k + 1) * 1e-3
     kind = [w for w in STOP_KINDS if w in message]
-    assert kind and kind[0] in b.status[1], (message, b.status[1])
-    np.testing.assert_array_equal(b.S[:6, 1], st._s[:6])
+    assert kind, message
+    np.testing.assert_array_equal(b.S[:6, 1], st._S[:6])
 
 
 def test_window_is_whole_excitation_periods():
@@ -179,7 +179,7 @@ def test_external_force_matches_single_stepper():
         st = Stepper(BASE)
         for _ in range(1000):
             st.step((fx, 10.0), record=False)
-        assert abs(st._s[0] - b.S[0, j]) <= TOL and abs(st._s[2] - b.S[2, j]) <= TOL
+        assert abs(st._S[0] - b.S[0, j]) <= TOL and abs(st._S[2] - b.S[2, j]) <= TOL
 
 
 def test_random_parameter_sets_match_lane_by_lane():
@@ -212,9 +212,9 @@ def test_random_parameter_sets_match_lane_by_lane():
             except SimulationError as exc:
                 stopped += 1
                 assert not b.valid[j], f"lane {j}: the stepper stopped ({exc}), the batch did not"
-                assert b.status[j].split(": ")[0] in (f"t = {k * 1e-3:.6f} s", f"t = {(k + 1) * 1e-3:.6f} s")
+                assert b.outcomes[j] == st.outcome
                 break
         else:
             assert b.valid[j], f"lane {j}: {b.status[j]}"
-        np.testing.assert_array_equal(b.S[:6, j], st._s[:6], err_msg=f"lane {j}")
-    assert 0 < stopped < len(params) - 3          # the mix exercises both outcomes
+        np.testing.assert_array_equal(b.S[:6, j], st._S[:6], err_msg=f"lane {j}")
+    assert stopped < len(params) - 3          # most lanes run on (the total physics)

@@ -11,7 +11,9 @@ from vibro_ros.model.analysis import analyze
 from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.simulate import simulate, summarize
 from vibro_ros.model.state import Mode
-from vibro_ros.model.stepper import EVENT_TOLERANCE, Stepper, find_switch
+from vibro_ros.model.kernel import illinois_trial, illinois_update
+from vibro_ros.model.layout import ROOT_ITERATIONS
+from vibro_ros.model.stepper import EVENT_TOLERANCE, Stepper
 
 QUIET = Excitation()  # no built-in excitation
 
@@ -128,9 +130,16 @@ def test_reset_returns_to_rest_and_runs_identically(default_params):
 
 
 def test_switch_is_located_to_the_event_tolerance():
+    """The kernel's Illinois steps (the code its find_switch runs) bracket a root to the
+    tolerance, ending just past it."""
     g = lambda t: math.cos(40.0 * t) - 0.3  # noqa: E731
     root = math.acos(0.3) / 40.0
-    hi = find_switch(g, g(0.0), g(0.05), 0.05)
+    lo, hi, g_lo, g_hi, side = 0.0, 0.05, g(0.0), g(0.05), 0
+    for _ in range(ROOT_ITERATIONS):
+        if hi - lo <= EVENT_TOLERANCE:
+            break
+        mid = illinois_trial(lo, hi, g_lo, g_hi, EVENT_TOLERANCE)
+        lo, hi, g_lo, g_hi, side = illinois_update(lo, hi, g_lo, g_hi, side, mid, g(mid))
     assert g(hi) <= 0.0 and 0.0 <= hi - root <= EVENT_TOLERANCE
 
 

@@ -132,6 +132,11 @@ class BatchStepper:
         return self._M[:, L.LIFTOFFS]
 
     @property
+    def events(self) -> np.ndarray:
+        """(n,) mode switches (feet, stops, floor) each lane has made since the reset."""
+        return self._M[:, L.EVENTS]
+
+    @property
     def jump_loss(self) -> np.ndarray:
         """(n,) impact losses booked so far [J]."""
         return self._A[:, L.IMPACT]

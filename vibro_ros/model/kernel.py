@@ -20,7 +20,7 @@ import numpy as np
 from vibro_ros.model.events import settle, transition
 from vibro_ros.model.jit import jit, jit_parallel, prange
 from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
-                                    ERR_PAINLEVE, FAIL_T, FEET, FX, FY, H, IMPACT,
+                                    ERR_PAINLEVE, EVENTS, FAIL_T, FEET, FX, FY, H, IMPACT,
                                     MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NR, NS, NSUB, OK,
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
                                     BODY)
@@ -65,6 +65,35 @@ def rk4(t, s, h, M, P, A, fx, fy, W, out):
 
 
 @jit
+def illinois_trial(lo, hi, g_lo, g_hi, tol):
+    """The next trial point of the Illinois method on the bracket [lo, hi]."""
+    mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+    # Keep the trial point strictly inside so the bracket always shrinks.
+    width = hi - lo
+    mid = min(max(mid, lo + 0.01 * tol), hi - 0.01 * tol)
+    if width < 4.0 * tol:
+        mid = 0.5 * (lo + hi)
+    return mid
+
+
+@jit
+def illinois_update(lo, hi, g_lo, g_hi, side, mid, gm):
+    """The bracket (lo, hi, g_lo, g_hi, side) after g(mid) = gm: the retained end's value is
+    halved when the same side moves twice (what makes regula falsi superlinear)."""
+    if gm >= 0.0:
+        lo, g_lo = mid, gm
+        if side == 1:
+            g_hi *= 0.5
+        side = 1
+    else:
+        hi, g_hi = mid, gm
+        if side == -1:
+            g_lo *= 0.5
+        side = -1
+    return lo, hi, g_lo, g_hi, side
+
+
+@jit
 def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, G):
     """Smallest-bracket root of switching function ``i`` on (0, h] with g(0) = g_lo >= 0 >
     g(h) = g_hi, along RK4 steps from (t, s) (``W[K1]``: the rates there). Returns (the
@@ -72,32 +101,16 @@ def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, G):
     Painleve flag). Illinois method: superlinear, never leaves the bracket."""
     lo, hi = 0.0, h
     side = 0
-    tol = EVENT_TOLERANCE
     out = W[SEV]
     for _ in range(ROOT_ITERATIONS):
-        if hi - lo <= tol:
+        if hi - lo <= EVENT_TOLERANCE:
             break
-        mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
-        # Keep the trial point strictly inside so the bracket always shrinks.
-        width = hi - lo
-        mid = min(max(mid, lo + 0.01 * tol), hi - 0.01 * tol)
-        if width < 4.0 * tol:
-            mid = 0.5 * (lo + hi)
+        mid = illinois_trial(lo, hi, g_lo, g_hi, EVENT_TOLERANCE)
         if rk4(t, s, mid, M, P, A, fx, fy, W, out) != 0.0:
             return hi, 1.0
         if switching_at(t + mid, out, M, P, A, fx, fy, G) != 0.0:
             return hi, 1.0
-        gm = G[i]
-        if gm >= 0.0:
-            lo, g_lo = mid, gm
-            if side == 1:
-                g_hi *= 0.5
-            side = 1
-        else:
-            hi, g_hi = mid, gm
-            if side == -1:
-                g_lo *= 0.5
-            side = -1
+        lo, hi, g_lo, g_hi, side = illinois_update(lo, hi, g_lo, g_hi, side, mid, G[i])
     return hi, 0.0
 
 
@@ -196,6 +209,7 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
         if not np.isfinite(S[i]):
             return _fail(S, M, A, W, Ms, As, ERR_NONFINITE, t)
     M[STEPS] = steps + 1
+    M[EVENTS] += events
     if fresh:   # the period ended on a switch: forces at its end in the new modes
         _copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
         switching(S, M, P, F0, g0)

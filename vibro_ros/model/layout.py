@@ -11,7 +11,7 @@ compiled function serves one lane (Stepper) and many lanes (BatchStepper). Per l
     8 work_in, 9 damper_loss, 10 friction_loss, 11 stop_loss, 12 ground_loss   energy [J]
 
 ``M`` (NM,) int64: feet mode (Mode codes), the two legs' end-stop states (STOP_*), the body's
-floor contact (BODY_*), the period count, the outcome code (OK or ERR_*), lift-offs counted.
+floor contact (BODY_*), the period count, the outcome code (OK or ERR_*), lift-offs counted, switches made.
 
 ``A`` (NA,) float64: flight shape of massless feet (u, y [m], leg lengths [m]), the impact
 losses booked so far [J], the time of the failure [s], the time from which lift-offs count.
@@ -24,8 +24,8 @@ from __future__ import annotations
 NS = 13
 X1, Y1, VX1, VY1, XF, ZF, VXF, VZF, WORK, DAMP, FRIC, STOPL, GROUNDL = range(NS)
 
-NM = 7
-FEET, STOP1, STOP2, BODY, STEPS, OUTCOME, LIFTOFFS = range(NM)
+NM = 8
+FEET, STOP1, STOP2, BODY, STEPS, OUTCOME, LIFTOFFS, EVENTS = range(NM)
 
 NA = 7
 SHAPE_U, SHAPE_Y, SHAPE_L1, SHAPE_L2, IMPACT, FAIL_T, LIFT_FROM = range(NA)

@@ -102,6 +102,17 @@ def _event(M, P, A, fx, fy, index: int):
     return g
 
 
+def _past(sol, t_ev: float, s: np.ndarray, index: int, M, P, A, fx, fy, G):
+    """The state just past the located switch, where its function is < 0 (as the stepper
+    takes it), from the dense output: scipy's root may lie on either side by rounding."""
+    for dt in (0.0, 1e-14, 1e-13, 1e-12, 1e-11, 1e-10):
+        s_try = s if dt == 0.0 else sol.sol(t_ev + dt)
+        switching_at(t_ev + dt, s_try, M, P, A, fx, fy, G)
+        if G[index] < 0.0:
+            return t_ev + dt, np.array(s_try)
+    return t_ev, s
+
+
 def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | None = None,
                     force_ext: tuple[float, float] = (0.0, 0.0), method: str = "DOP853",
                     rtol: float = 1e-10, atol: float = 1e-12, max_step: float = 2e-3,
@@ -174,6 +185,7 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
             break
         before = Mode(int(M[L.FEET]))
         index = armed[k]
+        t_ev, s = _past(sol, float(t_ev), s, index, M, P, A, fx, fy, G)
         code = transition(float(t_ev), s, M, P, A, fx, fy, index)
         if code == L.OK and index >= L.G_STOP1:
             code, _ = settle(float(t_ev), s, M, P, A, fx, fy, G, L.MAX_EVENTS_PER_STEP)

@@ -112,6 +112,8 @@ class Stepper:
     @property
     def state(self) -> State:
         """The state after the last step (or the reset)."""
+        if self._state is None:
+            self._state = state_from_row(self._one[0])
         return self._state
 
     @property
@@ -142,8 +144,11 @@ class Stepper:
         if advance_lane(self._S, self._M, self._A, self._P, self._one_fx, self._one_fy,
                         self._one, *self._work) != 1:
             self._raise()
+        if not record:
+            self._state = None   # built from the record row when asked for
+            return None
         self._state = state_from_row(self._one[0])
-        return self._state if record else None
+        return self._state
 
     def advance(self, n: int, force_ext=(0.0, 0.0)) -> Chunk:
         """Advance ``n`` periods in one call; ``force_ext``: (fx, fy) [N] held throughout, or an
