@@ -1,9 +1,11 @@
-# The `default` scenario: the paper's parameter set with k1 = 1e4 N/m, so that the
-# body has a stable rest state (see docs/model.md and `vibro-analyze config/paper.yaml`).
+# The `default` scenario, the virtual device: the paper's parameter set with k1 = 1e4 N/m
+# (a stable rest state, see docs/model.md) and feet of 1 kg with end stops and a floor under
+# the body, so that every command the node accepts has a defined motion. The paper's
+# massless-feet model is config/massless.yaml.
 /**/vibro_sim:  # any namespace (e.g. /robot1/vibro_sim)
   ros__parameters:
     m1: 30.0          # body mass [kg]
-    foot_mass: 0.0    # massless feet, as in the paper [kg]
+    foot_mass: 1.0    # feet of mass: the device default (docs/model.md) [kg]
     k1: 10000.0       # leg 1 (A-D) stiffness [N/m]; the paper's 0 has no stable rest state
     k2: 30000.0       # leg 2 (B-D) stiffness [N/m]
     c1: 0.0           # leg 1 damping [N*s/m]

@@ -104,6 +104,12 @@ def default_params(config_dir):
 
 
 @pytest.fixture(scope="session")
+def massless_params(config_dir):
+    """The paper's massless-feet model (config/massless.yaml), compared with the paper."""
+    return load_scenario(config_dir / "massless.yaml").params
+
+
+@pytest.fixture(scope="session")
 def paper_params(config_dir):
     return load_scenario(config_dir / "paper.yaml").params
 

@@ -80,7 +80,11 @@ def test_leg_forces_match_the_model(offset, scenario, default_params, paper_para
     push the body exactly as vibro_ros's legs do (geometry, preloads, compression sign)."""
     mujoco = pytest.importorskip("mujoco")
     from vibro_ros.crosscheck.mujoco_model import build_model
-    from vibro_ros.model.dynamics import STATE_SIZE, STICK, SuspensionDynamics
+    import numpy as np
+    from vibro_ros.model import layout
+    from vibro_ros.model.geometry import rest_geometry
+    from vibro_ros.model.lanes import lane_parameters
+    from vibro_ros.model.physics import F_FH, F_FV, forces_at
     params = default_params if scenario == "default" else paper_params.replace(allow_unstable=True)
     robots = build_model(params, settle=False)
     d = robots.data
@@ -90,15 +94,16 @@ def test_leg_forces_match_the_model(offset, scenario, default_params, paper_para
     d.qvel[robots.v_bx], d.qvel[robots.v_bz] = vx, vy
     mujoco.mj_forward(robots.model, d)
     fx, fz = _body_force(robots)
-    dyn = SuspensionDynamics(params.replace(foot_mass=0.3))
-    s = [0.0] * STATE_SIZE
+    massive = params.replace(foot_mass=0.3)
+    s = np.zeros(layout.NS)
     s[0], s[1], s[2], s[3] = u, y, vx, vy
-    f = dyn.forces(0.0, s, STICK, 0.0, 0.0, None)
+    f = forces_at(0.0, s, np.zeros(layout.NM, dtype=np.int64), lane_parameters(massive, 1e-3),
+                  np.zeros(layout.NA), 0.0, 0.0)
     weight = params.m1 * params.g
-    assert fx[0] == pytest.approx(f.fh, abs=1e-9 * weight)
-    assert fz[0] == pytest.approx(f.fv - weight, abs=1e-9 * weight)
+    assert fx[0] == pytest.approx(f[F_FH], abs=1e-9 * weight)
+    assert fz[0] == pytest.approx(f[F_FV] - weight, abs=1e-9 * weight)
     if scenario == "paper":   # k1 = 0: the preload comes from the constant-force actuator
-        assert robots.model.nu == 1 and d.actuator_force[0] == pytest.approx(dyn.geometry.p1)
+        assert robots.model.nu == 1 and d.actuator_force[0] == pytest.approx(rest_geometry(massive).p1)
 
 
 @needs_mujoco

@@ -12,6 +12,7 @@ from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import Stepper
 
 BASE = Params()
+MASSLESS = Params(foot_mass=0.0)      # the paper's model: the one that can still refuse
 # name -> (params, the modes the lane must visit in the first 3 s)
 CASES = {
     "default": (BASE, {Mode.STICK, Mode.SLIP_FORWARD}),
@@ -107,7 +108,7 @@ def test_lanes_are_independent():
 
 def test_invalid_lanes_are_reported_not_raised():
     paper = BASE.replace(k1=0.0)                        # no stable rest state
-    stops = BASE.with_excitation(x_offset=-150.0)       # massless feet cannot go on
+    stops = MASSLESS.with_excitation(x_offset=-150.0)   # massless feet cannot go on
     with pytest.raises(WellPosednessError, match="lane 1"):
         BatchStepper([BASE, paper])
     res = BatchStepper([BASE, paper, stops], allow_invalid=True).run(2.0, 0.5)
@@ -123,8 +124,8 @@ STOP_KINDS = ("Painleve", "bottomed out", "pulling the feet up", "chattering", "
 
 
 @pytest.mark.parametrize("params", [
-    BASE.with_excitation(x_offset=-150.0),
-    BASE.with_excitation(x_offset=-150.0, x_amplitude=50.0, y_amplitude=50.0),
+    MASSLESS.with_excitation(x_offset=-150.0),
+    MASSLESS.with_excitation(x_offset=-150.0, x_amplitude=50.0, y_amplitude=50.0),
 ], ids=["painleve", "painleve_small_excitation"])
 def test_lane_stops_where_the_single_stepper_raises(params):
     """Runs the single stepper cannot continue stop the lane in the same period, with the same

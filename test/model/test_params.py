@@ -69,7 +69,7 @@ def test_parallel_legs_are_refused():
 
 def test_massless_feet_without_horizontal_damping_are_refused():
     with pytest.raises(ConfigError, match="foot_mass"):
-        Params(c1=0.0, c2=0.0)
+        Params(c1=0.0, c2=0.0, foot_mass=0.0)
     assert Params(c1=0.0, c2=0.0, foot_mass=0.5).foot_mass == 0.5
 
 

@@ -54,7 +54,7 @@ def test_stepper_matches_reference_at_1ms(default_run, default_reference):
 def test_convergence_is_at_least_third_order(default_params, default_reference):
     final = default_reference.s[-1]
     errors = []
-    for period in (2e-3, 1e-3, 5e-4, 2.5e-4):   # 4 ms would be sub-stepped (stiff floor)
+    for period in (1e-3, 5e-4, 2.5e-4, 1.25e-4):   # longer periods are sub-stepped
         run = simulate(default_params, 4.0, period=period)
         errors.append(abs(run.final.x - final[0]) + abs(run.final.y - final[1]))
     orders = [np.log2(a / b) for a, b in zip(errors, errors[1:]) if b > 1e-11]

@@ -24,7 +24,8 @@ def test_rest_is_exact_for_ten_seconds(default_params):
         s = stepper.step()
     assert (s.x, s.y, s.vx, s.vy, s.feet_x, s.feet_vx) == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     assert s.mode is Mode.STICK and s.t == pytest.approx(10.0)
-    assert s.normal_force == pytest.approx(30 * 9.81) and s.friction_force == 0.0
+    weight = (default_params.m1 + default_params.foot_mass) * default_params.g
+    assert s.normal_force == pytest.approx(weight) and s.friction_force == 0.0
 
 
 def test_horizontal_push_below_the_limit_never_slips(default_params):
@@ -41,16 +42,18 @@ def test_horizontal_push_below_the_limit_never_slips(default_params):
 
 
 def test_horizontal_push_above_the_limit_slides_at_the_closed_form_rate():
-    """Constant push F > mu_s*m1*g: once the suspension's transient has decayed the robot
-    slides with a = (F - mu_k*m1*g)/m1 and the feet carry |T| = mu_k*N."""
+    """Constant push F > mu_s*m*g: once the suspension's transient has decayed the robot
+    (body and feet, m = m1 + m_f) slides with a = (F - mu_k*m*g)/m and the feet carry
+    |T| = mu_k*N."""
     p = Params(c1=400.0, c2=400.0, excitation=QUIET)
-    force = 1.5 * p.mu_s * p.m1 * p.g
+    mass = p.m1 + p.foot_mass
+    force = 1.5 * p.mu_s * mass * p.g
     stepper = Stepper(p)
     states = [stepper.step((force, 0.0)) for _ in range(6000)]
     late = states[4000:]
     assert all(s.mode is Mode.SLIP_FORWARD for s in late)
     accel = (late[-1].vx - late[0].vx) / (late[-1].t - late[0].t)
-    expected = (force - p.mu_k * p.m1 * p.g) / p.m1
+    expected = (force - p.mu_k * mass * p.g) / mass
     assert accel == pytest.approx(expected, rel=1e-4)
     assert late[-1].feet_vx == pytest.approx(late[-1].vx, rel=1e-3)
 
@@ -189,9 +192,9 @@ def test_equal_friction_coefficients_never_slip_the_wrong_way(default_params):
             assert abs(s.friction_force) <= p.mu_s * s.normal_force * (1 + 1e-9)
 
 
-def test_a_period_too_long_for_the_fastest_dynamics_is_refused(default_params):
+def test_a_period_too_long_for_the_fastest_dynamics_is_refused(massless_params):
     from vibro_ros.exceptions import WellPosednessError
-    light = default_params.replace(c1=1.0, c2=1.0)
+    light = massless_params.replace(c1=1.0, c2=1.0)
     with pytest.raises(WellPosednessError, match=r"period 0.001 s is too long.*massless feet sliding"):
         Stepper(light)
     Stepper(light, period=5e-5)  # a short enough period resolves it

@@ -23,7 +23,7 @@ from vibro_ros.model import layout as L
 from vibro_ros.model.analysis import check_period, check_well_posed
 from vibro_ros.model.events import contact_mode
 from vibro_ros.model.kernel import advance_lanes, record_lanes, run_lanes
-from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome
+from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome, substeps
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import ENERGY_FLOOR
 
@@ -63,7 +63,8 @@ class BatchStepper:
         for j, p in enumerate(params):
             if not isinstance(p, Params):
                 raise TypeError(f"params[{j}] must be a Params, got {p!r}")
-            for report in (check_well_posed(p), check_period(p, self.period)):
+            step = self.period / substeps(p, self.period)
+            for report in (check_well_posed(p), check_period(p, step)):
                 if not report.ok and not p.allow_unstable:
                     if not allow_invalid:
                         raise WellPosednessError(f"lane {j}: {report.message}")

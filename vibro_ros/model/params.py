@@ -54,7 +54,8 @@ PAPER_EXCITATION = Excitation(
 class Params:
     """The model's parameter set. Defaults are the ``default`` scenario (MODEL.md).
 
-    m1 : body mass [kg];  foot_mass : feet mass [kg], 0 = massless feet (the paper)
+    m1 : body mass [kg];  foot_mass : feet mass [kg], 0 = massless feet (the paper's model,
+        config/massless.yaml); the device default is 1 kg (docs/model.md)
     k1, k2 : leg stiffnesses [N/m];  c1, c2 : leg damping [N*s/m]
     mu_s, mu_k : static and kinetic friction coefficients [-]
     l_db0 : rest length of leg 2 (D-B) [m]
@@ -81,7 +82,7 @@ class Params:
     phi10: float = math.pi / 4
     phi20: float = math.pi / 2
     g: float = 9.81
-    foot_mass: float = 0.0
+    foot_mass: float = 1.0
     stop_min_ratio: float = 0.5
     stop_max_ratio: float = 1.5
     stop_stiffness: float = 1.0e5

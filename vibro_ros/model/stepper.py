@@ -16,7 +16,8 @@ from vibro_ros.model.analysis import check_period, check_well_posed
 from vibro_ros.model.events import contact_mode
 from vibro_ros.model.kernel import advance_lane, lane_work, record
 from vibro_ros.model.physics import forces_at
-from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome, set_excitation_row
+from vibro_ros.model.lanes import (OK_OUTCOME, Outcome, lane_parameters, outcome,
+                                   set_excitation_row, substeps)
 from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import BodyContact, EnergyLedger, Mode, State, StopState
 
@@ -70,7 +71,8 @@ class Stepper:
     def __init__(self, params: Params, period: float = 1e-3) -> None:
         if not (isinstance(period, (int, float)) and 0.0 < period <= 0.1):
             raise ValueError(f"period must be in (0, 0.1] s, got {period!r}")
-        for report in (check_well_posed(params), check_period(params, period)):
+        step = period / substeps(params, period)      # what RK4 takes inside a period
+        for report in (check_well_posed(params), check_period(params, step)):
             if not report.ok and not params.allow_unstable:
                 raise WellPosednessError(report.message)
         self.params = params

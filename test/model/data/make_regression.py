@@ -4,6 +4,9 @@ Run from the repository root: ``python test/model/data/make_regression.py COMMIT
 Writes ``test/model/data/regression.npz``: per scenario, every 20th period of 2 s of the
 trajectory columns (vibro_ros.model.simulate.COLUMNS) from rest, plus the source commit.
 Scenarios: the default scenario, the cross-check's variants of it and the batch test's cases.
+The data in the repository was recorded at commit 62ba947 (the pure-Python Stepper), when
+config/default.yaml held the massless-feet set that config/massless.yaml holds now; the
+scenarios are built from massless.yaml so that test_kernel.py rebuilds the same parameter sets.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ DURATION = 2.0
 
 
 def scenarios():
-    base = load_scenario(ROOT / "config" / "default.yaml").params
+    base = load_scenario(ROOT / "config" / "massless.yaml").params
     ex = base.with_excitation
     return {
         "default": base,

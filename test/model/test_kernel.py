@@ -1,0 +1,106 @@
+"""The compiled physics kernel: it reproduces the pure-Python Stepper it replaced bit for bit,
+runs the same code with the compiler off, and every batch lane is the single stepper's lane,
+events included."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vibro_ros.model.batch import BatchStepper
+from vibro_ros.model.params import Params
+from vibro_ros.model.stepper import Stepper
+
+DATA = Path(__file__).parent / "data"
+sys.path.insert(0, str(DATA))
+from make_regression import DURATION, EVERY, scenarios  # noqa: E402
+
+REGRESSION = np.load(DATA / "regression.npz")
+COLUMNS = [str(c) for c in REGRESSION["columns"]]
+
+
+@pytest.mark.parametrize("name", list(scenarios()))
+def test_kernel_reproduces_the_python_stepper_bit_for_bit(name):
+    """Today's kernel against the trajectories the pure-Python Stepper recorded (commit in the
+    data). The old model had no floor under the body: the clearance is set just under the
+    hinge height so that the body never reaches it (no other change)."""
+    p = scenarios()[name]
+    p = p.replace(body_clearance=0.99 * p.l_db0 * math.sin(p.phi10))
+    st = Stepper(p)
+    chunk = st.advance(int(round(DURATION / st.period)))
+    assert chunk.outcome.ok, chunk.outcome
+    ref = REGRESSION[name]
+    assert str(REGRESSION["commit"]) == "62ba947"
+    for j, column in enumerate(COLUMNS):
+        if column == "energy_residual":
+            continue
+        got = np.concatenate([[np.nan], chunk[column]])[::EVERY][1:]
+        np.testing.assert_array_equal(got, ref[1:, j], err_msg=f"{name}: {column}")
+
+
+def test_interpreted_kernel_runs_the_same_code(tmp_path):
+    """With NUMBA_DISABLE_JIT=1 the kernel's source runs as plain Python and gives the
+    compiled results bit for bit (default device, with feet flying and the floor hit)."""
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import sys, numpy as np\n"
+        "from vibro_ros.model.params import Params\n"
+        "from vibro_ros.model.stepper import Stepper\n"
+        "p = Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0)\n"
+        "st = Stepper(p)\n"
+        "st.advance(150)\n"
+        "np.save(sys.argv[1], st.advance(100, (-300.0, -200.0)).data)\n")
+    out = tmp_path / "plain.npy"
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    subprocess.run([sys.executable, str(script), str(out)], env=env, check=True, timeout=300)
+    st = Stepper(Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0))
+    st.advance(150)
+    compiled = st.advance(100, (-300.0, -200.0)).data
+    np.testing.assert_array_equal(np.load(out), compiled)
+
+
+def test_step_and_advance_are_the_same_call():
+    p = Params().with_excitation(y_amplitude=400.0, y_phase=math.pi)
+    a, b = Stepper(p), Stepper(p)
+    states = [a.step((30.0, -20.0)) for _ in range(400)]
+    chunk = b.advance(400, (30.0, -20.0))
+    assert [s.x for s in states] == chunk["x"].tolist()
+    assert [int(s.mode) for s in states] == chunk["mode"].astype(int).tolist()
+    assert a.state == b.state
+
+
+# Lanes at a long period (50 ms, sub-stepped inside): several switches in one period, in the
+# feet, the stops and the floor contact.
+MANY = {
+    "floor": Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0),
+    "stops": Params().with_excitation(x_amplitude=400.0, y_amplitude=500.0, x_omega=15.0,
+                                      y_omega=15.0),
+    "massless": Params(foot_mass=0.0).with_excitation(y_amplitude=250.0, y_phase=math.pi),
+    "default": Params(),
+}
+
+
+def test_batch_lanes_with_many_switches_per_period_are_the_single_stepper():
+    """Every lane goes through the one event code (kernel.step_period): the batch equals the
+    single stepper bit for bit and switch for switch. Fails if the cases stop exercising
+    the event path (several switches within one period)."""
+    period, n = 0.05, 60
+    b = BatchStepper(list(MANY.values()), period)
+    b.step(n)
+    most, floor = 0, 0.0
+    for j, (name, p) in enumerate(MANY.items()):
+        st = Stepper(p, period)
+        chunk = st.advance(n)
+        assert chunk.outcome.ok and b.valid[j], (name, chunk.outcome, b.status[j])
+        np.testing.assert_array_equal(b.S[:, j], st._S, err_msg=name)
+        assert b.events[j] == chunk["events"].sum(), name
+        most = max(most, int(chunk["events"].max()))
+        floor = max(floor, chunk["body_contact"].max())
+    assert most >= 5, f"no lane switches more than {most} times in one period any more"
+    assert floor > 0   # the floor's contact took part
