@@ -147,11 +147,12 @@ def test_robots_in_one_model_are_independent(default_params):
 
 
 @pytest.fixture(scope="module")
-def quick_results(default_params):
+def quick_results(massless_params):
+    """The cross-check of the paper's massless model (config/massless.yaml) with its twin."""
     if not mujoco_available():
         pytest.skip("mujoco (a dev extra) is not installed")
     from vibro_ros.crosscheck import compute
-    return compute(default_params, quick=True)
+    return compute(massless_params, quick=True)
 
 
 @needs_mujoco

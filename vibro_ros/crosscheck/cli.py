@@ -22,7 +22,7 @@ from vibro_ros.crosscheck.verdicts import verdicts
 from vibro_ros.exceptions import VibroError
 
 REPO = Path(__file__).resolve().parents[2]
-DEFAULT_CONFIG = REPO / "config" / "default.yaml"
+DEFAULT_CONFIG = REPO / "config" / "massless.yaml"   # the massless model vs its MuJoCo twin
 DEFAULT_DOC = REPO / "docs" / "validation.md"
 DEFAULT_IMG = REPO / "docs" / "img" / "crosscheck_default.png"
 SECTION = "crosscheck"

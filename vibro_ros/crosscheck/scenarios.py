@@ -21,7 +21,7 @@ class CrossScenario:
 def scenarios(base: Params) -> list[CrossScenario]:
     """The default scenario and its variants (frequency, amplitude, phase, k1, friction)."""
     return [
-        CrossScenario("default", "config/default.yaml", base),
+        CrossScenario("default", "config/massless.yaml", base),
         CrossScenario("omega25", "excitation 25 rad/s", base.with_excitation(x_omega=25.0, y_omega=25.0)),
         CrossScenario("omega40", "excitation 40 rad/s", base.with_excitation(x_omega=40.0, y_omega=40.0)),
         CrossScenario("amp60", "amplitudes 60 N", base.with_excitation(x_amplitude=60.0, y_amplitude=60.0)),
