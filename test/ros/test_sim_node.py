@@ -26,13 +26,14 @@ from vibro_ros.ros import convert
 from vibro_ros.ros.drive_node import Drive
 
 NO_GENERATOR = {"excitation__x__amplitude": 0.0, "excitation__y__amplitude": 0.0}
+RIGID_FEET = {"foot_mass": 0.0, "body_clearance": 0.14}   # the paper's feet, no floor in reach
 PUSH = 300.0   # [N] forward: above the static friction limit mu_s*m1*g = 176.6 N
 
 
-def reference(force_schedule, seconds: float, **excitation):
-    """States of a plain Stepper on the default scenario, one per 1 ms step;
-    ``force_schedule(step_index) -> (fx, fy)``."""
-    params = load_scenario(REPO_ROOT / "config" / "default.yaml").params
+def reference(force_schedule, seconds: float, changes: dict | None = None, **excitation):
+    """States of a plain Stepper on the default scenario (with ``changes``), one per 1 ms
+    step; ``force_schedule(step_index) -> (fx, fy)``."""
+    params = load_scenario(REPO_ROOT / "config" / "default.yaml").params.replace(**(changes or {}))
     if excitation:
         params = params.with_excitation(**excitation)
     stepper = Stepper(params, period=0.001)
@@ -78,10 +79,10 @@ def test_publishes_every_topic_at_publish_rate_with_sim_stamps(make_sim, probe, 
 
 def test_constant_wrench_accelerates_as_the_model_predicts(make_sim, probe, executor,
                                                            spin_until, wait_matched):
-    """300 N forward, generator off: the feet slip forward and the body accelerates at
-    (F + friction)/m1, exactly as a Stepper given the same force. (After ~0.5 s the push
-    folds the legs and the model stops with 'bottomed out', so the test stays before that.)"""
-    sim = make_sim(command_timeout=10.0, **NO_GENERATOR)
+    """300 N forward, generator off, massless feet and the floor out of reach (the closed form
+    needs both): the feet slip forward and the body accelerates at (F + friction)/m1,
+    exactly as a Stepper given the same force."""
+    sim = make_sim(command_timeout=10.0, **RIGID_FEET, **NO_GENERATOR)
     pub = connect(executor, wait_matched, probe, ("odom", Odometry), ("contact", WrenchStamped),
                   ("contact_mode", UInt8))
     send(executor, spin_until, sim, pub, convert.force_to_wrench((PUSH, 0.0), 0))
@@ -89,7 +90,7 @@ def test_constant_wrench_accelerates_as_the_model_predicts(make_sim, probe, exec
     got = probe.received
     assert spin_until(executor, lambda: all(len(got[t]) == 40 for t in ("odom", "contact", "contact_mode")))
     assert sim.fault is None
-    expected = reference(lambda k: (PUSH, 0.0), 0.4, x_amplitude=0.0, y_amplitude=0.0)
+    expected = reference(lambda k: (PUSH, 0.0), 0.4, RIGID_FEET, x_amplitude=0.0, y_amplitude=0.0)
     for msg in got["odom"]:
         s = expected[convert.stamp_to_ns(msg.header.stamp) // 1_000_000 - 1]
         assert msg.pose.pose.position.x == s.x and msg.twist.twist.linear.x == s.vx
