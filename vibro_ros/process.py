@@ -13,6 +13,7 @@ destroys its nodes, and the context is shut down last. A second signal raises
 
 Usage::
 
+    options = parser.parse_args(program_arguments(argv))  # ConfigError: bad ROS arguments
     with RosProcess("sim", argv) as process:     # ConfigError for bad ROS arguments
         node = ...; executor.add_node(node)
         process.spin(executor, until=lambda: done.done())
@@ -100,10 +101,24 @@ def _section_error(path: Path, sections: dict, prefix: str) -> str | None:
     return None
 
 
+def program_arguments(argv: Sequence[str]) -> list[str]:
+    """``argv`` without its ROS arguments and without ``argv[0]``, for the program's own
+    parser; ConfigError (one line) when rcl cannot parse the ROS arguments."""
+    reason = ros_argument_error(argv)
+    if reason is not None:
+        raise ConfigError(f"invalid ROS arguments: {reason}")
+    try:
+        return rclpy.utilities.remove_ros_args(list(argv))[1:]
+    except RuntimeError as exc:  # RCLInvalidROSArgsError
+        raise ConfigError(f"invalid ROS arguments: {clean_rcl_error(exc)}") from None
+
+
 def clean_rcl_error(message: str) -> str:
     """rcl's error text on one line without its C source locations."""
     message = re.sub(r",? at [^,]*\.c:\d+", "", str(message))
-    message = message.replace("failed to initialize rcl: ", "")
+    message = message.replace("Error: error not set", "")
+    for prefix in ("failed to initialize rcl: ", "Failed to parse ROS arguments: "):
+        message = message.replace(prefix, "")
     return " ".join(message.split())
 
 

@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from vibro_ros.exceptions import VibroError
-from vibro_ros.process import RosProcess
+from vibro_ros.process import RosProcess, program_arguments
 from vibro_ros.ros import convert
 
 DRIVE_DEFAULTS = {
@@ -109,7 +109,12 @@ def main(argv: list[str] | None = None) -> int:
                "-p x.amplitude:=80.0")
     parser.add_argument("--duration", type=float, default=None, metavar="SEC",
                         help="stop after this many seconds of node time (default: until Ctrl-C)")
-    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    try:
+        own_args = program_arguments(argv)
+    except VibroError as exc:
+        print(f"drive: {exc}", file=sys.stderr)
+        return 2
+    args = parser.parse_args(own_args)
     if args.duration is not None and not args.duration >= 0:
         parser.error(f"--duration must be >= 0, got {args.duration}")
     node = None

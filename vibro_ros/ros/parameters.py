@@ -55,6 +55,21 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
 UNBOUNDED = ("publish_clock", "record", "auto_reset")   # no numeric range
 
 
+def default_scenario_path() -> Path:
+    """config/default.yaml from the package's share directory, else from the source tree."""
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+        try:
+            shared = Path(get_package_share_directory("vibro_ros")) / "config" / "default.yaml"
+            if shared.is_file():
+                return shared
+        except PackageNotFoundError:
+            pass
+    except ImportError:  # pragma: no cover
+        pass
+    return Path(__file__).resolve().parents[2] / "config" / "default.yaml"
+
+
 def is_runtime(name: str) -> bool:
     """Whether parameter ``name`` may change while the node runs."""
     return name.startswith("excitation.") or name in RUNTIME_SETTINGS

@@ -18,7 +18,6 @@ import argparse
 import math
 import sys
 import time
-from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -34,8 +33,9 @@ from vibro_ros.config import NODE_NAME, Scenario, load_scenario
 from vibro_ros.exceptions import VibroError
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.process import RosProcess
+from vibro_ros.process import RosProcess, program_arguments
 from vibro_ros.ros import convert, parameters, reports
+from vibro_ros.ros.graph import StartupCheck
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
 from vibro_ros.ros.parameter_sets import ParameterSets
@@ -49,21 +49,6 @@ TICK_BUDGET = 0.05        # [s] wall: longest a pacing tick works before the exe
 DIAGNOSTICS_TOPIC = "/diagnostics"   # absolute, where diagnostic_aggregator and rqt read
 
 
-def default_scenario_path() -> Path:
-    """config/default.yaml from the package's share directory, else from the source tree."""
-    try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-        try:
-            shared = Path(get_package_share_directory("vibro_ros")) / "config" / "default.yaml"
-            if shared.is_file():
-                return shared
-        except PackageNotFoundError:
-            pass
-    except ImportError:  # pragma: no cover
-        pass
-    return Path(__file__).resolve().parents[2] / "config" / "default.yaml"
-
-
 class VibroSim(ParameterSets, Node):
     """The sim node. ``scenario`` gives the parameter defaults (config/default.yaml when None);
     ROS parameter overrides win. With ``run_timer=False`` nothing steps by itself: call
@@ -74,7 +59,7 @@ class VibroSim(ParameterSets, Node):
     def __init__(self, *, scenario: Scenario | None = None, run_timer: bool = True,
                  ros_argv: list[str] | None = None, **node_kwargs) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
-        scenario = scenario or load_scenario(default_scenario_path())
+        scenario = scenario or load_scenario(parameters.default_scenario_path())
         defaults_source = scenario.source
         defaults = parameters.scenario_defaults(scenario)
         own, notes = (None, []) if ros_argv is None else parameters.override_sources(
@@ -349,7 +334,7 @@ def main(argv: list[str] | None = None) -> int:
 
     Exit status 0 when stopped by Ctrl-C/SIGTERM or at --duration; 1 if the model failed
     during a --duration run (without auto_reset); 2 for bad ROS arguments, a bad parameter,
-    scenario or record path."""
+    scenario or record path, or another node of the same name in the graph at start."""
     argv = list(sys.argv if argv is None else argv)
     parser = argparse.ArgumentParser(
         prog="sim",
@@ -367,7 +352,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="rclpy executor: 'single' (SingleThreadedExecutor, default) or "
                              "'events' (rclpy.experimental.EventsExecutor: usually less CPU, "
                              "see docs/performance.md)")
-    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    try:
+        own_args = program_arguments(argv)
+    except VibroError as exc:
+        print(f"sim: {exc}", file=sys.stderr)
+        return 2
+    args = parser.parse_args(own_args)
     if args.duration is not None and not args.duration >= 0:
         parser.error(f"--duration must be >= 0, got {args.duration}")
     if args.duration == math.inf:
@@ -383,7 +373,12 @@ def main(argv: list[str] | None = None) -> int:
                 executor = EXECUTORS[args.executor]()
                 executor.add_node(node)
                 done = node.stop_after(args.duration) if args.duration is not None else None
-                process.spin(executor, until=done.done if done is not None else None)
+                check = StartupCheck(node)
+                process.spin(executor, until=lambda: check.done() or (
+                    done is not None and done.done()))
+                if check.conflict is not None:
+                    print(f"sim: {check.conflict}", file=sys.stderr)
+                    return 2
                 if node.fault is not None and done is not None:
                     return 1
             except (KeyboardInterrupt, ExternalShutdownException):

@@ -1,0 +1,130 @@
+"""The commands that used to stop the sim (issue 10), sent over DDS to a sim in another
+process: /clock, the state topics and diagnostics never stop; a model failure is reported as
+ERROR with its reason, ~/reset or auto_reset brings the robot back."""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from simcheck import REPO_ROOT, diagnostics_values, finish
+from std_srvs.srv import Trigger
+
+from vibro_ros.ros import convert
+
+START_TIMEOUT = 30.0   # [s] wall: interpreter start, imports and DDS discovery on a busy box
+MASSLESS = str(REPO_ROOT / "config" / "massless.yaml")   # the paper's massless feet
+
+
+def clock_now(probe) -> float:
+    msgs = probe.received["/clock"]
+    return convert.stamp_to_ns(msgs[-1].clock) * 1e-9 if msgs else 0.0
+
+
+def start(executor, spin_until, probe, sim_process, *args):
+    proc = sim_process(*args)
+    for topic, msg_type in (("/clock", Clock), ("odom", Odometry),
+                            ("/diagnostics", DiagnosticArray)):
+        probe.listen(topic, msg_type)
+    assert spin_until(executor, lambda: probe.received["/clock"] and probe.received["odom"],
+                      timeout=START_TIMEOUT), "the sim did not start publishing"
+    return proc
+
+
+def failed(probe) -> bool:
+    """Whether a diagnostics report counts a model failure."""
+    return any(diagnostics_values(m)["model_failures"] != "0" for m in probe.received["/diagnostics"])
+
+
+def push(executor, spin_until, probe, force, seconds: float, rate: float = 20.0, until=None):
+    """Publish the wrench ``force`` (forward, up) [N] at ``rate`` Hz for ``seconds`` of sim
+    time (or until ``until()``), as ``ros2 topic pub -r 20 /wrench ...`` does."""
+    pub = probe.create_publisher(WrenchStamped, "wrench", 10)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
+    end = clock_now(probe) + seconds
+    msg = convert.force_to_wrench(force, 0)
+    last = 0.0
+    while clock_now(probe) < end and not (until is not None and until()):
+        if time.monotonic() - last >= 1.0 / rate:
+            pub.publish(msg)
+            last = time.monotonic()
+        executor.spin_once(timeout_sec=0.01)
+
+
+def last_report(executor, spin_until, probe, after: float) -> dict[str, str]:
+    """Values of the first diagnostics report stamped after sim time ``after``."""
+    def newer():
+        msgs = probe.received["/diagnostics"]
+        return msgs and convert.stamp_to_ns(msgs[-1].header.stamp) * 1e-9 > after
+    assert spin_until(executor, newer, timeout=START_TIMEOUT), "no diagnostics report"
+    msg = probe.received["/diagnostics"][-1]
+    return {"level": msg.status[0].level, "message": msg.status[0].message,
+            **diagnostics_values(msg)}
+
+
+def test_a_failed_model_keeps_publishing_and_resets_on_request(executor, probe, spin_until,
+                                                                sim_process, call_service):
+    # 400 N down on the massless-feet model: undefined within 0.3 s whatever the phase
+    # ("touchdown ... with legs pulling the feet up"; 200 N forward fails only at some phases).
+    proc = start(executor, spin_until, probe, sim_process, "--ros-args", "--params-file",
+                 MASSLESS, "-p", "status_period:=0.0")
+    push(executor, spin_until, probe, (0.0, -400.0), 20.0, until=lambda: failed(probe))
+    report = last_report(executor, spin_until, probe, clock_now(probe))
+    assert report["level"] == DiagnosticStatus.ERROR and report["model_failures"] == "1"
+    assert report["message"] == report["fault"] and "model_failure at sim time" in report["fault"]
+    # /clock and odom go on, odom holding the last state.
+    t = clock_now(probe)
+    n_odom = len(probe.received["odom"])
+    assert spin_until(executor, lambda: clock_now(probe) > t + 1.0, timeout=START_TIMEOUT)
+    odom = probe.received["odom"][n_odom:]
+    assert len(odom) >= 90 and len({m.pose.pose.position.x for m in odom}) == 1
+    response = call_service(probe, Trigger, "/vibro_sim/reset", Trigger.Request())
+    assert response.success and "cleared the failure" in response.message
+    report = last_report(executor, spin_until, probe, clock_now(probe))
+    assert report["level"] != DiagnosticStatus.ERROR and report["fault"] == ""
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0 and "Traceback" not in out, out
+
+
+def test_auto_reset_goes_on_by_itself_counted(executor, probe, spin_until, sim_process):
+    proc = start(executor, spin_until, probe, sim_process, "--ros-args", "--params-file",
+                 MASSLESS, "-p", "auto_reset:=true", "-p", "status_period:=0.0")
+    push(executor, spin_until, probe, (0.0, -400.0), 20.0, until=lambda: failed(probe))
+    report = last_report(executor, spin_until, probe, clock_now(probe))
+    failures = int(report["model_failures"])
+    assert failures >= 1 and report["auto_resets"] == str(failures)
+    assert report["fault"] == "" and report["level"] != DiagnosticStatus.ERROR
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0 and "auto_reset: back to rest" in out, out
+
+
+# The other commands that stopped the device. On the default device they must not fail at
+# all (issue 10); on whatever model runs, time and topics never stop and diagnostics tell the
+# truth about it.
+FORMER_FAILURES = {
+    "200 N forward, default": ([], (200.0, 0.0)),
+    "-200 N, default": ([], (-200.0, 0.0)),
+    "200 N with foot_mass 0.5": (["-p", "foot_mass:=0.5"], (200.0, 0.0)),
+}
+
+
+@pytest.mark.parametrize("name", FORMER_FAILURES)
+def test_former_failures_never_stop_time_or_topics(executor, probe, spin_until, sim_process, name):
+    extra, force = FORMER_FAILURES[name]
+    proc = start(executor, spin_until, probe, sim_process, "--ros-args", "-p",
+                 "status_period:=0.0", *extra)
+    push(executor, spin_until, probe, force, 2.0)
+    t = clock_now(probe)
+    n = len(probe.received["odom"])
+    assert spin_until(executor, lambda: clock_now(probe) > t + 1.0, timeout=START_TIMEOUT)
+    assert len(probe.received["odom"]) - n >= 90           # odom at 100 Hz all along
+    report = last_report(executor, spin_until, probe, clock_now(probe))
+    if report["model_failures"] != "0":                    # the node tells the truth about it
+        assert report["level"] == DiagnosticStatus.ERROR and report["fault"], report
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0 and "Traceback" not in out, out

@@ -1,0 +1,124 @@
+"""Hostile input against the installed ``sim`` from other processes (issue 15): a second sim
+of the same name, shared params files, bad ROS arguments, run-time settings that used to
+stall it, ``--duration inf``. Each test reproduces the attack as it came."""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import pytest
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from simcheck import finish
+from std_srvs.srv import SetBool
+
+START_TIMEOUT = 30.0   # [s] wall: interpreter start, imports and DDS discovery on a busy box
+RESPONSIVE = 5.0       # [s] wall: a service answer takes milliseconds; this is the margin
+
+
+def running(executor, spin_until, probe, proc):
+    probe.listen("/clock", Clock)
+    assert spin_until(executor, lambda: probe.received["/clock"] or proc.poll() is not None,
+                      timeout=START_TIMEOUT)
+    assert proc.poll() is None, proc.communicate()[0]
+
+
+def test_a_second_sim_of_the_same_name_is_refused(executor, probe, spin_until, sim_process):
+    first = sim_process("--ros-args", "-p", "status_period:=0.0")
+    running(executor, spin_until, probe, first)
+    # (past the first one's own start-up check: sim time 2 s at real-time factor 1)
+    assert spin_until(executor, lambda: probe.received["/clock"][-1].clock.sec >= 2,
+                      timeout=START_TIMEOUT)
+    rc, out = finish(sim_process(), None)
+    assert rc == 2, out
+    assert "another node named /vibro_sim already runs" in out and "Traceback" not in out
+    rc, out = finish(first, signal.SIGINT)   # the first one was not disturbed
+    assert rc == 0, out
+
+
+def test_a_shared_wildcard_section_is_ignored_with_one_warning(executor, probe, spin_until,
+                                                               sim_process, tmp_path):
+    shared = tmp_path / "stack.yaml"
+    shared.write_text('/**:\n  ros__parameters: {use_sim_time: false, frame_prefix: "", '
+                      'robot_radius: 0.3}\n')
+    proc = sim_process("--ros-args", "--params-file", str(shared), "-p", "status_period:=0.0")
+    running(executor, spin_until, probe, proc)
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0, out
+    assert out.count("ignoring parameter(s)") == 1 and "'robot_radius'" in out
+
+
+def test_a_params_file_for_another_node_says_it_sets_nothing(executor, probe, spin_until,
+                                                             sim_process, tmp_path):
+    other = tmp_path / "other.yaml"
+    other.write_text("other_node:\n  ros__parameters: {m1: 50.0}\n")
+    proc = sim_process("--ros-args", "--params-file", str(other), "-p", "status_period:=0.0")
+    running(executor, spin_until, probe, proc)
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0 and "has no section for /vibro_sim" in out and "sets nothing here" in out
+
+
+@pytest.mark.parametrize("args, message", [
+    (["-p", "record:="], "Couldn't parse parameter override rule: '-p record:='"),
+    (["--params-file", "EMPTY"], "needs a non-empty 'ros__parameters:' mapping"),
+    (["--params-file", "MALFORMED"], "is not valid YAML at line"),
+    (["--params-file", "/no/such/file.yaml"], "does not exist"),
+    (["-p", "excitation.y.offset:=1e200"], "more than the model can integrate"),
+    (["-p", "max_force:=1e308"], "more than the model can integrate"),
+    (["-p", "status_period:=1e-9"], "must be 0 (off) or >= 0.1 s"),
+    (["-p", "real_time_factor:=1e300"], "real_time_factor"),
+])
+def test_bad_ros_arguments_are_one_line_and_exit_2(sim_process, tmp_path, args, message):
+    (tmp_path / "empty.yaml").write_text("vibro_sim:\n  ros__parameters:\n")
+    (tmp_path / "malformed.yaml").write_text("vibro_sim:\n  ros__parameters: {m1: [1, \n")
+    files = {"EMPTY": str(tmp_path / "empty.yaml"), "MALFORMED": str(tmp_path / "malformed.yaml")}
+    rc, out = finish(sim_process("--ros-args", *[files.get(a, a) for a in args]), None)
+    assert rc == 2, out
+    errors = [line for line in out.splitlines() if line.startswith("sim: ")]
+    assert len(errors) == 1 and message in errors[0], out
+    assert "Traceback" not in out
+
+
+def answers_promptly(executor, spin_until, probe, call_service) -> float:
+    """Wall seconds the sim takes to answer ~/pause (false: unchanged)."""
+    start = time.monotonic()
+    response = call_service(probe, SetBool, "/vibro_sim/pause", SetBool.Request(data=False))
+    assert response.success
+    return time.monotonic() - start
+
+
+def test_a_huge_real_time_factor_keeps_the_node_responsive(executor, probe, spin_until,
+                                                           sim_process, call_service):
+    proc = sim_process("--ros-args", "-p", "status_period:=0.0")
+    running(executor, spin_until, probe, proc)
+    request = SetParameters.Request(parameters=[
+        Parameter("real_time_factor", value=1e6).to_parameter_msg()])
+    assert call_service(probe, SetParameters, "/vibro_sim/set_parameters",
+                        request).results[0].successful
+    for _ in range(3):
+        assert answers_promptly(executor, spin_until, probe, call_service) < RESPONSIVE
+    request.parameters = [Parameter("real_time_factor", value=1.0).to_parameter_msg()]
+    assert call_service(probe, SetParameters, "/vibro_sim/set_parameters",
+                        request).results[0].successful     # and it can be set back
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0, out
+
+
+def test_a_tiny_publish_rate_as_fast_as_possible_keeps_services_answering(
+        executor, probe, spin_until, sim_process, call_service):
+    proc = sim_process("--ros-args", "-p", "publish_rate:=0.001", "-p", "real_time_factor:=0.0",
+                       "-p", "status_period:=0.0")
+    # (no /clock for 1000 s of sim time: call_service waits for the service instead)
+    for _ in range(3):
+        assert answers_promptly(executor, spin_until, probe, call_service) < RESPONSIVE
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0, out
+
+
+def test_duration_inf_runs_until_interrupted(executor, probe, spin_until, sim_process):
+    proc = sim_process("--duration", "inf", "--ros-args", "-p", "status_period:=0.0")
+    running(executor, spin_until, probe, proc)
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0 and "Traceback" not in out, out
