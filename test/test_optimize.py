@@ -2,6 +2,9 @@
 
 import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +18,7 @@ from vibro_ros.optimize import (DETACHED, INVALID, Bound, Objective, base_value,
 
 BASE = Params()
 CONFIG = "config/default.yaml"
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_bounds():
@@ -92,3 +96,59 @@ def test_cli_bad_input(tmp_path, capsys, args, match):
     with pytest.raises(SystemExit) as exc:
         main([CONFIG, "--out", str(tmp_path / "o.yaml"), "--quiet", *args])
     assert exc.value.code == 2 and match in capsys.readouterr().err
+
+
+def optimize_process(tmp_path, *args):
+    return subprocess.run([sys.executable, "-m", "vibro_ros.optimize", str(ROOT / CONFIG),
+                           "--duration", "0.6", "--transient", "0.2", "--popsize", "2",
+                           "--maxiter", "1", "--quiet", "--out", "o.yaml", *args],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+
+
+def strict_json(path):
+    """JSON as a strict reader sees it: NaN/Infinity are not JSON."""
+    def refuse(token):
+        raise ValueError(f"{token} is not JSON")
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+@pytest.mark.parametrize("args,violation", [
+    (["-b", "force=100:200", "--budget", "1"], "exceeds the budget 1 N"),
+    (["-b", "force=5000:10000", "--no-detach"], ""),
+])
+def test_infeasible_constraints_are_reported_as_infeasible(tmp_path, args, violation):
+    """The campaign's cases: an optimum that breaks its budget or hops under --no-detach is
+    no optimum: exit 1, no scenario saved, a strict-JSON summary that says why."""
+    out = optimize_process(tmp_path, *args)
+    assert out.returncode == 1, out.stdout + out.stderr
+    assert out.stderr.startswith("error: infeasible: ") and len(out.stderr.splitlines()) == 1
+    assert violation in out.stderr and "best infeasible candidate" in out.stdout
+    assert not (tmp_path / "o.yaml").exists()
+    summary = strict_json(tmp_path / "o.json")
+    assert summary["feasible"] is False and summary["violations"]
+    assert all(v in out.stderr for v in summary["violations"])
+
+
+def test_saved_scenario_applies_to_a_sim_in_a_namespace(tmp_path):
+    out = optimize_process(tmp_path, "-b", "omega=20:35")
+    assert out.returncode == 0, out.stderr
+    text = (tmp_path / "o.yaml").read_text()
+    assert "\n/**/vibro_sim:\n  ros__parameters:\n" in text
+    summary = strict_json(tmp_path / "o.json")
+    assert summary["feasible"] is True and summary["violations"] == []
+    for namespace in ("", "/robot1"):
+        loaded = load_scenario(tmp_path / "o.yaml", namespace=namespace)
+        assert loaded.params.excitation.x.omega == pytest.approx(summary["optimum"]["omega"])
+
+
+@pytest.mark.parametrize("args,match", [
+    (["-b", "omega=20:35", "--period", "0"], "--period must be a finite number"),
+    (["-b", "omega=20:35", "--period", "nan"], "--period must be a finite number"),
+    (["-b", "omega=20:35", "--popsize", "0"], "--popsize and --maxiter must be >= 1"),
+    (["-b", "omega=20:35", "--out", "missing/o.yaml"], "the directory 'missing' does not exist"),
+    (["-b", "omega=" + "9" * 400 + ":1"], "too long for a number"),
+])
+def test_bad_options_exit_2_before_the_search(tmp_path, args, match):
+    out = optimize_process(tmp_path, *args)
+    assert out.returncode == 2 and match in out.stderr and len(out.stderr.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []

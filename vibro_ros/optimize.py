@@ -11,7 +11,14 @@ a run the model cannot continue) rank last.
 
 Prints the optimum and its gain over the base scenario (``config/default.yaml``: the paper's
 excitation), confirms it with a run twice as long, and saves it as a scenario file
-(``--out``, ROS 2 params YAML, loadable by every vibro_ros tool) plus a JSON summary.
+(``--out``, ROS 2 params YAML keyed ``/**/vibro_sim`` so a sim in any namespace applies it,
+loadable by every vibro_ros tool) plus a JSON summary (``feasible``, ``violations``; no NaN:
+a figure that does not exist is null).
+
+If the best candidate breaks a constraint (a budget below every candidate's amplitude norm,
+``--no-detach`` where every candidate hops, nothing the model can run) the answer is
+infeasible: no scenario file is written, the JSON says why, and the exit status is 1. Bad
+options exit with 2 before the search starts.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ from vibro_ros.sweep import ALIASES, CHUNK, apply, check_value, connect, parse_n
 
 INVALID = 10.0       # objective of a candidate that cannot be simulated
 DETACHED = 1.0       # objective offset of a detaching candidate under --no-detach (> any -speed)
+BUDGET_RTOL = 1e-9   # relative slack of the budget check: rounding of cos/sin in apply()
 
 
 @dataclass(frozen=True)
@@ -99,6 +107,12 @@ class Optimum:
     evaluations: int
     generations: int
     message: str
+    violations: tuple[str, ...] = ()
+
+    @property
+    def feasible(self) -> bool:
+        """True when the optimum meets every constraint and runs (``violations`` says why not)."""
+        return not self.violations
 
     @property
     def gain(self) -> float:
@@ -204,11 +218,25 @@ def optimize(base: Params, bounds: Sequence[Bound], *, duration: float = 3.0,
     check = run_lanes([best, base], duration, transient, period=period, client=client)
     long = run_lanes([best], 2 * duration, transient, period=period, client=client)[0]
     speed = check[0]["mean_speed"] if check[0]["valid"] else math.nan
+    norm = amplitude_norm(best)
+    # Checked here on the answer itself: differential evolution returns its best candidate
+    # even when no candidate met the constraints.
+    violations = []
+    if not check[0]["valid"]:
+        violations.append(f"no candidate could be simulated ({check[0]['status']})")
+    elif not long["valid"]:
+        violations.append(f"the optimum fails over {2 * duration:g} s ({long['status']})")
+    if budget is not None and norm > budget * (1 + BUDGET_RTOL):
+        violations.append(f"amplitude norm {norm:.6g} N exceeds the budget {budget:g} N")
+    if no_detach and check[0]["valid"] and check[0]["detached"]:
+        violations.append("the optimum lifts off: no candidate found stays on the ground "
+                          "(--no-detach)")
     return Optimum(values=dict(zip(names, map(float, res.x))), params=best, mean_speed=speed,
                    confirm_speed=long["mean_speed"] if long["valid"] else math.nan,
                    detached=bool(check[0]["detached"]), base_speed=check[1]["mean_speed"],
-                   amplitude_norm=amplitude_norm(best), evaluations=obj.evaluations,
-                   generations=state["gen"], message=str(res.message))
+                   amplitude_norm=norm, evaluations=obj.evaluations,
+                   generations=state["gen"], message=str(res.message),
+                   violations=tuple(violations))
 
 
 def scenario_document(params: Params, scenario: Scenario, comment: str) -> str:
@@ -222,12 +250,25 @@ def scenario_document(params: Params, scenario: Scenario, comment: str) -> str:
             node = node.setdefault(part, {})
         node[leaf] = value
     tree.update(dataclasses.asdict(scenario.settings))
-    body = yaml.safe_dump({NODE_NAME: {"ros__parameters": tree}}, sort_keys=False)
+    # "/**/vibro_sim": the sim in any namespace applies it (a bare "vibro_sim" is /vibro_sim only).
+    body = yaml.safe_dump({f"/**/{NODE_NAME}": {"ros__parameters": tree}}, sort_keys=False)
     return "".join(f"# {line}\n" for line in comment.splitlines()) + body
 
 
+def finite_or_none(value):
+    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_none(v) for v in value]
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
-    from vibro_ros.cli import add_scenario_argument, fail, scenario_or_exit
+    from vibro_ros.cli import (add_scenario_argument, check_writable, fail, physics_period,
+                               scenario_or_exit)
 
     parser = argparse.ArgumentParser(prog="vibro-optimize", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -249,14 +290,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quiet", action="store_true", help="no per-generation lines")
     args = parser.parse_args(argv)
     scenario = scenario_or_exit(args)
-    period = args.period or 1.0 / scenario.settings.physics_rate
+    json_path = args.json or args.out.rsplit(".", 1)[0] + ".json"
     client = None
-    try:
+    try:   # every check before the search: a bad option never costs a search
         bounds = [parse_bound(spec) for spec in args.bound]
+        period = physics_period(args.period, scenario)
+        if not (args.popsize >= 1 and args.maxiter >= 1 and math.isfinite(args.tol) and args.tol > 0):
+            raise ConfigError(f"--popsize and --maxiter must be >= 1 and --tol a finite number "
+                              f"> 0, got {args.popsize}, {args.maxiter}, {args.tol}")
+        check_writable(args.out, "--out")
+        check_writable(json_path, "--json")
         client = connect(args.scheduler) if args.scheduler else None
-        for path in (args.out, args.json):
-            if path:
-                open(path, "a").close()        # fail before the search, not after it
         log = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
         opt = optimize(scenario.params, bounds, duration=args.duration, transient=args.transient,
                        budget=args.budget, no_detach=args.no_detach, popsize=args.popsize,
@@ -269,35 +313,44 @@ def main(argv: list[str] | None = None) -> int:
             client.close()
     values = ", ".join(f"{k} = {v:.6g}" for k, v in opt.values.items())
     gain = f"{opt.gain:.2f}x" if math.isfinite(opt.gain) else "n/a (the base does not walk forward)"
-    lines = [f"optimum: {values}",
-             f"mean speed {opt.mean_speed:.4f} m/s (over {args.duration:g} s; "
-             f"{opt.confirm_speed:.4f} m/s over {2 * args.duration:g} s), "
+    def speed(v: float) -> str:
+        return f"{v:.4f} m/s" if math.isfinite(v) else "n/a (the run fails)"
+    lines = [f"{'optimum' if opt.feasible else 'best infeasible candidate'}: {values}",
+             f"mean speed {speed(opt.mean_speed)} (over {args.duration:g} s; "
+             f"{speed(opt.confirm_speed)} over {2 * args.duration:g} s), "
              f"{'detaches' if opt.detached else 'no detachment'}, "
              f"amplitude norm {opt.amplitude_norm:.1f} N",
-             f"base scenario ({scenario.source}): {opt.base_speed:.4f} m/s; gain {gain}",
+             f"base scenario ({scenario.source}): {speed(opt.base_speed)}; gain {gain}",
              f"{opt.evaluations} candidates in {opt.generations} generations ({opt.message})"]
     print("\n".join(lines))
-    constraints = ", ".join(filter(None, [f"budget {args.budget:g} N" if args.budget else "",
-                                          "no detachment" if args.no_detach else ""])) or "none"
-    comment = (f"Written by vibro-optimize from {scenario.source}: maximum mean speed over "
-               + ", ".join(f"{b.name} in [{b.low:g}, {b.high:g}]" for b in bounds)
-               + f"; constraints: {constraints}.\n" + "\n".join(lines))
-    with open(args.out, "w") as fh:
-        fh.write(scenario_document(opt.params, scenario, comment))
     summary = {"scenario": scenario.source, "bounds": {b.name: [b.low, b.high] for b in bounds},
                "budget": args.budget, "no_detach": args.no_detach, "duration": args.duration,
-               "transient": args.transient, "optimum": opt.values,
+               "transient": args.transient, "feasible": opt.feasible,
+               "violations": list(opt.violations), "optimum": opt.values,
                "mean_speed": opt.mean_speed, "confirm_speed": opt.confirm_speed,
                "detached": opt.detached, "amplitude_norm": opt.amplitude_norm,
-               "base_speed": opt.base_speed, "gain": opt.gain if math.isfinite(opt.gain) else None,
+               "base_speed": opt.base_speed, "gain": opt.gain,
                "evaluations": opt.evaluations, "generations": opt.generations,
                "message": opt.message, "params": params_to_flat(opt.params)}
-    json_path = args.json or args.out.rsplit(".", 1)[0] + ".json"
-    with open(json_path, "w") as fh:
-        json.dump(summary, fh, indent=2)
+    try:
+        if opt.feasible:   # an infeasible answer is no scenario to run: the JSON says why
+            constraints = ", ".join(filter(None, [
+                f"budget {args.budget:g} N" if args.budget else "",
+                "no detachment" if args.no_detach else ""])) or "none"
+            comment = (f"Written by vibro-optimize from {scenario.source}: maximum mean speed "
+                       "over " + ", ".join(f"{b.name} in [{b.low:g}, {b.high:g}]" for b in bounds)
+                       + f"; constraints: {constraints}.\n" + "\n".join(lines))
+            with open(args.out, "w") as fh:
+                fh.write(scenario_document(opt.params, scenario, comment))
+        with open(json_path, "w") as fh:
+            json.dump(finite_or_none(summary), fh, indent=2, allow_nan=False)
+    except OSError as exc:
+        fail(f"cannot save the result: {exc}", code=1)
+    if not opt.feasible:
+        print(f"saved {json_path} (no scenario: infeasible)")
+        fail(f"infeasible: {'; '.join(opt.violations)}", code=1)
     print(f"saved {args.out} and {json_path}")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())
