@@ -1,7 +1,13 @@
-"""``python -m vibro_ros.run CONFIG --duration T``: step a scenario headless from rest.
+"""``vibro-run CONFIG --duration T``: step a scenario headless from rest.
 
-Prints a summary (``--json``: one JSON object) and optionally writes the full time history
-as CSV (columns in vibro_ros.model.simulate.COLUMNS, SI units, paper axes).
+Prints a summary (``--json``: one JSON object, strict: a figure that does not exist is null)
+and optionally writes the time history as CSV (columns in vibro_ros.model.simulate.COLUMNS,
+SI units, paper axes), streamed as the run goes: memory stays constant at any duration.
+
+Exit status: 0 done; 2 bad input, refused before the run (a bad file or option, a CSV that
+cannot fit on its disk); 1 the run failed (the model reached a state it does not define, or a
+non-finite one): the CSV holds every row up to the failure and the summary covers them; or
+the CSV could not be written while running (the summary of the whole run is still printed).
 """
 
 from __future__ import annotations
@@ -10,50 +16,172 @@ import argparse
 import csv
 import json
 import math
+import shutil
 import sys
+from pathlib import Path
 
-from vibro_ros.cli import add_scenario_argument, fail, scenario_or_exit
-from vibro_ros.exceptions import VibroError
-from vibro_ros.model.simulate import COLUMNS, simulate, summarize
+import numpy as np
+
+from vibro_ros.cli import (add_scenario_argument, check_writable, fail, physics_period,
+                           positive_seconds, scenario_or_exit)
+from vibro_ros.exceptions import SimulationError, VibroError
+from vibro_ros.model.simulate import COLUMNS, RunFigures, RunSummary, state_row
+from vibro_ros.model.state import State
+from vibro_ros.model.stepper import Stepper
+
+BLOCK = 1000              # rows per write and per figures update
+CSV_ROW_BYTES = 200       # a CSV row is at least this long (~470 bytes in motion, 150 at rest)
+MAX_STEPS = 10 ** 12      # beyond this a run would not end in any reasonable time
+
+
+class CsvSink:
+    """Rows to a CSV file as they come; a write error is kept (``error``), not raised, so the
+    run goes on and its summary is not lost."""
+
+    def __init__(self, path: str) -> None:
+        self.path, self.rows, self.error = path, 0, None
+        self._fh = None
+        try:
+            self._fh = open(path, "w", newline="")
+            self._writer = csv.writer(self._fh)
+            self._writer.writerow(COLUMNS)
+        except OSError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: OSError) -> None:
+        self.error = f"cannot write --csv {self.path!r}: {exc.strerror or exc} (after {self.rows} rows)"
+        if self._fh is not None:
+            try:
+                self._fh.close()
+            except OSError:
+                pass
+            self._fh = None
+
+    def write(self, block: np.ndarray) -> None:
+        if self._fh is None:
+            return
+        try:
+            self._writer.writerows(block.tolist())
+            self._fh.flush()
+            self.rows += len(block)
+        except OSError as exc:
+            self._fail(exc)
+
+    def close(self) -> None:
+        if self._fh is not None:
+            try:
+                self._fh.close()
+            except OSError as exc:
+                self._fail(exc)
+            self._fh = None
+
+
+def run(stepper: Stepper, duration: float, sink: CsvSink | None = None,
+        force: tuple[float, float] = (0.0, 0.0)) -> tuple[RunSummary, str | None]:
+    """Step ``stepper`` from its state for ``duration`` [s] under a constant external ``force``
+    [N], rows to ``sink`` in blocks of BLOCK. Returns the summary of every row stepped and the
+    model failure that ended the run early (None if it ran to the end); a non-finite state
+    counts as a failure."""
+    figures = RunFigures()
+    last: State = stepper.state
+    block = [state_row(last)]
+    failure = None
+    for _ in range(int(round(duration / stepper.period))):
+        try:
+            state = stepper.step(force)
+        except SimulationError as exc:
+            failure = f"t = {last.t:.6f} s: {exc}"
+            break
+        row = state_row(state)
+        if not all(math.isfinite(v) for v in row):
+            bad = [c for c, v in zip(COLUMNS, row) if not math.isfinite(v)]
+            failure = f"t = {state.t:.6f} s: non-finite state ({', '.join(bad)})"
+            break
+        last = state
+        block.append(row)
+        if len(block) >= BLOCK:
+            flush(block, figures, sink)
+    flush(block, figures, sink)
+    return figures.summary(last), failure
+
+
+def flush(block: list, figures: RunFigures, sink: CsvSink | None) -> None:
+    if block:
+        rows = np.array(block)
+        figures.add(rows)
+        if sink is not None:
+            sink.write(rows)
+        block.clear()
+
+
+def check_fits(path: str, rows: int) -> None:
+    """Refuse up front a CSV that cannot fit on its disk."""
+    parent = Path(path).parent if str(Path(path).parent) else Path(".")
+    need = rows * CSV_ROW_BYTES
+    free = shutil.disk_usage(parent).free
+    if need > free:
+        raise VibroError(f"--csv {path!r}: {rows} rows need at least {need / 1e9:.3g} GB, "
+                         f"{free / 1e9:.3g} GB free on {str(parent)!r}; shorten --duration or "
+                         "leave out --csv")
+
+
+def json_figures(summary: RunSummary, failure: str | None) -> str:
+    d = {k: (v if not isinstance(v, float) or math.isfinite(v) else None)
+         for k, v in summary.as_dict().items()}
+    d["completed"] = failure is None
+    d["failure"] = failure
+    return json.dumps(d, allow_nan=False)
+
+
+def text_figures(summary: RunSummary) -> str:
+    d = summary.as_dict()
+    shares = ", ".join(f"{k} {v:.1%}" for k, v in d.pop("mode_share").items())
+    lines = [f"{key:24s} {value:.6g}" if isinstance(value, float) and math.isfinite(value)
+             else f"{key:24s} {'n/a' if isinstance(value, float) else value}"
+             for key, value in d.items()]
+    return "\n".join(lines + [f"{'mode_share':24s} {shares}"])
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="vibro-run", description=__doc__,
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     add_scenario_argument(parser)
-    parser.add_argument("--duration", type=float, default=4.0, help="simulated time [s]")
+    parser.add_argument("--duration", type=float, default=4.0, help="simulated time [s] (4)")
     parser.add_argument("--period", type=float, default=None,
                         help="physics period [s] (default: 1/physics_rate of the scenario)")
     parser.add_argument("--csv", metavar="FILE", help="write the time history to FILE")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        fail(ValueError(f"--duration must be > 0 s, got {args.duration}"))
     scenario = scenario_or_exit(args)
-    period = args.period or 1.0 / scenario.settings.physics_rate
-    if args.csv:
-        try:  # fail before the run, not after it
-            open(args.csv, "w").close()
-        except OSError as exc:
-            fail(exc)
-    try:
-        traj = simulate(scenario.params, args.duration, period=period)
-    except (VibroError, ValueError) as exc:
+    try:   # everything refusable is refused here, before the run
+        duration = positive_seconds(args.duration, "--duration")
+        period = physics_period(args.period, scenario)
+        if period > duration:
+            raise VibroError(f"--period {period!r} s is longer than --duration {duration!r} s")
+        steps = duration / period
+        if steps > MAX_STEPS:
+            raise VibroError(f"--duration {duration!r} s at {period!r} s per step is {steps:.3g} "
+                             f"steps, more than {MAX_STEPS:.0e}")
+        if args.csv:
+            check_writable(args.csv, "--csv")
+            check_fits(args.csv, int(round(steps)) + 2)
+        stepper = Stepper(scenario.params, period)   # refuses an ill-posed scenario
+    except (VibroError, ValueError, OSError) as exc:
         fail(exc)
-    summary = summarize(traj)
-    if args.csv:
-        with open(args.csv, "w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(COLUMNS)
-            writer.writerows(traj.data.tolist())
-    if args.json:
-        print(json.dumps(summary.as_dict()))
-    else:
-        d = summary.as_dict()
-        shares = ", ".join(f"{k} {v:.1%}" for k, v in d.pop("mode_share").items())
-        for key, value in d.items():
-            print(f"{key:24s} {value:.6g}" if isinstance(value, float) else f"{key:24s} {value}")
-        print(f"{'mode_share':24s} {shares}")
+    sink = CsvSink(args.csv) if args.csv else None
+    summary, failure = run(stepper, duration, sink)
+    if sink is not None:
+        sink.close()
+    print(json_figures(summary, failure) if args.json else text_figures(summary))
+    problems = []
+    if failure is not None:
+        held = f"; {args.csv} holds the {sink.rows} rows up to it" if sink and not sink.error else ""
+        problems.append(f"model failure at {failure}{held}")
+    if sink is not None and sink.error:
+        problems.append(f"{sink.error}; the summary above covers "
+                        + ("the run" if failure is None else "the rows up to the failure"))
+    if problems:
+        fail("; ".join(problems), code=1)
     return 0
 
 

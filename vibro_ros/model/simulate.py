@@ -76,25 +76,68 @@ def simulate(params: Params, duration: float, *, period: float = 1e-3,
     return Trajectory(np.array(rows), period, stepper.state)
 
 
+class RunFigures:
+    """The figures of a :class:`RunSummary`, accumulated block by block in constant memory:
+    ``add`` rows (shape (n, len(COLUMNS)), in order; the first row is the initial state), then
+    ``summary(final)``. Gives the same bits as a summary of the whole history at once."""
+
+    def __init__(self) -> None:
+        self._first: np.ndarray | None = None
+        self._last: np.ndarray | None = None
+        self._max = {name: -math.inf for name in ("abs_y", "vx", "abs_vy", "abs_ax", "abs_ay")}
+        self._modes = np.zeros(len(Mode), dtype=np.int64)
+        self._events = 0
+        self.rows = 0
+
+    def add(self, rows: np.ndarray) -> None:
+        """Fold rows (n, len(COLUMNS)) into the figures."""
+        rows = np.atleast_2d(np.asarray(rows, dtype=float))
+        if not len(rows):
+            return
+        col = {name: rows[:, COLUMNS.index(name)] for name in ("y", "vx", "vy", "ax", "ay", "mode")}
+        for key, values in (("abs_y", np.abs(col["y"])), ("vx", col["vx"]),
+                            ("abs_vy", np.abs(col["vy"])), ("abs_ax", np.abs(col["ax"])),
+                            ("abs_ay", np.abs(col["ay"]))):
+            self._max[key] = max(self._max[key], float(np.max(values)))
+        modes = col["mode"]
+        if self._last is not None:
+            modes = np.concatenate(([self._last[COLUMNS.index("mode")]], modes))
+        else:
+            self._first = rows[0].copy()
+        self._events += int(np.count_nonzero(np.diff(modes)))
+        # Share over the steps: the initial state is no step.
+        self._modes += np.bincount(modes[1:].astype(int), minlength=len(Mode))[:len(Mode)]
+        self._last = rows[-1].copy()
+        self.rows += len(rows)
+
+    def summary(self, final: State) -> RunSummary:
+        """The figures of the rows added so far; ``final``: the state of the last row."""
+        if self._first is None or self._last is None:
+            raise ValueError("no rows added")
+        t, x = COLUMNS.index("t"), COLUMNS.index("x")
+        duration = float(self._last[t] - self._first[t])
+        distance = float(self._last[x] - self._first[x])
+        steps = max(int(self._modes.sum()), 1)
+        share = {m.name: float(self._modes[m]) / steps for m in Mode}
+        return RunSummary(
+            duration=duration,
+            mean_speed=distance / duration if duration > 0 else math.nan,
+            distance=distance,
+            max_abs_y=self._max["abs_y"],
+            max_vx=self._max["vx"],
+            max_abs_vy=self._max["abs_vy"],
+            max_abs_ax=self._max["abs_ax"],
+            max_abs_ay=self._max["abs_ay"],
+            mode_share=share,
+            energy_residual=final.energy.relative_residual(),
+            energy_residual_joules=final.energy.residual,
+            events=self._events,
+            detached=share["FLIGHT"] > 0.0,
+        )
+
+
 def summarize(traj: Trajectory) -> RunSummary:
     """The run's headline figures."""
-    t, x = traj["t"], traj["x"]
-    duration = float(t[-1] - t[0])
-    modes = traj["mode"][1:].astype(int)
-    share = {m.name: float(np.count_nonzero(modes == m)) / max(len(modes), 1) for m in Mode}
-    final = traj.final
-    return RunSummary(
-        duration=duration,
-        mean_speed=float((x[-1] - x[0]) / duration),
-        distance=float(x[-1] - x[0]),
-        max_abs_y=float(np.max(np.abs(traj["y"]))),
-        max_vx=float(np.max(traj["vx"])),
-        max_abs_vy=float(np.max(np.abs(traj["vy"]))),
-        max_abs_ax=float(np.max(np.abs(traj["ax"]))),
-        max_abs_ay=float(np.max(np.abs(traj["ay"]))),
-        mode_share=share,
-        energy_residual=final.energy.relative_residual(),
-        energy_residual_joules=final.energy.residual,
-        events=int(np.count_nonzero(np.diff(traj["mode"]))),
-        detached=share["FLIGHT"] > 0.0,
-    )
+    figures = RunFigures()
+    figures.add(traj.data)
+    return figures.summary(traj.final)

@@ -1,0 +1,150 @@
+"""vibro-run against hostile input and failures: refusals up front, the streamed CSV, a failed
+run's partial history, strict JSON. The attacks run the command as a user does (subprocess)."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+import tracemalloc
+from pathlib import Path
+
+import pytest
+
+from vibro_ros.config import load_scenario
+from vibro_ros.model.simulate import COLUMNS, simulate, summarize
+from vibro_ros.model.stepper import Stepper
+from vibro_ros.run import CsvSink, run
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ROOT / "config" / "default.yaml"
+
+
+def vibro_run(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "vibro_ros.run", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)
+
+
+def one_line_error(out, code: int, *words: str) -> None:
+    assert out.returncode == code, out.stdout + out.stderr
+    assert out.stderr.startswith("error: ") and len(out.stderr.splitlines()) == 1, out.stderr
+    assert "Traceback" not in out.stderr
+    for word in words:
+        assert word in out.stderr, out.stderr
+
+
+def strict_json(text: str) -> dict:
+    def refuse(token):
+        raise ValueError(f"{token} is not JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+def failing_scenario(tmp_path: Path) -> Path:
+    """The massless-feet scenario with a 600 N vertical excitation: it hops, and a touchdown
+    with the legs pulling the feet up is a state that model does not define."""
+    text = (ROOT / "config" / "massless.yaml").read_text()
+    assert "y: {amplitude: 100.0," in text
+    path = tmp_path / "hops.yaml"
+    path.write_text(text.replace("y: {amplitude: 100.0,", "y: {amplitude: 600.0,"))
+    return path
+
+
+def test_a_failed_run_writes_the_history_up_to_the_failure(tmp_path):
+    out = vibro_run(failing_scenario(tmp_path), "--duration", "5", "--csv", tmp_path / "h.csv",
+                    "--json")
+    one_line_error(out, 1, "model failure at t = ", f"{tmp_path / 'h.csv'} holds the ")
+    summary = strict_json(out.stdout)
+    assert summary["completed"] is False and summary["failure"] in out.stderr
+    with open(tmp_path / "h.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert tuple(rows[0]) == COLUMNS and f"holds the {len(rows) - 1} rows" in out.stderr
+    t_end = float(rows[-1][COLUMNS.index("t")])
+    assert 0 < t_end < 5 and summary["duration"] == pytest.approx(t_end, abs=1e-12)
+    flight = [float(r[COLUMNS.index("feet_z")]) for r in rows[1:]
+              if int(float(r[COLUMNS.index("mode")])) == 3]
+    assert flight and max(flight) > 0.0          # the flight is in the file: feet above ground
+
+
+def test_extreme_excitation_is_refused_before_the_run(tmp_path):
+    path = tmp_path / "huge.yaml"
+    path.write_text("vibro_sim:\n  ros__parameters:\n    excitation:\n"
+                    "      x: {offset: 1e200}\n      y: {offset: 1e200}\n")
+    out = vibro_run(path, "--duration", "1", "--json", "--csv", tmp_path / "h.csv")
+    one_line_error(out, 2, "excitation.x", "more than the model can integrate")
+    assert out.stdout == "" and not (tmp_path / "h.csv").exists()
+
+
+def test_a_non_finite_state_is_a_model_failure(default_params):
+    """Whatever the cause, a NaN never reaches the summary: the run stops before it."""
+    real = Stepper(default_params, 1e-3)
+
+    class Poisoned:
+        period, state = real.period, real.state
+
+        def step(self, force):
+            s = real.step(force)
+            return dataclasses.replace(s, vy=math.nan) if s.t > 0.0105 else s
+
+    summary, failure = run(Poisoned(), 1.0)
+    assert failure.startswith("t = 0.011000 s: non-finite state (vy)")
+    assert summary.duration == pytest.approx(0.010) and math.isfinite(summary.max_abs_vy)
+
+
+def test_streaming_keeps_memory_flat_and_matches_the_in_memory_summary(default_params, tmp_path,
+                                                                       monkeypatch):
+    """With blocks of 50 rows, 3 s (60 blocks) peak well below the full history (row tuples of
+    3 s are ~2.9 MB; what is measured, 0.25-0.6 MB, is the stepper's and the garbage
+    collector's working set); the figures are the same bits as summarize() of that history."""
+    monkeypatch.setattr("vibro_ros.run.BLOCK", 50)
+    sink = CsvSink(str(tmp_path / "h.csv"))
+    tracemalloc.start()
+    summary, failure = run(Stepper(default_params, 1e-3), 3.0, sink)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    sink.close()
+    assert failure is None and sink.rows == 3001 and sink.error is None
+    assert peak < 1_200_000, peak                    # 2x above the measured, 2.4x below history
+    assert summary == summarize(simulate(default_params, 3.0))
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--period", "0"], ["--period must be a finite number of seconds > 0"]),
+    (["--period", "nan"], ["--period"]),
+    (["--period", "5", "--duration", "1"], ["--period 5.0 s is longer than --duration"]),
+    (["--duration", "inf"], ["--duration"]),
+    (["--duration", "1e300", "--period", "1e-300"], ["steps, more than"]),
+    (["--duration", "1e7", "--csv", "big.csv"], ["--csv 'big.csv'", "rows need at least",
+                                                 "GB free"]),
+    (["--csv", "no/such/dir/h.csv"], ["the directory 'no/such/dir' does not exist"]),
+])
+def test_bad_options_are_refused_before_the_run(tmp_path, args, words):
+    out = vibro_run(DEFAULT, *args, cwd=tmp_path)
+    one_line_error(out, 2, *words)
+    assert list(tmp_path.iterdir()) == []            # nothing written, nothing truncated
+
+
+def test_an_existing_csv_survives_a_refused_run(tmp_path):
+    old = tmp_path / "h.csv"
+    old.write_text("precious\n")
+    one_line_error(vibro_run(DEFAULT, "--period", "0", "--csv", old), 2, "--period")
+    assert old.read_text() == "precious\n"
+
+
+def test_binary_scenario_file_is_one_line(tmp_path):
+    path = tmp_path / "bin.yaml"
+    path.write_bytes(bytes(range(256)) * 4)
+    one_line_error(vibro_run(path), 2, "not a text (UTF-8) file")
+
+
+def test_a_full_disk_keeps_the_summary(tmp_path):
+    """--csv /dev/full: every write fails; the run and its summary are not lost."""
+    out = vibro_run(DEFAULT, "--duration", "2", "--csv", "/dev/full", "--json")
+    one_line_error(out, 1, "cannot write --csv '/dev/full': No space left on device",
+                   "the summary above covers the run")
+    summary = strict_json(out.stdout)
+    assert summary["completed"] is True and summary["duration"] == pytest.approx(2.0)
+    reference = summarize(simulate(load_scenario(DEFAULT).params, 2.0))
+    assert summary["mean_speed"] == reference.mean_speed
