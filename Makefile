@@ -2,7 +2,7 @@
 # changed), so on a fresh machine `make sim` and `make test` are all the set-up there is.
 #
 #   make sim        run the sim node on config/default.yaml (Ctrl-C to stop)
-#   make test       run the whole test suite (pytest test/)
+#   make test       run the whole test suite (pytest test/ and the examples' tests)
 #   make validate   model validation (python -m vibro_ros.validate)
 #   make bench      the benchmark scripts in bench/
 #   make build      colcon build of this package into build/ install/ (ROS-native workflow)
@@ -33,7 +33,7 @@ sim: bootstrap
 	$(VENV)/bin/sim --ros-args --params-file $(CONFIG) $(ARGS)
 
 test: bootstrap
-	$(PY) -m pytest test $(ARGS)
+	$(PY) -m pytest test examples/vibro_examples/test $(ARGS)
 
 validate: bootstrap
 	$(PY) -m vibro_ros.validate $(ARGS)

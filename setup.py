@@ -42,5 +42,7 @@ setup(
             "vibro-optimize = vibro_ros.optimize:main",
             "vibro-crosscheck = vibro_ros.crosscheck:main",
         ],
+        # The test harness's fixtures (vibro_ros.testing); inert until a test asks for one.
+        "pytest11": ["vibro_ros = vibro_ros.testing.plugin"],
     },
 )

@@ -21,6 +21,7 @@ fi
 
 # What the install depends on: the requirement files, the packaging files, the interpreter.
 want="$(cat requirements.txt requirements-dev.txt setup.py setup.cfg package.xml \
+        examples/vibro_examples/setup.py examples/vibro_examples/package.xml \
         <(echo "$PIP_VERSION") <("$VENV/bin/python" -c 'import sys; print(sys.version)') \
         | sha256sum | cut -d' ' -f1)"
 if [[ -z "${VIBRO_FORCE_BOOTSTRAP:-}" && -f "$STAMP" && "$(cat "$STAMP")" == "$want" ]]; then
@@ -33,7 +34,9 @@ PIP=("$VENV/bin/python" -m pip --disable-pip-version-check)
 "${PIP[@]}" install --quiet "pip==$PIP_VERSION"
 "${PIP[@]}" install --quiet -r requirements-dev.txt
 "${PIP[@]}" install --quiet --no-deps -e .
-"$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, mcap, vibro_ros' \
+# The example package (docs/testing.md) is installed like a user's colcon-built package.
+"${PIP[@]}" install --quiet --no-deps -e examples/vibro_examples
+"$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, mcap, vibro_ros, vibro_examples' \
     || { echo "bootstrap: the environment in $VENV does not import" >&2; exit 1; }
 echo "$want" > "$STAMP"
 echo "bootstrap: done"
