@@ -1,0 +1,26 @@
+"""Isolation: a domain of one's own while held, loopback discovery, shutdown on failure."""
+
+from __future__ import annotations
+
+import pytest
+
+from vibro_ros.testing import RosIsolation
+
+
+def test_isolations_held_together_get_different_domains_and_free_them():
+    with RosIsolation() as one, RosIsolation(one.domain_id) as two:
+        assert one.domain_id != two.domain_id      # asked for the same id: it was taken
+        assert one.env["ROS_DOMAIN_ID"] == str(one.domain_id)
+        assert one.env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+        held = one.domain_id
+    with RosIsolation(held) as again:
+        assert again.domain_id == held             # released by close
+
+
+def test_the_context_is_shut_down_even_when_the_test_fails():
+    with pytest.raises(RuntimeError, match="test failed"):
+        with RosIsolation() as iso:
+            assert iso.context.ok()
+            raise RuntimeError("test failed")
+    assert not iso.context.ok()
+    iso.close()                                    # safe twice
