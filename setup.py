@@ -41,6 +41,7 @@ setup(
             "vibro-sweep = vibro_ros.sweep:main",
             "vibro-optimize = vibro_ros.optimize:main",
             "vibro-crosscheck = vibro_ros.crosscheck:main",
+            "vibro-robustness = vibro_ros.robustness.cli:main",
         ],
         # The test harness's fixtures (vibro_ros.testing); inert until a test asks for one.
         "pytest11": ["vibro_ros = vibro_ros.testing.plugin"],

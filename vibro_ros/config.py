@@ -2,7 +2,7 @@
 
 Shape (what ``ros2 run ... --ros-args --params-file`` reads)::
 
-    vibro_sim:
+    /**/vibro_sim:        # the sim in any namespace; also vibro_sim: or /**:
       ros__parameters:
         m1: 30.0
         excitation:
@@ -21,10 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import MODEL_KEYS, Params, params_from_flat
+from vibro_ros.params_file import node_parameters
 
 NODE_NAME = "vibro_sim"
 
@@ -42,6 +41,7 @@ class SimSettings:
     status_period [s]: wall seconds between one-line status logs (0 = never).
     diagnostics_rate [Hz]: diagnostics publishing rate (wall time).
     record: path of an MCAP bag directory to record in-process ('' = off).
+    auto_reset: after a model failure, reset to rest and go on (counted in diagnostics).
     """
 
     physics_rate: float = 1000.0
@@ -53,6 +53,7 @@ class SimSettings:
     status_period: float = 5.0
     diagnostics_rate: float = 1.0
     record: str = ""
+    auto_reset: bool = False
 
     def __post_init__(self) -> None:
         positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
@@ -69,6 +70,8 @@ class SimSettings:
                               f"'physics_rate' = {self.physics_rate!r}")
         if not isinstance(self.publish_clock, bool):
             raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
+        if not isinstance(self.auto_reset, bool):
+            raise ConfigError(f"setting 'auto_reset' must be true or false, got {self.auto_reset!r}")
         if not isinstance(self.record, str):
             raise ConfigError(f"setting 'record' must be a path string, got {self.record!r}")
 
@@ -113,32 +116,8 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
     return Scenario(params=params, settings=settings, source=source)
 
 
-def load_scenario(path: str | Path, node_name: str = NODE_NAME) -> Scenario:
-    """Load a ROS 2 params file (``node_name: ros__parameters: {...}``); raise ConfigError."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc.strerror}") from exc
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(document, Mapping):
-        raise ConfigError(f"{path}: expected a mapping '{node_name}: ros__parameters: ...', "
-                          f"got {type(document).__name__}")
-    # ROS 2 accepts the node name, a namespaced name or the wildcard "/**".
-    section = None
-    for key in (node_name, f"/{node_name}", "/**", "**"):
-        if key in document:
-            section = document[key]
-            break
-    if section is None and len(document) == 1:
-        section = next(iter(document.values()))
-    if not isinstance(section, Mapping) or "ros__parameters" not in section:
-        raise ConfigError(f"{path}: expected '{node_name}: ros__parameters: {{...}}' at the top, "
-                          f"found keys {sorted(map(str, document))}")
-    parameters = section["ros__parameters"]
-    if not isinstance(parameters, Mapping):
-        raise ConfigError(f"{path}: 'ros__parameters' must be a mapping, got {parameters!r}")
-    return scenario_from_flat(flatten(parameters), source=str(path))
+def load_scenario(path: str | Path, node_name: str = NODE_NAME, namespace: str = "") -> Scenario:
+    """Load a ROS 2 params file as the node ``namespace/node_name`` would read it (typing and
+    section matching as in vibro_ros.params_file); raise ConfigError naming the problem."""
+    fqn = f"{namespace.rstrip('/')}/{node_name}" if namespace else f"/{node_name}"
+    return scenario_from_flat(node_parameters(path, fqn), source=str(path))

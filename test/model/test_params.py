@@ -9,7 +9,7 @@ import yaml
 
 from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.model.params import Params
+from vibro_ros.model.params import FORCE_LIMIT_WEIGHTS, Params, force_limit
 
 
 
@@ -42,6 +42,11 @@ def test_default_scenario_is_the_paper_set_with_stiff_leg_1(default_params, pape
     ("k1", "stiff", ["'k1'", "number", "'stiff'"]),
     ("k1", True, ["'k1'", "number"]),
     ("allow_unstable", "yes", ["allow_unstable"]),
+    ("stop_min_ratio", 1.0, ["'stop_min_ratio'", "range"]),
+    ("stop_max_ratio", 0.9, ["'stop_max_ratio'", "range"]),
+    ("stop_stiffness", -1.0, ["'stop_stiffness'"]),
+    ("ground_stiffness", 0.0, ["'ground_stiffness'", "range"]),
+    ("body_clearance", 0.2, ["'body_clearance'", "hinge height"]),
 ])
 def test_bad_value_is_refused_naming_it(tmp_path, name, value, words):
     with pytest.raises(ConfigError) as info:
@@ -112,3 +117,13 @@ def test_frozen_and_replace_revalidates(default_params):
     assert default_params.with_excitation(x_omega=25.0).excitation.x.omega == 25.0
     with pytest.raises(ConfigError, match="unknown excitation entry"):
         default_params.with_excitation(z_omega=1.0)
+
+
+@pytest.mark.parametrize("axis, field", [("x", "offset"), ("y", "offset"), ("y", "amplitude")])
+def test_forces_beyond_what_the_model_integrates_are_refused(axis, field):
+    base = Params()
+    limit = force_limit(base)
+    assert limit == pytest.approx(FORCE_LIMIT_WEIGHTS * base.m1 * base.g)
+    base.with_excitation(**{f"{axis}_{field}": limit / 2})  # within the bound: accepted
+    with pytest.raises(ConfigError, match=rf"excitation.{axis}: .* exceeds .*body's weight"):
+        base.with_excitation(**{f"{axis}_{field}": 1e200})

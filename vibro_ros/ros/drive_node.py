@@ -22,6 +22,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
+from vibro_ros.exceptions import VibroError
+from vibro_ros.process import RosProcess
 from vibro_ros.ros import convert
 
 DRIVE_DEFAULTS = {
@@ -55,6 +57,11 @@ class Drive(Node):
         self.published = 0
         self._pub = self.create_publisher(WrenchStamped, "wrench", QoSProfile(depth=10))
         self.create_timer(1.0 / self.get_parameter("rate").value, self.timer_callback)
+        v = self._values
+        self.get_logger().info(
+            f"publishing on {self._pub.topic_name} at {self.get_parameter('rate').value:g} Hz: "
+            + ", ".join(f"F{a} = {v[a + '.amplitude']:g}*sin({v[a + '.omega']:g}*t + "
+                        f"{v[a + '.phase']:g}) + {v[a + '.offset']:g} N" for a in ("x", "z")))
 
     def force(self, t: float) -> tuple[float, float]:
         """(forward, up) force [N] at time ``t`` [s] since the first tick."""
@@ -90,7 +97,8 @@ class Drive(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``drive [--ros-args ...]``: publish until Ctrl-C (exit status 0)."""
+    """``drive [--duration SEC] [--ros-args ...]``: publish until Ctrl-C/SIGTERM or --duration
+    (exit status 0); 2 for bad arguments."""
     argv = list(sys.argv if argv is None else argv)
     parser = argparse.ArgumentParser(
         prog="drive",
@@ -102,24 +110,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=None, metavar="SEC",
                         help="stop after this many seconds of node time (default: until Ctrl-C)")
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    if args.duration is not None and not args.duration >= 0:
+        parser.error(f"--duration must be >= 0, got {args.duration}")
     node = None
     try:
-        rclpy.init(args=argv)
-        node = Drive()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        if args.duration is None:
-            executor.spin()
-        else:
-            end = node.get_clock().now().nanoseconds + int(args.duration * 1e9)
-            while node.get_clock().now().nanoseconds < end:
-                executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with RosProcess("drive", argv) as process:
+            try:
+                node = Drive()
+                executor = SingleThreadedExecutor()
+                executor.add_node(node)
+                until = None
+                if args.duration is not None and math.isfinite(args.duration):
+                    end = node.get_clock().now().nanoseconds + round(args.duration * 1e9)
+                    until = lambda: node.get_clock().now().nanoseconds >= end  # noqa: E731
+                process.spin(executor, until=until)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            finally:
+                if node is not None:
+                    node.destroy_node()
+    except VibroError as exc:  # bad ROS arguments
+        print(f"drive: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 
