@@ -110,10 +110,13 @@ def test_a_model_failure_stops_stepping_and_is_reported(vibro_sim, monkeypatch):
         return real_step(force, record=record)
 
     monkeypatch.setattr(stepper, "step", failing_step)
-    assert vibro_sim.advance(2.0) == pytest.approx(0.523)
+    assert vibro_sim.never_failed
+    assert not vibro_sim.run_until(lambda: False, timeout_sim=2.0)   # stops at the failure
+    assert vibro_sim.sim_time == pytest.approx(0.53)                   # its publish instant
     assert not vibro_sim.never_failed
-    assert vibro_sim.failures == [(pytest.approx(0.523), "the suspension bottomed out (injected)")]
-    assert not vibro_sim.run_until(lambda: True, timeout_sim=1.0)
+    (failure,) = vibro_sim.failures
+    assert "bottomed out (injected)" in failure and "0.523" in failure
+    assert vibro_sim.advance(1.0) == pytest.approx(1.53)   # sim time runs on (frozen state)
 
 
 def test_bad_input_is_refused_with_the_reason(vibro_sim):

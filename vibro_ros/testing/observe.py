@@ -79,7 +79,8 @@ class Observer(Node):
         self._times: list[float] = []           # stamps [s] and pose x [m] of the first
         self._positions: list[float] = []       # len(self._times) of them, decoded on demand
         self.clock = 0.0                        # latest /clock [s]
-        self.faults: list[tuple[float, str]] = []   # (sim time [s], message) from diagnostics
+        self.faults: list[str] = []             # each fault the diagnostics named
+        self.model_failures = 0                 # the sim's count, from its diagnostics
         self.diagnostics: DiagnosticArray | None = None   # the latest
         self.diagnostics_received = 0
         self._contact: bytes | None = None
@@ -115,10 +116,12 @@ class Observer(Node):
         self.diagnostics = msg
         self.diagnostics_received += 1
         for status in msg.status:
-            fault = {kv.key: kv.value for kv in status.values}.get("fault", "")
-            if status.level == DiagnosticStatus.ERROR and fault and (
-                    not self.faults or self.faults[-1][1] != fault):
-                self.faults.append((stamp_seconds(msg.header.stamp), fault))
+            values = {kv.key: kv.value for kv in status.values}
+            fault = values.get("fault", "")
+            if status.level == DiagnosticStatus.ERROR and fault and fault not in self.faults:
+                self.faults.append(fault)
+            if values.get("model_failures", "0").isdigit():
+                self.model_failures = max(self.model_failures, int(values["model_failures"]))
 
     @property
     def odom(self) -> Odom | None:

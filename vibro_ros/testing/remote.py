@@ -180,8 +180,8 @@ class SimProcess(SimView):
         return self.wall_timeout + 2.0 * paced
 
     def advance(self, seconds: float) -> float:
-        """Wait until the sim's /clock has moved on by ``seconds``, spinning the test's nodes;
-        returns early if the model failed. Returns the sim time [s]."""
+        """Wait until the sim's /clock has moved on by ``seconds``, spinning the test's nodes.
+        Returns the sim time [s]."""
         if not seconds >= 0:
             raise ValueError(f"seconds must be >= 0, got {seconds!r}")
         target = self.sim_time + seconds - 1e-9
@@ -190,7 +190,7 @@ class SimProcess(SimView):
 
     def run_until(self, predicate: Callable[[], bool], timeout_sim: float) -> bool:
         """Spin until ``predicate()``: True; False once ``timeout_sim`` [s] of sim time have
-        passed or the model failed."""
+        passed."""
         if not timeout_sim >= 0:
             raise ValueError(f"timeout_sim must be >= 0 s, got {timeout_sim!r}")
         target = self.sim_time + timeout_sim - 1e-9
@@ -199,7 +199,7 @@ class SimProcess(SimView):
 
     def _wait(self, done: Callable[[], bool], seconds: float) -> None:
         budget = self._wall_budget(seconds)
-        if not self.spin_until(lambda: done() or self.observer.faults or self._exited(), budget):
+        if not self.spin_until(lambda: done() or self._exited(), budget):
             raise HarnessError(f"sim time stood at {self.sim_time:.3f} s after {budget:g} s "
                                "wall (paused, or the process is stalled?)" + self._log_hint())
         if self.returncode is not None:
@@ -224,8 +224,8 @@ class SimProcess(SimView):
         return odom.x if odom is not None else 0.0
 
     @property
-    def failures(self) -> list[tuple[float, str]]:
-        """(sim time [s], message) of each model failure the sim reported in diagnostics."""
+    def failures(self) -> list[str]:
+        """Each model failure the sim reported in its diagnostics."""
         return self.observer.faults
 
     @property
@@ -233,7 +233,7 @@ class SimProcess(SimView):
         """No model failure reported, checked on a diagnostics message sent after now."""
         count = self.observer.diagnostics_received
         self.spin_until(lambda: self.observer.diagnostics_received > count or self._exited())
-        return not self.observer.faults
+        return not self.observer.faults and self.observer.model_failures == 0
 
     # ------------------------------------------------------------------ life cycle
     def close(self) -> None:

@@ -78,7 +78,7 @@ class SimHarness(SimView):
         self.context = context
         self.bag = Path(bag) if bag is not None else None
         self.wall_timeout = wall_timeout
-        self.failures: list[tuple[float, str]] = []
+        self.failures: list[str] = []     # each model failure, as the sim describes it
         if executor not in EXECUTORS:
             raise ValueError(f"executor must be one of {sorted(EXECUTORS)}, got {executor!r}")
         self.executor = EXECUTORS[executor](context=context)
@@ -141,24 +141,27 @@ class SimHarness(SimView):
     def advance(self, seconds: float) -> float:
         """Step ``seconds`` of sim time, publish instant by publish instant, letting every
         node in the executor take and answer each instant before the physics goes on.
-        Stops early if the model fails (see :attr:`failures`). Returns the sim time [s]."""
+        A model failure does not stop sim time (the sim publishes its last good state until
+        ~/reset, or resets itself with ``auto_reset``): see :attr:`failures`. Returns the
+        sim time [s]."""
         if not seconds >= 0:
             raise ValueError(f"seconds must be >= 0, got {seconds!r}")
         node = self.node
         target = node.stats.steps + round(seconds * node.settings.physics_rate)
-        while node.stats.steps < target and node.fault is None:
+        while node.stats.steps < target:
             self._step(target)
         return self.sim_time
 
     def run_until(self, predicate: Callable[[], bool], timeout_sim: float) -> bool:
         """Step until ``predicate()`` is true: True; False once ``timeout_sim`` [s] of sim
-        time have passed or the model failed. The predicate is checked after each publish
+        time have passed or the model failed on the way. The predicate is checked after each publish
         instant, from the first one on (so ``sim.odom`` is never None in it)."""
         if not timeout_sim > 0:
             raise ValueError(f"timeout_sim must be > 0 s, got {timeout_sim!r}")
         node = self.node
         target = node.stats.steps + round(timeout_sim * node.settings.physics_rate)
-        while node.stats.steps < target and node.fault is None:
+        failures = len(self.failures)
+        while node.stats.steps < target and len(self.failures) == failures:
             self._step(target)
             if self.observer.odom_stream and predicate():
                 return True
@@ -171,8 +174,11 @@ class SimHarness(SimView):
         steps = node.stats.steps
         end = min(target, (steps // n + 1) * n)
         node.advance((end - steps) / node.settings.physics_rate)
-        if node.fault is not None and (not self.failures or self.failures[-1][1] != node.fault):
-            self.failures.append((self.sim_time, node.fault))
+        for count in range(len(self.failures), node.stats.model_failures):
+            # (with auto_reset the fault is already cleared: only the count tells)
+            self.failures.append(str(node.fault) if node.fault is not None else
+                                 f"model failure {count + 1} before sim time "
+                                 f"{self.sim_time:.3f} s (reset by auto_reset)")
         self.lockstep.settle()
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float | None = None) -> bool:
