@@ -9,9 +9,8 @@ robot stays up, collapses onto its body, sinks or makes the model fail.
 from __future__ import annotations
 
 import argparse
-import json
 
-from vibro_ros.cli import add_scenario_argument, scenario_or_exit
+from vibro_ros.cli import add_scenario_argument, json_text, scenario_or_exit
 from vibro_ros.model.analysis import analyze, format_analysis
 from vibro_ros.model.motion_check import DEFAULT_DURATION, MotionCheck, large_motion_check
 
@@ -37,16 +36,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.motion_check > 0.0 and (a.verdict.ok or args.allow_unstable):
         motion = large_motion_check(params, args.motion_check)
     if args.json:
-        print(json.dumps({
+        print(json_text({
             "ok": a.verdict.ok, "verdict": a.verdict.message, "verdict_scope": "small motions",
             "soft_direction": a.verdict.soft_direction, "preloads": a.preloads,
             "stiffness": a.stiffness.tolist(), "damping": a.damping.tolist(),
             "modes": [m.__dict__ for m in a.modes], "free_lengths": a.free_lengths,
             "touchdown_height": a.touchdown_height, "static_margin": a.static_margin,
             "peak_utilization": a.peak_utilization,
-            "large_motion": None if motion is None else {
-                **{k: None if v != v else v for k, v in motion.__dict__.items()}, "ok": motion.ok},
-        }, indent=2, default=float))
+            "large_motion": None if motion is None else {**motion.__dict__, "ok": motion.ok},
+        }, indent=2))
     else:
         print(format_analysis(a))
         print("  (the verdict covers small motions about the rest state: the legs linearized)")

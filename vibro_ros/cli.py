@@ -4,6 +4,7 @@ the up-front checks every tool makes before it starts work (one line on stderr, 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -39,7 +40,8 @@ def fail(exc: BaseException | str, code: int = 2):
 
 def positive_seconds(value: float, option: str) -> float:
     """``value`` if it is a finite number of seconds > 0, else ConfigError naming ``option``."""
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
+                                       and value > 0):
         raise ConfigError(f"{option} must be a finite number of seconds > 0, got {value!r}")
     return float(value)
 
@@ -64,3 +66,26 @@ def check_writable(path: str | os.PathLike, option: str) -> None:
         raise ConfigError(f"{option} {str(path)!r} is not writable")
     if not p.exists() and not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(f"{option} {str(path)!r}: the directory {str(parent)!r} is not writable")
+
+
+def finite_or_none(value):
+    """``value`` (nested dicts/lists/tuples) with every non-finite number replaced by None."""
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_none(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def json_text(value, **kwargs) -> str:
+    """Strict JSON of ``value`` (JSON has no NaN or Infinity: a figure that does not exist is
+    null); numpy scalars and arrays become numbers and lists."""
+    def plain(obj):
+        if hasattr(obj, "tolist"):
+            return obj.tolist()
+        raise TypeError(f"{type(obj).__name__} is not JSON")
+    # Through JSON once so numpy values are plain numbers, then NaN/inf -> null.
+    plain_value = json.loads(json.dumps(value, default=plain))
+    return json.dumps(finite_or_none(plain_value), allow_nan=False, **kwargs)

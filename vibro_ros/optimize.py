@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import sys
 from dataclasses import dataclass
@@ -255,20 +254,9 @@ def scenario_document(params: Params, scenario: Scenario, comment: str) -> str:
     return "".join(f"# {line}\n" for line in comment.splitlines()) + body
 
 
-def finite_or_none(value):
-    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [finite_or_none(v) for v in value]
-    return value
-
-
 def main(argv: list[str] | None = None) -> int:
-    from vibro_ros.cli import (add_scenario_argument, check_writable, fail, physics_period,
-                               scenario_or_exit)
+    from vibro_ros.cli import (add_scenario_argument, check_writable, fail, json_text,
+                               physics_period, scenario_or_exit)
 
     parser = argparse.ArgumentParser(prog="vibro-optimize", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -343,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
             with open(args.out, "w") as fh:
                 fh.write(scenario_document(opt.params, scenario, comment))
         with open(json_path, "w") as fh:
-            json.dump(finite_or_none(summary), fh, indent=2, allow_nan=False)
+            fh.write(json_text(summary, indent=2) + "\n")
     except OSError as exc:
         fail(f"cannot save the result: {exc}", code=1)
     if not opt.feasible:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
 import shutil
 import sys
@@ -22,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vibro_ros.cli import (add_scenario_argument, check_writable, fail, physics_period,
-                           positive_seconds, scenario_or_exit)
+from vibro_ros.cli import (add_scenario_argument, check_writable, fail, json_text,
+                           physics_period, positive_seconds, scenario_or_exit)
 from vibro_ros.exceptions import SimulationError, VibroError
 from vibro_ros.model.simulate import COLUMNS, RunFigures, RunSummary, state_row
 from vibro_ros.model.state import State
@@ -126,11 +125,7 @@ def check_fits(path: str, rows: int) -> None:
 
 
 def json_figures(summary: RunSummary, failure: str | None) -> str:
-    d = {k: (v if not isinstance(v, float) or math.isfinite(v) else None)
-         for k, v in summary.as_dict().items()}
-    d["completed"] = failure is None
-    d["failure"] = failure
-    return json.dumps(d, allow_nan=False)
+    return json_text({**summary.as_dict(), "completed": failure is None, "failure": failure})
 
 
 def text_figures(summary: RunSummary) -> str:
