@@ -41,6 +41,7 @@ def test_axis_specs():
     ("omega=1e400", "not finite"),
     ("omega=" + "1," * 1_000_001, "1000001 values, more than the 1000000 lanes"),
     ("omega=1:2:99999999999", "99999999999 values, more than"),
+    ("omega=1:2:" + "9" * 5000, "NUM '999"),
 ])
 def test_bad_axis_specs_name_the_problem(spec, match):
     with pytest.raises(ConfigError, match=match):

@@ -10,7 +10,7 @@ from typing import Sequence
 import numpy as np
 
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.sweep.expr import parse_number
+from vibro_ros.sweep.expr import MAX_CHARS, parse_number
 from vibro_ros.sweep.names import UNITS, check_value, targets
 
 MAX_LANES = 1_000_000
@@ -47,9 +47,11 @@ def parse_axis(spec: str) -> Axis:
             raise ConfigError(f"{what}: range {rhs!r} must be START:STOP:NUM or START:STOP:NUM:log")
         start, stop = parse_number(parts[0], what), parse_number(parts[1], what)
         try:
+            if len(parts[2].strip()) > MAX_CHARS:
+                raise ValueError
             num = int(parts[2])
         except ValueError:
-            raise ConfigError(f"{what}: NUM {parts[2]!r} must be a whole number") from None
+            raise ConfigError(f"{what}: NUM {parts[2][:MAX_CHARS]!r} must be a whole number") from None
         if num < 1:
             raise ConfigError(f"{what}: empty range ({num} values)")
         if num > MAX_LANES:      # before the values are allocated
