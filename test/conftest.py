@@ -12,7 +12,9 @@ Never sleep for a fixed time waiting on DDS: use ``spin_until`` (or ``wait_match
 
 from __future__ import annotations
 
+import hashlib
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -57,6 +59,35 @@ def wait_matched(executor, endpoint, count: int = 1, timeout: float = DEFAULT_TI
     else:
         matched = endpoint.get_publisher_count
     return spin_until(executor, lambda: matched() >= count, timeout)
+
+
+def work_tree_snapshot() -> str | None:
+    """A digest of the work tree's uncommitted state: ``git status``, the diff of tracked files
+    and the content of untracked (not ignored) files; None outside a git checkout."""
+    def git(*args: str) -> bytes:
+        return subprocess.run(["git", *args], cwd=REPO_ROOT, capture_output=True, check=True,
+                              timeout=60).stdout
+    try:
+        digest = hashlib.sha256(git("status", "--porcelain", "--untracked-files=all"))
+        digest.update(git("diff", "HEAD", "--binary"))
+        for name in git("ls-files", "--others", "--exclude-standard", "-z").split(b"\0"):
+            if name and (REPO_ROOT / name.decode()).is_file():
+                digest.update(name + (REPO_ROOT / name.decode()).read_bytes())
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return digest.hexdigest()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def work_tree_unchanged():
+    """Tests write into tmp_path only: the run fails if it changed the work tree (a generated
+    doc or plot rewritten, a stray output file left behind)."""
+    before = work_tree_snapshot()
+    yield
+    after = work_tree_snapshot()
+    assert before == after, (
+        "the test run changed the work tree (see `git status` and `git diff`): tests must write "
+        "into tmp_path only")
 
 
 @pytest.fixture

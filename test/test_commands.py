@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from vibro_ros import validate
-from vibro_ros.model.simulate import COLUMNS
+from vibro_ros.config import load_scenario
+from vibro_ros.model.simulate import COLUMNS, simulate, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -58,7 +59,14 @@ def test_validate_writes_the_report_and_keeps_foreign_sections(tmp_path):
     validate.main(["--output", str(target)])
     text = target.read_text()
     assert "MUJOCO TABLE" in text and "Not generated yet" not in text
-    assert "| average speed | 0.11 m/s |" in text
+    # The paper's figure beside the one the default scenario gives over the same window.
+    params = load_scenario(ROOT / "config" / "default.yaml").params
+    speed = summarize(simulate(params, validate.WINDOW)).mean_speed
+    paper = dict((name, value) for name, value, _, _ in validate.PAPER_FIGURES)["average speed"]
+    assert f"| average speed | {paper:g} m/s | {speed:.4g} m/s | {speed / paper:.2f} |" in text
     assert "VERDICT: REJECTED" in text and "VERDICT: OK" in text
     assert not re.search(r"\bnan\b", text, flags=re.I)
-    assert (ROOT / "docs" / "img" / "validation_histories.png").stat().st_size > 10_000
+    # The plots are written beside the report, where its links point.
+    for link in re.findall(r"\]\((img/[^)]+\.png)\)", text):
+        assert (tmp_path / link).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", link
+    assert len(re.findall(r"\]\((img/[^)]+\.png)\)", text)) == 2

@@ -127,12 +127,13 @@ def plot_path(traj: Trajectory, path: Path) -> None:
     plt.close(fig)
 
 
-def report(root: Path = ROOT) -> str:
+def report(img: Path, root: Path = ROOT) -> str:
+    """The report's Markdown; its plots are written into ``img`` (the ``img/`` folder beside
+    the report, which the Markdown links to)."""
     default = load_scenario(root / "config" / "default.yaml").params
     paper = load_scenario(root / "config" / "paper.yaml").params
     traj = simulate(default, WINDOW)
     summary = summarize(traj)
-    img = root / "docs" / "img"
     img.mkdir(parents=True, exist_ok=True)
     plot_histories(traj, img / "validation_histories.png")
     plot_path(traj, img / "validation_path.png")
@@ -254,9 +255,10 @@ def report(root: Path = ROOT) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="vibro-validate", description=__doc__.splitlines()[0])
-    parser.add_argument("--output", type=Path, default=ROOT / "docs" / "validation.md")
+    parser.add_argument("--output", type=Path, default=ROOT / "docs" / "validation.md",
+                        help="the report; its plots go into img/ beside it")
     args = parser.parse_args(argv)
-    text = report()
+    text = report(args.output.parent / "img")
     old = args.output.read_text() if args.output.exists() else ""
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(keep_sections(old, text))

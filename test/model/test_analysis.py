@@ -50,7 +50,8 @@ def test_paper_set_is_rejected_naming_the_soft_direction(paper_params):
 
 def test_paper_set_literally_simulated_breaks_down(paper_params):
     """MODEL.md: run anyway, the body drifts along the soft direction and the mechanism fails
-    within about half a second (here: it drifts centimetres, then the model has no answer)."""
+    within about half a second (measured: the body drifts 14 cm from the feet and the model
+    has no answer at t = 0.5235 s; checked to 0.4..0.65 s and more than 10 cm)."""
     from vibro_ros.exceptions import SimulationError
     stepper = Stepper(paper_params.replace(allow_unstable=True))
     drift = 0.0
@@ -58,7 +59,7 @@ def test_paper_set_literally_simulated_breaks_down(paper_params):
         for _ in range(2000):
             s = stepper.step()
             drift = max(drift, math.hypot(s.x - s.feet_x, s.y))
-    assert stepper.time < 1.0 and drift > 0.02
+    assert 0.4 < stepper.time < 0.65 and drift > 0.1
 
 
 def test_analyze_command_prints_table_and_verdict(config_dir):

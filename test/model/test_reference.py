@@ -8,13 +8,19 @@ import pytest
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.simulate import simulate
 
-# Relative energy residual the 1 ms stepper keeps over 4 s (measured ~1e-6; docs/model.md).
-STEPPER_ENERGY_TOLERANCE = 1e-5
+# Measured on the default scenario over 4 s: the reference closes its energy audit to 2.7e-12
+# (relative), the 1 ms stepper to 7.4e-7; its positions stay within 2.0e-8 m of the reference
+# and its mean speed within 2.2e-8 (relative). The bounds are 3x those (deterministic float
+# arithmetic; the margin is for other platforms' libm and for small changes of the model).
+REFERENCE_ENERGY_TOLERANCE = 1e-11
+STEPPER_ENERGY_TOLERANCE = 2.5e-6
+POSITION_TOLERANCE = 6e-8      # [m]; the requirement is 1e-4 m
+SPEED_TOLERANCE = 7e-8         # relative; the requirement is 0.5 %
 
 
 def test_reference_energy_audit_closes(default_reference):
     assert default_reference.success
-    assert default_reference.ledger.relative_residual() < 1e-6
+    assert default_reference.ledger.relative_residual() < REFERENCE_ENERGY_TOLERANCE
     assert default_reference.ledger.friction_loss > 0 and default_reference.ledger.damper_loss > 0
 
 
@@ -22,40 +28,49 @@ def test_stepper_energy_audit_closes_within_tolerance(default_run):
     assert default_run.final.energy.relative_residual() < STEPPER_ENERGY_TOLERANCE
 
 
-@pytest.mark.parametrize("changes", [
-    {"foot_mass": 1.0},
-    {"foot_mass": 1.0, "excitation_y_amplitude": 250.0},
-    {"excitation_y_amplitude": 250.0},
-])
-def test_energy_audit_closes_with_foot_mass_and_flight(default_params, changes):
-    p = default_params
-    if "excitation_y_amplitude" in changes:
-        p = p.with_excitation(y_amplitude=changes.pop("excitation_y_amplitude"))
-    p = p.replace(**changes)
+# (foot mass [kg], vertical amplitude [N] or None for the default's) and the measured figures
+# over 3 s: reference relative residual, stepper relative residual, |x_stepper - x_ref| [m].
+# Each is checked to 3x its measured value.
+AUDIT_CASES = {
+    "massive feet": (1.0, None, 1.5e-13, 3.0e-7, 4.0e-8),
+    "massive feet, flight": (1.0, 250.0, 1.9e-13, 5.3e-7, 8.4e-7),
+    "massless feet, flight": (0.0, 250.0, 1.7e-11, 1.26e-5, 2.2e-5),
+}
+
+
+@pytest.mark.parametrize("case", AUDIT_CASES)
+def test_energy_audit_closes_with_foot_mass_and_flight(default_params, case):
+    foot_mass, y_amplitude, ref_residual, residual, x_error = AUDIT_CASES[case]
+    p = default_params.replace(foot_mass=foot_mass)
+    if y_amplitude is not None:
+        p = p.with_excitation(y_amplitude=y_amplitude)
     ref = solve_reference(p, 3.0)
     assert ref.success, ref.message
-    assert ref.ledger.relative_residual() < 1e-6
+    assert ref.ledger.relative_residual() < 3 * ref_residual
     run = simulate(p, 3.0)
-    assert run.final.energy.relative_residual() < 5 * STEPPER_ENERGY_TOLERANCE
-    assert abs(run.final.x - ref.s[-1, 0]) < 1e-3
+    assert run.final.energy.relative_residual() < 3 * residual
+    assert abs(run.final.x - ref.s[-1, 0]) < 3 * x_error
 
 
 def test_stepper_matches_reference_at_1ms(default_run, default_reference):
     ref = default_reference.s
     err = np.hypot(default_run["x"] - ref[:, 0], default_run["y"] - ref[:, 1])
-    assert err.max() <= 1e-4  # 0.1 mm over 4 s
+    assert err.max() <= POSITION_TOLERANCE
     speed_run = default_run["x"][-1] / 4.0
     speed_ref = ref[-1, 0] / 4.0
-    assert abs(speed_run - speed_ref) <= 0.005 * abs(speed_ref)
-    assert np.array_equal(default_run["mode"][1:], default_reference.mode[1:]) or \
-        np.count_nonzero(default_run["mode"] != default_reference.mode) <= 40
+    assert abs(speed_run - speed_ref) <= SPEED_TOLERANCE * abs(speed_ref)
+    # The same contact mode at every millisecond of the 4 s.
+    assert np.array_equal(default_run["mode"], default_reference.mode)
 
 
-def test_convergence_is_at_least_third_order(default_params, default_reference):
+def test_convergence_is_fourth_order(default_params, default_reference):
+    """Halving the period from 4 ms to 0.5 ms divides the error at 4 s by 2^4 each time
+    (measured orders 3.92, 4.04, 4.00; checked to 4 +- 0.15). The finest error (9.6e-10 m) is
+    far above the reference's own (rtol 1e-10), so every ratio measures the stepper."""
     final = default_reference.s[-1]
     errors = []
     for period in (4e-3, 2e-3, 1e-3, 5e-4):
         run = simulate(default_params, 4.0, period=period)
         errors.append(abs(run.final.x - final[0]) + abs(run.final.y - final[1]))
-    orders = [np.log2(a / b) for a, b in zip(errors, errors[1:]) if b > 1e-11]
-    assert orders and min(orders) >= 3.0, (errors, orders)
+    orders = [np.log2(a / b) for a, b in zip(errors, errors[1:])]
+    assert len(orders) == 3 and all(abs(order - 4.0) <= 0.15 for order in orders), (errors, orders)

@@ -34,7 +34,8 @@ def test_horizontal_push_below_the_limit_never_slips(default_params):
         push = 0.9 * limit * min(i / 5000.0, 1.0)
         s = stepper.step((push, 0.0))
         assert s.mode is Mode.STICK and s.feet_x == 0.0 and s.feet_vx == 0.0
-    assert s.friction_utilization == pytest.approx(0.9, abs=0.03)
+    # Measured 0.9023 (the suspension still rings a little after the ramp): margin 2x.
+    assert s.friction_utilization == pytest.approx(0.9, abs=0.005)
     assert s.x > 0.0  # the legs deflect forward under the push
 
 
@@ -49,13 +50,15 @@ def test_horizontal_push_above_the_limit_slides_at_the_closed_form_rate():
     assert all(s.mode is Mode.SLIP_FORWARD for s in late)
     accel = (late[-1].vx - late[0].vx) / (late[-1].t - late[0].t)
     expected = (force - p.mu_k * p.m1 * p.g) / p.m1
-    assert accel == pytest.approx(expected, rel=1e-4)
-    assert late[-1].feet_vx == pytest.approx(late[-1].vx, rel=1e-3)
+    # Measured: acceleration 2.1e-6 off the closed form, feet and body speeds 1.7e-8 apart
+    # (the decaying transient); bounds about 5x those.
+    assert accel == pytest.approx(expected, rel=1e-5)
+    assert late[-1].feet_vx == pytest.approx(late[-1].vx, rel=1e-7)
 
 
 def test_small_vertical_oscillation_at_the_predicted_natural_frequency():
     """Symmetric legs decouple the vertical mode; a small vertical offset rings at its
-    damped natural frequency (analysis) within 0.1 %."""
+    damped natural frequency (analysis): measured 1.0e-8 apart, checked to 1e-7."""
     # Light damping; feet with mass, so that the (unused) slip law stays resolvable at 1 ms.
     p = Params(k1=3e4, k2=3e4, c1=1.0, c2=1.0, phi10=math.pi / 4, phi20=math.pi / 4, foot_mass=1.0,
                excitation=QUIET)
@@ -63,14 +66,13 @@ def test_small_vertical_oscillation_at_the_predicted_natural_frequency():
     assert abs(vertical.direction[0]) < 1e-9
     stepper = Stepper(p)
     stepper.reset(y=1e-5)
-    ys = [stepper.y if False else stepper.step().y for _ in range(3000)]
+    ys = np.array([stepper.step().y for _ in range(3000)])
     t = np.arange(1, 3001) * 1e-3
-    ys = np.array(ys)
     up = np.nonzero((ys[:-1] < 0) & (ys[1:] >= 0))[0]
     # Linear interpolation of the upward zero crossings.
     crossings = t[up] - ys[up] * (t[up + 1] - t[up]) / (ys[up + 1] - ys[up])
     period = (crossings[-1] - crossings[0]) / (len(crossings) - 1)
-    assert 2 * math.pi / period == pytest.approx(vertical.damped_omega, rel=1e-3)
+    assert 2 * math.pi / period == pytest.approx(vertical.damped_omega, rel=1e-7)
     assert len(crossings) > 10
 
 
@@ -135,7 +137,11 @@ def test_switch_is_located_to_the_event_tolerance():
 
 
 def test_events_match_the_reference(default_params, default_reference):
-    """Every mode switch of the stepper happens where the reference puts it (to 1 us)."""
+    """The stepper makes the reference's mode switches, in the same order, each in the
+    period that contains the reference's switch instant. (The stepper reports a switch at the
+    end of that period; that it locates the instant inside the period to EVENT_TOLERANCE is
+    test_switch_is_located_to_the_event_tolerance. The reference's switches here lie at
+    least 20 us from a period boundary, so the period is unambiguous.)"""
     stepper = Stepper(default_params)
     switches = []
     for _ in range(4000):
@@ -144,10 +150,10 @@ def test_events_match_the_reference(default_params, default_reference):
         if s.mode is not before:
             switches.append((s.t, before, s.mode))
     ref = [(e.t, e.before, e.after) for e in default_reference.events]
+    assert len(ref) >= 30  # measured 38: the test sees many switches
     assert [(b, a) for _, b, a in switches] == [(b, a) for _, b, a in ref]
     for (t_step, _, _), (t_ref, _, _) in zip(switches, ref):
-        # The stepper reports a switch at the end of the period that contains it.
-        assert 0.0 <= t_step - t_ref < 1e-3 + 1e-6
+        assert t_step - 1e-3 < t_ref <= t_step
 
 
 def test_excitation_can_change_between_steps(default_params):
