@@ -2,9 +2,9 @@
 says it has no stable rest state (or the period cannot resolve it), and a well-posed set keeps
 the friction law and the energy audit while it runs.
 
-Hypothesis is derandomized (CI runs the same examples every time; set derandomize=False to
-explore). Each test collects what happened to its examples and asserts how many really ran
-the model, so that a strategy that drifts into refusals cannot pass by refusing everything.
+The parameter sets are drawn from seeded generators (the same sets every run). Each test
+collects what happened to its sets and asserts how many really ran the model, so that a
+draw that drifts into refusals cannot pass by refusing everything.
 """
 
 from __future__ import annotations
@@ -12,10 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
-from vibro_ros.exceptions import SimulationError, WellPosednessError
+from vibro_ros.exceptions import ConfigError, SimulationError, WellPosednessError
 from vibro_ros.model.analysis import (RK4_STABLE_LAMBDA_H, SOFT_TOLERANCE, analyze, check_period,
                                       critical_stiffness, fastest_rates)
 from vibro_ros.model.params import AxisExcitation, Excitation, Params
@@ -25,39 +23,54 @@ from vibro_ros.model.stepper import Stepper
 EXAMPLES = 60
 STEPS = 1500  # 1.5 s at 1 ms: past the start-up, several excitation periods
 
-params_strategy = st.builds(
-    dict,
-    m1=st.floats(5.0, 60.0), k1=st.floats(0.0, 5e4), k2=st.floats(5e3, 6e4),
-    c1=st.floats(0.0, 200.0), c2=st.floats(1.0, 200.0),
-    mu_s=st.floats(0.2, 0.9), mu_ratio=st.floats(0.5, 1.0),
-    phi10=st.floats(0.3, 1.4), phi20=st.floats(0.3, 2.8),
-    foot_mass=st.sampled_from([0.0, 0.0, 0.5, 2.0]),
-    ax=st.floats(0.0, 150.0), ay=st.floats(0.0, 150.0), omega=st.floats(5.0, 60.0),
-    phase=st.floats(0.0, 2 * math.pi),
-)
+# Ranges of the drawn parameter sets (uniform; foot_mass from FOOT_MASSES).
+RANGES = {
+    "m1": (5.0, 60.0), "k1": (0.0, 5e4), "k2": (5e3, 6e4), "c1": (0.0, 200.0), "c2": (1.0, 200.0),
+    "mu_s": (0.2, 0.9), "mu_ratio": (0.5, 1.0), "phi10": (0.3, 1.4), "phi20": (0.3, 2.8),
+    "ax": (0.0, 150.0), "ay": (0.0, 150.0), "omega": (5.0, 60.0), "phase": (0.0, 2 * math.pi),
+    "clearance": (0.1, 0.9),  # body clearance as a fraction of the hinge height
+}
+FOOT_MASSES = (0.0, 0.0, 0.5, 2.0)
+L_DB0 = 0.2  # [m] rest length of leg 2
 
 
 def build(d: dict) -> Params:
     return Params(m1=d["m1"], k1=d["k1"], k2=d["k2"], c1=d["c1"], c2=d["c2"], mu_s=d["mu_s"],
                   mu_k=d["mu_s"] * d["mu_ratio"], phi10=d["phi10"], phi20=d["phi20"],
-                  foot_mass=d["foot_mass"],
+                  foot_mass=d["foot_mass"], l_db0=L_DB0,
+                  body_clearance=d["clearance"] * L_DB0 * math.sin(d["phi10"]),
                   excitation=Excitation(AxisExcitation(d["ax"], d["omega"]),
                                         AxisExcitation(d["ay"], d["omega"], d["phase"])))
 
 
 def stiffened(d: dict) -> dict:
-    """``d`` with k1 raised to 1.5x the smallest stiffness that gives a stable rest state
-    (analysis.critical_stiffness), so that the set is well-posed and the model runs."""
-    p = build(d)
-    needed = critical_stiffness(p, "k1")
-    return d if needed is None else {**d, "k1": max(d["k1"], 1.5 * needed)}
+    """``d`` made well-posed where it can be: k1 (or, where no k1 helps, k2) raised to 1.5x the
+    smallest stiffness that gives a stable rest state (analysis.critical_stiffness), and feet
+    of 0.5 kg where massless feet would be too fast for the 1 ms period."""
+    for name in ("k1", "k2"):
+        try:
+            needed = critical_stiffness(build(d), name)
+        except ConfigError:
+            return d  # refused by the parameter checks; run_outcome says so
+        if needed is not None:
+            d = {**d, name: max(d[name], 1.5 * needed)}
+            break
+    if d["foot_mass"] == 0.0 and not check_period(build(d), 1e-3).ok:
+        d = {**d, "foot_mass": 0.5}
+    return d
 
 
 def refusal_outcome(d: dict) -> str:
     """Build ``d`` and the 1 ms Stepper; check a refusal against the analysis: the stepper
     refuses exactly when the rest stiffness K has no positive smallest eigenvalue or RK4 at
-    1 ms cannot resolve the fastest dynamics, and the message is that verdict's."""
-    p = build(d)
+    1 ms cannot resolve the fastest dynamics, and the message is that verdict's. A set the
+    parameter checks refuse (e.g. a body clearance above the hinge height) is "invalid"; its
+    message must name the parameter."""
+    try:
+        p = build(d)
+    except ConfigError as exc:
+        assert str(exc).startswith("parameter '"), exc
+        return "invalid"
     a = analyze(p)
     eigen = np.linalg.eigvalsh(a.stiffness)
     soft = eigen[0] <= SOFT_TOLERANCE * max(abs(eigen).max(), p.k1 + p.k2, 1.0)
@@ -79,13 +92,15 @@ def run_outcome(d: dict) -> tuple[str, float]:
     """Run ``d`` for ``STEPS`` periods, checking the friction law at every step; return what
     happened and the final relative energy residual (nan unless it ran to the end). A
     SimulationError must state the time it happened at."""
-    p = build(d)
     try:
+        p = build(d)
         stepper = Stepper(p)
-    except WellPosednessError as exc:
-        # Some sets no k1 makes stable, or too fast for 1 ms (massless feet on weak dampers).
-        assert refusal_outcome(d) == "refused", exc
-        return "refused", math.nan
+    except ConfigError as exc:
+        # Some sets no k1 makes stable, or too fast for 1 ms (massless feet on weak dampers),
+        # or refused by the parameter checks.
+        outcome = refusal_outcome(d)
+        assert outcome in ("refused", "invalid"), exc
+        return outcome, math.nan
     try:
         for _ in range(STEPS):
             s = stepper.step()
@@ -104,35 +119,30 @@ def run_outcome(d: dict) -> tuple[str, float]:
     return "ran", s.energy.relative_residual()
 
 
-def collect(strategy, outcome) -> list:
-    """``outcome(d)`` of each of ``EXAMPLES`` derandomized examples of ``strategy``."""
-    results = []
-
-    @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
-              suppress_health_check=[HealthCheck.too_slow])
-    @given(strategy)
-    def check(d):
-        results.append(outcome(d))
-
-    check()
-    return results
+def draws(seed: int) -> list[dict]:
+    """``EXAMPLES`` parameter sets drawn from ``RANGES`` by a generator seeded with ``seed``:
+    the same sets on every machine and in every run, whatever else the session runs."""
+    rng = np.random.default_rng(seed)
+    return [{**{name: float(rng.uniform(lo, hi)) for name, (lo, hi) in RANGES.items()},
+             "foot_mass": float(rng.choice(FOOT_MASSES))} for _ in range(EXAMPLES)]
 
 
 def test_refusal_at_load_is_exactly_the_analysis_verdict():
-    results = collect(params_strategy, refusal_outcome)
-    # Measured on these 60 examples: 30 refused (no stable rest state), 30 accepted; both
-    # kinds must stay well represented (at least 20 each).
-    assert results.count("refused") >= 20 and results.count("accepted") >= 20, results
+    results = [refusal_outcome(d) for d in draws(1)]
+    # Measured on these 60 sets: 18 refused (no stable rest state), 42 accepted; both kinds
+    # must stay represented (at least 12 and 30).
+    assert results.count("refused") >= 12 and results.count("accepted") >= 30, results
 
 
 def test_well_posed_sets_keep_the_friction_law_and_the_energy_audit():
-    results = collect(params_strategy.map(stiffened), run_outcome)
+    results = [run_outcome(stiffened(d)) for d in draws(2)]
     labels = [label for label, _ in results]
     residuals = [r for label, r in results if label == "ran"]
-    # Measured on these 60 examples: 39 ran the whole 1.5 s, 8 stopped with a stated
-    # SimulationError, 13 stayed refused (no k1 stabilizes them, or 1 ms is too long).
-    assert labels.count("ran") >= 30, labels
-    # Relative energy residuals measured: median 9.1e-8, worst 3.6e-3 (a light, chattering
-    # set); bounds 10x and ~3x those. The documented scenarios are held much tighter in
+    # Measured on these 60 sets: 42 ran the whole 1.5 s, 5 stopped with a stated
+    # SimulationError, 13 stayed refused (compressed legs whose geometric softness no single
+    # leg stiffness overcomes: analysis.critical_stiffness is None for both).
+    assert labels.count("ran") >= 35, labels
+    # Relative energy residuals measured: median 1.3e-7, worst 8.7e-5 (a light, chattering
+    # set); bounds 10x and ~3.5x those. The documented scenarios are held much tighter in
     # test_reference.py.
-    assert float(np.median(residuals)) < 1e-6 and max(residuals) < 1e-2, sorted(residuals)
+    assert float(np.median(residuals)) < 1.3e-6 and max(residuals) < 3e-4, sorted(residuals)
