@@ -41,6 +41,9 @@ class SimSettings:
     status_period [s]: wall seconds between one-line status logs (0 = never).
     diagnostics_rate [Hz]: diagnostics publishing rate (wall time).
     record: path of an MCAP bag directory to record in-process ('' = off).
+    odom_frame_id, base_frame_id: the frame names of the ground and the body (REP-105).
+    frame_prefix: put before every frame name ('' here: the node derives it from its
+        namespace, ``robot1/`` in /robot1, unless a parameter override sets it).
     """
 
     physics_rate: float = 1000.0
@@ -52,6 +55,9 @@ class SimSettings:
     status_period: float = 5.0
     diagnostics_rate: float = 1.0
     record: str = ""
+    odom_frame_id: str = "odom"
+    base_frame_id: str = "base_link"
+    frame_prefix: str = ""
 
     def __post_init__(self) -> None:
         positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
@@ -70,6 +76,15 @@ class SimSettings:
             raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
         if not isinstance(self.record, str):
             raise ConfigError(f"setting 'record' must be a path string, got {self.record!r}")
+        for name in ("odom_frame_id", "base_frame_id", "frame_prefix"):
+            value = getattr(self, name)
+            # tf2 refuses frame ids that start with '/' or hold spaces.
+            if (not isinstance(value, str) or value.startswith("/") or any(c.isspace() for c in value)
+                    or (name != "frame_prefix" and not value)):
+                raise ConfigError(f"setting {name!r} must be a {'' if name == 'frame_prefix' else 'non-empty '}"
+                                  f"frame name without a leading '/' or spaces, got {value!r}")
+        if self.odom_frame_id == self.base_frame_id:
+            raise ConfigError(f"settings 'odom_frame_id' and 'base_frame_id' are both {self.odom_frame_id!r}")
 
 
 SETTINGS_KEYS = frozenset(f.name for f in dataclasses.fields(SimSettings))

@@ -42,12 +42,16 @@ NON_PLANAR_TOLERANCE = 1e-6
 REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR = "non-finite", "too large", "non-planar"
 
 
+def namespace_prefix(namespace: str) -> str:
+    """The default frame prefix of a node namespace: ``/robot1`` -> ``robot1/``, ``/`` -> ''."""
+    name = namespace.strip("/")
+    return f"{name}/" if name else ""
+
+
 def frame_names(namespace: str) -> tuple[str, str]:
     """(odom, base_link) frame ids for a node namespace: ``/robot1`` -> ``robot1/odom``."""
-    prefix = namespace.strip("/")
-    if not prefix:
-        return ODOM_FRAME, BASE_FRAME
-    return f"{prefix}/{ODOM_FRAME}", f"{prefix}/{BASE_FRAME}"
+    prefix = namespace_prefix(namespace)
+    return f"{prefix}{ODOM_FRAME}", f"{prefix}{BASE_FRAME}"
 
 
 def to_stamp(stamp_ns: int, out: Time | None = None) -> Time:

@@ -1,5 +1,6 @@
 """The sim's outputs at each publish instant: its publishers, the messages they reuse, the
-CDR encoders that turn those into bytes, and the in-process recorder (``record`` setting).
+CDR encoders that turn those into bytes, and the in-process recorder (``record`` setting);
+robot_description once at the start.
 
 Publishing a message's CDR bytes costs a fraction of rclpy's conversion of a message object
 (docs/performance.md); the encoders are the recorder's (vibro_ros.recording.cdr), so a
@@ -8,40 +9,46 @@ recording sim encodes once, publishes the bytes and records the same bytes.
 
 from __future__ import annotations
 
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import UInt8
+from std_msgs.msg import String, UInt8
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from vibro_ros.exceptions import RecordingError
-from vibro_ros.model.geometry import RestGeometry
 from vibro_ros.model.state import State
 from vibro_ros.recording.cdr import CdrEncoders
-from vibro_ros.ros import convert
+from vibro_ros.ros import convert, robot_model
+from vibro_ros.ros.robot_model import Frames, RobotModel
 
 QOS = QoSProfile(depth=10)          # reliable, volatile, keep last 10: the ROS default
 TF_QOS = QoSProfile(depth=100)
+# What robot_state_publisher offers: a late subscriber (a viewer) still gets the model.
+LATCHED_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class SimOutputs:
     """Publishes one publish instant of ``node`` (and records it when ``record`` is a path).
 
-    Topics: odom, contact, friction_state, contact_mode, robot_markers (relative names),
-    /clock when ``publish_clock``, /tf. Frames from the namespace.
+    Topics: odom, contact, friction_state, contact_mode, robot_markers, joint_states (relative
+    names), /clock when ``publish_clock``, /tf (odom -> body and the links of ``model``), and
+    robot_description (latched) with the URDF of ``model`` in ``frames``.
     """
 
-    def __init__(self, node: Node, geometry: RestGeometry, state: State, *, publish_clock: bool,
-                 record: str = "") -> None:
+    def __init__(self, node: Node, model: RobotModel, frames: Frames, state: State, *,
+                 publish_clock: bool, record: str = "") -> None:
         self.node = node
-        self.geometry = geometry
-        self.odom_frame, self.base_frame = convert.frame_names(node.get_namespace())
+        self.model = model
+        self.geometry = model.geometry
+        self.frames = frames
+        self.odom_frame, self.base_frame = frames.odom, frames.base
         types = {"odom": Odometry, "contact": WrenchStamped, "friction_state": JointState,
-                 "contact_mode": UInt8, "robot_markers": MarkerArray, "/tf": TFMessage}
+                 "contact_mode": UInt8, "robot_markers": MarkerArray, "joint_states": JointState,
+                 "/tf": TFMessage}
         if publish_clock:
             types["/clock"] = Clock
         self.publishers = {
@@ -49,11 +56,15 @@ class SimOutputs:
             for topic, cls in types.items()}
         self.messages = self._fill(state, 0, {})
         self.encoders = self._new_encoders()
+        self.description = String(data=robot_model.urdf(model, frames))
+        self.description_publisher = node.create_publisher(String, "robot_description", LATCHED_QOS)
+        self.description_publisher.publish(self.description)
         self.recorder = None
         if record:
             from vibro_ros.recording.recorder import open_sim_recorder
 
             self.recorder = open_sim_recorder(record, node)
+            self.record("robot_description", self.description, 0)
 
     def _fill(self, state: State, stamp: int, m: dict) -> dict:
         """The messages of one instant, filled in place in ``m`` (made when missing)."""
@@ -67,9 +78,43 @@ class SimOutputs:
         }
         if "/clock" in self.publishers:
             out["/clock"] = convert.clock(stamp, m.get("/clock"))
-        tf = m.get("/tf") or TFMessage(transforms=[convert.transform(state, stamp, geo)])
-        convert.transform(state, stamp, geo, tf.transforms[0], odom, base)
-        out["/tf"] = tf
+        positions = robot_model.joint_positions(self.model, state)
+        out["joint_states"] = self._joint_states(state, positions, stamp, m.get("joint_states"))
+        out["/tf"] = self._tree(state, positions, stamp, m.get("/tf"))
+        return out
+
+    def _joint_states(self, state: State, positions, stamp: int, out: JointState | None
+                      ) -> JointState:
+        """sensor_msgs/JointState of the URDF's joints: position [rad, m]; effort = the legs'
+        axial forces on the springs [N] (compression positive, pushing along the extension),
+        0 on the frictionless hinges."""
+        if out is None:
+            n = len(robot_model.JOINT_NAMES)
+            out = JointState(name=list(robot_model.JOINT_NAMES), position=[0.0] * n,
+                             effort=[0.0] * n)
+        convert.to_stamp(stamp, out.header.stamp)
+        position = out.position
+        for i, q in enumerate(positions):
+            position[i] = q
+        out.effort[1], out.effort[4] = state.leg_forces
+        return out
+
+    def _tree(self, state: State, positions, stamp: int, out: TFMessage | None) -> TFMessage:
+        """/tf: odom -> body (the odometry's pose), then every joint's parent -> child link."""
+        frames = self.frames
+        if out is None:
+            out = TFMessage(transforms=[convert.transform(state, stamp, self.geometry)])
+            for parent, child, _, _ in robot_model.transforms(self.model, positions):
+                t = TransformStamped()
+                t.header.frame_id, t.child_frame_id = frames.link(parent), frames.link(child)
+                out.transforms.append(t)
+        convert.transform(state, stamp, self.geometry, out.transforms[0], frames.odom, frames.base)
+        for t, (_, _, (x, y, z), (qx, qy, qz, qw)) in zip(
+                out.transforms[1:], robot_model.transforms(self.model, positions)):
+            convert.to_stamp(stamp, t.header.stamp)
+            tr, rot = t.transform.translation, t.transform.rotation
+            tr.x, tr.y, tr.z = x, y, z
+            rot.x, rot.y, rot.z, rot.w = qx, qy, qz, qw
         return out
 
     def _new_encoders(self) -> dict:

@@ -42,7 +42,12 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
     "diagnostics_rate": ("diagnostics rate in wall time [Hz] (exclusive 0)", 0.0, 1000.0),
     "publish_clock": ("publish /clock (one sim per ROS domain should)", 0.0, 0.0),
     "record": ("MCAP bag directory recorded in-process; '' = off", 0.0, 0.0),
+    "odom_frame_id": ("frame of the ground (odom's frame_id, the root of /tf)", 0.0, 0.0),
+    "base_frame_id": ("frame of the body (odom's child_frame_id, the URDF's root link)", 0.0, 0.0),
+    "frame_prefix": ("put before every frame name; default: the namespace ('robot1/' in "
+                     "/robot1, '' at the root)", 0.0, 0.0),
 }
+STRING_SETTINGS = frozenset({"record", "odom_frame_id", "base_frame_id", "frame_prefix"})
 
 
 def is_runtime(name: str) -> bool:
@@ -76,7 +81,7 @@ def descriptors() -> dict[str, ParameterDescriptor]:
     out["allow_unstable"] = _descriptor(
         "allow_unstable", "run even if the rest state is not stable (explicit override)")
     for name, (what, lower, upper) in SETTING_INFO.items():
-        if name in ("publish_clock", "record"):
+        if name == "publish_clock" or name in STRING_SETTINGS:
             out[name] = _descriptor(name, what)
         else:
             out[name] = _descriptor(name, what, lower, upper)

@@ -39,6 +39,7 @@ from vibro_ros.process import RosProcess
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
+from vibro_ros.ros.robot_model import Frames, robot_model
 
 SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tick_period)
 LONGEST_TICK = 0.02
@@ -72,6 +73,9 @@ class VibroSim(Node):
         scenario = scenario or load_scenario(default_scenario_path())
         defaults_source = scenario.source
         defaults = parameters.scenario_defaults(scenario)
+        # The namespace gives the default frame prefix; an override ('' included) wins.
+        defaults["frame_prefix"] = defaults["frame_prefix"] or convert.namespace_prefix(
+            self.get_namespace())
         parameters.declare(self, defaults, self._parameter_overrides)
         self._flat = parameters.current(self, defaults)
         scenario = parameters.check(self._flat, f"parameters of {self.get_fully_qualified_name()}")
@@ -92,7 +96,8 @@ class VibroSim(Node):
 
         # (diagnostics first: the recorder takes each channel's QoS from the node's publishers)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", QOS)
-        self.outputs = SimOutputs(self, self.geometry, self.stepper.state,
+        frames = Frames(settings.frame_prefix, settings.odom_frame_id, settings.base_frame_id)
+        self.outputs = SimOutputs(self, robot_model(scenario.params), frames, self.stepper.state,
                                   publish_clock=settings.publish_clock, record=settings.record)
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS)

@@ -1,0 +1,215 @@
+"""The robot as a kinematic tree: URDF text, joint positions and link transforms (no ROS import).
+
+The mechanism is a closed loop (body - leg 1 - feet - leg 2 - body); a URDF is a tree, so the
+loop is cut at hinge B, as a mechanical engineer would draw it:
+
+    base_link (the body, origin at hinge D)
+      leg1_hinge  (revolute at D)      -> leg1_link   (leg 1's upper tube, along its local +z)
+        leg1_spring (prismatic)        -> leg1_end    (leg 1's lower end, at hinge A)
+          feet_hinge (revolute at A)   -> feet        (the foot assembly, parallel to odom)
+      leg2_hinge  (revolute at D)      -> leg2_link
+        leg2_spring (prismatic)        -> leg2_end    (at hinge B: the cut of the loop)
+
+Every joint is zero at the rest state: a hinge's position is the leg's rotation from its rest
+angle about the y axis [rad], a spring's the leg's extension beyond its rest length [m]
+(positive = longer). The feet hinge turns by minus leg 1's hinge angle, so the feet stay level
+as the model has them. ``transforms`` composes the same origins and axes as the URDF text, so
+robot_state_publisher fed with ``joint_states`` and this URDF gives the same tree as the sim.
+Axes are ROS's (x forward, z up); the model's paper y is ROS z.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from xml.sax.saxutils import quoteattr
+
+from vibro_ros.model.geometry import RestGeometry, rest_geometry
+from vibro_ros.model.params import Params
+from vibro_ros.model.state import State
+
+ROBOT_NAME = "vibro_robot"
+BASE_LINK = "base_link"
+JOINT_NAMES = ("leg1_hinge", "leg1_spring", "feet_hinge", "leg2_hinge", "leg2_spring")
+# Drawing sizes [m]: the model has no body or foot dimensions (as the markers' in convert).
+BODY_HEIGHT = 0.04
+BODY_WIDTH = 0.08
+FOOT_THICKNESS = 0.01
+FOOT_WIDTH = 0.06
+LEG_RADIUS = 0.004
+TUBE_FRACTION = 0.6        # each leg's tube and rod are this fraction of its rest length
+JOINT_EFFORT = 1.0e6       # URDF wants effort/velocity limits; the model sets none [N, N*m]
+JOINT_VELOCITY = 1.0e3     # [m/s, rad/s]
+COLORS = {"body": (0.2, 0.4, 0.8, 0.9), "leg1": (0.9, 0.5, 0.1, 1.0),
+          "leg2": (0.9, 0.8, 0.1, 1.0), "feet": (0.3, 0.3, 0.3, 1.0)}
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One URDF joint. ``origin`` (x, z) [m] and ``pitch`` [rad] place the child frame in the
+    parent's at position 0; ``kind`` 'revolute' turns about +y, 'prismatic' moves along ``axis``
+    (a unit vector of the child frame at position 0)."""
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    origin: tuple[float, float]
+    pitch: float
+    axis: tuple[float, float, float]
+    limits: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """The tree of one robot: ``joints`` in JOINT_NAMES order, the rest geometry, the body's
+    mass [kg] and drawing sizes [m]."""
+
+    joints: tuple[Joint, ...]
+    geometry: RestGeometry
+    mass: float
+    body_length: float
+    feet_length: float
+    feet_offset: float          # x of the feet plate's centre in the feet frame (origin at A) [m]
+
+
+@dataclass(frozen=True)
+class Frames:
+    """Frame names of one robot: ``prefix`` + the odom frame, the body frame (the URDF's root
+    link) and the other links."""
+
+    prefix: str = ""
+    odom_id: str = "odom"
+    base_id: str = BASE_LINK
+
+    @property
+    def odom(self) -> str:
+        return self.prefix + self.odom_id
+
+    @property
+    def base(self) -> str:
+        return self.prefix + self.base_id
+
+    def link(self, name: str) -> str:
+        """The frame of URDF link ``name`` (BASE_LINK is the body frame)."""
+        return self.base if name == BASE_LINK else self.prefix + name
+
+
+def _leg_pitch(vx: float, vz: float) -> float:
+    """Rotation about +y [rad] that turns +z into the direction (vx, vz)."""
+    return math.atan2(vx, vz)
+
+
+def robot_model(params: Params) -> RobotModel:
+    """The kinematic tree of the robot ``params`` describes."""
+    g = rest_geometry(params)
+    pitch1 = _leg_pitch(g.a0x, g.h)     # leg 1 points A -> D, leg 2 B -> D
+    pitch2 = _leg_pitch(g.b0x, g.h)
+    span = abs(g.a0x - g.b0x)
+    joints = (
+        Joint("leg1_hinge", "revolute", BASE_LINK, "leg1_link", (0.0, 0.0), pitch1, (0, 1, 0),
+              (-math.pi, math.pi)),
+        Joint("leg1_spring", "prismatic", "leg1_link", "leg1_end", (0.0, -g.l10), 0.0, (0, 0, -1),
+              (-g.l10, g.l10)),
+        Joint("feet_hinge", "revolute", "leg1_end", "feet", (0.0, 0.0), -pitch1, (0, 1, 0),
+              (-math.pi, math.pi)),
+        Joint("leg2_hinge", "revolute", BASE_LINK, "leg2_link", (0.0, 0.0), pitch2, (0, 1, 0),
+              (-math.pi, math.pi)),
+        Joint("leg2_spring", "prismatic", "leg2_link", "leg2_end", (0.0, -g.l20), 0.0, (0, 0, -1),
+              (-g.l20, g.l20)),
+    )
+    return RobotModel(joints=joints, geometry=g, mass=params.m1, body_length=max(span, 0.05) + 0.04,
+                      feet_length=span + 0.02, feet_offset=0.5 * (g.a0x - g.b0x))
+
+
+def joint_positions(model: RobotModel, state: State) -> tuple[float, ...]:
+    """Joint positions (JOINT_NAMES order) of ``state`` [rad, m]."""
+    g = model.geometry
+    u = state.x - state.feet_x           # D relative to the feet, forward and up [m]
+    y = state.y - state.feet_z
+    (ax, az), (bx, bz) = (g.a0x + u, g.h + y), (g.b0x + u, g.h + y)
+    turn1 = _leg_pitch(ax, az) - model.joints[0].pitch
+    turn2 = _leg_pitch(bx, bz) - model.joints[3].pitch
+    return (turn1, math.hypot(ax, az) - g.l10, -turn1, turn2, math.hypot(bx, bz) - g.l20)
+
+
+def transforms(model: RobotModel, positions: tuple[float, ...]
+               ) -> list[tuple[str, str, tuple[float, float, float], tuple[float, float, float, float]]]:
+    """(parent, child, translation (x, y, z) [m], rotation quaternion (x, y, z, w)) of each
+    joint at ``positions``: origin, then the joint's motion, as robot_state_publisher does."""
+    out = []
+    for joint, q in zip(model.joints, positions):
+        x, z = joint.origin
+        pitch = joint.pitch
+        if joint.kind == "revolute":
+            pitch += q
+        else:  # the axis is in the child frame at position 0, i.e. rotated by the origin's pitch
+            ax, _, az = joint.axis
+            c, s = math.cos(joint.pitch), math.sin(joint.pitch)
+            x += q * (c * ax + s * az)
+            z += q * (-s * ax + c * az)
+        out.append((joint.parent, joint.child, (x, 0.0, z),
+                    (0.0, math.sin(pitch / 2), 0.0, math.cos(pitch / 2))))
+    return out
+
+
+def _visual(geometry: str, xyz: tuple[float, float, float], color: str) -> str:
+    x, y, z = xyz
+    return (f'    <visual><origin xyz="{x!r} {y!r} {z!r}" rpy="0 0 0"/>'
+            f'<geometry>{geometry}</geometry><material name="{color}"/></visual>\n')
+
+
+def _box(x: float, y: float, z: float) -> str:
+    return f'<box size="{x!r} {y!r} {z!r}"/>'
+
+
+def _cylinder(length: float) -> str:
+    return f'<cylinder radius="{LEG_RADIUS!r}" length="{length!r}"/>'
+
+
+def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
+    """URDF XML of the robot, as robot_description. Link names are ``frames``' (e.g.
+    ``robot1/base_link``: the sim's /tf frames, so a viewer needs no prefix setting); joint
+    names carry no prefix: they are the names in the robot's own ``joint_states``.
+
+    Visuals: the body a box on D, each leg a tube from D and a rod from its lower hinge (they
+    overlap and slide as the leg's length changes), the feet a plate under hinges A and B.
+    The body carries the mass m1 [kg] (inertia of the drawn box); massless feet have none.
+    """
+    g = model.geometry
+    links = {
+        BASE_LINK: _visual(_box(model.body_length, BODY_WIDTH, BODY_HEIGHT), (0, 0, 0), "body"),
+        "leg1_link": _visual(_cylinder(TUBE_FRACTION * g.l10), (0, 0, -0.5 * TUBE_FRACTION * g.l10),
+                             "leg1"),
+        "leg1_end": _visual(_cylinder(TUBE_FRACTION * g.l10), (0, 0, 0.5 * TUBE_FRACTION * g.l10),
+                            "leg1"),
+        "feet": _visual(_box(model.feet_length, FOOT_WIDTH, FOOT_THICKNESS),
+                        (model.feet_offset, 0, -0.5 * FOOT_THICKNESS), "feet"),
+        "leg2_link": _visual(_cylinder(TUBE_FRACTION * g.l20), (0, 0, -0.5 * TUBE_FRACTION * g.l20),
+                             "leg2"),
+        "leg2_end": _visual(_cylinder(TUBE_FRACTION * g.l20), (0, 0, 0.5 * TUBE_FRACTION * g.l20),
+                            "leg2"),
+    }
+    lx, ly, lz = model.body_length, BODY_WIDTH, BODY_HEIGHT
+    m = model.mass
+    links[BASE_LINK] += (
+        f'    <inertial><mass value="{m!r}"/><origin xyz="0 0 0" rpy="0 0 0"/>'
+        f'<inertia ixx="{m * (ly * ly + lz * lz) / 12!r}" iyy="{m * (lx * lx + lz * lz) / 12!r}" '
+        f'izz="{m * (lx * lx + ly * ly) / 12!r}" ixy="0" ixz="0" iyz="0"/></inertial>\n')
+    parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(ROBOT_NAME)}>\n']
+    for name, (r, gr, b, a) in COLORS.items():
+        parts.append(f'  <material name="{name}"><color rgba="{r} {gr} {b} {a}"/></material>\n')
+    for name, body in links.items():
+        parts.append(f'  <link name={quoteattr(frames.link(name))}>\n{body}  </link>\n')
+    for j in model.joints:
+        x, z = j.origin
+        lower, upper = j.limits
+        parts.append(
+            f'  <joint name={quoteattr(j.name)} type="{j.kind}">'
+            f'<parent link={quoteattr(frames.link(j.parent))}/><child link={quoteattr(frames.link(j.child))}/>'
+            f'<origin xyz="{x!r} 0 {z!r}" rpy="0 {j.pitch!r} 0"/>'
+            f'<axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
+            f'<limit lower="{lower!r}" upper="{upper!r}" effort="{JOINT_EFFORT!r}" '
+            f'velocity="{JOINT_VELOCITY!r}"/></joint>\n')
+    parts.append("</robot>\n")
+    return "".join(parts)
