@@ -44,6 +44,7 @@ class SimSettings:
     odom_frame_id, base_frame_id: the frame names of the ground and the body (REP-105).
     frame_prefix: put before every frame name ('' here: the node derives it from its
         namespace, ``robot1/`` in /robot1, unless a parameter override sets it).
+    auto_reset: after a model failure, reset to rest and go on (counted in diagnostics).
     """
 
     physics_rate: float = 1000.0
@@ -58,6 +59,7 @@ class SimSettings:
     odom_frame_id: str = "odom"
     base_frame_id: str = "base_link"
     frame_prefix: str = ""
+    auto_reset: bool = False
 
     def __post_init__(self) -> None:
         positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
@@ -74,6 +76,8 @@ class SimSettings:
                               f"'physics_rate' = {self.physics_rate!r}")
         if not isinstance(self.publish_clock, bool):
             raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
+        if not isinstance(self.auto_reset, bool):
+            raise ConfigError(f"setting 'auto_reset' must be true or false, got {self.auto_reset!r}")
         if not isinstance(self.record, str):
             raise ConfigError(f"setting 'record' must be a path string, got {self.record!r}")
         for name in ("odom_frame_id", "base_frame_id", "frame_prefix"):
