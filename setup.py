@@ -43,5 +43,7 @@ setup(
             "vibro-crosscheck = vibro_ros.crosscheck:main",
             "vibro-robustness = vibro_ros.robustness.cli:main",
         ],
+        # The test harness's fixtures (vibro_ros.testing); inert until a test asks for one.
+        "pytest11": ["vibro_ros = vibro_ros.testing.plugin"],
     },
 )
