@@ -25,7 +25,8 @@ fi
 
 # What the install depends on: the requirement files, the packaging files, the interpreter.
 want="$(cat requirements.txt requirements-dev.txt requirements-build.txt setup.py setup.cfg \
-        package.xml <(echo "$PIP_VERSION") \
+        package.xml examples/vibro_examples/setup.py examples/vibro_examples/package.xml \
+        <(echo "$PIP_VERSION") \
         <("$VENV/bin/python" -c 'import sys; print(sys.version)') | sha256sum | cut -d' ' -f1)"
 # What the tf2_msgs build depends on: its sources and the installed generators (the stamp above).
 tf2_want="$( (echo "$want"; cat interfaces/tf2_msgs/package.xml interfaces/tf2_msgs/CMakeLists.txt \
@@ -42,7 +43,9 @@ if [[ -n "${VIBRO_FORCE_BOOTSTRAP:-}" || ! -f "$STAMP" || "$(cat "$STAMP")" != "
     "${PIP[@]}" install --quiet "pip==$PIP_VERSION"
     "${PIP[@]}" install --quiet -r requirements-dev.txt
     "${PIP[@]}" install --quiet --no-deps -e .
-    "$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, mcap, vibro_ros' \
+    # The example package (docs/testing.md), installed as a user's colcon build would be.
+    "${PIP[@]}" install --quiet --no-deps -e examples/vibro_examples
+    "$VENV/bin/python" -c 'import rclpy, numpy, scipy, yaml, mcap, vibro_ros, vibro_examples' \
         || { echo "bootstrap: the environment in $VENV does not import" >&2; exit 1; }
     echo "$want" > "$STAMP"
 fi
