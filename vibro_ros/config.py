@@ -45,6 +45,7 @@ class SimSettings:
     frame_prefix: put before every frame name ('' here: the node derives it from its
         namespace, ``robot1/`` in /robot1, unless a parameter override sets it).
     auto_reset: after a model failure, reset to rest and go on (counted in diagnostics).
+    step_periods: physics periods one ~/step call advances a paused sim by.
     """
 
     physics_rate: float = 1000.0
@@ -60,6 +61,7 @@ class SimSettings:
     base_frame_id: str = "base_link"
     frame_prefix: str = ""
     auto_reset: bool = False
+    step_periods: int = 1
 
     def __post_init__(self) -> None:
         positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
@@ -76,6 +78,9 @@ class SimSettings:
                               f"'physics_rate' = {self.physics_rate!r}")
         if not isinstance(self.publish_clock, bool):
             raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
+        if (isinstance(self.step_periods, bool) or not isinstance(self.step_periods, int)
+                or self.step_periods < 1):
+            raise ConfigError(f"setting 'step_periods' must be an integer >= 1, got {self.step_periods!r}")
         if not isinstance(self.auto_reset, bool):
             raise ConfigError(f"setting 'auto_reset' must be true or false, got {self.auto_reset!r}")
         if not isinstance(self.record, str):

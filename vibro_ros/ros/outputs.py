@@ -144,6 +144,12 @@ class SimOutputs:
         for topic, msg in out.items():
             pubs[topic].publish(encoders[topic](msg) if encoders else msg)
 
+    def publish_clock(self, stamp_ns: int) -> None:
+        """/clock alone (if published) at ``stamp_ns``: the frozen time of a paused sim. Not
+        recorded: the bag already has that instant."""
+        if "/clock" in self.publishers:
+            self.publishers["/clock"].publish(convert.clock(stamp_ns, self.messages["/clock"]))
+
     def record(self, topic: str, msg, stamp_ns: int) -> None:
         """Record one more message (a received command, diagnostics) when recording."""
         if self.recorder is not None:

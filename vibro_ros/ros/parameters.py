@@ -30,7 +30,7 @@ from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_UNITS, SCALAR_
 
 # Node settings that may change while the sim runs (the others fix rates, topics or files).
 RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period",
-                              "auto_reset"})
+                              "auto_reset", "step_periods"})
 MIN_STATUS_PERIOD = 0.1       # [s] wall: a shorter status log period would flood the log
 SETTING_INFO: dict[str, tuple[str, float, float]] = {
     # name: (description, lowest, highest); lower bounds marked (exclusive) are checked by
@@ -49,6 +49,8 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
     "diagnostics_rate": ("diagnostics rate in wall time [Hz] (exclusive 0)", 0.0, 1000.0),
     "publish_clock": ("publish /clock (one sim per ROS domain should)", 0.0, 0.0),
     "record": ("MCAP bag directory recorded in-process; '' = off", 0.0, 0.0),
+    "step_periods": ("physics periods one ~/step call advances a paused sim by (integer >= 1)",
+                     1.0, 0.0),
     "odom_frame_id": ("frame of the ground (odom's frame_id, the root of /tf)", 0.0, 0.0),
     "base_frame_id": ("frame of the body (odom's child_frame_id, the URDF's root link)", 0.0, 0.0),
     "frame_prefix": ("put before every frame name; default: the namespace ('robot1/' in "
@@ -57,7 +59,7 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
                    "false = keep publishing the last state until ~/reset", 0.0, 0.0),
 }
 UNBOUNDED = ("publish_clock", "record", "auto_reset", "odom_frame_id", "base_frame_id",
-             "frame_prefix")   # no numeric range
+             "frame_prefix", "step_periods")   # no numeric range
 
 
 def is_runtime(name: str) -> bool:

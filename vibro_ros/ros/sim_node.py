@@ -39,6 +39,7 @@ from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
 from vibro_ros.ros.robot_model import Frames, robot_model
+from vibro_ros.ros.sim_control import SimControl
 from vibro_ros.ros.parameter_sets import ParameterSets
 from vibro_ros.ros.stepping import Fault, Stepping
 
@@ -106,6 +107,7 @@ class VibroSim(ParameterSets, Node):
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS)
         self.create_service(Trigger, "~/reset", self.reset_callback)
         self.create_service(SetBool, "~/pause", self.pause_callback)
+        self.control = SimControl(self)
         self._register_parameter_callbacks()
 
         # Timers run on the steady clock: the sim is the source of /clock, never its client.
