@@ -28,9 +28,11 @@ want="$(cat requirements.txt requirements-dev.txt requirements-build.txt setup.p
         package.xml examples/vibro_examples/setup.py examples/vibro_examples/package.xml \
         <(echo "$PIP_VERSION") \
         <("$VENV/bin/python" -c 'import sys; print(sys.version)') | sha256sum | cut -d' ' -f1)"
-# What the tf2_msgs build depends on: its sources and the installed generators (the stamp above).
-tf2_want="$( (echo "$want"; cat interfaces/tf2_msgs/package.xml interfaces/tf2_msgs/CMakeLists.txt \
-             interfaces/tf2_msgs/msg/*.msg) | sha256sum | cut -d' ' -f1)"
+# What the tf2_msgs build depends on: its sources, the generators, the interpreter (so that a
+# change of the other requirements does not rebuild it).
+tf2_want="$(cat requirements-build.txt interfaces/tf2_msgs/package.xml \
+            interfaces/tf2_msgs/CMakeLists.txt interfaces/tf2_msgs/msg/*.msg \
+            <("$VENV/bin/python" -c 'import sys; print(sys.version)') | sha256sum | cut -d' ' -f1)"
 if [[ -z "${VIBRO_FORCE_BOOTSTRAP:-}" && -f "$STAMP" && "$(cat "$STAMP")" == "$want"
       && -f "$TF2_STAMP" && "$(cat "$TF2_STAMP")" == "$tf2_want" ]]; then
     exit 0
@@ -38,7 +40,7 @@ fi
 
 if [[ -n "${VIBRO_FORCE_BOOTSTRAP:-}" || ! -f "$STAMP" || "$(cat "$STAMP")" != "$want" ]]; then
     echo "bootstrap: installing requirements-dev.txt and vibro_ros (editable) into $VENV"
-    rm -f "$STAMP" "$TF2_STAMP"
+    rm -f "$STAMP"
     PIP=("$VENV/bin/python" -m pip --disable-pip-version-check)
     "${PIP[@]}" install --quiet "pip==$PIP_VERSION"
     "${PIP[@]}" install --quiet -r requirements-dev.txt
@@ -56,7 +58,9 @@ fi
 # its Python package in site-packages, its share/ under AMENT_PREFIX_PATH=$VENV.
 system_tf2="$("$VENV/bin/python" -c 'import tf2_msgs.msg, sys; print(tf2_msgs.__file__)' \
               2>/dev/null || true)"
-if [[ -n "$system_tf2" && "$system_tf2" != "$VENV"/* ]]; then
+if [[ -z "${VIBRO_FORCE_BOOTSTRAP:-}" && -f "$TF2_STAMP" && "$(cat "$TF2_STAMP")" == "$tf2_want" ]]; then
+    :   # built already from these sources
+elif [[ -n "$system_tf2" && "$system_tf2" != "$VENV"/* ]]; then
     echo "bootstrap: using the installed tf2_msgs ($system_tf2), building none"
 else
     for tool in cc c++ cmake; do
