@@ -150,6 +150,16 @@ class Stepping:
         if self.stop_step is not None and stats.steps >= self.stop_step and self.on_stop:
             self.on_stop()
 
+    def idle_to(self, target: int) -> None:
+        """Let sim time run to step count ``target`` without stepping the model, publishing
+        the last state at each publish instant: a paused robot of a fleet keeps the fleet's
+        time (vibro_ros.ros.fleet)."""
+        stats = self.stats
+        while stats.steps < target:
+            end = min(target, self.next_publish)
+            stats.steps = end
+            self._published_at(end, self.last_state)
+
     def _published_at(self, end: int, state: State) -> None:
         if end == self.next_publish:
             self._publish(state, self.stamp_ns())

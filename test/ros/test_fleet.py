@@ -1,0 +1,102 @@
+"""Several robots on one clock: a fleet of sims in one process, stamps equal to /clock, pause
+and reset per robot; in-process with 2 and 10 robots, and the installed ``fleet`` over DDS."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from nav_msgs.msg import Odometry
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from simcheck import finish
+from std_srvs.srv import SetBool, Trigger
+
+from vibro_ros.ros import convert
+from vibro_ros.ros.fleet import Fleet, make_robots
+
+START_TIMEOUT = 30.0  # [s] wall: interpreter start, imports and DDS discovery on a busy box
+
+
+@pytest.fixture
+def fleet(ros_context, executor):
+    """``fleet(count) -> Fleet`` of ``count`` robots in ``executor``, stepped by the test."""
+    made = []
+
+    def build(count: int) -> Fleet:
+        robots = make_robots(count, overrides=[Parameter("status_period", value=0.0)],
+                             context=ros_context)
+        node = Fleet(robots, run_timer=False, context=ros_context)
+        for n in (*robots, node):
+            executor.add_node(n)
+        made.append(node)
+        return node
+
+    yield build
+    for node in made:
+        for n in (*node.robots, node):
+            executor.remove_node(n)
+            if n is not node:
+                n.close()
+            n.destroy_node()
+
+
+@pytest.mark.parametrize("count", [2, 10])
+def test_fleet_robots_share_the_clock_and_pause_and_reset_alone(fleet, probe, executor, spin_until,
+                                                              wait_matched, call_service, count):
+    f = fleet(count)
+    names = [r.get_namespace() for r in f.robots]
+    assert names == [f"/robot{i}" for i in range(1, count + 1)]
+    subs = [probe.listen("/clock", Clock)] + [probe.listen(f"{ns}/odom", Odometry) for ns in names]
+    for sub in subs:
+        assert wait_matched(executor, sub)
+    assert probe.count_publishers("/clock") == 1          # only robot 1 publishes it
+    f.advance_to(200)
+    pause = call_service(probe, SetBool, "/robot2/vibro_sim/pause", SetBool.Request(data=True))
+    assert pause.success
+    frozen = f.robots[1].stepper.state
+    f.advance_to(400)
+    assert call_service(probe, Trigger, "/robot1/vibro_sim/reset", Trigger.Request()).success
+    f.advance_to(500)
+    got = probe.received
+    assert spin_until(executor, lambda: all(len(got[t]) == 50 for t in ["/clock"] + [
+        f"{ns}/odom" for ns in names]))
+    clock = [convert.stamp_to_ns(m.clock) for m in got["/clock"]]
+    assert clock == [10_000_000 * (k + 1) for k in range(50)]
+    for ns in names:  # every robot's stamps are the fleet's /clock, paused or not
+        assert [convert.stamp_to_ns(m.header.stamp) for m in got[f"{ns}/odom"]] == clock, ns
+    # Robot 2 stood still from its pause at 0.2 s on; robot 1 restarted from rest (generator
+    # phase included) at 0.4 s, so 0.1 s later it is where an undisturbed robot is at 0.1 s.
+    robot2 = got["/robot2/odom"]
+    assert frozen.x > 0.0 and robot2[19].pose.pose.position.x == frozen.x
+    assert all(m.pose.pose.position.x == frozen.x for m in robot2[20:])
+    x = {ns: [m.pose.pose.position.x for m in got[f"{ns}/odom"]] for ns in names}
+    undisturbed = x["/robot1"][:40]
+    assert x["/robot1"][49] == undisturbed[9] and x["/robot1"][49] < undisturbed[39]
+    for ns in names[2:]:
+        assert x[ns][:40] == undisturbed and x[ns][-1] > undisturbed[-1]
+
+def test_fleet_process_stamps_agree_with_clock(executor, probe, spin_until, ros_env):
+    script = Path(sys.executable).parent / "fleet"
+    proc = subprocess.Popen([str(script), "--robots", "3", "--ros-args", "-p", "status_period:=0.0"],
+                            env=ros_env, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        clock_at_arrival = []
+        probe.create_subscription(Clock, "/clock", lambda m: clock_at_arrival.append(
+            convert.stamp_to_ns(m.clock)), 10)
+        lags = []
+
+        def odom(msg):
+            if clock_at_arrival:
+                lags.append(clock_at_arrival[-1] - convert.stamp_to_ns(msg.header.stamp))
+
+        probe.create_subscription(Odometry, "/robot3/odom", odom, 10)
+        assert spin_until(executor, lambda: len(lags) >= 100, timeout=START_TIMEOUT), "no odom"
+    finally:
+        rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0, out
+    # A stamp is at most one publish period (10 ms) away from the /clock last received.
+    assert max(abs(lag) for lag in lags) <= 10_000_000, lags
