@@ -4,15 +4,19 @@ Writes the ``batch`` section of docs/performance.md (``--no-write``: print only)
 ``python bench/bench_batch.py`` (``make bench`` runs every bench script).
 
 Workload: ``n`` lanes of the default scenario with the excitation frequency spread evenly
-over 20..40 rad/s (a speed-map row through the resonance: plenty of stick-slip switches),
-timed after a 0.3 s start-up. Throughput = lanes x periods / wall second; "sim-s/s" =
-simulated robot-seconds per wall second (steps/s x step size), the figure to compare across
-engines with different step sizes. The same lanes are also stepped one by one with the
-single Stepper (the loop the batch replaces) and compared state by state. MuJoCo steps
-``n`` copies of the equivalent model (vibro_ros.crosscheck.mujoco_model, the cross-check's
-builder, its settings: 0.1 ms steps, noslip iterations) in one MjModel with the excitation
-applied every step, and once more at the batch's 1 ms step (same step count; MuJoCo's
-accuracy at that step is not validated).
+over 20..40 rad/s (a speed-map row through the resonance: plenty of stick-slip switches).
+Every engine is timed the same way: a fresh instance, ``WARMUP`` simulated seconds stepped
+untimed (the start-up from rest), then the same simulated span timed; the figure is the
+median over ``--repeats`` fresh instances. Throughput is given as lane-steps per wall second
+and as simulated robot-seconds per wall second ("sim-s/s", the figure that compares engines
+with different step sizes). The engines: the batch stepper (1 ms periods); the single
+Stepper looped over a sample of the lanes (the loop the batch replaces; compared state by
+state); MuJoCo stepping ``n`` copies of the equivalent model in one MjModel
+(vibro_ros.crosscheck.mujoco_model, the cross-check's builder) at the time step of the
+settings it is built with (the cross-check's ``DEFAULT_SETTINGS``), and the same at a 1 ms
+step. Accuracy: each engine's distance travelled over ``ACCURACY`` s on five of the lanes
+against the reference solver (solve_ivp DOP853, rtol 1e-10), so that the speeds are compared
+at stated accuracy.
 """
 
 from __future__ import annotations
@@ -22,18 +26,22 @@ import math
 import statistics
 import time
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from vibro_ros.config import load_scenario
 from vibro_ros.model.batch import BatchStepper
+from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.reporting import machine_info, write_section
 
 ROOT = Path(__file__).resolve().parents[1]
-WARMUP = 300          # periods stepped before timing (the start-up from rest)
-WORK = 200_000        # lane-steps per timed batch run (at least 100, at most 1000 periods)
-FAILED: dict[int, str] = {}   # robot count -> why MuJoCo could not be timed
+PERIOD = 1e-3         # [s] the batch's and the Stepper's physics period
+WARMUP = 0.3          # [s] simulated, stepped untimed before each timed span
+WORK = 200_000        # lane-periods per timed span (at least 0.1 s, at most 1 s simulated)
+ACCURACY = 2.0        # [s] simulated span of the accuracy check
+ACCURACY_LANES = 5    # lanes (spread over the same frequencies) of the accuracy check
 
 
 def lanes(base, n: int):
@@ -41,65 +49,90 @@ def lanes(base, n: int):
     return [base.with_excitation(x_omega=float(w), y_omega=float(w)) for w in omegas]
 
 
-def time_batch(params, repeats: int) -> tuple[float, np.ndarray, int]:
-    """Median lane-steps/s of the batch stepper; its final state; periods timed."""
-    n = len(params)
-    steps = int(min(1000, max(100, WORK // n)))
-    rates, final = [], None
+def timed(make: Callable, advance: Callable, steps: int, repeats: int) -> tuple[float, object]:
+    """Median wall time [s] of ``advance(obj, steps)`` over ``repeats`` fresh ``obj = make()``
+    (``make`` does the untimed warm-up); the last instance, for its final state."""
+    walls, obj = [], None
     for _ in range(repeats):
-        b = BatchStepper(params)
-        b.step(WARMUP)
+        obj = make()
         start = time.perf_counter()
-        b.step(steps)
-        rates.append(n * steps / (time.perf_counter() - start))
-        final = b.S[:6].copy()
-    return statistics.median(rates), final, steps
+        advance(obj, steps)
+        walls.append(time.perf_counter() - start)
+    return statistics.median(walls), obj
 
 
-def time_loop(params, steps: int) -> tuple[float, np.ndarray]:
-    """Lane-steps/s of looping the single Stepper over the lanes; their final states."""
-    steppers = [Stepper(p) for p in params]
-    for st in steppers:
-        for _ in range(WARMUP):
-            st.step(record=False)
-    start = time.perf_counter()
-    for st in steppers:
-        for _ in range(steps):
-            st.step(record=False)
-    rate = len(params) * steps / (time.perf_counter() - start)
-    return rate, np.array([st._s[:6] for st in steppers]).T
+def batch_engine(params):
+    def make():
+        b = BatchStepper(params, PERIOD)
+        b.step(int(round(WARMUP / PERIOD)))
+        return b
+    return make, lambda b, steps: b.step(steps)
 
 
-def time_mujoco(base, n: int, timestep: float | None = None) -> float | None:
-    """Robot-steps/s of MuJoCo stepping ``n`` copies of the model (None without mujoco)."""
+def loop_engine(params):
+    def make():
+        steppers = [Stepper(p, PERIOD) for p in params]
+        for st in steppers:
+            for _ in range(int(round(WARMUP / PERIOD))):
+                st.step(record=False)
+        return steppers
+
+    def advance(steppers, steps):
+        for st in steppers:
+            for _ in range(steps - 1):
+                st.step(record=False)
+            st.step()  # the last one records the State compared with the batch
+    return make, advance
+
+
+def mujoco_settings(timestep: float | None):
+    """The cross-check's MuJoCo settings (its time step, or ``timestep`` [s]); None without
+    mujoco."""
     try:
-        from vibro_ros.crosscheck.mujoco_model import DEFAULT_SETTINGS, build_model, mujoco_available
+        from vibro_ros.crosscheck.mujoco_model import DEFAULT_SETTINGS, mujoco_available
     except ImportError:
         return None
     if not mujoco_available():
         return None
-    settings = DEFAULT_SETTINGS if timestep is None else DEFAULT_SETTINGS.replace(timestep=timestep)
-    try:
-        robots = build_model(base, settings, n_robots=n, settle=timestep is None)
-    except (ValueError, MemoryError) as exc:      # e.g. "Could not allocate memory"
-        FAILED[n] = str(exc).splitlines()[0]
-        return None
-    robots.step(50)
-    steps = int(min(5000, max(100, 2 * WORK // n)))
-    start = time.perf_counter()
-    robots.step(steps)
-    return n * steps / (time.perf_counter() - start)
+    return DEFAULT_SETTINGS if timestep is None else DEFAULT_SETTINGS.replace(timestep=timestep)
+
+
+def mujoco_engine(params, settings):
+    from vibro_ros.crosscheck.mujoco_model import build_model
+
+    def make():
+        robots = build_model(params, settings, n_robots=len(params))  # settled at rest, t = 0
+        robots.step(int(round(WARMUP / settings.timestep)))
+        return robots
+    return make, lambda robots, steps: robots.step(steps)
+
+
+def distance_errors(base, mj_settings: dict) -> dict[str, tuple[float, float]]:
+    """(max |x - x_ref| [m], max relative error of the distance) over ``ACCURACY`` s on
+    ``ACCURACY_LANES`` lanes, per engine name; the reference is solve_ivp at rtol 1e-10."""
+    params = lanes(base, ACCURACY_LANES)
+    ref = np.array([solve_reference(p, ACCURACY).s[-1, 0] for p in params])
+    b = BatchStepper(params, PERIOD)
+    b.step(int(round(ACCURACY / PERIOD)))
+    finals = {"batch": np.array(b.S[0])}
+    for name, settings in mj_settings.items():
+        from vibro_ros.crosscheck.mujoco_model import build_model
+        robots = build_model(params, settings, n_robots=len(params))
+        robots.step(int(round(ACCURACY / settings.timestep)))
+        finals[name] = robots.x()
+    return {name: (float(np.max(np.abs(x - ref))), float(np.max(np.abs(x - ref) / np.abs(ref))))
+            for name, x in finals.items()}
 
 
 def crossover(rows, ahead, what: str, negated: str) -> str:
     """A sentence: from which measured lane count on ``ahead(row)`` holds (rows where it
     cannot be judged, ``ahead`` None, are left out)."""
     rows = [r for r in rows if ahead(r) is not None]
-    ok = [r[0] for r in rows if ahead(r)]
+    ok = [r["n"] for r in rows if ahead(r)]
     if not ok:
         return f"At none of the measured counts {negated}."
     first = min(ok)
-    later = all(ahead(r) for r in rows if r[0] >= first)
+    later = all(ahead(r) for r in rows if r["n"] >= first)
     return (f"From {first} lanes on {what}." if later else
             f"{what[0].upper()}{what[1:]} at {', '.join(map(str, ok))} lanes.")
 
@@ -110,6 +143,10 @@ def fmt(v: float | None, digits: int = 3) -> str:
     return f"{v:,.0f}" if v >= 100 else f"{v:.{digits}g}"
 
 
+def ratio(a: float | None, b: float | None) -> float | None:
+    return a / b if a is not None and b else None
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -117,7 +154,8 @@ def main(argv=None) -> int:
                         help="lane counts (1,10,100,1000,10000)")
     parser.add_argument("--mujoco-max", type=int, default=1000,
                         help="largest robot count MuJoCo is timed at (its settling grows with it)")
-    parser.add_argument("--repeats", type=int, default=3, help="batch runs per count (median)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="fresh instances timed per engine and count (median)")
     parser.add_argument("--loop-lanes", type=int, default=20,
                         help="lanes the single-stepper loop is timed on (its cost is linear)")
     parser.add_argument("--config", default=str(ROOT / "config" / "default.yaml"))
@@ -126,31 +164,64 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     counts = [int(v) for v in args.lanes.split(",")]
     base = load_scenario(args.config).params
-    period = 1e-3
+    mj = mujoco_settings(None)
+    mj1 = mujoco_settings(PERIOD)
+    mj_dt = mj.timestep if mj is not None else None
+    failed: dict[int, str] = {}
     rows, worst = [], 0.0
     for n in counts:
         params = lanes(base, n)
-        batch, final, steps = time_batch(params, args.repeats)
-        sample = params[:: max(1, n // args.loop_lanes)][: args.loop_lanes]
-        loop, loop_final = time_loop(sample, steps)
-        picked = [params.index(p) for p in sample]
-        worst = max(worst, float(np.max(np.abs(final[:, picked] - loop_final))))
-        mj = time_mujoco(base, n) if n <= args.mujoco_max else None
-        mj1 = time_mujoco(base, n, timestep=period) if n <= args.mujoco_max else None
-        rows.append((n, batch, loop, mj, mj1))
-        print(f"{n:5d} lanes: batch {batch:12,.0f} steps/s, loop {loop:10,.0f}, "
-              f"mujoco 0.1 ms {fmt(mj):>10}, mujoco 1 ms {fmt(mj1):>10}", flush=True)
-    mj_dt = 1e-4
-    table = ["| lanes | batch steps/s | batch sim-s/s | single-stepper loop steps/s | batch / loop "
-             "| MuJoCo steps/s (0.1 ms) | MuJoCo sim-s/s | batch / MuJoCo (sim time) "
-             "| MuJoCo steps/s (1 ms) |",
+        span = min(1.0, max(0.1, WORK / n * PERIOD))          # simulated seconds timed
+        steps = int(round(span / PERIOD))
+        wall, b = timed(*batch_engine(params), steps, args.repeats)
+        row = {"n": n, "batch": n * span / wall}
+        pick = list(range(0, n, max(1, n // args.loop_lanes)))[: args.loop_lanes]
+        wall, steppers = timed(*loop_engine([params[j] for j in pick]), steps, args.repeats)
+        row["loop"] = len(pick) * span / wall
+        loop_final = np.array([[getattr(st.state, k) for k in ("x", "y", "vx", "vy", "feet_x", "feet_z")]
+                               for st in steppers]).T
+        worst = max(worst, float(np.max(np.abs(b.S[:6][:, pick] - loop_final))))
+        for key, settings in (("mujoco", mj), ("mujoco_1ms", mj1)):
+            row[key] = None
+            if settings is None or n > args.mujoco_max:
+                continue
+            try:
+                wall, _ = timed(*mujoco_engine(params, settings), int(round(span / settings.timestep)),
+                                args.repeats)
+            except (ValueError, MemoryError) as exc:      # e.g. "Could not allocate memory"
+                failed[n] = str(exc).splitlines()[0]
+                continue
+            row[key] = n * span / wall
+        rows.append(row)
+        print(f"{n:5d} lanes, sim-s/s: batch {fmt(row['batch'])}, loop {fmt(row['loop'])}, "
+              f"mujoco {fmt(row['mujoco'])}, mujoco 1 ms {fmt(row['mujoco_1ms'])}", flush=True)
+    errors = distance_errors(base, {} if mj is None else {"mujoco": mj, "mujoco_1ms": mj1})
+    mj_label = f"{mj_dt * 1e3:g} ms" if mj_dt else "n/a"
+    table = ["| lanes | batch lane-steps/s | batch sim-s/s | single-Stepper loop sim-s/s | batch / loop "
+             f"| MuJoCo at {mj_label} sim-s/s | batch / MuJoCo at {mj_label} | MuJoCo at 1 ms sim-s/s "
+             "| batch / MuJoCo at 1 ms |",
              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for n, batch, loop, mj, mj1 in rows:
-        ratio = batch * period / (mj * mj_dt) if mj else None
-        table.append(f"| {n} | {fmt(batch)} | {fmt(batch * period)} | {fmt(loop)} | "
-                     f"{batch / loop:.2f} | {fmt(mj)} | {fmt(mj * mj_dt if mj else None)} | "
-                     f"{fmt(ratio)} | {fmt(mj1)} |")
-    best = max(rows, key=lambda r: r[1])
+    for r in rows:
+        table.append(f"| {r['n']} | {fmt(r['batch'] / PERIOD)} | {fmt(r['batch'])} | {fmt(r['loop'])} | "
+                     f"{fmt(ratio(r['batch'], r['loop']))} | {fmt(r['mujoco'])} | "
+                     f"{fmt(ratio(r['batch'], r['mujoco']))} | {fmt(r['mujoco_1ms'])} | "
+                     f"{fmt(ratio(r['batch'], r['mujoco_1ms']))} |")
+    names = {"batch": "batch stepper, 1 ms", "mujoco": f"MuJoCo at {mj_label} (the cross-check's step)",
+             "mujoco_1ms": "MuJoCo at 1 ms"}
+    accuracy = [f"| engine | max abs error of x at {ACCURACY:g} s [m] | max relative error of the distance |",
+                "|---|---:|---:|"]
+    accuracy += [f"| {names[k]} | {a:.3g} | {rel:.3g} |" for k, (a, rel) in errors.items()]
+    best = max(rows, key=lambda r: r["batch"])
+    mj_note = ""
+    if "mujoco" in errors:
+        e_mj, e_mj1, e_b = errors["mujoco"][1], errors["mujoco_1ms"][1], errors["batch"][1]
+        same = max(e_mj, e_mj1) <= 2.0 * min(e_mj, e_mj1)
+        mj_note = (f" MuJoCo's distance error ({e_mj:.2g} at {mj_label}, {e_mj1:.2g} at 1 ms) is "
+                   f"{e_mj / e_b:.2g} times the batch's ({e_b:.2g})"
+                   + ("; it changes by less than 2x between the two steps, so it comes mostly from "
+                      "the twin's modelling (soft contact, light feet; docs/validation.md), not from "
+                      "its step." if same else
+                      "; it changes with MuJoCo's step (more than 2x between the two)."))
     body = "\n".join([
         "## Batch stepper (bench/bench_batch.py)",
         "",
@@ -158,35 +229,38 @@ def main(argv=None) -> int:
         "",
         "Workload: n lanes of the default scenario with the excitation frequency spread over "
         "20..40 rad/s (a speed-map row across the resonance, with frequent stick-slip "
-        f"switches), timed after {WARMUP} periods from rest; batch figures are the median of "
-        f"{args.repeats} runs on one core. A step of the batch and of the single Stepper is one "
-        "1 ms physics period; a MuJoCo step is 0.1 ms (the cross-check's setting), so "
-        "**sim-s/s** (simulated robot-seconds per wall second) is the like-for-like figure. "
-        "MuJoCo steps n copies of the equivalent model in one MjModel (the cross-check's "
-        "builder), the excitation applied every step; its last column repeats that at a 1 ms "
-        "step for a step-for-step count (its accuracy there is not validated)."
-        + "".join(f" n/a at {n}: MuJoCo could not build the model ({why})." for n, why in FAILED.items())
-        + (f" Not timed beyond {args.mujoco_max} robots." if max(counts) > args.mujoco_max else ""),
+        "switches). Every engine is timed alike: a fresh instance, "
+        f"{WARMUP:g} s of simulated time stepped untimed from rest, then the same simulated span "
+        f"timed (between 0.1 s and 1 s: {WORK:,} lane-periods at 1 ms); median of {args.repeats} "
+        "fresh instances, one core. **sim-s/s** (simulated robot-seconds per wall second) is "
+        "the like-for-like figure across step sizes. The batch and the single Stepper step 1 ms "
+        f"periods; MuJoCo steps n copies of the equivalent model in one MjModel (the "
+        f"cross-check's builder and settings, time step {mj_label} read from them; settled at "
+        "rest), the excitation applied every step, and again at a 1 ms step."
+        + "".join(f" n/a at {n}: MuJoCo could not build the model ({why})." for n, why in failed.items())
+        + (f" MuJoCo not timed beyond {args.mujoco_max} robots." if max(counts) > args.mujoco_max else ""),
         "",
         *table,
         "",
-        f"Batch lanes against the single Stepper looped over the same parameter sets "
-        f"(up to {args.loop_lanes} lanes per count, final x, y, vx, vy, feet x, feet z): "
-        f"max |difference| = {worst:.3g} (the batch repeats the stepper's arithmetic).",
+        f"Accuracy of each engine ({ACCURACY_LANES} of the lanes, 20..40 rad/s, body position x after "
+        f"{ACCURACY:g} s against the reference solver, solve_ivp DOP853 rtol 1e-10):",
         "",
-        f"Fastest batch: {fmt(best[1])} lane-steps/s at {best[0]} lanes "
-        f"({fmt(best[1] * period)} simulated seconds per wall second). "
-        + crossover(rows, lambda r: r[1] > r[2], "the batch is ahead of the single-Stepper loop",
+        *accuracy,
+        "",
+        "Batch lanes against the single Stepper looped over the same parameter sets (up to "
+        f"{args.loop_lanes} lanes per count, final x, y, vx, vy, feet x, feet z): max |difference| "
+        f"= {worst:.3g}" + (", so the loop's accuracy is the batch's." if worst == 0.0 else "."),
+        "",
+        f"Fastest batch: {fmt(best['batch'])} sim-s/s at {best['n']} lanes. "
+        + crossover(rows, lambda r: r["batch"] > r["loop"], "the batch is ahead of the single-Stepper loop",
                     "is the batch ahead of the single-Stepper loop")
-        + " " + crossover(rows, lambda r: None if r[3] is None else r[1] * period > r[3] * mj_dt,
-                          "it is ahead of MuJoCo in simulated time",
-                          "is it ahead of MuJoCo in simulated time")
-        + " " + crossover(rows, lambda r: None if r[4] is None else r[1] > r[4],
-                          "it is ahead of MuJoCo step for step (1 ms steps)",
-                          "is it ahead of MuJoCo step for step (1 ms steps)")
-        + " With few lanes the batch pays numpy's per-call overhead on tiny arrays; with many, "
-        "the root finding of the lanes that switch mode in a period (Illinois iterations, each "
-        "an RK4 trial step) is the larger part of its time.",
+        + " " + crossover(rows, lambda r: None if r["mujoco"] is None else r["batch"] > r["mujoco"],
+                          f"it is ahead of MuJoCo at {mj_label} in simulated time",
+                          f"is it ahead of MuJoCo at {mj_label} in simulated time")
+        + " " + crossover(rows, lambda r: None if r["mujoco_1ms"] is None else r["batch"] > r["mujoco_1ms"],
+                          "it is ahead of MuJoCo at 1 ms",
+                          "is it ahead of MuJoCo at 1 ms")
+        + mj_note,
     ])
     print(body)
     if not args.no_write:

@@ -1,13 +1,21 @@
-"""Benchmark of the physics core: stepper speed and stepper-versus-reference at equal accuracy.
+"""Benchmark of the physics core: stepper speed, and stepper versus reference at equal error.
 
 Writes the ``model`` section of docs/performance.md. Run: ``python bench/bench_model.py``
-(``make bench`` runs every bench script). Figures are medians of repeated runs on one core.
+(``make bench`` runs every bench script). Speeds are medians of repeated runs on one core.
+
+Equal error: both solvers are tuned over a range of settings (the stepper's period, the
+reference's rtol and max_step) and each run's error after ``WINDOW`` s is measured against a
+tighter reference (rtol 1e-12). The lower envelope of (error, wall time) of each solver is
+its work-precision curve (as solver papers show them); the two are compared at the stepper's
+1 ms error, interpolated log-log on the reference's curve (or at the nearest error both
+reach, said so).
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import math
 import pstats
 import statistics
 import time
@@ -22,6 +30,17 @@ from vibro_ros.model.stepper import Stepper
 from vibro_ros.reporting import machine_info, write_section
 
 ROOT = Path(__file__).resolve().parents[1]
+WINDOW = 4.0                                     # [s] simulated span of the accuracy runs
+PERIODS = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)        # [s] stepper settings tried
+RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)  # reference settings tried (atol = rtol/100)
+MAX_STEPS = (2e-3, np.inf)                       # [s] reference step limits tried
+RTF_TARGET, RTF_GOAL = 20.0, 100.0               # real-time factor: required, aimed at
+ERROR_TARGET = 1e-4                              # [m] stepper position error after 4 s
+RATIO_GOAL = 10.0                                # stepper faster than the reference, equal error
+
+
+def verdict(ok: bool) -> str:
+    return "meets" if ok else "**misses**"
 
 
 def stepper_speed(params, sim_seconds: float, repeats: int, record: bool) -> tuple[float, float]:
@@ -33,14 +52,14 @@ def stepper_speed(params, sim_seconds: float, repeats: int, record: bool) -> tup
         start = time.perf_counter()
         for _ in range(steps):
             stepper.step(record=record)
-        wall = time.perf_counter() - start
-        factors.append(sim_seconds / wall)
+        factors.append(sim_seconds / (time.perf_counter() - start))
     rtf = statistics.median(factors)
     return rtf, 1e3 / rtf  # a 1 ms period takes 1000/rtf microseconds
 
 
-def profile_shares(params, sim_seconds: float) -> list[tuple[str, float]]:
-    """Share of the stepper's time in its main functions (what limits it)."""
+def profile(params, sim_seconds: float) -> tuple[list[tuple[str, float]], int]:
+    """Share of the stepper's time in its main functions, and the number of leg-force
+    evaluations (calls of dynamics ``forces``) per simulated second."""
     stepper = Stepper(params)
     profiler = cProfile.Profile()
     profiler.enable()
@@ -49,83 +68,156 @@ def profile_shares(params, sim_seconds: float) -> list[tuple[str, float]]:
     profiler.disable()
     stats = pstats.Stats(profiler)
     total = stats.total_tt
-    rows = []
-    for (filename, _, name), (_, _, tottime, _, _) in stats.stats.items():
+    rows, forces = [], 0
+    for (filename, _, name), (_, ncalls, tottime, _, _) in stats.stats.items():
         if "vibro_ros" in filename:
             rows.append((f"{Path(filename).name}:{name}", tottime / total))
-    return sorted(rows, key=lambda r: -r[1])[:6]
+            if name == "forces" and Path(filename).name == "dynamics.py":
+                forces += ncalls
+    return sorted(rows, key=lambda r: -r[1])[:6], int(round(forces / sim_seconds))
 
 
-def _timed_reference(params, duration: float, rtol: float, max_step: float):
-    start = time.perf_counter()
-    try:
-        ref = solve_reference(params, duration, rtol=rtol, atol=rtol * 1e-2, max_step=max_step)
-    except SimulationError:
-        return None, float("inf")  # a wild trial step left the slip law's domain
-    return ref, time.perf_counter() - start
-
-
-def equal_accuracy(params, duration: float, repeats: int) -> dict:
-    """The fastest reference settings (rtol, max_step) whose error at ``duration`` is no larger
-    than the 1 ms stepper's, and both wall times (medians)."""
-    truth = solve_reference(params, duration, rtol=1e-12, atol=1e-14).s[-1]
+def median_wall(run, repeats: int) -> float:
     walls = []
     for _ in range(repeats):
-        stepper = Stepper(params)
         start = time.perf_counter()
-        for _ in range(int(round(duration / 1e-3))):
-            stepper.step()
+        run()
         walls.append(time.perf_counter() - start)
-    stepper_wall = statistics.median(walls)
-    stepper_err = abs(stepper.state.x - truth[0]) + abs(stepper.state.y - truth[1])
-    best = None
-    for max_step in (2e-3, 1e-2, np.inf):
-        for rtol in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11):
-            ref, _ = _timed_reference(params, duration, rtol, max_step)
-            if ref is None or not ref.success:
+    return statistics.median(walls)
+
+
+def stepper_curve(params, truth, repeats: int) -> list[dict]:
+    """Error after WINDOW s and median wall time of the stepper at each of PERIODS."""
+    points = []
+    for period in PERIODS:
+        runs = []
+
+        def run(period=period):
+            stepper = Stepper(params, period)
+            for _ in range(int(round(WINDOW / period)) - 1):
+                stepper.step(record=False)
+            runs.append(stepper.step())  # the final State, for the error
+        wall = median_wall(run, repeats)
+        err = abs(runs[-1].x - truth[0]) + abs(runs[-1].y - truth[1])
+        points.append({"setting": f"period {period * 1e3:g} ms", "period": period, "err": err,
+                       "wall": wall})
+    return points
+
+
+def reference_curve(params, truth, repeats: int) -> list[dict]:
+    """Error after WINDOW s, median wall time and evaluations of the reference at each rtol
+    and max_step (runs that fail, e.g. a wild trial step leaving the slip law's domain, are
+    left out)."""
+    points = []
+    for max_step in MAX_STEPS:
+        for rtol in RTOLS:
+            def run(rtol=rtol, max_step=max_step):
+                return solve_reference(params, WINDOW, rtol=rtol, atol=rtol * 1e-2, max_step=max_step)
+            try:
+                ref = run()
+            except SimulationError:
+                continue
+            if not ref.success:
                 continue
             err = abs(ref.s[-1, 0] - truth[0]) + abs(ref.s[-1, 1] - truth[1])
-            if err <= stepper_err:
-                wall = statistics.median(_timed_reference(params, duration, rtol, max_step)[1]
-                                         for _ in range(repeats))
-                if best is None or wall < best["ref_wall"]:
-                    best = {"rtol": rtol, "max_step": max_step, "ref_err": err, "ref_wall": wall}
-                break  # looser tolerances at this max_step were not accurate enough
-    tight = statistics.median(_timed_reference(params, duration, 1e-10, 2e-3)[1] for _ in range(repeats))
-    return {"stepper_err": stepper_err, "stepper_wall": stepper_wall, **best,
-            "ratio": best["ref_wall"] / stepper_wall, "tight_wall": tight,
-            "tight_ratio": tight / stepper_wall}
+            points.append({"setting": f"rtol {rtol:g}, max step {max_step:g} s", "err": err,
+                           "wall": median_wall(run, repeats), "nfev": ref.nfev})
+    return points
+
+
+def envelope(points: list[dict]) -> list[dict]:
+    """The work-precision curve: the points no other point beats in both error and wall time,
+    by increasing error."""
+    front = [p for p in points if not any(q["err"] <= p["err"] and q["wall"] < p["wall"] for q in points)]
+    return sorted(front, key=lambda p: p["err"])
+
+
+def wall_at(front: list[dict], err: float) -> float:
+    """Wall time [s] at error ``err`` on a work-precision curve, log-log interpolated."""
+    if len(front) == 1:
+        return front[0]["wall"]
+    le = [math.log(max(p["err"], 1e-300)) for p in front]
+    lw = [math.log(p["wall"]) for p in front]
+    return math.exp(float(np.interp(math.log(err), le, lw)))
+
+
+def equal_error(stepper_pts: list[dict], ref_pts: list[dict]) -> dict:
+    """Stepper (1 ms) and reference compared at the same error on their curves."""
+    s_front, r_front = envelope(stepper_pts), envelope(ref_pts)
+    at_1ms = next(p for p in stepper_pts if p["period"] == 1e-3)
+    lo = max(s_front[0]["err"], r_front[0]["err"])
+    hi = min(s_front[-1]["err"], r_front[-1]["err"])
+    target = at_1ms["err"]
+    if lo <= hi:
+        err = min(max(target, lo), hi)
+        where = ("the stepper's 1 ms error" if err == target else
+                 f"{err:.2e} m, the error both curves reach nearest the stepper's 1 ms error")
+    else:
+        err, where = None, "no error both solvers reach"
+    out = {"err": err, "where": where, "s_front": s_front, "r_front": r_front, "at_1ms": at_1ms}
+    if err is not None:
+        out["stepper_wall"] = wall_at(s_front, err)
+        out["ref_wall"] = wall_at(r_front, err)
+        out["ratio"] = out["ref_wall"] / out["stepper_wall"]
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
+    parser.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per speed run")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "performance.md")
+    parser.add_argument("--no-write", action="store_true", help="print, do not write the doc")
     args = parser.parse_args(argv)
     params = load_scenario(ROOT / "config" / "default.yaml").params
     rtf, us = stepper_speed(params, args.seconds, args.repeats, record=True)
     rtf_bare, us_bare = stepper_speed(params, args.seconds, args.repeats, record=False)
-    shares = profile_shares(params, 4.0)
-    acc = equal_accuracy(params, 4.0, args.repeats)
-    verdict = "meets" if rtf >= 20 else "misses"
+    shares, forces_per_s = profile(params, WINDOW)
+    truth = solve_reference(params, WINDOW, rtol=1e-12, atol=1e-14).s[-1]
+    reps = max(1, args.repeats // 2)
+    cmp = equal_error(stepper_curve(params, truth, reps), reference_curve(params, truth, reps))
+    err_1ms = cmp["at_1ms"]["err"]
+    curve = ["| solver | setting | error after 4 s [m] | wall for 4 s [s] |", "|---|---|---:|---:|"]
+    curve += [f"| stepper | {p['setting']} | {p['err']:.2e} | {p['wall']:.3f} |" for p in cmp["s_front"]]
+    curve += [f"| reference | {p['setting']} | {p['err']:.2e} | {p['wall']:.3f} |" for p in cmp["r_front"]]
+    if cmp["err"] is not None:
+        ref_near = min(cmp["r_front"], key=lambda p: abs(math.log(max(p["err"], 1e-300) / cmp["err"])))
+        ratio_row = (f"| speed ratio reference : stepper wall time at equal error ({cmp['where']}) "
+                     f"| {cmp['ratio']:.2f}x (stepper {cmp['stepper_wall']:.3f} s, reference "
+                     f"{cmp['ref_wall']:.3f} s for 4 s) | >= {RATIO_GOAL:g}x (goal): "
+                     f"{verdict(cmp['ratio'] >= RATIO_GOAL)} |")
+        evals = (f" At equal error the reference's nearest run ({ref_near['setting']}) made "
+                 f"{ref_near['nfev'] / WINDOW:,.0f} right-hand-side evaluations per simulated second; "
+                 f"the stepper evaluates the leg forces {forces_per_s:,} times per simulated second.")
+    else:
+        ratio_row = (f"| speed ratio at equal error | not measurable: {cmp['where']} | "
+                     f">= {RATIO_GOAL:g}x (goal): not judged |")
+        evals = ""
+    top_name, top_share = shares[0]
     body = "\n".join([
         "## Physics core (bench/bench_model.py)",
         "",
         f"Machine: {machine_info()}.",
-        f"Default scenario, 1 kHz physics, one core, pure Python; median of {args.repeats} runs "
-        f"of {args.seconds:g} simulated seconds.",
+        f"Default scenario, 1 kHz physics, one core, pure Python; speeds are the median of "
+        f"{args.repeats} runs of {args.seconds:g} simulated seconds.",
         "",
         "| figure | value | target |",
         "|---|---|---|",
-        f"| real-time factor, State record every step | {rtf:.1f}x ({us:.1f} us/step) | >= 20x (goal 100x): {verdict} |",
-        f"| real-time factor, no record (`step(record=False)`) | {rtf_bare:.1f}x ({us_bare:.1f} us/step) | |",
-        f"| stepper error after 4 s at 1 ms | {acc['stepper_err']:.2e} m | <= 1e-4 m |",
-        f"| reference at equal accuracy (fastest settings found) | rtol {acc['rtol']:g}, max step "
-        f"{acc['max_step']:g} s: error {acc['ref_err']:.2e} m, {acc['ref_wall']:.3f} s for 4 s "
-        f"(stepper {acc['stepper_wall']:.3f} s) | |",
-        f"| speed ratio stepper : reference, equal accuracy | {acc['ratio']:.2f}x | goal >= 10x |",
-        f"| speed ratio stepper : reference at rtol 1e-10 | {acc['tight_ratio']:.2f}x | |",
+        f"| real-time factor, `step()` (returns a State every step) | {rtf:.1f}x ({us:.1f} us/step) "
+        f"| >= {RTF_TARGET:g}x: {verdict(rtf >= RTF_TARGET)}; goal {RTF_GOAL:g}x: {verdict(rtf >= RTF_GOAL)} |",
+        f"| real-time factor, `step(record=False)` (no State) | {rtf_bare:.1f}x ({us_bare:.1f} us/step) "
+        f"| >= {RTF_TARGET:g}x: {verdict(rtf_bare >= RTF_TARGET)}; goal {RTF_GOAL:g}x: "
+        f"{verdict(rtf_bare >= RTF_GOAL)} |",
+        f"| cost of building the State, per step | {us - us_bare:.1f} us ({(us - us_bare) / us:.0%} of a "
+        "`step()`) | |",
+        f"| stepper error after 4 s at 1 ms | {err_1ms:.2e} m | <= {ERROR_TARGET:g} m: "
+        f"{verdict(err_1ms <= ERROR_TARGET)} |",
+        ratio_row,
+        "",
+        "Work-precision curves (error after 4 s against solve_ivp at rtol 1e-12; wall time: median "
+        f"of {reps} runs; only the settings no other setting of the same solver beats in both):",
+        "",
+        *curve,
         "",
         "Where the time goes (share of the stepper's own time, cProfile):",
         "",
@@ -133,17 +225,12 @@ def main(argv: list[str] | None = None) -> int:
         "|---|---|",
         *[f"| {name} | {share:.0%} |" for name, share in shares],
         "",
-        "What limits it: every physics period costs four evaluations of the leg forces (three "
-        "RK4 stages plus the period-end evaluation shared with the next period's first stage and "
-        "the switching functions), each some two dozen scalar float operations in CPython; the "
-        "interpreter's per-operation cost, not the arithmetic, sets the figure. The reference "
-        "solver shares the same force code, and DOP853 with a 2 ms step limit needs a similar "
-        "number of force evaluations per simulated second, so at equal accuracy the two differ "
-        "mainly by solve_ivp's per-step overhead. Beyond this, a compiled kernel (or the batch "
-        "stepper, for many robots) is the way to go faster.",
+        f"The largest share is {top_name} ({top_share:.0%}).{evals}",
     ])
-    write_section(args.output, "model", body)
     print(body)
+    if not args.no_write:
+        write_section(args.output, "model", body)
+        print(f"wrote the model section of {args.output}")
     return 0
 
 

@@ -27,18 +27,23 @@ def test_run_prints_the_documented_json(tmp_path):
     out = run("config/default.yaml", "--duration", "1.0", "--json", "--csv", tmp_path / "h.csv")
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
-    for key in ("duration", "mean_speed", "max_abs_y", "max_vx", "max_abs_vy", "mode_share",
+    for key in ("duration", "average_speed", "max_abs_y", "max_vx", "max_abs_vy", "mode_share",
                 "energy_residual"):
         assert key in summary
     assert summary["duration"] == pytest.approx(1.0)
     assert set(summary["mode_share"]) == {"STICK", "SLIP_FORWARD", "SLIP_BACKWARD", "FLIGHT"}
     assert sum(summary["mode_share"].values()) == pytest.approx(1.0)
-    assert summary["mean_speed"] > 0.0
+    assert summary["average_speed"] > 0.0
     with open(tmp_path / "h.csv") as fh:
         rows = list(csv.reader(fh))
     assert tuple(rows[0]) == COLUMNS and len(rows) == 1 + 1001
+    # energy_residual is relative, energy_residual_joules in joules (docs/model.md), in the
+    # JSON as in the CSV's last row.
+    joules = float(rows[-1][COLUMNS.index("energy_residual_joules")])
+    assert joules == pytest.approx(summary["energy_residual_joules"], rel=1e-9, abs=1e-15)
+    assert 0.0 <= summary["energy_residual"] < 1e-5 and "energy_residual" not in rows[0]
     x_end = float(rows[-1][COLUMNS.index("x")])
-    assert x_end == pytest.approx(summary["mean_speed"] * 1.0, rel=1e-9)
+    assert x_end == pytest.approx(summary["average_speed"] * 1.0, rel=1e-9)
 
 
 def test_run_refuses_bad_input_with_a_clear_message(tmp_path):
@@ -61,7 +66,7 @@ def test_validate_writes_the_report_and_keeps_foreign_sections(tmp_path):
     assert "MUJOCO TABLE" in text and "Not generated yet" not in text
     # The paper's figure beside the one the default scenario gives over the same window.
     params = load_scenario(ROOT / "config" / "default.yaml").params
-    speed = summarize(simulate(params, validate.WINDOW)).mean_speed
+    speed = summarize(simulate(params, validate.WINDOW)).average_speed
     paper = dict((name, value) for name, value, _, _ in validate.PAPER_FIGURES)["average speed"]
     assert f"| average speed | {paper:g} m/s | {speed:.4g} m/s | {speed / paper:.2f} |" in text
     assert "VERDICT: REJECTED" in text and "VERDICT: OK" in text

@@ -147,4 +147,4 @@ def test_a_full_disk_keeps_the_summary(tmp_path):
     summary = strict_json(out.stdout)
     assert summary["completed"] is True and summary["duration"] == pytest.approx(2.0)
     reference = summarize(simulate(load_scenario(DEFAULT).params, 2.0))
-    assert summary["mean_speed"] == reference.mean_speed
+    assert summary["average_speed"] == reference.average_speed

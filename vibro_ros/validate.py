@@ -180,7 +180,7 @@ def report(img: Path, root: Path = ROOT) -> str:
         "",
         "![path of the mass centre](img/validation_path.png)",
         "",
-        f"Over the first 4 s: mean speed {summary.mean_speed:.4f} m/s, distance {summary.distance:.4f} m, "
+        f"Over the first 4 s: mean speed {summary.average_speed:.4f} m/s, distance {summary.distance:.4f} m, "
         f"max |y| {summary.max_abs_y * 1e3:.3f} mm; mode shares "
         + ", ".join(f"{k} {v:.1%}" for k, v in summary.mode_share.items())
         + f"; {summary.events} mode switches; no flight: {not summary.detached}.",

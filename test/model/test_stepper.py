@@ -109,7 +109,7 @@ def test_friction_law_holds_at_every_step(default_params, scenario):
 def test_default_scenario_walks_forward_in_contact(default_run):
     summary = summarize(default_run)
     assert np.all(np.isfinite(default_run.data))
-    assert summary.mean_speed > 0.1
+    assert summary.average_speed > 0.1
     assert summary.mode_share["FLIGHT"] == 0.0 and not summary.detached
     assert summary.mode_share["STICK"] > 0.3 and summary.mode_share["SLIP_FORWARD"] > 0.2
 

@@ -405,14 +405,15 @@ class BatchResult:
     """Figures of a batch run, one entry per lane (SI, paper axes).
 
     valid: the lane ran to the end; status: "ok" or why it stopped (its figures are then NaN).
-    mean_speed [m/s]: the feet's displacement over the window / window length (window [s]:
+    mean_speed [m/s]: steady walking speed (docs/model.md, "Figures of a run"): the feet's
+    displacement over the window / window length (window [s]:
     whole excitation periods after the transient; over whole periods of a periodic motion the
     body travels the same, but the feet carry no bias from a slowly decaying body oscillation). y_amplitude [m]: half the peak-to-peak body
     height; y_max_abs [m]; vx_max, vy_max_abs [m/s] (period-end samples after the transient).
     mode_share (n, 4): fraction of period ends in STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT.
     detached: in flight after the transient (a lift-off then, or a period end in FLIGHT);
     liftoffs: lift-offs into flight after the transient.
-    energy_residual: |ledger residual| / largest energy flow at the end (as State.energy).
+    energy_residual [-]: |ledger residual| / largest energy flow at the end (as State.energy).
     x_final [m]: body position at the end.
     """
 

@@ -15,7 +15,7 @@ from vibro_ros.model.stepper import Stepper
 COLUMNS = ("t", "x", "y", "vx", "vy", "ax", "ay", "feet_x", "feet_z", "feet_vx", "mode",
            "normal_force", "friction_force", "friction_utilization", "leg1_length", "leg2_length",
            "leg1_force", "leg2_force", "excitation_x", "excitation_y", "work_in", "kinetic",
-           "spring", "gravity", "damper_loss", "friction_loss", "impact_loss", "energy_residual")
+           "spring", "gravity", "damper_loss", "friction_loss", "impact_loss", "energy_residual_joules")
 
 
 def state_row(s: State) -> tuple[float, ...]:
@@ -42,11 +42,15 @@ class Trajectory:
 
 @dataclass(frozen=True)
 class RunSummary:
-    """Figures of a run (SI). mean_speed = (x(T) - x(0))/T; mode_share: fraction of steps
-    ending in each mode; energy_residual: |ledger residual| / largest energy flow."""
+    """Figures of a run (SI; definitions in docs/model.md, "Figures of a run").
+
+    average_speed [m/s] = (x(T) - x(0))/T: body travel over the whole run, start-up included
+    (not ``mean_speed``, the steady walking speed of BatchResult); mode_share: fraction of
+    steps ending in each mode; energy_residual [-]: |ledger residual| / largest energy flow;
+    energy_residual_joules [J]: the ledger residual itself."""
 
     duration: float
-    mean_speed: float
+    average_speed: float
     distance: float
     max_abs_y: float
     max_vx: float
@@ -121,7 +125,7 @@ class RunFigures:
         share = {m.name: float(self._modes[m]) / steps for m in Mode}
         return RunSummary(
             duration=duration,
-            mean_speed=distance / duration if duration > 0 else math.nan,
+            average_speed=distance / duration if duration > 0 else math.nan,
             distance=distance,
             max_abs_y=self._max["abs_y"],
             max_vx=self._max["vx"],

@@ -94,7 +94,8 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
 
 
 def status_line(then: Window, now: Window, settings: SimSettings, condition: Condition) -> str:
-    """``sim 60.00 s | travelled 11.0 m, mean 0.184 m/s | stick 61% ... | RTF 1.00``."""
+    """``sim 60.00 s | travelled 11.0 m, average 0.184 m/s | stick 61% ... | RTF 1.00``
+    (average: travel / sim time, the ``average_speed`` of docs/model.md)."""
     achieved = achieved_factor(then, now, settings.physics_rate)
     speed = condition.distance / condition.sim_time if condition.sim_time > 0 else 0.0
     modes = " ".join(f"{MODE_LABELS[m]} {100 * s:.0f}%"
@@ -102,4 +103,4 @@ def status_line(then: Window, now: Window, settings: SimSettings, condition: Con
     state = (" (paused)" if condition.paused
              else " (model failure: publishing the last state)" if condition.fault else "")
     return (f"sim {condition.sim_time:8.2f} s | travelled {condition.distance:7.3f} m, "
-            f"mean {speed:.3f} m/s | {modes} | RTF {achieved:.2f}{state}")
+            f"average {speed:.3f} m/s | {modes} | RTF {achieved:.2f}{state}")

@@ -333,7 +333,7 @@ class VibroSim(ParameterSets, Node):
         self._diag_window = now
 
     def status_callback(self) -> None:
-        """The one-line status log: sim time, travel, mean speed, mode shares, real-time factor."""
+        """The one-line status log: sim time, travel, average speed, mode shares, real-time factor."""
         now = self.stats.window(self.distance)
         self.get_logger().info(reports.status_line(self._status_window, now, self.settings,
                                                    self.condition()))
