@@ -217,7 +217,7 @@ def main(argv=None) -> int:
         e_mj, e_mj1, e_b = errors["mujoco"][1], errors["mujoco_1ms"][1], errors["batch"][1]
         same = max(e_mj, e_mj1) <= 2.0 * min(e_mj, e_mj1)
         mj_note = (f" MuJoCo's distance error ({e_mj:.2g} at {mj_label}, {e_mj1:.2g} at 1 ms) is "
-                   f"{e_mj / e_b:.2g} times the batch's ({e_b:.2g})"
+                   f"{fmt(e_mj / e_b, 2)} times the batch's ({e_b:.2g})"
                    + ("; it changes by less than 2x between the two steps, so it comes mostly from "
                       "the twin's modelling (soft contact, light feet; docs/validation.md), not from "
                       "its step." if same else
