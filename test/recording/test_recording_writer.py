@@ -10,6 +10,7 @@ import random
 import pytest
 import yaml
 from bagcheck import fill, plain, read_mcap_ros2, read_rosbags
+from rosbag2check import Rosbag2Rejects, decode_bag_metadata, rosbag2_file_metadata, rosbag2_records
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 from nav_msgs.msg import Odometry
@@ -80,10 +81,43 @@ def test_mcap_file_has_chunks_indexes_summary_and_rosbag2_metadata(tmp_path):
         assert {s.name for s in summary.schemas.values()} == {
             "nav_msgs/msg/Odometry", "sensor_msgs/msg/JointState", "std_msgs/msg/UInt8",
             "visualization_msgs/msg/MarkerArray", "rosgraph_msgs/msg/Clock"}
-        (meta,) = [m for m in reader.iter_metadata() if m.name == "rosbag2"]
-        assert yaml.safe_load(meta.metadata["serialized_metadata"])["rosbag2_bagfile_information"]["version"] == 9
         times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
         assert times == sorted(times)
+
+
+def test_rosbag2_record_is_what_rosbag2_parses_at_open_and_close(tmp_path):
+    """rosbag2 Jazzy parses serialized_metadata directly as a BagMetadata: each file has the
+    record after opening (empty so far) and before closing (the bag so far, this file whole)."""
+    messages = sample(300)
+    write_bag(tmp_path / "bag", messages, split_duration=100_000_000)  # three files
+    info = read_metadata(tmp_path / "bag")
+    for index, file in enumerate(info.files):
+        path = tmp_path / "bag" / file.path
+        first, last = rosbag2_records(path)
+        opened = decode_bag_metadata(first["serialized_metadata"])
+        assert opened["files"][-1] == {"path": file.path, "starting_time": 0, "duration": 0,
+                                       "message_count": 0}
+        meta = rosbag2_file_metadata(path)
+        assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+        assert meta["ROS_DISTRO"] == meta["ros_distro"] == "jazzy"
+        assert meta["relative_file_paths"] == [f.path for f in info.files[:index + 1]]
+        assert meta["files"][-1] == {"path": file.path, "starting_time": file.starting_time,
+                                     "duration": file.duration, "message_count": 100}
+        assert meta["message_count"] == 100 * (index + 1)
+        assert meta["custom_data"]["mcap_chunk_compression"] == "zstd"
+        odom = next(t for t in meta["topics"] if t["topic_metadata"]["name"] == "/odom")
+        assert odom["topic_metadata"]["offered_qos_profiles"][0]["depth"] == 7
+    # the last file's record is the whole bag, as metadata.yaml says
+    assert decode_bag_metadata(yaml.safe_dump(yaml.safe_load(
+        (tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"])) == \
+        {k: v for k, v in meta.items() if k != "ROS_DISTRO"}
+
+
+def test_the_wrapped_metadata_document_is_what_rosbag2_rejects(tmp_path):
+    """The check above would have caught the old record: the metadata.yaml document as is."""
+    write_bag(tmp_path / "bag", sample(10))
+    with pytest.raises(Rosbag2Rejects, match='first invalid key: "version"'):
+        decode_bag_metadata((tmp_path / "bag" / "metadata.yaml").read_text())
 
 
 def test_metadata_yaml_has_the_version_9_fields(tmp_path):

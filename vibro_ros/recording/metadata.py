@@ -3,7 +3,10 @@
 Field order and shapes follow rosbag2_storage's YAML converter: ``duration`` /
 ``starting_time`` as ``{nanoseconds}`` / ``{nanoseconds_since_epoch}``, one entry per topic
 with its offered QoS profiles (a list in version 9) and type description hash, one entry
-per file. MCAP chunk compression is internal to the storage, so rosbag2's own
+per file. The same map, without the ``rosbag2_bagfile_information`` key around it, is what
+rosbag2's MCAP storage stores in each file's ``rosbag2`` metadata record
+(:func:`serialize_metadata`, rosbag2_storage's ``MetadataIo::serialize_metadata``).
+MCAP chunk compression is internal to the storage, so rosbag2's own
 ``compression_format`` / ``compression_mode`` stay empty (they mean file/message compression,
 which ``ros2 bag play`` would then try to undo); the chunk compression is noted in
 ``custom_data``.
@@ -25,6 +28,7 @@ METADATA_FILE = "metadata.yaml"
 VERSION = 9
 ROS_DISTRO = "jazzy"
 STORAGE_ID = "mcap"
+FILE_KEY = "rosbag2_bagfile_information"  # metadata.yaml's top-level key
 
 
 @dataclass
@@ -79,7 +83,8 @@ class BagInfo:
         return self.end_time - self.starting_time
 
     def to_dict(self) -> dict[str, Any]:
-        info = {
+        """The BagMetadata map as rosbag2's YAML converter encodes it (field order kept)."""
+        return {
             "version": self.version,
             "storage_identifier": self.storage_identifier,
             "duration": {"nanoseconds": self.duration},
@@ -110,10 +115,13 @@ class BagInfo:
                 }
                 for f in self.files
             ],
-            "custom_data": dict(self.custom_data) or None,
+            "custom_data": dict(self.custom_data),
             "ros_distro": self.ros_distro,
         }
-        return {"rosbag2_bagfile_information": info}
+
+
+class NewerVersionError(RecordingError):
+    """metadata.yaml of a newer rosbag2 than this code knows (kept as is, never rewritten)."""
 
 
 class _IndentedDumper(yaml.SafeDumper):
@@ -123,10 +131,20 @@ class _IndentedDumper(yaml.SafeDumper):
         super().increase_indent(flow, False)
 
 
+def _dump(data: dict[str, Any]) -> str:
+    return yaml.dump(data, Dumper=_IndentedDumper, sort_keys=False, default_flow_style=False,
+                     allow_unicode=True)
+
+
 def dump_metadata(info: BagInfo) -> str:
-    """The text of ``metadata.yaml``."""
-    return yaml.dump(info.to_dict(), Dumper=_IndentedDumper, sort_keys=False,
-                     default_flow_style=False, allow_unicode=True)
+    """The text of ``metadata.yaml``: the map under ``rosbag2_bagfile_information``."""
+    return _dump({FILE_KEY: info.to_dict()})
+
+
+def serialize_metadata(info: BagInfo) -> str:
+    """The ``serialized_metadata`` of an MCAP ``rosbag2`` record: the bare map, which rosbag2
+    Jazzy's MCAP storage parses directly as a BagMetadata (a wrapped document fails there)."""
+    return _dump(info.to_dict())
 
 
 def write_metadata(bag_dir: Path, info: BagInfo) -> Path:
@@ -142,14 +160,35 @@ def write_metadata(bag_dir: Path, info: BagInfo) -> Path:
 
 
 def read_metadata(bag_dir: Path) -> BagInfo:
-    """Parse a bag's ``metadata.yaml`` (versions 5..9)."""
+    """Parse a bag's ``metadata.yaml`` (versions 5..9; NewerVersionError for a newer one)."""
     path = Path(bag_dir) / METADATA_FILE
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        info = data["rosbag2_bagfile_information"]
+        if not isinstance(data, dict) or not isinstance(data.get(FILE_KEY), dict):
+            raise RecordingError(f"invalid bag metadata {path}: no {FILE_KEY} map")
+        return metadata_from_dict(data[FILE_KEY], path)
+    except RecordingError:
+        raise
+    except FileNotFoundError as err:
+        raise RecordingError(f"not a bag: {path} does not exist") from err
+    except OSError as err:
+        raise RecordingError(f"cannot read {path}: {err.strerror or err}") from err
+    except yaml.YAMLError as err:
+        raise RecordingError(f"invalid bag metadata {path}: {_yaml_reason(err)}") from err
+
+
+def _yaml_reason(err: yaml.YAMLError) -> str:
+    """A YAML error in one line (its repr shows Mark objects, not positions)."""
+    return " ".join(str(err).split())
+
+
+def metadata_from_dict(info: dict[str, Any], source: object = "metadata") -> BagInfo:
+    """A BagInfo from the BagMetadata map (``source`` names it in errors)."""
+    try:
         version = int(info["version"])
         if version > VERSION:
-            raise RecordingError(f"{path}: bag version {version} is newer than {VERSION}")
+            raise NewerVersionError(f"{source}: bag version {version} is newer than {VERSION}, "
+                                    "which this vibro_ros reads and writes")
         topics = [
             TopicInfo(
                 name=t["topic_metadata"]["name"],
@@ -166,11 +205,11 @@ def read_metadata(bag_dir: Path) -> BagInfo:
                      int(f["duration"]["nanoseconds"]), int(f["message_count"]))
             for f in info.get("files") or []
         ] or [FileInfo(p) for p in info.get("relative_file_paths") or []]
-        return BagInfo(topics, files, dict(info.get("custom_data") or {}), version,
-                       str(info["storage_identifier"]), str(info.get("ros_distro", "")))
-    except RecordingError:
+        return BagInfo(topics, files, {str(k): str(v) for k, v in (info.get("custom_data") or {}).items()},
+                       version, str(info["storage_identifier"]), str(info.get("ros_distro", "")))
+    except NewerVersionError:
         raise
-    except FileNotFoundError as err:
-        raise RecordingError(f"not a bag: {path} does not exist") from err
-    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as err:
-        raise RecordingError(f"invalid bag metadata {path}: {err!r}") from err
+    except KeyError as err:
+        raise RecordingError(f"invalid bag metadata {source}: missing field {err}") from err
+    except (TypeError, ValueError, AttributeError, RecordingError) as err:
+        raise RecordingError(f"invalid bag metadata {source}: {err}") from err

@@ -4,8 +4,9 @@
 Each file is what rosbag2's MCAP storage writes: profile ``ros2``; one schema per type named
 ``pkg/msg/Type``, encoding ``ros2msg`` (see :mod:`.schema`); one channel per topic, message
 encoding ``cdr``, metadata ``offered_qos_profiles`` and ``topic_type_hash``; chunked
-(zstd by default), with message indexes, statistics, summary and a ``rosbag2`` metadata
-record. Times are integer nanoseconds: ``log_time`` is when the message was received,
+(zstd by default), with message indexes, statistics and summary; a ``rosbag2`` metadata
+record (ROS_DISTRO and the bag's metadata so far) right after opening and right before
+closing each file, as rosbag2's storage writes it. Times are integer nanoseconds: ``log_time`` is when the message was received,
 ``publish_time`` its header (or sim) stamp.
 
 The file is written without user-space buffering, so every finished chunk is in the
@@ -30,8 +31,10 @@ from mcap.writer import CompressionType
 from vibro_ros import __version__
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.fastmcap import FastWriter
-from vibro_ros.recording.metadata import BagInfo, FileInfo, TopicInfo, dump_metadata, write_metadata
-from vibro_ros.recording.qos import QosProfile, coerce_profile, dump_profiles
+from vibro_ros.recording.lock import LOCK_FILE, BagLock
+from vibro_ros.recording.metadata import (METADATA_FILE, BagInfo, FileInfo, TopicInfo,
+                                          serialize_metadata, write_metadata)
+from vibro_ros.recording.qos import coerce_profile, dump_profiles
 from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
 
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
@@ -81,33 +84,47 @@ class _Topic:
     channel: int = 0  # channel id in the current file
 
 
-def _prepare_directory(path: Path, overwrite: bool, min_free_bytes: int) -> None:
+class BagExistsError(RecordingError):
+    """The bag directory exists and overwriting was not asked for."""
+
+
+def _prepare_directory(path: Path, overwrite: bool, min_free_bytes: int) -> BagLock:
+    """Check the path, create (or empty) the bag directory and lock it; on a refusal
+    nothing is left behind that was not there before."""
     parent = path.parent
     if not parent.is_dir():
         raise RecordingError(f"output folder does not exist: {parent} (for bag {path})")
-    if path.exists() or path.is_symlink():
-        if not overwrite:
-            raise RecordingError(f"bag already exists: {path} (refusing to overwrite; "
-                                 "choose another name or pass overwrite=True)")
-        if not path.is_dir():
-            raise RecordingError(f"cannot overwrite {path}: it is not a bag directory")
-        entries = list(path.iterdir())
-        foreign = [e.name for e in entries if not (e.name == "metadata.yaml" or e.suffix == ".mcap")]
-        if foreign:
-            raise RecordingError(f"cannot overwrite {path}: it holds files that are not "
-                                 f"part of a bag: {sorted(foreign)[:5]}")
-        for entry in entries:
-            entry.unlink()
-    try:
-        path.mkdir(exist_ok=True)
-    except OSError as err:
-        raise RecordingError(f"cannot create bag directory {path}: {err.strerror or err}") from err
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise RecordingError(f"bag directory is not writable: {path}")
-    free = shutil.disk_usage(path).free
+    free = shutil.disk_usage(parent).free
     if free < min_free_bytes:
         raise RecordingError(f"not enough free space for bag {path}: {free} bytes free, "
                              f"at least {min_free_bytes} needed")
+    if path.exists() or path.is_symlink():
+        if not overwrite:
+            raise BagExistsError(f"bag already exists: {path} (refusing to overwrite it)")
+        if not path.is_dir() or path.is_symlink():
+            raise RecordingError(f"cannot overwrite {path}: it is not a bag directory")
+        entries = [e for e in path.iterdir() if e.name != LOCK_FILE]
+        foreign = [e.name for e in entries if not (e.name == METADATA_FILE or e.suffix == ".mcap")]
+        if foreign:
+            raise RecordingError(f"cannot overwrite {path}: it holds files that are not "
+                                 f"part of a bag: {sorted(foreign)[:5]}")
+        lock = BagLock(path).acquire()  # refuses a bag that is being recorded
+        try:
+            for entry in entries:
+                entry.unlink()
+        except OSError as err:
+            lock.release(finished=False)
+            raise RecordingError(f"cannot overwrite {path}: {err.strerror or err}") from err
+        return lock
+    try:
+        path.mkdir()
+    except OSError as err:
+        raise RecordingError(f"cannot create bag directory {path}: {err.strerror or err}") from err
+    try:
+        return BagLock(path).acquire()
+    except RecordingError:
+        shutil.rmtree(path, ignore_errors=True)  # ours, just made: a retry must not find it
+        raise
 
 
 class BagWriter:
@@ -155,6 +172,7 @@ class BagWriter:
         self._mcap: FastWriter | None = None
         self._file: FileInfo | None = None
         self._splits = bool(split_size or split_duration)
+        self._lock = BagLock(self.path)
         self._state = "new"
 
     # lifecycle -----------------------------------------------------------------------
@@ -162,9 +180,15 @@ class BagWriter:
         """Create the bag directory and its first file; checks the path first."""
         if self._state != "new":
             raise RecordingError(f"bag writer for {self.path} was already opened")
-        _prepare_directory(self.path, self.overwrite, self.min_free_bytes)
+        self._lock = _prepare_directory(self.path, self.overwrite, self.min_free_bytes)
         self._state = "open"
-        self._start_file()
+        try:
+            self._start_file()
+        except RecordingError:
+            self._lock.release(finished=False)
+            shutil.rmtree(self.path, ignore_errors=True)  # nothing written yet: leave no bag behind
+            self._state = "failed"
+            raise
         return self
 
     def __enter__(self) -> "BagWriter":
@@ -183,12 +207,13 @@ class BagWriter:
             self._finish_file()
             self._state = "closed"
             write_metadata(self.path, self.info())
+            self._lock.release(finished=True)
         return self.info()
 
     # topics and messages ---------------------------------------------------------------
     def add_topic(self, topic: str, type_name: object,
                   qos: Iterable[Any] | Any | None = None) -> None:
-        """Declare a topic (absolute name) with its type and offered QoS profile(s)."""
+        """Declare a topic (absolute name) with its type and offered QoS profile(s) (None: none known)."""
         self._check_open()
         if not isinstance(topic, str) or not topic.startswith("/"):
             raise RecordingError(f"topic names in a bag are absolute, got {topic!r}")
@@ -200,7 +225,7 @@ class BagWriter:
             return
         self.definitions.schema_text(name)  # fail now for an unknown type
         if qos is None:
-            profiles = [QosProfile()]
+            profiles = []  # no publisher seen: rosbag2 records an empty list, not a guess
         elif isinstance(qos, (list, tuple)):
             profiles = [coerce_profile(q) for q in qos]
         else:
@@ -307,6 +332,7 @@ class BagWriter:
             self._sink.close()
         self._sink = self._mcap = None
         self._state = "failed"
+        self._lock.release(finished=False)  # the lock file stays: the bag needs `recover`
 
     def _update_file_info(self) -> None:
         """Copy the current file's message count and time span from the MCAP statistics."""
@@ -337,6 +363,7 @@ class BagWriter:
             self._mcap.start(profile="ros2", library=LIBRARY)
             for entry in self._topics.values():
                 self._register(entry)
+            self._write_rosbag2_record()  # as rosbag2 does, right after opening a file
         except RecordingError:
             self._fail()
             raise
@@ -355,16 +382,22 @@ class BagWriter:
     def _finish_file(self) -> None:
         if self._mcap is None or self._sink is None:
             return
-        self._update_file_info()
         try:
-            self._mcap.add_metadata("rosbag2", {"serialized_metadata": dump_metadata(self.info()),
-                                                "ROS_DISTRO": self.info().ros_distro})
+            self._write_rosbag2_record()  # and again right before closing it
             self._mcap.finish()
         except RecordingError:
             self._fail()
             raise
         self._sink.close()
         self._sink = self._mcap = None
+
+    def _write_rosbag2_record(self) -> None:
+        """The ``rosbag2`` metadata record of rosbag2's MCAP storage (``update_metadata``):
+        ROS_DISTRO and the bag's metadata so far, serialized as a bare BagMetadata map."""
+        assert self._mcap is not None
+        info = self.info()
+        self._mcap.add_metadata("rosbag2", {"ROS_DISTRO": info.ros_distro,
+                                            "serialized_metadata": serialize_metadata(info)})
 
     def _split(self) -> None:
         self._finish_file()
