@@ -18,7 +18,8 @@ from std_msgs.msg import UInt8
 
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.metadata import read_metadata
-from vibro_ros.recording.reader import BagReader, Salvage
+from vibro_ros.recording.reader import BagReader
+from vibro_ros.recording.scan import Salvage
 from vibro_ros.recording.recorder import Recorder, open_sim_recorder
 from vibro_ros.recording.recover import main as recover_main
 from vibro_ros.recording.recover import recover
@@ -173,7 +174,7 @@ def test_recover_keeps_every_complete_chunk(tmp_path):
         truncate(killed, size)
         with pytest.raises(RecordingError, match="truncated MCAP file.*recover"):
             BagReader(tmp_path / "killed")
-        (report,) = recover(tmp_path / "killed")
+        (report,) = recover(tmp_path / "killed").files
         assert report.rewritten and report.messages == count
         info = read_metadata(tmp_path / "killed")
         assert info.message_count == count
@@ -204,7 +205,7 @@ def test_recover_of_a_file_killed_before_its_first_chunk(tmp_path):
     recorder.close()
     shutil.copy(copy, path)
     (tmp_path / "bag" / "metadata.yaml").unlink()
-    (report,) = recover(tmp_path / "bag")
+    (report,) = recover(tmp_path / "bag").files
     assert report.messages == 0
     assert read_metadata(tmp_path / "bag").message_count == 0
     with BagReader(tmp_path / "bag") as bag:

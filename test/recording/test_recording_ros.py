@@ -27,7 +27,8 @@ from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.play import Player
 from vibro_ros.recording.play import main as play_main
-from vibro_ros.recording.reader import BagReader, Salvage
+from vibro_ros.recording.reader import BagReader
+from vibro_ros.recording.scan import Salvage
 from vibro_ros.recording.record_node import RecordNode, parse_args
 from vibro_ros.recording.recorder import Recorder
 

@@ -3,8 +3,9 @@
 :class:`BagReader` opens a bag directory (or one ``.mcap`` file), checks every file is a
 whole MCAP (magic at both ends, a summary) and yields messages in log-time order across
 files; a truncated or corrupt file is a :class:`~vibro_ros.exceptions.RecordingError` that
-says so and points to ``recover``. :func:`scan_readable` reads a damaged file front to back
-and keeps everything up to the last complete chunk.
+says so and points to ``recover``, and so is a bag whose recorder is still writing it or
+stopped without finishing it (its lock file, :mod:`.lock`), or that holds ``.mcap`` files
+its metadata.yaml does not list. :mod:`.scan` reads damaged files for ``recover``.
 """
 
 from __future__ import annotations
@@ -19,10 +20,10 @@ from typing import Any, BinaryIO, Iterator
 
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel
 
 from vibro_ros.exceptions import RecordingError
+from vibro_ros.recording.lock import LIVE, STALE, lock_state, unfinished_message
 from vibro_ros.recording.metadata import METADATA_FILE, read_metadata
 from vibro_ros.recording.qos import QosProfile, load_profiles
 
@@ -80,9 +81,27 @@ def mcap_files(bag: Path) -> list[Path]:
     return found
 
 
+def check_finished(bag: Path, files: list[Path]) -> None:
+    """Raise unless the bag directory's recording was finished (see :mod:`.lock`)."""
+    state, owner = lock_state(bag)
+    if state == LIVE:
+        raise RecordingError(f"bag {bag} is being recorded now ({owner}); "
+                             "wait until its recorder finishes it")
+    if state == STALE:
+        raise RecordingError(unfinished_message(bag, owner))
+    unlisted = sorted(p.name for p in bag.glob("*.mcap") if p not in files)
+    if unlisted and (bag / METADATA_FILE).is_file():
+        raise RecordingError(f"bag {bag} is unfinished: {METADATA_FILE} does not list {unlisted}; "
+                             f"`ros2 run vibro_ros recover {bag}` restores them")
+
+
 def check_mcap(path: Path, stream: BinaryIO) -> None:
     """Raise a RecordingError unless the file starts and ends with the MCAP magic."""
     size = os.fstat(stream.fileno()).st_size
+    if size == 0:
+        raise RecordingError(f"empty MCAP file: {path} (0 bytes: its recorder stopped before "
+                             f"writing anything); `ros2 run vibro_ros recover {path.parent}` "
+                             "makes it a valid file without messages")
     stream.seek(0)
     head = stream.read(len(MAGIC))
     if head != MAGIC[:len(head)] or (size >= len(MAGIC) and head != MAGIC):
@@ -94,7 +113,7 @@ def check_mcap(path: Path, stream: BinaryIO) -> None:
     stream.seek(0)
 
 
-def _profiles(channel: Channel) -> list[QosProfile]:
+def channel_profiles(channel: Channel) -> list[QosProfile]:
     try:
         return load_profiles(channel.metadata.get("offered_qos_profiles", ""))
     except RecordingError:
@@ -107,6 +126,8 @@ class BagReader:
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
         self.files = mcap_files(self.path)
+        if self.path.is_dir():
+            check_finished(self.path, self.files)
         self._streams: list[BinaryIO] = []
         self._readers: list[SeekingReader] = []
         self.topics: dict[str, BagTopic] = {}
@@ -140,7 +161,7 @@ class BagReader:
             schema = summary.schemas.get(channel.schema_id)
             type_name = schema.name if schema is not None else ""
             topic = self.topics.setdefault(channel.topic, BagTopic(
-                channel.topic, type_name, _profiles(channel), 0, channel.message_encoding,
+                channel.topic, type_name, channel_profiles(channel), 0, channel.message_encoding,
                 channel.metadata.get("topic_type_hash", "")))
             if topic.type != type_name:
                 raise RecordingError(f"topic {channel.topic} has two types in {self.path}: "
@@ -180,46 +201,6 @@ class BagReader:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-class Salvage:
-    """Reads a (possibly damaged) MCAP file front to back, stopping at the first damage.
-
-    ``messages()`` yields ``(channel, schema, message)``; messages come only from chunks
-    that were read whole and pass their CRC, so a file cut off by SIGKILL gives everything
-    up to its last complete chunk. Afterwards ``error`` says why reading stopped ('' = the
-    file was complete) and ``schemas`` / ``channels`` hold every one seen.
-    """
-
-    def __init__(self, path: Path) -> None:
-        self.path = Path(path)
-        self.schemas: dict[int, Schema] = {}
-        self.channels: dict[int, Channel] = {}
-        self.error = ""
-
-    def messages(self) -> Iterator[tuple[Channel, Schema | None, Message]]:
-        try:
-            stream = open(self.path, "rb")  # noqa: SIM115 - closed below
-        except OSError as err:
-            raise RecordingError(f"cannot read {self.path}: {err.strerror or err}") from err
-        with stream:
-            head = stream.read(len(MAGIC))
-            if head != MAGIC:
-                raise RecordingError(f"not an MCAP file: {self.path} (starts with {head!r})")
-            stream.seek(0)
-            try:
-                for record in StreamReader(stream, validate_crcs=True).records:
-                    if isinstance(record, Schema):
-                        self.schemas[record.id] = record
-                    elif isinstance(record, Channel):
-                        self.channels[record.id] = record
-                    elif isinstance(record, Message):
-                        channel = self.channels.get(record.channel_id)
-                        if channel is None:
-                            raise McapError(f"message on unknown channel {record.channel_id}")
-                        yield channel, self.schemas.get(channel.schema_id), record
-            except READ_ERRORS as err:
-                self.error = f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
 
 
 def describe(path: Any) -> str:

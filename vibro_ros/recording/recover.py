@@ -1,12 +1,15 @@
 """``ros2 run vibro_ros recover BAG``: make a bag whole again after its recorder was killed.
 
 A recorder killed with SIGKILL (or a full disk, or a power cut) leaves its last ``.mcap``
-file without a summary and footer, and the bag without ``metadata.yaml``. Every chunk the
-recorder finished is in the file; this command reads each file up to its first damaged
-record, rewrites the damaged ones as valid MCAP files (same schemas, channels, channel
-metadata and message times; a file that is already whole is left alone) and writes
-``metadata.yaml`` from what the files now hold. ``mcap recover`` (the Go CLI) does the file
-part as well; this command also restores the rosbag2 metadata.
+file without a summary and footer, the bag without an up-to-date ``metadata.yaml`` and its
+lock file in place (:mod:`.lock`). This command checks every file record by record
+(:mod:`.scan`: chunk CRCs, message indexes, summary) and rewrites each damaged one as a
+valid MCAP file from everything good in it (same schemas, channels, channel metadata and
+message times; a corrupt chunk is skipped and reported with the messages it held), then
+writes ``metadata.yaml`` from what the files now hold, keeping the bag's ``custom_data``.
+A bag that is whole is left exactly as it is; a bag being recorded, or whose metadata.yaml
+is of a newer rosbag2, is refused. ``mcap recover`` (the Go CLI) does the file part as
+well; this command also restores the rosbag2 metadata.
 """
 
 from __future__ import annotations
@@ -18,11 +21,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-from mcap.writer import Writer
+import yaml
 
 from vibro_ros.exceptions import RecordingError
-from vibro_ros.recording.metadata import METADATA_FILE, BagInfo, FileInfo, TopicInfo, write_metadata
-from vibro_ros.recording.reader import BagReader, Salvage, mcap_files
+from vibro_ros.recording.fastmcap import FastWriter
+from vibro_ros.recording.lock import STALE, check_not_live, remove_stale
+from vibro_ros.recording.metadata import (METADATA_FILE, BagInfo, FileInfo, NewerVersionError,
+                                          TopicInfo, read_metadata, serialize_metadata,
+                                          write_metadata)
+from vibro_ros.recording.reader import BagReader, channel_profiles, mcap_files
+from vibro_ros.recording.scan import Salvage
 from vibro_ros.recording.writer import COMPRESSIONS, LIBRARY, _Sink
 
 
@@ -34,28 +42,43 @@ class FileReport:
     messages: int
     rewritten: bool
     reason: str = ""  # why the file needed rewriting
+    lost: int = 0     # messages in chunks that could not be read
 
 
-def _is_whole(path: Path) -> bool:
-    try:
-        with BagReader(path):
-            return True
-    except RecordingError:
-        return False
+@dataclass
+class Recovery:
+    """What recovery did with a bag."""
+
+    files: list[FileReport]
+    metadata_written: bool
+
+    @property
+    def messages(self) -> int:
+        return sum(r.messages for r in self.files)
 
 
-def rewrite(path: Path, compression: str = "zstd") -> FileReport:
-    """Rewrite one damaged MCAP file in place from its readable part."""
+def check(path: Path) -> Salvage:
+    """Read a whole file through :class:`Salvage` (``whole``, ``damage``, ``rosbag2`` set)."""
+    salvage = Salvage(path)
+    for _ in salvage.messages():
+        pass
+    return salvage
+
+
+def rewrite(path: Path, compression: str = "zstd", bag: BagInfo | None = None) -> FileReport:
+    """Rewrite one damaged MCAP file in place from its good part; ``bag`` is the metadata of
+    the files before it, for the file's ``rosbag2`` record."""
     salvage = Salvage(path)
     tmp = path.with_name(path.name + ".recovering")
-    if tmp.exists():
-        tmp.unlink()
+    tmp.unlink(missing_ok=True)
     sink = _Sink(tmp)
+    bag = bag or BagInfo([], [])
     try:
-        writer = Writer(sink, compression=COMPRESSIONS[compression])
+        writer = FastWriter(sink, compression=COMPRESSIONS[compression])
         writer.start(profile="ros2", library=LIBRARY)
         schema_ids: dict[int, int] = {}
         channel_ids: dict[int, int] = {}
+        topics: dict[int, TopicInfo] = {}
 
         def register(channel, schema) -> None:
             if schema is not None and schema.id not in schema_ids:
@@ -64,6 +87,7 @@ def rewrite(path: Path, compression: str = "zstd") -> FileReport:
             channel_ids[channel.id] = writer.register_channel(
                 channel.topic, channel.message_encoding,
                 schema_ids.get(channel.schema_id, 0), dict(channel.metadata))
+            topics[channel.id] = _topic_info(channel, schema)
 
         count = 0
         for channel, schema, message in salvage.messages():
@@ -71,10 +95,17 @@ def rewrite(path: Path, compression: str = "zstd") -> FileReport:
                 register(channel, schema)
             writer.add_message(channel_ids[channel.id], message.log_time, message.data,
                                message.publish_time, message.sequence)
+            topics[channel.id].message_count += 1
             count += 1
         for channel in salvage.channels.values():  # topics that got no complete chunk
             if channel.id not in channel_ids:
                 register(channel, salvage.schemas.get(channel.schema_id))
+        stats = writer.statistics
+        file = FileInfo(path.name, stats.message_start_time if count else 0,
+                        stats.message_end_time - stats.message_start_time if count else 0, count)
+        info = _merge(bag, file, list(topics.values()))
+        writer.add_metadata("rosbag2", {"ROS_DISTRO": info.ros_distro,
+                                        "serialized_metadata": serialize_metadata(info)})
         writer.finish()
     except BaseException:
         sink.close()
@@ -82,49 +113,105 @@ def rewrite(path: Path, compression: str = "zstd") -> FileReport:
         raise
     sink.close()
     os.replace(tmp, path)
-    return FileReport(path, count, True, salvage.error or "file ended without a summary")
+    return FileReport(path, count, True, salvage.error or "file ended without a summary", salvage.lost)
 
 
-def bag_info_from_files(bag: Path, files: list[Path]) -> BagInfo:
-    """metadata.yaml content computed from whole MCAP files."""
-    topics: dict[str, TopicInfo] = {}
-    infos: list[FileInfo] = []
-    for file in files:
-        with BagReader(file) as reader:
-            info = FileInfo(file.name, reader.start_time or 0,
-                            (reader.end_time or 0) - (reader.start_time or 0), reader.message_count)
-            infos.append(info)
-            for name, topic in reader.topics.items():
-                entry = topics.setdefault(name, TopicInfo(
-                    name, topic.type, topic.offered_qos_profiles, topic.type_description_hash,
-                    topic.message_encoding))
-                entry.message_count += topic.message_count
-    return BagInfo(list(topics.values()), infos, {"recovered_by": LIBRARY})
+def _topic_info(channel, schema) -> TopicInfo:
+    return TopicInfo(channel.topic, schema.name if schema is not None else "", channel_profiles(channel),
+                     channel.metadata.get("topic_type_hash", ""), channel.message_encoding)
 
 
-def recover(bag: str | os.PathLike[str], compression: str = "zstd") -> list[FileReport]:
-    """Recover every file of a bag directory and rewrite its metadata.yaml."""
+def _merge(bag: BagInfo, file: FileInfo, topics: list[TopicInfo]) -> BagInfo:
+    """``bag`` with one more file and its topics' counts added."""
+    merged = {t.name: TopicInfo(t.name, t.type, t.offered_qos_profiles, t.type_description_hash,
+                                t.serialization_format, t.message_count) for t in bag.topics}
+    for topic in topics:
+        entry = merged.setdefault(topic.name, TopicInfo(
+            topic.name, topic.type, topic.offered_qos_profiles, topic.type_description_hash,
+            topic.serialization_format))
+        entry.message_count += topic.message_count
+    return BagInfo(list(merged.values()), [*bag.files, file], dict(bag.custom_data))
+
+
+def file_info(path: Path) -> tuple[FileInfo, list[TopicInfo]]:
+    """A whole file's entry in metadata.yaml and its topics with their counts."""
+    with BagReader(path) as reader:
+        info = FileInfo(path.name, reader.start_time or 0,
+                        (reader.end_time or 0) - (reader.start_time or 0), reader.message_count)
+        topics = [TopicInfo(name, t.type, t.offered_qos_profiles, t.type_description_hash,
+                            t.message_encoding, t.message_count) for name, t in reader.topics.items()]
+    return info, topics
+
+
+def _old_custom_data(path: Path, salvages: list[Salvage]) -> dict[str, str]:
+    """custom_data of the bag: from metadata.yaml, else from the files' rosbag2 records."""
+    try:
+        return dict(read_metadata(path).custom_data)
+    except NewerVersionError:
+        raise
+    except RecordingError:
+        pass
+    for salvage in reversed(salvages):
+        try:
+            data = yaml.safe_load(salvage.rosbag2.get("serialized_metadata", "")) or {}
+            return {str(k): str(v) for k, v in (data.get("custom_data") or {}).items()}
+        except (yaml.YAMLError, AttributeError):
+            continue
+    return {}
+
+
+def _metadata_matches(path: Path, info: BagInfo) -> bool:
+    try:
+        old = read_metadata(path)
+    except NewerVersionError:
+        raise
+    except RecordingError:
+        return False
+    return ([(f.path, f.message_count, f.starting_time, f.duration) for f in old.files]
+            == [(f.path, f.message_count, f.starting_time, f.duration) for f in info.files]
+            and {t.name: t.message_count for t in old.topics} == {t.name: t.message_count for t in info.topics})
+
+
+def _bag_files(path: Path) -> list[Path]:
+    """The bag's files: those metadata.yaml lists (when readable), then any other *.mcap."""
+    try:
+        files = mcap_files(path) if (path / METADATA_FILE).exists() else []
+    except NewerVersionError:
+        raise
+    except RecordingError:
+        files = []
+    extra = [f for f in sorted(path.glob("*.mcap")) if f not in files]
+    return files + extra if (files or extra) else mcap_files(path)
+
+
+def recover(bag: str | os.PathLike[str], compression: str = "zstd") -> Recovery:
+    """Recover every file of a bag directory; rewrite metadata.yaml unless it is right."""
     path = Path(bag)
     if not path.is_dir():
         raise RecordingError(f"not a bag directory: {path}")
-    if (path / METADATA_FILE).exists():
-        try:
-            files = mcap_files(path)
-        except RecordingError:
-            files = []
-        extra = [f for f in sorted(path.glob("*.mcap")) if f not in files]
-        files += extra
-    else:
-        files = mcap_files(path)
-    reports = []
+    lock = check_not_live(path, "recovering")
+    try:
+        files = _bag_files(path)
+    except NewerVersionError as err:
+        raise RecordingError(f"{err}; not touching this bag") from err
+    reports, salvages = [], []
+    info = BagInfo([], [])
     for file in files:
-        if _is_whole(file):
-            with BagReader(file) as reader:
-                reports.append(FileReport(file, reader.message_count, False))
+        salvage = check(file)
+        salvages.append(salvage)
+        if salvage.whole:
+            entry, topics = file_info(file)
+            reports.append(FileReport(file, entry.message_count, False))
         else:
-            reports.append(rewrite(file, compression))
-    write_metadata(path, bag_info_from_files(path, files))
-    return reports
+            reports.append(rewrite(file, compression, info))
+            entry, topics = file_info(file)
+        info = _merge(info, entry, topics)
+    if all(not r.rewritten for r in reports) and lock != STALE and _metadata_matches(path, info):
+        return Recovery(reports, False)  # whole: metadata.yaml and its custom_data stay as they are
+    custom = _old_custom_data(path, salvages)
+    write_metadata(path, BagInfo(info.topics, info.files, {**custom, "recovered_by": LIBRARY}))
+    remove_stale(path)
+    return Recovery(reports, True)
 
 
 def main(args: Sequence[str] | None = None) -> int:
@@ -134,14 +221,20 @@ def main(args: Sequence[str] | None = None) -> int:
                         help="chunk compression of rewritten files")
     options = parser.parse_args(sys.argv[1:] if args is None else list(args))
     try:
-        reports = recover(options.bag, options.compression)
+        result = recover(options.bag, options.compression)
     except RecordingError as err:
         print(f"recover: {err}", file=sys.stderr)
         return 2
-    for report in reports:
-        action = f"rewritten ({report.reason})" if report.rewritten else "whole, kept"
-        print(f"{report.path.name}: {report.messages} messages, {action}")
-    print(f"{options.bag}: {sum(r.messages for r in reports)} messages, {METADATA_FILE} written")
+    for report in result.files:
+        if report.rewritten:
+            lost = f"; {report.lost} messages lost" if report.lost else ""
+            print(f"{report.path.name}: {report.messages} messages kept, rewritten ({report.reason}){lost}")
+        else:
+            print(f"{report.path.name}: {report.messages} messages, whole, kept")
+    if result.metadata_written:
+        print(f"{options.bag}: {result.messages} messages, {METADATA_FILE} written")
+    else:
+        print(f"{options.bag}: {result.messages} messages; the bag is whole, nothing changed")
     return 0
 
 
