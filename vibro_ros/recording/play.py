@@ -7,8 +7,9 @@ repeats. A recorded /clock is replayed like any topic; with ``--clock HZ`` and n
 the bag, /clock is published from the log times instead (as ``ros2 bag play --clock``),
 so a stack with ``use_sim_time`` follows the replay.
 
-A truncated or corrupt file, or a path that is not a bag, is refused with an error saying
-what is wrong (see ``ros2 run vibro_ros recover``).
+A truncated or corrupt file, an unfinished bag or a path that is not a bag is refused with
+an error saying what is wrong (see ``ros2 run vibro_ros recover``). SIGINT/SIGTERM stop the
+replay between two messages; the summary is logged and the process exits 0.
 """
 
 from __future__ import annotations
@@ -18,17 +19,18 @@ import sys
 import time
 from typing import Any, Callable, Sequence
 
-import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
-from vibro_ros.exceptions import RecordingError
+from vibro_ros.exceptions import ConfigError, RecordingError
+from vibro_ros.process import RosProcess
 from vibro_ros.recording.qos import playback_profile
 from vibro_ros.recording.reader import BagReader
-from vibro_ros.recording.record_node import import_message
+from vibro_ros.recording.record_node import HelpFormatter, check_number, import_message
 
 CLOCK_TOPIC = "/clock"
+MAX_CLOCK_RATE = 1000.0  # [Hz] --clock above this would take the replay's whole time
 NODE_NAME = "vibro_play"
 
 
@@ -65,16 +67,18 @@ class Player(Node):
         self.published = 0
         self._clock = (0, 0.0, 0.0, 0.0)  # bag start [ns], wall start, tick period, next tick [s]
 
-    def wait_for_subscribers(self, timeout: float) -> None:
-        """Wait until every publisher has a subscriber (RecordingError after ``timeout`` s)."""
+    def wait_for_subscribers(self, timeout: float, sleep: Callable[[float], bool]) -> bool:
+        """Wait until every publisher has a subscriber (RecordingError after ``timeout`` s);
+        ``sleep(s)`` returns False when the process is told to stop (then this returns False)."""
         deadline = time.monotonic() + timeout
         while True:
             missing = [t for t, p in self.publishers_by_topic.items() if p.get_subscription_count() < 1]
             if not missing:
-                return
+                return True
             if time.monotonic() > deadline:
                 raise RecordingError(f"no subscriber after {timeout} s on: {', '.join(missing)}")
-            time.sleep(0.01)
+            if not sleep(0.01):
+                return False
 
     def play(self, ok: Callable[[], bool]) -> int:
         """Publish the bag (repeatedly with --loop) while ``ok()``; returns messages published."""
@@ -93,7 +97,8 @@ class Player(Node):
                 self.published += 1
             if not self.options.loop:
                 break
-        self._wait_acked()
+        if ok():
+            self._wait_acked()
         return self.published
 
     def _wait(self, due: float, ok: Callable[[], bool]) -> bool:
@@ -127,21 +132,22 @@ class Player(Node):
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="ros2 run vibro_ros play", description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                     formatter_class=HelpFormatter)
     parser.add_argument("bag", help="bag directory (or one .mcap file)")
     parser.add_argument("-r", "--rate", type=float, default=1.0, help="replay speed factor")
     parser.add_argument("-l", "--loop", action="store_true", help="repeat until stopped")
     parser.add_argument("--start-offset", type=float, default=0.0, help="seconds into the bag to start")
     parser.add_argument("--clock", type=float, default=0.0,
-                        help="publish /clock from the log times at this rate [Hz] (0 = off)")
+                        help=f"publish /clock from the log times at this rate [Hz] (0 = off, "
+                             f"at most {MAX_CLOCK_RATE:g})")
     parser.add_argument("--topics", nargs="+", default=None, help="replay only these topics")
     parser.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="TIMEOUT",
                         help="first wait up to TIMEOUT s for a subscriber on every topic")
     options = parser.parse_args(argv)
-    if not options.rate > 0:
-        parser.error(f"--rate must be > 0, got {options.rate}")
-    if options.start_offset < 0 or options.clock < 0 or options.wait_for_subscribers < 0:
-        parser.error("--start-offset, --clock and --wait-for-subscribers must be >= 0")
+    check_number(parser, "--rate", options.rate, 0, strict=True, high=1e6)
+    check_number(parser, "--start-offset", options.start_offset, 0, high=1e9)
+    check_number(parser, "--clock", options.clock, 0, high=MAX_CLOCK_RATE)
+    check_number(parser, "--wait-for-subscribers", options.wait_for_subscribers, 0, high=1e6)
     return options
 
 
@@ -153,22 +159,22 @@ def main(args: Sequence[str] | None = None) -> int:
     except RecordingError as err:
         print(f"play: {err}", file=sys.stderr)
         return 2
-    rclpy.init(args=argv)
     try:
-        node = Player(bag, options)
-        if options.wait_for_subscribers:
-            node.wait_for_subscribers(options.wait_for_subscribers)
-        count = node.play(lambda: rclpy.ok())
-        node.get_logger().info(f"published {count} messages from {options.bag}")
-        node.destroy_node()
-    except RecordingError as err:
+        with RosProcess("play", argv) as process:
+            node = Player(bag, options)
+            try:
+                waited = (not options.wait_for_subscribers
+                          or node.wait_for_subscribers(options.wait_for_subscribers, process.sleep))
+                count = node.play(process.ok) if waited else 0
+                stopped = " (stopped)" if process.stopping else ""
+                node.get_logger().info(f"published {count} messages from {options.bag}{stopped}")
+            finally:
+                node.destroy_node()
+    except (RecordingError, ConfigError) as err:
         print(f"play: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        pass
     finally:
         bag.close()
-        rclpy.try_shutdown()
     return 0
 
 

@@ -8,8 +8,10 @@ offers, with a deep queue so that nothing is dropped. ``log_time`` is the receiv
 clock under use_sim_time), ``publish_time`` the message's header stamp where it has one,
 else the time the publisher sent it.
 
-SIGINT or SIGTERM end the recording: messages already delivered to the node are still
-taken and written, then the bag is finalized (file summary and metadata.yaml).
+SIGINT or SIGTERM end the recording at once, as ``ros2 bag record`` does: the messages DDS
+has already delivered are taken (for at most ``TAKE_LIMIT``, however busy the topics), every
+message received is written, the bag is finalized (file summary and metadata.yaml) and the
+process exits (:mod:`vibro_ros.process` keeps the ROS context valid until then).
 After SIGKILL, ``ros2 run vibro_ros recover BAG`` restores everything up to the last
 complete chunk (at most ``--flush-interval`` seconds are lost).
 """
@@ -18,33 +20,33 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import signal
+import math
 import sys
-import threading
 import time
 from datetime import datetime
 from functools import partial
 from typing import Any, Callable, Sequence
 
 import rclpy
-from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
-from vibro_ros.exceptions import RecordingError
+from vibro_ros.exceptions import ConfigError, RecordingError
+from vibro_ros.process import RosProcess
 from vibro_ros.recording.derive import stamp_reader
 from vibro_ros.recording.qos import QosProfile
 from vibro_ros.recording.recorder import Recorder, resolve_topic
 from vibro_ros.recording.schema import normalize_type_name
-from vibro_ros.recording.writer import COMPRESSIONS
+from vibro_ros.recording.writer import COMPRESSIONS, BagExistsError
 
 # The sim's topics (relative names resolve in --namespace). /tf only where tf2_msgs exists;
 # otherwise it is derived from odom.
 SIM_TOPICS = ("/tf", "wrench", "odom", "contact", "friction_state", "contact_mode",
               "robot_markers", "diagnostics", "/clock")
 NODE_NAME = "vibro_record"
+TAKE_LIMIT = 0.25  # [s] at most this long after the stop signal taking already delivered messages
 
 
 def import_message(type_name: str) -> type:
@@ -138,33 +140,52 @@ class RecordNode(Node):
             published = info["source_timestamp"]
         self.recorder.record_raw(topic, data, now(), published)
 
-    def drain(self, executor: Executor, quiet: float = 0.2, limit: float = 5.0) -> None:
-        """Take what DDS has already delivered: spin until nothing arrives for ``quiet`` s."""
-        deadline = time.monotonic() + limit
-        count, since = sum(self.recorder.received().values()), time.monotonic()
-        while time.monotonic() < deadline and self.context.ok():
-            executor.spin_once(timeout_sec=0.02)
-            now = sum(self.recorder.received().values())
-            if now != count:
-                count, since = now, time.monotonic()
-            elif time.monotonic() - since > quiet:
-                return
+    def take_delivered(self, executor: SingleThreadedExecutor, limit: float = TAKE_LIMIT) -> None:
+        """After the stop signal: take what DDS has already delivered to the node (until
+        nothing is ready, at most ``limit`` s of wall time, whatever publishers still send)."""
+        self.destroy_timer(self.discovery_timer)
+        deadline, idle = time.monotonic() + limit, 0
+        while idle < 3 and time.monotonic() < deadline and self.context.ok():
+            before = sum(self.recorder.received().values())
+            executor.spin_once(timeout_sec=0.0)
+            idle = idle + 1 if sum(self.recorder.received().values()) == before else 0
 
     def close(self) -> None:
-        """Finish the bag (safe to call twice) and log what was recorded."""
+        """Stop taking messages, finish the bag (safe to call twice), log what was recorded."""
+        self.destroy_timer(self.discovery_timer)
+        for subscription in self.subscriptions_by_topic.values():
+            self.destroy_subscription(subscription)
+        self.subscriptions_by_topic = {}
         self.recorder.close()
         received, written = self.recorder.received(), self.recorder.written()
         summary = ", ".join(f"{t}: {written.get(t, 0)}" for t in received)
-        # After SIGINT/SIGTERM the context is shut down and /rosout is gone: log to the console.
         logger = self.get_logger() if self.context.ok() else rclpy.logging.get_logger(NODE_NAME)
         level = logger.info if received == written else logger.error
         level(f"bag {self.options.output} closed, {sum(written.values())} messages ({summary})")
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows an option's default unless it has none or its help already says it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        if action.default is None or action.default == [] or "default" in (action.help or ""):
+            return action.help or ""
+        return super()._get_help_string(action)
+
+
+def check_number(parser: argparse.ArgumentParser, name: str, value: float, low: float,
+                 strict: bool = False, high: float = math.inf) -> None:
+    """parser.error (one line, exit 2) unless ``value`` is finite and in range."""
+    ok = math.isfinite(value) and (value > low if strict else value >= low) and value <= high
+    if not ok:
+        bound = f"{'>' if strict else '>='} {low:g}" + (f" and <= {high:g}" if high < math.inf else "")
+        parser.error(f"{name} must be a finite number {bound}, got {value}")
+
+
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="ros2 run vibro_ros record", description=__doc__.split("\n\n")[0],
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+        formatter_class=HelpFormatter)
     parser.add_argument("topics", nargs="*", help="topics to record (default: the sim's topics)")
     parser.add_argument("-o", "--output", default=datetime.now().strftime("vibro_%Y_%m_%d-%H_%M_%S"),
                         help="bag directory to create")
@@ -174,12 +195,13 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     parser.add_argument("--compression", choices=sorted(COMPRESSIONS), default="zstd")
     parser.add_argument("--chunk-size", type=int, default=1024 * 1024, help="bytes per chunk")
     parser.add_argument("--split-size", type=int, default=0, help="bytes per file (0 = one file)")
-    parser.add_argument("--split-duration", type=float, default=0.0, help="seconds per file")
+    parser.add_argument("--split-duration", type=float, default=0.0,
+                        help="seconds of log time per file (0 = one file)")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     parser.add_argument("--no-tf", action="store_true", help="do not derive /tf from odom")
     parser.add_argument("--queue-depth", type=int, default=1000, help="subscription queue depth")
     parser.add_argument("--flush-interval", type=float, default=1.0,
-                        help="seconds between chunk flushes (what SIGKILL can lose)")
+                        help="seconds between chunk flushes (what SIGKILL can lose; 0 = when full)")
     parser.add_argument("--poll", type=float, default=0.1, help="seconds between graph checks")
     options = parser.parse_args(argv)
     types = {}
@@ -191,41 +213,47 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     options.types = types
     if not options.namespace.startswith("/"):
         parser.error(f"--namespace must be absolute, got {options.namespace!r}")
+    check_number(parser, "--chunk-size", options.chunk_size, 1)
+    check_number(parser, "--split-size", options.split_size, 0)
+    check_number(parser, "--split-duration", options.split_duration, 0, high=1e9)
+    check_number(parser, "--queue-depth", options.queue_depth, 1)
+    check_number(parser, "--flush-interval", options.flush_interval, 0, high=3600)
+    check_number(parser, "--poll", options.poll, 0, strict=True, high=3600)
     return options
 
 
 def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
     options = parse_args(remove_ros_args(argv)[1:])
-    # Our own SIGINT/SIGTERM handling: stop spinning, take what is delivered, then finalize.
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     try:
-        try:
-            node = RecordNode(options)
-        except RecordingError as err:
-            print(f"record: {err}", file=sys.stderr)
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        try:
-            while not stop.is_set() and rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-            node.drain(executor)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        finally:
+        with RosProcess("record", argv) as process:
             try:
-                node.close()
+                node = RecordNode(options)
+            except BagExistsError as err:
+                print(f"record: {err}; choose another name or pass --overwrite", file=sys.stderr)
+                return 2
             except RecordingError as err:
                 print(f"record: {err}", file=sys.stderr)
-                return 1
+                return 2
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            try:
+                process.spin(executor)  # until SIGINT/SIGTERM
+                node.take_delivered(executor)
+            except ExternalShutdownException:
+                pass
             finally:
-                node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
+                executor.remove_node(node)
+                try:
+                    node.close()
+                except RecordingError as err:
+                    print(f"record: {err}", file=sys.stderr)
+                    return 1
+                finally:
+                    node.destroy_node()
+    except ConfigError as err:
+        print(f"record: {err}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -1,0 +1,130 @@
+"""record and play stopped by SIGINT/SIGTERM: at once, cleanly, with everything received
+written; interrupted at random moments many times; live bags protected from --overwrite."""
+
+from __future__ import annotations
+
+import os
+import random
+import select
+import signal
+import subprocess
+import time
+
+import pytest
+from bagcheck import read_mcap_ros2
+
+from vibro_ros.recording.metadata import read_metadata
+
+from conftest import REPO_ROOT, VENV_BIN
+
+TIMEOUT = 60.0  # [s] wall: interpreter start and imports on a busy 2-core box
+NS = f"/sig_test_{os.getpid()}"
+SAMPLE = REPO_ROOT / "bags" / "default_10s"
+STOP_LIMIT = 1.0  # [s] signal to exit of a recording with busy topics ("well under a second"
+#                   in an idle process: the promise is the drain, not the interpreter's exit)
+
+
+def popen(program: str, ros_env, *args: str) -> subprocess.Popen:
+    return subprocess.Popen([str(VENV_BIN / program), *args], env=ros_env, cwd=REPO_ROOT,
+                            text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+
+
+def read_until(proc: subprocess.Popen, text: str, timeout: float = TIMEOUT) -> str:
+    """Output lines until one contains ``text`` (AssertionError after ``timeout``)."""
+    seen, deadline = [], time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([proc.stdout], [], [], 0.1)
+        if ready:
+            line = proc.stdout.readline()
+            seen.append(line)
+            if text in line:
+                return "".join(seen)
+            if not line and proc.poll() is not None:
+                break
+    raise AssertionError(f"no {text!r} from {proc.args}:\n{''.join(seen)}")
+
+
+def stop(proc: subprocess.Popen, signum: int) -> tuple[int, str, float]:
+    """Send ``signum``; (exit code, rest of the output, seconds until the process ended)."""
+    sent = time.monotonic()
+    proc.send_signal(signum)
+    try:
+        out, _ = proc.communicate(timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+        raise AssertionError(f"{proc.args} did not stop:\n{out}") from None
+    return proc.returncode, out, time.monotonic() - sent
+
+
+@pytest.fixture
+def busy_sim(ros_env):
+    """A sim in its own namespace stepping as fast as it can (topics that never go quiet)."""
+    proc = popen("sim", ros_env, "--ros-args", "-r", f"__ns:={NS}", "-p", "real_time_factor:=0.0",
+                 "-p", "publish_clock:=false")
+    read_until(proc, "vibro_sim")
+    yield proc
+    if proc.poll() is None:
+        stop(proc, signal.SIGINT)
+
+
+def assert_clean(code: int, out: str) -> None:
+    assert code == 0, out
+    for bad in ("Traceback", "RCLError", "Failed to publish", "rosout", "context is invalid"):
+        assert bad not in out, out
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_record_stops_at_the_signal_while_topics_are_busy(tmp_path, ros_env, busy_sim, signum):
+    bag = tmp_path / "bag"
+    proc = popen("record", ros_env, "-o", str(bag), "--namespace", NS)
+    read_until(proc, f"subscribed to {NS}/odom")
+    read_until(proc, f"subscribed to {NS}/robot_markers")
+    code, out, took = stop(proc, signum)
+    assert_clean(code, out)
+    assert took < STOP_LIMIT, f"{took:.2f} s to stop:\n{out}"  # was up to 5 s (waiting for quiet)
+    assert "closed" in out and "[ERROR]" not in out  # received = written, logged as info
+    info = read_metadata(bag)
+    assert info.message_count == len(read_mcap_ros2(bag)) > 0
+
+
+def test_record_interrupted_at_random_moments_exits_cleanly(tmp_path, ros_env, busy_sim):
+    rng = random.Random(7)
+    for run in range(4):
+        bag = tmp_path / f"bag{run}"
+        proc = popen("record", ros_env, "-o", str(bag), "--namespace", NS)
+        read_until(proc, "recording to")
+        time.sleep(rng.uniform(0.0, 1.5))  # the random moment itself, not a DDS wait
+        code, out, _ = stop(proc, rng.choice([signal.SIGINT, signal.SIGINT, signal.SIGTERM]))
+        assert_clean(code, out)
+        assert read_metadata(bag).message_count == len(read_mcap_ros2(bag))
+
+
+def test_play_interrupted_at_random_moments_exits_cleanly(ros_env):
+    rng = random.Random(11)
+    for run in range(5):
+        proc = popen("play", ros_env, str(SAMPLE), "--loop", "--rate", "4")
+        time.sleep(rng.uniform(0.5, 2.5))  # start-up included: handlers are in place early
+        code, out, _ = stop(proc, rng.choice([signal.SIGINT, signal.SIGINT, signal.SIGTERM]))
+        assert_clean(code, out)
+        assert "published" in out and "(stopped)" in out, out
+
+
+def test_record_overwrite_refuses_a_bag_the_sim_is_recording(tmp_path, ros_env):
+    """The attack: the sim records in-process to P, then `record -o P --overwrite`."""
+    bag = tmp_path / "live"
+    sim = popen("sim", ros_env, "--ros-args", "-r", f"__ns:={NS}_live", "-p", f"record:={bag}",
+                "-p", "publish_clock:=false")
+    try:
+        read_until(sim, "vibro_sim")
+        rec = subprocess.run([str(VENV_BIN / "record"), "-o", str(bag), "--overwrite"],
+                             env=ros_env, cwd=REPO_ROOT, text=True, capture_output=True,
+                             timeout=TIMEOUT)
+        assert rec.returncode == 2 and "being recorded now" in rec.stderr, rec.stderr
+        assert rec.stderr.count("\n") == 1
+    finally:
+        code, out, _ = stop(sim, signal.SIGINT)
+    assert_clean(code, out)
+    info = read_metadata(bag)
+    assert info.custom_data["recorded_by"].endswith("vibro_sim")
+    assert info.message_count == len(read_mcap_ros2(bag)) > 0
