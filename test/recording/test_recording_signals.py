@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import os
 import random
-import select
 import signal
 import subprocess
+import threading
 import time
 
 import pytest
@@ -30,18 +30,24 @@ def popen(program: str, ros_env, *args: str) -> subprocess.Popen:
 
 
 def read_until(proc: subprocess.Popen, text: str, timeout: float = TIMEOUT) -> str:
-    """Output lines until one contains ``text`` (AssertionError after ``timeout``)."""
-    seen, deadline = [], time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        ready, _, _ = select.select([proc.stdout], [], [], 0.1)
-        if ready:
-            line = proc.stdout.readline()
+    """Output lines until one contains ``text`` (AssertionError after ``timeout``). Reads on
+    a thread: a blocking readline cannot time out, and select() misses buffered lines."""
+    seen: list[str] = []
+    found = threading.Event()
+
+    def read() -> None:
+        for line in proc.stdout:
             seen.append(line)
             if text in line:
-                return "".join(seen)
-            if not line and proc.poll() is not None:
-                break
-    raise AssertionError(f"no {text!r} from {proc.args}:\n{''.join(seen)}")
+                found.set()
+                return
+        found.set()
+
+    thread = threading.Thread(target=read, daemon=True)
+    thread.start()
+    if not found.wait(timeout) or not any(text in line for line in seen):
+        raise AssertionError(f"no {text!r} from {proc.args}:\n{''.join(seen)}")
+    return "".join(seen)
 
 
 def stop(proc: subprocess.Popen, signum: int) -> tuple[int, str, float]:
@@ -104,7 +110,8 @@ def test_play_interrupted_at_random_moments_exits_cleanly(ros_env):
     rng = random.Random(11)
     for run in range(5):
         proc = popen("play", ros_env, str(SAMPLE), "--loop", "--rate", "4")
-        time.sleep(rng.uniform(0.5, 2.5))  # start-up included: handlers are in place early
+        read_until(proc, "playing")
+        time.sleep(rng.uniform(0.0, 1.5))  # the random moment itself, not a DDS wait
         code, out, _ = stop(proc, rng.choice([signal.SIGINT, signal.SIGINT, signal.SIGTERM]))
         assert_clean(code, out)
         assert "published" in out and "(stopped)" in out, out

@@ -162,6 +162,8 @@ def main(args: Sequence[str] | None = None) -> int:
     try:
         with RosProcess("play", argv) as process:
             node = Player(bag, options)
+            node.get_logger().info(f"playing {options.bag}: {len(node.publishers_by_topic)} topics, "
+                                   f"rate {options.rate:g}" + (", looping" if options.loop else ""))
             try:
                 waited = (not options.wait_for_subscribers
                           or node.wait_for_subscribers(options.wait_for_subscribers, process.sleep))

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import os
 import sys
 import time
 from datetime import datetime
@@ -223,7 +224,19 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv if args is None else args)
+    """The program (``args`` None: the command line); with ``args`` also callable in-process."""
+    code = record(list(sys.argv if args is None else args))
+    if args is None:
+        # The bag is finished and closed: skip the interpreter's teardown (the DDS participant,
+        # every module; 0.3-0.7 s), so that the process ends right after the recording.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+def record(argv: list[str]) -> int:
+    """Record until SIGINT/SIGTERM; the exit status (0, 1 for a failed write, 2 for bad input)."""
     options = parse_args(remove_ros_args(argv)[1:])
     try:
         with RosProcess("record", argv) as process:
