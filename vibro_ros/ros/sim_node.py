@@ -38,6 +38,7 @@ from vibro_ros.process import RosProcess
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
+from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.parameter_sets import ParameterSets
 from vibro_ros.ros.stepping import Fault, Stepping
 
@@ -77,6 +78,9 @@ class VibroSim(ParameterSets, Node):
         scenario = scenario or load_scenario(default_scenario_path())
         defaults_source = scenario.source
         defaults = parameters.scenario_defaults(scenario)
+        # The namespace gives the default frame prefix; an override ('' included) wins.
+        defaults["frame_prefix"] = defaults["frame_prefix"] or convert.namespace_prefix(
+            self.get_namespace())
         own, notes = (None, []) if ros_argv is None else parameters.override_sources(
             ros_argv, self.get_fully_qualified_name())
         ignored = parameters.declare(self, defaults, self._parameter_overrides, own)
@@ -95,7 +99,8 @@ class VibroSim(ParameterSets, Node):
 
         # (diagnostics first: the recorder takes each channel's QoS from the node's publishers)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS)
-        self.outputs = SimOutputs(self, self.geometry, self.stepper.state,
+        frames = Frames(settings.frame_prefix, settings.odom_frame_id, settings.base_frame_id)
+        self.outputs = SimOutputs(self, robot_model(scenario.params), frames, self.stepper.state,
                                   publish_clock=settings.publish_clock, record=settings.record)
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS)
