@@ -2,11 +2,33 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 9990000000
+    nanoseconds: 10000000000
   starting_time:
-    nanoseconds_since_epoch: 10000000
-  message_count: 7010
+    nanoseconds_since_epoch: 0
+  message_count: 8011
   topics_with_message_count:
+    - topic_metadata:
+        name: /robot_description
+        type: std_msgs/msg/String
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: keep_last
+            depth: 1
+            reliability: reliable
+            durability: transient_local
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: system_default
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+      message_count: 1
     - topic_metadata:
         name: /odom
         type: nav_msgs/msg/Odometry
@@ -140,6 +162,28 @@ rosbag2_bagfile_information:
         type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
       message_count: 1000
     - topic_metadata:
+        name: /joint_states
+        type: sensor_msgs/msg/JointState
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: keep_last
+            depth: 10
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: system_default
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+      message_count: 1000
+    - topic_metadata:
         name: /tf
         type: tf2_msgs/msg/TFMessage
         serialization_format: cdr
@@ -190,10 +234,10 @@ rosbag2_bagfile_information:
   files:
     - path: default_10s_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 10000000
+        nanoseconds_since_epoch: 0
       duration:
-        nanoseconds: 9990000000
-      message_count: 7010
+        nanoseconds: 10000000000
+      message_count: 8011
   custom_data:
     mcap_chunk_compression: zstd
     recorder: vibro_ros 0.1.0

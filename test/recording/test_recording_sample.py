@@ -15,7 +15,7 @@ from conftest import REPO_ROOT
 
 SAMPLE = REPO_ROOT / "bags" / "default_10s"
 SIM_TOPICS = {"/odom", "/tf", "/contact", "/friction_state", "/contact_mode", "/robot_markers",
-              "/clock", "/diagnostics"}
+              "/clock", "/diagnostics", "/robot_description", "/joint_states"}
 WALL_TIME_TOPICS = {"/diagnostics"}  # their values hold wall-time figures of the run
 
 
@@ -45,7 +45,7 @@ def close(a, b, path="") -> None:
 def test_sample_script_reproduces_the_committed_log(tmp_path, ros_context):
     info = read_metadata(SAMPLE)
     assert sum(f.stat().st_size for f in SAMPLE.iterdir()) < 2_000_000
-    assert info.duration == 9_990_000_000 and info.starting_time == 10_000_000
+    assert info.duration == 10_000_000_000 and info.starting_time == 0  # robot_description at 0
     assert {t.name for t in info.topics} == SIM_TOPICS
     assert info.custom_data["recorded_by"] == "/vibro_sim"
     load_script().make_sample(tmp_path / "again", context=ros_context)
@@ -55,7 +55,7 @@ def test_sample_script_reproduces_the_committed_log(tmp_path, ros_context):
     for a, b in zip(old, new):
         if a["topic"] not in WALL_TIME_TOPICS:
             close(a["value"], b["value"], a["topic"])
-    assert len(read_rosbags(SAMPLE)) == info.message_count == 7010
+    assert len(read_rosbags(SAMPLE)) == info.message_count == 8011
 
 
 def test_rosbag2_reads_the_sample_files_metadata_record():
