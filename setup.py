@@ -32,6 +32,7 @@ setup(
         "console_scripts": [
             "sim = vibro_ros.ros.sim_node:main",
             "drive = vibro_ros.ros.drive_node:main",
+            "fleet = vibro_ros.ros.fleet:main",
             "record = vibro_ros.recording.record_node:main",
             "play = vibro_ros.recording.play:main",
             "recover = vibro_ros.recording.recover:main",
@@ -43,5 +44,7 @@ setup(
             "vibro-crosscheck = vibro_ros.crosscheck:main",
             "vibro-robustness = vibro_ros.robustness.cli:main",
         ],
+        # The test harness's fixtures (vibro_ros.testing); inert until a test asks for one.
+        "pytest11": ["vibro_ros = vibro_ros.testing.plugin"],
     },
 )
