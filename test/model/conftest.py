@@ -11,12 +11,14 @@ from vibro_ros.model.simulate import simulate
 
 
 @pytest.fixture(scope="session")
-def default_run(default_params):
-    """4 s of the default scenario at 1 ms (the paper's Fig. 2 window)."""
-    return simulate(default_params, 4.0)
+def default_run(massless_params):
+    """4 s at 1 ms (the paper's Fig. 2 window) of the massless scenario, the set compared
+    with the paper (config/massless.yaml: the default scenario before the device got feet
+    of mass; the measured tolerances of the tests that use it are for this set)."""
+    return simulate(massless_params, 4.0)
 
 
 @pytest.fixture(scope="session")
-def default_reference(default_params):
-    """The reference solution of the default scenario at every millisecond of 4 s."""
-    return solve_reference(default_params, 4.0, t_eval=np.linspace(0.0, 4.0, 4001))
+def default_reference(massless_params):
+    """The reference solution of the massless scenario at every millisecond of 4 s."""
+    return solve_reference(massless_params, 4.0, t_eval=np.linspace(0.0, 4.0, 4001))

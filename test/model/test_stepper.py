@@ -32,7 +32,7 @@ def test_horizontal_push_below_the_limit_never_slips(default_params):
     """A push ramped slowly to 90 % of mu_s*N and held: the feet never move."""
     p = default_params.replace(excitation=QUIET)
     stepper = Stepper(p)
-    limit = p.mu_s * p.m1 * p.g
+    limit = p.mu_s * (p.m1 + p.foot_mass) * p.g
     for i in range(8000):
         push = 0.9 * limit * min(i / 5000.0, 1.0)
         s = stepper.step((push, 0.0))
@@ -148,13 +148,13 @@ def test_switch_is_located_to_the_event_tolerance():
     assert g(hi) <= 0.0 and 0.0 <= hi - root <= EVENT_TOLERANCE
 
 
-def test_events_match_the_reference(default_params, default_reference):
+def test_events_match_the_reference(massless_params, default_reference):
     """The stepper makes the reference's mode switches, in the same order, each in the
     period that contains the reference's switch instant. (The stepper reports a switch at the
     end of that period; that it locates the instant inside the period to EVENT_TOLERANCE is
     test_switch_is_located_to_the_event_tolerance. The reference's switches here lie at
     least 20 us from a period boundary, so the period is unambiguous.)"""
-    stepper = Stepper(default_params)
+    stepper = Stepper(massless_params)
     switches = []
     for _ in range(4000):
         before = stepper.mode

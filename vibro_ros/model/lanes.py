@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vibro_ros.exceptions import ConfigError
 from vibro_ros.model import layout as L
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.physics import forces_at
@@ -103,13 +102,11 @@ def lane_parameters(p: Params, period: float) -> np.ndarray:
             values[f"fk{i + 1}"] = L.FREE_KEEP
         else:
             values[f"fk{i + 1}"] = L.FREE_UNDEFINED
-        free = values.get(f"free{i + 1}")
-        lo, hi = p.stop_min_ratio * l0, p.stop_max_ratio * l0
-        if (p.foot_mass == 0.0 and p.stop_stiffness > 0.0 and free is not None
-                and not lo < free < hi):
-            raise ConfigError(f"leg {i + 1}'s unloaded length {free:.6g} m lies outside its end "
-                              f"stops [{lo:.6g}, {hi:.6g}] m: massless feet in flight would "
-                              "hang in a stop; widen stop_min_ratio/stop_max_ratio")
+        if f"free{i + 1}" in values:
+            # An unloaded leg of massless feet that would relax past a stop rests on it.
+            lo, hi = p.stop_min_ratio * l0, p.stop_max_ratio * l0
+            if p.stop_stiffness > 0.0:
+                values[f"free{i + 1}"] = min(max(values[f"free{i + 1}"], lo), hi)
     for name, value in values.items():
         row[L.P_NAMES.index(name)] = value
     # Rounding of the preload balance, measured with the kernel's own arithmetic, so that the
