@@ -40,6 +40,7 @@ setup(
             "vibro-validate = vibro_ros.validate:main",
             "vibro-sweep = vibro_ros.sweep:main",
             "vibro-optimize = vibro_ros.optimize:main",
+            "vibro-explore = vibro_ros.explore:main",
             "vibro-crosscheck = vibro_ros.crosscheck:main",
             "vibro-robustness = vibro_ros.robustness.cli:main",
         ],

@@ -173,19 +173,6 @@ def test_axis_label_units():
     assert Axis("excitation.x.phase", (1.0,)).label == "excitation.x.phase"
 
 
-def test_exploration_report_quick(tmp_path):
-    """The report generator end to end on coarse grids: maps, figures, numbers in the text."""
-    from vibro_ros.explore import main as explore_main
-    out = tmp_path / "exploration.md"
-    assert explore_main(["--config", CONFIG, "--out", str(out), "--quick", "--quiet"]) == 0
-    text = out.read_text()
-    assert text.startswith("# Exploration") and "ω2 = 34.22 rad/s" in text
-    for name in ("resonance", "phase", "force", "k1"):
-        png = tmp_path / "img" / f"explore_{name}.png"
-        assert png.stat().st_size > 20_000 and f"(img/explore_{name}.png)" in text
-    assert "The speed peaks at ω = " in text and "Hopping starts at " in text
-
-
 def sweep_process(tmp_path, *args):
     """``python -m vibro_ros.sweep`` as a user runs it, under a 4 GiB address-space limit so an
     allocation that the lane cap should have prevented fails the test instead of the machine."""

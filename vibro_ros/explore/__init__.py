@@ -1,0 +1,14 @@
+"""``vibro-explore`` (``python -m vibro_ros.explore``): the exploration report.
+
+Runs the speed maps of docs/exploration.md with the batch stepper (vibro_ros.sweep), draws
+img/explore_*.png beside the report and writes it (docs/exploration.md by default); every
+number and every finding in the document is computed from these runs. ``--quick`` runs
+coarse grids (a smoke test; use ``--out`` to write elsewhere).
+
+Modules: maps (the runs), findings (the figures, one record per map), figures (the PNGs),
+text (the Markdown sections), cli (main).
+"""
+
+from vibro_ros.explore.cli import main
+
+__all__ = ["main"]

@@ -1,0 +1,5 @@
+import sys
+
+from vibro_ros.explore.cli import main
+
+sys.exit(main())
