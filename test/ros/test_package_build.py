@@ -46,6 +46,7 @@ def test_install_layout(workspace):
     assert (prefix / "share/ament_index/resource_index/packages/vibro_ros").is_file()
     assert (prefix / "share/vibro_ros/package.xml").is_file()
     assert (prefix / "share/vibro_ros/config/default.yaml").is_file()
+    assert (prefix / "share/vibro_ros/launch/sim.launch.py").is_file()
     for name in EXECUTABLES:
         exe = prefix / "lib" / "vibro_ros" / name
         assert exe.is_file() and os.access(exe, os.X_OK), exe
