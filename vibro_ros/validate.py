@@ -18,13 +18,19 @@ from pathlib import Path
 import numpy as np
 
 from vibro_ros.config import load_scenario
+from vibro_ros.exceptions import SimulationError
 from vibro_ros.model.analysis import analyze, format_analysis
+from vibro_ros.model.params import params_to_flat
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.simulate import Trajectory, simulate, summarize
+from vibro_ros.model.stepper import Stepper
 from vibro_ros.reporting import keep_sections
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = 4.0  # [s] the paper's plotting window
+POSITION_REQUIREMENT = 1e-4   # [m] stepper position error after WINDOW at 1 ms (MODEL.md)
+SPEED_REQUIREMENT = 0.005     # relative average-speed error of the same run
+UNSTABLE_RUN = 2.0            # [s] how long the paper's exact set is tried with allow_unstable
 
 # The paper's reported figures (MODEL.md, last section): (quantity, value, unit, source).
 PAPER_FIGURES = (
@@ -93,6 +99,32 @@ def convergence_table(params, duration: float = WINDOW) -> tuple[list[tuple], ob
     return rows, ref, ref_wall
 
 
+def differences(default, paper) -> str:
+    """The parameters in which ``default`` differs from the paper's set, as text."""
+    a, b = params_to_flat(default), params_to_flat(paper)
+    changed = [f"{k} = {a[k]:g} instead of {b[k]:g}" if isinstance(a[k], float) else f"{k} = {a[k]}"
+               for k in a if a[k] != b[k]]
+    return "; ".join(changed) if changed else "no parameter differs"
+
+
+def unstable_run(paper) -> tuple[float, float, str | None]:
+    """Step the paper's exact set anyway (allow_unstable) for up to UNSTABLE_RUN s: the time
+    reached [s], the largest body-feet drift [m] and the error that stopped it (None: none)."""
+    stepper = Stepper(paper.replace(allow_unstable=True))
+    drift = 0.0
+    try:
+        for _ in range(int(round(UNSTABLE_RUN / stepper.period))):
+            s = stepper.step()
+            drift = max(drift, math.hypot(s.x - s.feet_x, s.y))
+    except SimulationError as exc:
+        return stepper.time, drift, str(exc)
+    return stepper.time, drift, None
+
+
+def verdict(ok: bool) -> str:
+    return "meets" if ok else "**misses**"
+
+
 def plot_histories(traj: Trajectory, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -144,35 +176,67 @@ def report(img: Path, root: Path = ROOT) -> str:
     accel_over_g = -traj["ay"].min() / default.g
     adv = advance_per_period(traj, default.excitation.x.omega)
     w, (w1, w2) = lin["omega"], lin["mode_omegas"]
+    min_normal = float(np.min(traj["normal_force"][1:]))
+    fy = default.excitation.y.amplitude
+    y_max = summary.max_abs_y
     reasons = {
         "max vertical displacement":
-            f"the paper's 3 mm is the quasi-static deflection (100 N on k2 gives {100 / default.k2 * 1e3:.2g} mm; "
-            f"the feet-held linear model gives {lin['static_y'] * 1e3:.2g} mm quasi-statically). At "
-            f"{w:g} rad/s the excitation sits at {w / w2:.2f} of the upper natural frequency "
-            f"({w2:.4g} rad/s), so the linear dynamic amplitude is {lin['dynamic_y'] * 1e3:.3g} mm; "
-            "the stick-slip feet add the rest",
+            f"the quasi-static deflection under {fy:g} N is {fy / default.k2 * 1e3:.2g} mm on k2 "
+            f"alone and {lin['static_y'] * 1e3:.2g} mm in the feet-held linear model. At {w:g} "
+            f"rad/s the excitation sits "
+            f"at {w / w2:.2f} of the upper natural frequency ({w2:.4g} rad/s), where the linear "
+            f"dynamic amplitude is {lin['dynamic_y'] * 1e3:.3g} mm; the simulated max |y| is "
+            f"{y_max * 1e3:.3g} mm ({y_max / lin['dynamic_y']:.2f} of the linear amplitude)",
         "max horizontal displacement per period":
             f"the advance per period ranges {adv.min() * 1e3:.3g} to {adv.max() * 1e3:.3g} mm (mean "
-            f"{adv.mean() * 1e3:.3g} mm = average speed x period): the response is not periodic, "
-            f"the lightly damped lower mode (zeta = {a_default.modes[0].damping_ratio:.2g}) beats "
-            "with the excitation",
-        "max horizontal speed": "follows the larger dynamic amplitude (resonance, above)",
-        "max vertical speed": "follows the larger dynamic amplitude (resonance, above)",
+            f"{adv.mean() * 1e3:.3g} mm = average speed x period)"
+            + (f": it varies from period to period in the first 4 s (the lower mode's damping ratio "
+               f"is {a_default.modes[0].damping_ratio:.2g})" if adv.max() > 1.2 * adv.min() else ""),
+        "max horizontal speed":
+            f"the feet-held linear model's dynamic x amplitude times omega is "
+            f"{lin['dynamic_x'] * w:.3g} m/s",
+        "max vertical speed":
+            f"the feet-held linear model's dynamic y amplitude times omega is "
+            f"{lin['dynamic_y'] * w:.3g} m/s",
         "average speed":
-            "k1 = 1e4 N/m instead of 0 (the paper's set has no rest state, see below), the exact "
-            "normal force N = F_v instead of eq. 12, and relative leg geometry (MODEL.md items 2, 4)",
+            f"the default scenario differs from the paper's set ({differences(default, paper)}; the "
+            "paper's set has no rest state, see below) and vibro_ros uses the exact normal force "
+            "N = F_v instead of eq. 12 and relative leg geometry (MODEL.md items 2, 4)",
         "vertical acceleration amplitude":
-            f"dynamic amplification as above; the body's downward acceleration reaches "
-            f"{accel_over_g:.2f} g while the feet stay loaded (N > 0 throughout), because F1y pulls "
-            "the body down on top of gravity",
-        "horizontal acceleration amplitude": "dynamic amplification as above",
-        "distance in the first 4 s": "average speed (above) times 4 s",
+            f"the linear dynamic y amplitude times omega^2 is {lin['dynamic_y'] * w * w:.3g} m/s^2; "
+            f"the body's downward acceleration reaches {accel_over_g:.2f} g while the smallest "
+            f"normal force is {min_normal:.3g} N"
+            + (" (the feet stay loaded)" if min_normal > 0 else " (the feet unload)"),
+        "horizontal acceleration amplitude":
+            f"the linear dynamic x amplitude times omega^2 is {lin['dynamic_x'] * w * w:.3g} m/s^2",
+        "distance in the first 4 s": "= average speed (above) x 4 s",
     }
+    paper_verdict = analyze(paper).verdict
+    paper_speed = dict((n, v) for n, v, _, _ in PAPER_FIGURES)["average speed"]
+    agrees = [("the robot walks forward" if summary.average_speed > 0 else None),
+              ("without detaching" if not summary.detached else None),
+              (f"by stick-slip (the feet stick {summary.mode_share['STICK']:.0%} of the time)"
+               if 0 < summary.mode_share["STICK"] < 1 else None),
+              (f"at an average speed of the same order as the paper's {paper_speed:g} m/s "
+               f"({summary.average_speed / paper_speed:.2f} times it)"
+               if 1 / 3 <= summary.average_speed / paper_speed <= 3 else None)]
+    agrees = [a for a in agrees if a]
+    agreement = (f"What agrees with the paper: {', '.join(agrees)}." if agrees else
+                 "None of the paper's qualitative findings (forward stick-slip walking in contact, "
+                 "speed of its order) holds here.")
+    t_fail, drift, failure = unstable_run(paper)
+    unstable_text = (
+        f"Run anyway (`allow_unstable: true`), the body drifts {drift * 100:.0f} cm from the feet "
+        f"and the model stops at t = {t_fail:.3f} s: {failure.split(';')[0]}."
+        if failure else
+        f"Run anyway (`allow_unstable: true`), it completes {t_fail:g} s (largest body-feet drift "
+        f"{drift * 100:.1f} cm).")
     lines = [
         "# Validation of the vibro_ros model",
         "",
         "Generated by `python -m vibro_ros.validate` (do not edit by hand). Scenario: "
-        "`config/default.yaml` (the paper's set with k1 = 1e4 N/m), stepper at 1 ms from rest.",
+        f"`config/default.yaml` (the paper's set with {differences(default, paper)}), stepper at "
+        "1 ms from rest.",
         "",
         "## Time histories and path (the paper's Figs. 2 and 3)",
         "",
@@ -180,7 +244,8 @@ def report(img: Path, root: Path = ROOT) -> str:
         "",
         "![path of the mass centre](img/validation_path.png)",
         "",
-        f"Over the first 4 s: mean speed {summary.average_speed:.4f} m/s, distance {summary.distance:.4f} m, "
+        f"Over the first 4 s: average speed {summary.average_speed:.4f} m/s (`average_speed`: "
+        f"x(4 s) / 4 s from rest, docs/model.md), distance {summary.distance:.4f} m, "
         f"max |y| {summary.max_abs_y * 1e3:.3f} mm; mode shares "
         + ", ".join(f"{k} {v:.1%}" for k, v in summary.mode_share.items())
         + f"; {summary.events} mode switches; no flight: {not summary.detached}.",
@@ -195,13 +260,11 @@ def report(img: Path, root: Path = ROOT) -> str:
                      f"{reasons[name]} |")
     lines += [
         "",
-        "The paper's figures are for its exact parameter set, which has no stable rest state "
-        "(below), computed with its approximate equations (MODEL.md lists seven "
-        "inconsistencies). They are a comparison, not a target: vibro_ros keeps the physics "
-        "exact and reports the differences. What agrees: the robot walks forward by stick-slip "
-        f"without detaching, the feet stick for {summary.mode_share['STICK']:.0%} of the time, "
-        "and the average speed is of the same order (the paper's 0.11 m/s; MapleSim's "
-        "0.45 m in 4 s).",
+        ("The paper's figures are for its exact parameter set, which has no stable rest state "
+         "(below)" if not paper_verdict.ok else "The paper's figures are for its exact parameter set")
+        + ", computed with its approximate equations (MODEL.md lists seven inconsistencies). They "
+        "are a comparison, not a target: vibro_ros keeps the physics exact and reports the "
+        "differences. " + agreement,
         "",
         "Linearized response of the feet-held suspension at the excitation frequency "
         f"({w:g} rad/s; natural frequencies {w1:.4g} and {w2:.4g} rad/s): quasi-static "
@@ -214,7 +277,7 @@ def report(img: Path, root: Path = ROOT) -> str:
         f"energy residual {ref.ledger.relative_residual():.2e} (relative), {ref.nfev} evaluations, "
         f"{ref_wall:.2f} s wall. Error of the stepper at t = 4 s:",
         "",
-        "| period [ms] | position error [m] | mean-speed error | energy residual | wall [s] | order |",
+        "| period [ms] | position error [m] | average-speed error | energy residual | wall [s] | order |",
         "|---|---|---|---|---|---|",
     ]
     previous = None
@@ -224,9 +287,7 @@ def report(img: Path, root: Path = ROOT) -> str:
         previous = err
     lines += [
         "",
-        "The error falls at 4th order (RK4) down to the event tolerance; at 1 ms the position "
-        "error after 4 s is far below the 0.1 mm requirement and the mean-speed error far "
-        "below 0.5 %.",
+        convergence_text(conv),
         "",
         "## Analysis of the default scenario",
         "",
@@ -240,8 +301,7 @@ def report(img: Path, root: Path = ROOT) -> str:
         format_analysis(analyze(paper)),
         "```",
         "",
-        "Run anyway (`allow_unstable: true`), the body drifts along the soft direction until the "
-        "mechanism collapses about half a second in (test/model/test_analysis.py).",
+        unstable_text,
         "",
         "## Independent cross-check",
         "",
@@ -251,6 +311,19 @@ def report(img: Path, root: Path = ROOT) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def convergence_text(conv) -> str:
+    """What the convergence table shows: the observed orders and the 1 ms run against the
+    requirements."""
+    orders = [math.log2(a[1] / b[1]) for a, b in zip(conv, conv[1:])]
+    at_1ms = next(row for row in conv if row[0] == 1e-3)
+    _, err, speed_err, _, _ = at_1ms
+    return (f"Halving the period divides the error by 2^{min(orders):.2f} to 2^{max(orders):.2f} "
+            f"(classical RK4 is 4th order). At 1 ms the position error after 4 s is {err:.2e} m, "
+            f"{POSITION_REQUIREMENT / err:.2g} times below the {POSITION_REQUIREMENT:g} m requirement "
+            f"({verdict(err <= POSITION_REQUIREMENT)}), and the average-speed error {speed_err:.2e}, "
+            f"against {SPEED_REQUIREMENT:.1%} ({verdict(speed_err <= SPEED_REQUIREMENT)}).")
 
 
 def main(argv: list[str] | None = None) -> int:

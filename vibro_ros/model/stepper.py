@@ -21,7 +21,7 @@ from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import EnergyLedger, Mode, State
 
 EVENT_TOLERANCE = 1e-10      # switch instants are bracketed to this width [s] (spec: <= 1e-9)
-MAX_EVENTS_PER_STEP = 16     # mode switches per period before the period is finished as is
+MAX_EVENTS_PER_STEP = 16     # mode switches allowed in one period; one more raises SimulationError
 ROOT_ITERATIONS = 100        # Illinois iterations per switch (converges in ~10)
 
 

@@ -72,8 +72,8 @@ class RunStats:
     """Everything the node counts, since it started (sim time keeps counting across resets).
 
     steps: physics steps; mode_steps: steps spent in each contact mode (indexed by Mode);
-    overruns: ticks that ended more than one tick period behind the wall clock (a missed
-    deadline); dropped_time: sim seconds of backlog given up (see MAX_CATCH_UP);
+    overruns: ticks that ended with the physics still behind the wall clock's target step (the
+    tick's work budget ran out first: a missed deadline); dropped_time: sim seconds of backlog given up (see MAX_CATCH_UP);
     publishes / late_publishes: publish instants, and those later than ``late_after`` [s]
     of wall time after they were due; latency_hist: histogram of that latency;
     commands: wrench messages received; rejected: refused ones by reason kind;
