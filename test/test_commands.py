@@ -64,8 +64,8 @@ def test_validate_writes_the_report_and_keeps_foreign_sections(tmp_path):
     validate.main(["--output", str(target)])
     text = target.read_text()
     assert "MUJOCO TABLE" in text and "Not generated yet" not in text
-    # The paper's figure beside the one the default scenario gives over the same window.
-    params = load_scenario(ROOT / "config" / "default.yaml").params
+    # The paper's figure beside the one the massless scenario gives over the same window.
+    params = load_scenario(ROOT / "config" / "massless.yaml").params
     speed = summarize(simulate(params, validate.WINDOW)).average_speed
     paper = dict((name, value) for name, value, _, _ in validate.PAPER_FIGURES)["average speed"]
     assert f"| average speed | {paper:g} m/s | {speed:.4g} m/s | {speed / paper:.2f} |" in text

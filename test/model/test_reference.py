@@ -69,7 +69,7 @@ def test_convergence_is_fourth_order(massless_params, default_reference):
     far above the reference's own (rtol 1e-10), so every ratio measures the stepper."""
     final = default_reference.s[-1]
     errors = []
-    for period in (1e-3, 5e-4, 2.5e-4, 1.25e-4):   # longer periods are sub-stepped
+    for period in (2e-3, 1e-3, 5e-4, 2.5e-4):   # 4 ms would be sub-stepped (the floor)
         run = simulate(massless_params, 4.0, period=period)
         errors.append(abs(run.final.x - final[0]) + abs(run.final.y - final[1]))
     orders = [np.log2(a / b) for a, b in zip(errors, errors[1:])]
