@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from vibro_ros.model.jit import jit
 from vibro_ros.model.layout import (BODY, BODY_FREE, BODY_RELEASED, BODY_SLIP_BACKWARD,
                                     BODY_SLIP_FORWARD, BODY_STICK, ERR_FLIGHT, ERR_PAINLEVE,
@@ -21,7 +23,8 @@ from vibro_ros.model.layout import (BODY, BODY_FREE, BODY_RELEASED, BODY_SLIP_BA
                                     STOP_LONG, STOP_SHORT, UM, LIFTOFFS, LIFT_FROM, LMIN1, NG,
                                     LMIN2, LMAX1, LMAX2)
 from vibro_ros.model.physics import (F_ERR, F_FRICTION, F_L1, F_L2, F_NB, F_NORMAL, F_SLIP,
-                                     F_TB, body_depth, forces_at, spring_energy, switching_at)
+                                     F_TB, NF, body_depth, copy_forces, forces_at,
+                                     spring_energy, switching_at)
 
 
 @jit
@@ -49,7 +52,7 @@ def contact_mode(t, s, M, P, A, fx, fy):
     """The consistent feet mode on the ground (feet of mass: at rest, vxf = 0): STICK if the
     feet are pressed down and friction holds them; else the slip direction the legs push them
     (massless feet: whose solved velocity agrees with it); FLIGHT if none is consistent."""
-    F = _forces_as(t, s, M, P, A, fx, fy, STICK)
+    F = _forces_as(t, s, M, P, A, fx, fy, np.int64(STICK))
     normal, friction = F[F_NORMAL], F[F_FRICTION]
     if normal > 0.0 and abs(friction) <= P[MU_S] * normal:
         return STICK
@@ -65,7 +68,8 @@ def contact_mode(t, s, M, P, A, fx, fy):
 
 @jit
 def _spring_as(t, s, M, P, A, fx, fy, feet_mode):
-    F = _forces_as(t, s, M, P, A, fx, fy, feet_mode)
+    F = np.empty(NF)
+    copy_forces(_forces_as(t, s, M, P, A, fx, fy, feet_mode), F)
     keep = M[FEET]
     M[FEET] = feet_mode
     e = spring_energy(s, M, P, F)
@@ -107,7 +111,7 @@ def massless_liftoff(t, s, M, P, A, fx, fy):
     M[FEET] = FLIGHT
     M[STOP1] = STOP_FREE
     M[STOP2] = STOP_FREE
-    after = _spring_as(t, s, M, P, A, fx, fy, FLIGHT)
+    after = _spring_as(t, s, M, P, A, fx, fy, np.int64(FLIGHT))
     A[IMPACT] += before - after
     return OK
 
@@ -137,7 +141,7 @@ def _feet_event(t, s, M, P, A, fx, fy, k):
     s[5] = 0.0                                         # touchdown
     if massless:
         # The feet land where they hang; the legs take the body's current height.
-        before = _spring_as(t, s, M, P, A, fx, fy, FLIGHT)
+        before = _spring_as(t, s, M, P, A, fx, fy, np.int64(FLIGHT))
         keep6, keep7 = s[6], s[7]
         s[6], s[7] = 0.0, 0.0
         new = contact_mode(t, s, M, P, A, fx, fy)
@@ -146,7 +150,7 @@ def _feet_event(t, s, M, P, A, fx, fy, k):
             if s[3] >= 0.0:
                 return OK   # a grazing touch at the body's lowest point: touch and go
             return ERR_TOUCHDOWN
-        A[IMPACT] += before - _spring_as(t, s, M, P, A, fx, fy, STICK)
+        A[IMPACT] += before - _spring_as(t, s, M, P, A, fx, fy, np.int64(STICK))
         M[FEET] = new
         return OK
     # Plastic impact with Coulomb friction: the normal impulse m_f*|vz| also brings a
@@ -158,7 +162,7 @@ def _feet_event(t, s, M, P, A, fx, fy, k):
         new_vx = vx - math.copysign(P[MU_K] * vz, vx)
     A[IMPACT] += 0.5 * P[MF] * (vz * vz + vx * vx - new_vx * new_vx)
     s[6], s[7] = new_vx, 0.0
-    if _forces_as(t, s, M, P, A, fx, fy, STICK)[F_NORMAL] <= 0.0:
+    if _forces_as(t, s, M, P, A, fx, fy, np.int64(STICK))[F_NORMAL] <= 0.0:
         M[FEET] = FLIGHT   # the legs pull the stopped feet up harder than gravity: they leave
     elif s[6] > 0.0:
         M[FEET] = SLIP_FORWARD

@@ -25,37 +25,39 @@ from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, 
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
                                     BODY)
 from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB,
-                                     F_NORMAL, F_S1, F_S2, F_SLIP, F_TB, excitation, forces,
+                                     F_NORMAL, F_S1, F_S2, F_SLIP, F_TB, NF, copy_forces,
+                                     excitation, forces,
                                      forces_at, gravity_energy, kinetic_energy, rates,
                                      spring_energy, switching, switching_at)
 
-NF = 18                      # entries of the forces tuple (physics.forces)
-# Rows of a lane's work space W (NW, NS).
+# Rows of a lane's work space W (NW, NS): RK4 stages, trial states, the saved state.
 K1, K2, K3, K4, TMP, SNEW, SEV, SAVE = range(8)
 NW = 8
+# Rows of a lane's forces FB (3, NF): at the segment start, at its end, RK4 stage scratch.
 
 
 @jit
-def rk4(t, s, h, M, P, A, fx, fy, W, out):
+def rk4(t, s, h, M, P, A, fx, fy, W, F, out):
     """One classical RK4 step of size ``h`` [s] from (t, s) into ``out``; ``W[K1]`` must hold
-    the rates at (t, s). Returns the Painleve flag of the stages (0.0: none)."""
+    the rates at (t, s); ``F`` (NF,): scratch for the stages' forces. Returns the Painleve
+    flag of the stages (0.0: none)."""
     half = 0.5 * h
     ex, ey = excitation(P, t + half, fx, fy)      # k2 and k3 share their instant
     k1, k2, k3, k4, tmp = W[K1], W[K2], W[K3], W[K4], W[TMP]
     for i in range(NS):
         tmp[i] = s[i] + half * k1[i]
-    F = forces(tmp, M, P, A, ex, ey)
+    copy_forces(forces(tmp, M, P, A, ex, ey), F)
     err = F[F_ERR]
     rates(tmp, M, P, F, k2)
     for i in range(NS):
         tmp[i] = s[i] + half * k2[i]
-    F = forces(tmp, M, P, A, ex, ey)
+    copy_forces(forces(tmp, M, P, A, ex, ey), F)
     err += F[F_ERR]
     rates(tmp, M, P, F, k3)
     ex, ey = excitation(P, t + h, fx, fy)
     for i in range(NS):
         tmp[i] = s[i] + h * k3[i]
-    F = forces(tmp, M, P, A, ex, ey)
+    copy_forces(forces(tmp, M, P, A, ex, ey), F)
     err += F[F_ERR]
     rates(tmp, M, P, F, k4)
     sixth = h / 6.0
@@ -94,7 +96,7 @@ def illinois_update(lo, hi, g_lo, g_hi, side, mid, gm):
 
 
 @jit
-def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, G):
+def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, Fs, G):
     """Smallest-bracket root of switching function ``i`` on (0, h] with g(0) = g_lo >= 0 >
     g(h) = g_hi, along RK4 steps from (t, s) (``W[K1]``: the rates there). Returns (the
     bracket's right end, where g < 0, so that the state there is just past the switch;
@@ -106,7 +108,7 @@ def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, G):
         if hi - lo <= EVENT_TOLERANCE:
             break
         mid = illinois_trial(lo, hi, g_lo, g_hi, EVENT_TOLERANCE)
-        if rk4(t, s, mid, M, P, A, fx, fy, W, out) != 0.0:
+        if rk4(t, s, mid, M, P, A, fx, fy, W, Fs, out) != 0.0:
             return hi, 1.0
         if switching_at(t + mid, out, M, P, A, fx, fy, G) != 0.0:
             return hi, 1.0
@@ -125,17 +127,11 @@ def _fail(S, M, A, W, Ms, As, code, t):
 
 
 @jit
-def _copy_forces(F, out):
-    for i in range(NF):
-        out[i] = F[i]
-
-
-@jit
 def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
     """Advance one lane one period with external force (fx, fy) [N].
 
     Work space: ``W`` (NW, NS), ``GS`` (3, NG), ``Ms`` (NM,), ``As`` (NA,); carried between
-    periods: ``FB`` (2, NF) forces and ``CV`` (3,) = (valid, fx, fy): the forces and switching
+    periods: ``FB`` (3, NF) forces and ``CV`` (3,) = (valid, fx, fy): the forces and switching
     values at the end of the last period are this period's first (same arithmetic, same
     bits), valid while the external force is unchanged (set CV[0] = 0 after changing P).
     Returns the mode switches made, or -1 when the period failed (then S, M, A are as
@@ -148,7 +144,7 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
     Ms[:] = M
     As[:] = A
     g0, g1, gt = GS[0], GS[1], GS[2]
-    F0, F1 = FB[0], FB[1]
+    F0, F1, Fs = FB[0], FB[1], FB[2]
     k1, s_new, s_ev = W[K1], W[SNEW], W[SEV]
     events = 0
     cap = MAX_EVENTS_PER_STEP * n_sub
@@ -161,17 +157,17 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
             if h <= 0.0:
                 break
             if fresh:
-                _copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
+                copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
                 switching(S, M, P, F0, g0)
             rates(S, M, P, F0, k1)
-            bad = F0[F_ERR] + rk4(t, S, h, M, P, A, fx, fy, W, s_new)
-            _copy_forces(forces_at(t_end, s_new, M, P, A, fx, fy), F1)
+            bad = F0[F_ERR] + rk4(t, S, h, M, P, A, fx, fy, W, Fs, s_new)
+            copy_forces(forces_at(t_end, s_new, M, P, A, fx, fy), F1)
             if bad + F1[F_ERR] != 0.0:
-                return _fail(S, M, A, W, Ms, As, ERR_PAINLEVE, t)
+                return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
             if events >= cap:
                 # Finishing the period without switches would break the friction law, and
                 # looping on would never end: stop, saying where.
-                return _fail(S, M, A, W, Ms, As, ERR_CHATTER, t)
+                return _fail(S, M, A, W, Ms, As, np.int64(ERR_CHATTER), t)
             switching(s_new, M, P, F1, g1)
             best_i = -1
             best_h = h
@@ -179,9 +175,9 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 if g0[i] >= 0.0 and g1[i] < 0.0:
                     if best_i < 0:
                         best_i = i
-                    theta, err = find_switch(i, g0[i], g1[i], h, t, S, M, P, A, fx, fy, W, gt)
+                    theta, err = find_switch(i, g0[i], g1[i], h, t, S, M, P, A, fx, fy, W, Fs, gt)
                     if err != 0.0:
-                        return _fail(S, M, A, W, Ms, As, ERR_PAINLEVE, t)
+                        return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
                     if theta < best_h:
                         best_h, best_i = theta, i
             if best_i < 0:
@@ -191,8 +187,8 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 g0[:] = g1
                 fresh = False
                 break
-            if rk4(t, S, best_h, M, P, A, fx, fy, W, s_ev) != 0.0:
-                return _fail(S, M, A, W, Ms, As, ERR_PAINLEVE, t)
+            if rk4(t, S, best_h, M, P, A, fx, fy, W, Fs, s_ev) != 0.0:
+                return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
             S[:] = s_ev
             t = t + best_h
             code = transition(t, S, M, P, A, fx, fy, best_i)
@@ -204,14 +200,14 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 return _fail(S, M, A, W, Ms, As, code, t)
             fresh = True
     if S[1] - S[5] + P[H] <= 0.0:
-        return _fail(S, M, A, W, Ms, As, ERR_INVERTED, t)
+        return _fail(S, M, A, W, Ms, As, np.int64(ERR_INVERTED), t)
     for i in range(NS):
         if not np.isfinite(S[i]):
-            return _fail(S, M, A, W, Ms, As, ERR_NONFINITE, t)
+            return _fail(S, M, A, W, Ms, As, np.int64(ERR_NONFINITE), t)
     M[STEPS] = steps + 1
     M[EVENTS] += events
     if fresh:   # the period ended on a switch: forces at its end in the new modes
-        _copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
+        copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
         switching(S, M, P, F0, g0)
     CV[0], CV[1], CV[2] = 1.0, fx, fy
     return events
@@ -262,7 +258,7 @@ def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
 @jit
 def lane_work():
     """A lane's carried work space (GS, FB, CV) for :func:`step_period`, nothing cached."""
-    return np.zeros((3, NG)), np.zeros((2, NF)), np.zeros(3)
+    return np.zeros((3, NG)), np.zeros((3, NF)), np.zeros(3)
 
 
 @jit_parallel
@@ -317,6 +313,6 @@ def record_lanes(S, M, A, P, rec):
     for j in prange(S.shape[0]):
         d = np.empty(NS)
         F = np.empty(NF)
-        _copy_forces(forces_at(M[j, STEPS] * P[j, PERIOD], S[j], M[j], P[j], A[j], P[j, FX],
+        copy_forces(forces_at(M[j, STEPS] * P[j, PERIOD], S[j], M[j], P[j], A[j], P[j, FX],
                                P[j, FY]), F)
         record(S[j], M[j], A[j], P[j], P[j, FX], P[j, FY], 0, rec[j], d, F)

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from vibro_ros.model.jit import jit
 from vibro_ros.model.layout import (A0X, B0X, BODY_FREE, BODY_RELEASED, BODY_SLIP_BACKWARD,
                                     BODY_SLIP_FORWARD, BODY_STICK, C1, C2, CG, CLEAR, CS, FEET,
@@ -27,6 +29,7 @@ INF = math.inf
 # Entries of the forces tuple.
 (F_FH, F_FV, F_NORMAL, F_FRICTION, F_SLIP, F_S1, F_S2, F_L1, F_L2, F_L1DOT, F_L2DOT, F_Q1, F_Q2,
  F_NB, F_TB, F_F1X, F_F1Y, F_ERR) = range(18)
+NF = 18
 
 
 @jit
@@ -308,9 +311,18 @@ def forces_at(t, s, M, P, A, fx, fy):
 
 
 @jit
+def copy_forces(F, out):
+    """The forces tuple into an array (NF,): every consumer takes arrays (one compiled
+    version of each)."""
+    for i in range(NF):
+        out[i] = F[i]
+
+
+@jit
 def derivative(t, s, M, P, A, fx, fy, out):
     """ds/dt at (t, s) into ``out``; returns the Painleve flag (the reference solver's rhs)."""
-    F = forces_at(t, s, M, P, A, fx, fy)
+    F = np.empty(NF)
+    copy_forces(forces_at(t, s, M, P, A, fx, fy), F)
     rates(s, M, P, F, out)
     return F[F_ERR]
 
@@ -318,6 +330,7 @@ def derivative(t, s, M, P, A, fx, fy, out):
 @jit
 def switching_at(t, s, M, P, A, fx, fy, G):
     """Switching functions at (t, s) into ``G``; returns the Painleve flag."""
-    F = forces_at(t, s, M, P, A, fx, fy)
+    F = np.empty(NF)
+    copy_forces(forces_at(t, s, M, P, A, fx, fy), F)
     switching(s, M, P, F, G)
     return F[F_ERR]
