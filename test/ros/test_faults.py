@@ -69,11 +69,11 @@ def last_report(executor, spin_until, probe, after: float) -> dict[str, str]:
 
 def test_a_failed_model_keeps_publishing_and_resets_on_request(executor, probe, spin_until,
                                                                 sim_process, call_service):
-    # 400 N down on the massless-feet model: undefined within 0.3 s whatever the phase
-    # ("touchdown ... with legs pulling the feet up"; 200 N forward fails only at some phases).
+    # 300 N backward on the massless-feet model: its slip law is indeterminate within 0.3 s
+    # (Painleve; the model with feet of mass, the device, has no such state).
     proc = start(executor, spin_until, probe, sim_process, "--ros-args", "--params-file",
                  MASSLESS, "-p", "status_period:=0.0")
-    push(executor, spin_until, probe, (0.0, -400.0), 20.0, until=lambda: failed(probe))
+    push(executor, spin_until, probe, (-300.0, 0.0), 20.0, until=lambda: failed(probe))
     report = last_report(executor, spin_until, probe, clock_now(probe))
     assert report["level"] == DiagnosticStatus.ERROR and report["model_failures"] == "1"
     assert report["message"] == report["fault"] and "model_failure at sim time" in report["fault"]
@@ -94,7 +94,7 @@ def test_a_failed_model_keeps_publishing_and_resets_on_request(executor, probe, 
 def test_auto_reset_goes_on_by_itself_counted(executor, probe, spin_until, sim_process):
     proc = start(executor, spin_until, probe, sim_process, "--ros-args", "--params-file",
                  MASSLESS, "-p", "auto_reset:=true", "-p", "status_period:=0.0")
-    push(executor, spin_until, probe, (0.0, -400.0), 20.0, until=lambda: failed(probe))
+    push(executor, spin_until, probe, (-300.0, 0.0), 20.0, until=lambda: failed(probe))
     report = last_report(executor, spin_until, probe, clock_now(probe))
     failures = int(report["model_failures"])
     assert failures >= 1 and report["auto_resets"] == str(failures)
