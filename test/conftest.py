@@ -2,10 +2,13 @@
 shipped scenario files and their parameter sets (``config_dir``, ``default_params``,
 ``paper_params``).
 
-At import this sets the process environment so that nothing in the test run talks DDS
-beyond loopback or to another run: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
-ROS_DOMAIN_ID of this run's own (from the pid, 1..101; override with VIBRO_TEST_DOMAIN_ID).
-Subprocesses get the same variables from the ``ros_env`` fixture.
+The isolation is the public harness's (vibro_ros.testing, docs/testing.md): ``ros_context`` is
+the context of its ``vibro_isolation`` fixture, on a DDS domain id no other test process on the
+machine holds at the same time (file locks), loopback discovery; ``ros_env`` is the matching
+environment for subprocesses. For code that makes its own context from the environment (a
+``main()`` called in-process), ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST is set at import and
+ROS_DOMAIN_ID names a domain locked for the whole session, or the test's own while it holds
+``ros_context``.
 
 Never sleep for a fixed time waiting on DDS: use ``spin_until`` (or ``wait_matched``).
 """
@@ -14,60 +17,54 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Callable
 
 import pytest
 
-DOMAIN_ID = int(os.environ.get("VIBRO_TEST_DOMAIN_ID", 1 + os.getpid() % 101))
 REPO_ROOT = Path(__file__).resolve().parents[1]
-VENV_BIN = Path(sys.executable).parent  # console scripts of `pip install -e .` live here
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
 _prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
 if sys.prefix not in _prefixes:
     os.environ["AMENT_PREFIX_PATH"] = os.pathsep.join(_prefixes + [sys.prefix])
 
-import rclpy  # noqa: E402  (after the environment is set)
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402  (after the environment is set)
 
 from vibro_ros.config import load_scenario  # noqa: E402
+from vibro_ros.testing import lockstep  # noqa: E402
+from vibro_ros.testing.isolation import acquire_domain  # noqa: E402
 
 DEFAULT_TIMEOUT = 10.0  # [s] wall time for any DDS wait; generous for a loaded 2-core CI box
 
 
-def spin_until(executor, predicate: Callable[[], bool], timeout: float = DEFAULT_TIMEOUT,
-               step: float = 0.01) -> bool:
+def spin_until(executor, predicate: Callable[[], bool], timeout: float = DEFAULT_TIMEOUT) -> bool:
     """Spin ``executor`` until ``predicate()`` is true; return False after ``timeout`` [s]."""
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        executor.spin_once(timeout_sec=step)
-    return True
+    return lockstep.spin_until(executor, predicate, timeout)
 
 
 def wait_matched(executor, endpoint, count: int = 1, timeout: float = DEFAULT_TIMEOUT) -> bool:
     """Spin until a publisher sees ``count`` subscriptions, or a subscription ``count`` publishers."""
-    if hasattr(endpoint, "get_subscription_count"):
-        matched = endpoint.get_subscription_count
-    else:
-        matched = endpoint.get_publisher_count
-    return spin_until(executor, lambda: matched() >= count, timeout)
+    return lockstep.wait_matched(executor, endpoint, count, timeout)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def session_domain():
+    """A domain for the session's default contexts, held (file lock) until the run ends."""
+    domain_id, lock = acquire_domain()
+    os.environ["ROS_DOMAIN_ID"] = str(domain_id)
+    try:
+        yield domain_id
+    finally:
+        lock.close()
 
 
 @pytest.fixture
-def ros_context():
-    """An rclpy context of its own, on this run's domain; shut down after the test."""
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
-    try:
-        yield ctx
-    finally:
-        ctx.try_shutdown()
+def ros_context(vibro_isolation, monkeypatch):
+    """An rclpy context of its own on a domain of its own; shut down after the test. While the
+    test runs, ROS_DOMAIN_ID names that domain too."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(vibro_isolation.domain_id))
+    return vibro_isolation.context
 
 
 @pytest.fixture
@@ -109,12 +106,7 @@ def paper_params(config_dir):
 
 
 @pytest.fixture
-def ros_env() -> dict[str, str]:
-    """Environment for subprocesses (installed scripts, ``python -m ...``): same DDS isolation,
-    AMENT_PREFIX_PATH, the venv's bin first on PATH, unbuffered output."""
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
-    env["PATH"] = os.pathsep.join([str(VENV_BIN), env.get("PATH", "")])
-    env["PYTHONUNBUFFERED"] = "1"
-    return env
+def ros_env(vibro_isolation) -> dict[str, str]:
+    """Environment for subprocesses (installed scripts, ``python -m ...``) on the test's domain:
+    loopback discovery, AMENT_PREFIX_PATH, the venv's bin first on PATH, unbuffered output."""
+    return dict(vibro_isolation.env)

@@ -69,10 +69,11 @@ class Contact:
 
 
 class Observer(Node):
-    """Subscribes the sim's odom, contact, contact_mode, /clock and diagnostics (raw bytes:
-    decoding only what is asked for) and keeps what the checks need."""
+    """Subscribes the sim's odom, contact, contact_mode, diagnostics and (``clock``) /clock,
+    the first three as raw bytes, decoded only when asked for; keeps what the checks need."""
 
-    def __init__(self, context, namespace: str = "", name: str = "vibro_test_observer") -> None:
+    def __init__(self, context, namespace: str = "", *, clock: bool = True,
+                 name: str = "vibro_test_observer") -> None:
         super().__init__(name, context=context, namespace=namespace,
                          start_parameter_services=False)
         self.odom_stream: list[bytes] = []      # every odom message, as published (CDR)
@@ -89,7 +90,8 @@ class Observer(Node):
         self.create_subscription(Odometry, "odom", self.odom_callback, QOS, **raw)
         self.create_subscription(WrenchStamped, "contact", self.contact_callback, QOS, **raw)
         self.create_subscription(UInt8, "contact_mode", self.mode_callback, QOS, **raw)
-        self.create_subscription(Clock, "/clock", self.clock_callback, QOS)
+        if clock:  # (the in-process harness reads sim time from the node itself)
+            self.create_subscription(Clock, "/clock", self.clock_callback, QOS)
         self.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics_callback, QOS)
 
     def odom_callback(self, data: bytes) -> None:

@@ -96,7 +96,7 @@ class SimHarness(SimView):
                                "harness steps one publish period at a time")
         self._steps_per_publish = round(ratio)
         self.lockstep = Lockstep(self.executor, wall_timeout)
-        self.observer = self._own(Observer(context, namespace))
+        self.observer = self._own(Observer(context, namespace, clock=False))
         self.lockstep.track(self.node)
         self.lockstep.track(self.observer)
         clock = self.node.outputs.publishers.get("/clock")
