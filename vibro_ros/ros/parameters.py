@@ -49,10 +49,15 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
     "diagnostics_rate": ("diagnostics rate in wall time [Hz] (exclusive 0)", 0.0, 1000.0),
     "publish_clock": ("publish /clock (one sim per ROS domain should)", 0.0, 0.0),
     "record": ("MCAP bag directory recorded in-process; '' = off", 0.0, 0.0),
+    "odom_frame_id": ("frame of the ground (odom's frame_id, the root of /tf)", 0.0, 0.0),
+    "base_frame_id": ("frame of the body (odom's child_frame_id, the URDF's root link)", 0.0, 0.0),
+    "frame_prefix": ("put before every frame name; default: the namespace ('robot1/' in "
+                     "/robot1, '' at the root)", 0.0, 0.0),
     "auto_reset": ("after a model failure reset to rest and go on (counted in diagnostics); "
                    "false = keep publishing the last state until ~/reset", 0.0, 0.0),
 }
-UNBOUNDED = ("publish_clock", "record", "auto_reset")   # no numeric range
+UNBOUNDED = ("publish_clock", "record", "auto_reset", "odom_frame_id", "base_frame_id",
+             "frame_prefix")   # no numeric range
 
 
 def is_runtime(name: str) -> bool:
