@@ -57,6 +57,9 @@ def test_a_failing_test_leaves_a_bag_the_readers_open(tmp_path):
     assert len(by_mcap) == len(by_rosbags) == 300
     assert by_mcap[-1].pose.pose.position.x == by_rosbags[-1].pose.pose.position.x > 0.1
     assert by_mcap[-1].header.stamp.sec == 3
+    with RosbagsReader(bag) as reader:   # the pusher's commands and the run's summary too
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/wrench"] == 300 and counts["/diagnostics"] >= 1
 
 
 def test_a_passing_or_opted_out_test_leaves_no_bag(tmp_path):

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 
 from vibro_ros.testing import RosIsolation
@@ -24,3 +27,12 @@ def test_the_context_is_shut_down_even_when_the_test_fails():
             raise RuntimeError("test failed")
     assert not iso.context.ok()
     iso.close()                                    # safe twice
+
+
+def test_the_plugin_imports_no_ros_until_a_fixture_is_used():
+    """Installed with vibro_ros, the plugin loads in every pytest run: it must cost nothing."""
+    code = ("import sys, vibro_ros.testing.plugin, vibro_ros.testing; "
+            "print(sorted(m for m in ('rclpy', 'vibro_ros.ros.sim_node') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, check=True)
+    assert out.stdout.strip() == "[]"

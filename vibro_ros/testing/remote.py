@@ -11,6 +11,7 @@ in-process :class:`~vibro_ros.testing.SimHarness` is).
 
 from __future__ import annotations
 
+import inspect
 import math
 import signal
 import subprocess
@@ -29,8 +30,9 @@ from vibro_ros.testing.sim import DEFAULT_WALL_TIMEOUT, EXECUTORS
 
 NodeT = TypeVar("NodeT", bound=Node)
 # The sim's topics (docs/ros_interface.md), relative to its namespace
-SIM_TOPICS = ("wrench", "odom", "contact", "friction_state", "contact_mode", "robot_markers",
-              "diagnostics", "/clock", "/tf")
+SIM_INPUTS = ("wrench",)
+SIM_OUTPUTS = ("odom", "contact", "friction_state", "contact_mode", "robot_markers",
+               "diagnostics", "/clock", "/tf")
 STOP_TIMEOUT = 30.0          # [s] wall for the sim to finish its bag and exit after SIGINT
 DIAGNOSTICS_RATE = 10.0      # [Hz] wall: how soon the test learns of a model failure
 
@@ -80,6 +82,25 @@ def sim_arguments(*, scenario: Scenario | str | Path | None, params: Mapping[str
     return args
 
 
+def first_message(sub) -> list:
+    """A list that gets an item when ``sub`` takes its first message (its callback is then
+    put back as it was)."""
+    got: list = []
+    callback = sub.callback
+    if inspect.iscoroutinefunction(callback):
+        async def first(*args):
+            got.append(True)
+            sub.callback = callback
+            return await callback(*args)
+    else:
+        def first(*args):
+            got.append(True)
+            sub.callback = callback
+            return callback(*args)
+    sub.callback = first
+    return got
+
+
 class SimProcess(SimView):
     """The sim in a subprocess on ``isolation``'s domain; the test's nodes in this process.
 
@@ -121,10 +142,12 @@ class SimProcess(SimView):
         finally:
             if output is not subprocess.DEVNULL:
                 output.close()
-        if not self.spin_until(lambda: self.observer.odom_stream or self._exited()):
+        observer = self.observer
+        if not self.spin_until(lambda: (len(observer.odom_stream) >= 2 and observer.clock > 0)
+                               or self._exited()):
             self.close()
-            raise HarnessError(f"the sim process sent no odom within {wall_timeout:g} s"
-                               + self._log_hint())
+            raise HarnessError(f"no odom and /clock from the sim process within "
+                               f"{wall_timeout:g} s" + self._log_hint())
         if self._exited():
             self.close()
             raise HarnessError(f"the sim process exited with status {self.returncode} "
@@ -153,13 +176,20 @@ class SimProcess(SimView):
         if not node.get_parameter("use_sim_time").value:
             node.set_parameters([Parameter("use_sim_time", value=True)])
         self._own(node)
-        sim_topics = [self.observer.resolve_topic_name(name) for name in SIM_TOPICS]
-        endpoints = [e for e in [*node.subscriptions, *node.publishers]
-                     if e.topic_name in sim_topics]
-        for endpoint in endpoints:
-            if not self.wait_matched(endpoint):
-                raise HarnessError(f"{endpoint.topic_name} of {node.get_name()} not matched "
-                                   f"with the sim process after {self.wall_timeout:g} s")
+        # Matched in the graph is not yet receiving: wait for a first message on each of
+        # its subscriptions to the sim (right after discovery Fast DDS may hold a few back).
+        outputs = {self.observer.resolve_topic_name(name) for name in SIM_OUTPUTS}
+        inputs = {self.observer.resolve_topic_name(name) for name in SIM_INPUTS}
+        waiting = {sub.topic_name: first_message(sub) for sub in node.subscriptions
+                   if sub.topic_name in outputs}
+        if not self.spin_until(lambda: all(got for got in waiting.values())):
+            late = sorted(topic for topic, got in waiting.items() if not got)
+            raise HarnessError(f"{node.get_name()} received nothing on {', '.join(late)} from "
+                               f"the sim process within {self.wall_timeout:g} s")
+        for pub in node.publishers:
+            if pub.topic_name in inputs and not self.wait_matched(pub):
+                raise HarnessError(f"{pub.topic_name} of {node.get_name()} not matched with "
+                                   f"the sim process after {self.wall_timeout:g} s")
         return node
 
     def node_options(self, **parameters: Any) -> dict[str, Any]:

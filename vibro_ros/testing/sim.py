@@ -206,11 +206,15 @@ class SimHarness(SimView):
 
     # ------------------------------------------------------------------ life cycle
     def close(self) -> None:
-        """Finish the bag, destroy every node of the harness and stop the executor.
-        Safe to call twice."""
+        """Publish (and record) a last diagnostics message, finish the bag, destroy every node
+        of the harness and stop the executor. Safe to call twice."""
         nodes, self._nodes = self._nodes, []
         if not nodes:
             return
+        if self.context.ok():
+            # The run's summary (failures, commands, mode shares) as the last diagnostics
+            # message: into the bag too, whatever the wall-clock diagnostics timer managed.
+            self.node.diagnostics_callback()
         self.node.close()
         for node in reversed(nodes):
             self.executor.remove_node(node)
