@@ -2,7 +2,7 @@
 run, with the path in the failure report ("vibro_ros bag"), ready for Foxglove.
 
 Skipped unless VIBRO_EXAMPLES_FAIL_ON_PURPOSE=1, so that CI stays green; vibro_ros's own
-suite (test/testing/test_failure_bag.py) runs it in a pytest subprocess and opens the bag.
+suite (test/testing/test_plugin.py) runs it in a pytest subprocess and opens the bag.
 """
 
 from __future__ import annotations
