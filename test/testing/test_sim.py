@@ -4,8 +4,10 @@ options, failures and bad input."""
 from __future__ import annotations
 
 import hashlib
+from pathlib import Path
 
 import pytest
+import yaml
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -15,6 +17,7 @@ from vibro_ros.ros.drive_node import Drive
 from vibro_ros.testing import HarnessError, Mode, RosIsolation, SimHarness
 from vibro_examples.pusher import Pusher
 
+REPO_ROOT = Path(__file__).resolve().parents[2]
 GENERATOR_OFF = {"excitation.x.amplitude": 0.0, "excitation.y.amplitude": 0.0}
 
 
@@ -136,3 +139,18 @@ def test_publish_rate_must_divide_the_physics_rate(vibro_isolation):
         SimHarness(vibro_isolation.context, params={"publish_rate": 300.0})
     with pytest.raises(ValueError, match="executor"):
         SimHarness(vibro_isolation.context, executor="multi")
+
+
+def test_a_scenario_file_gives_the_defaults_and_params_override_it(vibro_sim_factory, tmp_path):
+    document = yaml.safe_load((REPO_ROOT / "config" / "default.yaml").read_text())
+    (section,) = document.values()
+    section["ros__parameters"]["publish_rate"] = 50.0
+    scenario = tmp_path / "fifty.yaml"
+    scenario.write_text(yaml.safe_dump(document))
+    sim = vibro_sim_factory(scenario=scenario, bag=False)
+    sim.advance(1.0)
+    assert len(sim.odom_stream) == 50
+    sim.close()
+    sim = vibro_sim_factory(scenario=scenario, params={"publish_rate": 20.0}, bag=False)
+    sim.advance(1.0)
+    assert len(sim.odom_stream) == 20

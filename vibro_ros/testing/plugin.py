@@ -83,7 +83,7 @@ class _Bags:
         config = request.config
         self.enabled = not config.getoption("--vibro-no-bag")
         chosen = config.getoption("--vibro-bag-dir")
-        name = re.sub(r"[^\w.-]+", "_", self.item.name)[:100]
+        name = re.sub(r"[^\w.-]+", "_", self.item.nodeid)[-100:]
         self.root = Path(chosen) / name if chosen else tmp_path / "vibro_bags"
         self.item.stash[BAGS] = []
 

@@ -107,14 +107,16 @@ class SimProcess(SimView):
     Parameters are those of :class:`~vibro_ros.testing.SimHarness`, plus
     ``real_time_factor`` (the subprocess's pacing) and ``log`` (a file for its output; by
     default next to the bag, else discarded). :attr:`returncode` is the exit status after
-    :meth:`close`.
+    :meth:`close`. The executor defaults to "single": the sim paces the run here, so the
+    EventsExecutor's lower overhead buys nothing, and with messages still arriving from
+    another process while nodes are destroyed it has crashed (segmentation fault).
     """
 
     def __init__(self, isolation: RosIsolation, *, scenario: Scenario | str | Path | None = None,
                  params: Mapping[str, Any] | None = None, namespace: str = "",
                  bag: str | Path | None = None, real_time_factor: float = 1.0,
                  log: str | Path | None = None, wall_timeout: float = DEFAULT_WALL_TIMEOUT,
-                 executor: str = "events") -> None:
+                 executor: str = "single") -> None:
         if not real_time_factor >= 0:
             raise ValueError(f"real_time_factor must be >= 0, got {real_time_factor!r}")
         if executor not in EXECUTORS:

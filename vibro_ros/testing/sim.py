@@ -87,6 +87,7 @@ class SimHarness(SimView):
                              scenario=as_scenario(scenario),
                              parameter_overrides=sim_parameters(params, bag))
         self._own(self.node)
+        self.lockstep = Lockstep(self.executor, wall_timeout)
         settings = self.node.settings
         ratio = settings.physics_rate / settings.publish_rate
         if abs(ratio - round(ratio)) > 1e-9:
@@ -95,7 +96,6 @@ class SimHarness(SimView):
                                f"multiple of publish_rate {settings.publish_rate:g} Hz: the "
                                "harness steps one publish period at a time")
         self._steps_per_publish = round(ratio)
-        self.lockstep = Lockstep(self.executor, wall_timeout)
         self.observer = self._own(Observer(context, namespace, clock=False))
         self.lockstep.track(self.node)
         self.lockstep.track(self.observer)
@@ -215,6 +215,7 @@ class SimHarness(SimView):
             # The run's summary (failures, commands, mode shares) as the last diagnostics
             # message: into the bag too, whatever the wall-clock diagnostics timer managed.
             self.node.diagnostics_callback()
+            self.lockstep.settle()   # nothing in flight while the nodes go
         self.node.close()
         for node in reversed(nodes):
             self.executor.remove_node(node)
