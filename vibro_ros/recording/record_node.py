@@ -42,10 +42,10 @@ from vibro_ros.recording.recorder import Recorder, resolve_topic
 from vibro_ros.recording.schema import normalize_type_name
 from vibro_ros.recording.writer import COMPRESSIONS, BagExistsError
 
-# The sim's topics (relative names resolve in --namespace). /tf only where tf2_msgs exists;
-# otherwise it is derived from odom.
-SIM_TOPICS = ("/tf", "wrench", "odom", "contact", "friction_state", "contact_mode",
-              "robot_markers", "/diagnostics", "/clock")
+# The sim's topics (relative names resolve in --namespace); robot_description is latched, so
+# a recorder started later still gets it. Without /tf in the graph, /tf is derived from odom.
+SIM_TOPICS = ("/tf", "robot_description", "wrench", "odom", "contact", "friction_state",
+              "contact_mode", "joint_states", "robot_markers", "/diagnostics", "/clock")
 NODE_NAME = "vibro_record"
 TAKE_LIMIT = 0.25  # [s] at most this long after the stop signal taking already delivered messages
 
