@@ -19,6 +19,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/foxglove", glob("config/foxglove/*")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     python_requires=">=3.10",
     # Runtime libraries come from package.xml (rosdep) or requirements.txt (pip), as in ros2/examples.
@@ -32,6 +33,7 @@ setup(
         "console_scripts": [
             "sim = vibro_ros.ros.sim_node:main",
             "drive = vibro_ros.ros.drive_node:main",
+            "fleet = vibro_ros.ros.fleet:main",
             "record = vibro_ros.recording.record_node:main",
             "play = vibro_ros.recording.play:main",
             "recover = vibro_ros.recording.recover:main",
@@ -40,6 +42,7 @@ setup(
             "vibro-validate = vibro_ros.validate:main",
             "vibro-sweep = vibro_ros.sweep:main",
             "vibro-optimize = vibro_ros.optimize:main",
+            "vibro-explore = vibro_ros.explore:main",
             "vibro-crosscheck = vibro_ros.crosscheck:main",
             "vibro-robustness = vibro_ros.robustness.cli:main",
         ],
