@@ -28,8 +28,8 @@ def running(executor, spin_until, probe, proc):
 def test_a_second_sim_of_the_same_name_is_refused(executor, probe, spin_until, sim_process):
     first = sim_process("--ros-args", "-p", "status_period:=0.0")
     running(executor, spin_until, probe, first)
-    # (past the first one's own start-up check: sim time 2 s at real-time factor 1)
-    assert spin_until(executor, lambda: probe.received["/clock"][-1].clock.sec >= 2,
+    # (past the first one's own start-up check, graph.WINDOW: sim time 4 s at factor 1)
+    assert spin_until(executor, lambda: probe.received["/clock"][-1].clock.sec >= 4,
                       timeout=START_TIMEOUT)
     rc, out = finish(sim_process(), None)
     assert rc == 2, out

@@ -7,11 +7,10 @@ import time
 
 from rclpy.node import Node
 
-# [s] wall: the check ends this long after the node first sees any other node in the graph
-# (discovery has then reached it), and at the latest WINDOW after the start. So a sim that
-# has run for a while keeps running when a newcomer of its name appears (the newcomer
-# refuses); two started within that time of each other may both refuse.
-SETTLE = 0.5
+# [s] wall after its start during which a sim refuses to run when another node of its name
+# is in the graph (discovery on loopback takes well under a second even on a busy machine).
+# After it, a sim keeps running when a newcomer of its name appears: the newcomer refuses.
+# Two sims started within WINDOW of each other may both refuse.
 WINDOW = 3.0
 INTERVAL = 0.05         # [s] wall between two looks at the graph
 
@@ -22,7 +21,7 @@ def full_name(name: str, namespace: str) -> str:
 
 
 class StartupCheck:
-    """Looks for another node of ``node``'s full name while the node starts (see SETTLE)."""
+    """Looks for another node of ``node``'s full name while the node starts (see WINDOW)."""
 
     def __init__(self, node: Node) -> None:
         self.node = node
@@ -31,7 +30,6 @@ class StartupCheck:
         now = time.monotonic()
         self._end = now + WINDOW
         self._next = now
-        self._settled = False
 
     def done(self) -> bool:
         """True once a conflict was found (``conflict`` says why) or the window ended."""
@@ -48,7 +46,4 @@ class StartupCheck:
                              f"{domain}: start this one in another namespace (--ros-args -r "
                              "__ns:=/robot2) or domain")
             return True
-        if not self._settled and any(name != self.fqn for name in names):
-            self._settled = True
-            self._end = min(self._end, now + SETTLE)
         return False

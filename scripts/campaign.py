@@ -1,0 +1,164 @@
+"""The hostile-input campaign of issue 15, rerunnable: every attack against the installed
+executables, from other processes, over DDS on loopback only; prints a table and, with
+``--write``, puts it into docs/reliability.md.
+
+    .venv/bin/python scripts/campaign.py [--only 3,5] [--write docs/reliability.md]
+
+Each attack is a function in scripts/campaign_sim.py (the sim and drive) or
+scripts/campaign_tools.py (bags and headless tools) returning an :class:`Outcome`; the
+verdict is computed from what was observed. The run is bounded (a few minutes on 2 cores):
+every process has a timeout and is killed at the end. DDS: ROS_AUTOMATIC_DISCOVERY_RANGE=
+LOCALHOST and a ROS_DOMAIN_ID of the campaign's own; nothing is sent beyond loopback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent          # the venv's console scripts
+DOMAIN_ID = 102 + os.getpid() % 100         # apart from the tests' 1..101
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
+os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+os.environ["PYTHONUNBUFFERED"] = "1"
+PROCESS_TIMEOUT = 30.0                      # [s] wall: any one command
+START_TIMEOUT = 30.0                        # [s] wall: a node up and publishing
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One attack: the issue item, what was done, what must happen, what happened, verdict."""
+
+    item: int
+    attack: str
+    expected: str
+    observed: str
+    held: bool
+
+
+class Procs:
+    """Processes the campaign started; everything still running is killed at the end."""
+
+    def __init__(self, workdir: Path) -> None:
+        self.workdir = workdir
+        self.started: list[subprocess.Popen] = []
+
+    def start(self, program: str, *args: str) -> subprocess.Popen:
+        proc = subprocess.Popen([str(BIN / program), *args], cwd=self.workdir, text=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                env=dict(os.environ))
+        self.started.append(proc)
+        return proc
+
+    def run(self, program: str, *args: str, timeout: float = PROCESS_TIMEOUT
+            ) -> tuple[int | None, str, float]:
+        """(exit status or None if it had to be killed, output, wall seconds)."""
+        start = time.monotonic()
+        proc = self.start(program, *args)
+        return (*self.finish(proc, None, timeout), time.monotonic() - start)
+
+    @staticmethod
+    def finish(proc: subprocess.Popen, sig: int | None = signal.SIGINT,
+               timeout: float = PROCESS_TIMEOUT) -> tuple[int | None, str]:
+        if sig is not None and proc.poll() is None:
+            proc.send_signal(sig)
+        try:
+            out, _ = proc.communicate(timeout=timeout)
+            return proc.returncode, out
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+            return None, out
+
+    def close(self) -> None:
+        for proc in self.started:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+
+
+def one_line_refusal(rc: int | None, out: str) -> tuple[bool, str]:
+    """Exit 2, no traceback: (held, what was seen)."""
+    lines = [line for line in out.splitlines() if line.strip()]
+    plain = [line for line in lines if not line.startswith("[")]   # not ROS log lines
+    tail = (plain or lines or [""])[-1][:110]
+    held = rc == 2 and "Traceback" not in out
+    return held, f"exit {rc}{', traceback' if 'Traceback' in out else ''}: {tail}"
+
+
+def markdown(outcomes: list[Outcome], seconds: float) -> str:
+    held = sum(o.held for o in outcomes)
+    missed = sorted({o.item for o in outcomes if not o.held})
+    rows = "\n".join(f"| {o.item} | {o.attack} | {o.expected} | {o.observed.replace('|', '/')} "
+                     f"| {'holds' if o.held else 'FAILS'} |" for o in outcomes)
+    verdict = (f"All {len(outcomes)} attacks hold." if not missed else
+               f"{held} of {len(outcomes)} attacks hold; items {missed} fail.")
+    return (f"{verdict} Campaign run: {seconds:.0f} s wall, ROS domain {DOMAIN_ID}, loopback "
+            "only (`scripts/campaign.py`).\n\n"
+            "| item | attack | must | observed | verdict |\n|---|---|---|---|---|\n" + rows + "\n")
+
+
+def write_section(path: Path, text: str) -> None:
+    start, end = "<!-- campaign:start -->", "<!-- campaign:end -->"
+    doc = path.read_text() if path.is_file() else ""
+    if start in doc and end in doc:
+        head, rest = doc.split(start, 1)
+        doc = head + start + "\n" + text + rest[rest.index(end):]
+    else:
+        doc += f"\n{start}\n{text}{end}\n"
+    path.write_text(doc)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--only", default="", help="comma-separated issue items to run")
+    parser.add_argument("--write", type=Path, help="markdown file to put the table into")
+    parser.add_argument("--seed", type=int, default=15, help="seed of the random moments")
+    args = parser.parse_args(argv)
+    sys.path.insert(0, str(Path(__file__).parent))
+    import campaign_sim
+    import campaign_tools
+
+    attacks = sorted(campaign_sim.ATTACKS + campaign_tools.ATTACKS, key=lambda a: a[0])
+    only = {int(i) for i in args.only.split(",") if i.strip()}
+    done = set()
+    rng = random.Random(args.seed)
+    outcomes: list[Outcome] = []
+    start = time.monotonic()
+    with tempfile.TemporaryDirectory(prefix="vibro_campaign_") as tmp:
+        procs = Procs(Path(tmp))
+        try:
+            for item, attack in attacks:
+                if (only and item not in only) or attack in done:
+                    continue          # (one function may cover two items: 19 and 20)
+                done.add(attack)
+                try:
+                    got = attack(procs, rng)
+                except Exception as exc:  # an attack that breaks is itself a finding
+                    got = [Outcome(item, "(campaign step)", "runs", f"{type(exc).__name__}: "
+                                   f"{exc}"[:150], False)]
+                for outcome in got:
+                    outcomes.append(outcome)
+                    print(f"{outcome.item:>2} {'holds' if outcome.held else 'FAILS':5} "
+                          f"{outcome.attack}: {outcome.observed}", flush=True)
+        finally:
+            procs.close()
+    text = markdown(outcomes, time.monotonic() - start)
+    print("\n" + text)
+    if args.write:
+        write_section(args.write, text)
+    return 0 if all(o.held for o in outcomes) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
