@@ -19,6 +19,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/foxglove", glob("config/foxglove/*")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     python_requires=">=3.10",
     # Runtime libraries come from package.xml (rosdep) or requirements.txt (pip), as in ros2/examples.
@@ -41,6 +42,7 @@ setup(
             "vibro-validate = vibro_ros.validate:main",
             "vibro-sweep = vibro_ros.sweep:main",
             "vibro-optimize = vibro_ros.optimize:main",
+            "vibro-explore = vibro_ros.explore:main",
             "vibro-crosscheck = vibro_ros.crosscheck:main",
             "vibro-robustness = vibro_ros.robustness.cli:main",
         ],
