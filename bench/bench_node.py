@@ -312,7 +312,7 @@ def report(rt: dict, rt_events: dict, rt_fifo: dict | None, fast_runs: dict, bd:
          f"{rt_fifo['node_p50_ms']:.1f} / {rt_fifo['node_p99_ms']:.1f} ms; "
          f"{rt_fifo['overruns']:.0f} in {rt_fifo['wall']:.0f} s (real-time factor "
          f"{rt_fifo['rtf']:.4f}, CPU {rt_fifo['cpu']:.1f} %)" if rt_fifo else "not run", "", ""),
-        ("step overruns (ticks > 20 ms behind)", f"{rt['overruns']:.0f}", "0",
+        ("step overruns (ticks that ended with the physics behind the wall clock)", f"{rt['overruns']:.0f}", "0",
          mark(rt["overruns"] == 0)),
         ("late publishes (> 5 ms after due)", f"{rt['late']:.0f} of {rt['publishes']:.0f}", "", ""),
         ("sim time dropped", f"{rt['dropped']:.3f} s", "0", mark(rt["dropped"] == 0)),
@@ -336,16 +336,27 @@ def report(rt: dict, rt_events: dict, rt_fifo: dict | None, fast_runs: dict, bd:
     table += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     other = rt["cpu"] - bd["physics_pct"] - bd["publish_pct"]
     per_core = fa["rtf"] * 100.0 / max(fa["cpu"], 1e-9)
-    fifo_note = (f"{fifo['p99_ms']:.0f} ms under SCHED_FIFO (so the stalls are mostly the VM's, "
-                 "not the Linux scheduler's)" if fifo else "no better at a higher priority")
+    fifo_note = (f"; under SCHED_FIFO {fifo['p99_ms']:.0f} ms" if fifo else
+                 "; a higher priority was not allowed here")
+    machine_bound = control["p99_ms"] > t["jitter_ms"]
+    tracks = rt["node_p99_ms"] <= 1.5 * control["p99_ms"]
+    paced = abs(rt["rtf"] - 1) <= t["rtf"] and rt["dropped"] == 0
     machine_note = (
-        "**Jitter and overruns come from the machine here.** This box is a shared 2-core VM: a "
-        f"bare sleep loop with no ROS at all (the control rows) wakes up {control['p99_ms']:.0f} "
-        f"ms late at its p99, and {fifo_note}; no user-space program meets a 2 ms p99 on it. "
-        "The node's median latency (the control's plus the batch's compute) shows what it adds "
-        "itself; the p99 and the overruns track the control. The pacing absorbs the stalls: "
-        "the real-time factor stays on target and no sim time is dropped. Likewise the fast "
-        f"runs are bounded by the CPU share the sim got: per full core that is about "
+        (f"**The machine limits the jitter here.** A bare sleep loop with no ROS at all (the "
+         f"control rows) wakes up {control['p99_ms']:.0f} ms late at its p99{fifo_note}, above the "
+         f"{t['jitter_ms']:g} ms target by itself. " if machine_bound else
+         f"A bare sleep loop with no ROS at all (the control rows) wakes up "
+         f"{control['p99_ms']:.1f} ms late at its p99{fifo_note}, within the {t['jitter_ms']:g} ms "
+         "target: the node's own jitter is its own. ")
+        + (f"The node's p99 ({rt['node_p99_ms']:.0f} ms) is within 1.5x of the control's. "
+           if tracks else
+           f"The node's p99 ({rt['node_p99_ms']:.0f} ms) is {rt['node_p99_ms'] / control['p99_ms']:.1f}x "
+           "the control's: the node adds to the machine's stalls. ")
+        + (f"The pacing absorbs the stalls: the real-time factor is {rt['rtf']:.4f} and no sim "
+           "time is dropped. " if paced else
+           f"The pacing does not absorb them: real-time factor {rt['rtf']:.4f}, "
+           f"{rt['dropped']:.3f} s of sim time dropped. ")
+        + f"The fast runs are bounded by the CPU share the sim got: per full core that is about "
         f"{per_core:.0f}x real time.")
     return "\n".join([
         "## Sim node (bench/bench_node.py)",
@@ -370,10 +381,10 @@ def report(rt: dict, rt_events: dict, rt_fifo: dict | None, fast_runs: dict, bd:
         "(it rebuilds its wait set on every wake-up: a bare rclpy node with nothing but a "
         f"100 Hz timer uses {bd['executor_pct']:.1f} % of a core on this machine), Fast DDS's "
         "threads and running each 10 ms batch with cold caches. rclpy's C++ EventsExecutor "
-        "(`--executor events`, experimental in rclpy) dispatches for much less. The node "
-        "publishes CDR bytes "
-        "made by the recorder's encoders; rclpy's conversion of message objects costs several "
-        "times more per instant.",
+        f"(`--executor events`, experimental in rclpy) uses {rt_events['cpu']:.1f} % against "
+        f"{rt['cpu']:.1f} % of a core. The node publishes CDR bytes made by the recorder's "
+        "encoders (the recording section's last table compares publishing a message object with "
+        "publishing its bytes).",
         "",
         f"Sim log: `{rt['summary'].split(']: ')[-1]}`",
     ])
