@@ -6,11 +6,13 @@ import sys
 
 from std_msgs.msg import UInt8
 
+from vibro_ros.testing.isolation import DOMAIN_IDS
+
 
 def test_environment_is_isolated(ros_context, ros_env):
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     domain_id = ros_context.get_domain_id()
-    assert 1 <= domain_id <= 101
+    assert domain_id in DOMAIN_IDS
     assert os.environ["ROS_DOMAIN_ID"] == str(domain_id)
     assert sys.prefix in os.environ["AMENT_PREFIX_PATH"].split(os.pathsep)
     out = subprocess.run([sys.executable, "-c", "import os; print(os.environ['ROS_DOMAIN_ID'])"],

@@ -19,8 +19,11 @@ from typing import IO
 import rclpy
 from rclpy.context import Context
 
-DOMAIN_IDS = range(1, 102)   # Fast DDS ports stay below 65535 for ids up to 232; ROS 2's
-                             # docs advise 0..101 on Linux (ephemeral ports above)
+# Above 0..101, where ROS systems (and test runs not using these locks) usually live, so a
+# test never joins a live system's domain on this machine; Fast DDS's ports stay below 65535
+# for a few dozen participants per domain up to 230. (Ports of these domains may fall in
+# Linux's ephemeral range: Fast DDS then moves to the next free one.)
+DOMAIN_IDS = range(102, 231)
 LOCK_DIR_NAME = "vibro_ros-domains"
 
 
