@@ -43,12 +43,15 @@ def strict_json(text: str) -> dict:
 
 
 def failing_scenario(tmp_path: Path) -> Path:
-    """The massless-feet scenario with a 600 N vertical excitation: it hops, and a touchdown
-    with the legs pulling the feet up is a state that model does not define."""
+    """The massless-feet scenario hopping (600 N vertical excitation) under a 2000 N backward
+    offset: it slips backward and flies until massless feet slipping become indeterminate
+    (Painleve), a state that model does not define (after ~0.34 s)."""
     text = (ROOT / "config" / "massless.yaml").read_text()
-    assert "y: {amplitude: 100.0," in text
+    old_x, old_y = "x: {amplitude: 100.0, omega: 30.0, phase: 0.0, offset: 0.0}", "y: {amplitude: 100.0,"
+    assert old_x in text and old_y in text
     path = tmp_path / "hops.yaml"
-    path.write_text(text.replace("y: {amplitude: 100.0,", "y: {amplitude: 600.0,"))
+    path.write_text(text.replace(old_x, old_x.replace("offset: 0.0", "offset: -2000.0"))
+                    .replace(old_y, "y: {amplitude: 600.0,"))
     return path
 
 
