@@ -14,7 +14,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # Every module of the model and of the headless command-line tools.
 HEADLESS = (
     "vibro_ros.model.params", "vibro_ros.model.state", "vibro_ros.model.geometry",
-    "vibro_ros.model.dynamics", "vibro_ros.model.analysis", "vibro_ros.model.stepper",
+    "vibro_ros.model.physics", "vibro_ros.model.events", "vibro_ros.model.kernel",
+    "vibro_ros.model.layout", "vibro_ros.model.lanes", "vibro_ros.model.jit",
+    "vibro_ros.model.analysis", "vibro_ros.model.stepper", "vibro_ros.validate_regimes",
     "vibro_ros.model.batch", "vibro_ros.model.reference", "vibro_ros.model.simulate",
     "vibro_ros.model.motion_check", "vibro_ros.config", "vibro_ros.analyze", "vibro_ros.run",
     "vibro_ros.validate", "vibro_ros.sweep", "vibro_ros.optimize", "vibro_ros.explore",
