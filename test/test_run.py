@@ -12,11 +12,13 @@ import sys
 import tracemalloc
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vibro_ros.config import load_scenario
-from vibro_ros.model.simulate import COLUMNS, simulate, summarize
-from vibro_ros.model.stepper import Stepper
+from vibro_ros.model import layout
+from vibro_ros.model.simulate import COLUMNS, chunk_rows, simulate, state_row, summarize
+from vibro_ros.model.stepper import Chunk, Stepper
 from vibro_ros.run import CsvSink, run
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -85,15 +87,29 @@ def test_a_non_finite_state_is_a_model_failure(default_params):
     real = Stepper(default_params, 1e-3)
 
     class Poisoned:
+        """The real stepper, with vy turned NaN from t = 11 ms on."""
         period, state = real.period, real.state
 
-        def step(self, force):
-            s = real.step(force)
-            return dataclasses.replace(s, vy=math.nan) if s.t > 0.0105 else s
+        def advance(self, n, force):
+            chunk = real.advance(n, force)
+            data = chunk.data.copy()
+            data[data[:, layout.R["t"]] > 0.0105, layout.R["vy"]] = math.nan
+            return Chunk(data, chunk.outcome)
 
     summary, failure = run(Poisoned(), 1.0)
-    assert failure.startswith("t = 0.011000 s: non-finite state (vy)")
+    assert failure.startswith("at t = 0.011000000 s: non-finite state (vy)")
     assert summary.duration == pytest.approx(0.010) and math.isfinite(summary.max_abs_vy)
+
+
+def test_chunk_rows_are_the_state_rows(default_params):
+    """The streamed CSV rows (Stepper.advance, whole chunks) are the same bits as the rows of
+    each period's State: hopping on the default device, feet in flight and landing."""
+    p = default_params.with_excitation(y_amplitude=300.0)
+    one, many = Stepper(p, 1e-3), Stepper(p, 1e-3)
+    by_step = np.array([state_row(one.step()) for _ in range(1500)])
+    by_chunk = np.concatenate([chunk_rows(many.advance(500)) for _ in range(3)])
+    np.testing.assert_array_equal(by_chunk, by_step)
+    assert (by_step[:, COLUMNS.index("mode")] == 3).any()
 
 
 def test_streaming_keeps_memory_flat_and_matches_the_in_memory_summary(default_params, tmp_path,
@@ -151,3 +167,30 @@ def test_a_full_disk_keeps_the_summary(tmp_path):
     assert summary["completed"] is True and summary["duration"] == pytest.approx(2.0)
     reference = summarize(simulate(load_scenario(DEFAULT).params, 2.0))
     assert summary["average_speed"] == reference.average_speed
+
+
+def test_flight_can_be_audited_from_the_csv_alone(tmp_path):
+    """The device hopping (300 N vertical): the file holds the feet's vertical state, and its
+    height and velocity agree (per step, height change = trapezoid of the velocity within
+    1e-5 m; measured 1.7e-6 m with 1.3 mm steps)."""
+    path = tmp_path / "hop.yaml"
+    text = DEFAULT.read_text()
+    old_y = "y: {amplitude: 100.0,"
+    assert old_y in text
+    path.write_text(text.replace(old_y, "y: {amplitude: 300.0,"))
+    out = vibro_run(path, "--duration", "3", "--csv", tmp_path / "h.csv")
+    assert out.returncode == 0, out.stderr
+    with open(tmp_path / "h.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0][:len(COLUMNS)] == list(COLUMNS)
+    data = np.array(rows[1:], dtype=float)
+    col = {name: data[:, i] for i, name in enumerate(rows[0])}
+    flight = col["mode"] == 3
+    assert flight.sum() > 100 and (col["feet_z"][flight] > 0).all()
+    assert (col["feet_z"][~flight] == 0).all() and (col["feet_vz"][~flight] == 0).all()
+    both = flight[1:] & flight[:-1]
+    dt = np.diff(col["t"])
+    trapezoid = 0.5 * (col["feet_vz"][1:] + col["feet_vz"][:-1]) * dt
+    assert np.max(np.abs(np.diff(col["feet_z"]) - trapezoid)[both]) < 1e-5
+    assert {"body_normal_force", "body_contact", "leg1_stop", "leg2_stop", "stop_loss",
+            "ground_loss"} <= set(col)

@@ -23,12 +23,12 @@ import numpy as np
 
 from vibro_ros.cli import (add_scenario_argument, check_writable, fail, json_text,
                            physics_period, positive_seconds, scenario_or_exit)
-from vibro_ros.exceptions import SimulationError, VibroError
-from vibro_ros.model.simulate import COLUMNS, RunFigures, RunSummary, state_row
+from vibro_ros.exceptions import VibroError
+from vibro_ros.model.simulate import COLUMNS, RunFigures, RunSummary, chunk_rows, state_row
 from vibro_ros.model.state import State
-from vibro_ros.model.stepper import Stepper
+from vibro_ros.model.stepper import Stepper, state_from_row
 
-BLOCK = 1000              # rows per write and per figures update
+BLOCK = 1000              # periods per advance, rows per write and per figures update
 CSV_ROW_BYTES = 200       # a CSV row is at least this long (~470 bytes in motion, 150 at rest)
 MAX_STEPS = 10 ** 12      # beyond this a run would not end in any reasonable time
 
@@ -78,39 +78,38 @@ class CsvSink:
 def run(stepper: Stepper, duration: float, sink: CsvSink | None = None,
         force: tuple[float, float] = (0.0, 0.0)) -> tuple[RunSummary, str | None]:
     """Step ``stepper`` from its state for ``duration`` [s] under a constant external ``force``
-    [N], rows to ``sink`` in blocks of BLOCK. Returns the summary of every row stepped and the
-    model failure that ended the run early (None if it ran to the end); a non-finite state
-    counts as a failure."""
+    [N], BLOCK periods per call (``Stepper.advance``), rows to ``sink``. Returns the summary of
+    every row stepped and the model failure that ended the run early (None if it ran to the
+    end); a non-finite row counts as a failure and is not kept."""
     figures = RunFigures()
     last: State = stepper.state
-    block = [state_row(last)]
-    failure = None
-    for _ in range(int(round(duration / stepper.period))):
-        try:
-            state = stepper.step(force)
-        except SimulationError as exc:
-            failure = f"t = {last.t:.6f} s: {exc}"
-            break
-        row = state_row(state)
-        if not all(math.isfinite(v) for v in row):
-            bad = [c for c, v in zip(COLUMNS, row) if not math.isfinite(v)]
-            failure = f"t = {state.t:.6f} s: non-finite state ({', '.join(bad)})"
-            break
-        last = state
-        block.append(row)
-        if len(block) >= BLOCK:
-            flush(block, figures, sink)
-    flush(block, figures, sink)
+    emit(np.array([state_row(last)]), figures, sink)
+    left, failure = int(round(duration / stepper.period)), None
+    while left > 0 and failure is None:
+        chunk = stepper.advance(min(BLOCK, left), force)
+        rows = chunk_rows(chunk)
+        finite = np.isfinite(rows).all(axis=1)
+        if not finite.all():
+            k = int(np.argmin(finite))
+            bad = [COLUMNS[j] for j in np.flatnonzero(~np.isfinite(rows[k]))]
+            failure = f"at t = {rows[k, 0]:.9f} s: non-finite state ({', '.join(bad)})"
+            rows, data = rows[:k], chunk.data[:k]
+        else:
+            data = chunk.data
+            if not chunk.outcome.ok:
+                failure = chunk.outcome.message
+        if len(data):
+            last = state_from_row(data[-1])
+        emit(rows, figures, sink)
+        left -= len(chunk)
     return figures.summary(last), failure
 
 
-def flush(block: list, figures: RunFigures, sink: CsvSink | None) -> None:
-    if block:
-        rows = np.array(block)
+def emit(rows: np.ndarray, figures: RunFigures, sink: CsvSink | None) -> None:
+    if len(rows):
         figures.add(rows)
         if sink is not None:
             sink.write(rows)
-        block.clear()
 
 
 def check_fits(path: str, rows: int) -> None:
@@ -171,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     problems = []
     if failure is not None:
         held = f"; {args.csv} holds the {sink.rows} rows up to it" if sink and not sink.error else ""
-        problems.append(f"model failure at {failure}{held}")
+        problems.append(f"model failure {failure}{held}")
     if sink is not None and sink.error:
         problems.append(f"{sink.error}; the summary above covers "
                         + ("the run" if failure is None else "the rows up to the failure"))

@@ -9,13 +9,19 @@ import numpy as np
 
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode, State
-from vibro_ros.model.stepper import Stepper
+from vibro_ros.model import layout
+from vibro_ros.model.stepper import Chunk, Stepper
 
-# Columns of a trajectory (and of the CSV the run command writes), SI units, paper axes.
+# Columns of a trajectory (and of the CSV the run command writes), SI units, paper axes. The
+# feet's vertical state (feet_z, feet_vz), the floor's reaction on the body and the contact
+# codes (body_contact: BodyContact, leg1_stop/leg2_stop: StopState) make flight, landings and
+# stops auditable from the file alone; new columns go at the end so old indices keep.
 COLUMNS = ("t", "x", "y", "vx", "vy", "ax", "ay", "feet_x", "feet_z", "feet_vx", "mode",
            "normal_force", "friction_force", "friction_utilization", "leg1_length", "leg2_length",
            "leg1_force", "leg2_force", "excitation_x", "excitation_y", "work_in", "kinetic",
-           "spring", "gravity", "damper_loss", "friction_loss", "impact_loss", "energy_residual_joules")
+           "spring", "gravity", "damper_loss", "friction_loss", "impact_loss", "energy_residual_joules",
+           "feet_vz", "body_normal_force", "body_friction_force", "body_contact", "leg1_stop",
+           "leg2_stop", "stop_loss", "ground_loss")
 
 
 def state_row(s: State) -> tuple[float, ...]:
@@ -25,7 +31,28 @@ def state_row(s: State) -> tuple[float, ...]:
             s.normal_force, s.friction_force, s.friction_utilization, s.leg_lengths[0],
             s.leg_lengths[1], s.leg_forces[0], s.leg_forces[1], s.excitation[0], s.excitation[1],
             e.work_in, e.kinetic, e.spring, e.gravity, e.damper_loss, e.friction_loss,
-            e.impact_loss, e.residual)
+            e.impact_loss, e.residual, s.feet_vz, s.body_normal_force, s.body_friction_force,
+            int(s.body_contact), int(s.leg_stops[0]), int(s.leg_stops[1]), e.stop_loss,
+            e.ground_loss)
+
+
+def chunk_rows(chunk: Chunk) -> np.ndarray:
+    """The rows of a :meth:`Stepper.advance` chunk in ``COLUMNS`` order, shape (n, len(COLUMNS));
+    the same bits as :func:`state_row` of each period's State."""
+    d, R = chunk.data, layout.R
+    out = np.empty((len(d), len(COLUMNS)))
+    for j, name in enumerate(COLUMNS):
+        if name != "energy_residual_joules":
+            out[:, j] = d[:, R[name]]
+    col = {name: d[:, R[name]] for name in ("work_in", "kinetic", "spring", "gravity",
+                                           "damper_loss", "friction_loss", "impact_loss",
+                                           "stop_loss", "ground_loss")}
+    # EnergyLedger.residual's order of operations: work_in - stored - dissipated.
+    stored = col["kinetic"] + col["spring"] + col["gravity"]
+    dissipated = (col["damper_loss"] + col["friction_loss"] + col["impact_loss"]
+                  + col["stop_loss"] + col["ground_loss"])
+    out[:, COLUMNS.index("energy_residual_joules")] = col["work_in"] - stored - dissipated
+    return out
 
 
 @dataclass(frozen=True)
