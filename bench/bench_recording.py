@@ -65,7 +65,7 @@ def sim_cpu(record: str, seconds: float, publish_rate: float, compression: str =
     def open_recorder(path, node, **kw):
         recorder = original(path, node, compression=compression, **kw)
         if discard:
-            recorder.write_encoded = recorder.write_state = lambda *args: None
+            recorder.write_encoded = recorder.write_messages = lambda *args: None
         return recorder
     recorder_module.open_sim_recorder = open_recorder
     context = Context()

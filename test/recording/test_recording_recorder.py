@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 import shutil
+import time
 import types
 
 import pytest
@@ -20,9 +21,11 @@ from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.scan import Salvage
+from vibro_ros.recording import recorder as recorder_module
 from vibro_ros.recording.recorder import Recorder, open_sim_recorder
 from vibro_ros.recording.recover import main as recover_main
 from vibro_ros.recording.recover import recover
+from vibro_ros.recording.writer import BagOptions
 
 
 def odometry(i: int) -> Odometry:
@@ -91,6 +94,46 @@ def test_flush_puts_everything_in_the_file_before_close(tmp_path):
     recorder.close()
 
 
+class PacedClock:
+    """The recorder's clock in the test below: advances only when the producer says so."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def monotonic(self) -> float:
+        return self.now
+
+    sleep = staticmethod(time.sleep)
+
+
+@pytest.mark.parametrize("flush_interval", [0.2, 0.0])
+def test_the_writer_thread_never_falls_behind_half_the_flush_interval(tmp_path, monkeypatch,
+                                                                      flush_interval):
+    """A producer 1 ms of (paced) wall time apart, a writer slower than that: the producer
+    waits, so the queue never holds more than flush_interval / 2 (what SIGKILL would lose
+    besides the unfinished chunk). Without a bound (0) the backlog grows: the check bites."""
+    clock = PacedClock()
+    monkeypatch.setattr(recorder_module, "time", clock)
+    recorder = Recorder(tmp_path / "bag", flush_interval=flush_interval).open()
+    write_many = recorder._writer.write_many
+
+    def slow(items):
+        time.sleep(0.0005)  # real time: the writer is slower than the producer
+        write_many(items)
+    monkeypatch.setattr(recorder._writer, "write_many", slow)
+    backlog = []
+    for i in range(600):
+        clock.now = i * 0.001
+        recorder.record("contact_mode", UInt8(data=i % 4), i * 1_000_000)
+        backlog.append(recorder.backlog())
+    recorder.close()
+    assert recorder.written() == {"/contact_mode": 600}
+    if flush_interval:
+        assert max(backlog) <= flush_interval / 2 + 0.001  # one producer step of margin
+    else:
+        assert max(backlog) > 0.2
+
+
 def test_recorder_errors_are_clear(tmp_path):
     recorder = Recorder(tmp_path / "bag")
     with pytest.raises(RecordingError, match="new, not open"):
@@ -138,7 +181,7 @@ def test_sim_recorder_takes_namespace_and_qos_from_the_node(tmp_path):
     recorder = open_sim_recorder(tmp_path / "bag", node)
     wrench = WrenchStamped()
     wrench.wrench.force.x = 2.5
-    recorder.write_state(None, 7, {"odom": odometry(7), "/clock": Clock(), "wrench": wrench})
+    recorder.write_messages(7, {"odom": odometry(7), "/clock": Clock(), "wrench": wrench})
     recorder.close()
     with BagReader(tmp_path / "bag") as bag:
         assert set(bag.topics) == {"/robot1/odom", "/clock", "/robot1/wrench", "/tf"}
@@ -153,7 +196,7 @@ def truncate(path, size):
 
 
 def test_recover_keeps_every_complete_chunk(tmp_path):
-    with Recorder(tmp_path / "bag", chunk_size=3000, background=False) as recorder:
+    with Recorder(tmp_path / "bag", BagOptions(chunk_size=3000), background=False) as recorder:
         run(recorder, 200)
     whole = tmp_path / "bag" / "bag_0.mcap"
     with BagReader(tmp_path / "bag") as bag:
@@ -213,7 +256,7 @@ def test_recover_of_a_file_killed_before_its_first_chunk(tmp_path):
 
 
 def test_play_reader_refuses_damaged_and_foreign_files(tmp_path):
-    with Recorder(tmp_path / "bag", chunk_size=3000, background=False) as recorder:
+    with Recorder(tmp_path / "bag", BagOptions(chunk_size=3000), background=False) as recorder:
         run(recorder, 100)
     path = tmp_path / "bag" / "bag_0.mcap"
     data = bytearray(path.read_bytes())
@@ -236,17 +279,17 @@ def test_play_reader_refuses_damaged_and_foreign_files(tmp_path):
 
 
 def test_sim_recorder_paths_give_the_same_bag(tmp_path):
-    """write_state (messages) and encode + write_encoded (bytes the node publishes raw) agree,
+    """write_messages (messages) and encode + write_encoded (bytes the node publishes raw) agree,
     and both match recording message by message."""
     node = types.SimpleNamespace(publishers=[], get_namespace=lambda: "/",
                                  get_fully_qualified_name=lambda: "/vibro_sim")
     ways = {}
     for way in ("state", "encoded", "single"):
-        recorder = open_sim_recorder(tmp_path / way, node, chunk_size=2000)
+        recorder = open_sim_recorder(tmp_path / way, node, BagOptions(chunk_size=2000))
         for i in range(120):
             messages = {"odom": odometry(i), "contact_mode": UInt8(data=i % 4), "/clock": Clock()}
             if way == "state":
-                recorder.write_state(None, i * 1000, messages)
+                recorder.write_messages(i * 1000, messages)
             elif way == "encoded":
                 recorder.write_encoded(i * 1000, {t: recorder.encode(t, m) for t, m in messages.items()})
             else:

@@ -24,11 +24,11 @@ from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.recorder import Recorder
 from vibro_ros.recording.recover import check, recover
 from vibro_ros.recording.recover import main as recover_main
-from vibro_ros.recording.writer import BagWriter
+from vibro_ros.recording.writer import BagOptions, BagWriter
 
 
 def chunked_bag(tmp_path, steps=200):
-    with Recorder(tmp_path / "bag", chunk_size=3000, background=False) as recorder:
+    with Recorder(tmp_path / "bag", BagOptions(chunk_size=3000), background=False) as recorder:
         run(recorder, steps)
     with BagReader(tmp_path / "bag") as bag:
         summary = bag._readers[0].get_summary()
@@ -77,8 +77,7 @@ def test_a_corrupt_message_index_is_found_and_rebuilt(tmp_path):
 
 def test_recovering_a_whole_bag_changes_nothing(tmp_path, capsys):
     bag = tmp_path / "bag"
-    with Recorder(bag, background=False, custom_data={"scenario": "default.yaml"},
-                  compression="lz4") as recorder:
+    with Recorder(bag, BagOptions(custom_data={"scenario": "default.yaml"}, compression="lz4"), background=False) as recorder:
         run(recorder, 20)
     before = {p.name: p.read_bytes() for p in bag.iterdir()}
     assert recover_main([str(bag)]) == 0
@@ -96,7 +95,7 @@ def test_recovering_a_whole_bag_changes_nothing(tmp_path, capsys):
 
 def test_recover_after_damage_keeps_the_bags_custom_data(tmp_path):
     bag = tmp_path / "bag"
-    with Recorder(bag, background=False, chunk_size=3000, custom_data={"scenario": "s.yaml"}) as rec:
+    with Recorder(bag, BagOptions(chunk_size=3000, custom_data={"scenario": "s.yaml"}), background=False) as rec:
         run(rec, 100)
     path = bag / "bag_0.mcap"
     path.write_bytes(path.read_bytes()[:-200])  # summary gone
@@ -130,12 +129,12 @@ def test_a_garbled_metadata_yaml_is_named_in_one_line(tmp_path):
 
 def test_a_live_bag_is_protected_and_an_unfinished_one_detected(tmp_path):
     bag, copy = tmp_path / "bag", tmp_path / "copy"
-    recorder = Recorder(bag, split_duration=50_000_000, background=False).open()
+    recorder = Recorder(bag, BagOptions(split_duration=50_000_000), background=False).open()
     run(recorder, 120)  # 0.12 s: two files finished, the third open
     recorder.flush()
     assert lock_state(bag)[0] == "live"
     with pytest.raises(RecordingError, match="being recorded now"):
-        BagWriter(bag, overwrite=True).open()
+        BagWriter(bag, BagOptions(overwrite=True)).open()
     with pytest.raises(RecordingError, match="being recorded now"):
         BagReader(bag)
     with pytest.raises(RecordingError, match="being recorded now"):
@@ -154,7 +153,8 @@ SPLIT_RECORDER = """
 import sys, time
 from test_recording_recorder import run
 from vibro_ros.recording.recorder import Recorder
-recorder = Recorder(sys.argv[1], split_duration=50_000_000, flush_interval=0.05).open()
+from vibro_ros.recording.writer import BagOptions
+recorder = Recorder(sys.argv[1], BagOptions(split_duration=50_000_000), flush_interval=0.05).open()
 run(recorder, 130)
 recorder.flush()
 print("ready", flush=True)
@@ -184,7 +184,7 @@ def test_a_split_recording_killed_with_sigkill_is_not_taken_for_complete(tmp_pat
 
 def test_a_refused_start_leaves_no_bag_behind(tmp_path):
     with pytest.raises(RecordingError, match="not enough free space"):
-        BagWriter(tmp_path / "bag", min_free_bytes=1 << 62).open()
+        BagWriter(tmp_path / "bag", BagOptions(min_free_bytes=1 << 62)).open()
     assert not (tmp_path / "bag").exists()
     with BagWriter(tmp_path / "bag") as writer:  # the retry is not "bag already exists"
         writer.add_topic("/x", "std_msgs/msg/UInt8")

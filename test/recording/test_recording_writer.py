@@ -25,7 +25,7 @@ from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.qos import QosProfile, load_profiles
 from vibro_ros.recording.schema import MessageDefinitions, UnknownTypeError
-from vibro_ros.recording.writer import BagWriter
+from vibro_ros.recording.writer import BagOptions, BagWriter
 
 ENCODE = CdrEncoders().encode
 TOPICS = {"/odom": Odometry, "/friction_state": JointState, "/contact_mode": UInt8,
@@ -44,7 +44,7 @@ def sample(count: int, seed: int = 1):
 
 
 def write_bag(path, messages, **options):
-    with BagWriter(path, **options) as bag:
+    with BagWriter(path, BagOptions(**options)) as bag:
         for topic, cls in TOPICS.items():
             bag.add_topic(topic, cls, QosProfile(depth=7) if topic == "/odom" else None)
         for topic, msg, log_time, publish_time in messages:
@@ -144,19 +144,40 @@ def test_metadata_yaml_has_the_version_9_fields(tmp_path):
     assert info.message_count == 25 and info.files[0].message_count == 25
 
 
-def test_fast_writer_writes_what_the_stock_writer_writes():
-    outputs = []
-    for cls in (Writer, FastWriter):
-        out = io.BytesIO()
-        writer = cls(out, chunk_size=3000, compression=CompressionType.NONE)
-        writer.start(profile="ros2", library="test")
-        schema = writer.register_schema("std_msgs/msg/UInt8", "ros2msg", b"uint8 data\n")
-        channels = [writer.register_channel(f"/t{i}", "cdr", schema) for i in range(3)]
-        for i in range(500):
-            writer.add_message(channels[i % 3], (i * 7919) % 1000, bytes([i % 256]) * (i % 40), i, i)
-        writer.finish()
-        outputs.append(out.getvalue())
-    assert outputs[0] == outputs[1]
+def _mcap_bytes(cls, instants, way: str, compression) -> bytes:
+    out = io.BytesIO()
+    writer = cls(out, chunk_size=3000, compression=compression)
+    writer.start(profile="ros2", library="test")
+    schema = writer.register_schema("std_msgs/msg/UInt8", "ros2msg", b"uint8 data\n")
+    channels = [writer.register_channel(f"/t{i}", "cdr", schema) for i in range(3)]
+    for log_time, publish_time, items in instants:
+        if way == "batch":
+            writer.add_messages(log_time, publish_time, [(channels[c], d) for c, d in items])
+        else:
+            for c, data in items:
+                writer.add_message(channels[c], log_time, data, publish_time)
+    writer.finish()
+    assert way == "stock" or writer.fast  # FastWriter found mcap's private state
+    return out.getvalue()
+
+
+@pytest.mark.parametrize("compression", [CompressionType.NONE, CompressionType.ZSTD])
+def test_fast_writer_writes_what_the_stock_writer_writes(monkeypatch, compression):
+    """Byte for byte, for add_message and add_messages (publish instants of 1..8 messages,
+    chunks ending inside a batch), with the stock method failing: the fast path ran."""
+    rng = random.Random(3)
+    instants = []
+    for i in range(400):
+        items = [(rng.randrange(3), bytes([i % 256]) * rng.randrange(60)) for _ in range(rng.randint(1, 8))]
+        instants.append(((i * 7919) % 1000, i, items))
+    stock = _mcap_bytes(Writer, instants, "stock", compression)
+
+    def no_stock(*args, **kwargs):
+        raise AssertionError("FastWriter fell back to the stock add_message")
+    monkeypatch.setattr(Writer, "add_message", no_stock)
+    assert _mcap_bytes(FastWriter, instants, "single", compression) == stock
+    assert _mcap_bytes(FastWriter, instants, "batch", compression) == stock
+    assert len(make_reader(io.BytesIO(stock)).get_summary().chunk_indexes) > 10  # many boundaries
 
 
 def test_split_by_size_and_duration(tmp_path):
@@ -203,16 +224,16 @@ def test_bad_paths_are_refused_at_open(tmp_path):
     assert read_metadata(tmp_path / "bag").message_count == 4
     (tmp_path / "bag" / "notes.txt").write_text("mine")
     with pytest.raises(RecordingError, match="not part of a bag.*notes.txt"):
-        BagWriter(tmp_path / "bag", overwrite=True).open()
+        BagWriter(tmp_path / "bag", BagOptions(overwrite=True)).open()
     (tmp_path / "file").write_text("")
     with pytest.raises(RecordingError, match="not a bag directory"):
-        BagWriter(tmp_path / "file", overwrite=True).open()
+        BagWriter(tmp_path / "file", BagOptions(overwrite=True)).open()
     with pytest.raises(RecordingError, match="not enough free space.*bytes free"):
-        BagWriter(tmp_path / "full", min_free_bytes=2**62).open()
+        BagWriter(tmp_path / "full", BagOptions(min_free_bytes=2**62)).open()
     with pytest.raises(RecordingError, match="compression must be one of"):
-        BagWriter(tmp_path / "c", compression="gzip")
+        BagWriter(tmp_path / "c", BagOptions(compression="gzip"))
     with pytest.raises(RecordingError, match="split_size"):
-        BagWriter(tmp_path / "c", split_size=-1)
+        BagWriter(tmp_path / "c", BagOptions(split_size=-1))
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
@@ -232,7 +253,7 @@ def test_unknown_type_and_relative_topic_are_refused(tmp_path):
 
 
 def test_a_failing_disk_raises_and_keeps_complete_chunks(tmp_path, monkeypatch):
-    bag = BagWriter(tmp_path / "bag", chunk_size=2000).open()
+    bag = BagWriter(tmp_path / "bag", BagOptions(chunk_size=2000)).open()
     bag.add_topic("/odom", Odometry)
     messages = sample(200)
     odoms = [m for m in messages if m[0] == "/odom"]

@@ -4,9 +4,12 @@ The stock ``add_message`` builds a ``Message`` record object and writes its fiel
 ``struct.pack`` at a time (about 4 us a message); recording the sim's topics at 1 kHz
 calls it 7000 times a second. :class:`FastWriter` appends the same record bytes with one
 ``pack`` and updates the same statistics, message index and chunk state, so the file is
-byte for byte what the stock writer makes (``test_recording_writer`` checks that). It
-relies on the writer's private state of mcap 1.6 and falls back to the stock method
-where that state is not found.
+byte for byte what the stock writer makes; ``add_messages`` writes one publish instant
+(messages sharing their times) with one buffer write, the same bytes as one
+``add_message`` each. ``test_recording_writer`` checks both against the stock writer, with
+the stock method made to fail so that the fast path must have been taken. It relies on the
+writer's private state of mcap 1.6 (``fast`` is False, and the stock method used, where that
+state is not found; the test fails then, so an mcap upgrade cannot slip through).
 """
 
 from __future__ import annotations
@@ -67,44 +70,49 @@ class FastWriter(Writer):
             self._Writer__finalize_chunk()  # type: ignore[attr-defined]
 
     def add_messages(self, log_time: int, publish_time: int, items: list[tuple[int, bytes]]) -> None:
-        """Add ``(channel_id, data)`` messages that share their log and publish times.
-
-        Same records as one ``add_message`` each, written with one buffer write; the chunk
-        is ended after the batch rather than after the message that filled it.
-        """
+        """Add ``(channel_id, data)`` messages that share their log and publish times: the same
+        bytes as one ``add_message`` each (a chunk ends after the message that fills it),
+        with one buffer write per chunk."""
         if not self.fast:
             for channel_id, data in items:
                 super().add_message(channel_id, log_time, data, publish_time)
             return
-        if not items:
-            return
         stats = self._Writer__statistics  # type: ignore[attr-defined]
-        if stats.message_count == 0 or log_time < stats.message_start_time:
-            stats.message_start_time = log_time
-        if log_time > stats.message_end_time:
-            stats.message_end_time = log_time
-        stats.message_count += len(items)
         counts = stats.channel_message_counts
-        chunk = self._Writer__chunk_builder  # type: ignore[attr-defined]
-        if chunk.num_messages == 0 or log_time < chunk.message_start_time:
-            chunk.message_start_time = log_time
-        if log_time > chunk.message_end_time:
-            chunk.message_end_time = log_time
-        chunk.num_messages += len(items)
-        indices = chunk.message_indices
-        buffer = chunk.record_writer._buffer
-        offset = buffer.tell()
+        limit = self._Writer__chunk_size  # type: ignore[attr-defined]
         pack = _MESSAGE_HEAD.pack
-        parts = []
-        for channel_id, data in items:
-            counts[channel_id] += 1
-            index = indices.get(channel_id)
-            if index is None:
-                index = indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
-            index.records.append((log_time, offset))
-            parts.append(pack(_MESSAGE_OPCODE, 22 + len(data), channel_id, 0, log_time, publish_time))
-            parts.append(data)
-            offset += 31 + len(data)
-        buffer.write(b"".join(parts))
-        if offset > self._Writer__chunk_size:  # type: ignore[attr-defined]
-            self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+        start = 0
+        while start < len(items):
+            if stats.message_count == 0 or log_time < stats.message_start_time:
+                stats.message_start_time = log_time
+            if log_time > stats.message_end_time:
+                stats.message_end_time = log_time
+            chunk = self._Writer__chunk_builder  # type: ignore[attr-defined]
+            if chunk.num_messages == 0 or log_time < chunk.message_start_time:
+                chunk.message_start_time = log_time
+            if log_time > chunk.message_end_time:
+                chunk.message_end_time = log_time
+            indices = chunk.message_indices
+            buffer = chunk.record_writer._buffer
+            offset = buffer.tell()
+            parts = []
+            end = start
+            while end < len(items):
+                channel_id, data = items[end]
+                end += 1
+                counts[channel_id] += 1
+                index = indices.get(channel_id)
+                if index is None:
+                    index = indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+                index.records.append((log_time, offset))
+                parts.append(pack(_MESSAGE_OPCODE, 22 + len(data), channel_id, 0, log_time, publish_time))
+                parts.append(data)
+                offset += 31 + len(data)
+                if offset > limit:
+                    break
+            stats.message_count += end - start
+            chunk.num_messages += end - start
+            buffer.write(b"".join(parts))
+            if offset > limit:
+                self._Writer__finalize_chunk()  # type: ignore[attr-defined]
+            start = end

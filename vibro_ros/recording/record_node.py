@@ -40,7 +40,7 @@ from vibro_ros.recording.derive import stamp_reader
 from vibro_ros.recording.qos import QosProfile
 from vibro_ros.recording.recorder import Recorder, resolve_topic
 from vibro_ros.recording.schema import normalize_type_name
-from vibro_ros.recording.writer import COMPRESSIONS, BagExistsError
+from vibro_ros.recording.writer import COMPRESSIONS, BagExistsError, BagOptions
 
 # The sim's topics (relative names resolve in --namespace); robot_description is latched, so
 # a recorder started later still gets it. Without /tf in the graph, /tf is derived from odom.
@@ -81,11 +81,11 @@ class RecordNode(Node):
                        for t, ty in options.types.items()}
         self.wanted = [resolve_topic(t, options.namespace) for t in topics]
         self.wanted += [t for t in self.forced if t not in self.wanted]
-        self.recorder = Recorder(
-            options.output, compression=options.compression, chunk_size=options.chunk_size,
-            overwrite=options.overwrite, split_size=options.split_size,
-            split_duration=int(options.split_duration * 1e9), derive_tf=not options.no_tf,
-            flush_interval=options.flush_interval)
+        bag = BagOptions(compression=options.compression, chunk_size=options.chunk_size,
+                         overwrite=options.overwrite, split_size=options.split_size,
+                         split_duration=round(options.split_duration * 1e9))
+        self.recorder = Recorder(options.output, bag, derive_tf=not options.no_tf,
+                                 flush_interval=options.flush_interval)
         for type_name in self.forced.values():  # an unknown --type fails before the bag exists
             import_message(type_name)
             self.recorder.definitions.schema_text(type_name)

@@ -2,9 +2,12 @@
 
 No DDS round trip: ``record(topic, msg, stamp_ns)`` encodes the message to exact CDR at
 once (so the caller may reuse or change ``msg`` right after) and queues the bytes; a
-background thread writes them to the bag (MCAP framing, chunk compression, file I/O) and
-ends a chunk at least every ``flush_interval`` seconds, so that a killed process loses at
-most that much. Nothing is dropped: when the queue is full the caller waits.
+background thread writes them to the bag (MCAP framing, chunk compression, file I/O).
+Nothing is dropped, and a killed process loses at most ``flush_interval`` seconds of wall
+time: the thread ends a chunk at least every ``flush_interval / 2`` s, and the caller waits
+(back-pressure) while the oldest queued message is more than ``flush_interval / 2`` s old,
+so the writer never falls behind further, whatever the rate (at a real-time factor above 1
+that is ``flush_interval`` times the achieved factor of sim time).
 
 Times are integer nanoseconds. ``stamp_ns`` is the message's stamp (its header stamp, or
 the sim time it was published at) and becomes the MCAP ``publish_time``; ``log_time``
@@ -19,21 +22,58 @@ itself.
 from __future__ import annotations
 
 import atexit
+import dataclasses
+import itertools
 import os
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.cdr import CdrEncoders
 from vibro_ros.recording.derive import ODOMETRY, TF_MESSAGE, TF_QOS, TF_TOPIC, tf_from_odometry
 from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
-from vibro_ros.recording.writer import DEFAULT_CHUNK_SIZE, MIN_FREE_BYTES, BagWriter
+from vibro_ros.recording.writer import BagOptions, BagWriter
 
 WAKE_PERIOD = 0.02  # s between writer-thread wake-ups
 MAX_PENDING = 100_000  # queued messages before record() waits for the writer thread
+SCAN_AHEAD = 64  # queued topic declarations to look past for the oldest message
+MAX_FLUSH_INTERVAL = 3600.0  # [s] (finite: nan or inf would never flush on time)
+
+
+class QueuedMessage(NamedTuple):
+    """One message for the writer thread (CDR bytes, times in ns); ``queued`` [s, monotonic]."""
+
+    topic: str
+    data: bytes
+    log_time: int
+    publish_time: int
+    queued: float
+
+
+class QueuedInstant(NamedTuple):
+    """Messages of one publish instant, sharing their times; ``queued`` [s, monotonic]."""
+
+    log_time: int
+    publish_time: int
+    pairs: list[tuple[str, bytes]]
+    queued: float
+
+
+class QueuedTopic(NamedTuple):
+    """A topic to declare in the bag before its first message."""
+
+    name: str
+    type: str
+    qos: Any
+
+
+class QueuedFlush(NamedTuple):
+    """End the current chunk, then set ``done``."""
+
+    done: threading.Event
 
 
 @dataclass
@@ -60,42 +100,40 @@ class Recorder:
     Parameters
     ----------
     path : bag directory to create (see :class:`~.writer.BagWriter` for the checks).
+    bag : how the bag's files are written (:class:`~.writer.BagOptions`).
     namespace : namespace for relative topic names (the sim node's namespace).
     qos : offered QoS per topic (absolute or relative name) for the channel metadata.
     derive_tf : write /tf from odometry recorded on topics named ``tf_source``.
     background : write on a background thread (False: write inside ``record``).
-    flush_interval : end a chunk at least this often [s of wall time] (0 = only when full).
-    Other keywords go to :class:`~.writer.BagWriter`.
+    flush_interval : the most a killed process may lose [s of wall time] (0 = no bound:
+        chunks end only when full, no back-pressure).
+    max_pending : queued items before the caller waits, whatever their age.
+    definitions : where message definitions come from (default: the installed packages).
     """
 
-    def __init__(self, path: str | os.PathLike[str], *, namespace: str = "/",
-                 compression: str = "zstd", chunk_size: int = DEFAULT_CHUNK_SIZE,
-                 overwrite: bool = False, split_size: int = 0, split_duration: int = 0,
-                 qos: dict[str, Any] | None = None, derive_tf: bool = True,
+    def __init__(self, path: str | os.PathLike[str], bag: BagOptions = BagOptions(), *,
+                 namespace: str = "/", qos: dict[str, Any] | None = None, derive_tf: bool = True,
                  tf_source: str = "odom", background: bool = True, flush_interval: float = 1.0,
-                 max_pending: int = MAX_PENDING, definitions: MessageDefinitions | None = None,
-                 min_free_bytes: int = MIN_FREE_BYTES,
-                 custom_data: dict[str, str] | None = None) -> None:
+                 max_pending: int = MAX_PENDING,
+                 definitions: MessageDefinitions | None = None) -> None:
         if not namespace.startswith("/"):
             raise RecordingError(f"namespace must be absolute, got {namespace!r}")
-        if flush_interval < 0 or max_pending < 1:
-            raise RecordingError(f"flush_interval must be >= 0 and max_pending >= 1, got "
-                                 f"{flush_interval!r}, {max_pending!r}")
+        if not (0 <= flush_interval <= MAX_FLUSH_INTERVAL) or max_pending < 1:
+            raise RecordingError(f"flush_interval must be in 0..{MAX_FLUSH_INTERVAL} s and "
+                                 f"max_pending >= 1, got {flush_interval!r}, {max_pending!r}")
         self.namespace = namespace
         self.definitions = definitions or MessageDefinitions()
         self._encoders = CdrEncoders(self.definitions)
-        self._writer = BagWriter(path, compression=compression, chunk_size=chunk_size,
-                                 overwrite=overwrite, split_size=split_size,
-                                 split_duration=split_duration, definitions=self.definitions,
-                                 min_free_bytes=min_free_bytes, custom_data=custom_data)
+        self._writer = BagWriter(path, bag, definitions=self.definitions)
         self._qos = {resolve_topic(k, namespace): v for k, v in (qos or {}).items()}
         self.derive_tf = derive_tf
         self.tf_source = tf_source
         self.background = background
         self.flush_interval = flush_interval
+        self.max_lag = flush_interval / 2  # [s] oldest queued instant before the caller waits
         self.max_pending = max_pending
         self._entries: dict[str, _Entry] = {}
-        self._pending: deque[tuple[Any, ...]] = deque()
+        self._pending: deque[Any] = deque()
         self._received: dict[str, int] = {}
         self._wake = threading.Event()
         self._stop = False
@@ -153,7 +191,7 @@ class Recorder:
             self._writer.flush()
             return
         done = threading.Event()
-        self._pending.append((None, done))
+        self._pending.append(QueuedFlush(done))
         self._wake.set()
         while not done.wait(0.05):
             self._check()
@@ -191,6 +229,19 @@ class Recorder:
     def received(self) -> dict[str, int]:
         """Messages handed to the recorder per topic (derived /tf counted under /tf)."""
         return dict(self._received)
+
+    def backlog(self) -> float:
+        """Age of the oldest message waiting for the writer thread [s of wall time] (0: none)."""
+        queued = self._oldest()
+        return 0.0 if queued is None else max(0.0, time.monotonic() - queued)
+
+    def _oldest(self) -> float | None:
+        """When the oldest queued message was queued (topic declarations ahead of it skipped)."""
+        for item in itertools.islice(self._pending, SCAN_AHEAD):
+            queued = getattr(item, "queued", None)
+            if queued is not None:
+                return queued
+        return None
 
     def written(self) -> dict[str, int]:
         """Messages in the bag per topic (equals received() once closed or flushed)."""
@@ -233,10 +284,10 @@ class Recorder:
         entry = _Entry(name, type_name, cls, encode, tf_source)
         self._entries[topic] = entry
         self._received.setdefault(name, 0)
-        self._enqueue((None, "topic", name, type_name, qos if qos is not None else self._qos.get(name)))
+        self._enqueue(QueuedTopic(name, type_name, qos if qos is not None else self._qos.get(name)))
         if tf_source and TF_TOPIC not in self._received:
             self._received[TF_TOPIC] = 0
-            self._enqueue((None, "topic", TF_TOPIC, TF_MESSAGE, TF_QOS))
+            self._enqueue(QueuedTopic(TF_TOPIC, TF_MESSAGE, TF_QOS))
         return entry
 
     def _push(self, entry: _Entry, data: bytes, log_time: int, publish_time: int) -> None:
@@ -245,49 +296,61 @@ class Recorder:
         if publish_time < 0:
             publish_time = log_time
         self._received[entry.name] += 1
-        self._enqueue((entry.name, data, log_time, publish_time))
+        now = time.monotonic()
+        self._pending.append(QueuedMessage(entry.name, data, log_time, publish_time, now))
         if entry.tf_source and self.derive_tf:
             self._received[TF_TOPIC] += 1
-            self._enqueue((TF_TOPIC, tf_from_odometry(data), log_time, publish_time))
+            self._pending.append(QueuedMessage(TF_TOPIC, tf_from_odometry(data), log_time,
+                                               publish_time, now))
+        self._after_enqueue()
 
-    def _enqueue(self, item: tuple[Any, ...]) -> None:
+    def _enqueue(self, item: Any) -> None:
         self._pending.append(item)
         self._after_enqueue()
 
     def _after_enqueue(self) -> None:
+        """Write now (no thread), or wait while the writer thread is too far behind."""
         pending = self._pending
         if self._thread is None:
             self._drain()
-        elif len(pending) >= self.max_pending:
+            return
+        queued = self._oldest() if self.max_lag else None
+        lagging = queued is not None and time.monotonic() - queued > self.max_lag
+        if lagging or len(pending) >= self.max_pending:
             self._wake.set()
-            while len(pending) >= self.max_pending // 2 and self._error is None:
+            while self._error is None and self._behind():
                 time.sleep(0.001)
             self._check()
 
+    def _behind(self) -> bool:
+        pending = self._pending
+        if len(pending) >= self.max_pending // 2:
+            return True
+        queued = self._oldest() if self.max_lag else None
+        return queued is not None and time.monotonic() - queued > self.max_lag / 2
+
     def _drain(self) -> None:
-        """Write out the queue in order. Items: ``(topic, data, log_time, publish_time)``;
-        ``(None, "instant", log_time, publish_time, [(topic, data), ...])``;
-        ``(None, "topic", name, type, qos)``; ``(None, event)`` (flush, then set the event)."""
+        """Write out the queue in order (items: the Queued* records above)."""
         pending, writer = self._pending, self._writer
-        batch: list[tuple[Any, ...]] = []
+        batch: list[QueuedMessage] = []
         while pending:
             item = pending.popleft()
-            if item[0] is not None:
+            kind = type(item)
+            if kind is QueuedMessage:
                 batch.append(item)
                 continue
             if batch:
-                writer.write_many(batch)
+                writer.write_many(m[:4] for m in batch)
                 batch = []
-            kind = item[1]
-            if kind == "instant":
-                writer.write_instant(item[2], item[3], item[4])
-            elif kind == "topic":
-                writer.add_topic(item[2], item[3], item[4])
+            if kind is QueuedInstant:
+                writer.write_instant(item.log_time, item.publish_time, item.pairs)
+            elif kind is QueuedTopic:
+                writer.add_topic(item.name, item.type, item.qos)
             else:
                 writer.flush()
-                kind.set()
+                item.done.set()
         if batch:
-            writer.write_many(batch)
+            writer.write_many(m[:4] for m in batch)
 
     def _run(self) -> None:
         last_flush = time.monotonic()
@@ -299,7 +362,7 @@ class Recorder:
                 if self._stop:
                     self._drain()
                     return
-                if self.flush_interval and time.monotonic() - last_flush >= self.flush_interval:
+                if self.max_lag and time.monotonic() - last_flush >= self.max_lag:
                     self._writer.flush()
                     last_flush = time.monotonic()
         except BaseException as err:  # noqa: BLE001 - reported to the caller by record()/close()
@@ -307,7 +370,7 @@ class Recorder:
 
 
 class SimRecorder(Recorder):
-    """The recorder of the sim node. ``write_state(state, stamp_ns, messages)`` records one
+    """The recorder of the sim node. ``write_messages(stamp_ns, messages)`` records one
     publish instant, ``messages`` mapping topic (as the sim names it) to the message.
 
     A node that publishes serialized messages (``publisher.publish(data)`` costs a tenth of
@@ -315,7 +378,7 @@ class SimRecorder(Recorder):
     bytes with :meth:`write_encoded`.
     """
 
-    def write_state(self, state: Any, stamp_ns: int, messages: dict[str, Any]) -> None:
+    def write_messages(self, stamp_ns: int, messages: dict[str, Any]) -> None:
         """Record every message of one publish instant (the hot path: one queue operation)."""
         if self._error is not None or self._state != "open":
             self._check()
@@ -342,19 +405,22 @@ class SimRecorder(Recorder):
             if entry.tf_source and self.derive_tf:
                 pairs.append((TF_TOPIC, tf_from_odometry(data)))
                 received[TF_TOPIC] += 1
-        self._pending.append((None, "instant", stamp_ns, stamp_ns, pairs))
+        self._pending.append(QueuedInstant(stamp_ns, stamp_ns, pairs, time.monotonic()))
         self._after_enqueue()
 
 
-def open_sim_recorder(path: str | os.PathLike[str], node: Any, **options: Any) -> SimRecorder:
+def open_sim_recorder(path: str | os.PathLike[str], node: Any, bag: BagOptions = BagOptions(),
+                      **options: Any) -> SimRecorder:
     """Open the in-process recorder for a node (the sim's ``record`` setting).
 
     Topic names resolve in the node's namespace; each channel gets the QoS the node's
     publisher of that topic offers; /tf is derived from odom unless the node publishes /tf.
-    ``options`` go to :class:`Recorder`.
+    ``bag`` gets ``recorded_by`` (the node) in its custom_data; ``options`` go to
+    :class:`Recorder`.
     """
     publishers = list(getattr(node, "publishers", []))
     qos = {p.topic_name: p.qos_profile for p in publishers}
     options.setdefault("derive_tf", TF_TOPIC not in qos)
-    options.setdefault("custom_data", {"recorded_by": node.get_fully_qualified_name()})
-    return SimRecorder(path, namespace=node.get_namespace(), qos=qos, **options).open()
+    custom = {"recorded_by": node.get_fully_qualified_name(), **bag.custom_data}
+    bag = dataclasses.replace(bag, custom_data=custom)
+    return SimRecorder(path, bag, namespace=node.get_namespace(), qos=qos, **options).open()

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import os
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 from mcap.writer import CompressionType
 
@@ -127,51 +127,69 @@ def _prepare_directory(path: Path, overwrite: bool, min_free_bytes: int) -> BagL
         raise
 
 
+@dataclass(frozen=True)
+class BagOptions:
+    """How a bag's files are written.
+
+    Parameters
+    ----------
+    compression : chunk compression, 'zstd' (default), 'lz4' or 'none'.
+    chunk_size : uncompressed bytes per chunk.
+    overwrite : replace an existing bag at the path instead of refusing (never a live one).
+    split_size : start a new file once the current one reaches this many bytes (0 = never).
+    split_duration : start a new file once it spans this many ns of log time (0 = never).
+    min_free_bytes : refuse to open with less free disk space than this.
+    custom_data : extra string pairs for metadata.yaml's ``custom_data``.
+    """
+
+    compression: str = "zstd"
+    chunk_size: int = DEFAULT_CHUNK_SIZE
+    overwrite: bool = False
+    split_size: int = 0
+    split_duration: int = 0
+    min_free_bytes: int = MIN_FREE_BYTES
+    custom_data: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.compression not in COMPRESSIONS:
+            raise RecordingError(f"compression must be one of {sorted(COMPRESSIONS)}, "
+                                 f"got {self.compression!r}")
+        for name in ("chunk_size", "split_size", "split_duration", "min_free_bytes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise RecordingError(f"{name} must be an integer >= 0, got {value!r}")
+
+
 class BagWriter:
     """Writes one rosbag2 MCAP bag.
 
     Parameters
     ----------
     path : the bag directory to create (its parent must exist).
-    compression : chunk compression, 'zstd' (default), 'lz4' or 'none'.
-    chunk_size : uncompressed bytes per chunk.
-    overwrite : replace an existing bag at ``path`` instead of refusing.
-    split_size : start a new file once the current one reaches this many bytes (0 = never).
-    split_duration : start a new file once it spans this many ns of log time (0 = never).
+    options : how the files are written (:class:`BagOptions`).
     definitions : where message definitions come from (default: the installed packages).
-    custom_data : extra string pairs for metadata.yaml's ``custom_data``.
-    min_free_bytes : refuse to open with less free disk space than this.
     """
 
-    def __init__(self, path: str | os.PathLike[str], *, compression: str = "zstd",
-                 chunk_size: int = DEFAULT_CHUNK_SIZE, overwrite: bool = False,
-                 split_size: int = 0, split_duration: int = 0,
-                 definitions: MessageDefinitions | None = None,
-                 custom_data: dict[str, str] | None = None,
-                 min_free_bytes: int = MIN_FREE_BYTES) -> None:
-        if compression not in COMPRESSIONS:
-            raise RecordingError(f"compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}")
-        for name, value in (("chunk_size", chunk_size), ("split_size", split_size),
-                            ("split_duration", split_duration), ("min_free_bytes", min_free_bytes)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise RecordingError(f"{name} must be an integer >= 0, got {value!r}")
+    def __init__(self, path: str | os.PathLike[str], options: BagOptions = BagOptions(),
+                 definitions: MessageDefinitions | None = None) -> None:
         self.path = Path(path)
-        self.compression = compression
-        self.chunk_size = chunk_size
-        self.overwrite = overwrite
-        self.split_size = split_size
-        self.split_duration = split_duration
+        self.options = options
+        self.compression = options.compression
+        self.chunk_size = options.chunk_size
+        self.overwrite = options.overwrite
+        self.split_size = options.split_size
+        self.split_duration = options.split_duration
         self.definitions = definitions or MessageDefinitions()
-        self.min_free_bytes = min_free_bytes
-        self.custom_data = {"mcap_chunk_compression": compression, "recorder": LIBRARY,
-                            **(custom_data or {})}
+        self.min_free_bytes = options.min_free_bytes
+        self.custom_data = {"mcap_chunk_compression": options.compression, "recorder": LIBRARY,
+                            **options.custom_data}
         self._topics: dict[str, _Topic] = {}
         self._files: list[FileInfo] = []
         self._schemas: dict[str, int] = {}
         self._sink: _Sink | None = None
         self._mcap: FastWriter | None = None
         self._file: FileInfo | None = None
-        self._splits = bool(split_size or split_duration)
+        self._splits = bool(options.split_size or options.split_duration)
         self._lock = BagLock(self.path)
         self._state = "new"
 
