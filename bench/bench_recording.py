@@ -58,12 +58,13 @@ def sim_cpu(record: str, seconds: float, publish_rate: float, compression: str =
     from rclpy.parameter import Parameter
 
     import vibro_ros.recording.recorder as recorder_module
+    from vibro_ros.recording.writer import BagOptions
     from vibro_ros.ros.sim_node import VibroSim
 
     original = recorder_module.open_sim_recorder
 
     def open_recorder(path, node, **kw):
-        recorder = original(path, node, compression=compression, **kw)
+        recorder = original(path, node, BagOptions(compression=compression), **kw)
         if discard:
             recorder.write_encoded = recorder.write_messages = lambda *args: None
         return recorder
@@ -240,7 +241,7 @@ def report(inproc: dict | None, node: dict | None, sizes: list | None, publish: 
         lines += [
             f"**In-process recording at 1 kHz.** The sim node stepped in-process for {args.sim_seconds:g} s "
             f"of sim time with `publish_rate` 1000 Hz (every topic at the physics rate: "
-            f"{inproc['messages_per_step']:.0f} messages per step with the derived /tf), best of "
+            f"{inproc['messages_per_step']:.0f} messages per step, /tf and joint_states included), best of "
             f"{args.repeats}; CPU time of the whole process, the recorder's writer thread included.", "",
             "| | CPU per 1 ms step | CPU at 1 kHz real time |", "|---|---:|---:|",
             f"| sim, not recording (publishes the CDR bytes of its encoders) | {inproc['base_us']:.0f} us | "
@@ -265,7 +266,7 @@ def report(inproc: dict | None, node: dict | None, sizes: list | None, publish: 
             f"meanwhile; the bag is {node['bytes'] / 2**20:.1f} MiB (zstd).", ""]
     if sizes is not None:
         lines += [f"**Bag size per minute** of the default scenario (in-process recording of "
-                  f"{args.size_seconds:g} s of sim time, scaled to 60 s; all sim topics and the derived /tf):", "",
+                  f"{args.size_seconds:g} s of sim time, scaled to 60 s; every topic the sim publishes):", "",
                   "| publish rate | chunk compression | MiB per minute | messages per minute |",
                   "|---:|---|---:|---:|"]
         for rate, compression, mib, count in sizes:

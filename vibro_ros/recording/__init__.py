@@ -2,8 +2,11 @@
 
 Modules: ``schema`` (ros2msg schema texts from the installed .msg files), ``cdr`` (exact CDR
 encoders), ``qos`` and ``metadata`` (rosbag2 QoS profiles and metadata.yaml, version 9),
-``writer`` (the bag writer) with ``fastmcap``, ``recorder`` (in-process recording for the
-sim), ``derive`` (/tf from odometry, message stamps), ``reader`` (strict and salvaging
-readers); the commands ``record_node``, ``play`` and ``recover``; ``sample`` (bags/).
+and the ``rosbag2`` MCAP record), ``writer`` (the bag writer, ``BagOptions``) with
+``fastmcap``, ``lock`` (the lock file of a bag being recorded), ``recorder`` (in-process
+recording for the sim), ``derive`` (/tf from odometry, message stamps), ``reader`` (the strict
+reader for play), ``scan`` (the checking, salvaging reader for recover); the commands
+``record_node``, ``play`` and ``recover``. The sample bag's script is bags/make_sample.py:
+it runs the sim node, which imports this package, never the other way round.
 Nothing is imported here, so that importing one module does not load ROS.
 """

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import atexit
 import dataclasses
-import itertools
 import os
 import threading
 import time
@@ -237,8 +236,12 @@ class Recorder:
 
     def _oldest(self) -> float | None:
         """When the oldest queued message was queued (topic declarations ahead of it skipped)."""
-        for item in itertools.islice(self._pending, SCAN_AHEAD):
-            queued = getattr(item, "queued", None)
+        pending = self._pending
+        for i in range(SCAN_AHEAD):  # by index: the writer thread pops while this looks
+            try:
+                queued = getattr(pending[i], "queued", None)
+            except IndexError:
+                return None
             if queued is not None:
                 return queued
         return None
