@@ -7,21 +7,22 @@ import os
 import random
 import signal
 import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 from bagcheck import read_mcap_ros2
 
 from vibro_ros.recording.metadata import read_metadata
 
-from conftest import REPO_ROOT, VENV_BIN
-
+REPO_ROOT = Path(__file__).resolve().parents[2]
+VENV_BIN = Path(sys.executable).parent  # the console scripts of the editable install
 TIMEOUT = 60.0  # [s] wall: interpreter start and imports on a busy 2-core box
 NS = f"/sig_test_{os.getpid()}"
 SAMPLE = REPO_ROOT / "bags" / "default_10s"
-STOP_LIMIT = 1.0  # [s] signal to exit of a recording with busy topics ("well under a second"
-#                   in an idle process: the promise is the drain, not the interpreter's exit)
+STOP_LIMIT = 1.0  # [s] signal to process exit with busy topics (measured 0.1-0.2 s on 2 cores)
 
 
 def popen(program: str, ros_env, *args: str) -> subprocess.Popen:
