@@ -10,6 +10,7 @@ import random
 import pytest
 import yaml
 from bagcheck import fill, plain, read_mcap_ros2, read_rosbags
+from rosbag2check import Rosbag2Rejects, decode_bag_metadata, rosbag2_file_metadata, rosbag2_records
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 from nav_msgs.msg import Odometry
@@ -24,7 +25,7 @@ from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.qos import QosProfile, load_profiles
 from vibro_ros.recording.schema import MessageDefinitions, UnknownTypeError
-from vibro_ros.recording.writer import BagWriter
+from vibro_ros.recording.writer import BagOptions, BagWriter
 
 ENCODE = CdrEncoders().encode
 TOPICS = {"/odom": Odometry, "/friction_state": JointState, "/contact_mode": UInt8,
@@ -43,7 +44,7 @@ def sample(count: int, seed: int = 1):
 
 
 def write_bag(path, messages, **options):
-    with BagWriter(path, **options) as bag:
+    with BagWriter(path, BagOptions(**options)) as bag:
         for topic, cls in TOPICS.items():
             bag.add_topic(topic, cls, QosProfile(depth=7) if topic == "/odom" else None)
         for topic, msg, log_time, publish_time in messages:
@@ -80,10 +81,43 @@ def test_mcap_file_has_chunks_indexes_summary_and_rosbag2_metadata(tmp_path):
         assert {s.name for s in summary.schemas.values()} == {
             "nav_msgs/msg/Odometry", "sensor_msgs/msg/JointState", "std_msgs/msg/UInt8",
             "visualization_msgs/msg/MarkerArray", "rosgraph_msgs/msg/Clock"}
-        (meta,) = [m for m in reader.iter_metadata() if m.name == "rosbag2"]
-        assert yaml.safe_load(meta.metadata["serialized_metadata"])["rosbag2_bagfile_information"]["version"] == 9
         times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
         assert times == sorted(times)
+
+
+def test_rosbag2_record_is_what_rosbag2_parses_at_open_and_close(tmp_path):
+    """rosbag2 Jazzy parses serialized_metadata directly as a BagMetadata: each file has the
+    record after opening (empty so far) and before closing (the bag so far, this file whole)."""
+    messages = sample(300)
+    write_bag(tmp_path / "bag", messages, split_duration=100_000_000)  # three files
+    info = read_metadata(tmp_path / "bag")
+    for index, file in enumerate(info.files):
+        path = tmp_path / "bag" / file.path
+        first, last = rosbag2_records(path)
+        opened = decode_bag_metadata(first["serialized_metadata"])
+        assert opened["files"][-1] == {"path": file.path, "starting_time": 0, "duration": 0,
+                                       "message_count": 0}
+        meta = rosbag2_file_metadata(path)
+        assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+        assert meta["ROS_DISTRO"] == meta["ros_distro"] == "jazzy"
+        assert meta["relative_file_paths"] == [f.path for f in info.files[:index + 1]]
+        assert meta["files"][-1] == {"path": file.path, "starting_time": file.starting_time,
+                                     "duration": file.duration, "message_count": 100}
+        assert meta["message_count"] == 100 * (index + 1)
+        assert meta["custom_data"]["mcap_chunk_compression"] == "zstd"
+        odom = next(t for t in meta["topics"] if t["topic_metadata"]["name"] == "/odom")
+        assert odom["topic_metadata"]["offered_qos_profiles"][0]["depth"] == 7
+    # the last file's record is the whole bag, as metadata.yaml says
+    assert decode_bag_metadata(yaml.safe_dump(yaml.safe_load(
+        (tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"])) == \
+        {k: v for k, v in meta.items() if k != "ROS_DISTRO"}
+
+
+def test_the_wrapped_metadata_document_is_what_rosbag2_rejects(tmp_path):
+    """The check above would have caught the old record: the metadata.yaml document as is."""
+    write_bag(tmp_path / "bag", sample(10))
+    with pytest.raises(Rosbag2Rejects, match='first invalid key: "version"'):
+        decode_bag_metadata((tmp_path / "bag" / "metadata.yaml").read_text())
 
 
 def test_metadata_yaml_has_the_version_9_fields(tmp_path):
@@ -110,19 +144,40 @@ def test_metadata_yaml_has_the_version_9_fields(tmp_path):
     assert info.message_count == 25 and info.files[0].message_count == 25
 
 
-def test_fast_writer_writes_what_the_stock_writer_writes():
-    outputs = []
-    for cls in (Writer, FastWriter):
-        out = io.BytesIO()
-        writer = cls(out, chunk_size=3000, compression=CompressionType.NONE)
-        writer.start(profile="ros2", library="test")
-        schema = writer.register_schema("std_msgs/msg/UInt8", "ros2msg", b"uint8 data\n")
-        channels = [writer.register_channel(f"/t{i}", "cdr", schema) for i in range(3)]
-        for i in range(500):
-            writer.add_message(channels[i % 3], (i * 7919) % 1000, bytes([i % 256]) * (i % 40), i, i)
-        writer.finish()
-        outputs.append(out.getvalue())
-    assert outputs[0] == outputs[1]
+def _mcap_bytes(cls, instants, way: str, compression) -> bytes:
+    out = io.BytesIO()
+    writer = cls(out, chunk_size=3000, compression=compression)
+    writer.start(profile="ros2", library="test")
+    schema = writer.register_schema("std_msgs/msg/UInt8", "ros2msg", b"uint8 data\n")
+    channels = [writer.register_channel(f"/t{i}", "cdr", schema) for i in range(3)]
+    for log_time, publish_time, items in instants:
+        if way == "batch":
+            writer.add_messages(log_time, publish_time, [(channels[c], d) for c, d in items])
+        else:
+            for c, data in items:
+                writer.add_message(channels[c], log_time, data, publish_time)
+    writer.finish()
+    assert way == "stock" or writer.fast  # FastWriter found mcap's private state
+    return out.getvalue()
+
+
+@pytest.mark.parametrize("compression", [CompressionType.NONE, CompressionType.ZSTD])
+def test_fast_writer_writes_what_the_stock_writer_writes(monkeypatch, compression):
+    """Byte for byte, for add_message and add_messages (publish instants of 1..8 messages,
+    chunks ending inside a batch), with the stock method failing: the fast path ran."""
+    rng = random.Random(3)
+    instants = []
+    for i in range(400):
+        items = [(rng.randrange(3), bytes([i % 256]) * rng.randrange(60)) for _ in range(rng.randint(1, 8))]
+        instants.append(((i * 7919) % 1000, i, items))
+    stock = _mcap_bytes(Writer, instants, "stock", compression)
+
+    def no_stock(*args, **kwargs):
+        raise AssertionError("FastWriter fell back to the stock add_message")
+    monkeypatch.setattr(Writer, "add_message", no_stock)
+    assert _mcap_bytes(FastWriter, instants, "single", compression) == stock
+    assert _mcap_bytes(FastWriter, instants, "batch", compression) == stock
+    assert len(make_reader(io.BytesIO(stock)).get_summary().chunk_indexes) > 10  # many boundaries
 
 
 def test_split_by_size_and_duration(tmp_path):
@@ -169,16 +224,16 @@ def test_bad_paths_are_refused_at_open(tmp_path):
     assert read_metadata(tmp_path / "bag").message_count == 4
     (tmp_path / "bag" / "notes.txt").write_text("mine")
     with pytest.raises(RecordingError, match="not part of a bag.*notes.txt"):
-        BagWriter(tmp_path / "bag", overwrite=True).open()
+        BagWriter(tmp_path / "bag", BagOptions(overwrite=True)).open()
     (tmp_path / "file").write_text("")
     with pytest.raises(RecordingError, match="not a bag directory"):
-        BagWriter(tmp_path / "file", overwrite=True).open()
+        BagWriter(tmp_path / "file", BagOptions(overwrite=True)).open()
     with pytest.raises(RecordingError, match="not enough free space.*bytes free"):
-        BagWriter(tmp_path / "full", min_free_bytes=2**62).open()
+        BagWriter(tmp_path / "full", BagOptions(min_free_bytes=2**62)).open()
     with pytest.raises(RecordingError, match="compression must be one of"):
-        BagWriter(tmp_path / "c", compression="gzip")
+        BagWriter(tmp_path / "c", BagOptions(compression="gzip"))
     with pytest.raises(RecordingError, match="split_size"):
-        BagWriter(tmp_path / "c", split_size=-1)
+        BagWriter(tmp_path / "c", BagOptions(split_size=-1))
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
@@ -198,7 +253,7 @@ def test_unknown_type_and_relative_topic_are_refused(tmp_path):
 
 
 def test_a_failing_disk_raises_and_keeps_complete_chunks(tmp_path, monkeypatch):
-    bag = BagWriter(tmp_path / "bag", chunk_size=2000).open()
+    bag = BagWriter(tmp_path / "bag", BagOptions(chunk_size=2000)).open()
     bag.add_topic("/odom", Odometry)
     messages = sample(200)
     odoms = [m for m in messages if m[0] == "/odom"]
