@@ -18,9 +18,12 @@ def test_steep_leg_passes_the_verdict_but_not_the_large_motion_check(default_par
     params = default_params.replace(phi10=math.pi / 3)
     assert analyze(params).verdict.ok
     check = large_motion_check(params)
-    assert not check.ok and check.outcome in ("collapses", "fails"), check
+    # The device's model never stops: the body lands on the floor (a state, not an error).
+    assert check.outcome == "collapses", check
     assert 1.0 < check.time < 2.0, check
     assert check.y_min < -params.body_clearance   # it really went down (not a numerical hiccup)
+    massless = large_motion_check(params.replace(foot_mass=0.0))
+    assert not massless.ok and massless.outcome in ("collapses", "fails"), massless
 
 
 def test_default_scenario_stays_up(default_params):

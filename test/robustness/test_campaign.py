@@ -75,12 +75,32 @@ def test_bad_campaign_arguments_are_refused(default_params, bad):
         campaign(default_params, **bad)
 
 
-def test_small_seeded_campaign_on_the_default_scenario(default_params, request):
-    """Every check of the campaign holds on the default device (issue 10: a device that never
-    stops). Until the default has feet with mass, the massless model fails: marked so."""
-    if default_params.foot_mass == 0.0:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="default scenario still has "
-                                              "massless feet: the model stops under large commands"))
-    result = campaign(default_params, runs=SMALL_RUNS, duration=SMALL_DURATION, jobs=1)
-    missed = {c.name: (c.worst, c.bad) for c in criteria(result) if not c.meets}
+@pytest.fixture(scope="module")
+def small_campaign(default_params):
+    return campaign(default_params, runs=SMALL_RUNS, duration=SMALL_DURATION, jobs=1)
+
+
+HOLDS = ("model failures", "non-finite values", "feet below the ground", "energy residual (relative)")
+OPEN = ("body into the floor", "leg past its end stop")   # issue 10: overrun by impacts today
+
+
+def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
+    """The default device under random 1000 N command programs: no model failure, no
+    non-finite value, no feet below the ground, an energy ledger that closes; and the runs
+    really reach the regimes the campaign is for (flight, the floor, the stops)."""
+    checks = {c.name: c for c in criteria(small_campaign)}
+    assert set(checks) == set(HOLDS) | set(OPEN)
+    for name in HOLDS:
+        assert checks[name].meets, (name, checks[name].worst, checks[name].bad)
+    r = small_campaign.records
+    assert all(x.steps == int(round(SMALL_DURATION / 1e-3)) for x in r)
+    assert sum(x.flight_share > 0 for x in r) >= 3 and sum(x.floor_share > 0 for x in r) >= 2
+    assert sum(x.stop_share > 0 for x in r) >= 2
+
+
+@pytest.mark.xfail(strict=True, reason="issue 10, open: under 1000 N impacts the default floor "
+                   "and end stops yield more than their limits (docs/validation.md, robustness)")
+def test_floor_and_stops_hold_in_the_small_campaign(small_campaign):
+    checks = {c.name: c for c in criteria(small_campaign)}
+    missed = {name: (checks[name].worst, checks[name].bad) for name in OPEN if not checks[name].meets}
     assert not missed, missed
