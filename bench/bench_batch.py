@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+import numba
 import numpy as np
 
 from vibro_ros.config import load_scenario
@@ -42,6 +43,9 @@ WARMUP = 0.3          # [s] simulated, stepped untimed before each timed span
 WORK = 200_000        # lane-periods per timed span (at least 0.1 s, at most 1 s simulated)
 ACCURACY = 2.0        # [s] simulated span of the accuracy check
 ACCURACY_LANES = 5    # lanes (spread over the same frequencies) of the accuracy check
+TARGET_LANES = 10_000        # issue 11: the batch at this many lanes ...
+TARGET_RATE = 1e7            # ... makes at least this many lane-steps per wall second
+TARGET_VS_MUJOCO = 10.0      # ... and at least this many times MuJoCo's sim-s/s
 
 
 def lanes(base, n: int):
@@ -212,6 +216,21 @@ def main(argv=None) -> int:
                 "|---|---:|---:|"]
     accuracy += [f"| {names[k]} | {a:.3g} | {rel:.3g} |" for k, (a, rel) in errors.items()]
     best = max(rows, key=lambda r: r["batch"])
+    at_target = next((r for r in rows if r["n"] == TARGET_LANES), None)
+    if at_target is None:
+        target = f"Target ({TARGET_LANES:,} lanes, >= {TARGET_RATE:.0e} lane-steps/s): not measured."
+    else:
+        rate = at_target["batch"] / PERIOD
+        target = (f"Target: {TARGET_LANES:,} lanes at >= {TARGET_RATE:,.0f} lane-steps/s: "
+                  f"{fmt(rate)} lane-steps/s, {'meets' if rate >= TARGET_RATE else '**misses**'} "
+                  f"({rate / TARGET_RATE:.2f} of the target).")
+    mj_rows = [r for r in rows if r["mujoco"] is not None]
+    if mj_rows:
+        r = max(mj_rows, key=lambda r: r["n"])
+        factor = r["batch"] / r["mujoco"]
+        target += (f" Against MuJoCo at {mj_label} (largest count both ran, {r['n']} lanes): "
+                   f"{factor:.1f}x its sim-s/s, target >= {TARGET_VS_MUJOCO:g}x: "
+                   f"{'meets' if factor >= TARGET_VS_MUJOCO else '**misses**'}.")
     mj_note = ""
     if "mujoco" in errors:
         e_mj, e_mj1, e_b = errors["mujoco"][1], errors["mujoco_1ms"][1], errors["batch"][1]
@@ -225,14 +244,15 @@ def main(argv=None) -> int:
     body = "\n".join([
         "## Batch stepper (bench/bench_batch.py)",
         "",
-        f"Machine: {machine_info(('numpy', 'scipy', 'mujoco'))}.",
+        f"Machine: {machine_info(('numpy', 'scipy', 'numba', 'mujoco'))}; the batch runs its lanes "
+        f"in parallel on {numba.get_num_threads()} threads (numba), the other engines on one core.",
         "",
         "Workload: n lanes of the default scenario with the excitation frequency spread over "
         "20..40 rad/s (a speed-map row across the resonance, with frequent stick-slip "
         "switches). Every engine is timed alike: a fresh instance, "
         f"{WARMUP:g} s of simulated time stepped untimed from rest, then the same simulated span "
         f"timed (between 0.1 s and 1 s: {WORK:,} lane-periods at 1 ms); median of {args.repeats} "
-        "fresh instances, one core. **sim-s/s** (simulated robot-seconds per wall second) is "
+        "fresh instances. **sim-s/s** (simulated robot-seconds per wall second) is "
         "the like-for-like figure across step sizes. The batch and the single Stepper step 1 ms "
         f"periods; MuJoCo steps n copies of the equivalent model in one MjModel (the "
         f"cross-check's builder and settings, time step {mj_label} read from them; settled at "
@@ -261,6 +281,8 @@ def main(argv=None) -> int:
                           "it is ahead of MuJoCo at 1 ms",
                           "is it ahead of MuJoCo at 1 ms")
         + mj_note,
+        "",
+        target,
     ])
     print(body)
     if not args.no_write:

@@ -1,7 +1,9 @@
 """Benchmark of the physics core: stepper speed, and stepper versus reference at equal error.
 
 Writes the ``model`` section of docs/performance.md. Run: ``python bench/bench_model.py``
-(``make bench`` runs every bench script). Speeds are medians of repeated runs on one core.
+(``make bench`` runs every bench script). Speeds are medians of repeated runs on one core:
+``step()`` per call, ``advance()`` in chunks, the bare compiled kernel, and the start-up
+time of a fresh interpreter cold (compiling), warm (cached) and interpreted.
 
 Equal error: both solvers are tuned over a range of settings (the stepper's period, the
 reference's rtol and max_step) and each run's error after ``WINDOW`` s is measured against a
@@ -14,10 +16,13 @@ reach, said so).
 from __future__ import annotations
 
 import argparse
-import cProfile
 import math
-import pstats
+import os
+import shutil
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -25,16 +30,19 @@ import numpy as np
 
 from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import SimulationError
+from vibro_ros.model.batch import BatchStepper
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.reporting import machine_info, write_section
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = 4.0                                     # [s] simulated span of the accuracy runs
-PERIODS = (4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)        # [s] stepper settings tried
+PERIODS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)     # [s] stepper settings tried
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)  # reference settings tried (atol = rtol/100)
 MAX_STEPS = (2e-3, np.inf)                       # [s] reference step limits tried
-RTF_TARGET, RTF_GOAL = 20.0, 100.0               # real-time factor: required, aimed at
+RTF_TARGET = 40.0                                # real-time factor of step() (issue 10 item 8)
+STEP_TARGET = 5.0                                # [us] one step() call (issue 11)
+CHUNK_TARGET = 1e6                               # [periods/s] chunked advance (issue 11)
 ERROR_TARGET = 1e-4                              # [m] stepper position error after 4 s
 RATIO_GOAL = 10.0                                # stepper faster than the reference, equal error
 
@@ -57,24 +65,62 @@ def stepper_speed(params, sim_seconds: float, repeats: int, record: bool) -> tup
     return rtf, 1e3 / rtf  # a 1 ms period takes 1000/rtf microseconds
 
 
-def profile(params, sim_seconds: float) -> tuple[list[tuple[str, float]], int]:
-    """Share of the stepper's time in its main functions, and the number of leg-force
-    evaluations (calls of dynamics ``forces``) per simulated second."""
-    stepper = Stepper(params)
-    profiler = cProfile.Profile()
-    profiler.enable()
-    for _ in range(int(sim_seconds / 1e-3)):
-        stepper.step()
-    profiler.disable()
-    stats = pstats.Stats(profiler)
-    total = stats.total_tt
-    rows, forces = [], 0
-    for (filename, _, name), (_, ncalls, tottime, _, _) in stats.stats.items():
-        if "vibro_ros" in filename:
-            rows.append((f"{Path(filename).name}:{name}", tottime / total))
-            if name == "forces" and Path(filename).name == "dynamics.py":
-                forces += ncalls
-    return sorted(rows, key=lambda r: -r[1])[:6], int(round(forces / sim_seconds))
+def chunked_speed(params, sim_seconds: float, repeats: int, chunk: int) -> float:
+    """Median periods per wall second of ``Stepper.advance`` in chunks of ``chunk`` periods
+    (every period recorded into arrays), as the node and ``vibro-run`` step."""
+    rates = []
+    n = int(round(sim_seconds / 1e-3))
+    for _ in range(repeats):
+        stepper = Stepper(params)
+        stepper.advance(chunk)                      # compiled and warm before timing
+        start = time.perf_counter()
+        for _ in range(n // chunk):
+            stepper.advance(chunk)
+        rates.append((n // chunk) * chunk / (time.perf_counter() - start))
+    return statistics.median(rates)
+
+
+def kernel_speed(params, sim_seconds: float, repeats: int) -> float:
+    """Median periods per wall second of the bare kernel: one BatchStepper lane, no record."""
+    rates = []
+    n = int(round(sim_seconds / 1e-3))
+    for _ in range(repeats):
+        b = BatchStepper([params])
+        b.step(10)
+        start = time.perf_counter()
+        b.step(n)
+        rates.append(n / (time.perf_counter() - start))
+    return statistics.median(rates)
+
+
+START_SCRIPT = """
+import sys, time
+t0 = time.perf_counter()
+sys.path.insert(0, sys.argv[1])
+from vibro_ros.model.params import Params
+from vibro_ros.model.batch import BatchStepper
+from vibro_ros.model.stepper import Stepper
+st = Stepper(Params())
+st.step((1.0, 0.0))
+st.advance(10)
+print(time.perf_counter() - t0)
+"""
+
+
+def start_times() -> dict[str, float]:
+    """Wall time [s] of a fresh interpreter importing the model, making a Stepper and stepping
+    it: ``cold`` from a copy of the package with no compiled cache (it compiles), ``warm``
+    the same copy again (cached code), ``interpreted`` with NUMBA_DISABLE_JIT=1 (nothing
+    compiled or loaded: the start-up of a pure-Python model)."""
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copytree(ROOT / "vibro_ros", Path(tmp) / "vibro_ros",
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        for name, env in (("cold", {}), ("warm", {}), ("interpreted", {"NUMBA_DISABLE_JIT": "1"})):
+            done = subprocess.run([sys.executable, "-c", START_SCRIPT, tmp], capture_output=True,
+                                  text=True, check=True, env={**os.environ, **env}, cwd=tmp)
+            out[name] = float(done.stdout.split()[-1])
+    return out
 
 
 def median_wall(run, repeats: int) -> float:
@@ -172,7 +218,10 @@ def main(argv: list[str] | None = None) -> int:
     params = load_scenario(ROOT / "config" / "default.yaml").params
     rtf, us = stepper_speed(params, args.seconds, args.repeats, record=True)
     rtf_bare, us_bare = stepper_speed(params, args.seconds, args.repeats, record=False)
-    shares, forces_per_s = profile(params, WINDOW)
+    chunk10 = chunked_speed(params, args.seconds, args.repeats, 10)
+    chunk1k = chunked_speed(params, args.seconds * 5, args.repeats, 1000)
+    bare = kernel_speed(params, args.seconds * 5, args.repeats)
+    starts = start_times()
     truth = solve_reference(params, WINDOW, rtol=1e-12, atol=1e-14).s[-1]
     reps = max(1, args.repeats // 2)
     cmp = equal_error(stepper_curve(params, truth, reps), reference_curve(params, truth, reps))
@@ -187,45 +236,52 @@ def main(argv: list[str] | None = None) -> int:
                      f"{cmp['ref_wall']:.3f} s for 4 s) | >= {RATIO_GOAL:g}x (goal): "
                      f"{verdict(cmp['ratio'] >= RATIO_GOAL)} |")
         evals = (f" At equal error the reference's nearest run ({ref_near['setting']}) made "
-                 f"{ref_near['nfev'] / WINDOW:,.0f} right-hand-side evaluations per simulated second; "
-                 f"the stepper evaluates the leg forces {forces_per_s:,} times per simulated second.")
+                 f"{ref_near['nfev'] / WINDOW:,.0f} right-hand-side evaluations per simulated second.")
     else:
         ratio_row = (f"| speed ratio at equal error | not measurable: {cmp['where']} | "
                      f">= {RATIO_GOAL:g}x (goal): not judged |")
         evals = ""
-    top_name, top_share = shares[0]
+    per_kernel = 1e6 / bare
+    per_record = 1e6 / chunk1k - per_kernel
+    per_call = us - 1e6 / chunk1k
     body = "\n".join([
         "## Physics core (bench/bench_model.py)",
         "",
-        f"Machine: {machine_info()}.",
-        f"Default scenario, 1 kHz physics, one core, pure Python; speeds are the median of "
-        f"{args.repeats} runs of {args.seconds:g} simulated seconds.",
+        f"Machine: {machine_info(('numpy', 'scipy', 'numba'))}.",
+        f"Default scenario (the device), 1 kHz physics, one core, the compiled kernel; speeds "
+        f"are the median of {args.repeats} runs of {args.seconds:g} simulated seconds (chunks "
+        f"of 1000 and the bare kernel: {5 * args.seconds:g} s).",
         "",
         "| figure | value | target |",
         "|---|---|---|",
-        f"| real-time factor, `step()` (returns a State every step) | {rtf:.1f}x ({us:.1f} us/step) "
-        f"| >= {RTF_TARGET:g}x: {verdict(rtf >= RTF_TARGET)}; goal {RTF_GOAL:g}x: {verdict(rtf >= RTF_GOAL)} |",
-        f"| real-time factor, `step(record=False)` (no State) | {rtf_bare:.1f}x ({us_bare:.1f} us/step) "
-        f"| >= {RTF_TARGET:g}x: {verdict(rtf_bare >= RTF_TARGET)}; goal {RTF_GOAL:g}x: "
-        f"{verdict(rtf_bare >= RTF_GOAL)} |",
-        f"| cost of building the State, per step | {us - us_bare:.1f} us ({(us - us_bare) / us:.0%} of a "
-        "`step()`) | |",
+        f"| `advance()` in chunks of 10 periods (every period recorded into arrays) | "
+        f"{chunk10:,.0f} periods/s | >= {CHUNK_TARGET:,.0f}: {verdict(chunk10 >= CHUNK_TARGET)} |",
+        f"| `advance()` in chunks of 1000 periods | {chunk1k:,.0f} periods/s | >= "
+        f"{CHUNK_TARGET:,.0f}: {verdict(chunk1k >= CHUNK_TARGET)} |",
+        f"| one `step()` from Python, returning a State | {us:.2f} us ({rtf:,.0f}x real time) "
+        f"| <= {STEP_TARGET:g} us: {verdict(us <= STEP_TARGET)}; >= {RTF_TARGET:g}x real time: "
+        f"{verdict(rtf >= RTF_TARGET)} |",
+        f"| `step(record=False)` (no State built) | {us_bare:.2f} us ({rtf_bare:,.0f}x real time) | |",
         f"| stepper error after 4 s at 1 ms | {err_1ms:.2e} m | <= {ERROR_TARGET:g} m: "
         f"{verdict(err_1ms <= ERROR_TARGET)} |",
         ratio_row,
+        f"| start: fresh interpreter, import, first Stepper and steps: cold (compiles), warm "
+        f"(cached), interpreted (NUMBA_DISABLE_JIT=1) | {starts['cold']:.1f} s, "
+        f"{starts['warm']:.2f} s, {starts['interpreted']:.2f} s | warm <= interpreted + 1 s: "
+        f"{verdict(starts['warm'] <= starts['interpreted'] + 1.0)} |",
+        "",
+        "Where a period's time goes (measured): the bare kernel (one BatchStepper lane, no "
+        f"record) {per_kernel:.3f} us per period; recording the period into the chunk's row "
+        f"{max(per_record, 0.0):.3f} us; a `step()` call from Python adds {max(per_call, 0.0):.2f} us "
+        "(argument passing and building the State), which is why one call per period cannot "
+        "reach the chunked rate.",
         "",
         "Work-precision curves (error after 4 s against solve_ivp at rtol 1e-12; wall time: median "
         f"of {reps} runs; only the settings no other setting of the same solver beats in both):",
         "",
         *curve,
         "",
-        "Where the time goes (share of the stepper's own time, cProfile):",
-        "",
-        "| function | share |",
-        "|---|---|",
-        *[f"| {name} | {share:.0%} |" for name, share in shares],
-        "",
-        f"The largest share is {top_name} ({top_share:.0%}).{evals}",
+        f"{evals.strip()}",
     ])
     print(body)
     if not args.no_write:
