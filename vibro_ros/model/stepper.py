@@ -47,8 +47,9 @@ class Chunk:
         return len(self.data)
 
 
-def state_from_row(r) -> State:
-    """The State of one record row (layout.RECORD)."""
+def state_from_row(row) -> State:
+    """The State of one record row (layout.RECORD), with Python floats."""
+    r = row.tolist()
     e = EnergyLedger(r[23], r[24], r[25], r[26], r[27], r[28], r[29], r[30], r[31])
     return State(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], _MODES[int(r[11])],
                  r[12], r[13], r[14], (r[15], r[16]), (r[17], r[18]), (r[19], r[20]),
