@@ -37,16 +37,6 @@ class RestGeometry:
     p1: float
     p2: float
 
-    @property
-    def hinge_a(self) -> tuple[float, float]:
-        """Hinge A relative to the feet reference, at rest, such that D is at (0, h) [m]."""
-        return (-self.a0x, 0.0)
-
-    @property
-    def hinge_b(self) -> tuple[float, float]:
-        """Hinge B relative to the feet reference, at rest [m]."""
-        return (-self.b0x, 0.0)
-
 
 def rest_geometry(p: Params) -> RestGeometry:
     """Rest geometry and exact preloads for ``p`` (legs are never parallel: Params checks)."""
@@ -64,17 +54,6 @@ def rest_geometry(p: Params) -> RestGeometry:
     p1 = -e2[0] * weight / det
     p2 = e1[0] * weight / det
     return RestGeometry(a0x, b0x, h, l10, l20, e1, e2, p1, p2)
-
-
-def leg_vectors(geo: RestGeometry, u: float, y: float) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Vectors A->D and B->D [m] for relative coordinates (u, y) [m]."""
-    return (geo.a0x + u, geo.h + y), (geo.b0x + u, geo.h + y)
-
-
-def leg_angles(geo: RestGeometry, u: float, y: float) -> tuple[float, float]:
-    """(phi1, phi2) [rad]: angles of leg 2 (B->D) and leg 1 (A->D), as the paper defines them."""
-    (ax, ay), (bx, by) = leg_vectors(geo, u, y)
-    return math.atan2(by, bx), math.atan2(ay, -ax)
 
 
 def free_lengths(p: Params, geo: RestGeometry, current: tuple[float, float]) -> tuple[float, float]:

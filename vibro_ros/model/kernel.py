@@ -21,7 +21,7 @@ from vibro_ros.model.events import settle, transition
 from vibro_ros.model.jit import jit, jit_parallel, prange
 from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
                                     ERR_PAINLEVE, EVENTS, FAIL_T, FEET, FX, FY, H, IMPACT,
-                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NR, NS, NSUB, OK,
+                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NS, NSUB, OK,
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
                                     BODY)
 from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB,
