@@ -31,6 +31,7 @@
   <!-- Python libraries -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- MCAP writer/reader for the recorder. It is a pip-only rosdep key: where your rosdep
        sources lack it, install from requirements.txt (pip install mcap mcap-ros2-support)
