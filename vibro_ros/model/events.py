@@ -258,9 +258,9 @@ def transition(t, s, M, P, A, fx, fy, index):
 
 @jit
 def settle(t, s, M, P, A, fx, fy, G, budget):
-    """After a stop or the floor took up or let go of load: their dampers change the forces
-    at once, so a feet or body state that is no longer consistent (a switching function
-    already < 0) switches at the same instant. At most ``budget`` switches; returns
+    """After a switch: a part whose state it left inconsistent (a switching function already
+    < 0: e.g. a stop's or the floor's damper taking up load, or an impact changing the
+    rates, changes the forces at once) switches at the same instant. At most ``budget`` switches; returns
     (outcome code, switches made). ``G`` (NG,): work space."""
     made = 0
     while made < budget:

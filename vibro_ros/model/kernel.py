@@ -193,7 +193,7 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
             t = t + best_h
             code = transition(t, S, M, P, A, fx, fy, best_i)
             events += 1
-            if code == OK and best_i >= 3:
+            if code == OK:   # a part the switch left inconsistent switches at once
                 code, more = settle(t, S, M, P, A, fx, fy, g0, cap - events)
                 events += more
             if code != OK:

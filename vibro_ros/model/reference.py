@@ -187,7 +187,7 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
         index = armed[k]
         t_ev, s = _past(sol, float(t_ev), s, index, M, P, A, fx, fy, G)
         code = transition(float(t_ev), s, M, P, A, fx, fy, index)
-        if code == L.OK and index >= L.G_STOP1:
+        if code == L.OK:
             code, _ = settle(float(t_ev), s, M, P, A, fx, fy, G, L.MAX_EVENTS_PER_STEP)
         if code != L.OK:
             result = outcome(code, float(t_ev), int(before))
