@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from vibro_ros.model.batch import BatchStepper
-from vibro_ros.model.lanes import substeps
+from vibro_ros.model.lanes import stiff_step, substeps
 from vibro_ros.model.params import Params
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.state import BodyContact, Mode, StopState
@@ -54,7 +54,7 @@ def convergence_rows(device: Params) -> list[tuple]:
     stepper energy residual at 1 ms, reference residual, reference switches)."""
     rows = []
     for name, (p, force, what) in regimes(device).items():
-        ref = solve_reference(p, DURATION, force_ext=force)
+        ref = solve_reference(p, DURATION, force_ext=force, rtol=1e-12, atol=1e-14)
         errors, visited, residual = [], "", math.nan
         for period in PERIODS:
             st = Stepper(p, period)
@@ -72,11 +72,13 @@ def convergence_rows(device: Params) -> list[tuple]:
 
 
 def foot_mass_rows(device: Params) -> list[tuple]:
-    """Per foot mass: (mass [kg], mean speed [m/s], flight share, sub-steps at 1 ms, ok)."""
+    """Per foot mass: (mass [kg], mean speed [m/s], flight share, RK4 steps per 1 ms period
+    clear of the stops and the floor, and while one is engaged, ok)."""
     lanes = [device.replace(foot_mass=m) for m in FOOT_MASSES]
     res = BatchStepper(lanes).run(6.0, 2.0)
     return [(m, float(res.mean_speed[j]), float(res.mode_share[j, Mode.FLIGHT]),
-             substeps(lanes[j], 1e-3), bool(res.valid[j])) for j, m in enumerate(FOOT_MASSES)]
+             substeps(lanes[j], 1e-3), round(1e-3 / stiff_step(lanes[j], 1e-3)), bool(res.valid[j]))
+            for j, m in enumerate(FOOT_MASSES)]
 
 
 def section(device: Params) -> list[str]:
@@ -96,22 +98,24 @@ def section(device: Params) -> list[str]:
         "",
         "Feet mass and gait (default excitation, mean speed over 2-6 s, BatchStepper):",
         "",
-        "| foot mass [kg] | mean speed [m/s] | vs massless | flight share | RK4 sub-steps at 1 ms |",
+        "| foot mass [kg] | mean speed [m/s] | vs massless | flight share | RK4 steps per 1 ms "
+        "(clear / on a stop or the floor) |",
         "|---|---|---|---|---|",
     ]
-    for m, speed, flight, nsub, ok in feet:
+    for m, speed, flight, nsub, nstiff, ok in feet:
         rel = f"{100.0 * (speed / massless - 1.0):+.1f} %" if m > 0 else "-"
         lines.append(f"| {m:g}{'' if ok else ' (failed)'} | {speed:.4f} | {rel} | "
-                     f"{flight:.3f} | {nsub} |")
+                     f"{flight:.3f} | {nsub} / {nstiff} |")
     lines += [
         "",
         f"At {device.foot_mass:g} kg the device walks at {chosen[1]:.4f} m/s, "
         f"{100.0 * abs(chosen[1] / massless - 1.0):.1f} % "
         f"{'above' if chosen[1] > massless else 'below'} the massless model, "
-        f"with {chosen[3]} RK4 step{'s' if chosen[3] > 1 else ''} per 1 ms period.",
+        f"with {chosen[3]} RK4 step{'s' if chosen[3] > 1 else ''} per 1 ms period clear of the "
+        f"stops and the floor ({chosen[4]} while one is engaged).",
         "",
         f"Convergence in the device's regimes: position error after {DURATION:g} s against "
-        "the solve_ivp reference (DOP853, rtol 1e-10, terminal events), and the energy ledger "
+        "the solve_ivp reference (DOP853, rtol 1e-12, terminal events), and the energy ledger "
         "(|residual| / largest flow; stop and floor losses booked):",
         "",
         "| regime | what | contacts visited (1 ms) | " + " | ".join(f"err {p * 1e3:g} ms [m]" for p in PERIODS)

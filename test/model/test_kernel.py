@@ -81,7 +81,7 @@ MANY = {
     "floor": Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0),
     "stops": Params().with_excitation(x_amplitude=400.0, y_amplitude=500.0, x_omega=15.0,
                                       y_omega=15.0),
-    "massless": Params(foot_mass=0.0).with_excitation(y_amplitude=250.0, y_phase=math.pi),
+    "hopping": Params().with_excitation(y_amplitude=400.0, y_phase=math.pi),
     "default": Params(),
 }
 

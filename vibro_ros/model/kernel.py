@@ -3,8 +3,8 @@
 One source for every stepper: :class:`~vibro_ros.model.stepper.Stepper` runs one lane of it,
 :class:`~vibro_ros.model.batch.BatchStepper` runs many lanes in parallel (``prange``).
 
-Each period (``P[PERIOD]``, split into ``P[NSUB]`` equal sub-steps where stiff stops need
-it) is integrated with the classical 4th-order Runge-Kutta method in the current modes; when
+Each period (``P[PERIOD]``, split into ``P[NSUB]`` equal sub-steps where feet of mass need
+it, and into steps of at most ``P[HSTIFF]`` while an end stop or the floor is engaged) is integrated with the classical 4th-order Runge-Kutta method in the current modes; when
 a switching function goes from >= 0 to < 0 the switch instant is bracketed by the Illinois
 (modified regula falsi) method on RK4 sub-steps from the segment's start until the bracket is
 shorter than ``EVENT_TOLERANCE``, the state is taken at the bracket's far side, the
@@ -21,7 +21,8 @@ from vibro_ros.model.events import settle, transition
 from vibro_ros.model.jit import jit, jit_parallel, prange
 from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
                                     ERR_PAINLEVE, EVENTS, FAIL_T, FEET, FX, FY, H, IMPACT,
-                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NS, NSUB, OK,
+                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NS, NSUB, OK, HSTIFF,
+                                    STOP_FREE, BODY_FREE,
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
                                     BODY)
 from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB,
@@ -153,7 +154,11 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
     for k in range(1, n_sub + 1):
         t_end = (steps + 1) * period if k == n_sub else steps * period + k * (period / n_sub)
         while True:
-            h = t_end - t
+            seg_end = t_end
+            if M[STOP1] != STOP_FREE or M[STOP2] != STOP_FREE or M[BODY] != BODY_FREE:
+                # A stiff contact is engaged: shorter RK4 steps until it lets go.
+                seg_end = min(t_end, t + P[HSTIFF])
+            h = seg_end - t
             if h <= 0.0:
                 break
             if fresh:
@@ -161,7 +166,7 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 switching(S, M, P, F0, g0)
             rates(S, M, P, F0, k1)
             bad = F0[F_ERR] + rk4(t, S, h, M, P, A, fx, fy, W, Fs, s_new)
-            copy_forces(forces_at(t_end, s_new, M, P, A, fx, fy), F1)
+            copy_forces(forces_at(seg_end, s_new, M, P, A, fx, fy), F1)
             if bad + F1[F_ERR] != 0.0:
                 return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
             if events >= cap:
@@ -182,11 +187,13 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                         best_h, best_i = theta, i
             if best_i < 0:
                 S[:] = s_new
-                t = t_end
+                t = seg_end
                 F0[:] = F1
                 g0[:] = g1
                 fresh = False
-                break
+                if seg_end == t_end:
+                    break
+                continue
             if rk4(t, S, best_h, M, P, A, fx, fy, W, Fs, s_ev) != 0.0:
                 return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
             S[:] = s_ev

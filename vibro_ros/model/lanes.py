@@ -69,15 +69,31 @@ def outcome(code: int, t: float, mode: int) -> Outcome:
                    f"at t = {t:.9f} s (feet {Mode(mode).name}): {_REASONS[code]}")
 
 
+def _steps(period: float, lam: float) -> int:
+    return max(1, math.ceil(period * lam / L.SUBSTEP_LAMBDA_H - 1e-12))
+
+
 def substeps(p: Params, period: float) -> int:
-    """Sub-steps per period so that RK4 resolves the stiffest contact: |lambda*h| of the end
-    stops (feet or body on them) and of the floor under the body <= SUBSTEP_LAMBDA_H."""
+    """Equal RK4 sub-steps per period so that RK4 resolves the legs (the body on them, feet of
+    mass on them): |lambda*h| <= SUBSTEP_LAMBDA_H."""
+    legs_k, legs_c = p.k1 + p.k2, p.c1 + p.c2
+    lam = max(math.sqrt(legs_k / p.m1), legs_c / p.m1)
+    if p.foot_mass > 0.0:
+        lam = max(lam, math.sqrt(legs_k / p.foot_mass), legs_c / p.foot_mass)
+    return _steps(period, lam)
+
+
+def stiff_step(p: Params, period: float) -> float:
+    """Longest RK4 step [s] while an end stop or the floor is engaged (their stiffness on the
+    feet and the body), a whole fraction of the period."""
     ks, cs = p.stop_stiffness, p.stop_damping
     legs_k, legs_c = p.k1 + p.k2 + 2.0 * ks, p.c1 + p.c2 + 2.0 * cs
     lam = max(math.sqrt((legs_k + p.ground_stiffness) / p.m1), (legs_c + p.ground_damping) / p.m1)
     if p.foot_mass > 0.0:
         lam = max(lam, math.sqrt(legs_k / p.foot_mass), legs_c / p.foot_mass)
-    return max(1, math.ceil(period * lam / L.SUBSTEP_LAMBDA_H - 1e-12))
+    # The count is taken at 1 ms for shorter periods, so that the steps keep shrinking with
+    # the period (a convergence study halves every step, not only the clear ones).
+    return period / max(_steps(max(period, 1e-3), lam), substeps(p, period))
 
 
 def lane_parameters(p: Params, period: float) -> np.ndarray:
@@ -94,7 +110,7 @@ def lane_parameters(p: Params, period: float) -> np.ndarray:
                   lmin1=p.stop_min_ratio * geo.l10, lmax1=p.stop_max_ratio * geo.l10,
                   lmin2=p.stop_min_ratio * geo.l20, lmax2=p.stop_max_ratio * geo.l20,
                   kg=p.ground_stiffness, cg=p.ground_damping, clear=p.body_clearance,
-                  n_sub=substeps(p, period), period=period)
+                  n_sub=substeps(p, period), period=period, h_stiff=stiff_step(p, period))
     for i, (k, pre, l0) in enumerate(((p.k1, geo.p1, geo.l10), (p.k2, geo.p2, geo.l20))):
         if k > 0.0:
             values[f"free{i + 1}"], values[f"fk{i + 1}"] = l0 + pre / k, L.FREE_FIXED

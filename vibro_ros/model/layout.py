@@ -33,11 +33,11 @@ SHAPE_U, SHAPE_Y, SHAPE_L1, SHAPE_L2, IMPACT, FAIL_T, LIFT_FROM = range(NA)
 P_NAMES = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
            "l20", "p1", "p2", "rx", "ry", "um", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo",
            "fx", "fy", "ks", "cs", "lmin1", "lmax1", "lmin2", "lmax2", "kg", "cg", "clear",
-           "free1", "free2", "fk1", "fk2", "n_sub", "period")
+           "free1", "free2", "fk1", "fk2", "n_sub", "period", "h_stiff")
 NP = len(P_NAMES)
 (M1, G, K1, K2, C1, C2, MU_S, MU_K, MF, A0X, B0X, H, L10, L20, P1, P2, RX, RY, UM, XA, XW, XP,
  XO, YA, YW, YP, YO, FX, FY, KS, CS, LMIN1, LMAX1, LMIN2, LMAX2, KG, CG, CLEAR, FREE1, FREE2,
- FK1, FK2, NSUB, PERIOD) = range(NP)
+ FK1, FK2, NSUB, PERIOD, HSTIFF) = range(NP)
 # fk1, fk2: how a leg's unloaded length is known: FREE_FIXED (free1/free2), FREE_KEEP (a leg
 # with neither stiffness nor preload keeps its current length), FREE_UNDEFINED (preloaded,
 # zero stiffness: flight of massless feet is undefined).
@@ -77,5 +77,6 @@ EVENT_TOLERANCE = 1e-10      # switch instants are bracketed to this width [s] (
 ROOT_ITERATIONS = 100        # Illinois iterations per switch (converges in ~10)
 # Normal force, relative to the weight, counted as zero when choosing a landing mode.
 CONTACT_TOLERANCE = 1e-9
-# Sub-steps per period keep |lambda*h| of the stiffest contact (end stops, floor) below this.
+# RK4 steps keep |lambda*h| below this: n_sub equal sub-steps per period for the legs (feet of
+# mass on them), and steps of at most h_stiff while a stop or the floor is engaged.
 SUBSTEP_LAMBDA_H = 0.5

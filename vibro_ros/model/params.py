@@ -85,11 +85,11 @@ class Params:
     foot_mass: float = 1.0
     stop_min_ratio: float = 0.5
     stop_max_ratio: float = 1.5
-    stop_stiffness: float = 1.0e5
-    stop_damping: float = 100.0
+    stop_stiffness: float = 1.0e6
+    stop_damping: float = 200.0
     body_clearance: float = 0.06
-    ground_stiffness: float = 1.0e6
-    ground_damping: float = 2000.0
+    ground_stiffness: float = 1.0e7
+    ground_damping: float = 5000.0
     excitation: Excitation = PAPER_EXCITATION
     allow_unstable: bool = False
 
