@@ -46,6 +46,8 @@ class SimSettings:
         namespace, ``robot1/`` in /robot1, unless a parameter override sets it).
     auto_reset: after a model failure, reset to rest and go on (counted in diagnostics).
     step_periods: physics periods one ~/step call advances a paused sim by.
+    foxglove_port: TCP port of the live Foxglove WebSocket server (0 = off).
+    foxglove_host: the address it binds to (127.0.0.1: this machine only).
     """
 
     physics_rate: float = 1000.0
@@ -62,6 +64,8 @@ class SimSettings:
     frame_prefix: str = ""
     auto_reset: bool = False
     step_periods: int = 1
+    foxglove_port: int = 0
+    foxglove_host: str = "127.0.0.1"
 
     def __post_init__(self) -> None:
         positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
@@ -81,6 +85,12 @@ class SimSettings:
         if (isinstance(self.step_periods, bool) or not isinstance(self.step_periods, int)
                 or self.step_periods < 1):
             raise ConfigError(f"setting 'step_periods' must be an integer >= 1, got {self.step_periods!r}")
+        if (isinstance(self.foxglove_port, bool) or not isinstance(self.foxglove_port, int)
+                or not 0 <= self.foxglove_port <= 65535):
+            raise ConfigError(f"setting 'foxglove_port' must be a TCP port 0..65535 (0 = off), "
+                              f"got {self.foxglove_port!r}")
+        if not isinstance(self.foxglove_host, str) or not self.foxglove_host:
+            raise ConfigError(f"setting 'foxglove_host' must be an address, got {self.foxglove_host!r}")
         if not isinstance(self.auto_reset, bool):
             raise ConfigError(f"setting 'auto_reset' must be true or false, got {self.auto_reset!r}")
         if not isinstance(self.record, str):

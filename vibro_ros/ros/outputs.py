@@ -59,6 +59,7 @@ class SimOutputs:
         self.description = String(data=robot_model.urdf(model, frames))
         self.description_publisher = node.create_publisher(String, "robot_description", LATCHED_QOS)
         self.description_publisher.publish(self.description)
+        self.tap = None     # tap(stamp_ns, {topic: CDR bytes}) at every publish instant
         self.recorder = None
         if record:
             from vibro_ros.recording.recorder import open_sim_recorder
@@ -128,21 +129,28 @@ class SimOutputs:
             return {}
 
     def publish(self, state: State, stamp_ns: int) -> None:
-        """Publish (and record) every topic for ``state`` at sim time ``stamp_ns``."""
+        """Publish (and record) every topic for ``state`` at sim time ``stamp_ns``; hand the
+        CDR bytes to ``tap`` (the live view) when set."""
         out = self._fill(state, stamp_ns, self.messages)
         pubs = self.publishers
+        encoded = None
         if self.recorder is not None:
             try:
                 encoded = {topic: self.recorder.encode(topic, msg) for topic, msg in out.items()}
-                for topic, data in encoded.items():
-                    pubs[topic].publish(data)
                 self.recorder.write_encoded(stamp_ns, encoded)
-                return
             except RecordingError as exc:
                 self._stop_recording(exc)
-        encoders = self.encoders
-        for topic, msg in out.items():
-            pubs[topic].publish(encoders[topic](msg) if encoders else msg)
+        if encoded is None and self.encoders:
+            encoders = self.encoders
+            encoded = {topic: encoders[topic](msg) for topic, msg in out.items()}
+        if encoded is None:  # no CDR encoders: rclpy converts the message objects
+            for topic, msg in out.items():
+                pubs[topic].publish(msg)
+            return
+        for topic, data in encoded.items():
+            pubs[topic].publish(data)
+        if self.tap is not None:
+            self.tap(stamp_ns, encoded)
 
     def publish_clock(self, stamp_ns: int) -> None:
         """/clock alone (if published) at ``stamp_ns``: the frozen time of a paused sim. Not

@@ -51,6 +51,9 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
     "record": ("MCAP bag directory recorded in-process; '' = off", 0.0, 0.0),
     "step_periods": ("physics periods one ~/step call advances a paused sim by (integer >= 1)",
                      1.0, 0.0),
+    "foxglove_port": ("TCP port of the live Foxglove WebSocket server; 0 = off", 0.0, 0.0),
+    "foxglove_host": ("address the Foxglove server binds to (127.0.0.1 = this machine only)",
+                      0.0, 0.0),
     "odom_frame_id": ("frame of the ground (odom's frame_id, the root of /tf)", 0.0, 0.0),
     "base_frame_id": ("frame of the body (odom's child_frame_id, the URDF's root link)", 0.0, 0.0),
     "frame_prefix": ("put before every frame name; default: the namespace ('robot1/' in "
@@ -59,7 +62,7 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
                    "false = keep publishing the last state until ~/reset", 0.0, 0.0),
 }
 UNBOUNDED = ("publish_clock", "record", "auto_reset", "odom_frame_id", "base_frame_id",
-             "frame_prefix", "step_periods")   # no numeric range
+             "frame_prefix", "step_periods", "foxglove_port", "foxglove_host")   # no numeric range
 
 
 def default_scenario_path() -> Path:

@@ -38,6 +38,7 @@ from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
+from vibro_ros.ros.live_view import LiveView
 from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.sim_control import SimControl
 from vibro_ros.ros.parameter_sets import ParameterSets
@@ -93,6 +94,8 @@ class VibroSim(ParameterSets, Node):
         self.create_service(Trigger, "~/reset", self.reset_callback)
         self.create_service(SetBool, "~/pause", self.pause_callback)
         self.control = SimControl(self)
+        self.live = (LiveView(self, self.outputs, port=settings.foxglove_port,
+                              host=settings.foxglove_host) if settings.foxglove_port else None)
         self._register_parameter_callbacks()
 
         # Timers run on the steady clock: the sim is the source of /clock, never its client.
@@ -168,6 +171,8 @@ class VibroSim(ParameterSets, Node):
         if self._closed:
             return
         self._closed = True
+        if self.live is not None:
+            self.live.close()
         self.outputs.close()
         wall = time.monotonic() - self.stats.start_wall
         cpu = time.process_time() - self.stats.start_cpu

@@ -1,0 +1,210 @@
+"""Live Foxglove view without foxglove_bridge: a Foxglove WebSocket server inside the sim
+(PyPI ``foxglove-sdk``, started when the ``foxglove_port`` parameter is not 0).
+
+It serves every topic the sim publishes as the same CDR bytes it puts on DDS (message
+encoding ``cdr``, schema encoding ``ros2msg`` with ``MSG: pkg/Type`` sections, the recorder's
+schema texts), the sim time (so Foxglove's clock is sim time), the node's parameters (get,
+set: Foxglove's parameter panel changes the excitation live; refused sets come back unchanged)
+and accepts client publishing on the sim's ``wrench`` topic (CDR), which it republishes on
+DDS, so the command takes the same path as any ROS node's.
+
+Where the SDK falls short of live control it is helped: every client socket gets TCP_NODELAY
+(without it small messages wait for ACKs, tens of ms), the per-client backlog is large enough
+for a burst of every topic (the default drops messages), and a taken port is a clear error.
+The SDK calls the listener from its own thread: parameter sets are handed to the executor's
+thread (a guard condition) and waited for; client messages only go to a publisher.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import socket
+import threading
+
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
+
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+from vibro_ros.ros.outputs import QOS, SimOutputs
+
+BACKLOG = 8192           # messages per client: seconds of every topic at 100 Hz
+SET_TIMEOUT = 2.0        # [s] wall a parameter set from a client waits for the executor
+TCP_ESTABLISHED = "01"   # state column of /proc/net/tcp
+
+
+def import_foxglove():
+    """The ``foxglove`` SDK module; ConfigError naming the package where it is missing."""
+    try:
+        import foxglove
+    except ImportError as exc:
+        raise ConfigError("foxglove_port is set but the foxglove-sdk package is not installed "
+                          "(pip install -r requirements.txt)") from exc
+    return foxglove
+
+
+def set_nodelay(port: int) -> int:
+    """TCP_NODELAY on every established socket of this process with local ``port``; returns
+    how many were set (Linux: /proc)."""
+    inodes = set()
+    for table in ("/proc/self/net/tcp", "/proc/self/net/tcp6"):
+        try:
+            with open(table) as fh:
+                rows = fh.read().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            cols = row.split()
+            if int(cols[1].rsplit(":", 1)[1], 16) == port and cols[3] == TCP_ESTABLISHED:
+                inodes.add(cols[9])
+    count = 0
+    for fd in os.listdir("/proc/self/fd"):
+        try:
+            target = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith("socket:[") and target[8:-1] in inodes:
+            with socket.fromfd(int(fd), socket.AF_INET, socket.SOCK_STREAM) as sock:
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            count += 1
+    return count
+
+
+def _native(value):
+    """A ROS parameter value as the plain Python value the SDK takes."""
+    return list(value) if hasattr(value, "tolist") or isinstance(value, (list, tuple)) else value
+
+
+class LiveView:
+    """The Foxglove server of the sim ``node`` serving ``outputs`` (see the module docstring).
+
+    ``port`` 0 picks a free port (see :attr:`port`); ``host`` is 127.0.0.1 unless configured."""
+
+    def __init__(self, node: Node, outputs: SimOutputs, *, port: int, host: str) -> None:
+        foxglove = import_foxglove()
+        from foxglove.websocket import Capability
+
+        self.node = node
+        self.foxglove = foxglove
+        self.context = foxglove.Context()
+        defs = MessageDefinitions()
+        self.channels = {}
+        types = {topic: type(msg) for topic, msg in outputs.messages.items()}
+        types["robot_description"] = type(outputs.description)
+        for topic, cls in types.items():
+            name = normalize_type_name(cls)
+            schema = foxglove.Schema(name=name, encoding="ros2msg",
+                                     data=defs.schema_text(name).encode())
+            self.channels[topic] = foxglove.Channel(
+                node.resolve_topic_name(topic), schema=schema, message_encoding="cdr",
+                context=self.context)
+        self._description = serialize_message(outputs.description)
+        self.wrench_topic = node.resolve_topic_name("wrench")
+        self._wrench = node.create_publisher(WrenchStamped, "wrench", QOS)
+        self._client_channels: dict[tuple[int, int], bool] = {}
+        self._sets: queue.Queue = queue.Queue()
+        self._guard = node.create_guard_condition(self._apply_sets)
+        try:
+            self.server = foxglove.start_server(
+                name=f"vibro_ros {node.get_fully_qualified_name()}", host=host, port=port,
+                capabilities=[Capability.ClientPublish, Capability.Parameters, Capability.Time],
+                supported_encodings=["cdr"], server_listener=self, context=self.context,
+                message_backlog_size=BACKLOG)
+        except Exception as exc:  # the SDK raises a plain error for a bind failure
+            raise ConfigError(f"foxglove_port {port} on {host} cannot be used: {exc} "
+                              "(choose another port, or 0 = off)") from exc
+        self.port = self.server.port
+        self.channels["robot_description"].log(self._description)
+        outputs.tap = self.log
+
+    # ------------------------------------------------------------------ data
+    def log(self, stamp_ns: int, encoded: dict[str, bytes]) -> None:
+        """One publish instant: every topic's CDR bytes, and the server time."""
+        channels = self.channels
+        for topic, data in encoded.items():
+            channels[topic].log(data, log_time=stamp_ns)
+        self.server.broadcast_time(stamp_ns)
+
+    def close(self) -> None:
+        """Stop the server (safe twice)."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+
+    # ------------------------------------------------------------------ ServerListener
+    def on_subscribe(self, client, channel) -> None:
+        set_nodelay(self.port)
+        if channel.topic == self.channels["robot_description"].topic():
+            self.channels["robot_description"].log(self._description)   # latched, as on DDS
+
+    def on_unsubscribe(self, client, channel) -> None:
+        return None
+
+    def on_client_advertise(self, client, channel) -> None:
+        set_nodelay(self.port)
+        ok = channel.topic == self.wrench_topic and channel.encoding == "cdr"
+        self._client_channels[(client.id, channel.id)] = ok
+        if not ok:
+            self.server.publish_status(
+                f"only {self.wrench_topic} (cdr) can be published to this sim; not "
+                f"{channel.topic} ({channel.encoding})", self.foxglove.StatusLevel.Warning)
+
+    def on_client_unadvertise(self, client, client_channel_id: int) -> None:
+        self._client_channels.pop((client.id, client_channel_id), None)
+
+    def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
+        if self._client_channels.get((client.id, client_channel_id)):
+            self._wrench.publish(data)     # the sim's own subscription takes it from DDS
+
+    def on_get_parameters(self, client, param_names, request_id=None):
+        return self._parameters(param_names)
+
+    def on_set_parameters(self, client, parameters, request_id=None):
+        done = threading.Event()
+        changes = [Parameter(p.name, value=p.get_value()) for p in parameters]
+        self._sets.put((changes, done))
+        self._guard.trigger()
+        done.wait(SET_TIMEOUT)
+        return self._parameters([p.name for p in parameters])
+
+    def on_parameters_subscribe(self, param_names) -> None:
+        return None
+
+    def on_parameters_unsubscribe(self, param_names) -> None:
+        return None
+
+    def on_connection_graph_subscribe(self) -> None:
+        return None
+
+    def on_connection_graph_unsubscribe(self) -> None:
+        return None
+
+    def on_playback_control_request(self, playback_control_request):
+        return None
+
+    # ------------------------------------------------------------------ parameters
+    def _parameters(self, names) -> list:
+        node = self.node
+        names = list(names) or sorted(node.get_parameters_by_prefix(""))
+        return [self.foxglove.Parameter(name, value=_native(node.get_parameter(name).value))
+                for name in names if node.has_parameter(name)]
+
+    def _apply_sets(self) -> None:
+        """In the executor's thread: apply the queued client sets (refused ones are counted
+        and logged by the node as any refused set) and tell every client the values."""
+        while True:
+            try:
+                changes, done = self._sets.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                self.node.set_parameters([p for p in changes if self.node.has_parameter(p.name)])
+            except Exception as exc:  # a value rclpy cannot take at all: the values stay
+                self.node.get_logger().warning(f"foxglove parameter set refused: {exc}")
+            finally:
+                done.set()
+            if self.server is not None:
+                self.server.publish_parameter_values(self._parameters([p.name for p in changes]))
