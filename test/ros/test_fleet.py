@@ -3,6 +3,7 @@ and reset per robot; in-process with 2 and 10 robots, and the installed ``fleet`
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -19,6 +20,8 @@ from vibro_ros.ros import convert
 from vibro_ros.ros.fleet import Fleet, make_robots
 
 START_TIMEOUT = 30.0  # [s] wall: interpreter start, imports and DDS discovery on a busy box
+# Namespaces of this run's own: another test run on the same ROS domain may have a /robot1.
+PREFIX = f"fleet{os.getpid()}_r"
 
 
 @pytest.fixture
@@ -27,7 +30,7 @@ def fleet(ros_context, executor):
     made = []
 
     def build(count: int) -> Fleet:
-        robots = make_robots(count, overrides=[Parameter("status_period", value=0.0)],
+        robots = make_robots(count, PREFIX, overrides=[Parameter("status_period", value=0.0)],
                              context=ros_context)
         node = Fleet(robots, run_timer=False, context=ros_context)
         for n in (*robots, node):
@@ -49,17 +52,19 @@ def test_fleet_robots_share_the_clock_and_pause_and_reset_alone(fleet, probe, ex
                                                               wait_matched, call_service, count):
     f = fleet(count)
     names = [r.get_namespace() for r in f.robots]
-    assert names == [f"/robot{i}" for i in range(1, count + 1)]
+    assert names == [f"/{PREFIX}{i}" for i in range(1, count + 1)]
     subs = [probe.listen("/clock", Clock)] + [probe.listen(f"{ns}/odom", Odometry) for ns in names]
     for sub in subs:
         assert wait_matched(executor, sub)
-    assert probe.count_publishers("/clock") == 1          # only robot 1 publishes it
+    publishing_clock = [ns for ns in names if "/clock" in {
+        topic for topic, _ in probe.get_publisher_names_and_types_by_node("vibro_sim", ns)}]
+    assert publishing_clock == [names[0]]                 # only robot 1 publishes it
     f.advance_to(200)
-    pause = call_service(probe, SetBool, "/robot2/vibro_sim/pause", SetBool.Request(data=True))
+    pause = call_service(probe, SetBool, f"{names[1]}/vibro_sim/pause", SetBool.Request(data=True))
     assert pause.success
     frozen = f.robots[1].stepper.state
     f.advance_to(400)
-    assert call_service(probe, Trigger, "/robot1/vibro_sim/reset", Trigger.Request()).success
+    assert call_service(probe, Trigger, f"{names[0]}/vibro_sim/reset", Trigger.Request()).success
     f.advance_to(500)
     got = probe.received
     assert spin_until(executor, lambda: all(len(got[t]) == 50 for t in ["/clock"] + [
@@ -70,33 +75,34 @@ def test_fleet_robots_share_the_clock_and_pause_and_reset_alone(fleet, probe, ex
         assert [convert.stamp_to_ns(m.header.stamp) for m in got[f"{ns}/odom"]] == clock, ns
     # Robot 2 stood still from its pause at 0.2 s on; robot 1 restarted from rest (generator
     # phase included) at 0.4 s, so 0.1 s later it is where an undisturbed robot is at 0.1 s.
-    robot2 = got["/robot2/odom"]
+    robot2 = got[f"{names[1]}/odom"]
     assert frozen.x > 0.0 and robot2[19].pose.pose.position.x == frozen.x
     assert all(m.pose.pose.position.x == frozen.x for m in robot2[20:])
     x = {ns: [m.pose.pose.position.x for m in got[f"{ns}/odom"]] for ns in names}
-    undisturbed = x["/robot1"][:40]
-    assert x["/robot1"][49] == undisturbed[9] and x["/robot1"][49] < undisturbed[39]
+    undisturbed = x[names[0]][:40]
+    assert x[names[0]][49] == undisturbed[9] and x[names[0]][49] < undisturbed[39]
     for ns in names[2:]:
         assert x[ns][:40] == undisturbed and x[ns][-1] > undisturbed[-1]
 
-def test_fleet_process_stamps_agree_with_clock(executor, probe, spin_until, ros_env):
+def test_fleet_process_stamps_agree_with_clock(executor, probe, spin_until, wait_matched, ros_env):
     script = Path(sys.executable).parent / "fleet"
-    proc = subprocess.Popen([str(script), "--robots", "3", "--ros-args", "-p", "status_period:=0.0"],
+    subs = [probe.listen("/clock", Clock), probe.listen(f"/{PREFIX}1/odom", Odometry),
+            probe.listen(f"/{PREFIX}3/odom", Odometry)]
+    proc = subprocess.Popen([str(script), "--robots", "3", "--prefix", PREFIX,
+                             "--ros-args", "-p", "status_period:=0.0"],
                             env=ros_env, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
-        clock_at_arrival = []
-        probe.create_subscription(Clock, "/clock", lambda m: clock_at_arrival.append(
-            convert.stamp_to_ns(m.clock)), 10)
-        lags = []
-
-        def odom(msg):
-            if clock_at_arrival:
-                lags.append(clock_at_arrival[-1] - convert.stamp_to_ns(msg.header.stamp))
-
-        probe.create_subscription(Odometry, "/robot3/odom", odom, 10)
-        assert spin_until(executor, lambda: len(lags) >= 100, timeout=START_TIMEOUT), "no odom"
+        for sub in subs:
+            assert wait_matched(executor, sub, timeout=START_TIMEOUT)
+        got = probe.received
+        assert spin_until(executor, lambda: len(got[f"/{PREFIX}3/odom"]) >= 100,
+                          timeout=START_TIMEOUT)
     finally:
         rc, out = finish(proc, signal.SIGINT)
     assert rc == 0, out
-    # A stamp is at most one publish period (10 ms) away from the /clock last received.
-    assert max(abs(lag) for lag in lags) <= 10_000_000, lags
+    clock = {convert.stamp_to_ns(m.clock) for m in got["/clock"]}
+    for topic in (f"/{PREFIX}1/odom", f"/{PREFIX}3/odom"):
+        stamps = [convert.stamp_to_ns(m.header.stamp) for m in got[topic]]
+        # Every robot publishes at the instants /clock announces, 10 ms apart, none lost.
+        assert set(stamps) <= clock, topic
+        assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:])), topic

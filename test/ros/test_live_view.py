@@ -39,6 +39,7 @@ pytest.importorskip("foxglove")
 CLIENT_DIR = Path(__file__).resolve().parent / "foxglove"
 NPM_TIMEOUT = 50.0    # [s] a first install downloads the packages
 START_TIMEOUT = 60.0   # [s] wall
+NS = f"/live{os.getpid()}"   # of this run's own: another run on the same domain may have /odom
 
 
 @pytest.fixture(scope="session")
@@ -68,7 +69,8 @@ def free_port() -> int:
 
 
 def start_sim(sim_process, port: int, *params: str):
-    args = ["--ros-args", "-p", f"foxglove_port:={port}", "-p", "status_period:=0.0"]
+    args = ["--ros-args", "-r", f"__ns:={NS}", "-p", f"foxglove_port:={port}",
+            "-p", "status_period:=0.0"]
     for p in params:
         args += ["-p", p]
     return sim_process(*args)
@@ -94,10 +96,10 @@ def test_foxglove_client_gets_the_dds_bytes_parameters_and_drives_the_sim(
     listening = wait_listening(proc, port)
     assert listening.laddr.ip == "127.0.0.1"  # this machine only, by default
     raw: dict[int, bytes] = {}
-    subs = [probe.create_subscription(Odometry, "/odom", lambda data: raw.__setitem__(
+    subs = [probe.create_subscription(Odometry, f"{NS}/odom", lambda data: raw.__setitem__(
         convert.stamp_to_ns(deserialize_message(data, Odometry).header.stamp), data),
         QoSProfile(depth=1000), raw=True),
-        probe.listen("/wrench", WrenchStamped), probe.listen("/diagnostics", DiagnosticArray)]
+        probe.listen(f"{NS}/wrench", WrenchStamped), probe.listen("/diagnostics", DiagnosticArray)]
     for sub in subs:  # (the sim republishes client messages on DDS: /wrench has a publisher)
         assert wait_matched(executor, sub, timeout=START_TIMEOUT)
     schema = tmp_path / "wrench.msg"
@@ -105,7 +107,7 @@ def test_foxglove_client_gets_the_dds_bytes_parameters_and_drives_the_sim(
     output = tmp_path / "client.out"   # a file, not a pipe: its 50 kB must not block the client
     with output.open("w") as sink:
         client = subprocess.Popen(["node", str(CLIENT_DIR / "client.js"), f"ws://127.0.0.1:{port}",
-                                   "/odom", "/wrench", str(schema)],
+                                   f"{NS}/odom", f"{NS}/wrench", str(schema)],
                                   env=dict(os.environ, NODE_PATH=str(foxglove_client)),
                                   stdout=sink, stderr=subprocess.STDOUT)
     try:
@@ -119,11 +121,12 @@ def test_foxglove_client_gets_the_dds_bytes_parameters_and_drives_the_sim(
         lines = [json.loads(line) for line in out.splitlines()]
         # All 50 wrench messages are republished on DDS, and they reach the sim's own
         # subscription (keep-last 10 like any command topic, so a busy sim may skip some).
-        assert spin_until(executor, lambda: len(probe.received["/wrench"]) == 50), \
-            len(probe.received["/wrench"])
-        assert all(m.wrench.force.x == 50.0 for m in probe.received["/wrench"])
+        wrenches = probe.received[f"{NS}/wrench"]
+        assert spin_until(executor, lambda: len(wrenches) == 50), len(wrenches)
+        assert all(m.wrench.force.x == 50.0 for m in wrenches)
         assert spin_until(executor, lambda: any(
-            int(diagnostics_values(m)["commands_received"]) > 0
+            m.status[0].name.startswith(f"{NS}/vibro_sim")
+            and int(diagnostics_values(m)["commands_received"]) > 0
             for m in probe.received["/diagnostics"]), timeout=START_TIMEOUT)
     finally:
         if client.poll() is None:
@@ -139,7 +142,8 @@ def test_foxglove_client_gets_the_dds_bytes_parameters_and_drives_the_sim(
         assert dds[:len(fox)] == fox and not dds[len(fox):].strip(b"\0")
         assert o["x"] == deserialize_message(dds, Odometry).pose.pose.position.x
     (tf,) = [line["tf"] for line in lines if "tf" in line]
-    assert {"base_link", "leg1_end", "leg2_end", "feet"} <= set(tf)
+    prefix = NS.strip("/") + "/"   # the namespace's frame prefix
+    assert {prefix + link for link in ("base_link", "leg1_end", "leg2_end", "feet")} <= set(tf)
     (description,) = [line["description"] for line in lines if "description" in line]
     assert description.startswith("<?xml") and "vibro_robot" in description
     values = {line["id"]: line["parameters"] for line in lines if "parameters" in line}
