@@ -11,7 +11,9 @@ from vibro_ros.model.analysis import analyze
 from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.simulate import simulate, summarize
 from vibro_ros.model.state import Mode
-from vibro_ros.model.stepper import EVENT_TOLERANCE, Stepper, find_switch
+from vibro_ros.model.kernel import illinois_trial, illinois_update
+from vibro_ros.model.layout import ROOT_ITERATIONS
+from vibro_ros.model.stepper import EVENT_TOLERANCE, Stepper
 
 QUIET = Excitation()  # no built-in excitation
 
@@ -22,14 +24,15 @@ def test_rest_is_exact_for_ten_seconds(default_params):
         s = stepper.step()
     assert (s.x, s.y, s.vx, s.vy, s.feet_x, s.feet_vx) == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     assert s.mode is Mode.STICK and s.t == pytest.approx(10.0)
-    assert s.normal_force == pytest.approx(30 * 9.81) and s.friction_force == 0.0
+    weight = (default_params.m1 + default_params.foot_mass) * default_params.g
+    assert s.normal_force == pytest.approx(weight) and s.friction_force == 0.0
 
 
 def test_horizontal_push_below_the_limit_never_slips(default_params):
     """A push ramped slowly to 90 % of mu_s*N and held: the feet never move."""
     p = default_params.replace(excitation=QUIET)
     stepper = Stepper(p)
-    limit = p.mu_s * p.m1 * p.g
+    limit = p.mu_s * (p.m1 + p.foot_mass) * p.g
     for i in range(8000):
         push = 0.9 * limit * min(i / 5000.0, 1.0)
         s = stepper.step((push, 0.0))
@@ -40,18 +43,20 @@ def test_horizontal_push_below_the_limit_never_slips(default_params):
 
 
 def test_horizontal_push_above_the_limit_slides_at_the_closed_form_rate():
-    """Constant push F > mu_s*m1*g: once the suspension's transient has decayed the robot
-    slides with a = (F - mu_k*m1*g)/m1 and the feet carry |T| = mu_k*N."""
+    """Constant push F > mu_s*m*g: once the suspension's transient has decayed the robot
+    (body and feet, m = m1 + m_f) slides with a = (F - mu_k*m*g)/m and the feet carry
+    |T| = mu_k*N."""
     p = Params(c1=400.0, c2=400.0, excitation=QUIET)
-    force = 1.5 * p.mu_s * p.m1 * p.g
+    mass = p.m1 + p.foot_mass
+    force = 1.5 * p.mu_s * mass * p.g
     stepper = Stepper(p)
     states = [stepper.step((force, 0.0)) for _ in range(6000)]
     late = states[4000:]
     assert all(s.mode is Mode.SLIP_FORWARD for s in late)
     accel = (late[-1].vx - late[0].vx) / (late[-1].t - late[0].t)
-    expected = (force - p.mu_k * p.m1 * p.g) / p.m1
-    # Measured: acceleration 2.1e-6 off the closed form, feet and body speeds 1.7e-8 apart
-    # (the decaying transient); bounds about 5x those.
+    expected = (force - p.mu_k * mass * p.g) / mass
+    # Measured (massless feet): acceleration 2.1e-6 off the closed form, feet and body speeds
+    # 1.7e-8 apart (the decaying transient); bounds about 5x those.
     assert accel == pytest.approx(expected, rel=1e-5)
     assert late[-1].feet_vx == pytest.approx(late[-1].vx, rel=1e-7)
 
@@ -130,19 +135,26 @@ def test_reset_returns_to_rest_and_runs_identically(default_params):
 
 
 def test_switch_is_located_to_the_event_tolerance():
+    """The kernel's Illinois steps (the code its find_switch runs) bracket a root to the
+    tolerance, ending just past it."""
     g = lambda t: math.cos(40.0 * t) - 0.3  # noqa: E731
     root = math.acos(0.3) / 40.0
-    hi = find_switch(g, g(0.0), g(0.05), 0.05)
+    lo, hi, g_lo, g_hi, side = 0.0, 0.05, g(0.0), g(0.05), 0
+    for _ in range(ROOT_ITERATIONS):
+        if hi - lo <= EVENT_TOLERANCE:
+            break
+        mid = illinois_trial(lo, hi, g_lo, g_hi, EVENT_TOLERANCE)
+        lo, hi, g_lo, g_hi, side = illinois_update(lo, hi, g_lo, g_hi, side, mid, g(mid))
     assert g(hi) <= 0.0 and 0.0 <= hi - root <= EVENT_TOLERANCE
 
 
-def test_events_match_the_reference(default_params, default_reference):
+def test_events_match_the_reference(massless_params, default_reference):
     """The stepper makes the reference's mode switches, in the same order, each in the
     period that contains the reference's switch instant. (The stepper reports a switch at the
     end of that period; that it locates the instant inside the period to EVENT_TOLERANCE is
     test_switch_is_located_to_the_event_tolerance. The reference's switches here lie at
     least 20 us from a period boundary, so the period is unambiguous.)"""
-    stepper = Stepper(default_params)
+    stepper = Stepper(massless_params)
     switches = []
     for _ in range(4000):
         before = stepper.mode
@@ -186,9 +198,9 @@ def test_equal_friction_coefficients_never_slip_the_wrong_way(default_params):
             assert abs(s.friction_force) <= p.mu_s * s.normal_force * (1 + 1e-9)
 
 
-def test_a_period_too_long_for_the_fastest_dynamics_is_refused(default_params):
+def test_a_period_too_long_for_the_fastest_dynamics_is_refused(massless_params):
     from vibro_ros.exceptions import WellPosednessError
-    light = default_params.replace(c1=1.0, c2=1.0)
+    light = massless_params.replace(c1=1.0, c2=1.0)
     with pytest.raises(WellPosednessError, match=r"period 0.001 s is too long.*massless feet sliding"):
         Stepper(light)
     Stepper(light, period=5e-5)  # a short enough period resolves it

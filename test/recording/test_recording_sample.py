@@ -12,9 +12,8 @@ from rosbag2check import rosbag2_file_metadata
 
 from vibro_ros.recording.metadata import read_metadata
 
-# (not `from conftest import`: with test/ros and test/model collected too, 'conftest' is ambiguous)
-REPO_ROOT = Path(__file__).resolve().parents[2]
 
+REPO_ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = REPO_ROOT / "bags" / "default_10s"
 SIM_TOPICS = {"/odom", "/tf", "/contact", "/friction_state", "/contact_mode", "/robot_markers",
               "/clock", "/diagnostics", "/robot_description", "/joint_states"}
