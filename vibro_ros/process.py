@@ -25,6 +25,8 @@ package and the ROS node both use it without importing each other.
 
 from __future__ import annotations
 
+import argparse
+import math
 import re
 import signal
 import threading
@@ -111,6 +113,22 @@ def program_arguments(argv: Sequence[str]) -> list[str]:
         return rclpy.utilities.remove_ros_args(list(argv))[1:]
     except RuntimeError as exc:  # RCLInvalidROSArgsError
         raise ConfigError(f"invalid ROS arguments: {clean_rcl_error(exc)}") from None
+
+
+def parse_arguments(parser: argparse.ArgumentParser, argv: Sequence[str]) -> argparse.Namespace:
+    """``parser``'s options from ``argv`` (ROS arguments removed); unparseable ROS arguments
+    end the program with one line and exit status 2, as argparse does for its own. A
+    ``--duration`` option, if the parser has one, must be >= 0 (``inf`` = no limit: None)."""
+    try:
+        args = parser.parse_args(program_arguments(argv))
+    except ConfigError as exc:
+        parser.exit(2, f"{parser.prog}: {exc}\n")
+    duration = getattr(args, "duration", None)
+    if duration is not None and not duration >= 0:
+        parser.error(f"--duration must be >= 0, got {duration}")
+    if duration == math.inf:
+        args.duration = None
+    return args
 
 
 def clean_rcl_error(message: str) -> str:

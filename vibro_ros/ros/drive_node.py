@@ -14,7 +14,6 @@ import argparse
 import math
 import sys
 
-import rclpy
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -23,7 +22,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from vibro_ros.exceptions import VibroError
-from vibro_ros.process import RosProcess, program_arguments
+from vibro_ros.process import RosProcess, parse_arguments
 from vibro_ros.ros import convert
 
 DRIVE_DEFAULTS = {
@@ -108,15 +107,9 @@ def main(argv: list[str] | None = None) -> int:
                + ", rate (default 100 Hz). Example: drive --ros-args -p use_sim_time:=true "
                "-p x.amplitude:=80.0")
     parser.add_argument("--duration", type=float, default=None, metavar="SEC",
-                        help="stop after this many seconds of node time (default: until Ctrl-C)")
-    try:
-        own_args = program_arguments(argv)
-    except VibroError as exc:
-        print(f"drive: {exc}", file=sys.stderr)
-        return 2
-    args = parser.parse_args(own_args)
-    if args.duration is not None and not args.duration >= 0:
-        parser.error(f"--duration must be >= 0, got {args.duration}")
+                        help="stop after this many seconds of node time (default: until Ctrl-C; inf: "
+                             "the same)")
+    args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
     node = None
     try:
         with RosProcess("drive", argv) as process:
@@ -125,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
                 executor = SingleThreadedExecutor()
                 executor.add_node(node)
                 until = None
-                if args.duration is not None and math.isfinite(args.duration):
+                if args.duration is not None:
                     end = node.get_clock().now().nanoseconds + round(args.duration * 1e9)
                     until = lambda: node.get_clock().now().nanoseconds >= end  # noqa: E731
                 process.spin(executor, until=until)

@@ -15,7 +15,6 @@ run-time parameter sets in ros/parameter_sets.py. See docs/ros_interface.md.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 
@@ -33,7 +32,7 @@ from vibro_ros.config import NODE_NAME, Scenario, load_scenario
 from vibro_ros.exceptions import VibroError
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.process import RosProcess, program_arguments
+from vibro_ros.process import RosProcess, parse_arguments
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
 from vibro_ros.ros.outputs import QOS, SimOutputs
@@ -359,16 +358,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="rclpy executor: 'single' (SingleThreadedExecutor, default) or "
                              "'events' (rclpy.experimental.EventsExecutor: usually less CPU, "
                              "see docs/performance.md)")
-    try:
-        own_args = program_arguments(argv)
-    except VibroError as exc:
-        print(f"sim: {exc}", file=sys.stderr)
-        return 2
-    args = parser.parse_args(own_args)
-    if args.duration is not None and not args.duration >= 0:
-        parser.error(f"--duration must be >= 0, got {args.duration}")
-    if args.duration == math.inf:
-        args.duration = None
+    args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
