@@ -14,6 +14,7 @@ LOCALHOST and a ROS_DOMAIN_ID of the campaign's own; nothing is sent beyond loop
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import os
 import random
 import signal
@@ -125,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--write", type=Path, help="markdown file to put the table into")
     parser.add_argument("--seed", type=int, default=15, help="seed of the random moments")
     args = parser.parse_args(argv)
+    faulthandler.enable()    # a crash of the campaign itself says where
     sys.path.insert(0, str(Path(__file__).parent))
     import campaign_sim
     import campaign_tools
