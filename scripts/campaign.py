@@ -27,7 +27,11 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent          # the venv's console scripts
-DOMAIN_ID = 102 + os.getpid() % 100         # apart from the tests' 1..101
+sys.path.insert(0, str(REPO))
+from vibro_ros.testing.isolation import acquire_domain  # noqa: E402
+
+# A domain no test run or other campaign holds (file lock, released when this process ends).
+DOMAIN_ID, DOMAIN_LOCK = acquire_domain()
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
