@@ -12,6 +12,7 @@ from rosbag2check import rosbag2_file_metadata
 
 from vibro_ros.recording.metadata import read_metadata
 
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = REPO_ROOT / "bags" / "default_10s"
 SIM_TOPICS = {"/odom", "/tf", "/contact", "/friction_state", "/contact_mode", "/robot_markers",
