@@ -133,7 +133,8 @@ def crossover(rows, ahead, what: str, negated: str) -> str:
         return f"At none of the measured counts {negated}."
     first = min(ok)
     later = all(ahead(r) for r in rows if r["n"] >= first)
-    return (f"From {first} lanes on {what}." if later else
+    plural = "lane" if first == 1 else "lanes"
+    return (f"From {first} {plural} on {what}." if later else
             f"{what[0].upper()}{what[1:]} at {', '.join(map(str, ok))} lanes.")
 
 
@@ -216,10 +217,12 @@ def main(argv=None) -> int:
     if "mujoco" in errors:
         e_mj, e_mj1, e_b = errors["mujoco"][1], errors["mujoco_1ms"][1], errors["batch"][1]
         same = max(e_mj, e_mj1) <= 2.0 * min(e_mj, e_mj1)
+        feet = (f"feet of {base.foot_mass:g} kg" if base.foot_mass > 0 else
+                f"feet of {mj.foot_mass_ratio:g} x m1 for the massless ones")
         mj_note = (f" MuJoCo's distance error ({e_mj:.2g} at {mj_label}, {e_mj1:.2g} at 1 ms) is "
                    f"{fmt(e_mj / e_b, 2)} times the batch's ({e_b:.2g})"
                    + ("; it changes by less than 2x between the two steps, so it comes mostly from "
-                      "the twin's modelling (soft contact, light feet; docs/validation.md), not from "
+                      f"the twin's modelling (soft contact, {feet}; docs/validation.md), not from "
                       "its step." if same else
                       "; it changes with MuJoCo's step (more than 2x between the two)."))
     body = "\n".join([

@@ -5,10 +5,10 @@ Writes the ``model`` section of docs/performance.md. Run: ``python bench/bench_m
 
 Equal error: both solvers are tuned over a range of settings (the stepper's period, the
 reference's rtol and max_step) and each run's error after ``WINDOW`` s is measured against a
-tighter reference (rtol 1e-12). The lower envelope of (error, wall time) of each solver is
-its work-precision curve (as solver papers show them); the two are compared at the stepper's
-1 ms error, interpolated log-log on the reference's curve (or at the nearest error both
-reach, said so).
+tighter reference (rtol 1e-12). Each solver's (error, wall time) points are its
+work-precision curve (as solver papers show them; for the reference, the lower envelope). The
+1 ms stepper is compared with the reference at the stepper's error, interpolated log-log on the
+reference's curve (or at the nearest error it reaches, said so).
 """
 
 from __future__ import annotations
@@ -142,24 +142,19 @@ def wall_at(front: list[dict], err: float) -> float:
 
 
 def equal_error(stepper_pts: list[dict], ref_pts: list[dict]) -> dict:
-    """Stepper (1 ms) and reference compared at the same error on their curves."""
-    s_front, r_front = envelope(stepper_pts), envelope(ref_pts)
+    """The 1 ms stepper against the reference tuned to the same error: the reference's wall
+    time at the stepper's 1 ms error, log-log interpolated on its work-precision curve (or at
+    the nearest error its curve reaches, said so)."""
+    r_front = envelope(ref_pts)
     at_1ms = next(p for p in stepper_pts if p["period"] == 1e-3)
-    lo = max(s_front[0]["err"], r_front[0]["err"])
-    hi = min(s_front[-1]["err"], r_front[-1]["err"])
-    target = at_1ms["err"]
-    if lo <= hi:
-        err = min(max(target, lo), hi)
-        where = ("the stepper's 1 ms error" if err == target else
-                 f"{err:.2e} m, the error both curves reach nearest the stepper's 1 ms error")
-    else:
-        err, where = None, "no error both solvers reach"
-    out = {"err": err, "where": where, "s_front": s_front, "r_front": r_front, "at_1ms": at_1ms}
-    if err is not None:
-        out["stepper_wall"] = wall_at(s_front, err)
-        out["ref_wall"] = wall_at(r_front, err)
-        out["ratio"] = out["ref_wall"] / out["stepper_wall"]
-    return out
+    lo, hi = r_front[0]["err"], r_front[-1]["err"]
+    err = min(max(at_1ms["err"], lo), hi)
+    where = ("the stepper's 1 ms error" if err == at_1ms["err"] else
+             f"{err:.2e} m, the reference's nearest error to the stepper's 1 ms error")
+    ref_wall = wall_at(r_front, err)
+    return {"err": err, "where": where, "r_front": r_front, "at_1ms": at_1ms,
+            "stepper_wall": at_1ms["wall"], "ref_wall": ref_wall,
+            "ratio": ref_wall / at_1ms["wall"]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -175,24 +170,22 @@ def main(argv: list[str] | None = None) -> int:
     shares, forces_per_s = profile(params, WINDOW)
     truth = solve_reference(params, WINDOW, rtol=1e-12, atol=1e-14).s[-1]
     reps = max(1, args.repeats // 2)
-    cmp = equal_error(stepper_curve(params, truth, reps), reference_curve(params, truth, reps))
+    stepper_pts = stepper_curve(params, truth, reps)
+    cmp = equal_error(stepper_pts, reference_curve(params, truth, reps))
     err_1ms = cmp["at_1ms"]["err"]
     curve = ["| solver | setting | error after 4 s [m] | wall for 4 s [s] |", "|---|---|---:|---:|"]
-    curve += [f"| stepper | {p['setting']} | {p['err']:.2e} | {p['wall']:.3f} |" for p in cmp["s_front"]]
+    curve += [f"| stepper | {p['setting']} | {p['err']:.2e} | {p['wall']:.3f} |" for p in stepper_pts]
     curve += [f"| reference | {p['setting']} | {p['err']:.2e} | {p['wall']:.3f} |" for p in cmp["r_front"]]
-    if cmp["err"] is not None:
-        ref_near = min(cmp["r_front"], key=lambda p: abs(math.log(max(p["err"], 1e-300) / cmp["err"])))
-        ratio_row = (f"| speed ratio reference : stepper wall time at equal error ({cmp['where']}) "
-                     f"| {cmp['ratio']:.2f}x (stepper {cmp['stepper_wall']:.3f} s, reference "
-                     f"{cmp['ref_wall']:.3f} s for 4 s) | >= {RATIO_GOAL:g}x (goal): "
-                     f"{verdict(cmp['ratio'] >= RATIO_GOAL)} |")
-        evals = (f" At equal error the reference's nearest run ({ref_near['setting']}) made "
-                 f"{ref_near['nfev'] / WINDOW:,.0f} right-hand-side evaluations per simulated second; "
-                 f"the stepper evaluates the leg forces {forces_per_s:,} times per simulated second.")
-    else:
-        ratio_row = (f"| speed ratio at equal error | not measurable: {cmp['where']} | "
-                     f">= {RATIO_GOAL:g}x (goal): not judged |")
-        evals = ""
+    ref_near = min(cmp["r_front"], key=lambda p: abs(math.log(max(p["err"], 1e-300) / cmp["err"])))
+    ratio_row = (f"| speed ratio reference : 1 ms stepper wall time at equal error ({cmp['where']}) "
+                 f"| {cmp['ratio']:.2f}x (stepper {cmp['stepper_wall']:.3f} s, reference "
+                 f"{cmp['ref_wall']:.3f} s for 4 s) | >= {RATIO_GOAL:g}x (goal): "
+                 f"{verdict(cmp['ratio'] >= RATIO_GOAL)} |")
+    evals = (f" At equal error the reference's nearest run ({ref_near['setting']}) made "
+             f"{ref_near['nfev'] / WINDOW:,.0f} right-hand-side evaluations per simulated second"
+             + (f"; the stepper evaluates the leg forces {forces_per_s:,} times per simulated second "
+                "(cProfile call count)." if forces_per_s else
+                " (the stepper's force evaluations run in compiled code cProfile does not see)."))
     top_name, top_share = shares[0]
     body = "\n".join([
         "## Physics core (bench/bench_model.py)",
@@ -215,7 +208,8 @@ def main(argv: list[str] | None = None) -> int:
         ratio_row,
         "",
         "Work-precision curves (error after 4 s against solve_ivp at rtol 1e-12; wall time: median "
-        f"of {reps} runs; only the settings no other setting of the same solver beats in both):",
+        f"of {reps} runs; every stepper period, and the reference settings no other reference "
+        "setting beats in both error and time):",
         "",
         *curve,
         "",
