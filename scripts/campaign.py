@@ -14,6 +14,7 @@ LOCALHOST and a ROS_DOMAIN_ID of the campaign's own; nothing is sent beyond loop
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import os
 import random
 import signal
@@ -26,7 +27,11 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent          # the venv's console scripts
-DOMAIN_ID = 102 + os.getpid() % 100         # apart from the tests' 1..101
+sys.path.insert(0, str(REPO))
+from vibro_ros.testing.isolation import acquire_domain  # noqa: E402
+
+# A domain no test run or other campaign holds (file lock, released when this process ends).
+DOMAIN_ID, DOMAIN_LOCK = acquire_domain()
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(DOMAIN_ID)
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
@@ -125,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--write", type=Path, help="markdown file to put the table into")
     parser.add_argument("--seed", type=int, default=15, help="seed of the random moments")
     args = parser.parse_args(argv)
+    faulthandler.enable()    # a crash of the campaign itself says where
     sys.path.insert(0, str(Path(__file__).parent))
     import campaign_sim
     import campaign_tools

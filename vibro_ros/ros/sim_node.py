@@ -15,7 +15,6 @@ run-time parameter sets in ros/parameter_sets.py. See docs/ros_interface.md.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 
@@ -33,11 +32,12 @@ from vibro_ros.config import NODE_NAME, Scenario, load_scenario
 from vibro_ros.exceptions import VibroError
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.process import RosProcess, program_arguments
+from vibro_ros.process import RosProcess, parse_arguments
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
+from vibro_ros.ros.live_view import LiveView
 from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.sim_control import SimControl
 from vibro_ros.ros.parameter_sets import ParameterSets
@@ -93,6 +93,8 @@ class VibroSim(ParameterSets, Node):
         self.create_service(Trigger, "~/reset", self.reset_callback)
         self.create_service(SetBool, "~/pause", self.pause_callback)
         self.control = SimControl(self)
+        self.live = (LiveView(self, self.outputs, port=settings.foxglove_port,
+                              host=settings.foxglove_host) if settings.foxglove_port else None)
         self._register_parameter_callbacks()
 
         # Timers run on the steady clock: the sim is the source of /clock, never its client.
@@ -168,6 +170,8 @@ class VibroSim(ParameterSets, Node):
         if self._closed:
             return
         self._closed = True
+        if self.live is not None:
+            self.live.close()
         self.outputs.close()
         wall = time.monotonic() - self.stats.start_wall
         cpu = time.process_time() - self.stats.start_cpu
@@ -359,16 +363,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="rclpy executor: 'single' (SingleThreadedExecutor, default) or "
                              "'events' (rclpy.experimental.EventsExecutor: usually less CPU, "
                              "see docs/performance.md)")
-    try:
-        own_args = program_arguments(argv)
-    except VibroError as exc:
-        print(f"sim: {exc}", file=sys.stderr)
-        return 2
-    args = parser.parse_args(own_args)
-    if args.duration is not None and not args.duration >= 0:
-        parser.error(f"--duration must be >= 0, got {args.duration}")
-    if args.duration == math.inf:
-        args.duration = None
+    args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
