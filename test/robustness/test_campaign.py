@@ -98,8 +98,6 @@ def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
     assert sum(x.stop_share > 0 for x in r) >= 2
 
 
-@pytest.mark.xfail(strict=True, reason="issue 10, open: under 1000 N impacts the default floor "
-                   "and end stops yield more than their limits (docs/validation.md, robustness)")
 def test_floor_and_stops_hold_in_the_small_campaign(small_campaign):
     checks = {c.name: c for c in criteria(small_campaign)}
     missed = {name: (checks[name].worst, checks[name].bad) for name in OPEN if not checks[name].meets}
