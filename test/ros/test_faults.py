@@ -15,6 +15,7 @@ from rosgraph_msgs.msg import Clock
 from simcheck import REPO_ROOT, diagnostics_values, finish
 from std_srvs.srv import Trigger
 
+from vibro_ros.model.lanes import KINDS
 from vibro_ros.ros import convert
 
 START_TIMEOUT = 30.0   # [s] wall: interpreter start, imports and DDS discovery on a busy box
@@ -76,7 +77,9 @@ def test_a_failed_model_keeps_publishing_and_resets_on_request(executor, probe, 
     push(executor, spin_until, probe, (-300.0, 0.0), 20.0, until=lambda: failed(probe))
     report = last_report(executor, spin_until, probe, clock_now(probe))
     assert report["level"] == DiagnosticStatus.ERROR and report["model_failures"] == "1"
-    assert report["message"] == report["fault"] and "model_failure at sim time" in report["fault"]
+    # the model's own outcome kind and reason, at the node's sim time
+    assert report["message"].startswith(report["fault"])   # (then any other problems)
+    assert report["fault"].split(" at sim time ")[0] in KINDS, report["fault"]
     # /clock and odom go on, odom holding the last state.
     t = clock_now(probe)
     n_odom = len(probe.received["odom"])

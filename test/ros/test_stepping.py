@@ -16,7 +16,8 @@ from std_srvs.srv import Trigger
 
 from vibro_ros.exceptions import SimulationError
 from vibro_ros.ros import convert
-from vibro_ros.ros.stepping import CHUNK_STEPS, Fault, is_finite
+from vibro_ros.model import Outcome
+from vibro_ros.ros.stepping import CHUNK_STEPS, is_finite
 
 
 def inject(monkeypatch, sim, at: float, error=None, once: bool = False):
@@ -54,7 +55,7 @@ def test_a_failed_model_keeps_clock_and_the_last_state_publishing_until_reset(
     listen(executor, wait_matched, probe)
     inject(monkeypatch, sim, 0.523, SimulationError("the suspension bottomed out (injected)"))
     sim.advance(1.0)
-    assert sim.fault == Fault("model_failure", 0.523, "the suspension bottomed out (injected)")
+    assert sim.fault == Outcome("model_failure", 0.523, "the suspension bottomed out (injected)")
     assert sim.stats.steps == 1000 and sim.stats.model_failures == 1   # sim time ran on
     sim.diagnostics_callback()
     assert spin_until(executor, lambda: len(probe.received["/clock"]) == 100
@@ -99,7 +100,7 @@ def test_a_non_finite_state_is_a_model_failure_never_a_crash(make_sim, probe, ex
     listen(executor, wait_matched, probe)
     inject(monkeypatch, sim, 0.2)                              # NaN instead of a state
     sim.advance(0.5)
-    assert sim.fault.kind == "non_finite_state" and "not finite" in sim.fault.message
+    assert sim.fault.kind == "non_finite" and "not finite" in sim.fault.message
     assert is_finite(sim.loop.last_state) and sim.stats.steps == 500
     assert spin_until(executor, lambda: len(probe.received["odom"]) == 50)
     assert all(math.isfinite(m.pose.pose.position.x) for m in probe.received["odom"])

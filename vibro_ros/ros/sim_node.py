@@ -30,6 +30,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from vibro_ros.config import NODE_NAME, Scenario, load_scenario
 from vibro_ros.exceptions import VibroError
+from vibro_ros.model import Outcome
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.process import RosProcess, parse_arguments
@@ -40,7 +41,7 @@ from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
 from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.sim_control import SimControl
 from vibro_ros.ros.parameter_sets import ParameterSets
-from vibro_ros.ros.stepping import Fault, Stepping
+from vibro_ros.ros.stepping import Stepping, fault_text
 
 SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tick_period)
 LONGEST_TICK = 0.02
@@ -133,7 +134,7 @@ class VibroSim(ParameterSets, Node):
         return self.loop.stamp_ns()
 
     @property
-    def fault(self) -> Fault | None:
+    def fault(self) -> Outcome | None:
         """The model failure, if any (cleared by ~/reset)."""
         return self.loop.fault
 
@@ -302,7 +303,7 @@ class VibroSim(ParameterSets, Node):
     def condition(self) -> reports.Condition:
         fault = self.loop.fault
         return reports.Condition(sim_time=self.sim_time, distance=self.distance, paused=self.paused,
-                                 fault=str(fault) if fault else None,
+                                 fault=fault_text(fault) if fault else None,
                                  command_active=self.loop.command is not None)
 
     def diagnostics_callback(self) -> None:

@@ -19,6 +19,7 @@ from rclpy.parameter import Parameter
 
 from vibro_ros.ros.drive_node import Drive
 from vibro_ros.ros.sim_node import VibroSim
+from vibro_ros.ros.stepping import fault_text
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ def soak(duration: float = 600.0, *, context: Context | None = None,
         done = sim.stop_after(duration)
         executor.spin_until_future_complete(done)
         wall = time.perf_counter() - start
-        fault = str(sim.fault) if sim.fault is not None else None
+        fault = fault_text(sim.fault) if sim.fault is not None else None
         return SoakResult(sim.sim_time, fault, sim.stats.commands, drive.published,
                           sim.stats.watchdog_timeouts, sim.distance, wall)
     finally:

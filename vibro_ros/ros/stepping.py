@@ -7,18 +7,19 @@ chunks of at most ``CHUNK_STEPS`` so that a caller's wall-clock ``deadline`` bou
 
 When the model fails (it raises, or its state turns non-finite) the loop keeps sim time
 running and publishes the last good state at every publish instant, so /clock and the
-topics never stop; the failure is kept as a :class:`Fault` until :meth:`Stepping.reset`, or
-reset at once when ``auto_reset`` is on.
+topics never stop; the failure is kept as the model's typed outcome record
+(:class:`~vibro_ros.model.Outcome`, with the node's sim time) until :meth:`Stepping.reset`,
+or reset at once when ``auto_reset`` is on.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from typing import Callable
 
 from vibro_ros.exceptions import SimulationError
+from vibro_ros.model import Outcome
 from vibro_ros.model.state import State
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros.pacing import RunStats
@@ -26,17 +27,9 @@ from vibro_ros.ros.pacing import RunStats
 CHUNK_STEPS = 100          # physics steps between two looks at the wall-clock deadline
 
 
-@dataclass(frozen=True)
-class Fault:
-    """Why the model stopped: ``kind`` ("model_failure" or "non_finite_state"), sim ``time``
-    [s] since the node started, and the model's ``message``."""
-
-    kind: str
-    time: float
-    message: str
-
-    def __str__(self) -> str:
-        return f"{self.kind} at sim time {self.time:.3f} s: {self.message}"
+def fault_text(fault: Outcome) -> str:
+    """``touchdown at sim time 1.234 s: <the model's message>``."""
+    return f"{fault.kind} at sim time {fault.time:.3f} s: {fault.message}"
 
 
 def is_finite(state: State) -> bool:
@@ -68,7 +61,7 @@ class Stepping:
         self.ns_per_step = 1e9 / physics_rate
         self._publish = publish
         self._log = log
-        self.fault: Fault | None = None
+        self.fault: Outcome | None = None   # kind, the node's sim time [s], message
         self.auto_reset = False
         self.last_state = stepper.state      # the last finite state (published while faulted)
         self.command: tuple[float, float] | None = None   # held external force (paper axes)
@@ -96,7 +89,7 @@ class Stepping:
         self.command = force
         self.command_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
 
-    def reset(self) -> Fault | None:
+    def reset(self) -> Outcome | None:
         """The model back to rest, the command dropped; returns the fault it cleared."""
         self.stats.distance += self.last_state.x
         self.stepper.reset()
@@ -174,8 +167,10 @@ class Stepping:
 
     def _fail(self, exc: Exception) -> None:
         """The model reached a state it does not define (or left the finite numbers)."""
-        kind = "model_failure" if isinstance(exc, SimulationError) else "non_finite_state"
-        self.fault = Fault(kind, self.sim_time, str(exc))
+        model = getattr(exc, "outcome", None)   # the Stepper's record, kind "touchdown", ...
+        kind = (model.kind if model is not None else
+                "model_failure" if isinstance(exc, SimulationError) else "non_finite")
+        self.fault = Outcome(kind, self.sim_time, str(exc))
         self.stats.model_failures += 1
         if self.auto_reset:
             self.reset()
