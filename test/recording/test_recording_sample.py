@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import importlib.util
 import math
+from pathlib import Path
 
 from bagcheck import read_mcap_ros2, read_rosbags
 from rosbag2check import rosbag2_file_metadata
 
 from vibro_ros.recording.metadata import read_metadata
 
-from conftest import REPO_ROOT
+# (not `from conftest import`: in a whole-suite run that name may be test/model's conftest)
+REPO_ROOT = Path(__file__).resolve().parents[2]
 
 SAMPLE = REPO_ROOT / "bags" / "default_10s"
 SIM_TOPICS = {"/odom", "/tf", "/contact", "/friction_state", "/contact_mode", "/robot_markers",

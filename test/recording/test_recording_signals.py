@@ -7,15 +7,19 @@ import os
 import random
 import signal
 import subprocess
+import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 from bagcheck import read_mcap_ros2
 
 from vibro_ros.recording.metadata import read_metadata
 
-from conftest import REPO_ROOT, VENV_BIN
+# (not `from conftest import`: in a whole-suite run that name may be test/model's conftest)
+REPO_ROOT = Path(__file__).resolve().parents[2]
+VENV_BIN = Path(sys.executable).parent  # console scripts of `pip install -e .` live here
 
 TIMEOUT = 60.0  # [s] wall: interpreter start and imports on a busy 2-core box
 NS = f"/sig_test_{os.getpid()}"
