@@ -250,9 +250,7 @@ def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
     recording each period's end into rec[i] (rec: (n, NR)); GS, FB, CV: carried between
     calls (see :func:`step_period`). Returns the periods done (fewer than asked when one
     failed: M[OUTCOME] says why, the arrays are those after the last good period)."""
-    W = np.empty((NW, NS))
-    Ms = np.empty(NM, dtype=np.int64)
-    As = np.empty(NA)
+    W, Ms, As = lane_scratch()
     d = np.empty(NS)
     for i in range(FXS.shape[0]):
         events = step_period(S, M, A, P, FXS[i], FYS[i], W, GS, FB, CV, Ms, As)
@@ -260,6 +258,12 @@ def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
             return i
         record(S, M, A, P, FXS[i], FYS[i], events, rec[i], d, FB[0])
     return FXS.shape[0]
+
+
+@jit
+def lane_scratch():
+    """A lane's work space within a call (W, Ms, As) for :func:`step_period`."""
+    return np.empty((NW, NS)), np.empty(NM, dtype=np.int64), np.empty(NA)
 
 
 @jit
@@ -275,10 +279,8 @@ def advance_lanes(S, M, A, P, n):
     for j in prange(S.shape[0]):
         if M[j, OUTCOME] != OK:
             continue
-        W = np.empty((NW, NS))
         GS, FB, CV = lane_work()
-        Ms = np.empty(NM, dtype=np.int64)
-        As = np.empty(NA)
+        W, Ms, As = lane_scratch()
         for _ in range(n):
             if step_period(S[j], M[j], A[j], P[j], P[j, FX], P[j, FY], W, GS, FB, CV, Ms, As) < 0:
                 break
@@ -293,10 +295,8 @@ def run_lanes(S, M, A, P, k0, k1, n_tr, end_at, stats):
     for j in prange(S.shape[0]):
         if M[j, OUTCOME] != OK:
             continue
-        W = np.empty((NW, NS))
         GS, FB, CV = lane_work()
-        Ms = np.empty(NM, dtype=np.int64)
-        As = np.empty(NA)
+        W, Ms, As = lane_scratch()
         s = S[j]
         st = stats[j]
         for k in range(k0 + 1, k1 + 1):
