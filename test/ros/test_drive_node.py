@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import re
+import subprocess
+import sys
 
 import pytest
 from geometry_msgs.msg import WrenchStamped
@@ -26,14 +29,14 @@ def test_force_follows_the_parameters(drive):
     t = 0.0123
     assert drive.force(t) == pytest.approx((100.0 * math.sin(30.0 * t), 100.0 * math.sin(30.0 * t)))
     results = drive.set_parameters([Parameter("x.amplitude", value=50), Parameter("x.offset", value=-5.0),
-                                    Parameter("z.phase", value=math.pi / 2)])
+                                    Parameter("y.phase", value=math.pi / 2)])
     assert all(r.successful for r in results)
     assert drive.force(t) == pytest.approx((50.0 * math.sin(30.0 * t) - 5.0, 100.0 * math.cos(30.0 * t)))
 
 
 def test_bad_parameters_are_refused(drive):
     assert not drive.set_parameters([Parameter("x.amplitude", value=math.nan)])[0].successful
-    assert not drive.set_parameters([Parameter("z.omega", value=-1.0)])[0].successful
+    assert not drive.set_parameters([Parameter("y.omega", value=-1.0)])[0].successful
     assert not drive.set_parameters([Parameter("rate", value=10.0)])[0].successful  # read-only
     assert drive.force(0.1) == pytest.approx((100.0 * math.sin(3.0),) * 2)
 
@@ -54,3 +57,13 @@ def test_help_lists_the_parameters(capsys):
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert all(name in out for name in DRIVE_DEFAULTS) and "use_sim_time" in out
+
+
+def test_drive_logs_what_it_publishes_and_a_summary(ros_env):
+    done = subprocess.run([sys.executable, "-m", "vibro_ros.ros.drive_node", "--duration", "0.3",
+                           "--ros-args", "-p", "y.amplitude:=20.0"], env=ros_env, text=True,
+                          capture_output=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    log = done.stdout + done.stderr
+    assert "Fx = 100*sin(30*t + 0) + 0 N, Fy = 20*sin(30*t + 0) + 0 N" in log
+    assert re.search(r"published \d+ wrench commands over 0\.\d\d s", log), log

@@ -10,7 +10,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import DescribeParameters, SetParameters
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
@@ -310,3 +310,12 @@ def test_real_time_factor_changes_at_run_time(make_sim, executor, spin_until):
     assert sim.set_parameters([Parameter("real_time_factor", value=0.0)])[0].successful
     before = sim.sim_time
     assert spin_until(executor, lambda: sim.sim_time >= before + 1.0)
+
+
+def test_describe_states_the_constraints_between_parameters(make_sim, probe, call_service):
+    make_sim()
+    reply = call_service(probe, DescribeParameters, "/vibro_sim/describe_parameters",
+                         DescribeParameters.Request(names=["mu_k", "publish_rate"]))
+    mu_k, publish_rate = reply.descriptors
+    assert mu_k.additional_constraints == "<= mu_s" and mu_k.description.endswith("<= mu_s")
+    assert publish_rate.additional_constraints == "<= physics_rate"

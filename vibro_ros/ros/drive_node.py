@@ -1,7 +1,9 @@
 """The ``drive`` example node: a periodic force on ``wrench`` (``ros2 run vibro_ros drive``).
 
-Publishes ``F = amplitude*sin(omega*t + phase) + offset`` per axis (``x`` forward, ``z`` up,
-ROS axes) at ``rate`` Hz, where t is the node's time since its first tick. It is the
+Publishes ``F = amplitude*sin(omega*t + phase) + offset`` per axis at ``rate`` Hz, where t is
+the node's time since its first tick: ``x`` forward (ROS x) and ``y`` up (ROS z; the same axis
+names as the sim's ``excitation.x.*`` and ``excitation.y.*``). It logs what it publishes at the
+start, every accepted parameter change and a summary at the end. It is the
 README's example of another node driving the sim: run the sim with its built-in generator
 off (``-p excitation.x.amplitude:=0.0 -p excitation.y.amplitude:=0.0``) and this node with
 ``-p use_sim_time:=true`` so that its timer and its t follow the sim's /clock. The defaults
@@ -14,6 +16,7 @@ import argparse
 import math
 import sys
 
+import rclpy
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -27,7 +30,7 @@ from vibro_ros.ros import convert
 
 DRIVE_DEFAULTS = {
     "x.amplitude": 100.0, "x.omega": 30.0, "x.phase": 0.0, "x.offset": 0.0,
-    "z.amplitude": 100.0, "z.omega": 30.0, "z.phase": 0.0, "z.offset": 0.0,
+    "y.amplitude": 100.0, "y.omega": 30.0, "y.phase": 0.0, "y.offset": 0.0,
 }
 UNITS = {"amplitude": "N", "omega": "rad/s", "phase": "rad", "offset": "N"}
 
@@ -39,8 +42,8 @@ class Drive(Node):
         super().__init__("drive", **node_kwargs)
         for name, default in DRIVE_DEFAULTS.items():
             axis, _, field = name.partition(".")
-            desc = ParameterDescriptor(description=f"{'forward' if axis == 'x' else 'up'} force "
-                                                   f"{field} [{UNITS[field]}]")
+            label = "forward (ROS x)" if axis == "x" else "up (ROS z, the sim's excitation.y)"
+            desc = ParameterDescriptor(description=f"{label} force {field} [{UNITS[field]}]")
             if field == "omega":
                 desc.floating_point_range = [FloatingPointRange(from_value=0.0, to_value=math.inf)]
             self.declare_parameter(name, default, desc)
@@ -56,17 +59,21 @@ class Drive(Node):
         self.published = 0
         self._pub = self.create_publisher(WrenchStamped, "wrench", QoSProfile(depth=10))
         self.create_timer(1.0 / self.get_parameter("rate").value, self.timer_callback)
+        self.add_post_set_parameters_callback(self.parameters_applied_callback)
+        self.get_logger().info(f"publishing on {self._pub.topic_name} at "
+                               f"{self.get_parameter('rate').value:g} Hz: {self.describe()}")
+
+    def describe(self) -> str:
+        """The forces being published, as one line."""
         v = self._values
-        self.get_logger().info(
-            f"publishing on {self._pub.topic_name} at {self.get_parameter('rate').value:g} Hz: "
-            + ", ".join(f"F{a} = {v[a + '.amplitude']:g}*sin({v[a + '.omega']:g}*t + "
-                        f"{v[a + '.phase']:g}) + {v[a + '.offset']:g} N" for a in ("x", "z")))
+        return ", ".join(f"F{a} = {v[a + '.amplitude']:g}*sin({v[a + '.omega']:g}*t + "
+                         f"{v[a + '.phase']:g}) + {v[a + '.offset']:g} N" for a in ("x", "y"))
 
     def force(self, t: float) -> tuple[float, float]:
         """(forward, up) force [N] at time ``t`` [s] since the first tick."""
         v = self._values
         return tuple(v[f"{a}.amplitude"] * math.sin(v[f"{a}.omega"] * t + v[f"{a}.phase"])
-                     + v[f"{a}.offset"] for a in ("x", "z"))
+                     + v[f"{a}.offset"] for a in ("x", "y"))
 
     def timer_callback(self) -> None:
         now = self.get_clock().now().nanoseconds
@@ -94,6 +101,17 @@ class Drive(Node):
         self._values = updated
         return SetParametersResult(successful=True)
 
+    def parameters_applied_callback(self, changes: list[Parameter]) -> None:
+        if any(p.name in self._values for p in changes):
+            self.get_logger().info(f"now publishing {self.describe()}")
+
+    def summary(self) -> str:
+        """What the node did: messages published and over how long (node time)."""
+        if self._start_ns is None:
+            return "published nothing"
+        seconds = (self.get_clock().now().nanoseconds - self._start_ns) * 1e-9
+        return f"published {self.published} wrench commands over {seconds:.2f} s"
+
 
 def main(argv: list[str] | None = None) -> int:
     """``drive [--duration SEC] [--ros-args ...]``: publish until Ctrl-C/SIGTERM or --duration
@@ -102,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="drive",
         description="Publish a periodic wrench command F = amplitude*sin(omega*t + phase) + offset "
-                    "per axis (x forward, z up) on 'wrench'.",
+                    "per axis (x forward, y up = ROS z, as the sim's excitation) on 'wrench'.",
         epilog="Parameters: " + ", ".join(f"{k} (default {v:g})" for k, v in DRIVE_DEFAULTS.items())
                + ", rate (default 100 Hz). Example: drive --ros-args -p use_sim_time:=true "
                "-p x.amplitude:=80.0")
@@ -126,6 +144,7 @@ def main(argv: list[str] | None = None) -> int:
                 pass
             finally:
                 if node is not None:
+                    rclpy.logging.get_logger(node.get_logger().name).info(node.summary())
                     node.destroy_node()
     except VibroError as exc:  # bad ROS arguments
         print(f"drive: {exc}", file=sys.stderr)

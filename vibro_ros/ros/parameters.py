@@ -36,7 +36,7 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
     # name: (description, lowest, highest); lower bounds marked (exclusive) are checked by
     # SimSettings, a FloatingPointRange being inclusive.
     "physics_rate": ("model steps per simulated second [Hz]", 10.0, 100000.0),
-    "publish_rate": ("odom/contact/markers/clock rate in sim time [Hz], <= physics_rate "
+    "publish_rate": ("odom/contact/markers/clock rate in sim time [Hz] "
                      "(exclusive 0)", 0.0, 100000.0),
     "real_time_factor": ("sim seconds per wall second; 0 = as fast as possible (what the CPU "
                          "achieves beyond that is reported in diagnostics)", 0.0, 1e6),
@@ -85,9 +85,18 @@ def is_runtime(name: str) -> bool:
     return name.startswith("excitation.") or name in RUNTIME_SETTINGS
 
 
+# Constraints between parameters (checked by Params/SimSettings), as `ros2 param describe` shows
+# them ("Additional constraints") and at the end of the description.
+CONSTRAINTS = {"mu_k": "<= mu_s", "publish_rate": "<= physics_rate"}
+
+
 def _descriptor(name: str, description: str, lower: float | None = None,
                 upper: float | None = None) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=name, description=description, read_only=not is_runtime(name))
+    constraint = CONSTRAINTS.get(name, "")
+    if constraint:
+        description = f"{description}; {constraint}"
+    d = ParameterDescriptor(name=name, description=description, read_only=not is_runtime(name),
+                            additional_constraints=constraint)
     if lower is not None:
         d.floating_point_range = [FloatingPointRange(from_value=lower, to_value=upper, step=0.0)]
     return d
