@@ -3,8 +3,8 @@
 One source for every stepper: :class:`~vibro_ros.model.stepper.Stepper` runs one lane of it,
 :class:`~vibro_ros.model.batch.BatchStepper` runs many lanes in parallel (``prange``).
 
-Each period (``P[PERIOD]``, split into ``P[NSUB]`` equal sub-steps where stiff stops need
-it) is integrated with the classical 4th-order Runge-Kutta method in the current modes; when
+Each period (``P[PERIOD]``, split into ``P[NSUB]`` equal sub-steps where feet of mass need
+it, and into steps of at most ``P[HSTIFF]`` while an end stop or the floor is engaged) is integrated with the classical 4th-order Runge-Kutta method in the current modes; when
 a switching function goes from >= 0 to < 0 the switch instant is bracketed by the Illinois
 (modified regula falsi) method on RK4 sub-steps from the segment's start until the bracket is
 shorter than ``EVENT_TOLERANCE``, the state is taken at the bracket's far side, the
@@ -21,7 +21,8 @@ from vibro_ros.model.events import settle, transition
 from vibro_ros.model.jit import jit, jit_parallel, prange
 from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
                                     ERR_PAINLEVE, EVENTS, FAIL_T, FEET, FX, FY, H, IMPACT,
-                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NR, NS, NSUB, OK,
+                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NS, NSUB, OK, HSTIFF,
+                                    STOP_FREE, BODY_FREE,
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
                                     BODY)
 from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB,
@@ -153,7 +154,11 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
     for k in range(1, n_sub + 1):
         t_end = (steps + 1) * period if k == n_sub else steps * period + k * (period / n_sub)
         while True:
-            h = t_end - t
+            seg_end = t_end
+            if M[STOP1] != STOP_FREE or M[STOP2] != STOP_FREE or M[BODY] != BODY_FREE:
+                # A stiff contact is engaged: shorter RK4 steps until it lets go.
+                seg_end = min(t_end, t + P[HSTIFF])
+            h = seg_end - t
             if h <= 0.0:
                 break
             if fresh:
@@ -161,7 +166,7 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 switching(S, M, P, F0, g0)
             rates(S, M, P, F0, k1)
             bad = F0[F_ERR] + rk4(t, S, h, M, P, A, fx, fy, W, Fs, s_new)
-            copy_forces(forces_at(t_end, s_new, M, P, A, fx, fy), F1)
+            copy_forces(forces_at(seg_end, s_new, M, P, A, fx, fy), F1)
             if bad + F1[F_ERR] != 0.0:
                 return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
             if events >= cap:
@@ -182,18 +187,20 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                         best_h, best_i = theta, i
             if best_i < 0:
                 S[:] = s_new
-                t = t_end
+                t = seg_end
                 F0[:] = F1
                 g0[:] = g1
                 fresh = False
-                break
+                if seg_end == t_end:
+                    break
+                continue
             if rk4(t, S, best_h, M, P, A, fx, fy, W, Fs, s_ev) != 0.0:
                 return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
             S[:] = s_ev
             t = t + best_h
             code = transition(t, S, M, P, A, fx, fy, best_i)
             events += 1
-            if code == OK and best_i >= 3:
+            if code == OK:   # a part the switch left inconsistent switches at once
                 code, more = settle(t, S, M, P, A, fx, fy, g0, cap - events)
                 events += more
             if code != OK:
@@ -243,9 +250,7 @@ def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
     recording each period's end into rec[i] (rec: (n, NR)); GS, FB, CV: carried between
     calls (see :func:`step_period`). Returns the periods done (fewer than asked when one
     failed: M[OUTCOME] says why, the arrays are those after the last good period)."""
-    W = np.empty((NW, NS))
-    Ms = np.empty(NM, dtype=np.int64)
-    As = np.empty(NA)
+    W, Ms, As = lane_scratch()
     d = np.empty(NS)
     for i in range(FXS.shape[0]):
         events = step_period(S, M, A, P, FXS[i], FYS[i], W, GS, FB, CV, Ms, As)
@@ -253,6 +258,12 @@ def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
             return i
         record(S, M, A, P, FXS[i], FYS[i], events, rec[i], d, FB[0])
     return FXS.shape[0]
+
+
+@jit
+def lane_scratch():
+    """A lane's work space within a call (W, Ms, As) for :func:`step_period`."""
+    return np.empty((NW, NS)), np.empty(NM, dtype=np.int64), np.empty(NA)
 
 
 @jit
@@ -268,10 +279,8 @@ def advance_lanes(S, M, A, P, n):
     for j in prange(S.shape[0]):
         if M[j, OUTCOME] != OK:
             continue
-        W = np.empty((NW, NS))
         GS, FB, CV = lane_work()
-        Ms = np.empty(NM, dtype=np.int64)
-        As = np.empty(NA)
+        W, Ms, As = lane_scratch()
         for _ in range(n):
             if step_period(S[j], M[j], A[j], P[j], P[j, FX], P[j, FY], W, GS, FB, CV, Ms, As) < 0:
                 break
@@ -286,10 +295,8 @@ def run_lanes(S, M, A, P, k0, k1, n_tr, end_at, stats):
     for j in prange(S.shape[0]):
         if M[j, OUTCOME] != OK:
             continue
-        W = np.empty((NW, NS))
         GS, FB, CV = lane_work()
-        Ms = np.empty(NM, dtype=np.int64)
-        As = np.empty(NA)
+        W, Ms, As = lane_scratch()
         s = S[j]
         st = stats[j]
         for k in range(k0 + 1, k1 + 1):
