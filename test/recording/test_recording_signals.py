@@ -85,8 +85,7 @@ def assert_clean(code: int, out: str) -> None:
 def test_record_stops_at_the_signal_while_topics_are_busy(tmp_path, ros_env, busy_sim, signum):
     bag = tmp_path / "bag"
     proc = popen("record", ros_env, "-o", str(bag), "--namespace", NS)
-    read_until(proc, f"subscribed to {NS}/odom")
-    read_until(proc, f"subscribed to {NS}/robot_markers")
+    read_until(proc, f"receiving {NS}/odom")  # data flows (subscribing alone is not enough)
     code, out, took = stop(proc, signum)
     assert_clean(code, out)
     assert took < STOP_LIMIT, f"{took:.2f} s to stop:\n{out}"  # was up to 5 s (waiting for quiet)

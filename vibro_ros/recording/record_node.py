@@ -93,6 +93,7 @@ class RecordNode(Node):
         self.subscriptions_by_topic: dict[str, Any] = {}
         self.skipped: set[str] = set()
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.receiving: set[str] = set()
         self.discover_callback()
         self.discovery_timer = self.create_timer(options.poll, self.discover_callback)
         self.get_logger().info(f"recording to {options.output}: {', '.join(self.wanted)}")
@@ -140,6 +141,11 @@ class RecordNode(Node):
         if published is None:
             published = info["source_timestamp"]
         self.recorder.record_raw(topic, data, now(), published)
+        if topic not in self.receiving:
+            # Once per topic: tells the user (and the tests) that data flows, not only that
+            # the subscription exists (DDS matching takes a moment after subscribing).
+            self.receiving.add(topic)
+            self.get_logger().info(f"receiving {topic}")
 
     def take_delivered(self, executor: SingleThreadedExecutor, limit: float = TAKE_LIMIT) -> None:
         """After the stop signal: take what DDS has already delivered to the node (until
