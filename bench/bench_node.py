@@ -263,7 +263,8 @@ def breakdown() -> dict:
         return min(times)
 
     step = best(lambda: stepper.step((0.0, 0.0), record=False), 3000)
-    publish = best(lambda: node._publish(state), 1000)
+    stamp_ns = node.sim_time_ns
+    publish = best(lambda: node._publish(state, stamp_ns), 1000)
     node.destroy_node()
     rclpy.shutdown()
     return {"step_us": 1e6 * step, "publish_us": 1e6 * publish,

@@ -10,17 +10,20 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt8
 
 from vibro_ros.model.state import Mode
+from vibro_ros.testing.isolation import HarnessError
 
 QOS = QoSProfile(depth=100)   # reliable, volatile: matches the sim's publishers
 
@@ -157,9 +160,29 @@ class Observer(Node):
 
 
 class SimView:
-    """Read-only helpers over ``self.observer`` (an :class:`Observer`)."""
+    """What the in-process and the cross-process harness share: read-only helpers over
+    ``self.observer`` (an :class:`Observer`) and the set-up of the test's nodes on
+    ``self.context``."""
 
     observer: Observer
+    context: Any
+
+    def node_options(self, **parameters: Any) -> dict[str, Any]:
+        """Keyword arguments for a node of the test: this context, ``use_sim_time`` and
+        ``parameters`` as overrides (``MyNode(**sim.node_options(gain=2.0))``)."""
+        overrides = [Parameter("use_sim_time", value=True)]
+        overrides += [Parameter(name, value=value) for name, value in parameters.items()]
+        return {"context": self.context, "parameter_overrides": overrides}
+
+    def _adopt(self, node: Node) -> None:
+        """Check that ``node`` was made on :attr:`context`, put it on sim time (its clock and
+        timers follow the sim's /clock) and let the harness destroy it at close."""
+        if node.context is not self.context:
+            raise HarnessError(f"node {node.get_fully_qualified_name()} was made on another "
+                               "context: pass context=sim.context to its constructor")
+        if not node.get_parameter("use_sim_time").value:
+            node.set_parameters([Parameter("use_sim_time", value=True)])
+        self._own(node)
 
     @property
     def odom(self) -> Odom | None:

@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, TypeVar
 
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from vibro_ros.config import Scenario
 from vibro_ros.testing.isolation import HarnessError, RosIsolation
@@ -172,12 +171,7 @@ class SimProcess(SimView):
     def add_node(self, node: NodeT) -> NodeT:
         """Spin ``node`` (made on :attr:`context`) in the test's executor, on sim time; its
         endpoints on the sim's topics are matched before this returns."""
-        if node.context is not self.context:
-            raise HarnessError(f"node {node.get_fully_qualified_name()} was made on another "
-                               "context: pass context=sim.context to its constructor")
-        if not node.get_parameter("use_sim_time").value:
-            node.set_parameters([Parameter("use_sim_time", value=True)])
-        self._own(node)
+        self._adopt(node)
         # Matched in the graph is not yet receiving: wait for a first message on each of
         # its subscriptions to the sim (right after discovery Fast DDS may hold a few back).
         outputs = {self.observer.resolve_topic_name(name) for name in SIM_OUTPUTS}
@@ -194,12 +188,6 @@ class SimProcess(SimView):
                                    f"the sim process after {self.wall_timeout:g} s")
         return node
 
-    def node_options(self, **parameters: Any) -> dict[str, Any]:
-        """Keyword arguments for a node of the test: this context, ``use_sim_time`` and
-        ``parameters`` as overrides."""
-        overrides = [Parameter("use_sim_time", value=True)]
-        overrides += [Parameter(name, value=value) for name, value in parameters.items()]
-        return {"context": self.context, "parameter_overrides": overrides}
 
     # ------------------------------------------------------------------ waiting on sim time
     @property

@@ -116,21 +116,10 @@ class SimHarness(SimView):
         sim's /clock. Its publishers and subscriptions are matched before this returns; the
         harness destroys it in :meth:`close`.
         """
-        if node.context is not self.context:
-            raise HarnessError(f"node {node.get_fully_qualified_name()} was made on another "
-                               "context: pass context=sim.context to its constructor")
-        if not node.get_parameter("use_sim_time").value:
-            node.set_parameters([Parameter("use_sim_time", value=True)])
-        self._own(node)
+        self._adopt(node)
         self.lockstep.track(node)
         return node
 
-    def node_options(self, **parameters: Any) -> dict[str, Any]:
-        """Keyword arguments for a node of the test: this context, ``use_sim_time`` and
-        ``parameters`` as overrides (``MyNode(**sim.node_options(gain=2.0))``)."""
-        overrides = [Parameter("use_sim_time", value=True)]
-        overrides += [Parameter(name, value=value) for name, value in parameters.items()]
-        return {"context": self.context, "parameter_overrides": overrides}
 
     # ------------------------------------------------------------------ stepping
     @property
