@@ -101,7 +101,8 @@ def bench_in_process(seconds: float, repeats: int, tmp: Path) -> dict[str, float
         shutil.rmtree(path)
     base_us, rec_us, enc_us = (min(v) / steps * 1e6 for v in (base, rec, discarded))
     return {"base_us": base_us, "rec_us": rec_us, "enc_us": enc_us, "extra_us": rec_us - enc_us,
-            "extra_core": (rec_us - enc_us) * 1000 / 1e6, "relative": (rec_us - enc_us) / enc_us,
+            "on_us": rec_us - base_us, "on_core": (rec_us - base_us) * 1000 / 1e6,
+            "extra_core": (rec_us - enc_us) * 1000 / 1e6,
             "vs_base": (rec_us - base_us) / base_us, "messages_per_step": messages / steps}
 
 
@@ -250,13 +251,16 @@ def report(inproc: dict | None, node: dict | None, sizes: list | None, publish: 
             f"{inproc['rec_us']:.0f} us | {inproc['rec_us'] / 10:.1f} % of a core |",
             f"| the same with the recorder's writes discarded | {inproc['enc_us']:.0f} us | "
             f"{inproc['enc_us'] / 10:.1f} % of a core |",
-            f"| **recording itself** (the last two rows' difference) | **{inproc['extra_us']:.0f} us** | "
-            f"**{100 * inproc['extra_core']:.1f} % of a core** |", "",
-            f"Recording itself costs {100 * inproc['extra_core']:.1f} % of a core at 1 kHz (the "
-            "target: under 10 % extra CPU); relative to a sim that publishes every topic at 1 kHz "
-            f"that is {100 * inproc['relative']:.0f} % more, and the recording sim as a whole uses "
-            f"{100 * inproc['vs_base']:+.0f} % of the CPU of the sim not recording (the rows differ "
-            "by run-to-run noise as well as by the recorder).", ""]
+            f"| recording itself (the last two rows' difference) | {inproc['extra_us']:.0f} us | "
+            f"{100 * inproc['extra_core']:.1f} % of a core |",
+            f"| **switching recording on** (what a user pays: the second row minus the first) | "
+            f"**{inproc['on_us']:.0f} us** | **{100 * inproc['on_core']:.1f} % of a core** |", "",
+            f"Switching recording on costs {100 * inproc['on_core']:.1f} % of a core at 1 kHz: "
+            f"{'meets' if inproc['on_core'] < 0.10 else '**misses**'} the target of under 10 % "
+            f"extra CPU of a core; {100 * inproc['extra_core']:.1f} % of it is the recorder's "
+            "writes (queue, writer thread, MCAP, compression, file). Relative to the CPU of the sim "
+            f"not recording that is {100 * inproc['vs_base']:+.0f} % (the rows differ by "
+            "run-to-run noise as well as by the recorder).", ""]
     if node is not None:
         lines += [
             f"**Record node.** A publisher process sent the sim's topic mix at {node['rate']:,.0f} "
