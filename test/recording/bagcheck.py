@@ -11,6 +11,8 @@ import array
 import dataclasses
 import math
 import random
+import subprocess
+import time
 from pathlib import Path
 from typing import Any
 
@@ -130,3 +132,18 @@ def scalar(kind: str, rng: random.Random) -> Any:
         bits = int(kind[3:])
         return rng.randint(-2 ** (bits - 1), 2 ** (bits - 1) - 1)
     raise ValueError(f"no random value for field type {kind!r}")
+
+
+def stop_process(proc: subprocess.Popen, signum: int | None, timeout: float) -> tuple[int, str, float]:
+    """Send ``signum`` (None: only wait) and collect the process: (exit code, the rest of its
+    output, seconds until it ended); kills it and fails if it has not ended within ``timeout``."""
+    sent = time.monotonic()
+    if signum is not None:
+        proc.send_signal(signum)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+        raise AssertionError(f"{proc.args} did not stop:\n{out}") from None
+    return proc.returncode, out, time.monotonic() - sent

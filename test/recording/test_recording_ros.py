@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
-from bagcheck import plain, read_mcap_ros2, read_rosbags
+from bagcheck import plain, read_mcap_ros2, read_rosbags, stop_process
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
@@ -61,15 +61,8 @@ def start(module: str, ros_env, *args: str) -> subprocess.Popen:
 
 
 def finish(proc: subprocess.Popen, signum: int | None = None) -> tuple[int, str]:
-    if signum is not None:
-        proc.send_signal(signum)
-    try:
-        out, _ = proc.communicate(timeout=TIMEOUT)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, _ = proc.communicate()
-        raise AssertionError(f"{proc.args} did not stop:\n{out}") from None
-    return proc.returncode, out
+    code, out, _ = stop_process(proc, signum, TIMEOUT)
+    return code, out
 
 
 @pytest.fixture

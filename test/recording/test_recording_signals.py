@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from bagcheck import read_mcap_ros2
+from bagcheck import read_mcap_ros2, stop_process
 
 from vibro_ros.recording.metadata import read_metadata
 
@@ -53,15 +53,7 @@ def read_until(proc: subprocess.Popen, text: str, timeout: float = TIMEOUT) -> s
 
 def stop(proc: subprocess.Popen, signum: int) -> tuple[int, str, float]:
     """Send ``signum``; (exit code, rest of the output, seconds until the process ended)."""
-    sent = time.monotonic()
-    proc.send_signal(signum)
-    try:
-        out, _ = proc.communicate(timeout=TIMEOUT)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, _ = proc.communicate()
-        raise AssertionError(f"{proc.args} did not stop:\n{out}") from None
-    return proc.returncode, out, time.monotonic() - sent
+    return stop_process(proc, signum, TIMEOUT)
 
 
 @pytest.fixture
