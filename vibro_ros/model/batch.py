@@ -6,8 +6,10 @@ bit, events included; lanes run in parallel over the cores (numba ``prange``). A
 single stepper would stop with an error is frozen at the start of the period it failed in
 and reported in ``status`` / ``outcomes``, never raising.
 
-Array orientation: one row per lane (``lanes, slots``) inside; ``S`` is exposed as the
-(slots, lanes) view that earlier versions returned (rows: layout.NS slots).
+Array orientation: one row per lane inside, each lane's state, parameters and work space
+packed into one float64 and one int64 row (:func:`vibro_ros.model.kernel.lane_views`), so that
+a lane's period touches one contiguous block; ``S`` is exposed as the (slots, lanes) view that
+earlier versions returned (rows: layout.NS slots), ``P`` as the (lanes, NP) parameter rows.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from vibro_ros.exceptions import WellPosednessError
 from vibro_ros.model import layout as L
 from vibro_ros.model.analysis import check_period, check_well_posed
 from vibro_ros.model.events import contact_mode
-from vibro_ros.model.kernel import advance_lanes, record_lanes, run_lanes
+from vibro_ros.model.kernel import (LF_A, LF_FB, LF_P, LF_S, LI_M, LI_MS, NLF, NLI,
+                                    advance_lanes, record_lanes, run_lanes)
 from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome, substeps
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import ENERGY_FLOOR
@@ -59,7 +62,9 @@ class BatchStepper:
         self.period = float(period)
         self.n = len(params)
         refused: dict[int, str] = {}
-        rows = np.zeros((self.n, L.NP))
+        self._F = np.zeros((self.n, NLF))
+        self._I = np.zeros((self.n, NLI), dtype=np.int64)
+        rows = self._F[:, LF_P:LF_FB]
         for j, p in enumerate(params):
             if not isinstance(p, Params):
                 raise TypeError(f"params[{j}] must be a Params, got {p!r}")
@@ -70,7 +75,9 @@ class BatchStepper:
                         raise WellPosednessError(f"lane {j}: {report.message}")
                     refused.setdefault(j, report.message)
             rows[j] = lane_parameters(p, self.period)
-        self.P = rows
+        self.P = rows            # a view: the lanes' parameter rows
+        self._S, self._A = self._F[:, LF_S:LF_A], self._F[:, LF_A:LF_P]
+        self._M = self._I[:, LI_M:LI_MS]
         self._refused = refused
         self.count_liftoffs_from = 0.0
         self.reset()
@@ -79,9 +86,10 @@ class BatchStepper:
     def reset(self) -> None:
         """All lanes back to rest at t = 0 (lanes refused at load stay invalid)."""
         self._steps = 0
-        self._S = np.zeros((self.n, L.NS))
-        self._M = np.zeros((self.n, L.NM), dtype=np.int64)
-        self._A = np.zeros((self.n, L.NA))
+        P = self.P.copy()
+        self._F[:] = 0.0
+        self._I[:] = 0
+        self.P[:] = P
         for j in range(self.n):
             if j in self._refused:
                 self._M[j, L.OUTCOME] = -1
@@ -164,7 +172,7 @@ class BatchStepper:
     # -------------------------------------------------------------------- step
     def step(self, n_steps: int = 1) -> None:
         """Advance every valid lane by ``n_steps`` periods (lanes in parallel)."""
-        advance_lanes(self._S, self._M, self._A, self.P, int(n_steps))
+        advance_lanes(self._F, self._I, int(n_steps))
         self._steps += int(n_steps)
 
     # ------------------------------------------------------------------ output
@@ -175,7 +183,7 @@ class BatchStepper:
         relative_residual of the energy ledger."""
         rec = np.empty((self.n, L.NR))
         with np.errstate(all="ignore"):
-            record_lanes(self._S, self._M, self._A, self.P, rec)
+            record_lanes(self._F, self._I, rec)
         out = {name: rec[:, i].copy() for i, name in enumerate(L.RECORD)}
         out["mode"] = self.mode.copy()
         stored = out["kinetic"] + out["spring"] + out["gravity"]
@@ -223,7 +231,7 @@ class BatchStepper:
         k = 0
         while k < n_total:
             k_next = min(n_total, k + every)
-            run_lanes(self._S, self._M, self._A, self.P, k, k_next, n_tr, end_at, stats)
+            run_lanes(self._F, self._I, k, k_next, n_tr, end_at, stats)
             self._steps = k = k_next
             if progress is not None:
                 progress(k, n_total)

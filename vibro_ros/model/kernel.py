@@ -18,10 +18,11 @@ from __future__ import annotations
 import numpy as np
 
 from vibro_ros.model.events import settle, transition
-from vibro_ros.model.jit import jit, jit_parallel, prange
+from vibro_ros.model.jit import borrow, jit, jit_parallel, prange
 from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
                                     ERR_PAINLEVE, EVENTS, FAIL_T, FEET, FX, FY, H, IMPACT,
-                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NS, NSUB, OK, HSTIFF,
+                                    MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NP, NR, NS, NSUB, OK,
+                                    HSTIFF,
                                     STOP_FREE, BODY_FREE,
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
                                     BODY)
@@ -34,7 +35,37 @@ from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2
 # Rows of a lane's work space W (NW, NS): RK4 stages, trial states, the saved state.
 K1, K2, K3, K4, TMP, SNEW, SEV, SAVE = range(8)
 NW = 8
-# Rows of a lane's forces FB (3, NF): at the segment start, at its end, RK4 stage scratch.
+
+# One lane packed into a float64 row (NLF,) and an int64 row (NLI,): what a Stepper holds
+# and what each BatchStepper lane is. Float row: S, A, P, then the kernel's work space:
+# carried forces FB (3, NF) and switching values GS (3, NG) and their validity CV (3,)
+# (see step_period), RK4 rows W (NW, NS), saved A, the record row, record's rates. Int row:
+# M, then the saved M.
+LF_S = 0
+LF_A = LF_S + NS
+LF_P = LF_A + NA
+LF_FB = LF_P + NP
+LF_GS = LF_FB + 3 * NF
+LF_CV = LF_GS + 3 * NG
+LF_W = LF_CV + 3
+LF_AS = LF_W + NW * NS
+LF_ROW = LF_AS + NA
+LF_D = LF_ROW + NR
+NLF = LF_D + NS
+LI_M, LI_MS = 0, NM
+NLI = 2 * NM
+
+
+@jit
+def lane_views(F, I):
+    """A lane's arrays as borrowed views of its rows F (NLF,) and I (NLI,):
+    (S, M, A, P, W, GS, FB, CV, Ms, As, row, d)."""
+    F = borrow(F)
+    I = borrow(I)
+    return (F[LF_S:LF_A], I[LI_M:LI_MS], F[LF_A:LF_P], F[LF_P:LF_FB],
+            F[LF_W:LF_AS].reshape((NW, NS)), F[LF_GS:LF_CV].reshape((3, NG)),
+            F[LF_FB:LF_GS].reshape((3, NF)), F[LF_CV:LF_W], I[LI_MS:NLI], F[LF_AS:LF_ROW],
+            F[LF_ROW:LF_D], F[LF_D:NLF])
 
 
 @jit
@@ -245,13 +276,13 @@ def record(S, M, A, P, fx, fy, events, row, d, F):
 
 
 @jit
-def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
-    """Advance one lane len(FXS) periods with external forces FXS[i], FYS[i] [N] in period i,
-    recording each period's end into rec[i] (rec: (n, NR)); GS, FB, CV: carried between
-    calls (see :func:`step_period`). Returns the periods done (fewer than asked when one
-    failed: M[OUTCOME] says why, the arrays are those after the last good period)."""
-    W, Ms, As = lane_scratch()
-    d = np.empty(NS)
+def advance_lane(F, I, FXS, FYS, rec):
+    """Advance one lane (rows F, I: see :func:`lane_views`) len(FXS) periods with external
+    forces FXS[i], FYS[i] [N] in period i, recording each period's end into rec[i] (rec:
+    (n, NR)). Returns the periods done (fewer than asked when one failed: M[OUTCOME] says
+    why, the arrays are those after the last good period)."""
+    S, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F, I)
+    FXS, FYS, rec = borrow(FXS), borrow(FYS), borrow(rec)
     for i in range(FXS.shape[0]):
         events = step_period(S, M, A, P, FXS[i], FYS[i], W, GS, FB, CV, Ms, As)
         if events < 0:
@@ -261,46 +292,53 @@ def advance_lane(S, M, A, P, FXS, FYS, rec, GS, FB, CV):
 
 
 @jit
-def lane_scratch():
-    """A lane's work space within a call (W, Ms, As) for :func:`step_period`."""
-    return np.empty((NW, NS)), np.empty(NM, dtype=np.int64), np.empty(NA)
+def step_lane(F, I, fx, fy):
+    """One period of one lane with external force (fx, fy) [N], recorded into the lane's own
+    record row; returns the mode switches made, or -1 when the period failed."""
+    S, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F, I)
+    events = step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As)
+    if events >= 0:
+        record(S, M, A, P, fx, fy, events, row, d, FB[0])
+    return events
 
 
 @jit
-def lane_work():
-    """A lane's carried work space (GS, FB, CV) for :func:`step_period`, nothing cached."""
-    return np.zeros((3, NG)), np.zeros((3, NF)), np.zeros(3)
+def record_lane(F, I, fx, fy):
+    """The lane's current state into its record row (events 0), from fresh forces."""
+    S, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F, I)
+    Fs = FB[2]
+    copy_forces(forces_at(M[STEPS] * P[PERIOD], S, M, P, A, fx, fy), Fs)
+    record(S, M, A, P, fx, fy, 0, row, d, Fs)
 
 
 @jit_parallel
-def advance_lanes(S, M, A, P, n):
+def advance_lanes(F, I, n):
     """Advance every lane whose outcome is OK by ``n`` periods (its external force in P[FX],
-    P[FY]), lanes in parallel. S (lanes, NS), M (lanes, NM), A (lanes, NA), P (lanes, NP)."""
-    for j in prange(S.shape[0]):
-        if M[j, OUTCOME] != OK:
+    P[FY]), lanes in parallel. F (lanes, NLF), I (lanes, NLI): the lanes' rows."""
+    for j in prange(F.shape[0]):
+        S, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F[j], I[j])
+        if M[OUTCOME] != OK:
             continue
-        GS, FB, CV = lane_work()
-        W, Ms, As = lane_scratch()
+        CV[0] = 0.0   # P may have changed since the last call
         for _ in range(n):
-            if step_period(S[j], M[j], A[j], P[j], P[j, FX], P[j, FY], W, GS, FB, CV, Ms, As) < 0:
+            if step_period(S, M, A, P, P[FX], P[FY], W, GS, FB, CV, Ms, As) < 0:
                 break
 
 
 @jit_parallel
-def run_lanes(S, M, A, P, k0, k1, n_tr, end_at, stats):
+def run_lanes(F, I, k0, k1, n_tr, end_at, stats):
     """BatchStepper.run's loop: advance every OK lane from period k0 to k1 and collect its
     figures after the transient ``n_tr`` into ``stats`` (lanes, 10): feet x at the window's
     start and end (``end_at`` (lanes,) periods), min/max y, max vx, max |vy|, period ends in
     each feet mode (4)."""
-    for j in prange(S.shape[0]):
-        if M[j, OUTCOME] != OK:
+    for j in prange(F.shape[0]):
+        s, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F[j], I[j])
+        if M[OUTCOME] != OK:
             continue
-        GS, FB, CV = lane_work()
-        W, Ms, As = lane_scratch()
-        s = S[j]
+        CV[0] = 0.0
         st = stats[j]
         for k in range(k0 + 1, k1 + 1):
-            if step_period(s, M[j], A[j], P[j], P[j, FX], P[j, FY], W, GS, FB, CV, Ms, As) < 0:
+            if step_period(s, M, A, P, P[FX], P[FY], W, GS, FB, CV, Ms, As) < 0:
                 break
             if k == n_tr:
                 st[0] = s[4]
@@ -309,17 +347,14 @@ def run_lanes(S, M, A, P, k0, k1, n_tr, end_at, stats):
                 st[3] = max(st[3], s[1])
                 st[4] = max(st[4], s[2])
                 st[5] = max(st[5], abs(s[3]))
-                st[6 + M[j, FEET]] += 1.0
+                st[6 + M[FEET]] += 1.0
                 if k == end_at[j]:
                     st[1] = s[4]
 
 
 @jit_parallel
-def record_lanes(S, M, A, P, rec):
+def record_lanes(F, I, rec):
     """Every lane's current state into rec (lanes, NR), as :func:`record` (events 0)."""
-    for j in prange(S.shape[0]):
-        d = np.empty(NS)
-        F = np.empty(NF)
-        copy_forces(forces_at(M[j, STEPS] * P[j, PERIOD], S[j], M[j], P[j], A[j], P[j, FX],
-                               P[j, FY]), F)
-        record(S[j], M[j], A[j], P[j], P[j, FX], P[j, FY], 0, rec[j], d, F)
+    for j in prange(F.shape[0]):
+        record_lane(F[j], I[j], F[j, LF_P + FX], F[j, LF_P + FY])
+        rec[j, :] = F[j, LF_ROW:LF_D]

@@ -14,8 +14,8 @@ from vibro_ros.exceptions import SimulationError, WellPosednessError
 from vibro_ros.model import layout as L
 from vibro_ros.model.analysis import check_period, check_well_posed
 from vibro_ros.model.events import contact_mode
-from vibro_ros.model.kernel import advance_lane, lane_work, record
-from vibro_ros.model.physics import forces_at
+from vibro_ros.model.kernel import (LF_A, LF_CV, LF_D, LF_FB, LF_P, LF_ROW, LF_S, LI_M, LI_MS,
+                                    NLF, NLI, advance_lane, record_lane, step_lane)
 from vibro_ros.model.lanes import (OK_OUTCOME, Outcome, lane_parameters, outcome,
                                    set_excitation_row, substeps)
 from vibro_ros.model.params import Excitation, Params
@@ -47,14 +47,28 @@ class Chunk:
         return len(self.data)
 
 
+_new = object.__new__
+
+
 def state_from_row(row) -> State:
-    """The State of one record row (layout.RECORD), with Python floats."""
+    """The State of one record row (layout.RECORD), with Python floats. Built without the
+    dataclasses' __init__ (which sets each of the frozen fields through object.__setattr__):
+    this is most of a ``step()`` call's cost otherwise; the records are the same."""
     r = row.tolist()
-    e = EnergyLedger(r[23], r[24], r[25], r[26], r[27], r[28], r[29], r[30], r[31])
-    return State(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], _MODES[int(r[11])],
-                 r[12], r[13], r[14], (r[15], r[16]), (r[17], r[18]), (r[19], r[20]),
-                 (r[21], r[22]), e, int(r[37]), r[10], r[32], r[33], _BODY[int(r[34])],
-                 (_STOPS[int(r[35])], _STOPS[int(r[36])]))
+    e = _new(EnergyLedger)
+    e.__dict__.update(work_in=r[23], kinetic=r[24], spring=r[25], gravity=r[26],
+                      damper_loss=r[27], friction_loss=r[28], impact_loss=r[29],
+                      stop_loss=r[30], ground_loss=r[31])
+    s = _new(State)
+    s.__dict__.update(t=r[0], x=r[1], y=r[2], vx=r[3], vy=r[4], ax=r[5], ay=r[6], feet_x=r[7],
+                      feet_z=r[8], feet_vx=r[9], mode=_MODES[int(r[11])], normal_force=r[12],
+                      friction_force=r[13], friction_utilization=r[14],
+                      leg_lengths=(r[15], r[16]), leg_forces=(r[17], r[18]),
+                      excitation=(r[19], r[20]), external=(r[21], r[22]), energy=e,
+                      events=int(r[37]), feet_vz=r[10], body_normal_force=r[32],
+                      body_friction_force=r[33], body_contact=_BODY[int(r[34])],
+                      leg_stops=(_STOPS[int(r[35])], _STOPS[int(r[36])]))
+    return s
 
 
 class Stepper:
@@ -78,19 +92,24 @@ class Stepper:
                 raise WellPosednessError(report.message)
         self.params = params
         self.period = float(period)
-        self._P = lane_parameters(params, self.period)
-        self._one_fx = np.zeros(1)
-        self._one_fy = np.zeros(1)
-        self._one = np.zeros((1, L.NR))
+        # The lane's packed rows (kernel.lane_views): one float and one int array, so that a
+        # call passes two arrays; the named parts are views of them.
+        self._F = np.zeros(NLF)
+        self._I = np.zeros(NLI, dtype=np.int64)
+        self._S, self._A = self._F[LF_S:LF_A], self._F[LF_A:LF_P]
+        self._P, self._row = self._F[LF_P:LF_FB], self._F[LF_ROW:LF_D]
+        self._M = self._I[LI_M:LI_MS]
+        self._P[:] = lane_parameters(params, self.period)
         self.reset()
 
     # ----------------------------------------------------------------- control
     def reset(self, *, x: float = 0.0, y: float = 0.0, vx: float = 0.0, vy: float = 0.0) -> State:
         """Back to rest (or to a body offset [m] / velocity [m/s] with the feet at rest)."""
-        self._S = np.zeros(L.NS)
+        P = self._P.copy()
+        self._F[:] = 0.0       # state, work space and the carried forces
+        self._I[:] = 0
+        self._P[:] = P
         self._S[:4] = (x, y, vx, vy)
-        self._M = np.zeros(L.NM, dtype=np.int64)
-        self._A = np.zeros(L.NA)
         self._M[L.FEET] = contact_mode(0.0, self._S, self._M, self._P, self._A, 0.0, 0.0)
         if self._M[L.FEET] == L.FLIGHT:
             raise SimulationError(f"the initial state (x={x}, y={y}, vx={vx}, vy={vy}) has no "
@@ -98,10 +117,8 @@ class Stepper:
         if y + self.params.body_clearance < 0.0:
             raise SimulationError(f"the initial state (y={y}) puts the body's bottom below the floor")
         self._outcome = OK_OUTCOME
-        self._work = lane_work()
-        F = np.array(forces_at(0.0, self._S, self._M, self._P, self._A, 0.0, 0.0))
-        record(self._S, self._M, self._A, self._P, 0.0, 0.0, 0, self._one[0], np.empty(L.NS), F)
-        self._state = state_from_row(self._one[0])
+        record_lane(self._F, self._I, 0.0, 0.0)
+        self._state = state_from_row(self._row)
         return self._state
 
     def set_excitation(self, excitation: Excitation) -> None:
@@ -110,13 +127,13 @@ class Stepper:
             raise TypeError(f"excitation must be an Excitation, got {excitation!r}")
         self.params = self.params.replace(excitation=excitation)
         set_excitation_row(self._P, excitation)
-        self._work[2][0] = 0.0   # the carried forces hold the old generator's
+        self._F[LF_CV] = 0.0   # the carried forces hold the old generator's
 
     @property
     def state(self) -> State:
         """The state after the last step (or the reset)."""
         if self._state is None:
-            self._state = state_from_row(self._one[0])
+            self._state = state_from_row(self._row)
         return self._state
 
     @property
@@ -142,15 +159,12 @@ class Stepper:
         """Advance one period with the external force ``force_ext`` = (fx, fy) [N] on the body
         (paper axes), held over the period. Returns the new State (None when ``record`` is
         False). A failed period raises SimulationError and leaves the stepper as it was."""
-        self._one_fx[0] = force_ext[0]
-        self._one_fy[0] = force_ext[1]
-        if advance_lane(self._S, self._M, self._A, self._P, self._one_fx, self._one_fy,
-                        self._one, *self._work) != 1:
+        if step_lane(self._F, self._I, float(force_ext[0]), float(force_ext[1])) < 0:
             self._raise()
         if not record:
             self._state = None   # built from the record row when asked for
             return None
-        self._state = state_from_row(self._one[0])
+        self._state = state_from_row(self._row)
         return self._state
 
     def advance(self, n: int, force_ext=(0.0, 0.0)) -> Chunk:
@@ -168,7 +182,7 @@ class Stepper:
         else:
             raise ValueError(f"force_ext must be (fx, fy) or shape ({n}, 2), got shape {f.shape}")
         rec = np.empty((n, L.NR))
-        done = advance_lane(self._S, self._M, self._A, self._P, fx, fy, rec, *self._work)
+        done = advance_lane(self._F, self._I, fx, fy, rec)
         if done:
             self._state = state_from_row(rec[done - 1])
         if done < n:
