@@ -149,10 +149,18 @@ def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, Fs, G):
 
 
 @jit
+def copy(src, dst):
+    """dst[:] = src, as a plain loop (numba's slice assignment checks shapes and broadcasts:
+    several times the cost for these short rows)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@jit
 def _fail(S, M, A, W, Ms, As, code, t):
-    S[:] = W[SAVE]
-    M[:] = Ms
-    A[:] = As
+    copy(W[SAVE], S)
+    copy(Ms, M)
+    copy(As, A)
     M[OUTCOME] = code
     A[FAIL_T] = t
     return -1
@@ -172,9 +180,9 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
     period = P[PERIOD]
     steps = M[STEPS]
     t = steps * period
-    W[SAVE, :] = S
-    Ms[:] = M
-    As[:] = A
+    copy(S, W[SAVE])
+    copy(M, Ms)
+    copy(A, As)
     g0, g1, gt = GS[0], GS[1], GS[2]
     F0, F1, Fs = FB[0], FB[1], FB[2]
     k1, s_new, s_ev = W[K1], W[SNEW], W[SEV]
@@ -197,7 +205,10 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 switching(S, M, P, F0, g0)
             rates(S, M, P, F0, k1)
             bad = F0[F_ERR] + rk4(t, S, h, M, P, A, fx, fy, W, Fs, s_new)
-            copy_forces(forces_at(seg_end, s_new, M, P, A, fx, fy), F1)
+            if t + h == seg_end:   # the last RK4 stage's excitation is the one at seg_end
+                copy_forces(forces(s_new, M, P, A, Fs[F_F1X], Fs[F_F1Y]), F1)
+            else:
+                copy_forces(forces_at(seg_end, s_new, M, P, A, fx, fy), F1)
             if bad + F1[F_ERR] != 0.0:
                 return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
             if events >= cap:
@@ -217,17 +228,17 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                     if theta < best_h:
                         best_h, best_i = theta, i
             if best_i < 0:
-                S[:] = s_new
+                copy(s_new, S)
                 t = seg_end
-                F0[:] = F1
-                g0[:] = g1
+                copy(F1, F0)
+                copy(g1, g0)
                 fresh = False
                 if seg_end == t_end:
                     break
                 continue
             if rk4(t, S, best_h, M, P, A, fx, fy, W, Fs, s_ev) != 0.0:
                 return _fail(S, M, A, W, Ms, As, np.int64(ERR_PAINLEVE), t)
-            S[:] = s_ev
+            copy(s_ev, S)
             t = t + best_h
             code = transition(t, S, M, P, A, fx, fy, best_i)
             events += 1
@@ -277,18 +288,22 @@ def record(S, M, A, P, fx, fy, events, row, d, F):
 
 @jit
 def advance_lane(F, I, FXS, FYS, rec):
-    """Advance one lane (rows F, I: see :func:`lane_views`) len(FXS) periods with external
-    forces FXS[i], FYS[i] [N] in period i, recording each period's end into rec[i] (rec:
-    (n, NR)). Returns the periods done (fewer than asked when one failed: M[OUTCOME] says
-    why, the arrays are those after the last good period)."""
+    """Advance one lane (rows F, I: see :func:`lane_views`) n = len(rec) periods with
+    external forces FXS[i], FYS[i] [N] in period i ((n,) arrays, or (1,) for a force held
+    throughout), recording each period's end into rec[i] (rec: (n, NR)). Returns the
+    periods done (fewer than asked when one failed: M[OUTCOME] says why, the arrays are
+    those after the last good period)."""
     S, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F, I)
     FXS, FYS, rec = borrow(FXS), borrow(FYS), borrow(rec)
-    for i in range(FXS.shape[0]):
-        events = step_period(S, M, A, P, FXS[i], FYS[i], W, GS, FB, CV, Ms, As)
+    n = rec.shape[0]
+    each = FXS.shape[0] == n
+    for i in range(n):
+        k = i if each else 0
+        events = step_period(S, M, A, P, FXS[k], FYS[k], W, GS, FB, CV, Ms, As)
         if events < 0:
             return i
-        record(S, M, A, P, FXS[i], FYS[i], events, rec[i], d, FB[0])
-    return FXS.shape[0]
+        record(S, M, A, P, FXS[k], FYS[k], events, rec[i], d, FB[0])
+    return n
 
 
 @jit

@@ -99,6 +99,7 @@ class Stepper:
         self._S, self._A = self._F[LF_S:LF_A], self._F[LF_A:LF_P]
         self._P, self._row = self._F[LF_P:LF_FB], self._F[LF_ROW:LF_D]
         self._M = self._I[LI_M:LI_MS]
+        self._held = np.zeros(2)                # advance()'s held force
         self._P[:] = lane_parameters(params, self.period)
         self.reset()
 
@@ -133,7 +134,7 @@ class Stepper:
     def state(self) -> State:
         """The state after the last step (or the reset)."""
         if self._state is None:
-            self._state = state_from_row(self._row)
+            self._state = state_from_row(self._last)
         return self._state
 
     @property
@@ -162,7 +163,7 @@ class Stepper:
         if step_lane(self._F, self._I, float(force_ext[0]), float(force_ext[1])) < 0:
             self._raise()
         if not record:
-            self._state = None   # built from the record row when asked for
+            self._state, self._last = None, self._row   # built from the row when asked for
             return None
         self._state = state_from_row(self._row)
         return self._state
@@ -175,8 +176,9 @@ class Stepper:
         if n < 0:
             raise ValueError(f"n must be >= 0 periods, got {n!r}")
         f = np.asarray(force_ext, dtype=float)
-        if f.shape == (2,):
-            fx, fy = np.full(n, f[0]), np.full(n, f[1])
+        if f.shape == (2,):                     # held: one-element arrays, no copies
+            fx, fy = self._held[0:1], self._held[1:2]
+            self._held[:] = f
         elif f.shape == (n, 2):
             fx, fy = np.ascontiguousarray(f[:, 0]), np.ascontiguousarray(f[:, 1])
         else:
@@ -184,7 +186,7 @@ class Stepper:
         rec = np.empty((n, L.NR))
         done = advance_lane(self._F, self._I, fx, fy, rec)
         if done:
-            self._state = state_from_row(rec[done - 1])
+            self._state, self._last = None, rec[done - 1].copy()   # the State when asked for
         if done < n:
             self._set_outcome()
         return Chunk(rec[:done], self._outcome)
