@@ -109,11 +109,12 @@ def test_leg_forces_match_the_model(offset, scenario, default_params, paper_para
 
 @needs_mujoco
 @pytest.mark.parametrize("depth, rate", [(0.004, 0.0), (0.004, 0.5), (0.004, -0.5), (0.0004, -0.5),
-                                         (-0.004, 0.0)])
+                                         (-0.004, 0.0), (-0.0001, 2.0)])
 def test_end_stops_push_like_the_model(default_params, depth, rate):
     """Leg 1 (vertical) pushed ``depth`` [m] past its short stop, shortening at ``rate``
     [m/s]: the stop actuators give k*depth + c*rate, never pulling (0 where that is < 0 or
-    the leg is inside its range); the long stop stays silent."""
+    the leg is inside its range, even while it rushes towards the stop); the long stop stays
+    silent."""
     mujoco = pytest.importorskip("mujoco")
     from vibro_ros.crosscheck.mujoco_model import build_model
     from vibro_ros.model.motion_check import leg_stop_lengths
@@ -124,6 +125,7 @@ def test_end_stops_push_like_the_model(default_params, depth, rate):
     h = lo / p.stop_min_ratio            # leg 1 is vertical: its rest length is the hinge height
     d.qpos[robots.q_bz] = lo - depth - h  # body down: leg 1 = lo - depth
     d.qvel[robots.v_bz] = -rate
+    robots.gate()
     mujoco.mj_forward(m, d)
     leg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "leg1_0")
     assert d.ten_length[leg] == pytest.approx(lo - depth, abs=1e-12)
@@ -135,7 +137,8 @@ def test_end_stops_push_like_the_model(default_params, depth, rate):
 
 
 def test_body_bottom_sits_body_clearance_above_the_floor(default_params):
-    """The MJCF's bottom box: its underside is body_clearance above the plane at rest."""
+    """The MJCF's bottom box (shown, touching nothing): its underside is body_clearance above
+    the plane at rest, where the floor actuator starts to push."""
     import re
     from vibro_ros.crosscheck.mjcf import BOTTOM_HALF, DEFAULT_SETTINGS, build_mjcf
     from vibro_ros.model.geometry import rest_geometry
@@ -143,7 +146,64 @@ def test_body_bottom_sits_body_clearance_above_the_floor(default_params):
     z_body = DEFAULT_SETTINGS.foot_radius + rest_geometry(default_params).h
     offset = float(re.search(r'name="bottom0".*?pos="0 0 ([-0-9.e]+)"', xml, re.S).group(1))
     assert z_body + offset - BOTTOM_HALF == pytest.approx(default_params.body_clearance, abs=1e-12)
-    assert f'solref="{-default_params.ground_stiffness / default_params.m1!r}' in xml
+    assert re.search(r'name="bottom0"[^>]*contype="0" conaffinity="0"', xml)
+
+
+@needs_mujoco
+@pytest.mark.parametrize("depth, rate", [(0.002, 0.0), (0.002, 0.3), (0.002, -0.3), (0.0001, -0.5),
+                                         (-0.0001, 1.0)])
+def test_floor_pushes_and_holds_like_the_model(default_params, depth, rate):
+    """The body ``depth`` [m] below the floor, sinking at ``rate`` [m/s]: the floor actuator
+    gives ground_stiffness*depth + ground_damping*rate, never pulling and nothing above the
+    floor; the friction bound on the body's horizontal joint is mu times that force."""
+    mujoco = pytest.importorskip("mujoco")
+    from vibro_ros.crosscheck.mujoco_model import build_model
+    p = default_params
+    robots = build_model(p, settle=False)
+    m, d = robots.model, robots.data
+    d.qpos[robots.q_bz] = -p.body_clearance - depth
+    d.qvel[robots.v_bz] = -rate
+    robots.gate()
+    mujoco.mj_forward(m, d)
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "floor0")
+    expected = max(0.0, p.ground_stiffness * depth + p.ground_damping * rate) if depth > 0 else 0.0
+    assert d.actuator_force[floor] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    assert m.dof_frictionloss[robots.v_bx[0]] == pytest.approx(p.mu_k * expected, rel=1e-9, abs=1e-9)
+
+
+@needs_mujoco
+def test_floor_stops_a_sliding_body_like_coulomb(default_params):
+    """A body that lands on the floor sliding (legs and stops cut in the compiled model) loses
+    its sliding speed by at most mu_k times the normal impulse, as Coulomb friction on a
+    spring-damper floor does (solve_ivp of that law), and bounces off at the same speed."""
+    mujoco = pytest.importorskip("mujoco")
+    from scipy.integrate import solve_ivp
+    from vibro_ros.crosscheck.mujoco_model import build_model
+    p = default_params
+    k, c, mu, m1, g = p.ground_stiffness, p.ground_damping, p.mu_k, p.m1, p.g
+    for vx0 in (0.3, 1.5):   # stopped by the impact / still sliding after it
+        robots = build_model(p, DEFAULT_SETTINGS.replace(mu=mu, timestep=2.5e-5), settle=False)
+        m, d = robots.model, robots.data
+        m.tendon_stiffness[:] = 0.0
+        m.tendon_damping[:] = 0.0
+        floor = robots._gates.floor[0]
+        m.actuator_gainprm[[i for i in range(m.nu) if i != floor], :] = 0.0   # stops off
+        d.qpos[robots.q_bz] = -p.body_clearance
+        d.qvel[robots.v_bx], d.qvel[robots.v_bz] = vx0, -0.85
+        mujoco.mj_forward(m, d)
+        robots.step(int(round(0.015 / m.opt.timestep)), excite=False)
+
+        def law(_, s):
+            depth, rate = -s[1], -s[3]
+            n = max(0.0, k * depth + c * rate) if depth > 0 else 0.0
+            t = -mu * n * np.sign(s[2]) if s[2] > 0 else 0.0
+            return [s[2], s[3], t / m1, n / m1 - g]
+        ref = solve_ivp(law, (0.0, 0.015), [0.0, 0.0, vx0, -0.85], max_step=1e-5, rtol=1e-9,
+                        atol=1e-12).y[:, -1]
+        # First order in the MuJoCo step (stops and floor switch at step starts): at 25 us the
+        # speeds are 3.8e-3 and 1.7e-3 m/s off, half that at 12.5 us.
+        assert d.qvel[robots.v_bx[0]] == pytest.approx(ref[2], abs=6e-3)
+        assert d.qvel[robots.v_bz[0]] == pytest.approx(ref[3], abs=3e-3)
 
 
 @needs_mujoco

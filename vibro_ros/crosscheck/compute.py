@@ -22,13 +22,14 @@ from vibro_ros.model.params import Params
 class ScenarioResult:
     """All runs of one scenario: ``runs`` (model, model_k, twin_k, twin_s, mj_k, mj_s) and,
     where impacts shape the motion, ``contact`` (MuJoCo runs per feet-contact time constant,
-    per mu)."""
+    per mu: (solref time constant [s], MuJoCo step [s], Metrics), the chosen settings first,
+    the finest last)."""
 
     scenario: CrossScenario
     window: Window
     foot_mass: float
     runs: dict[str, Metrics]
-    contact: dict[str, list[tuple[float, Metrics]]] = field(default_factory=dict)
+    contact: dict[str, list[tuple[float, float, Metrics]]] = field(default_factory=dict)
 
     @property
     def flies(self) -> bool:
@@ -135,8 +136,8 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
     results = [ScenarioResult(sc, window_for(sc.params, transient, length),
                               settings.foot_mass(sc.params), by_scenario[sc.name]) for sc in chosen]
 
-    # Where impacts shape the motion, MuJoCo's soft feet contact is a modelling difference:
-    # stiffen it step by step (the model's touchdown is a plastic impact).
+    # Where impacts shape the motion, converge MuJoCo: its step, then its soft feet contact
+    # (the model's touchdown is a plastic impact).
     specs, keys = [], []
     for res in results:
         if not res.impacts:
@@ -147,13 +148,13 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
                 specs.append(("mujoco", f"mj_{tag}@{tc}", p, res.window,
                               settings.replace(mu=mu, solref=(tc, settings.solref[1]), timestep=dt),
                               False, res.scenario.command))
-                keys.append((res, tag, tc))
-    for (res, tag, tc), out in zip(keys, run_specs(specs, jobs)):
-        res.contact.setdefault(tag, []).append((tc, out))
+                keys.append((res, tag, tc, dt))
+    for (res, tag, tc, dt), out in zip(keys, run_specs(specs, jobs)):
+        res.contact.setdefault(tag, []).append((tc, dt, out))
     for res in results:
         for tag in res.contact:
-            res.contact[tag].append((settings.solref[0], res.runs[f"mj_{tag}"]))
-            res.contact[tag].sort(key=lambda row: -row[0])
+            res.contact[tag].append((settings.solref[0], settings.timestep, res.runs[f"mj_{tag}"]))
+            res.contact[tag].sort(key=lambda row: (-row[0], -row[1]))
     study = []
     if "default" in by_scenario:
         d = by_scenario["default"]

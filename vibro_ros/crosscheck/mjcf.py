@@ -21,9 +21,17 @@ The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the
   static/kinetic friction), elliptic cone, soft contact (``solref``/``solimp``), ``impratio``.
 * leg end stops (``stop_stiffness`` > 0): per leg two actuators on its tendon, a unilateral
   spring-damper past ``stop_min_ratio*L_i0`` and ``stop_max_ratio*L_i0`` (:func:`stops_xml`).
-* the body's bottom: a box under hinge D whose underside is ``body_clearance`` above the plane
-  at rest, touching only the plane, with the feet's friction and a softness set from
-  ``ground_stiffness`` / ``ground_damping`` (:func:`floor_xml`).
+* the floor under the body (:func:`floor_xml`): the model's compliant contact law, an actuator
+  on the body's vertical joint with force ground_stiffness*depth + ground_damping*rate (never
+  pulling) once the body is ``body_clearance`` below rest, and Coulomb friction as a dry
+  friction constraint on its horizontal joint bounded by mu times that force. (MuJoCo's own
+  contacts cannot carry this law: their normal force also cancels the other forces on the
+  body, and their friction is a velocity servo of rate ground_damping/m1, 167 1/s for the
+  device, too slow to stop a body that slides onto the floor within an impact.) A box under
+  hinge D shows the body's bottom; it touches nothing.
+* stops and floor are switched on per MuJoCo step (actuator control 0 or 1, the floor's friction
+  bound) from the state at the step's start: :meth:`MujocoRobots.gate
+  <vibro_ros.crosscheck.mujoco_model.MujocoRobots.gate>`.
 * excitation F1 = ``params.excitation`` (plus an optional constant force) enters each step
   through ``qfrc_applied`` on the body's slide joints, evaluated at the step's midpoint.
 
@@ -144,26 +152,31 @@ UNLIMITED = 1e12     # [N]: the open side of a one-sided force range
 
 
 def stops_xml(tendon: str, p: Params, l0: float) -> str:
-    """The end stops of one leg: two actuators on its tendon whose force is the affine bias
-    k*(L_stop - L) - c*dL/dt (k = stop_stiffness, c = stop_damping), clamped by their force
-    range to push only: the short stop lengthens the leg (force >= 0), the long one shortens
-    it (force <= 0), so each acts only past its stop and never pulls, as in the model."""
+    """The end stops of one leg: two actuators on its tendon whose force is
+    ctrl*(k*(L_stop - L) - c*dL/dt) (k = stop_stiffness, c = stop_damping), clamped by their
+    force range to push only: the short stop lengthens the leg (force >= 0), the long one
+    shortens it (force <= 0). ctrl is 1 while the leg is past that stop, else 0 (set per step
+    by ``MujocoRobots.gate``), so a stop acts only past it and never pulls, as in the model."""
     k, c = p.stop_stiffness, p.stop_damping
     out = []
     for side, ratio, lo, hi in (("short", p.stop_min_ratio, 0.0, UNLIMITED),
                                 ("long", p.stop_max_ratio, -UNLIMITED, 0.0)):
         out.append(f"""
-    <general name="stop_{side}_{tendon}" tendon="{tendon}" gaintype="fixed" gainprm="0"
-             biastype="affine" biasprm="{xml_float(k * ratio * l0)} {xml_float(-k)} {xml_float(-c)}"
-             ctrllimited="false" forcelimited="true" forcerange="{xml_float(lo)} {xml_float(hi)}"/>""")
+    <general name="stop_{side}_{tendon}" tendon="{tendon}" gaintype="affine"
+             gainprm="{xml_float(k * ratio * l0)} {xml_float(-k)} {xml_float(-c)}" biastype="none"
+             ctrllimited="true" ctrlrange="0 1" forcelimited="true" forcerange="{xml_float(lo)} {xml_float(hi)}"/>""")
     return "".join(out)
 
 
-def floor_xml(p: Params) -> str:
-    """Contact softness of the body's bottom on the floor: MuJoCo's direct (stiffness,
-    damping) reference, which is per unit of the mass the contact moves, so the model's
-    ground_stiffness [N/m] and ground_damping [N*s/m] are divided by m1."""
-    return (f'solref="{xml_float(-p.ground_stiffness / p.m1)} {xml_float(-p.ground_damping / p.m1)}"')
+def floor_xml(p: Params, n: int) -> str:
+    """The floor's normal force on robot ``n``'s body: an actuator on its vertical joint with
+    force ctrl*(ground_stiffness*(z_floor - z) - ground_damping*dz/dt), never pulling, where
+    z_floor = -body_clearance (the joint reads 0 at rest); ctrl as for the stops."""
+    k, c = p.ground_stiffness, p.ground_damping
+    return f"""
+    <general name="floor{n}" joint="body{n}_z" gaintype="affine"
+             gainprm="{xml_float(-k * p.body_clearance)} {xml_float(-k)} {xml_float(-c)}" biastype="none"
+             ctrllimited="true" ctrlrange="0 1" forcelimited="true" forcerange="0 {xml_float(UNLIMITED)}"/>"""
 
 
 def excitation_row(e: Excitation) -> list[float]:
@@ -191,6 +204,9 @@ def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEF
     of a sequence of Params (see the module docstring)."""
     plist = as_list(params, n_robots)
     r = settings.foot_radius
+    # The floor's friction: as soft as the feet's contact (its bound is set per step).
+    floor_friction = (f'solreffriction="{" ".join(xml_float(v) for v in settings.solref)}" '
+                      f'solimpfriction="{" ".join(xml_float(v) for v in settings.solimp)}"')
     bodies, tendons, actuators = [], [], []
     for n, p in enumerate(plist):
         geo = rest_geometry(p)
@@ -209,14 +225,15 @@ def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEF
       <site name="B{n}" pos="{xml_float(-geo.b0x)} 0 0" size="0.005"/>
     </body>
     <body name="body{n}" pos="0 {xml_float(yoff)} {xml_float(r + geo.h)}">
-      <joint name="body{n}_x" type="slide" axis="1 0 0"/>
+      <joint name="body{n}_x" type="slide" axis="1 0 0" {floor_friction}/>
       <joint name="body{n}_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="{xml_float(p.m1)}" diaginertia="{xml_float(light)} {xml_float(light)} {xml_float(light)}"/>
       <geom name="bottom{n}" type="box" size="0.05 0.03 {xml_float(BOTTOM_HALF)}"
-            pos="0 0 {xml_float(p.body_clearance - r - geo.h + BOTTOM_HALF)}" contype="1" conaffinity="0"
-            mass="0" friction="{xml_float(mu)} 0 0" condim="3" {floor_xml(p)} rgba=".8 .3 .3 1"/>
+            pos="0 0 {xml_float(p.body_clearance - r - geo.h + BOTTOM_HALF)}" contype="0" conaffinity="0"
+            mass="0" rgba=".8 .3 .3 1"/>
       <site name="D{n}" pos="0 0 0" size="0.005"/>
     </body>""")
+        actuators.append(floor_xml(p, n))
         for i, hinge, k, c, pre, l0 in ((1, "A", p.k1, p.c1, geo.p1, geo.l10),
                                         (2, "B", p.k2, p.c2, geo.p2, geo.l20)):
             springlength = l0 + pre / k if k > 0.0 else l0

@@ -86,6 +86,7 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
     v_stick, gap = settings.stick_velocity, settings.flight_gap
     pyramidal = robots.pyramidal
     qfrc, qpos, qvel, efc = d.qfrc_applied, d.qpos, d.qvel, d.efc_force
+    gate = robots.gate
 
     def normal_now() -> float:
         # One robot: at most one contact of its foot sphere (the others are the body's bottom).
@@ -138,6 +139,7 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
             else:
                 qfrc[vbx] = fx0
                 qfrc[vbz] = fy0
+            gate()
             mujoco.mj_step(m, d)
             step += 1
             if step * dt > t0 + 0.5 * dt:

@@ -11,10 +11,10 @@ import numpy as np
 
 from vibro_ros.crosscheck.compute import Results, ScenarioResult
 from vibro_ros.crosscheck.mjcf import import_mujoco
-from vibro_ros.crosscheck.runs import FLIGHT_SHARE, Metrics
+from vibro_ros.crosscheck.runs import BLOCKS, FLIGHT_SHARE, Metrics
 from vibro_ros.crosscheck.scenarios import REGIME_NAMES
 from vibro_ros.crosscheck.verdicts import (AMPLITUDE_AGREEMENT, AMPLITUDE_TOLERANCE,
-                                           ENGINE_TOLERANCE, ENGINE_TOLERANCE_IMPACT,
+                                           ENGINE_TOLERANCE, ENGINE_TOLERANCE_IMPACT, NOISE_SIGMAS,
                                            SHARE_TOLERANCE, SPEED_TOLERANCE, TERMS, TIGHT_BRACKET,
                                            Verdict, largest, rel, verdicts)
 
@@ -35,6 +35,11 @@ def _v(m: Metrics | None) -> str:
 
 def _mm(m: Metrics) -> str:
     return f"{1000 * m.amplitude:.2f}" if m.ok else "error"
+
+
+def _rung(tc: float, dt: float) -> str:
+    """A rung of MuJoCo's convergence ladder in words: contact time constant / step."""
+    return f"{1000 * tc:g} / {1000 * dt:g} ms"
 
 
 def _terms_text(terms) -> str:
@@ -76,14 +81,23 @@ def explain(res: ScenarioResult, v: Verdict) -> str:
     if v.impacts:
         shares = ", ".join(f"{n} {twin:.1%} / {mj:.1%}" for n, twin, mj in v.shares)
         parts.append(f"Time shares twin_k / MuJoCo (mu_k): {shares}.")
+        if math.isfinite(v.noise[0]):
+            parts.append(f"Statistical error of twin_k against MuJoCo (mu_k), {NOISE_SIGMAS:g} sigma from "
+                         f"{BLOCKS} blocks of the window: speed ±{v.noise[0]:.1%}, flight share "
+                         f"±{100 * v.noise[1]:.1f} points.")
         for tag, mu in (("k", "mu_k"), ("s", "mu_s")):
             ladder = res.contact.get(tag, [])
             twin = r[f"twin_{tag}"]
-            steps = ", ".join(f"{1000 * tc:g} ms {_pct(rel(m.speed, twin.speed), 1)}"
-                              for tc, m in ladder if m.ok)
+            steps = ", ".join(f"{_rung(tc, dt)} {_pct(rel(m.speed, twin.speed), 1)}"
+                              for tc, dt, m in ladder if m.ok)
             if steps:
-                parts.append(f"At mu = {mu}, MuJoCo's speed against twin_{tag} by feet-contact time "
-                             f"constant: {steps}.")
+                parts.append(f"At mu = {mu}, MuJoCo's speed against twin_{tag} by contact time "
+                             f"constant / step: {steps}.")
+        ladder = [(tc, dt, m) for tc, dt, m in res.contact.get("k", []) if m.ok]
+        if ladder:
+            parts.append(f"Flight share at mu_k, twin_k {r['twin_k'].flight:.1%}, MuJoCo by contact time "
+                         "constant / step: " + ", ".join(f"{_rung(tc, dt)} {m.flight:.1%}"
+                                                         for tc, dt, m in ladder) + ".")
     spread = r["model"].speed_spread
     if math.isfinite(spread) and spread > 0.02 * abs(r["model"].speed):
         parts.append(f"Not periodic: 10-period averages of the model's speed range over "
@@ -131,10 +145,15 @@ def format_section(results: Results, plot: str | None) -> str:
            "contact sphere; the legs are spatial tendons between hinge D and hinges A, B with "
            "stiffness k_i, damping c_i and spring length L_i0 + P_i/k_i (the preload; a leg with "
            "k_i = 0 gets it from a constant-force tendon actuator); each leg's end stops are two "
-           "tendon actuators whose force k*(L_stop - L) - c*dL/dt is clamped to push only; the body "
-           "carries a bottom box that touches the plane when the body is body_clearance below rest, "
-           "with the feet's friction and a direct contact reference ground_stiffness/m1, "
-           "ground_damping/m1 (MuJoCo's contact reference is per unit mass); F1 enters each step through "
+           "tendon actuators whose force k*(L_stop - L) - c*dL/dt, clamped to push only, is switched on "
+           "while the leg is past its stop; the floor under the body is the model's contact law built "
+           "from MuJoCo parts: an actuator on the body's vertical joint with force ground_stiffness*depth "
+           "+ ground_damping*rate (never pulling) once the body is body_clearance below rest, and a dry "
+           "friction constraint on its horizontal joint bounded by mu times that force (MuJoCo's own "
+           "contact cannot carry that law: its normal force also cancels the other forces on the body, "
+           "and its friction relaxes the sliding speed at the rate ground_damping/m1, too slowly to "
+           "stop a body that slides onto the floor); stops and floor are switched from the state at the "
+           "start of each MuJoCo step, as MuJoCo tests its contacts; F1 enters each step through "
            "`qfrc_applied` at the step's midpoint. MuJoCo settles under gravity first (the legs "
            "carry the weight at their rest lengths) and both models start at rest at t = 0.", "",
            "MuJoCo has one friction coefficient, soft contacts and needs a feet mass, so each "
@@ -176,8 +195,12 @@ def format_section(results: Results, plot: str | None) -> str:
             f"bracket is tight; the twins within {ENGINE_TOLERANCE:.0%} on speed and "
             f"{AMPLITUDE_TOLERANCE:.0%} on vertical amplitude; where impacts shape the motion (flight, "
             f"a leg on its stops or the body on the floor for more than {FLIGHT_SHARE:.1%} of the time), "
-            f"speeds within {ENGINE_TOLERANCE_IMPACT:.0%} (or with MuJoCo's stiffest feet contact) and "
-            f"the time shares of flight, stops and floor within {100 * SHARE_TOLERANCE:.0f} points.", "",
+            f"speeds within {ENGINE_TOLERANCE_IMPACT:.0%} and the time shares of flight, stops and floor "
+            f"within {100 * SHARE_TOLERANCE:.0f} points, with the chosen settings or at the finest rung of "
+            f"MuJoCo's convergence ladder (below), or within {NOISE_SIGMAS:g} statistical errors of the two "
+            f"runs (from {BLOCKS} blocks of the window: a chaotic motion's average moves from run to run). "
+            "Flight is the same test in both engines: the feet more "
+            f"than {1000 * s.flight_gap:g} mm above the ground.", "",
             "### Matched twins and where the differences come from", "",
             "model -> MuJoCo(mu_k), split exactly into friction law (model -> model_k), feet mass "
             "(model_k -> twin_k) and engine (twin_k -> MuJoCo), each as a share of the model's speed "
@@ -307,28 +330,37 @@ def plot(results: Results, path: Path) -> str | None:
 def _impact_tables(flying: list[ScenarioResult]) -> list[str]:
     """Where impacts shape the motion: MuJoCo's speed with stiffer feet contacts, and the time
     shares of flight, stops and floor in each run."""
-    ladder = [tc for tc, _ in flying[0].contact["k"]]
-    out = ["", "Where impacts shape the motion, MuJoCo with stiffer feet contacts (solref time "
-           "constant; MuJoCo step 0.2 ms down to 0.05 ms) against the twin:", "",
-           "| scenario | mu | " + " | ".join(f"MuJoCo {1000 * tc:g} ms" for tc in ladder) + " | twin |",
-           "|---|---|" + "---|" * (len(ladder) + 1)]
+    ladder = [(tc, dt) for tc, dt, _ in flying[0].contact["k"]]
+    head = " | ".join(f"MuJoCo {_rung(tc, dt)}" for tc, dt in ladder)
+    out = ["", "Where impacts shape the motion, MuJoCo's convergence ladder (contact time constant / "
+           "MuJoCo step; the chosen settings first): its step refined at the chosen contact, then a "
+           "stiffer contact at a step as fine relative to it, against the twin. Speeds [m/s]:", "",
+           f"| scenario | mu | {head} | twin |", "|---|---|" + "---|" * (len(ladder) + 1)]
     for res in flying:
         for tag, mu in (("k", res.scenario.params.mu_k), ("s", res.scenario.params.mu_s)):
-            out.append(f"| {res.scenario.name} | {mu:g} | " + " | ".join(_v(m) for _, m in res.contact[tag])
+            out.append(f"| {res.scenario.name} | {mu:g} | " + " | ".join(_v(m) for _, _, m in res.contact[tag])
                        + f" | {_v(res.runs['twin_' + tag])} |")
-    out += ["", "Time shares (flight / leg on a stop / body on the floor, % of the window):", "",
-            "| scenario | model | twin_k | MuJoCo(mu_k) | MuJoCo(mu_k), stiffest contact |",
-            "|---|---|---|---|---|"]
 
     def shares(m: Metrics | None) -> str:
         if m is None or not m.ok:
             return "n/a"
-        return " / ".join(f"{100 * x:.1f}" for x in (m.share[3], m.stop_share, m.floor_share))
+        return " / ".join(f"{100 * x:.1f}" for x in (m.flight, m.stop_share, m.floor_share))
 
+    out += ["", "Time shares at mu = mu_k (flight / leg on a stop / body on the floor, % of the window):", "",
+            f"| scenario | model | twin_k | {head} |", "|---|---|---|" + "---|" * len(ladder)]
     for res in flying:
         r = res.runs
         out.append(f"| {res.scenario.name} | {shares(r['model'])} | {shares(r['twin_k'])} | "
-                   f"{shares(r['mj_k'])} | {shares(res.contact['k'][-1][1])} |")
+                   + " | ".join(shares(m) for _, _, m in res.contact["k"]) + " |")
+    moved = [(res.scenario.name, res.contact["k"][0][2], res.contact["k"][-1][2], res.runs["twin_k"])
+             for res in flying if res.runs["twin_k"].flies]
+    moved = [(n, a, b, t) for n, a, b, t in moved if a.ok and b.ok and t.ok]
+    if moved:
+        first, last = ladder[0], ladder[-1]
+        out += ["", f"Flight share, MuJoCo at {_rung(*first)} -> {_rung(*last)} against the twin: "
+                + "; ".join(f"{n} {a.flight:.1%} -> {b.flight:.1%} (twin {t.flight:.1%}, "
+                            f"{'closer' if abs(b.flight - t.flight) < abs(a.flight - t.flight) else 'not closer'})"
+                            for n, a, b, t in moved) + "."]
     return out
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from vibro_ros.crosscheck.mjcf import MujocoSettings
+from vibro_ros.crosscheck.mjcf import DEFAULT_SETTINGS, FLIGHT, MujocoSettings
 from vibro_ros.crosscheck.mujoco_run import run_mujoco
 from vibro_ros.crosscheck.probes import block_creep, mechanism_creep
 from vibro_ros.crosscheck.scenarios import Window
@@ -22,6 +22,7 @@ from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import Stepper
 
 FLIGHT_SHARE = 0.005       # a run "flies" above this share of flight
+BLOCKS = 10                # the window's blocks for the statistical error of its averages
 
 
 @dataclass
@@ -35,6 +36,9 @@ class Metrics:
     speed_spread: float = math.nan   # half the range of 10-period window speeds [m/s]
     stop_share: float = math.nan     # share of steps with a leg past an end stop
     floor_share: float = math.nan    # share of steps with the body's bottom on the floor
+    flight: float = math.nan         # share of steps with the feet > flight_gap above the ground
+    speed_se: float = math.nan       # standard error of ``speed`` from BLOCKS block averages [m/s]
+    flight_se: float = math.nan      # the same for the flight share (1 ms samples)
     dropout: float = 0.0             # MuJoCo: share of micro-bounce steps
     penetration: float = 0.0         # MuJoCo: feet penetration at rest [m]
     wall: float = 0.0
@@ -57,10 +61,23 @@ class Metrics:
         return self.flies or (self.ok and max(self.stop_share, self.floor_share) > FLIGHT_SHARE)
 
 
+def block_errors(t, x, airborne, i0: int, i1: int) -> tuple[float, float]:
+    """Standard errors of the mean speed [m/s] and of the flight share over samples i0..i1,
+    from BLOCKS equal blocks (sd of the block averages / sqrt(BLOCKS)): how far a chaotic
+    motion's window average can move from one run to the next."""
+    edges = np.linspace(i0, i1, BLOCKS + 1).round().astype(int)
+    speeds = [(x[b] - x[a]) / (t[b] - t[a]) for a, b in zip(edges[:-1], edges[1:])]
+    flights = [float(np.mean(airborne[a + 1:b + 1])) for a, b in zip(edges[:-1], edges[1:])]
+    root = math.sqrt(BLOCKS)
+    return float(np.std(speeds, ddof=1)) / root, float(np.std(flights, ddof=1)) / root
+
+
 def _metrics(label: str, t, x, y, feet_x, share, win: Window, omega: float, wall: float,
-             keep_series: bool, **extra) -> Metrics:
+             keep_series: bool, airborne=None, **extra) -> Metrics:
     i0 = int(round(win.t0 / 1e-3))
     i1 = int(round(win.t1 / 1e-3))
+    if airborne is not None:
+        extra["speed_se"], extra["flight_se"] = block_errors(t, x, airborne, i0, i1)
     speed = (x[i1] - x[i0]) / (t[i1] - t[i0])
     amplitude = 0.5 * float(np.ptp(y[i0:i1 + 1]))
     spread = math.nan
@@ -103,6 +120,8 @@ def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False
     contacts = np.zeros((2, n * sub), dtype=bool)   # leg on a stop, body on the floor
     limits = leg_stop_lengths(params)
     floor = -params.body_clearance
+    airborne = np.zeros(n * sub, dtype=bool)   # feet more than the flight gap above the ground
+    gap = DEFAULT_SETTINGS.flight_gap
     inconsistent = 0
     fwd, bwd = Mode.SLIP_FORWARD, Mode.SLIP_BACKWARD
     try:
@@ -115,6 +134,7 @@ def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False
                 modes[i] = int(s.mode)
                 contacts[0, i] = on_stop(params, s.leg_lengths, limits)
                 contacts[1, i] = s.y <= floor
+                airborne[i] = s.feet_z > gap
                 if (s.mode is fwd and s.feet_vx < -1e-6) or (s.mode is bwd and s.feet_vx > 1e-6):
                     inconsistent += 1
             x[j], y[j], fx[j] = s.x, s.y, s.feet_x
@@ -125,9 +145,10 @@ def run_vibro(label: str, params: Params, win: Window, keep_series: bool = False
     after = modes[i0:]
     share = np.bincount(after, minlength=4)[:4] / max(len(after), 1)
     omega = max(params.excitation.x.omega, params.excitation.y.omega)
+    sampled = np.concatenate(([False], airborne[sub - 1::sub]))   # at the 1 ms samples, as t
     return _metrics(label, t, x, y, fx, share, win, omega, time.perf_counter() - start, keep_series,
-                    inconsistent=inconsistent, stop_share=float(contacts[0, i0:].mean()),
-                    floor_share=float(contacts[1, i0:].mean()))
+                    airborne=sampled, inconsistent=inconsistent, stop_share=float(contacts[0, i0:].mean()),
+                    floor_share=float(contacts[1, i0:].mean()), flight=float(airborne[i0:].mean()))
 
 
 def run_mj(label: str, params: Params, win: Window, settings: MujocoSettings,
@@ -138,9 +159,10 @@ def run_mj(label: str, params: Params, win: Window, settings: MujocoSettings,
     run = run_mujoco(params, win.t1, settings, sample=1e-3, t0=win.t0, command=command)
     omega = max(params.excitation.x.omega, params.excitation.y.omega)
     return _metrics(label, run.t, run.x, run.y, run.feet_x, run.mode_share, win, omega,
-                    time.perf_counter() - start, keep_series, dropout=run.dropout_share,
+                    time.perf_counter() - start, keep_series, airborne=run.mode == FLIGHT,
+                    dropout=run.dropout_share,
                     penetration=run.penetration, stop_share=run.stop_share,
-                    floor_share=run.floor_share)
+                    floor_share=run.floor_share, flight=run.mode_share[3])
 
 
 def _job(spec):

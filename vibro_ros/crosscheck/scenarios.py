@@ -109,5 +109,9 @@ ALTERNATIVES = (
     ("step 0.1 ms", dict(timestep=1e-4)),
     ("step 1 ms, solref 2 ms", dict(timestep=1e-3, solref=(0.002, 1.0))),
 )
-# Stiffer contacts for scenarios where the feet fly: (solref time constant, MuJoCo step) [s].
-CONTACT_LADDER = ((0.002, 2e-4), (0.0005, 1e-4), (0.00025, 5e-5))
+# Where impacts shape the motion, MuJoCo converged step by step: (solref time constant, MuJoCo
+# step) [s]; first the step at the chosen contact, then a stiffer contact at a step as fine
+# relative to it. (At 0.2 ms a sliding foot's micro-bounces on its 1 ms contact exceed the
+# 0.1 mm flight gap and count as flight; a ladder that stiffens the contact with a step in
+# proportion keeps that artefact at every rung.)
+CONTACT_LADDER = ((0.001, 1e-4), (0.001, 5e-5), (0.0005, 2.5e-5))

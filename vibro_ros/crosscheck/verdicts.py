@@ -16,7 +16,8 @@ ENGINE_TOLERANCE = 0.02    # matched twins (same physics choices): speeds within
 ENGINE_TOLERANCE_IMPACT = 0.05   # ... 5 % where impacts shape the motion (plastic vs soft)
 AMPLITUDE_TOLERANCE = 0.03  # matched twins: vertical amplitude within 3 % (no impacts)
 SHARE_TOLERANCE = 0.03     # matched twins: flight / stop / floor shares within 3 points (impacts)
-SHARES = (("flight", lambda m: m.share[3]), ("stop", lambda m: m.stop_share),
+NOISE_SIGMAS = 2.0         # ... or within this many statistical errors of the two runs (chaos)
+SHARES = (("flight", lambda m: m.flight), ("stop", lambda m: m.stop_share),
           ("floor", lambda m: m.floor_share))
 TERMS = ("friction law", "feet mass", "engine")
 
@@ -42,6 +43,8 @@ class Verdict:
     shares: tuple[tuple[str, float, float], ...]   # (name, twin_k, mj_k) for flight/stop/floor
     residual_k: float       # impacts: stiffest-contact MuJoCo speed vs twin_k
     residual_s: float
+    noise: tuple[float, float]   # impacts: NOISE_SIGMAS x the statistical error of twin_k vs mj_k
+                                 # (speed, as a share of twin_k's; flight share, in points / 100)
     failures: tuple[str, ...]
 
     @property
@@ -87,9 +90,21 @@ def _terms(r: dict[str, Metrics], get, scale: float) -> tuple[float, float, floa
     return ((model_k - model) / scale, (twin_k - model_k) / scale, (mj_k - twin_k) / scale)
 
 
+def noise(a: Metrics, b: Metrics) -> tuple[float, float]:
+    """NOISE_SIGMAS x the combined statistical error of two runs: of their speed difference
+    (as a share of ``a``'s speed) and of their flight-share difference (nan if unknown)."""
+    sv = math.hypot(a.speed_se, b.speed_se) / max(abs(a.speed), 1e-12)
+    return NOISE_SIGMAS * sv, NOISE_SIGMAS * math.hypot(a.flight_se, b.flight_se)
+
+
+def _within(diff: float, tolerance: float, noisy: float) -> bool:
+    """|diff| within the tolerance or within the runs' noise (nan noise: the tolerance)."""
+    return abs(diff) <= (max(tolerance, noisy) if math.isfinite(noisy) else tolerance)
+
+
 def _stiffest(res: ScenarioResult, tag: str) -> Metrics | None:
     ladder = res.contact.get(tag, [])
-    return ladder[-1][1] if ladder and ladder[-1][1].ok else None
+    return ladder[-1][2] if ladder and ladder[-1][2].ok else None
 
 
 def verdict(res: ScenarioResult) -> Verdict:
@@ -101,7 +116,7 @@ def verdict(res: ScenarioResult) -> Verdict:
     if not all(m.ok for m in r.values()):
         bad = [f"{k}: {m.error}" for k, m in r.items() if not m.ok]
         return Verdict(res.scenario.name, (nan, nan), nan, nan, False, (nan, nan), nan, nan, nan,
-                       nan, (nan,) * 3, (nan,) * 3, False, (), nan, nan,
+                       nan, (nan,) * 3, (nan,) * 3, False, (), nan, nan, (nan, nan),
                        tuple(f"run failed ({b})" for b in bad))
     v = r["model"].speed
     lo, hi = sorted((r["mj_k"].speed, r["mj_s"].speed))
@@ -119,29 +134,42 @@ def verdict(res: ScenarioResult) -> Verdict:
     rk = rel(stiff_k.speed, r["twin_k"].speed) if impacts and stiff_k else nan
     rs = rel(stiff_s.speed, r["twin_s"].speed) if impacts and stiff_s else nan
     shares = tuple((name, get(r["twin_k"]), get(r["mj_k"])) for name, get in SHARES)
+    noisy = noise(r["twin_k"], r["mj_k"]) if impacts else (nan, nan)
     failures = []
-    for name, e, resid in (("mu_k", ek, rk), ("mu_s", es, rs)):
+    for name, tag, e, resid in (("mu_k", "k", ek, rk), ("mu_s", "s", es, rs)):
         if not impacts and abs(e) > ENGINE_TOLERANCE:
             failures.append(f"twins at mu = {name} differ by {e:+.2%} (limit {ENGINE_TOLERANCE:.0%})")
-        if impacts and abs(e) > ENGINE_TOLERANCE_IMPACT and not abs(resid) <= ENGINE_TOLERANCE_IMPACT:
-            failures.append(f"twins at mu = {name} differ by {e:+.2%}, {resid:+.2%} with the stiffest "
-                            f"contact (limit {ENGINE_TOLERANCE_IMPACT:.0%})")
+        if not impacts:
+            continue
+        stiff = _stiffest(res, tag)
+        n_chosen = noise(r[f"twin_{tag}"], r[f"mj_{tag}"])[0]
+        n_stiff = noise(r[f"twin_{tag}"], stiff)[0] if stiff else nan
+        if not _within(e, ENGINE_TOLERANCE_IMPACT, n_chosen) and \
+                not _within(resid, ENGINE_TOLERANCE_IMPACT, n_stiff):
+            failures.append(f"twins at mu = {name} differ by {e:+.2%}, {resid:+.2%} at the finest rung "
+                            f"(limit {ENGINE_TOLERANCE_IMPACT:.0%}, or the runs' noise "
+                            f"±{n_chosen:.1%}, ±{n_stiff:.1%})")
     if not impacts and abs(ak) > AMPLITUDE_TOLERANCE:
         failures.append(f"twins' vertical amplitude differs by {ak:+.2%} (limit {AMPLITUDE_TOLERANCE:.0%})")
     if impacts:
         for (name, get), (_, twin, mj) in zip(SHARES, shares):
             stiff = get(stiff_k) if stiff_k else nan
-            if abs(mj - twin) > SHARE_TOLERANCE and not abs(stiff - twin) <= SHARE_TOLERANCE:
+            flight = name == "flight"
+            n_chosen = noisy[1] if flight else nan
+            n_stiff = noise(r["twin_k"], stiff_k)[1] if flight and stiff_k else nan
+            if not _within(mj - twin, SHARE_TOLERANCE, n_chosen) and \
+                    not (math.isfinite(stiff) and _within(stiff - twin, SHARE_TOLERANCE, n_stiff)):
                 failures.append(f"{name} share: twin_k {twin:.1%}, MuJoCo {mj:.1%}"
-                                + (f" ({stiff:.1%} with the stiffest contact)" if stiff_k else "")
-                                + f" (limit {100 * SHARE_TOLERANCE:.0f} points)")
+                                + (f" ({stiff:.1%} at the finest rung)" if stiff_k else "")
+                                + f" (limit {100 * SHARE_TOLERANCE:.0f} points"
+                                + (f" or the runs' noise ±{100 * n_chosen:.1f}" if flight else "") + ")")
     if tight and distance > SPEED_TOLERANCE:
         failures.append(f"model speed {distance:.1%} outside a tight MuJoCo bracket")
     return Verdict(res.scenario.name, (lo, hi), width, distance, tight, (a_lo, a_hi),
                    _outside(a_model, a_lo, a_hi), ek, es, ak,
                    _terms(r, lambda m: m.speed, scale),
                    _terms(r, lambda m: m.amplitude, max(a_model, 1e-12)),
-                   impacts, shares, rk, rs, tuple(failures))
+                   impacts, shares, rk, rs, noisy, tuple(failures))
 
 
 def verdicts(results: Results) -> list[Verdict]:
