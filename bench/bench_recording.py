@@ -57,7 +57,7 @@ def sim_cpu(record: str, seconds: float, publish_rate: float, compression: str =
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    import vibro_ros.recording.recorder as recorder_module
+    import vibro_ros.recording.sim_recorder as recorder_module
     from vibro_ros.recording.writer import BagOptions
     from vibro_ros.ros.sim_node import VibroSim
 

@@ -58,10 +58,11 @@ class Procs:
         self.workdir = workdir
         self.started: list[subprocess.Popen] = []
 
-    def start(self, program: str, *args: str) -> subprocess.Popen:
+    def start(self, program: str, *args: str, env: dict[str, str] | None = None
+              ) -> subprocess.Popen:
         proc = subprocess.Popen([str(BIN / program), *args], cwd=self.workdir, text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                env=dict(os.environ))
+                                env={**os.environ, **(env or {})})
         self.started.append(proc)
         return proc
 

@@ -3,9 +3,12 @@ driven over DDS from this process (see scripts/campaign.py)."""
 
 from __future__ import annotations
 
+import os
 import signal
+import tempfile
 import time
 from collections import defaultdict
+from pathlib import Path
 
 import rclpy
 from campaign import START_TIMEOUT, Outcome, one_line_refusal
@@ -33,10 +36,16 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.received: dict[str, list] = defaultdict(list)
+        self.arrived: dict[str, list[float]] = defaultdict(list)   # time.monotonic() [s]
 
     def listen(self, topic: str, msg_type, depth: int = 1000) -> None:
-        self.node.create_subscription(msg_type, topic, self.received[topic].append,
-                                      QoSProfile(depth=depth))
+        received, arrived = self.received[topic], self.arrived[topic]
+
+        def keep(msg) -> None:
+            received.append(msg)
+            arrived.append(time.monotonic())
+
+        self.node.create_subscription(msg_type, topic, keep, QoSProfile(depth=depth))
 
     def spin_until(self, predicate, timeout: float = START_TIMEOUT) -> bool:
         deadline = time.monotonic() + timeout
@@ -78,13 +87,15 @@ class Probe:
         self.context.try_shutdown()
 
 
-def with_sim(procs, *args: str, listen=(("/clock", Clock), ("/diagnostics", DiagnosticArray))):
-    """A sim process and a probe that has seen its /clock (or the sim's exit)."""
+def with_sim(procs, *args: str, listen=(("/clock", Clock), ("/diagnostics", DiagnosticArray)),
+             env: dict[str, str] | None = None, timeout: float = START_TIMEOUT):
+    """A sim process (``env``: extra variables) and a probe that has seen its /clock (or the
+    sim's exit)."""
     probe = Probe()
     for topic, msg_type in listen:
         probe.listen(topic, msg_type)
-    proc = procs.start("sim", *args)
-    probe.spin_until(lambda: probe.received["/clock"] or proc.poll() is not None)
+    proc = procs.start("sim", *args, env=env)
+    probe.spin_until(lambda: probe.received["/clock"] or proc.poll() is not None, timeout)
     return proc, probe
 
 
@@ -247,33 +258,90 @@ def item21(procs, rng):
                     expected > 0 and missed == 0.0)]
 
 
-def item22(procs, rng, seconds: float = 8.0):
+FLOODER = Path(__file__).resolve().parent / "campaign_flood.py"
+FLOOD_BOUND = 0.5      # [s] wall: longest /clock silence allowed (sim time drops at 1 s)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU [s] of process ``pid`` so far (/proc)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def item22(procs, rng, seconds: float = 10.0):
+    """Two flooder processes (reliable and best-effort) send wrenches with 30-64 kB frame ids
+    of random letters as fast as they can; the sim runs at factor 1 on the default executor.
+    /clock against this process's wall clock, and the sim's own diagnostics, during the flood."""
     proc, probe = with_sim(procs, "--ros-args", *QUIET)
-    probe.spin_until(lambda: probe.received["/diagnostics"])
-    before = probe.diagnostics()
-    pubs = [probe.node.create_publisher(WrenchStamped, "wrench", 10) for _ in range(2)]
-    msg = WrenchStamped()
-    msg.header.frame_id = "f" * 60000
-    end = time.monotonic() + seconds
-    sent = 0
-    while time.monotonic() < end:
-        for pub in pubs:
-            pub.publish(msg)
-            sent += 1
-        probe.executor.spin_once(timeout_sec=0.0)
-    probe.spin_until(lambda: False, 1.5)
+    probe.spin_until(lambda: len(probe.received["/diagnostics"]) >= 2)
+    floods = [procs.start("python", str(FLOODER), "--qos", qos, "--seconds", f"{seconds:g}",
+                          "--seed", str(rng.randrange(1 << 30)))
+              for qos in ("reliable", "best_effort")]
+    # The flood has reached the sim once it refuses oversize commands (spinning meanwhile:
+    # this process must not fall behind /clock).
+    probe.spin_until(lambda: int(probe.diagnostics().get("rejected_oversize", 0)) > 0)
+    cpu0, before = cpu_seconds(proc.pid), probe.diagnostics()
+    n_diag, n_clock = len(probe.received["/diagnostics"]), len(probe.received["/clock"])
+    wall0, clock0 = time.monotonic(), probe.clock()
+    probe.spin_until(lambda: all(f.poll() is not None for f in floods), seconds + 30.0)
+    wall, sim = time.monotonic() - wall0, probe.clock() - clock0
+    cpu = 100.0 * (cpu_seconds(proc.pid) - cpu0) / wall
+    probe.spin_until(lambda: len(probe.received["/diagnostics"]) >= n_diag + 2 + seconds)
     after = probe.diagnostics()
+    arrived = probe.arrived["/clock"][n_clock:]
+    gap = max((b - a for a, b in zip(arrived, arrived[1:])), default=float("inf"))
+    late = max(float(kv.value) for m in probe.received["/diagnostics"][n_diag:]
+               for kv in m.status[0].values if kv.key == "publish_latency_max_ms")
+    sent = sum(int(procs.finish(f, None)[1].split("sent ")[-1].split()[0] or 0) for f in floods)
     procs.finish(proc)
     probe.close()
     dropped = float(after.get("dropped_time", "nan")) - float(before.get("dropped_time", "nan"))
-    sim = float(after.get("sim_time", 0)) - float(before.get("sim_time", 0))
-    wall = float(after.get("wall_time", 0)) - float(before.get("wall_time", 0))
-    return [Outcome(22, f"{sent} wrenches with 60 kB frame ids in {seconds:g} s (2 publishers)",
-                    "no sim time dropped, factor ~1",
-                    f"dropped {dropped:.3f} s, sim/wall {sim / wall if wall else 0:.3f}, "
-                    f"received {after.get('commands_received', '?')}",
-                    dropped == 0.0 and wall > 0 and abs(sim / wall - 1.0) < 0.05)]
+    taken = int(after.get("commands_received", 0)) - int(before.get("commands_received", 0))
+    oversize = int(after.get("rejected_oversize", 0)) - int(before.get("rejected_oversize", 0))
+    held = dropped == 0.0 and abs(sim / wall - 1.0) < 0.05 and gap < FLOOD_BOUND
+    return [Outcome(22, f"2 flooder processes (reliable, best-effort), 30-64 kB frame ids, "
+                        f"{seconds:g} s, sim at factor 1",
+                    f"no sim time dropped, /clock/wall 1 +- 5 %, no /clock gap >= {FLOOD_BOUND:g} s",
+                    f"{sent} sent, {taken} taken ({oversize} refused oversize); dropped "
+                    f"{dropped:.3f} s; /clock {sim:.2f} s in {wall:.2f} s wall; longest /clock "
+                    f"gap {gap:.3f} s; latest publish {late:.1f} ms; sim CPU {cpu:.0f} %", held)]
+
+
+def item22_fresh(procs, rng):
+    """A fresh install: numba has no cache and compiles the kernel at the sim's start."""
+    with tempfile.TemporaryDirectory(prefix="vibro_numba_") as cache:
+        proc, probe = with_sim(procs, "--ros-args", *QUIET, env={"NUMBA_CACHE_DIR": cache},
+                               timeout=180.0)
+        probe.spin_until(lambda: len(probe.received["/diagnostics"]) >= 3)
+        report = probe.diagnostics()
+        procs.finish(proc)
+        probe.close()
+    dropped = float(report.get("dropped_time", "nan"))
+    return [Outcome(22, "sim start with an empty numba cache (the kernel compiles)",
+                    "no sim time dropped at the first ticks",
+                    f"dropped {dropped:.3f} s; real-time factor {report.get('real_time_factor')}",
+                    dropped == 0.0)]
+
+
+def item4_fleet(procs, rng, robots: int = 10):
+    probe = Probe()
+    probe.listen("/clock", Clock)
+    proc = procs.start("fleet", "--robots", str(robots), "--prefix", "campaign_r",
+                       "--real-time-factor", "1e6", "--ros-args", *QUIET)
+    probe.spin_until(lambda: probe.received["/clock"] or proc.poll() is not None)
+    worst = 0.0
+    for _ in range(3):
+        response, seconds = probe.call(SetBool, "/campaign_r1/vibro_sim/pause",
+                                       SetBool.Request(data=False))
+        worst = max(worst, seconds if response is not None else float("inf"))
+    rc, _ = procs.finish(proc)
+    probe.close()
+    return [Outcome(4, f"fleet of {robots} robots at real-time factor 1e6",
+                    "services answer < 1 s", f"~/pause answered in <= {worst:.3f} s; exit {rc}",
+                    worst < 1.0 and rc == 0)]
 
 
 ATTACKS = [(3, item3), (4, item4), (5, item5), (6, item6), (11, item11), (12, item12),
-           (18, item18), (19, item19_20), (20, item19_20), (21, item21), (22, item22)]
+           (18, item18), (19, item19_20), (20, item19_20), (21, item21), (22, item22), (22, item22_fresh),
+           (4, item4_fleet)]

@@ -22,7 +22,8 @@ from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.scan import Salvage
 from vibro_ros.recording import recorder as recorder_module
-from vibro_ros.recording.recorder import Recorder, open_sim_recorder
+from vibro_ros.recording.recorder import Recorder
+from vibro_ros.recording.sim_recorder import open_sim_recorder
 from vibro_ros.recording.recover import main as recover_main
 from vibro_ros.recording.recover import recover
 from vibro_ros.recording.writer import BagOptions
@@ -107,31 +108,46 @@ class PacedClock:
 
 
 @pytest.mark.parametrize("flush_interval", [0.2, 0.0])
-def test_the_writer_thread_never_falls_behind_half_the_flush_interval(tmp_path, monkeypatch,
+def test_nothing_stays_out_of_the_file_longer_than_the_flush_interval(tmp_path, monkeypatch,
                                                                       flush_interval):
-    """A producer 1 ms of (paced) wall time apart, a writer slower than that: the producer
-    waits, so the queue never holds more than flush_interval / 2 (what SIGKILL would lose
-    besides the unfinished chunk). Without a bound (0) the backlog grows: the check bites."""
+    """A producer 1 ms of (paced) wall time apart, a writer slower than that. What SIGKILL
+    loses is every message not yet in a finished chunk; here each message's time at risk
+    is measured from the writer's own calls (when it was written, when a chunk ended after
+    it): with the bound it stays within recorder_module.WAIT_AGE of flush_interval, as
+    backlog() reports. Without a bound (0) it grows: the check bites."""
     clock = PacedClock()
     monkeypatch.setattr(recorder_module, "time", clock)
     recorder = Recorder(tmp_path / "bag", flush_interval=flush_interval).open()
-    write_many = recorder._writer.write_many
+    writer = recorder._writer
+    write_many, flush = writer.write_many, writer.flush
+    written, safe_at = [0], []          # messages in the writer; (time, written) per chunk end
 
     def slow(items):
+        items = list(items)
         time.sleep(0.0005)  # real time: the writer is slower than the producer
         write_many(items)
-    monkeypatch.setattr(recorder._writer, "write_many", slow)
+        written[0] += len(items)
+
+    def flushed():
+        flush()
+        safe_at.append((clock.now, written[0]))
+    monkeypatch.setattr(writer, "write_many", slow)
+    monkeypatch.setattr(writer, "flush", flushed)
     backlog = []
     for i in range(600):
         clock.now = i * 0.001
         recorder.record("contact_mode", UInt8(data=i % 4), i * 1_000_000)
         backlog.append(recorder.backlog())
+    clock.now = 0.6
     recorder.close()
     assert recorder.written() == {"/contact_mode": 600}
+    at_risk = [next(t for t, n in safe_at + [(0.6, 600)] if n > i) - i * 0.001
+               for i in range(600)]
     if flush_interval:
-        assert max(backlog) <= flush_interval / 2 + 0.001  # one producer step of margin
+        bound = recorder_module.WAIT_AGE * flush_interval + 0.001  # one producer step of margin
+        assert max(at_risk) <= bound and max(backlog) <= bound
     else:
-        assert max(backlog) > 0.2
+        assert max(at_risk) > 0.2 and max(backlog) > 0.2
 
 
 def test_recorder_errors_are_clear(tmp_path):

@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 import pytest
+from rclpy.serialization import serialize_message
 from geometry_msgs.msg import WrenchStamped
 
 from vibro_ros.config import load_scenario
@@ -139,6 +140,18 @@ def test_bad_wrenches_are_refused_with_a_reason(field, value, kind):
     assert reason.partition(":")[0] == kind
     if kind != "too large":
         assert field in reason or kind == "non-finite"
+
+
+def test_an_oversize_wrench_is_refused_from_its_length_and_a_normal_one_read():
+    msg = good_wrench()
+    msg.header.frame_id = "base_link"
+    got, reason = convert.wrench_from_cdr(serialize_message(msg))
+    assert reason == "" and got.header.frame_id == "base_link" and got.wrench.force.x == 10.0
+    msg.header.frame_id = "f" * convert.MAX_COMMAND_BYTES     # a 64 kB flood in small
+    data = serialize_message(msg)
+    got, reason = convert.wrench_from_cdr(data)
+    assert got is None and reason.partition(":")[0] == convert.REJECT_OVERSIZE
+    assert str(len(data)) in reason
 
 
 def test_force_to_wrench_round_trip():

@@ -18,6 +18,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from vibro_ros.ros import convert
 from vibro_ros.ros.fleet import Fleet, make_robots
+from vibro_ros.ros.stepping import CHUNK_STEPS
 
 START_TIMEOUT = 30.0  # [s] wall: interpreter start, imports and DDS discovery on a busy box
 # Namespaces of this run's own: another test run on the same ROS domain may have a /robot1.
@@ -83,6 +84,17 @@ def test_fleet_robots_share_the_clock_and_pause_and_reset_alone(fleet, probe, ex
     assert x[names[0]][49] == undisturbed[9] and x[names[0]][49] < undisturbed[39]
     for ns in names[2:]:
         assert x[ns][:40] == undisturbed and x[ns][-1] > undisturbed[-1]
+
+def test_a_fleet_tick_past_its_deadline_stops_with_the_robots_together(fleet):
+    # A tick works at most TICK_BUDGET of wall time (a huge real-time factor must not keep
+    # the executor from services): past the deadline, advance_to ends after one chunk.
+    f = fleet(3)
+    f.advance_to(50 * CHUNK_STEPS, deadline=0.0)     # a deadline long past
+    assert f.steps == CHUNK_STEPS
+    assert [r.stats.steps for r in f.robots] == [CHUNK_STEPS] * 3
+    f.advance_to(CHUNK_STEPS + 50)                     # no deadline: all the way
+    assert [r.stats.steps for r in f.robots] == [CHUNK_STEPS + 50] * 3 and f.steps == 150
+
 
 def test_fleet_process_stamps_agree_with_clock(executor, probe, spin_until, wait_matched, ros_env):
     script = Path(sys.executable).parent / "fleet"

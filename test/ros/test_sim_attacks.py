@@ -5,16 +5,21 @@ stall it, ``--duration inf``. Each test reproduces the attack as it came."""
 from __future__ import annotations
 
 import signal
+import subprocess
+import sys
 import time
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
-from simcheck import finish
+from simcheck import REPO_ROOT, finish
 from std_srvs.srv import SetBool
 
 START_TIMEOUT = 30.0   # [s] wall: interpreter start, imports and DDS discovery on a busy box
+FLOODER = REPO_ROOT / "scripts" / "campaign_flood.py"   # a wrench flooder process (item 22)
 RESPONSIVE = 5.0       # [s] wall: a service answer takes milliseconds; this is the margin
 
 
@@ -115,6 +120,44 @@ def test_a_tiny_publish_rate_as_fast_as_possible_keeps_services_answering(
         assert answers_promptly(executor, spin_until, probe, call_service) < RESPONSIVE
     rc, out = finish(proc, signal.SIGINT)
     assert rc == 0, out
+
+
+def test_oversize_wrenches_from_two_flooders_are_refused_and_commands_still_held(
+        executor, probe, spin_until, sim_process, wait_matched, ros_env):
+    # Issue 15.22 in small: two other processes flood 30-64 kB frame ids (reliable and
+    # best-effort), then a normal command comes: it is held, the floods are counted as refused.
+    proc = sim_process("--ros-args", "-p", "status_period:=0.0")
+    running(executor, spin_until, probe, proc)
+    diagnostics = probe.listen("/diagnostics", DiagnosticArray)
+    assert wait_matched(executor, diagnostics, timeout=START_TIMEOUT)
+    floods = [subprocess.Popen([sys.executable, str(FLOODER), "--qos", qos, "--seconds", "1.0",
+                                "--seed", str(seed)], env=ros_env, text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+              for seed, qos in enumerate(("reliable", "best_effort"))]
+    outs = [flood.communicate(timeout=START_TIMEOUT)[0] for flood in floods]
+    assert all(flood.returncode == 0 and "sent " in out for flood, out in zip(floods, outs)), outs
+    pub = probe.create_publisher(WrenchStamped, "wrench", 10)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
+    command = WrenchStamped()
+    command.header.frame_id = "base_link"
+    command.wrench.force.x = 5.0
+    probe.received["/diagnostics"].clear()
+
+    def report() -> dict[str, str]:
+        got = probe.received["/diagnostics"]
+        return {kv.key: kv.value for kv in got[-1].status[0].values} if got else {}
+
+    def held() -> bool:
+        pub.publish(command)
+        return report().get("command_active") == "True"
+
+    assert spin_until(executor, held, timeout=START_TIMEOUT)
+    values = report()
+    assert int(values["rejected_oversize"]) > 0
+    assert int(values["commands_received"]) > int(values["commands_rejected"])
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0 and "Traceback" not in out, out
+    assert "oversize: " in out and "more than the 1024 a wrench command may take" in out
 
 
 def test_duration_inf_runs_until_interrupted(executor, probe, spin_until, sim_process):

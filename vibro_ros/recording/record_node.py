@@ -40,7 +40,8 @@ from vibro_ros.recording.derive import stamp_reader
 from vibro_ros.recording.qos import QosProfile
 from vibro_ros.recording.recorder import Recorder, resolve_topic
 from vibro_ros.recording.schema import normalize_type_name
-from vibro_ros.recording.writer import COMPRESSIONS, BagExistsError, BagOptions
+from vibro_ros.recording.bagfiles import BagExistsError
+from vibro_ros.recording.writer import COMPRESSIONS, BagOptions
 
 # The sim's topics (relative names resolve in --namespace); robot_description is latched, so
 # a recorder started later still gets it. Without /tf in the graph, /tf is derived from odom.

@@ -4,10 +4,13 @@ No DDS round trip: ``record(topic, msg, stamp_ns)`` encodes the message to exact
 once (so the caller may reuse or change ``msg`` right after) and queues the bytes; a
 background thread writes them to the bag (MCAP framing, chunk compression, file I/O).
 Nothing is dropped, and a killed process loses at most ``flush_interval`` seconds of wall
-time: the thread ends a chunk at least every ``flush_interval / 2`` s, and the caller waits
-(back-pressure) while the oldest queued message is more than ``flush_interval / 2`` s old,
-so the writer never falls behind further, whatever the rate (at a real-time factor above 1
-that is ``flush_interval`` times the achieved factor of sim time).
+time: what it loses is every message not yet in a finished chunk (queued, or written into
+the open chunk). The thread ends the chunk once its oldest message is FLUSH_AGE of
+``flush_interval`` old, and the caller waits (back-pressure) while the oldest message not
+in a finished chunk is more than WAIT_AGE of ``flush_interval`` old, so nothing produced
+over a longer span of wall time is ever at risk, however fast the caller records or slow
+the writer is (the rest of ``flush_interval`` is margin for a writer thread the scheduler
+holds back). In sim time that is ``flush_interval`` times the achieved real-time factor.
 
 Times are integer nanoseconds. ``stamp_ns`` is the message's stamp (its header stamp, or
 the sim time it was published at) and becomes the MCAP ``publish_time``; ``log_time``
@@ -22,7 +25,6 @@ itself.
 from __future__ import annotations
 
 import atexit
-import dataclasses
 import os
 import threading
 import time
@@ -37,6 +39,8 @@ from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
 from vibro_ros.recording.writer import BagOptions, BagWriter
 
 WAKE_PERIOD = 0.02  # s between writer-thread wake-ups
+FLUSH_AGE = 0.5  # of flush_interval: the open chunk's oldest message this old ends the chunk
+WAIT_AGE = 0.75  # of flush_interval: the caller waits while unwritten messages are this old
 MAX_PENDING = 100_000  # queued messages before record() waits for the writer thread
 SCAN_AHEAD = 64  # queued topic declarations to look past for the oldest message
 MAX_FLUSH_INTERVAL = 3600.0  # [s] (finite: nan or inf would never flush on time)
@@ -129,7 +133,9 @@ class Recorder:
         self.tf_source = tf_source
         self.background = background
         self.flush_interval = flush_interval
-        self.max_lag = flush_interval / 2  # [s] oldest queued instant before the caller waits
+        self.flush_age = FLUSH_AGE * flush_interval  # [s] (0: chunks end only when full)
+        self.max_lag = WAIT_AGE * flush_interval  # [s] oldest unwritten before the caller waits
+        self._unflushed: float | None = None  # queued time of the open chunk's oldest message
         self.max_pending = max_pending
         self._entries: dict[str, _Entry] = {}
         self._pending: deque[Any] = deque()
@@ -187,7 +193,7 @@ class Recorder:
         self._check()
         if self._thread is None:
             self._drain()
-            self._writer.flush()
+            self._end_chunk()
             return
         done = threading.Event()
         self._pending.append(QueuedFlush(done))
@@ -230,9 +236,15 @@ class Recorder:
         return dict(self._received)
 
     def backlog(self) -> float:
-        """Age of the oldest message waiting for the writer thread [s of wall time] (0: none)."""
-        queued = self._oldest()
+        """Age of the oldest message not yet in a finished chunk (queued, or in the open
+        chunk) [s of wall time], what SIGKILL would lose now (0: none)."""
+        queued = self._unwritten_since()
         return 0.0 if queued is None else max(0.0, time.monotonic() - queued)
+
+    def _unwritten_since(self) -> float | None:
+        """When the oldest message not in a finished chunk was queued (None: none)."""
+        since = self._unflushed
+        return since if since is not None else self._oldest()
 
     def _oldest(self) -> float | None:
         """When the oldest queued message was queued (topic declarations ahead of it skipped)."""
@@ -317,7 +329,7 @@ class Recorder:
         if self._thread is None:
             self._drain()
             return
-        queued = self._oldest() if self.max_lag else None
+        queued = self._unwritten_since() if self.max_lag else None
         lagging = queued is not None and time.monotonic() - queued > self.max_lag
         if lagging or len(pending) >= self.max_pending:
             self._wake.set()
@@ -329,15 +341,18 @@ class Recorder:
         pending = self._pending
         if len(pending) >= self.max_pending // 2:
             return True
-        queued = self._oldest() if self.max_lag else None
-        return queued is not None and time.monotonic() - queued > self.max_lag / 2
+        queued = self._unwritten_since() if self.max_lag else None
+        return queued is not None and time.monotonic() - queued > self.flush_age
 
     def _drain(self) -> None:
         """Write out the queue in order (items: the Queued* records above)."""
         pending, writer = self._pending, self._writer
         batch: list[QueuedMessage] = []
         while pending:
-            item = pending.popleft()
+            item = pending[0]
+            if self._unflushed is None:   # (before the pop: backlog() never misses it)
+                self._unflushed = getattr(item, "queued", None)
+            pending.popleft()
             kind = type(item)
             if kind is QueuedMessage:
                 batch.append(item)
@@ -350,13 +365,17 @@ class Recorder:
             elif kind is QueuedTopic:
                 writer.add_topic(item.name, item.type, item.qos)
             else:
-                writer.flush()
+                self._end_chunk()
                 item.done.set()
         if batch:
             writer.write_many(m[:4] for m in batch)
 
+    def _end_chunk(self) -> None:
+        """Everything written so far into the file (the open chunk finished)."""
+        self._writer.flush()
+        self._unflushed = None
+
     def _run(self) -> None:
-        last_flush = time.monotonic()
         try:
             while True:
                 self._wake.wait(WAKE_PERIOD)
@@ -365,65 +384,9 @@ class Recorder:
                 if self._stop:
                     self._drain()
                     return
-                if self.max_lag and time.monotonic() - last_flush >= self.max_lag:
-                    self._writer.flush()
-                    last_flush = time.monotonic()
+                since = self._unflushed
+                if self.flush_age and since is not None and (
+                        time.monotonic() - since >= self.flush_age):
+                    self._end_chunk()
         except BaseException as err:  # noqa: BLE001 - reported to the caller by record()/close()
             self._error = err
-
-
-class SimRecorder(Recorder):
-    """The recorder of the sim node. ``write_messages(stamp_ns, messages)`` records one
-    publish instant, ``messages`` mapping topic (as the sim names it) to the message.
-
-    A node that publishes serialized messages (``publisher.publish(data)`` costs a tenth of
-    publishing the message object) can encode once with :meth:`encode` and record the same
-    bytes with :meth:`write_encoded`.
-    """
-
-    def write_messages(self, stamp_ns: int, messages: dict[str, Any]) -> None:
-        """Record every message of one publish instant (the hot path: one queue operation)."""
-        if self._error is not None or self._state != "open":
-            self._check()
-        self.write_encoded(stamp_ns, {topic: self.encode(topic, msg) for topic, msg in messages.items()})
-
-    def encode(self, topic: str, msg: Any) -> bytes:
-        """The exact CDR of ``msg`` (declaring ``topic`` on first use), for publishing raw."""
-        entry = self._entries.get(topic)
-        if entry is None or entry.cls is not type(msg):
-            entry = self._entry_for(topic, msg)
-        return entry.encode(msg)  # type: ignore[misc]
-
-    def write_encoded(self, stamp_ns: int, encoded: dict[str, bytes]) -> None:
-        """Record one publish instant given as CDR bytes per topic (from :meth:`encode`)."""
-        if self._error is not None or self._state != "open":
-            self._check()
-        entries, received, pairs = self._entries, self._received, []
-        for topic, data in encoded.items():
-            entry = entries.get(topic)
-            if entry is None:
-                raise RecordingError(f"topic {topic!r} has no type: encode() or add_topic() it first")
-            pairs.append((entry.name, data))
-            received[entry.name] += 1
-            if entry.tf_source and self.derive_tf:
-                pairs.append((TF_TOPIC, tf_from_odometry(data)))
-                received[TF_TOPIC] += 1
-        self._pending.append(QueuedInstant(stamp_ns, stamp_ns, pairs, time.monotonic()))
-        self._after_enqueue()
-
-
-def open_sim_recorder(path: str | os.PathLike[str], node: Any, bag: BagOptions = BagOptions(),
-                      **options: Any) -> SimRecorder:
-    """Open the in-process recorder for a node (the sim's ``record`` setting).
-
-    Topic names resolve in the node's namespace; each channel gets the QoS the node's
-    publisher of that topic offers; /tf is derived from odom unless the node publishes /tf.
-    ``bag`` gets ``recorded_by`` (the node) in its custom_data; ``options`` go to
-    :class:`Recorder`.
-    """
-    publishers = list(getattr(node, "publishers", []))
-    qos = {p.topic_name: p.qos_profile for p in publishers}
-    options.setdefault("derive_tf", TF_TOPIC not in qos)
-    custom = {"recorded_by": node.get_fully_qualified_name(), **bag.custom_data}
-    bag = dataclasses.replace(bag, custom_data=custom)
-    return SimRecorder(path, bag, namespace=node.get_namespace(), qos=qos, **options).open()

@@ -31,7 +31,8 @@ from vibro_ros.recording.metadata import (METADATA_FILE, BagInfo, FileInfo, Newe
                                           write_metadata)
 from vibro_ros.recording.reader import BagReader, channel_profiles, mcap_files
 from vibro_ros.recording.scan import Salvage
-from vibro_ros.recording.writer import COMPRESSIONS, LIBRARY, _Sink
+from vibro_ros.recording.bagfiles import Sink
+from vibro_ros.recording.writer import COMPRESSIONS, LIBRARY
 
 
 @dataclass
@@ -71,7 +72,7 @@ def rewrite(path: Path, compression: str = "zstd", bag: BagInfo | None = None) -
     salvage = Salvage(path)
     tmp = path.with_name(path.name + ".recovering")
     tmp.unlink(missing_ok=True)
-    sink = _Sink(tmp)
+    sink = Sink(tmp)
     bag = bag or BagInfo([], [])
     try:
         writer = FastWriter(sink, compression=COMPRESSIONS[compression])

@@ -30,10 +30,11 @@ from mcap.writer import CompressionType
 
 from vibro_ros import __version__
 from vibro_ros.exceptions import RecordingError
+from vibro_ros.recording.bagfiles import Sink, prepare_directory
 from vibro_ros.recording.fastmcap import FastWriter
-from vibro_ros.recording.lock import LOCK_FILE, BagLock
-from vibro_ros.recording.metadata import (METADATA_FILE, BagInfo, FileInfo, TopicInfo,
-                                          serialize_metadata, write_metadata)
+from vibro_ros.recording.lock import BagLock
+from vibro_ros.recording.metadata import (BagInfo, FileInfo, TopicInfo, serialize_metadata,
+                                          write_metadata)
 from vibro_ros.recording.qos import coerce_profile, dump_profiles
 from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
 
@@ -43,88 +44,10 @@ MIN_FREE_BYTES = 16 * 1024 * 1024  # refuse to start with less free space than t
 LIBRARY = f"vibro_ros {__version__}"
 
 
-class _Sink:
-    """An unbuffered binary file with the write/tell/flush the MCAP writer needs."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.size = 0
-        try:
-            self._file = open(path, "xb", buffering=0)  # noqa: SIM115
-        except OSError as err:
-            raise RecordingError(f"cannot create {path}: {err.strerror or err}") from err
-
-    def write(self, data: Any) -> int:
-        view = memoryview(data)
-        while view:
-            try:
-                written = self._file.write(view)
-            except OSError as err:
-                raise RecordingError(
-                    f"writing {self.path} failed after {self.size} bytes: {err.strerror or err} "
-                    f"(complete chunks are kept; `ros2 run vibro_ros recover {self.path.parent}` "
-                    "restores them)") from err
-            view = view[written:]
-            self.size += written
-        return len(data)
-
-    def tell(self) -> int:
-        return self.size
-
-    def flush(self) -> None:
-        pass
-
-    def close(self) -> None:
-        self._file.close()
-
-
 @dataclass
 class _Topic:
     info: TopicInfo
     channel: int = 0  # channel id in the current file
-
-
-class BagExistsError(RecordingError):
-    """The bag directory exists and overwriting was not asked for."""
-
-
-def _prepare_directory(path: Path, overwrite: bool, min_free_bytes: int) -> BagLock:
-    """Check the path, create (or empty) the bag directory and lock it; on a refusal
-    nothing is left behind that was not there before."""
-    parent = path.parent
-    if not parent.is_dir():
-        raise RecordingError(f"output folder does not exist: {parent} (for bag {path})")
-    free = shutil.disk_usage(parent).free
-    if free < min_free_bytes:
-        raise RecordingError(f"not enough free space for bag {path}: {free} bytes free, "
-                             f"at least {min_free_bytes} needed")
-    if path.exists() or path.is_symlink():
-        if not overwrite:
-            raise BagExistsError(f"bag already exists: {path} (refusing to overwrite it)")
-        if not path.is_dir() or path.is_symlink():
-            raise RecordingError(f"cannot overwrite {path}: it is not a bag directory")
-        entries = [e for e in path.iterdir() if e.name != LOCK_FILE]
-        foreign = [e.name for e in entries if not (e.name == METADATA_FILE or e.suffix == ".mcap")]
-        if foreign:
-            raise RecordingError(f"cannot overwrite {path}: it holds files that are not "
-                                 f"part of a bag: {sorted(foreign)[:5]}")
-        lock = BagLock(path).acquire()  # refuses a bag that is being recorded
-        try:
-            for entry in entries:
-                entry.unlink()
-        except OSError as err:
-            lock.release(finished=False)
-            raise RecordingError(f"cannot overwrite {path}: {err.strerror or err}") from err
-        return lock
-    try:
-        path.mkdir()
-    except OSError as err:
-        raise RecordingError(f"cannot create bag directory {path}: {err.strerror or err}") from err
-    try:
-        return BagLock(path).acquire()
-    except RecordingError:
-        shutil.rmtree(path, ignore_errors=True)  # ours, just made: a retry must not find it
-        raise
 
 
 @dataclass(frozen=True)
@@ -186,7 +109,7 @@ class BagWriter:
         self._topics: dict[str, _Topic] = {}
         self._files: list[FileInfo] = []
         self._schemas: dict[str, int] = {}
-        self._sink: _Sink | None = None
+        self._sink: Sink | None = None
         self._mcap: FastWriter | None = None
         self._file: FileInfo | None = None
         self._splits = bool(options.split_size or options.split_duration)
@@ -198,7 +121,7 @@ class BagWriter:
         """Create the bag directory and its first file; checks the path first."""
         if self._state != "new":
             raise RecordingError(f"bag writer for {self.path} was already opened")
-        self._lock = _prepare_directory(self.path, self.overwrite, self.min_free_bytes)
+        self._lock = prepare_directory(self.path, self.overwrite, self.min_free_bytes)
         self._state = "open"
         try:
             self._start_file()
@@ -371,7 +294,7 @@ class BagWriter:
 
     def _start_file(self) -> None:
         name = f"{self.path.name}_{len(self._files)}.mcap"
-        self._sink = _Sink(self.path / name)
+        self._sink = Sink(self.path / name)
         self._file = FileInfo(name)
         self._files.append(self._file)
         self._schemas = {}

@@ -14,6 +14,7 @@ import math
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt8
@@ -40,7 +41,12 @@ GROUND_THICKNESS = 0.002
 NON_PLANAR_TOLERANCE = 1e-6
 # Kinds of refused commands; a refusal reason starts with its kind and a colon.
 REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR = "non-finite", "too large", "non-planar"
-REJECT_KINDS = (REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR)
+REJECT_OVERSIZE = "oversize"
+REJECT_KINDS = (REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR, REJECT_OVERSIZE)
+# Largest serialized wrench command taken [bytes of CDR]: 64 B of numbers and stamp plus a
+# frame id of up to ~950 characters. Longer ones (a flood of 64 kB frame ids) are refused
+# from their size alone, before anything is built from them in Python.
+MAX_COMMAND_BYTES = 1024
 
 
 def namespace_prefix(namespace: str) -> str:
@@ -205,6 +211,15 @@ def force_to_wrench(force: tuple[float, float], stamp_ns: int, out: WrenchStampe
     out.wrench.force.x = float(force[0])
     out.wrench.force.z = float(force[1])
     return out
+
+
+def wrench_from_cdr(data: bytes) -> tuple[WrenchStamped | None, str]:
+    """A serialized geometry_msgs/WrenchStamped (CDR) as ``(msg, "")``, or ``(None, reason)``
+    when it is longer than MAX_COMMAND_BYTES (reason kind REJECT_OVERSIZE)."""
+    if len(data) > MAX_COMMAND_BYTES:
+        return None, (f"{REJECT_OVERSIZE}: {len(data)} bytes serialized, more than the "
+                      f"{MAX_COMMAND_BYTES} a wrench command may take (a frame id that long?)")
+    return deserialize_message(data, WrenchStamped), ""
 
 
 def wrench_to_force(msg: WrenchStamped, max_force: float) -> tuple[tuple[float, float] | None, str]:

@@ -28,7 +28,8 @@ from rclpy.parameter import Parameter
 from vibro_ros.exceptions import ConfigError, VibroError
 from vibro_ros.process import RosProcess
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, tick_period
-from vibro_ros.ros.sim_node import LONGEST_TICK, SHORTEST_TICK, VibroSim
+from vibro_ros.ros.sim_node import LOG_THROTTLE, LONGEST_TICK, SHORTEST_TICK, TICK_BUDGET, VibroSim
+from vibro_ros.ros.stepping import CHUNK_STEPS
 
 FLEET_NODE = "vibro_fleet"
 
@@ -66,27 +67,45 @@ class Fleet(Node):
                 period = 0.0
             self.create_timer(period, self.tick_callback, clock=steady)
 
-    def advance_to(self, target: int) -> None:
-        """Every robot to step count ``target``: running ones step their model, paused ones
-        let the time run on (``Stepping.idle_to``)."""
-        for robot in self.robots:
-            if robot.paused:
-                robot.loop.idle_to(target)
-            else:
-                robot.loop.advance_to(target)
-        self.steps = max(self.steps, target)
+    def advance_to(self, target: int, deadline: float | None = None) -> None:
+        """Every robot to step count ``target``, all together in chunks of CHUNK_STEPS:
+        running ones step their model, paused ones let the time run on
+        (``Stepping.idle_to``). Returns early, the robots still at one step count, once
+        ``time.monotonic()`` passes ``deadline`` [s] after a chunk (so a tick always
+        makes progress)."""
+        while self.steps < target:
+            end = min(target, self.steps + CHUNK_STEPS)
+            for robot in self.robots:
+                if robot.paused:
+                    robot.loop.idle_to(end)
+                else:
+                    robot.loop.advance_to(end)
+            self.steps = end
+            if deadline is not None and time.monotonic() > deadline:
+                break
 
     def tick_callback(self) -> None:
-        """Catch every robot up to the wall clock (at factor 0: one publish period per tick)."""
+        """Catch every robot up to the wall clock (at factor 0: one publish period per tick),
+        working at most TICK_BUDGET of wall time, as a lone sim does."""
+        now = time.monotonic()
+        deadline = now + TICK_BUDGET
         if self._pacer is None:
-            self.advance_to(math.ceil(self.steps + self._steps_per_publish - 1e-9))
+            self.advance_to(math.ceil(self.steps + self._steps_per_publish - 1e-9), deadline)
             return
-        target = self._pacer.target(time.monotonic())
-        limit = round(MAX_CATCH_UP * self.rate)
-        if target - self.steps > limit:  # the process was stopped: drop the backlog
-            self._pacer.anchor_steps -= target - self.steps - limit
-            target = self.steps + limit
-        self.advance_to(target)
+        target = self._pacer.target(now)
+        dropped = self._pacer.drop_backlog(target, self.steps, round(MAX_CATCH_UP * self.rate))
+        if dropped:  # the process was stopped or starved: each robot's diagnostics say so
+            for robot in self.robots:
+                robot.stats.dropped_time += dropped / self.rate
+            self.get_logger().warning(
+                f"the fleet fell {(target - self.steps) / self.rate:.3f} s of sim time behind "
+                f"the wall clock; dropping all but {MAX_CATCH_UP:g} s of it",
+                throttle_duration_sec=LOG_THROTTLE)
+            target -= dropped
+        self.advance_to(target, deadline)
+        if self.steps < target:
+            for robot in self.robots:
+                robot.stats.overruns += 1
 
     @property
     def sim_time(self) -> float:

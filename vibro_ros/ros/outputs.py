@@ -62,7 +62,7 @@ class SimOutputs:
         self.tap = None     # tap(stamp_ns, {topic: CDR bytes}) at every publish instant
         self.recorder = None
         if record:
-            from vibro_ros.recording.recorder import open_sim_recorder
+            from vibro_ros.recording.sim_recorder import open_sim_recorder
 
             self.recorder = open_sim_recorder(record, node)
             self.record("robot_description", self.description, 0)

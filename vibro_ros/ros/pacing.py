@@ -48,6 +48,16 @@ class Pacer:
         return self.anchor_steps + math.floor((wall - self.anchor_wall) * self.steps_per_second
                                               + LEAD_STEPS)
 
+    def drop_backlog(self, target: int, steps: int, limit: int) -> int:
+        """Give up the backlog beyond ``limit`` steps (the process was stopped or starved):
+        re-anchor so that the step count due now is at most ``steps + limit``. Returns the
+        steps given up (0 when ``target - steps <= limit``)."""
+        excess = target - steps - limit
+        if excess <= 0:
+            return 0
+        self.anchor_steps -= excess
+        return excess
+
     def due(self, steps: int) -> float:
         """Wall time [s] at which step count ``steps`` is due."""
         return self.anchor_wall + (steps - self.anchor_steps) / self.steps_per_second

@@ -42,7 +42,7 @@ from vibro_ros.ros.live_view import LiveView
 from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.sim_control import SimControl
 from vibro_ros.ros.parameter_sets import ParameterSets
-from vibro_ros.ros.stepping import Stepping, fault_text
+from vibro_ros.ros.stepping import Stepping, fault_text, warm_up
 
 SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tick_period)
 LONGEST_TICK = 0.02
@@ -75,6 +75,7 @@ class VibroSim(ParameterSets, Node):
         scenario = parameters.check(self._flat, f"parameters of {self.get_fully_qualified_name()}")
         self.settings = settings = scenario.settings
         self.stepper = Stepper(scenario.params, period=1.0 / settings.physics_rate)
+        warm_up(scenario.params, self.stepper.period)   # before the pacing starts
         self.geometry = rest_geometry(scenario.params)
         self.stats = RunStats()
         self.paused = False
@@ -90,7 +91,7 @@ class VibroSim(ParameterSets, Node):
         self.outputs = SimOutputs(self, robot_model(scenario.params), frames, self.stepper.state,
                                   publish_clock=settings.publish_clock, record=settings.record)
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
-        self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS)
+        self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS, raw=True)
         self.create_service(Trigger, "~/reset", self.reset_callback)
         self.create_service(SetBool, "~/pause", self.pause_callback)
         self.control = SimControl(self)
@@ -119,10 +120,10 @@ class VibroSim(ParameterSets, Node):
         if self.get_parameter("use_sim_time").value:
             log.warning("use_sim_time is true, but the sim is the clock source: "
                         "its pacing uses the wall clock regardless")
-        fast = " (as fast as possible)" if settings.real_time_factor == 0 else ""
         log.info(f"defaults from {defaults_source} and the ROS parameters: physics "
                  f"{settings.physics_rate:g} Hz, publishing {settings.publish_rate:g} Hz, "
-                 f"real-time factor {settings.real_time_factor:g}{fast}, frames "
+                 f"real-time factor {settings.real_time_factor:g}"
+                 f"{' (as fast as possible)' if settings.real_time_factor == 0 else ''}, frames "
                  f"{self.odom_frame} -> {self.base_frame}"
                  + (f", recording to {settings.record}" if settings.record else ""))
 
@@ -174,8 +175,8 @@ class VibroSim(ParameterSets, Node):
         if self.live is not None:
             self.live.close()
         self.outputs.close()
-        wall = time.monotonic() - self.stats.start_wall
-        cpu = time.process_time() - self.stats.start_cpu
+        wall, cpu = (time.monotonic() - self.stats.start_wall,
+                     time.process_time() - self.stats.start_cpu)
         # Should the context be shut down already, /rosout is gone: log to the console only.
         logger = self.get_logger() if self.context.ok() else rclpy.logging.get_logger(
             f"{self.get_logger().name}.exit")
@@ -201,26 +202,22 @@ class VibroSim(ParameterSets, Node):
         never working longer than TICK_BUDGET of wall time."""
         if self.paused:
             return
-        now = time.monotonic()
+        loop, now = self.loop, time.monotonic()
         deadline = now + TICK_BUDGET
-        loop = self.loop
         if self.settings.real_time_factor == 0.0:
-            # One publish period per tick: between ticks the executor serves commands and
-            # the nodes that run on /clock.
+            # One publish period per tick: in between, commands and /clock's clients are served.
             loop.advance_to(loop.next_publish, deadline)
             return
-        pacer, stats = self._pacer, self.stats
+        pacer, stats, rate = self._pacer, self.stats, self.settings.physics_rate
         target = pacer.target(now)
-        backlog = target - stats.steps
-        limit = round(MAX_CATCH_UP * self.settings.physics_rate)
-        if backlog > limit:
-            stats.dropped_time += (backlog - limit) / self.settings.physics_rate
-            pacer.anchor_steps -= backlog - limit
-            target -= backlog - limit
+        dropped = pacer.drop_backlog(target, stats.steps, round(MAX_CATCH_UP * rate))
+        if dropped:
+            stats.dropped_time += dropped / rate
             self.get_logger().warning(
-                f"physics fell {backlog / self.settings.physics_rate:.3f} s of sim time behind "
-                f"the wall clock; dropping all but {MAX_CATCH_UP:g} s of it",
+                f"physics fell {(target - stats.steps) / rate:.3f} s of sim time behind the "
+                f"wall clock; dropping all but {MAX_CATCH_UP:g} s of it",
                 throttle_duration_sec=LOG_THROTTLE)
+            target -= dropped
         loop.advance_to(target, deadline)
         if target - stats.steps > 2 * self._steps_per_tick or stats.steps < target:
             stats.overruns += 1
@@ -258,11 +255,14 @@ class VibroSim(ParameterSets, Node):
                                                    clock=self._steady)
 
     # ------------------------------------------------------------------ commands
-    def wrench_callback(self, msg: WrenchStamped) -> None:
-        """A wrench command: validate, then hold it until command_timeout of sim time passes."""
+    def wrench_callback(self, data: bytes) -> None:
+        """A wrench command (CDR): validate, then hold it until command_timeout of sim time."""
         self.stats.commands += 1
-        self.outputs.record("wrench", msg, self.sim_time_ns)
-        force, reason = convert.wrench_to_force(msg, self.settings.max_force)
+        msg, reason = convert.wrench_from_cdr(data)
+        force = None
+        if msg is not None:
+            self.outputs.record("wrench", msg, self.sim_time_ns)
+            force, reason = convert.wrench_to_force(msg, self.settings.max_force)
         if force is None:
             total = self.stats.reject(reason.partition(":")[0])
             self.get_logger().warning(f"rejected wrench command ({total} rejected so far): "

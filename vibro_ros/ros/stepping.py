@@ -20,6 +20,7 @@ from typing import Callable
 
 from vibro_ros.exceptions import SimulationError
 from vibro_ros.model import Outcome
+from vibro_ros.model.params import Params
 from vibro_ros.model.state import State
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros.pacing import RunStats
@@ -37,6 +38,16 @@ def is_finite(state: State) -> bool:
     total = (state.x + state.y + state.vx + state.vy + state.feet_x + state.feet_z
              + state.normal_force + state.friction_force)
     return math.isfinite(total)
+
+
+def warm_up(params: Params, period: float) -> None:
+    """Step a throwaway copy of the model once. numba compiles the kernel (or loads it from its
+    cache) at the first step, which takes seconds in a fresh install: done before the pacing
+    starts, that time is not sim time the physics fell behind on and would drop."""
+    try:
+        Stepper(params, period).step((0.0, 0.0), record=False)
+    except (SimulationError, ArithmeticError, ValueError):
+        pass    # the real run meets the same failure and reports it as a fault
 
 
 class Stepping:
