@@ -1,0 +1,237 @@
+"""The feedback loop: the measured mean speed over whole excitation periods, and a PI loop on
+the speed requested from the planner, so that the robot tracks a target speed when the real
+robot (its friction, say) differs from the map's.
+
+Pure and deterministic: no clock of its own. The caller passes the time of each odometry
+sample (the sim time under use_sim_time) and the position.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+
+from vibro_ros.control.gait import Gait, wrap_angle as _wrap
+from vibro_ros.control.planner import Plan, Planner
+
+KI = 0.6            # integral gain [1/s]: request correction per second per m/s of error
+# Proportional gain [-]: 0 by default: the map's feed-forward is the proportional action, and
+# the measured speed lags the gait by a window and carries the slow mode's ripple, which a
+# proportional term only feeds back into the force.
+KP = 0.0
+WINDOW = 0.5        # speed window [s] when the map knows no slow period
+
+
+class SpeedEstimator:
+    """Mean speed [m/s] of the odometry positions over a window of whole periods.
+
+    Parameters
+    ----------
+    window : float
+        Longest window [s] asked of :meth:`speed` (the samples kept span it). Over whole
+        periods of a periodic motion the oscillation inside a period cancels, so the mean is
+        the walking speed; the caller picks the window (whole excitation periods).
+    """
+
+    def __init__(self, window: float) -> None:
+        if not (math.isfinite(window) and window > 0.0):
+            raise ValueError(f"window must be a positive number of seconds, got {window!r}")
+        self.window = float(window)
+        self._t: list[float] = []
+        self._x: list[float] = []
+
+    def add(self, t: float, x: float) -> None:
+        """One odometry sample: time ``t`` [s], position ``x`` [m]. A sample earlier than the
+        last one restarts the estimate (a reset of the sim or of the clock)."""
+        if self._t and t <= self._t[-1]:
+            if t == self._t[-1]:
+                self._x[-1] = float(x)
+                return
+            self.clear()
+        self._t.append(float(t))
+        self._x.append(float(x))
+        # keep one sample before the longest window's start for the interpolation
+        cut = bisect.bisect_left(self._t, self._t[-1] - self.window) - 1
+        if cut > 0:
+            del self._t[:cut], self._x[:cut]
+
+    @property
+    def last_time(self) -> float:
+        """Time [s] of the latest sample (-inf before the first)."""
+        return self._t[-1] if self._t else -math.inf
+
+    def clear(self) -> None:
+        self._t.clear()
+        self._x.clear()
+
+    def speed(self, window: float | None = None) -> float | None:
+        """(x(t) - x(t - window)) / window [m/s] for the latest t, x interpolated linearly
+        between samples; ``window`` [s] defaults to (and may not exceed) ``self.window``.
+        None until the samples span the window."""
+        w = self.window if window is None else float(window)
+        if not (0.0 < w <= self.window + 1e-12):
+            raise ValueError(f"window must be in (0, {self.window!r}] s, got {window!r}")
+        if not self._t or self._t[-1] - self._t[0] < w - 1e-9:
+            return None
+        t0 = self._t[-1] - w
+        i = max(1, bisect.bisect_left(self._t, t0))
+        ta, tb, xa, xb = self._t[i - 1], self._t[i], self._x[i - 1], self._x[i]
+        x0 = xa + (xb - xa) * (t0 - ta) / (tb - ta) if tb > ta else xb
+        return (self._x[-1] - x0) / w
+
+
+def whole_periods(period: float, span: float) -> float:
+    """The whole number of ``period`` [s] nearest to ``span`` [s] (at least one), in s."""
+    return period * max(1, round(span / period))
+
+
+@dataclass(frozen=True)
+class LoopState:
+    """What the loop did at its last update: target and measured speed [m/s] (measured None
+    until a whole window is there), the speed requested from the planner [m/s], the
+    integral term [m/s], and the plan."""
+
+    target: float
+    measured: float | None
+    request: float
+    integral: float
+    plan: Plan
+
+
+class SpeedLoop:
+    """PI on the speed request: request = target + kp*error + integral, the planner's gait
+    for the request applied.
+
+    - The plan changes at most once per excitation period (the sim gets one parameter change
+      per period at most); the integral grows by ``ki * error * dt`` at those instants, but
+      only once the speed window holds no motion from before the last target change plus
+      ``settle`` [s] (the gait's own transient), so the integral does not learn a transient.
+    - Anti-windup: no integration in the direction that pushes a saturated plan further, and
+      the request is held inside the reachable range.
+    - A new target of the same sign scales the integral with it (a friction error changes the
+      needed request in proportion to the speed); zero or a change of sign resets it.
+    - Only the amplitude changes while the robot moves in one direction; when a plan changes
+      omega, its phases are shifted so the x generator's argument is continuous.
+
+    Parameters
+    ----------
+    planner : Planner
+    kp : float
+        Proportional gain [-].
+    ki : float
+        Integral gain [1/s].
+    settle : float or None
+        Extra wait after a target change before integrating [s]; None: one speed window.
+    window : float or None
+        Speed window [s], rounded to whole periods of the drive family's frequency; None:
+        the map's slow_period (the lower natural mode rings in the walking speed; a window
+        of about its period averages it out), else WINDOW.
+    """
+
+    def __init__(self, planner: Planner, *, kp: float = KP, ki: float = KI,
+                 settle: float | None = None, window: float | None = None) -> None:
+        if window is None:
+            slow = planner.speed_map.slow_period
+            window = slow if math.isfinite(slow) else WINDOW
+        for name, v in (("kp", kp), ("ki", ki), ("window", window)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        self.planner = planner
+        self.kp, self.ki = float(kp), float(ki)
+        period = planner.stop().period
+        self.period = period
+        # moving: whole excitation periods; stopped: one period of the slow mode, the free
+        # sway of the body on its stuck feet (no excitation period then)
+        self.window = whole_periods(period, window)
+        slow = planner.speed_map.slow_period
+        self.stop_window = slow if math.isfinite(slow) else self.window
+        self.estimator = SpeedEstimator(max(self.window, self.stop_window))
+        self.settle = self.window if settle is None else float(settle)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (stopped, no integral, no samples)."""
+        self.estimator.clear()
+        self._target = 0.0
+        self._integral = 0.0
+        self._changed = -math.inf
+        self._last_update = -math.inf
+        self._plan = self.planner.plan(0.0)
+        self._raw_omega = self._plan.gait.omega
+        self._shift = 0.0
+        self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
+
+    @property
+    def state(self) -> LoopState:
+        return self._state
+
+    def update(self, t: float, x: float, target: float) -> Plan:
+        """One odometry sample (time ``t`` [s], position ``x`` [m]) and the current target
+        speed [m/s] -> the plan to apply (the same object while nothing changes)."""
+        if not math.isfinite(target):
+            raise ValueError(f"target must be a finite speed in m/s, got {target!r}")
+        if t < self.estimator.last_time:
+            self.reset()                                  # the clock went back
+        self.estimator.add(t, x)
+        measured = self.estimator.speed(self.stop_window if self._plan.gait.is_stop
+                                        else self.window)
+        if target != self._target:
+            old = self._target
+            same_way = old * target > 0.0
+            self._integral = self._integral * target / old if same_way else 0.0
+            self._target = float(target)
+            self._changed = t
+            self._last_update = t
+            self._replan(t, measured, 0.0)
+        elif t - self._last_update >= self.period - 1e-9:
+            dt = t - self._last_update
+            self._last_update = t
+            error = 0.0
+            if target != 0.0 and measured is not None:
+                error = target - measured
+                if t - self.window >= self._changed + self.settle:
+                    push = error * (1.0 if target > 0 else -1.0)
+                    blocked = self._plan.saturated and push > 0.0
+                    if not blocked:
+                        self._integral += self.ki * error * dt
+            self._replan(t, measured, error if measured is not None else 0.0)
+        else:
+            self._state = LoopState(self._target, measured, self._state.request,
+                                    self._integral, self._plan)
+        return self._plan
+
+    def _replan(self, t: float, measured: float | None, error: float) -> None:
+        target = self._target
+        if target == 0.0:
+            request = 0.0
+            self._integral = 0.0
+        else:
+            lo, hi = self.planner.reachable
+            request = target + self.kp * error + self._integral
+            # never request the other direction, nor beyond the reachable range
+            if target > 0:
+                request = min(max(request, 0.0), hi) if hi > 0 else target
+            else:
+                request = max(min(request, 0.0), lo) if lo < 0 else target
+            if request == 0.0:
+                request = math.copysign(1e-9, target)
+            self._integral = min(max(self._integral, lo - target), hi - target)
+        plan = self.planner.plan(request)
+        gait = plan.gait
+        if gait.omega != self._raw_omega:
+            # a new frequency: shift its phases so that the x generator's argument
+            # omega*t + phase runs on continuously from the gait applied so far
+            prev = self._plan.gait
+            self._shift = _wrap(prev.omega * t + prev.phase_x - gait.omega * t - gait.phase_x)
+            self._raw_omega = gait.omega
+        if self._shift != 0.0:
+            gait = Gait(gait.amplitude_x, gait.amplitude_y, gait.omega,
+                        _wrap(gait.phase_x + self._shift), _wrap(gait.phase_y + self._shift))
+            plan = Plan(gait, plan.speed, plan.saturated, plan.reason)
+        if plan != self._plan:
+            self._plan = plan
+        self._state = LoopState(target, measured, request, self._integral, self._plan)
+
+
+__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW"]
