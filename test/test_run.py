@@ -90,8 +90,8 @@ def test_a_non_finite_state_is_a_model_failure(default_params):
         """The real stepper, with vy turned NaN from t = 11 ms on."""
         period, state = real.period, real.state
 
-        def advance(self, n, force):
-            chunk = real.advance(n, force)
+        def advance(self, n, external_force):
+            chunk = real.advance(n, external_force)
             data = chunk.data.copy()
             data[data[:, layout.R["t"]] > 0.0105, layout.R["vy"]] = math.nan
             return Chunk(data, chunk.outcome)

@@ -76,17 +76,17 @@ class CsvSink:
 
 
 def run(stepper: Stepper, duration: float, sink: CsvSink | None = None,
-        force: tuple[float, float] = (0.0, 0.0)) -> tuple[RunSummary, str | None]:
-    """Step ``stepper`` from its state for ``duration`` [s] under a constant external ``force``
-    [N], BLOCK periods per call (``Stepper.advance``), rows to ``sink``. Returns the summary of
-    every row stepped and the model failure that ended the run early (None if it ran to the
-    end); a non-finite row counts as a failure and is not kept."""
+        external_force: tuple[float, float] = (0.0, 0.0)) -> tuple[RunSummary, str | None]:
+    """Step ``stepper`` from its state for ``duration`` [s] under a constant ``external_force``
+    = (fx, fy) [N], BLOCK periods per call (``Stepper.advance``), rows to ``sink``. Returns the
+    summary of every row stepped and the model failure that ended the run early (None if it ran
+    to the end); a non-finite row counts as a failure and is not kept."""
     figures = RunFigures()
     last: State = stepper.state
     emit(np.array([state_row(last)]), figures, sink)
     left, failure = int(round(duration / stepper.period)), None
     while left > 0 and failure is None:
-        chunk = stepper.advance(min(BLOCK, left), force)
+        chunk = stepper.advance(min(BLOCK, left), external_force)
         rows = chunk_rows(chunk)
         finite = np.isfinite(rows).all(axis=1)
         if not finite.all():

@@ -54,7 +54,7 @@ def convergence_rows(device: Params) -> list[tuple]:
     stepper energy residual at 1 ms, reference residual, reference switches)."""
     rows = []
     for name, (p, force, what) in regimes(device).items():
-        ref = solve_reference(p, DURATION, force_ext=force, rtol=1e-12, atol=1e-14)
+        ref = solve_reference(p, DURATION, external_force=force, rtol=1e-12, atol=1e-14)
         errors, visited, residual = [], "", math.nan
         for period in PERIODS:
             st = Stepper(p, period)

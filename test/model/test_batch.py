@@ -174,7 +174,7 @@ def test_bad_arguments():
 
 def test_external_force_matches_single_stepper():
     b = BatchStepper([BASE, BASE])
-    b.set_external(np.array([40.0, -40.0]), 10.0)
+    b.set_external_force(np.array([40.0, -40.0]), 10.0)
     b.step(1000)
     for j, fx in enumerate((40.0, -40.0)):
         st = Stepper(BASE)

@@ -120,8 +120,8 @@ def test_default_scenario_walks_forward_in_contact(default_run):
 
 
 def test_same_inputs_give_bit_identical_outputs(default_params):
-    a = simulate(default_params, 1.0, force=(3.0, -2.0))
-    b = simulate(default_params, 1.0, force=(3.0, -2.0))
+    a = simulate(default_params, 1.0, external_force=(3.0, -2.0))
+    b = simulate(default_params, 1.0, external_force=(3.0, -2.0))
     assert a.data.tobytes() == b.data.tobytes()
 
 

@@ -109,9 +109,9 @@ def test_watchdog_drops_a_stale_command(make_sim, probe, executor, spin_until, w
     pub = connect(executor, wait_matched, probe)
     send(executor, spin_until, sim, pub, convert.force_to_wrench((PUSH, 0.0), 0))
     sim.advance(0.1)
-    assert sim.stepper.state.external == (PUSH, 0.0) and sim.stats.watchdog_timeouts == 0
+    assert sim.stepper.state.external_force == (PUSH, 0.0) and sim.stats.watchdog_timeouts == 0
     sim.advance(0.3)
-    assert sim.stepper.state.external == (0.0, 0.0) and sim.stats.watchdog_timeouts == 1
+    assert sim.stepper.state.external_force == (0.0, 0.0) and sim.stats.watchdog_timeouts == 1
     # Exactly command_timeout (200 steps) of force, then none.
     expected = reference(lambda k: (PUSH, 0.0) if k < 200 else (0.0, 0.0), 0.4,
                          x_amplitude=0.0, y_amplitude=0.0)
@@ -119,7 +119,7 @@ def test_watchdog_drops_a_stale_command(make_sim, probe, executor, spin_until, w
     # A fresh command re-arms it.
     send(executor, spin_until, sim, pub, convert.force_to_wrench((50.0, 10.0), 0))
     sim.advance(0.1)
-    assert sim.stepper.state.external == (50.0, 10.0)
+    assert sim.stepper.state.external_force == (50.0, 10.0)
 
 
 def test_reset_returns_to_rest_and_sim_time_keeps_running(make_sim, probe, executor, spin_until,
@@ -182,7 +182,7 @@ def test_bad_wrenches_are_refused_counted_and_never_applied(make_sim, probe, exe
     kinds = [kind for kind, *_ in BAD_WRENCHES]
     assert sim.stats.rejected == {k: kinds.count(k) for k in set(kinds)}
     sim.advance(0.1)  # still running, still applying the last good command
-    assert sim.stepper.state.external == (100.0, 0.0)
+    assert sim.stepper.state.external_force == (100.0, 0.0)
     assert spin_until(executor, lambda: len(probe.received["odom"]) == 10)
     sim.diagnostics_callback()
     assert spin_until(executor, lambda: probe.received["diagnostics"])

@@ -131,14 +131,14 @@ class MujocoRobots:
         cols = slice(None) if robot is None else robot
         self._ex[:, cols] = np.array(row)[:, None] if robot is None else np.array(row)
 
-    def step(self, n_steps: int = 1, force: tuple[float, float] = (0.0, 0.0),
+    def step(self, n_steps: int = 1, external_force: tuple[float, float] = (0.0, 0.0),
              excite: bool = True) -> None:
         """Advance ``n_steps`` MuJoCo steps with the built-in excitation (if ``excite``) plus
-        the constant ``force`` (fx, fy) [N] on every body."""
+        the constant ``external_force`` (fx, fy) [N] on every body."""
         mujoco = import_mujoco()
         m, d = self.model, self.data
         dt = m.opt.timestep
-        fx0, fy0 = float(force[0]), float(force[1])
+        fx0, fy0 = float(external_force[0]), float(external_force[1])
         for _ in range(n_steps):
             if excite:
                 fx, fy = self.excitation_forces(self.t + 0.5 * dt)

@@ -52,11 +52,12 @@ class MujocoRun:
 
 
 def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAULT_SETTINGS,
-               sample: float = 1.0e-3, t0: float = 0.0, force: tuple[float, float] = (0.0, 0.0),
+               sample: float = 1.0e-3, t0: float = 0.0,
+               external_force: tuple[float, float] = (0.0, 0.0),
                excite: bool = True, command=None, command_period: float = 1e-3) -> MujocoRun:
     """Simulate one robot for ``duration`` [s] from the settled rest state and sample it every
     ``sample`` [s] (a whole number of MuJoCo steps); count the modes at every MuJoCo step after
-    ``t0`` [s]. ``force``: constant extra force on the body [N]; ``excite``: apply the
+    ``t0`` [s]. ``external_force``: constant (fx, fy) on the body [N]; ``excite``: apply the
     built-in excitation ``params.excitation``; ``command``: an object whose ``force(t)`` [N]
     is added, held over each ``command_period`` [s] from its start as the Stepper holds it."""
     start = time.perf_counter()
@@ -82,7 +83,7 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
     ex = params.excitation
     ax, wx, px, ox = ex.x.amplitude, ex.x.omega, ex.x.phase, ex.x.offset
     ay, wy, py, oy = ex.y.amplitude, ex.y.omega, ex.y.phase, ex.y.offset
-    fx0, fy0 = float(force[0]), float(force[1])
+    fx0, fy0 = float(external_force[0]), float(external_force[1])
     v_stick, gap = settings.stick_velocity, settings.flight_gap
     pyramidal = robots.pyramidal
     qfrc, qpos, qvel, efc = d.qfrc_applied, d.qpos, d.qvel, d.efc_force
@@ -131,7 +132,7 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
                 key = int(step * dt / command_period + 1e-9)
                 if key != held_key:
                     held_key, held = key, command.force(key * command_period)
-                fx0, fy0 = float(force[0]) + held[0], float(force[1]) + held[1]
+                fx0, fy0 = float(external_force[0]) + held[0], float(external_force[1]) + held[1]
             if excite:
                 qfrc[vbx] = ax * math.sin(wx * tm + px) + ox + fx0
                 qfrc[vbz] = ay * math.sin(wy * tm + py) + oy + fy0

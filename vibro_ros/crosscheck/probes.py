@@ -55,7 +55,7 @@ def mechanism_creep(params: Params, settings: MujocoSettings = DEFAULT_SETTINGS,
     suspension keeps swinging under the step load; the average is over many swings)."""
     mu = settings.friction(params)
     push = fraction * mu * (params.m1 + settings.foot_mass(params)) * params.g
-    run = run_mujoco(params, duration, settings, force=(push, 0.0), excite=False)
+    run = run_mujoco(params, duration, settings, external_force=(push, 0.0), excite=False)
     half = len(run.t) // 2
     return float((run.feet_x[-1] - run.feet_x[half]) / (run.t[-1] - run.t[half]))
 

@@ -90,7 +90,7 @@ class BatchStepper:
                                                   self._A[j], 0.0, 0.0)
         self.count_liftoffs_from = 0.0
 
-    def set_external(self, fx, fy) -> None:
+    def set_external_force(self, fx, fy) -> None:
         """Constant external force on each body [N] (scalars or (n,) arrays), paper axes."""
         self.P[:, L.FX] = fx
         self.P[:, L.FY] = fy

@@ -114,12 +114,12 @@ def _past(sol, t_ev: float, s: np.ndarray, index: int, M, P, A, fx, fy, G):
 
 
 def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | None = None,
-                    force_ext: tuple[float, float] = (0.0, 0.0), method: str = "DOP853",
+                    external_force: tuple[float, float] = (0.0, 0.0), method: str = "DOP853",
                     rtol: float = 1e-10, atol: float = 1e-12, max_step: float = 2e-3,
                     initial: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
                     ) -> ReferenceResult:
     """Solve the hybrid model from rest (or a body offset/velocity ``initial`` = (x, y, vx, vy))
-    over [0, duration] s with a constant external force ``force_ext`` [N].
+    over [0, duration] s with a constant external force ``external_force`` = (fx, fy) [N].
 
     ``max_step`` [s] keeps trial stages near the solution (a wild trial step could leave the
     geometry where the slip law is undefined); it is far below the excitation period.
@@ -130,7 +130,7 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
     if not report.ok and not params.allow_unstable:
         raise WellPosednessError(report.message)
     P = lane_parameters(params, 1e-3)
-    fx, fy = float(force_ext[0]), float(force_ext[1])
+    fx, fy = float(external_force[0]), float(external_force[1])
     t_eval = np.linspace(0.0, duration, 2) if t_eval is None else np.asarray(t_eval, dtype=float)
     if t_eval.ndim != 1 or np.any(np.diff(t_eval) < 0) or t_eval[0] < 0 or t_eval[-1] > duration:
         raise ValueError("t_eval must be increasing times within [0, duration]")

@@ -95,15 +95,16 @@ class RunSummary:
 
 
 def simulate(params: Params, duration: float, *, period: float = 1e-3,
-             force: tuple[float, float] = (0.0, 0.0)) -> Trajectory:
-    """Step ``params`` from rest for ``duration`` [s] with a constant external ``force`` [N]."""
+             external_force: tuple[float, float] = (0.0, 0.0)) -> Trajectory:
+    """Step ``params`` from rest for ``duration`` [s] with a constant ``external_force``
+    = (fx, fy) [N]."""
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
     stepper = Stepper(params, period)
     n = int(round(duration / period))
     rows = [state_row(stepper.state)]
     for _ in range(n):
-        rows.append(state_row(stepper.step(force)))
+        rows.append(state_row(stepper.step(external_force)))
     return Trajectory(np.array(rows), period, stepper.state)
 
 

@@ -138,12 +138,13 @@ class Stepper:
         """RK4 sub-steps per period (more than one where stiff stops need them)."""
         return int(self._P[L.NSUB])
 
-    def step(self, force_ext: tuple[float, float] = (0.0, 0.0), *, record: bool = True) -> State | None:  # noqa: F811
-        """Advance one period with the external force ``force_ext`` = (fx, fy) [N] on the body
-        (paper axes), held over the period. Returns the new State (None when ``record`` is
+    def step(self, external_force: tuple[float, float] = (0.0, 0.0), *,  # noqa: F811
+             record: bool = True) -> State | None:
+        """Advance one period with ``external_force`` = (fx, fy) [N] on the body (paper axes),
+        held over the period. Returns the new State (None when ``record`` is
         False). A failed period raises SimulationError and leaves the stepper as it was."""
-        self._one_fx[0] = force_ext[0]
-        self._one_fy[0] = force_ext[1]
+        self._one_fx[0] = external_force[0]
+        self._one_fy[0] = external_force[1]
         if advance_lane(self._S, self._M, self._A, self._P, self._one_fx, self._one_fy,
                         self._one, *self._work) != 1:
             self._raise()
@@ -153,20 +154,21 @@ class Stepper:
         self._state = state_from_row(self._one[0])
         return self._state
 
-    def advance(self, n: int, force_ext=(0.0, 0.0)) -> Chunk:
-        """Advance ``n`` periods in one call; ``force_ext``: (fx, fy) [N] held throughout, or an
-        (n, 2) array of one force per period. Returns the periods' ends (a Chunk); a failed
+    def advance(self, n: int, external_force=(0.0, 0.0)) -> Chunk:
+        """Advance ``n`` periods in one call; ``external_force``: (fx, fy) [N] held throughout, or
+        an (n, 2) array of one force per period. Returns the periods' ends (a Chunk); a failed
         period ends the chunk early (``chunk.outcome``, also ``self.outcome``) without raising."""
         n = int(n)
         if n < 0:
             raise ValueError(f"n must be >= 0 periods, got {n!r}")
-        f = np.asarray(force_ext, dtype=float)
+        f = np.asarray(external_force, dtype=float)
         if f.shape == (2,):
             fx, fy = np.full(n, f[0]), np.full(n, f[1])
         elif f.shape == (n, 2):
             fx, fy = np.ascontiguousarray(f[:, 0]), np.ascontiguousarray(f[:, 1])
         else:
-            raise ValueError(f"force_ext must be (fx, fy) or shape ({n}, 2), got shape {f.shape}")
+            raise ValueError(f"external_force must be (fx, fy) or shape ({n}, 2), "
+                             f"got shape {f.shape}")
         rec = np.empty((n, L.NR))
         done = advance_lane(self._S, self._M, self._A, self._P, fx, fy, rec, *self._work)
         if done:
