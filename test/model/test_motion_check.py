@@ -31,7 +31,7 @@ def test_default_scenario_stays_up(default_params):
     assert check.ok, check.message
     assert check.duration == pytest.approx(4.0)
     # The figures describe the default gait: forward, centimetre-scale heave, no flight.
-    assert 0.1 < check.mean_speed < 0.3
+    assert 0.1 < check.average_speed < 0.3
     assert -default_params.body_clearance < check.y_min < 0.0 < check.y_max < 0.05
     assert check.flight_share == 0.0 and check.stop_share == 0.0
 

@@ -173,7 +173,7 @@ def test_excitation_can_change_between_steps(default_params):
     stepper.step()
     stepper.set_excitation(QUIET)
     s = stepper.step()
-    assert s.excitation == (0.0, 0.0)
+    assert s.applied_force == (0.0, 0.0)
     with pytest.raises(TypeError):
         stepper.set_excitation({"x": 1})
 

@@ -1,8 +1,9 @@
 """Rest geometry of the two legs and the exact static preloads (paper eqs. 2-7, 13).
 
-Leg 1 joins hinge A on the feet to hinge D on the body (k1, c1, rest angle phi20);
-leg 2 joins hinge B to D (k2, c2, rest angle phi10). Relative coordinates of D with
-respect to the feet: u (forward) and y (up), zero at rest. With h = l_db0*sin(phi10):
+Leg 1 joins hinge A on the feet to hinge D on the body (k1, c1, rest angle
+``Params.leg1_rest_angle`` = the paper's phi20); leg 2 joins hinge B to D (k2, c2, rest angle
+``Params.leg2_rest_angle`` = phi10). Relative coordinates of D with respect to the feet:
+u (forward) and y (up), zero at rest. With h = l_db0*sin(phi10):
 
     r_A = (-h*cot(phi20) + u, h + y)   (A -> D),    r_B = (l_db0*cos(phi10) + u, h + y)   (B -> D)
 """
@@ -40,9 +41,10 @@ class RestGeometry:
 
 def rest_geometry(p: Params) -> RestGeometry:
     """Rest geometry and exact preloads for ``p`` (legs are never parallel: Params checks)."""
-    h = p.l_db0 * math.sin(p.phi10)
-    a0x = -h * math.cos(p.phi20) / math.sin(p.phi20)
-    b0x = p.l_db0 * math.cos(p.phi10)
+    leg1, leg2 = p.leg1_rest_angle, p.leg2_rest_angle
+    h = p.l_db0 * math.sin(leg2)
+    a0x = -h * math.cos(leg1) / math.sin(leg1)
+    b0x = p.l_db0 * math.cos(leg2)
     # Same expression as the dynamics' lengths, so that dL = 0 exactly at rest.
     l10 = math.sqrt(a0x * a0x + h * h)
     l20 = math.sqrt(b0x * b0x + h * h)

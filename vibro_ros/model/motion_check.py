@@ -3,7 +3,7 @@
 The well-posedness verdict (:func:`vibro_ros.model.analysis.check_well_posed`) linearizes the
 legs about the rest state, so it covers small motions only: a set whose rest state is stable
 can still be driven by its excitation far from rest, where the hinged legs' geometry softens,
-and collapse (e.g. ``phi10 = pi/3`` with the default legs lands the body on the floor within
+and collapse (e.g. leg 2's rest angle ``phi10 = pi/3`` with the default legs lands the body on the floor within
 about 1.5 s). :func:`large_motion_check` runs the Stepper from rest for a few seconds and
 says what happened, in the terms the model uses for it:
 
@@ -37,7 +37,7 @@ class MotionCheck:
     outcome : "ok", "fails", "collapses" or "sinks" (module docstring);  ok : outcome == "ok"
     message : one sentence saying what happened;  time : when the problem started [s]
         (nan when ok);  duration : simulated time [s] (up to the failure)
-    mean_speed : body travel / duration [m/s];  y_min, y_max : body height range [m]
+    average_speed : body travel / duration [m/s];  y_min, y_max : body height range [m]
         relative to rest;  flight_share, stop_share : fraction of periods ending with the feet
         off the ground / with a leg on one of its end stops [-]
     """
@@ -46,7 +46,7 @@ class MotionCheck:
     message: str
     time: float
     duration: float
-    mean_speed: float
+    average_speed: float
     y_min: float
     y_max: float
     flight_share: float
@@ -112,7 +112,7 @@ def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
         if k > n - last:
             tail_sum += state.y
     t = done * period
-    figures = dict(duration=t, mean_speed=state.x / t if t > 0.0 else 0.0, y_min=y_min,
+    figures = dict(duration=t, average_speed=state.x / t if t > 0.0 else 0.0, y_min=y_min,
                    y_max=y_max, flight_share=flights / max(done, 1), stop_share=stops / max(done, 1))
     if failure is not None:
         before = ("" if math.isnan(touched) else
@@ -129,7 +129,7 @@ def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
                            f"{SINK_FRACTION:.0%} of its {1000 * -floor:.1f} mm clearance)",
                            n * period - last * period, **figures)
     return MotionCheck("ok", f"stays up for {t:g} s from rest: height {1000 * y_min:+.1f} to "
-                       f"{1000 * y_max:+.1f} mm, travel {figures['mean_speed']:+.3f} m/s, "
+                       f"{1000 * y_max:+.1f} mm, travel {figures['average_speed']:+.3f} m/s, "
                        f"{figures['flight_share']:.0%} of the time in flight, "
                        f"{figures['stop_share']:.0%} on a leg end stop", math.nan, **figures)
 

@@ -96,6 +96,16 @@ class Params:
     def __post_init__(self) -> None:
         _validate(self)
 
+    @property
+    def leg1_rest_angle(self) -> float:
+        """Rest angle of leg 1 (A-D) to the ground [rad]: the paper's (and the file's) ``phi20``."""
+        return self.phi20
+
+    @property
+    def leg2_rest_angle(self) -> float:
+        """Rest angle of leg 2 (B-D) to the ground [rad]: the paper's (and the file's) ``phi10``."""
+        return self.phi10
+
     def replace(self, **changes: Any) -> "Params":
         """A copy with ``changes`` applied (validated again)."""
         return dataclasses.replace(self, **changes)
@@ -187,19 +197,19 @@ def _validate(p: Params) -> None:
             raise ConfigError(f"excitation.{axis}: |amplitude| + |offset| = {peak!r} N exceeds "
                               f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight "
                               "m1*g), more than the model can integrate")
-    hinge_height = p.l_db0 * math.sin(p.phi10)
+    hinge_height = p.l_db0 * math.sin(p.leg2_rest_angle)
     if p.body_clearance >= hinge_height:
         raise ConfigError(f"parameter 'body_clearance' = {p.body_clearance!r} m must be below the "
                           f"hinge height l_db0*sin(phi10) = {hinge_height:.6g} m (the body's bottom "
                           "is under hinge D)")
     # Parallel legs cannot carry the weight (eq. 13 has no solution).
-    if abs(math.sin(p.phi10 - (math.pi - p.phi20))) < 1e-9:
+    if abs(math.sin(p.leg2_rest_angle - (math.pi - p.leg1_rest_angle))) < 1e-9:
         raise ConfigError(f"legs are parallel (phi10 = {p.phi10!r}, phi20 = {p.phi20!r} give "
                           "the same line): the static equilibrium has no solution")
     if p.foot_mass == 0.0:
         # Massless feet slip at a velocity set by the dampers' horizontal action.
-        e1x = math.cos(math.pi - p.phi20)
-        e2x = math.cos(p.phi10)
+        e1x = math.cos(math.pi - p.leg1_rest_angle)
+        e2x = math.cos(p.leg2_rest_angle)
         c_hh = p.c1 * e1x * e1x + p.c2 * e2x * e2x
         if c_hh <= 1e-12:
             raise ConfigError("massless feet (foot_mass = 0) need a damper that acts "

@@ -29,7 +29,7 @@ def state_row(s: State) -> tuple[float, ...]:
     e = s.energy
     return (s.t, s.x, s.y, s.vx, s.vy, s.ax, s.ay, s.feet_x, s.feet_z, s.feet_vx, int(s.mode),
             s.normal_force, s.friction_force, s.friction_utilization, s.leg_lengths[0],
-            s.leg_lengths[1], s.leg_forces[0], s.leg_forces[1], s.excitation[0], s.excitation[1],
+            s.leg_lengths[1], s.leg_forces[0], s.leg_forces[1], s.applied_force[0], s.applied_force[1],
             e.work_in, e.kinetic, e.spring, e.gravity, e.damper_loss, e.friction_loss,
             e.impact_loss, e.residual, s.feet_vz, s.body_normal_force, s.body_friction_force,
             int(s.body_contact), int(s.leg_stops[0]), int(s.leg_stops[1]), e.stop_loss,

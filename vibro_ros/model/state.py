@@ -97,8 +97,9 @@ class State:
     (exactly 0 in STICK); mode; normal_force N [N] (ground on feet, up) and friction_force T [N]
     (ground on feet, forward); friction_utilization |T|/(mu_s*N) (0 in flight);
     leg_lengths (L1 A-D, L2 B-D) [m] and leg_forces (S1, S2) [N], compression positive;
-    excitation: total force on the body (generator + external) [N]; external_force: the commanded
-    part [N];
+    applied_force: total force F1 applied on the body: the generator (``Params.excitation``) plus
+    the external force [N] (record/CSV columns excitation_x, excitation_y); external_force:
+    the commanded part [N];
     energy: the ledger; events: mode switches during the step that produced this state;
     feet_vz [m/s]: the feet's vertical velocity; body_normal_force, body_friction_force [N]:
     the floor's reaction on the body's bottom (up, forward; 0 when clear); body_contact
@@ -121,7 +122,7 @@ class State:
     friction_utilization: float
     leg_lengths: tuple[float, float]
     leg_forces: tuple[float, float]
-    excitation: tuple[float, float]
+    applied_force: tuple[float, float]
     external_force: tuple[float, float]
     energy: EnergyLedger
     events: int = 0
