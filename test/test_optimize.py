@@ -40,7 +40,7 @@ def test_base_values():
 
 
 def test_objective_ranks_candidates():
-    bounds = [Bound("amp_y", 0.0, 400.0), Bound("k1", 0.0, 2e4)]
+    bounds = [Bound("y_amplitude", 0.0, 400.0), Bound("k1", 0.0, 2e4)]
     obj = Objective(BASE, bounds, 1.5, 0.5, no_detach=True, period=1e-3)
     X = np.array([[100.0, 250.0, 100.0],      # walks / detaches (250 N vertical) / k1 = 0
                   [1e4, 1e4, 0.0]])

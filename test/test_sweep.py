@@ -65,6 +65,8 @@ def test_aliases():
     assert (q.excitation.x.amplitude, q.excitation.y.amplitude) == pytest.approx((200 * math.cos(math.pi / 6), 100.0))
     r = apply(BASE, {"force": 50.0})       # direction kept from the base (45 degrees)
     assert r.excitation.x.amplitude == pytest.approx(50 / math.sqrt(2))
+    # The excitation's names are the model's (Params.with_excitation).
+    assert apply(BASE, {"omega": 25.0, "y_offset": -3.0}) == BASE.with_excitation(omega=25.0, y_offset=-3.0)
     with pytest.raises(ConfigError, match="mu_k"):
         apply(BASE, {"mu_k": 0.9})
 
@@ -135,7 +137,7 @@ def dask_client():
 
 
 def test_dask_sweep_is_identical_to_local(dask_client):
-    axes = [parse_axis("omega=20:40:3"), parse_axis("amp_y=100,250")]   # 250 N: some flight
+    axes = [parse_axis("omega=20:40:3"), parse_axis("y_amplitude=100,250")]   # 250 N: some flight
     local = sweep(BASE, axes, duration=1.0, transient=0.2)
     remote = sweep(BASE, axes, duration=1.0, transient=0.2, chunk=2, client=dask_client)
     assert list(local.columns) == list(remote.columns)

@@ -2,8 +2,8 @@
 
 Differential evolution (scipy.optimize.differential_evolution, vectorized: each generation's
 whole population runs at once in the batch stepper) over bounded parameters, with the names
-of ``vibro-sweep`` (``omega``, ``phase_shift``, ``force``, ``force_angle``, ``amp_x``, ``k1``,
-...). Optional constraints: ``--budget F`` (amplitude norm sqrt(Ax^2 + Ay^2) of the periodic
+of ``vibro-sweep`` (``omega``, ``phase_shift``, ``force``, ``force_angle``, ``x_amplitude``,
+``k1``, ...). Optional constraints: ``--budget F`` (amplitude norm sqrt(Ax^2 + Ay^2) of the periodic
 force <= F newtons, a constraint the optimizer handles without simulating infeasible
 candidates) and ``--no-detach`` (a candidate whose feet lift off after the transient is
 ranked below every one that stays on the ground). Invalid candidates (no stable rest state,

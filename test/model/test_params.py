@@ -119,6 +119,13 @@ def test_frozen_and_replace_revalidates(default_params):
         default_params.with_excitation(z_omega=1.0)
 
 
+def test_excitation_names_one_axis_and_both_axes(default_params):
+    """x_omega sets one axis, omega both: the names vibro-sweep and vibro-optimize take too."""
+    both = default_params.with_excitation(omega=20.0, y_phase=0.5)
+    assert (both.excitation.x.omega, both.excitation.y.omega, both.excitation.y.phase) == (20.0, 20.0, 0.5)
+    assert both == default_params.with_excitation(x_omega=20.0, y_omega=20.0, y_phase=0.5)
+
+
 @pytest.mark.parametrize("axis, field", [("x", "offset"), ("y", "offset"), ("y", "amplitude")])
 def test_forces_beyond_what_the_model_integrates_are_refused(axis, field):
     base = Params()

@@ -110,16 +110,27 @@ class Params:
         """A copy with ``changes`` applied (validated again)."""
         return dataclasses.replace(self, **changes)
 
-    def with_excitation(self, **axis_values: float) -> "Params":
-        """A copy with excitation entries changed, e.g. ``with_excitation(x_omega=25.0)``."""
-        ex = {"x": dataclasses.asdict(self.excitation.x), "y": dataclasses.asdict(self.excitation.y)}
-        for key, value in axis_values.items():
-            axis, _, name = key.partition("_")
-            if axis not in ex or name not in ex[axis]:
-                raise ConfigError(f"unknown excitation entry {key!r}; expected x_/y_ + "
-                                  f"one of {sorted(ex['x'])}")
-            ex[axis][name] = value
-        return self.replace(excitation=Excitation(AxisExcitation(**ex["x"]), AxisExcitation(**ex["y"])))
+    def with_excitation(self, **entries: float) -> "Params":
+        """A copy with excitation entries changed (validated again).
+
+        Parameters
+        ----------
+        **entries : float
+            Code names of :data:`EXCITATION_NAMES`: ``x_omega=25.0`` one axis, ``omega=25.0``
+            both axes (units as the field: amplitude/offset [N], omega [rad/s], phase [rad]);
+            applied in the order given.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown name or a value the model refuses.
+        """
+        unknown = sorted(set(entries) - set(EXCITATION_NAMES))
+        if unknown:
+            raise ConfigError(f"unknown excitation entry {unknown[0]!r}; expected one of "
+                              f"{', '.join(EXCITATION_NAMES)}")
+        flat = {key: value for name, value in entries.items() for key in EXCITATION_NAMES[name]}
+        return params_from_flat(flat, self)
 
 
 # Allowed ranges, used by the validator and as ROS parameter descriptors.
@@ -146,6 +157,13 @@ SCALAR_RANGES: dict[str, tuple[float, float, bool, str]] = {
     "ground_damping": (0.0, math.inf, True, "floor contact damping under the body [N*s/m]"),
 }
 EXCITATION_FIELDS = ("amplitude", "omega", "phase", "offset")
+# The one naming scheme of excitation entries in code (Params.with_excitation, the sweep and
+# optimiser names): "<axis>_<field>" for one axis (x_omega), "<field>" for both (omega). Files
+# and ROS parameters use the dotted names they map to (excitation.x.omega).
+EXCITATION_NAMES: dict[str, tuple[str, ...]] = {
+    **{f"{axis}_{f}": (f"excitation.{axis}.{f}",) for axis in ("x", "y") for f in EXCITATION_FIELDS},
+    **{f: (f"excitation.x.{f}", f"excitation.y.{f}") for f in EXCITATION_FIELDS},
+}
 # Largest force per axis the model is asked to integrate, in body weights (m1*g): a finite
 # force is not enough (1e200 N turns the state into inf/NaN within one period), and beyond
 # ~1000 g the body moves metres per millisecond, outside anything the legs can represent.

@@ -9,7 +9,8 @@ vertical amplitude and the detachment (line plots, or heat maps).
 SPEC: ``START:STOP:NUM`` (evenly spaced), ``START:STOP:NUM:log`` (geometric), or a list
 ``V1,V2,...``; values may use ``pi`` (``-pi:pi:25``). NAME: a model parameter as in
 ``params_to_flat`` (``k1``, ``mu_s``, ``excitation.x.omega``, ...) or an alias (see
-``--list``): ``omega``/``freq_hz`` (both axes), ``amplitude``, ``amp_x``/``amp_y``,
+``--list``): the excitation's ``x_omega``, ``y_amplitude``, ... (one axis) and ``omega``,
+``amplitude``, ``phase``, ``offset`` (both axes) as in ``Params.with_excitation``, ``freq_hz``,
 ``phase_shift`` (phase of F1y minus phase of F1x), ``force``/``force_angle`` (amplitude norm
 and direction of (F1x, F1y) amplitudes), ``c`` (c1 and c2).
 

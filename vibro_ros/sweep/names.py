@@ -6,22 +6,15 @@ from __future__ import annotations
 import math
 
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.model.params import MODEL_KEYS, SCALAR_RANGES, Params, params_from_flat, params_to_flat
+from vibro_ros.model.params import (EXCITATION_NAMES, EXCITATION_UNITS, MODEL_KEYS, SCALAR_RANGES, Params,
+                                    params_from_flat, params_to_flat)
 
 DIRECT = tuple(sorted(MODEL_KEYS - {"allow_unstable"}))
-# alias -> (flat names it sets, factor)
+# alias -> (flat names it sets, factor). The excitation's are the model's code names
+# (EXCITATION_NAMES: x_omega one axis, omega both), as in Params.with_excitation.
 ALIASES: dict[str, tuple[tuple[str, ...], float]] = {
-    "omega": (("excitation.x.omega", "excitation.y.omega"), 1.0),
+    **{name: (keys, 1.0) for name, keys in EXCITATION_NAMES.items()},
     "freq_hz": (("excitation.x.omega", "excitation.y.omega"), 2.0 * math.pi),
-    "amplitude": (("excitation.x.amplitude", "excitation.y.amplitude"), 1.0),
-    "amp_x": (("excitation.x.amplitude",), 1.0),
-    "amp_y": (("excitation.y.amplitude",), 1.0),
-    "omega_x": (("excitation.x.omega",), 1.0),
-    "omega_y": (("excitation.y.omega",), 1.0),
-    "phase_x": (("excitation.x.phase",), 1.0),
-    "phase_y": (("excitation.y.phase",), 1.0),
-    "offset_x": (("excitation.x.offset",), 1.0),
-    "offset_y": (("excitation.y.offset",), 1.0),
     "c": (("c1", "c2"), 1.0),
 }
 # Derived parameters, applied after the others: what they set.
@@ -30,12 +23,11 @@ DERIVED = {
     "force": ("excitation.x.amplitude", "excitation.y.amplitude"),
     "force_angle": ("excitation.x.amplitude", "excitation.y.amplitude"),
 }
-UNITS = {"omega": "rad/s", "freq_hz": "Hz", "amplitude": "N", "amp_x": "N", "amp_y": "N",
-         "omega_x": "rad/s", "omega_y": "rad/s", "phase_x": "rad", "phase_y": "rad",
-         "offset_x": "N", "offset_y": "N", "c": "N*s/m", "phase_shift": "rad", "force": "N",
+UNITS = {**{name: EXCITATION_UNITS[name.rpartition("_")[2]] for name in EXCITATION_NAMES},
+         "freq_hz": "Hz", "c": "N*s/m", "phase_shift": "rad", "force": "N",
          "force_angle": "rad", "k1": "N/m", "k2": "N/m", "c1": "N*s/m", "c2": "N*s/m",
          "m1": "kg", "foot_mass": "kg", "mu_s": "-", "mu_k": "-"}
-NONNEGATIVE = {"omega", "freq_hz", "omega_x", "omega_y", "force", "excitation.x.omega",
+NONNEGATIVE = {"omega", "freq_hz", "x_omega", "y_omega", "force", "excitation.x.omega",
                "excitation.y.omega", "c"}
 
 
