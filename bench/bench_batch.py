@@ -118,7 +118,7 @@ def distance_errors(base, mj_settings: dict) -> dict[str, tuple[float, float]]:
     ref = np.array([solve_reference(p, ACCURACY).s[-1, 0] for p in params])
     b = BatchStepper(params, PERIOD)
     b.step(int(round(ACCURACY / PERIOD)))
-    finals = {"batch": np.array(b.S[0])}
+    finals = {"batch": np.array(b.s[:, 0])}
     for name, settings in mj_settings.items():
         from vibro_ros.crosscheck.mujoco_model import build_model
         robots = build_model(params, settings, n_robots=len(params))
@@ -185,7 +185,7 @@ def main(argv=None) -> int:
         row["loop"] = len(pick) * span / wall
         loop_final = np.array([[getattr(st.state, k) for k in ("x", "y", "vx", "vy", "feet_x", "feet_z")]
                                for st in steppers]).T
-        worst = max(worst, float(np.max(np.abs(b.S[:6][:, pick] - loop_final))))
+        worst = max(worst, float(np.max(np.abs(b.s[pick, :6].T - loop_final))))
         for key, settings in (("mujoco", mj), ("mujoco_1ms", mj1)):
             row[key] = None
             if settings is None or n > args.mujoco_max:

@@ -103,7 +103,7 @@ def test_lanes_are_independent():
     for j in (1, 3):
         alone = BatchStepper([params[j]])
         alone.step(800)
-        np.testing.assert_array_equal(alone.S[:, 0], together.S[:, j])
+        np.testing.assert_array_equal(alone.s[0], together.s[j])
 
 
 def test_invalid_lanes_are_reported_not_raised():
@@ -146,7 +146,7 @@ def test_lane_stops_where_the_single_stepper_raises(params):
     assert k * 1e-3 <= st.outcome.time < (k + 1) * 1e-3
     kind = [w for w in STOP_KINDS if w in message]
     assert kind, message
-    np.testing.assert_array_equal(b.S[:6, 1], st._S[:6])
+    np.testing.assert_array_equal(b.s[1, :6], st.s[:6])
 
 
 def test_window_is_whole_excitation_periods():
@@ -180,7 +180,7 @@ def test_external_force_matches_single_stepper():
         st = Stepper(BASE)
         for _ in range(1000):
             st.step((fx, 10.0), record=False)
-        assert abs(st._S[0] - b.S[0, j]) <= TOL and abs(st._S[2] - b.S[2, j]) <= TOL
+        assert abs(st.s[0] - b.s[j, 0]) <= TOL and abs(st.s[2] - b.s[j, 2]) <= TOL
 
 
 def test_random_parameter_sets_match_lane_by_lane():
@@ -217,5 +217,5 @@ def test_random_parameter_sets_match_lane_by_lane():
                 break
         else:
             assert b.valid[j], f"lane {j}: {b.status[j]}"
-        np.testing.assert_array_equal(b.S[:6, j], st._S[:6], err_msg=f"lane {j}")
+        np.testing.assert_array_equal(b.s[j, :6], st.s[:6], err_msg=f"lane {j}")
     assert stopped < len(params) - 3          # most lanes run on (the total physics)

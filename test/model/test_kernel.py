@@ -98,7 +98,7 @@ def test_batch_lanes_with_many_switches_per_period_are_the_single_stepper():
         st = Stepper(p, period)
         chunk = st.advance(n)
         assert chunk.outcome.ok and b.valid[j], (name, chunk.outcome, b.status[j])
-        np.testing.assert_array_equal(b.S[:, j], st._S, err_msg=name)
+        np.testing.assert_array_equal(b.s[j], st.s, err_msg=name)
         assert b.events[j] == chunk["events"].sum(), name
         most = max(most, int(chunk["events"].max()))
         floor = max(floor, chunk["body_contact"].max())

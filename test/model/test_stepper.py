@@ -134,6 +134,15 @@ def test_reset_returns_to_rest_and_runs_identically(default_params):
     assert first == again
 
 
+def test_hybrid_state_vector_is_the_state_and_read_only(default_params):
+    """Stepper.s: the layout slots (x, y, vx, vy, feet x, z, vx, vz, ...) of the State it gave."""
+    stepper = Stepper(default_params)
+    s = stepper.step()
+    assert tuple(stepper.s[:8]) == (s.x, s.y, s.vx, s.vy, s.feet_x, s.feet_z, s.feet_vx, s.feet_vz)
+    with pytest.raises(ValueError, match="read-only"):
+        stepper.s[0] = 1.0
+
+
 def test_switch_is_located_to_the_event_tolerance():
     """The kernel's Illinois steps (the code its find_switch runs) bracket a root to the
     tolerance, ending just past it."""

@@ -6,8 +6,9 @@ bit, events included; lanes run in parallel over the cores (numba ``prange``). A
 single stepper would stop with an error is frozen at the start of the period it failed in
 and reported in ``status`` / ``outcomes``, never raising.
 
-Array orientation: one row per lane (``lanes, slots``) inside; ``S`` is exposed as the
-(slots, lanes) view that earlier versions returned (rows: layout.NS slots).
+Array orientation, as everywhere in the model: one row per lane, sample or period, the last
+axis the slots (``s``: (lanes, layout.NS), like ``ReferenceResult.s`` (times, NS) and
+``Stepper.s`` (NS,)).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ class BatchStepper:
         A lane without a stable rest state (and not ``allow_unstable``) is frozen and
         reported in ``status`` instead of raising WellPosednessError.
 
-    Attributes: ``S`` (NS, n) state view; ``mode`` (n,) feet Mode codes; ``valid`` (n,) bool;
+    Attributes: ``s`` (n, NS) hybrid states (read-only view, lane j is row j); ``mode`` (n,) feet Mode codes; ``valid`` (n,) bool;
     ``status`` list of "ok" or why a lane stopped; ``outcomes`` list of Outcome; ``time`` [s].
     """
 
@@ -112,10 +113,12 @@ class BatchStepper:
         return self._steps * self.period
 
     @property
-    def S(self) -> np.ndarray:
-        """State, shape (NS, n): rows as in layout (x1, y1, vx1, vy1, xf, zf, vxf, vzf, energy
-        quadratures); a view, lane j is column j."""
-        return self._S.T
+    def s(self) -> np.ndarray:
+        """Hybrid states, shape (n, NS): lane j is row j, columns the layout slots (x1, y1 [m],
+        vx1, vy1 [m/s], xf, zf [m], vxf, vzf [m/s], energy quadratures [J]); a read-only view."""
+        view = self._S.view()
+        view.flags.writeable = False
+        return view
 
     @property
     def mode(self) -> np.ndarray:

@@ -120,7 +120,17 @@ class Stepper:
         return self._state
 
     @property
+    def s(self) -> np.ndarray:
+        """Hybrid state, shape (NS,): the layout slots (x1, y1 [m], vx1, vy1 [m/s], xf, zf [m],
+        vxf, vzf [m/s], energy quadratures [J]), as a row of ``BatchStepper.s`` and
+        ``ReferenceResult.s``; a read-only view."""
+        view = self._S.view()
+        view.flags.writeable = False
+        return view
+
+    @property
     def mode(self) -> Mode:
+        """The feet's contact mode after the last step."""
         return _MODES[int(self._M[L.FEET])]
 
     @property
