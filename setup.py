@@ -14,6 +14,9 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
+    # PEP 561: the package ships its inline type hints (type checkers read them from an
+    # unzipped install, hence zip_safe=False).
+    package_data={package_name: ["py.typed"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
@@ -24,7 +27,7 @@ setup(
     python_requires=">=3.10",
     # Runtime libraries come from package.xml (rosdep) or requirements.txt (pip), as in ros2/examples.
     install_requires=["setuptools"],
-    zip_safe=True,
+    zip_safe=False,
     maintainer="vibro_ros maintainers",
     maintainer_email="maintainers@vibro-ros.invalid",
     description="ROS 2 simulator of a vibration-driven robot's suspension, run as a virtual device",

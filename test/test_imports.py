@@ -5,6 +5,8 @@ it. Read from the sources (ast), so a cycle is caught before anything imports it
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -150,3 +152,16 @@ def test_the_model_imports_nothing_above_it(name):
     above = {t for t in GRAPH[name][1]
              if package_of(t) not in ("vibro_ros.model", "vibro_ros.exceptions")}
     assert above == set()
+
+
+def test_the_public_api_is_exported_and_the_reference_solver_loads_on_use():
+    """``from vibro_ros.model import ...`` gives every public name; the reference solver (and
+    scipy.integrate, ~1 s to import) loads only when asked for, so the node starts without it."""
+    script = ("import sys, vibro_ros.model as m\n"
+              "assert 'scipy.integrate' not in sys.modules, 'scipy.integrate imported eagerly'\n"
+              "missing = [n for n in m.__all__ if getattr(m, n, None) is None]\n"
+              "assert not missing, missing\n"
+              "from vibro_ros.model import Params, Stepper, BatchStepper, simulate, solve_reference, analyze\n"
+              "assert solve_reference.__module__ == 'vibro_ros.model.reference'\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr

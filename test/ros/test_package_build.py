@@ -47,6 +47,8 @@ def test_install_layout(workspace):
     assert (prefix / "share/vibro_ros/package.xml").is_file()
     assert (prefix / "share/vibro_ros/config/default.yaml").is_file()
     assert (prefix / "share/vibro_ros/launch/sim.launch.py").is_file()
+    # PEP 561 marker next to the installed modules: type checkers use the inline hints.
+    assert [p.parent.name for p in prefix.rglob("site-packages/vibro_ros/py.typed")] == ["vibro_ros"]
     for name in EXECUTABLES:
         exe = prefix / "lib" / "vibro_ros" / name
         assert exe.is_file() and os.access(exe, os.X_OK), exe
