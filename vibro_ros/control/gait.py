@@ -1,7 +1,7 @@
 """A gait: one setting of the sim's built-in excitation generator (no offsets).
 
-The generator drives the body with ``F1x = amplitude_x*sin(omega*t + phase_x)`` and
-``F1y = amplitude_y*sin(omega*t + phase_y)`` (paper axes, t the sim time since its reset).
+The generator drives the body with ``F1x = x_amplitude*sin(omega*t + x_phase)`` and
+``F1y = y_amplitude*sin(omega*t + y_phase)`` (paper axes, t the sim time since its reset).
 """
 
 from __future__ import annotations
@@ -9,33 +9,33 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from vibro_ros.model.params import AxisExcitation, Excitation, Params
+from vibro_ros.model.params import EXCITATION_NAMES, AxisExcitation, Excitation, Params
 
 
 @dataclass(frozen=True)
 class Gait:
     """One excitation setting.
 
-    amplitude_x, amplitude_y : force amplitudes [N] (>= 0); both 0 is the stop gait
+    x_amplitude, y_amplitude : force amplitudes [N] (>= 0); both 0 is the stop gait
     omega : excitation frequency [rad/s], both axes
-    phase_x, phase_y : phases [rad] of the two axes (offsets are 0)
+    x_phase, y_phase : phases [rad] of the two axes (offsets are 0)
     """
 
-    amplitude_x: float
-    amplitude_y: float
+    x_amplitude: float
+    y_amplitude: float
     omega: float
-    phase_x: float = 0.0
-    phase_y: float = 0.0
+    x_phase: float = 0.0
+    y_phase: float = 0.0
 
     @property
     def force(self) -> float:
-        """Force amplitude [N]: the norm of (amplitude_x, amplitude_y)."""
-        return math.hypot(self.amplitude_x, self.amplitude_y)
+        """Force amplitude [N]: the norm of (x_amplitude, y_amplitude)."""
+        return math.hypot(self.x_amplitude, self.y_amplitude)
 
     @property
     def is_stop(self) -> bool:
         """True when the gait applies no force."""
-        return self.amplitude_x == 0.0 and self.amplitude_y == 0.0
+        return self.x_amplitude == 0.0 and self.y_amplitude == 0.0
 
     @property
     def period(self) -> float:
@@ -48,26 +48,26 @@ class Gait:
         if f == 0.0:
             raise ValueError("a stop gait has no direction to scale")
         k = force / f
-        return Gait(self.amplitude_x * k, self.amplitude_y * k, self.omega, self.phase_x,
-                    self.phase_y)
+        return Gait(self.x_amplitude * k, self.y_amplitude * k, self.omega, self.x_phase,
+                    self.y_phase)
 
     def stopped(self) -> "Gait":
         """The stop gait of this family: amplitudes 0, omega and phases kept (so that the
         generator's phase stays continuous when the robot starts again)."""
-        return Gait(0.0, 0.0, self.omega, self.phase_x, self.phase_y)
+        return Gait(0.0, 0.0, self.omega, self.x_phase, self.y_phase)
 
     def excitation(self) -> Excitation:
         """The model's generator for this gait."""
-        return Excitation(AxisExcitation(self.amplitude_x, self.omega, self.phase_x, 0.0),
-                          AxisExcitation(self.amplitude_y, self.omega, self.phase_y, 0.0))
+        return Excitation(AxisExcitation(self.x_amplitude, self.omega, self.x_phase, 0.0),
+                          AxisExcitation(self.y_amplitude, self.omega, self.y_phase, 0.0))
 
     def parameters(self) -> dict[str, float]:
-        """The sim's ROS parameter names and values of this gait (one atomic set)."""
-        out: dict[str, float] = {}
-        for axis, ex in (("x", self.excitation().x), ("y", self.excitation().y)):
-            for name in ("amplitude", "omega", "phase", "offset"):
-                out[f"excitation.{axis}.{name}"] = float(getattr(ex, name))
-        return out
+        """The sim's ROS parameter names (the dotted file names) and values of this gait,
+        every excitation entry (one atomic set)."""
+        values = {"x_amplitude": self.x_amplitude, "y_amplitude": self.y_amplitude,
+                  "x_omega": self.omega, "y_omega": self.omega, "x_phase": self.x_phase,
+                  "y_phase": self.y_phase, "x_offset": 0.0, "y_offset": 0.0}
+        return {EXCITATION_NAMES[name][0]: float(v) for name, v in values.items()}
 
     @classmethod
     def from_params(cls, params: Params) -> "Gait":

@@ -203,31 +203,36 @@ class SpeedLoop:
 
     def _replan(self, t: float, measured: float | None, error: float) -> None:
         target = self._target
-        if target == 0.0:
-            request = 0.0
+        lo, hi = self.planner.reachable
+        clamped = ""
+        if target == 0.0 or not lo <= target <= hi:
+            # stop, or a target out of reach: the planner's own answer (saturated, with its
+            # reason); no correction to learn
+            request = target
             self._integral = 0.0
         else:
-            lo, hi = self.planner.reachable
-            request = target + self.kp * error + self._integral
-            # never request the other direction, nor beyond the reachable range
-            if target > 0:
-                request = min(max(request, 0.0), hi) if hi > 0 else target
-            else:
-                request = max(min(request, 0.0), lo) if lo < 0 else target
+            wanted = target + self.kp * error + self._integral
+            # never the other direction, never beyond the reachable range
+            request = min(max(wanted, 0.0), hi) if target > 0 else max(min(wanted, 0.0), lo)
+            if request != wanted:
+                clamped = (f"the loop's request {wanted:.3f} m/s (target {target:.3f} m/s + "
+                           f"correction) is held at {request:.3f} m/s: {self.planner.range_text()}")
             if request == 0.0:
                 request = math.copysign(1e-9, target)
             self._integral = min(max(self._integral, lo - target), hi - target)
         plan = self.planner.plan(request)
+        if clamped and not plan.saturated:
+            plan = Plan(plan.gait, plan.speed, True, clamped)
         gait = plan.gait
         if gait.omega != self._raw_omega:
             # a new frequency: shift its phases so that the x generator's argument
             # omega*t + phase runs on continuously from the gait applied so far
             prev = self._plan.gait
-            self._shift = _wrap(prev.omega * t + prev.phase_x - gait.omega * t - gait.phase_x)
+            self._shift = _wrap(prev.omega * t + prev.x_phase - gait.omega * t - gait.x_phase)
             self._raw_omega = gait.omega
         if self._shift != 0.0:
-            gait = Gait(gait.amplitude_x, gait.amplitude_y, gait.omega,
-                        _wrap(gait.phase_x + self._shift), _wrap(gait.phase_y + self._shift))
+            gait = Gait(gait.x_amplitude, gait.y_amplitude, gait.omega,
+                        _wrap(gait.x_phase + self._shift), _wrap(gait.y_phase + self._shift))
             plan = Plan(gait, plan.speed, plan.saturated, plan.reason)
         if plan != self._plan:
             self._plan = plan

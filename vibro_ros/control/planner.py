@@ -92,8 +92,8 @@ def families(speed_map: SpeedMap) -> list[Family]:
     groups: dict[tuple, list[int]] = {}
     for j, g in enumerate(speed_map.gaits):
         f = g.force
-        key = (round(g.omega, _DIGITS), round(g.phase_x, _DIGITS), round(g.phase_y, _DIGITS),
-               round(math.atan2(g.amplitude_y, g.amplitude_x), _DIGITS) if f > 0 else None)
+        key = (round(g.omega, _DIGITS), round(g.x_phase, _DIGITS), round(g.y_phase, _DIGITS),
+               round(math.atan2(g.y_amplitude, g.x_amplitude), _DIGITS) if f > 0 else None)
         groups.setdefault(key, []).append(j)
     zeros = {k[:3]: idx for k, idx in groups.items() if k[3] is None}
     out = []

@@ -41,7 +41,7 @@ class ScheduleRun:
     """A closed-loop run, one entry per odometry sample.
 
     t : (m,) [s];  target : (m,) [m/s];  measured : (m,) [m/s] (the loop's mean speed over
-    whole periods, NaN before a whole window);  force, amplitude_x, amplitude_y : (m,) [N]
+    whole periods, NaN before a whole window);  force, x_amplitude, y_amplitude : (m,) [N]
     of the gait applied;  saturated : (m,) bool;  request : (m,) [m/s] (what the loop asked
     the planner for);  steps : the program;  lifted_off : lift-offs of the feet during the
     run;  failure : the model's failure message, "" if none."""
@@ -51,8 +51,8 @@ class ScheduleRun:
     measured: np.ndarray
     request: np.ndarray
     force: np.ndarray
-    amplitude_x: np.ndarray
-    amplitude_y: np.ndarray
+    x_amplitude: np.ndarray
+    y_amplitude: np.ndarray
     saturated: np.ndarray
     steps: tuple[tuple[float, float], ...]
     lifted_off: int
@@ -94,7 +94,7 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
             st.set_excitation(gait.excitation())
         s = loop.state
         for k, v in (("t", t), ("target", target), ("request", s.request), ("force", gait.force),
-                     ("ax", gait.amplitude_x), ("ay", gait.amplitude_y),
+                     ("ax", gait.x_amplitude), ("ay", gait.y_amplitude),
                      ("measured", np.nan if s.measured is None else s.measured)):
             cols[k][i] = v
         sat[i] = plan.saturated

@@ -15,7 +15,7 @@ import numpy as np
 from vibro_ros.control.gait import Gait
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import Params
-from vibro_ros.sweep.names import ALIASES, DERIVED, apply
+from vibro_ros.sweep.names import ALIASES, DERIVED, DIRECT, apply
 from vibro_ros.sweep.runner import natural_frequencies, run_lanes
 from vibro_ros.sweep.table import read_csv
 
@@ -33,7 +33,8 @@ DURATION = 3.0       # [s] per lane
 TRANSIENT = 1.0      # [s] left out of the mean speed
 # Columns of a vibro-sweep CSV that may vary between the lanes of a speed map: excitation only.
 _EXCITATION_AXES = frozenset(n for n, (targets, _) in ALIASES.items()
-                             if all(t.startswith("excitation.") for t in targets)) | set(DERIVED)
+                             if all(t.startswith("excitation.") for t in targets)) | \
+    set(DERIVED) | {n for n in DIRECT if n.startswith("excitation.")}
 
 
 @dataclass(frozen=True)
@@ -41,8 +42,8 @@ class ControlRanges:
     """The excitation a speed map covers: families (omega x direction x phase shift), each
     with ``forces`` force amplitudes from 0 to its cap.
 
-    omegas [rad/s]; angles [rad]: force direction to the ground; phase_shifts [rad]: phase_y
-    minus phase_x; max_force [N]: the largest force amplitude allowed. A family's cap is the
+    omegas [rad/s]; angles [rad]: force direction to the ground; phase_shifts [rad]: y_phase
+    minus x_phase; max_force [N]: the largest force amplitude allowed. A family's cap is the
     smaller of max_force and the force whose vertical part equals the robot's weight
     ``weight`` [N] (beyond it the feet are unloaded every period: no use for a gait that
     stays on the ground, so the grid spends no lanes there).
@@ -187,16 +188,16 @@ class SpeedMap:
                    f"loaded: {path.name}", status=status, slow_period=slow_period(params))
 
     def save(self, path: str | Path) -> None:
-        """Write the map as a vibro-sweep-style CSV (amp_x, amp_y, omega, phase_x, phase_y,
+        """Write the map as a vibro-sweep-style CSV (x_amplitude, y_amplitude, omega, x_phase, y_phase,
         valid, status, mean_speed, detached), readable by :meth:`load`."""
         with open(path, "w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(["lane", "amp_x", "amp_y", "omega", "phase_x", "phase_y", "valid",
+            w.writerow(["lane", "x_amplitude", "y_amplitude", "omega", "x_phase", "y_phase", "valid",
                         "status", "mean_speed", "detached"])
             for j, g in enumerate(self.gaits):
                 status = self.status[j] if self.status else "ok"
-                w.writerow([j, repr(g.amplitude_x), repr(g.amplitude_y), repr(g.omega),
-                            repr(g.phase_x), repr(g.phase_y), str(bool(self.valid[j])).lower(),
+                w.writerow([j, repr(g.x_amplitude), repr(g.y_amplitude), repr(g.omega),
+                            repr(g.x_phase), repr(g.y_phase), str(bool(self.valid[j])).lower(),
                             status, repr(float(self.mean_speed[j])),
                             str(bool(self.lifts_off[j])).lower()])
 

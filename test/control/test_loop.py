@@ -1,0 +1,82 @@
+"""The speed estimator over whole periods and the PI loop's rules (anti-windup, resets,
+determinism), on synthetic odometry."""
+
+import math
+
+import pytest
+
+from vibro_ros.control import Planner, SpeedEstimator, SpeedLoop
+from test_planner import PROPORTIONAL, make_map
+
+OMEGA = 30.0
+T = 2 * math.pi / OMEGA
+
+
+def odom(v, a=0.02, rate=100.0, until=3.0, t0=0.0):
+    """Samples of a gait walking at v [m/s] with a swing of a [m] at OMEGA."""
+    n = int(until * rate)
+    return [(t0 + k / rate, v * (t0 + k / rate) + a * math.sin(OMEGA * (t0 + k / rate)))
+            for k in range(1, n + 1)]
+
+
+def test_mean_over_whole_periods_cancels_the_swing():
+    est = SpeedEstimator(3 * T)
+    for t, x in odom(0.1):
+        est.add(t, x)
+    assert est.speed() == pytest.approx(0.1, abs=1e-3)       # interpolation error only
+    # over a window that is not a whole number of periods the swing leaks in
+    assert abs(est.speed(2.5 * T) - 0.1) > 0.01
+
+
+def test_estimator_waits_for_a_whole_window_and_restarts_when_time_goes_back():
+    est = SpeedEstimator(1.0)
+    for t, x in odom(0.1, until=0.9):
+        est.add(t, x)
+    assert est.speed() is None
+    for t, x in odom(0.1, t0=0.9, until=0.2):
+        est.add(t, x)
+    assert est.speed() is not None
+    est.add(0.05, 0.0)                  # the sim was reset
+    assert est.speed() is None
+
+
+def planner():
+    return Planner(make_map({(OMEGA, 30, 0.0): PROPORTIONAL}))
+
+
+def run(loop, robot_gain, target, until, t0=0.0, x0=0.0, rate=100.0):
+    """The loop on a robot whose speed is robot_gain x the map's; returns the last plan, x."""
+    x, plan = x0, loop.state.plan
+    for k in range(1, int(until * rate) + 1):
+        t = t0 + k / rate
+        x += robot_gain * plan.speed / rate
+        plan = loop.update(t, x, target)
+    return plan, x
+
+
+def test_integral_corrects_a_slower_robot_and_is_held_at_saturation():
+    loop = SpeedLoop(planner())
+    plan, x = run(loop, 0.8, 0.2, 20.0)
+    assert loop.state.measured == pytest.approx(0.2, rel=0.02)
+    assert plan.gait.force == pytest.approx(250.0, rel=0.03)      # 0.25 m/s on the map
+    # a robot that can never reach the target: the request stops at the reachable maximum
+    plan, _ = run(loop, 0.5, 0.39, 30.0, t0=20.0, x0=x)
+    assert plan.saturated and loop.state.request == pytest.approx(0.4)
+    assert loop.state.integral == pytest.approx(0.4 - 0.39)
+
+
+def test_target_changes_scale_or_reset_the_integral_and_zero_stops_at_once():
+    loop = SpeedLoop(planner())
+    _, x = run(loop, 0.8, 0.2, 20.0)
+    i = loop.state.integral
+    assert i > 0.04
+    loop.update(20.01, x, 0.1)
+    assert loop.state.integral == pytest.approx(i / 2)
+    plan = loop.update(20.02, x, 0.0)
+    assert plan.gait.is_stop and loop.state.integral == 0.0
+
+
+def test_the_loop_is_deterministic():
+    a, b = SpeedLoop(planner()), SpeedLoop(planner())
+    assert run(a, 0.9, 0.15, 5.0) == run(b, 0.9, 0.15, 5.0)
+    assert a.state == b.state
