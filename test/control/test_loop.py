@@ -80,3 +80,12 @@ def test_the_loop_is_deterministic():
     a, b = SpeedLoop(planner()), SpeedLoop(planner())
     assert run(a, 0.9, 0.15, 5.0) == run(b, 0.9, 0.15, 5.0)
     assert a.state == b.state
+
+
+def test_control_imports_no_ros():
+    import subprocess
+    import sys
+    code = ("import sys, vibro_ros.control, vibro_ros.control.report; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

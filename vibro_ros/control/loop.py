@@ -9,6 +9,7 @@ sample (the sim time under use_sim_time) and the position.
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -148,6 +149,7 @@ class SpeedLoop:
         self.stop_window = slow if math.isfinite(slow) else self.window
         self.estimator = SpeedEstimator(max(self.window, self.stop_window))
         self.settle = self.window if settle is None else float(settle)
+        self.shaper_delay = slow / 2.0 if math.isfinite(slow) else 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -160,6 +162,8 @@ class SpeedLoop:
         self._plan = self.planner.plan(0.0)
         self._raw_omega = self._plan.gait.omega
         self._shift = 0.0
+        self._history: list[tuple[float, Plan]] = []
+        self._applied = self._plan
         self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
 
     @property
@@ -199,7 +203,39 @@ class SpeedLoop:
         else:
             self._state = LoopState(self._target, measured, self._state.request,
                                     self._integral, self._plan)
-        return self._plan
+        applied = self._shaped(t)
+        self._state = dataclasses.replace(self._state, plan=applied)
+        return applied
+
+    def _shaped(self, t: float) -> Plan:
+        """The plan to apply at ``t``: the planned force shaped against the slow mode (half
+        the step now, the other half half a slow period later: a zero-vibration shaper for
+        the mode the force envelope rings), within one family; a stop, a start from another
+        family or a map without a slow period get the plan at once."""
+        if not self._history or self._history[-1][1] is not self._plan:
+            self._history.append((t, self._plan))
+        delayed = None
+        while self._history and self._history[0][0] <= t - self.shaper_delay:
+            delayed = self._history.pop(0)
+        if delayed is not None:
+            self._history.insert(0, delayed)
+        raw = self._plan
+        old = delayed[1] if delayed is not None else None
+        if raw.gait.is_stop or old is None or old is raw or \
+                (old.gait.omega, old.gait.x_phase, old.gait.y_phase) != \
+                (raw.gait.omega, raw.gait.x_phase, raw.gait.y_phase):
+            applied = raw
+        else:
+            force = 0.5 * (raw.gait.force + old.gait.force)
+            if force == raw.gait.force:
+                applied = raw
+            else:
+                fam = self.planner.family(self._target)
+                speed = fam.speed_at(force) if fam is not None else raw.speed
+                applied = Plan(raw.gait.scaled(force), speed, raw.saturated, raw.reason)
+        if applied != self._applied:
+            self._applied = applied
+        return self._applied
 
     def _replan(self, t: float, measured: float | None, error: float) -> None:
         target = self._target
