@@ -19,7 +19,16 @@ from vibro_ros.exceptions import ConfigError
 class AxisExcitation:
     """One axis of the built-in periodic force: ``amplitude*sin(omega*t + phase) + offset``.
 
-    amplitude [N], omega [rad/s], phase [rad], offset [N].
+    Attributes
+    ----------
+    amplitude : float
+        Amplitude [N].
+    omega : float
+        Angular frequency [rad/s], >= 0.
+    phase : float
+        Phase at t = 0 [rad].
+    offset : float
+        Constant part [N].
     """
 
     amplitude: float = 0.0
@@ -28,19 +37,49 @@ class AxisExcitation:
     offset: float = 0.0
 
     def force(self, t: float) -> float:
-        """Force [N] at time ``t`` [s]."""
+        """The force at a time.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        float
+            amplitude*sin(omega*t + phase) + offset [N].
+        """
         return self.amplitude * math.sin(self.omega * t + self.phase) + self.offset
 
 
 @dataclass(frozen=True)
 class Excitation:
-    """The built-in generator F1 = (F1x, F1y) acting on the body (paper axes)."""
+    """The built-in generator F1 = (F1x, F1y) acting on the body (paper axes).
+
+    Attributes
+    ----------
+    x : AxisExcitation
+        The forward component F1x.
+    y : AxisExcitation
+        The upward component F1y.
+    """
 
     x: AxisExcitation = field(default_factory=AxisExcitation)
     y: AxisExcitation = field(default_factory=AxisExcitation)
 
     def force(self, t: float) -> tuple[float, float]:
-        """(F1x, F1y) [N] at time ``t`` [s]."""
+        """The generator's force at a time.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        tuple of float, shape (2,)
+            (F1x, F1y) [N], paper axes.
+        """
         return self.x.force(t), self.y.force(t)
 
 
@@ -52,23 +91,53 @@ PAPER_EXCITATION = Excitation(
 
 @dataclass(frozen=True)
 class Params:
-    """The model's parameter set. Defaults are the ``default`` scenario (MODEL.md).
+    """The model's parameter set (frozen, validated on construction).
 
-    m1 : body mass [kg];  foot_mass : feet mass [kg], 0 = massless feet (the paper's model,
-        config/massless.yaml); the device default is 1 kg (docs/model.md)
-    k1, k2 : leg stiffnesses [N/m];  c1, c2 : leg damping [N*s/m]
-    mu_s, mu_k : static and kinetic friction coefficients [-]
-    l_db0 : rest length of leg 2 (D-B) [m]
-    phi10, phi20 : rest angles of leg 2 and leg 1 to the ground [rad], in (0, pi)
-    g : gravity [m/s^2];  excitation : built-in periodic force on the body
-    stop_min_ratio, stop_max_ratio : each leg's length is kept within
-        [stop_min_ratio*L_i0, stop_max_ratio*L_i0] (L_i0: its rest length) by an end stop [-]
-    stop_stiffness [N/m], stop_damping [N*s/m] : the end stops' unilateral spring-damper
-        (the force never pulls); stop_stiffness = 0 removes the stops
-    body_clearance : gap between the body's bottom and the floor at rest [m] (< hinge height)
-    ground_stiffness [N/m], ground_damping [N*s/m] : the floor's compliant, unilateral
-        contact with the body's bottom (Coulomb friction mu_s/mu_k, exact stick/slip)
-    allow_unstable : run even if the rest state is not stable (explicit override)
+    Defaults are the ``default`` scenario, the device (MODEL.md, config/default.yaml). The
+    field names are the scenario-file keys and the sim's ROS parameter names (``excitation``
+    as ``excitation.x.omega`` etc.).
+
+    Attributes
+    ----------
+    m1 : float
+        Body mass [kg].
+    k1, k2 : float
+        Stiffness of leg 1 (A-D) and leg 2 (B-D) [N/m].
+    c1, c2 : float
+        Damping of leg 1 and leg 2 [N*s/m].
+    mu_s, mu_k : float
+        Static and kinetic friction coefficients [-], mu_k <= mu_s.
+    l_db0 : float
+        Rest length of leg 2 (D-B) [m].
+    phi10, phi20 : float
+        The paper's rest angles to the ground [rad], in (0, pi): ``phi10`` is leg 2's,
+        ``phi20`` leg 1's (code uses :attr:`leg2_rest_angle`, :attr:`leg1_rest_angle`).
+    g : float
+        Gravity [m/s^2].
+    foot_mass : float
+        Feet mass [kg]; 0 = massless feet (the paper's model, config/massless.yaml).
+    stop_min_ratio, stop_max_ratio : float
+        Each leg's length is kept within [stop_min_ratio*L_i0, stop_max_ratio*L_i0]
+        (L_i0: its rest length) by an end stop [-].
+    stop_stiffness, stop_damping : float
+        The end stops' unilateral spring-damper [N/m], [N*s/m] (it never pulls);
+        stop_stiffness = 0 removes the stops.
+    body_clearance : float
+        Gap between the body's bottom and the floor at rest [m] (below the hinge height).
+    ground_stiffness, ground_damping : float
+        The floor's compliant, unilateral contact with the body's bottom [N/m], [N*s/m]
+        (Coulomb friction mu_s/mu_k, exact stick/slip).
+    excitation : Excitation
+        The built-in periodic force on the body (the generator).
+    allow_unstable : bool
+        Run even if the rest state is not stable (explicit override).
+
+    Raises
+    ------
+    ConfigError
+        On construction, for a value outside its range (``SCALAR_RANGES``), mu_k > mu_s,
+        parallel legs, a clearance above the hinge height, an excitation beyond
+        :func:`force_limit`, or massless feet without a horizontal damper.
     """
 
     m1: float = 30.0
@@ -107,7 +176,18 @@ class Params:
         return self.phi10
 
     def replace(self, **changes: Any) -> "Params":
-        """A copy with ``changes`` applied (validated again)."""
+        """A copy with fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and new values (units as the fields).
+
+        Returns
+        -------
+        Params
+            The new parameter set; ConfigError if it is invalid.
+        """
         return dataclasses.replace(self, **changes)
 
     def with_excitation(self, **entries: float) -> "Params":
@@ -172,8 +252,20 @@ EXCITATION_UNITS = {"amplitude": "N", "omega": "rad/s", "phase": "rad", "offset"
 
 
 def force_limit(p: Params) -> float:
-    """Largest force [N] per axis the model integrates: FORCE_LIMIT_WEIGHTS body weights.
-    Bounds the built-in generator (``|amplitude| + |offset|``) and the node's ``max_force``."""
+    """Largest force per axis the model integrates: FORCE_LIMIT_WEIGHTS body weights.
+
+    Bounds the built-in generator (``|amplitude| + |offset|``) and the node's ``max_force``.
+
+    Parameters
+    ----------
+    p : Params
+        The parameter set (its m1 [kg] and g [m/s^2]).
+
+    Returns
+    -------
+    float
+        FORCE_LIMIT_WEIGHTS * m1 * g [N].
+    """
     return FORCE_LIMIT_WEIGHTS * p.m1 * p.g
 
 
@@ -236,7 +328,18 @@ def _validate(p: Params) -> None:
 
 
 def params_to_flat(p: Params) -> dict[str, Any]:
-    """Flat ``{name: value}`` mapping with dotted excitation names (the ROS parameter names)."""
+    """The parameter set as flat names, as in scenario files and ROS parameters.
+
+    Parameters
+    ----------
+    p : Params
+        The parameter set.
+
+    Returns
+    -------
+    dict of str to float or bool
+        Every field by name (SI units), the excitation as ``excitation.x.omega`` etc.
+    """
     flat: dict[str, Any] = {name: getattr(p, name) for name in SCALAR_RANGES}
     for axis in ("x", "y"):
         for fname in EXCITATION_FIELDS:
@@ -249,7 +352,25 @@ MODEL_KEYS = frozenset(params_to_flat(Params()))
 
 
 def params_from_flat(values: Mapping[str, Any], base: Params | None = None) -> Params:
-    """Build a Params from flat names (see :func:`params_to_flat`); missing ones keep ``base``."""
+    """Build a Params from flat names (as :func:`params_to_flat` gives them).
+
+    Parameters
+    ----------
+    values : mapping of str to float or bool
+        Flat names and values (SI units); the names not given keep ``base``'s.
+    base : Params, optional
+        The set the values change (default ``Params()``).
+
+    Returns
+    -------
+    Params
+        The validated parameter set.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name or an invalid value or combination.
+    """
     unknown = sorted(set(values) - MODEL_KEYS)
     if unknown:
         raise ConfigError(f"unknown model parameter(s) {unknown}; known: {sorted(MODEL_KEYS)}")

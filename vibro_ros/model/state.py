@@ -44,15 +44,25 @@ class BodyContact(enum.IntEnum):
 class EnergyLedger:
     """Energy account since the last reset [J]; all zero at rest.
 
-    work_in: work of the excitation F1 (generator + external) on the body.
-    kinetic, spring, gravity: current kinetic energy, spring potential (preload included:
-        P*dL + k*dL^2/2 per leg) and gravity potential relative to rest.
-    damper_loss, friction_loss: energy dissipated by the dampers and by sliding friction.
-    impact_loss: energy lost at the discrete events of idealized massless feet (instant leg
-        relaxation at lift-off, touchdown) or in plastic touchdown of massive feet.
-    stop_loss: energy dissipated in the legs' end stops; ground_loss: in the floor's contact
-        damper under the body (its friction is in friction_loss).
-    residual: work_in - (kinetic + spring + gravity + losses); zero for an exact solution.
+    Attributes
+    ----------
+    work_in : float
+        Work of the excitation F1 (generator + external force) on the body [J].
+    kinetic, spring, gravity : float
+        Current kinetic energy, spring potential (preload included: P*dL + k*dL^2/2 per leg)
+        and gravity potential relative to rest [J].
+    damper_loss, friction_loss : float
+        Energy dissipated by the leg dampers and by sliding friction [J].
+    impact_loss : float
+        Energy lost at the discrete events of idealized massless feet (instant leg relaxation
+        at lift-off, touchdown) or in plastic touchdown of massive feet [J].
+    stop_loss, ground_loss : float
+        Energy dissipated in the legs' end stops, and in the floor's contact damper under the
+        body (its friction is in ``friction_loss``) [J].
+
+    Notes
+    -----
+    ``residual`` = work_in - (stored + dissipated) is zero for an exact solution.
     """
 
     work_in: float = 0.0
@@ -78,11 +88,20 @@ class EnergyLedger:
 
     @property
     def residual(self) -> float:
+        """work_in - stored - dissipated [J]: what the integration lost or made up."""
         return self.work_in - self.stored - self.dissipated
 
     def relative_residual(self) -> float:
-        """|residual| relative to the largest energy flow in the ledger, that scale floored at
-        ``ENERGY_FLOOR`` so that rounding in a ledger of ~1e-16 J does not count as an error."""
+        """|residual| relative to the largest energy flow in the ledger [-].
+
+        The scale is floored at ``ENERGY_FLOOR`` [J] so that rounding in a ledger of ~1e-16 J
+        does not count as an error.
+
+        Returns
+        -------
+        float
+            |residual| / max(|work_in|, dissipated, |kinetic|, |spring|, |gravity|, floor).
+        """
         scale = max(abs(self.work_in), self.dissipated, abs(self.kinetic), abs(self.spring),
                     abs(self.gravity), ENERGY_FLOOR)
         return abs(self.residual) / scale
@@ -90,20 +109,49 @@ class EnergyLedger:
 
 @dataclass(frozen=True)
 class State:
-    """Everything the model knows after a step (SI, paper axes: x forward, y up).
+    """Everything the model knows after a step (SI units, paper axes: x forward, y up).
 
-    t [s]; body mass centre x, y [m] relative to rest, vx, vy [m/s], ax, ay [m/s^2];
-    feet_x, feet_z [m]: feet position along and above the ground; feet_vx [m/s]: slip velocity
-    (exactly 0 in STICK); mode; normal_force N [N] (ground on feet, up) and friction_force T [N]
-    (ground on feet, forward); friction_utilization |T|/(mu_s*N) (0 in flight);
-    leg_lengths (L1 A-D, L2 B-D) [m] and leg_forces (S1, S2) [N], compression positive;
-    applied_force: total force F1 applied on the body: the generator (``Params.excitation``) plus
-    the external force [N] (record/CSV columns excitation_x, excitation_y); external_force:
-    the commanded part [N];
-    energy: the ledger; events: mode switches during the step that produced this state;
-    feet_vz [m/s]: the feet's vertical velocity; body_normal_force, body_friction_force [N]:
-    the floor's reaction on the body's bottom (up, forward; 0 when clear); body_contact
-    (BodyContact) and leg_stops (StopState of leg 1, leg 2): the states of those contacts.
+    Attributes
+    ----------
+    t : float
+        Simulated time [s].
+    x, y : float
+        Body mass centre relative to rest [m].
+    vx, vy : float
+        Body velocity [m/s].
+    ax, ay : float
+        Body acceleration [m/s^2].
+    feet_x, feet_z : float
+        Feet position along and above the ground [m].
+    feet_vx : float
+        Slip velocity of the feet [m/s] (exactly 0 in STICK).
+    mode : Mode
+        Contact mode of the feet.
+    normal_force, friction_force : float
+        Ground reaction on the feet [N]: N up and T forward.
+    friction_utilization : float
+        |T| / (mu_s * N) [-] (0 in flight).
+    leg_lengths : tuple of float, shape (2,)
+        (L1 A-D, L2 B-D) [m].
+    leg_forces : tuple of float, shape (2,)
+        Axial forces (S1, S2) [N], compression positive.
+    applied_force : tuple of float, shape (2,)
+        Total force F1 = (fx, fy) applied on the body [N]: the generator (``Params.excitation``)
+        plus the external force (record/CSV columns excitation_x, excitation_y).
+    external_force : tuple of float, shape (2,)
+        The commanded part of ``applied_force`` (fx, fy) [N].
+    energy : EnergyLedger
+        The energy account since the reset [J].
+    events : int
+        Mode switches during the step that produced this state.
+    feet_vz : float
+        Vertical velocity of the feet [m/s].
+    body_normal_force, body_friction_force : float
+        The floor's reaction on the body's bottom [N] (up, forward; 0 when clear).
+    body_contact : BodyContact
+        State of the body's floor contact.
+    leg_stops : tuple of StopState, shape (2,)
+        End-stop states of leg 1 and leg 2.
     """
 
     t: float

@@ -30,9 +30,16 @@ _BODY = tuple(BodyContact)
 
 
 class Chunk:
-    """Periods advanced by one :meth:`Stepper.advance` call: ``data`` (n, len(RECORD)), one row
-    per period end, columns ``layout.RECORD`` (SI, paper axes); ``chunk["x"]`` is a column.
-    ``outcome``: how the chunk ended (rows stop at a failed period)."""
+    """Periods advanced by one :meth:`Stepper.advance` call.
+
+    Attributes
+    ----------
+    data : ndarray, shape (n, len(layout.RECORD))
+        One row per period end, columns ``layout.RECORD`` (SI units, paper axes);
+        ``chunk["x"]`` is the column ``x`` [m], shape (n,).
+    outcome : Outcome
+        How the chunk ended: the rows stop before a failed period.
+    """
 
     __slots__ = ("data", "outcome")
 
@@ -48,7 +55,18 @@ class Chunk:
 
 
 def state_from_row(row) -> State:
-    """The State of one record row (layout.RECORD), with Python floats."""
+    """The State of one record row.
+
+    Parameters
+    ----------
+    row : ndarray, shape (len(layout.RECORD),)
+        One row of a Chunk (SI units).
+
+    Returns
+    -------
+    State
+        The same values as Python floats and enums.
+    """
     r = row.tolist()
     e = EnergyLedger(r[23], r[24], r[25], r[26], r[27], r[28], r[29], r[30], r[31])
     return State(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], _MODES[int(r[11])],
@@ -66,7 +84,23 @@ class Stepper:
         The parameter set; refused with WellPosednessError if the rest state is not stable
         unless ``params.allow_unstable``.
     period : float
-        Physics period [s] (default 1 ms); stiff contacts are sub-stepped inside it.
+        Physics period [s] (default 1 ms), in (0, 0.1]; stiff contacts are sub-stepped
+        inside it.
+
+    Attributes
+    ----------
+    params : Params
+        The parameter set in use (its excitation as last set).
+    period : float
+        Physics period [s].
+
+    Raises
+    ------
+    WellPosednessError
+        The rest state is not stable, or the period cannot resolve the fastest dynamics
+        (unless ``params.allow_unstable``).
+    ValueError
+        For a period outside (0, 0.1] s.
     """
 
     def __init__(self, params: Params, period: float = 1e-3) -> None:
@@ -86,7 +120,25 @@ class Stepper:
 
     # ----------------------------------------------------------------- control
     def reset(self, *, x: float = 0.0, y: float = 0.0, vx: float = 0.0, vy: float = 0.0) -> State:
-        """Back to rest (or to a body offset [m] / velocity [m/s] with the feet at rest)."""
+        """Back to rest, or to a body offset and velocity with the feet at rest.
+
+        Parameters
+        ----------
+        x, y : float
+            Body offset from rest [m].
+        vx, vy : float
+            Body velocity [m/s].
+
+        Returns
+        -------
+        State
+            The state at t = 0.
+
+        Raises
+        ------
+        SimulationError
+            When that state has no ground contact or puts the body's bottom below the floor.
+        """
         self._S = np.zeros(L.NS)
         self._S[:4] = (x, y, vx, vy)
         self._M = np.zeros(L.NM, dtype=np.int64)
@@ -105,7 +157,13 @@ class Stepper:
         return self._state
 
     def set_excitation(self, excitation: Excitation) -> None:
-        """Replace the built-in generator from the next step on (the model stays as it is)."""
+        """Replace the built-in generator from the next step on (the state stays as it is).
+
+        Parameters
+        ----------
+        excitation : Excitation
+            The new generator (forces [N], omega [rad/s], phase [rad]).
+        """
         if not isinstance(excitation, Excitation):
             raise TypeError(f"excitation must be an Excitation, got {excitation!r}")
         self.params = self.params.replace(excitation=excitation)
@@ -114,7 +172,7 @@ class Stepper:
 
     @property
     def state(self) -> State:
-        """The state after the last step (or the reset)."""
+        """State: the state after the last step (or the reset)."""
         if self._state is None:
             self._state = state_from_row(self._one[0])
         return self._state
@@ -150,9 +208,26 @@ class Stepper:
 
     def step(self, external_force: tuple[float, float] = (0.0, 0.0), *,  # noqa: F811
              record: bool = True) -> State | None:
-        """Advance one period with ``external_force`` = (fx, fy) [N] on the body (paper axes),
-        held over the period. Returns the new State (None when ``record`` is
-        False). A failed period raises SimulationError and leaves the stepper as it was."""
+        """Advance one period.
+
+        Parameters
+        ----------
+        external_force : tuple of float, shape (2,)
+            (fx, fy) [N] on the body (paper axes), held over the period, added to the
+            generator.
+        record : bool
+            Build the State (False: skip it, the fast path when only the last one is read).
+
+        Returns
+        -------
+        State or None
+            The state at the period's end (None when ``record`` is False).
+
+        Raises
+        ------
+        SimulationError
+            The period failed (``.outcome`` says how); the stepper is left as it was.
+        """
         self._one_fx[0] = external_force[0]
         self._one_fy[0] = external_force[1]
         if advance_lane(self._S, self._M, self._A, self._P, self._one_fx, self._one_fy,
@@ -165,9 +240,26 @@ class Stepper:
         return self._state
 
     def advance(self, n: int, external_force=(0.0, 0.0)) -> Chunk:
-        """Advance ``n`` periods in one call; ``external_force``: (fx, fy) [N] held throughout, or
-        an (n, 2) array of one force per period. Returns the periods' ends (a Chunk); a failed
-        period ends the chunk early (``chunk.outcome``, also ``self.outcome``) without raising."""
+        """Advance ``n`` periods in one call (the same bits as ``n`` calls of :meth:`step`).
+
+        Parameters
+        ----------
+        n : int
+            Number of periods, >= 0.
+        external_force : array_like, shape (2,) or (n, 2)
+            (fx, fy) [N] held throughout, or one force per period.
+
+        Returns
+        -------
+        Chunk
+            The periods' ends, shape (m, len(layout.RECORD)) with m <= n: a failed period
+            ends the chunk early (``chunk.outcome``, also ``self.outcome``) without raising.
+
+        Raises
+        ------
+        ValueError
+            For n < 0 or a force of another shape.
+        """
         n = int(n)
         if n < 0:
             raise ValueError(f"n must be >= 0 periods, got {n!r}")
