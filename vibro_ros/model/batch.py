@@ -45,8 +45,28 @@ class BatchStepper:
         A lane without a stable rest state (and not ``allow_unstable``) is frozen and
         reported in ``status`` instead of raising WellPosednessError.
 
-    Attributes: ``s`` (n, NS) hybrid states (read-only view, lane j is row j); ``mode`` (n,) feet Mode codes; ``valid`` (n,) bool;
-    ``status`` list of "ok" or why a lane stopped; ``outcomes`` list of Outcome; ``time`` [s].
+    Attributes
+    ----------
+    n : int
+        Number of lanes.
+    params : list of Params
+        The lanes' parameter sets.
+    period : float
+        Physics period [s].
+    P : ndarray, shape (n, layout.NP)
+        The lanes' kernel parameters (rows named in ``layout.P_NAMES``).
+
+    Raises
+    ------
+    WellPosednessError
+        A lane has no stable rest state (unless ``allow_invalid`` or its ``allow_unstable``).
+    ValueError, TypeError
+        For a period outside (0, 0.1] s, no lanes, or an entry that is not a Params.
+
+    Notes
+    -----
+    The per-lane properties (``s``, ``mode``, ``valid``, ``status``, ``outcomes``, ...) have
+    one row or entry per lane, in the order of ``params``.
     """
 
     def __init__(self, params: Sequence[Params], period: float = 1e-3, *,
@@ -92,13 +112,19 @@ class BatchStepper:
         self.count_liftoffs_from = 0.0
 
     def set_external_force(self, fx, fy) -> None:
-        """Constant external force on each body [N] (scalars or (n,) arrays), paper axes."""
+        """Set a constant external force on each body, from the next step on.
+
+        Parameters
+        ----------
+        fx, fy : float or array_like, shape (n,)
+            Forward and upward force on each lane's body [N] (paper axes).
+        """
         self.P[:, L.FX] = fx
         self.P[:, L.FY] = fy
 
     @property
     def count_liftoffs_from(self) -> float:
-        """Lift-offs before this time [s] are not counted in ``liftoffs``."""
+        """float: lift-offs before this time [s] are not counted in ``liftoffs``."""
         return self._lift_from
 
     @count_liftoffs_from.setter
@@ -109,7 +135,7 @@ class BatchStepper:
 
     @property
     def time(self) -> float:
-        """Simulated time [s] (an integer number of periods)."""
+        """float: simulated time [s] (an integer number of periods)."""
         return self._steps * self.period
 
     @property
@@ -122,32 +148,32 @@ class BatchStepper:
 
     @property
     def mode(self) -> np.ndarray:
-        """(n,) feet Mode codes."""
+        """ndarray of int64, shape (n,): the feet's Mode codes (a view)."""
         return self._M[:, L.FEET]
 
     @property
     def valid(self) -> np.ndarray:
-        """(n,) True where the lane has run without failure."""
+        """ndarray of bool, shape (n,): True where the lane has run without failure."""
         return self._M[:, L.OUTCOME] == L.OK
 
     @property
     def liftoffs(self) -> np.ndarray:
-        """(n,) lift-offs into flight since ``count_liftoffs_from``."""
+        """ndarray, shape (n,): lift-offs into flight since ``count_liftoffs_from``."""
         return self._M[:, L.LIFTOFFS]
 
     @property
     def events(self) -> np.ndarray:
-        """(n,) mode switches (feet, stops, floor) each lane has made since the reset."""
+        """ndarray, shape (n,): mode switches (feet, stops, floor) per lane since the reset."""
         return self._M[:, L.EVENTS]
 
     @property
     def jump_loss(self) -> np.ndarray:
-        """(n,) impact losses booked so far [J]."""
+        """ndarray, shape (n,): impact losses booked so far [J]."""
         return self._A[:, L.IMPACT]
 
     @property
     def outcomes(self) -> list[Outcome]:
-        """How each lane stands: Outcome kind "ok", a failure kind, or "invalid" (refused)."""
+        """list of Outcome, length n: kind "ok", a failure kind, or "invalid" (refused)."""
         out = []
         for j in range(self.n):
             code = int(self._M[j, L.OUTCOME])
@@ -161,21 +187,33 @@ class BatchStepper:
 
     @property
     def status(self) -> list[str]:
-        """Per lane: "ok", or the reason it stopped (the Outcome's message)."""
+        """list of str, length n: "ok", or why the lane stopped (its Outcome's message)."""
         return ["ok" if o.ok else o.message for o in self.outcomes]
 
     # -------------------------------------------------------------------- step
     def step(self, n_steps: int = 1) -> None:
-        """Advance every valid lane by ``n_steps`` periods (lanes in parallel)."""
+        """Advance every valid lane by some periods (lanes in parallel).
+
+        Parameters
+        ----------
+        n_steps : int
+            Number of periods; a lane that fails stops at the start of its failed period.
+        """
         advance_lanes(self._S, self._M, self._A, self.P, int(n_steps))
         self._steps += int(n_steps)
 
     # ------------------------------------------------------------------ output
     def output(self) -> dict[str, np.ndarray]:
-        """Per-lane quantities of the current state (SI, paper axes): every column of
-        layout.RECORD (x, y, vx, vy, feet_x, feet_z, feet_vx (0 in STICK), feet_vz, mode,
-        normal_force, friction_force, the energy ledger terms ...) plus residual and
-        relative_residual of the energy ledger."""
+        """Per-lane quantities of the current state (SI units, paper axes).
+
+        Returns
+        -------
+        dict of str to ndarray, shape (n,)
+            Every column of layout.RECORD (x, y [m], vx, vy [m/s], feet_x, feet_z [m],
+            feet_vx (0 in STICK), feet_vz [m/s], mode, normal_force, friction_force [N], the
+            energy ledger terms [J] ...) plus the ledger's ``residual`` [J] and
+            ``relative_residual`` [-].
+        """
         rec = np.empty((self.n, L.NR))
         with np.errstate(all="ignore"):
             record_lanes(self._S, self._M, self._A, self.P, rec)
@@ -197,12 +235,29 @@ class BatchStepper:
     # --------------------------------------------------------------------- run
     def run(self, duration: float, transient: float = 0.0, *,
             progress: Callable[[int, int], None] | None = None) -> BatchResult:
-        """Reset, step ``duration`` [s] and summarize the window after ``transient`` [s].
+        """Reset, step every lane and summarize the window after the transient.
 
-        Mean speed is measured over a whole number of excitation periods inside the window
-        where the excitation is periodic (see :func:`window_steps`); maxima and mode shares
-        are sampled at every period end in the window. ``progress(done, total)`` is called
-        about a hundred times.
+        Parameters
+        ----------
+        duration : float
+            Simulated time from rest [s], > 0.
+        transient : float
+            Time left out of the figures [s], in [0, duration).
+        progress : callable, optional
+            ``progress(done, total)`` in periods, called about a hundred times.
+
+        Returns
+        -------
+        BatchResult
+            The figures per lane. The mean speed is measured over a whole number of
+            excitation periods inside the window where the excitation is periodic
+            (:func:`window_steps`); maxima and mode shares are sampled at every period end
+            in the window.
+
+        Raises
+        ------
+        ValueError
+            For a duration or transient out of range.
         """
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
             raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
@@ -237,9 +292,26 @@ class BatchStepper:
 
 
 def window_steps(wx, wy, ax, ay, available: int, period: float) -> np.ndarray:
-    """Steps of each lane's speed window: the largest whole number of excitation periods that
-    fits in ``available`` steps (rounded to a step) when the excitation is periodic with one
-    frequency, else all ``available`` steps. wx, wy [rad/s], ax, ay [N]: per-lane arrays."""
+    """Steps of each lane's speed window.
+
+    Parameters
+    ----------
+    wx, wy : array_like, shape (n,)
+        Excitation frequencies per lane [rad/s].
+    ax, ay : array_like, shape (n,)
+        Excitation amplitudes per lane [N] (an axis with 0 is off).
+    available : int
+        Periods after the transient.
+    period : float
+        Physics period [s].
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        The largest whole number of excitation periods that fits in ``available`` steps
+        (rounded to a step) where the excitation is periodic with one frequency, else
+        ``available``; at least 1.
+    """
     wx, wy = np.asarray(wx, float), np.asarray(wy, float)
     on_x = (np.asarray(ax) != 0.0) & (wx > 0.0)
     on_y = (np.asarray(ay) != 0.0) & (wy > 0.0)
@@ -253,19 +325,37 @@ def window_steps(wx, wy, ax, ay, available: int, period: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Figures of a batch run, one entry per lane (SI, paper axes).
+    """Figures of a batch run, one entry per lane (SI units, paper axes).
 
-    valid: the lane ran to the end; status: "ok" or why it stopped (its figures are then NaN).
-    mean_speed [m/s]: steady walking speed (docs/model.md, "Figures of a run"): the feet's
-    displacement over the window / window length (window [s]:
-    whole excitation periods after the transient; over whole periods of a periodic motion the
-    body travels the same, but the feet carry no bias from a slowly decaying body oscillation). y_amplitude [m]: half the peak-to-peak body
-    height; y_max_abs [m]; vx_max, vy_max_abs [m/s] (period-end samples after the transient).
-    mode_share (n, 4): fraction of period ends in STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT.
-    detached: in flight after the transient (a lift-off then, or a period end in FLIGHT);
-    liftoffs: lift-offs into flight after the transient.
-    energy_residual [-]: |ledger residual| / largest energy flow at the end (as State.energy).
-    x_final [m]: body position at the end.
+    Attributes
+    ----------
+    duration, transient, period : float
+        The run's simulated time, the transient left out, the physics period [s].
+    valid : ndarray of bool, shape (n,)
+        The lane ran to the end.
+    status : tuple of str, length n
+        "ok" or why the lane stopped (its figures are then NaN).
+    mean_speed : ndarray, shape (n,)
+        Steady walking speed [m/s] (docs/model.md, "Figures of a run"): the feet's
+        displacement over the window / the window's length. Over whole periods of a
+        periodic motion the body travels the same, but the feet carry no bias from a slowly
+        decaying body oscillation.
+    window : ndarray, shape (n,)
+        The speed window [s]: whole excitation periods after the transient.
+    y_amplitude, y_max_abs : ndarray, shape (n,)
+        Half the peak-to-peak body height, and its largest |y| [m].
+    vx_max, vy_max_abs : ndarray, shape (n,)
+        Largest vx and |vy| [m/s] (period-end samples after the transient).
+    mode_share : ndarray, shape (n, 4)
+        Fraction of period ends in STICK, SLIP_FORWARD, SLIP_BACKWARD, FLIGHT [-].
+    detached : ndarray of bool, shape (n,)
+        In flight after the transient (a lift-off then, or a period end in FLIGHT).
+    liftoffs : ndarray of int, shape (n,)
+        Lift-offs into flight after the transient.
+    energy_residual : ndarray, shape (n,)
+        |ledger residual| / largest energy flow at the end [-] (as State.energy).
+    x_final : ndarray, shape (n,)
+        Body position at the end [m].
     """
 
     duration: float
@@ -312,7 +402,18 @@ class BatchResult:
                    clean(out["x"]))
 
     def row(self, j: int) -> dict:
-        """Lane ``j`` as a flat dict in ``COLUMNS`` order."""
+        """One lane's figures.
+
+        Parameters
+        ----------
+        j : int
+            Lane index.
+
+        Returns
+        -------
+        dict
+            ``COLUMNS`` -> value (Python scalars; units as the attributes).
+        """
         values = [bool(self.valid[j]), self.status[j], *(float(getattr(self, n)[j]) for n in
                   ("mean_speed", "window", "y_amplitude", "y_max_abs", "vx_max", "vy_max_abs")),
                   *(float(v) for v in self.mode_share[j]), bool(self.detached[j]),
