@@ -33,8 +33,17 @@ STATE_SIZE = L.NS
 
 @dataclass(frozen=True)
 class SwitchEvent:
-    """One mode switch: time [s], the switching function that fired (layout's G_* slot),
-    feet modes before/after."""
+    """One mode switch of the reference solution.
+
+    Attributes
+    ----------
+    t : float
+        Time of the switch [s].
+    index : int
+        The switching function that fired (a ``layout.G_*`` slot).
+    before, after : Mode
+        The feet's mode before and after it.
+    """
 
     t: float
     index: int
@@ -46,11 +55,26 @@ class SwitchEvent:
 class ReferenceResult:
     """Result of :func:`solve_reference`, shaped like scipy's OdeResult.
 
-    t : (n,) output times [s];  s : (n, NS) hybrid state (layout.py)
-    mode : (n,) feet Mode codes at ``t``;  events : every switch, in order
-    ledger : energy ledger at the final time;  outcome : how the solve ended (Outcome)
-    message : the outcome's message or scipy's;  nfev : right-hand-side evaluations
-    mode_time : time [s] spent in each feet mode
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Output times [s].
+    s : ndarray, shape (n, layout.NS)
+        Hybrid state at ``t``, one row per time, columns the layout slots (x1, y1 [m],
+        vx1, vy1 [m/s], xf, zf [m], vxf, vzf [m/s], energy quadratures [J]), as
+        ``BatchStepper.s`` and ``Stepper.s``.
+    mode : ndarray of int, shape (n,)
+        The feet's Mode codes at ``t``.
+    events : tuple of SwitchEvent
+        Every switch, in order.
+    ledger : EnergyLedger
+        Energy ledger at the final time [J].
+    outcome : Outcome
+        How the solve ended.
+    nfev : int
+        Right-hand-side evaluations.
+    mode_time : dict of str to float
+        Time spent in each feet mode [s], by Mode name.
     """
 
     t: np.ndarray
@@ -64,15 +88,17 @@ class ReferenceResult:
 
     @property
     def status(self) -> int:
-        """0 success, -1 failure (scipy's convention)."""
+        """int: 0 success, -1 failure (scipy's convention)."""
         return 0 if self.outcome.ok else -1
 
     @property
     def message(self) -> str:
+        """str: the outcome's message, or "reached the final time"."""
         return self.outcome.message or "reached the final time"
 
     @property
     def success(self) -> bool:
+        """bool: the solve reached the final time."""
         return self.outcome.ok
 
 
@@ -118,11 +144,39 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
                     rtol: float = 1e-10, atol: float = 1e-12, max_step: float = 2e-3,
                     initial: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
                     ) -> ReferenceResult:
-    """Solve the hybrid model from rest (or a body offset/velocity ``initial`` = (x, y, vx, vy))
-    over [0, duration] s with a constant external force ``external_force`` = (fx, fy) [N].
+    """Solve the hybrid model with scipy's solve_ivp and terminal events (slow, accurate).
 
-    ``max_step`` [s] keeps trial stages near the solution (a wild trial step could leave the
-    geometry where the slip law is undefined); it is far below the excitation period.
+    Parameters
+    ----------
+    params : Params
+        The parameter set (refused as the Stepper refuses it).
+    duration : float
+        End time [s], > 0; the solve starts at t = 0.
+    t_eval : array_like, shape (n,), optional
+        Increasing output times in [0, duration] [s] (default: 0 and ``duration``).
+    external_force : tuple of float, shape (2,)
+        Constant (fx, fy) on the body [N], paper axes.
+    method : str
+        solve_ivp's method.
+    rtol, atol : float
+        solve_ivp's relative and absolute tolerances.
+    max_step : float
+        Largest step [s]: keeps trial stages near the solution (a wild trial step could
+        leave the geometry where the slip law is undefined); far below the excitation period.
+    initial : tuple of float, shape (4,)
+        Start offset and velocity of the body (x, y [m], vx, vy [m/s]), feet at rest.
+
+    Returns
+    -------
+    ReferenceResult
+        The solution at ``t_eval``; a failure is its ``outcome`` (never raised).
+
+    Raises
+    ------
+    ValueError
+        For a duration or ``t_eval`` out of range.
+    WellPosednessError
+        The rest state is not stable (unless ``params.allow_unstable``).
     """
     if not duration > 0.0:
         raise ValueError(f"duration must be > 0 s, got {duration!r}")
