@@ -27,11 +27,22 @@ SOFT_TOLERANCE = 1e-9
 class NaturalMode:
     """One natural mode of the body on held feet.
 
-    frequency_hz : undamped natural frequency [Hz] (nan if the stiffness is not positive)
-    omega : undamped angular frequency [rad/s];  stiffness : eigenvalue of K [N/m]
-    direction : unit mode shape (x, y) in paper axes;  angle_deg : its angle to the ground [deg]
-    damping_ratio : modal damping ratio from the damped eigenproblem [-]
-    damped_omega : damped angular frequency [rad/s]
+    Attributes
+    ----------
+    frequency_hz : float
+        Undamped natural frequency [Hz] (nan if the stiffness is not positive).
+    omega : float
+        Undamped angular frequency [rad/s].
+    stiffness : float
+        Eigenvalue of K [N/m].
+    direction : tuple of float, shape (2,)
+        Unit mode shape (x, y), paper axes.
+    angle_deg : float
+        Its angle to the ground [deg].
+    damping_ratio : float
+        Modal damping ratio from the damped eigenproblem [-].
+    damped_omega : float
+        Damped angular frequency [rad/s].
     """
 
     frequency_hz: float
@@ -45,7 +56,17 @@ class NaturalMode:
 
 @dataclass(frozen=True)
 class WellPosedness:
-    """Verdict of the load-time check. ``message`` says what is wrong and what to change."""
+    """Verdict of a load-time check.
+
+    Attributes
+    ----------
+    ok : bool
+        The set passes.
+    message : str
+        What is wrong and what to change (or a short confirmation).
+    soft_direction : tuple of float, shape (2,), or None
+        Unit direction (x, y) without stiffness, where that is the reason.
+    """
 
     ok: bool
     message: str
@@ -54,7 +75,33 @@ class WellPosedness:
 
 @dataclass(frozen=True)
 class Analysis:
-    """The full static and modal analysis of a parameter set (SI units)."""
+    """The full static and modal analysis of a parameter set (SI units, paper axes).
+
+    Attributes
+    ----------
+    params : Params
+        The analysed set.
+    geometry : RestGeometry
+        Rest geometry and exact preloads.
+    stiffness : ndarray, shape (2, 2)
+        Linearized stiffness K at rest [N/m], geometric (preload) term included.
+    damping : ndarray, shape (2, 2)
+        Linearized damping C at rest [N*s/m].
+    modes : tuple of NaturalMode, length 2
+        Natural modes of the body on held feet, slowest first.
+    verdict : WellPosedness
+        The load-time verdict (small motions about rest).
+    free_lengths : tuple of float, shape (2,), or None
+        Unloaded leg lengths [m]; None if undefined.
+    touchdown_height : float or None
+        Body height y1 at which hanging feet touch the ground [m].
+    static_margin : float
+        mu_s*N - |T| at the static equilibrium under the offsets [N].
+    peak_utilization : float
+        Quasi-static max |F1x| / (mu_s (m1 g - F1y)) over a period [-].
+    slip_denominators : tuple of float, shape (2,)
+        C_hh + mu_k*s*C_hv for s = +1, -1 [N*s/m].
+    """
 
     params: Params
     geometry: RestGeometry
@@ -70,6 +117,7 @@ class Analysis:
 
     @property
     def preloads(self) -> tuple[float, float]:
+        """tuple of float, shape (2,): axial preloads (P1, P2) [N], compression positive."""
         return self.geometry.p1, self.geometry.p2
 
 
@@ -119,7 +167,18 @@ def critical_stiffness(p: Params, name: str) -> float | None:
 
 
 def check_well_posed(p: Params) -> WellPosedness:
-    """Refuse configurations without a stable rest state; the message names the soft direction."""
+    """Refuse configurations without a stable rest state.
+
+    Parameters
+    ----------
+    p : Params
+        The parameter set.
+
+    Returns
+    -------
+    WellPosedness
+        ok when the rest state is stable; else the message names the soft direction.
+    """
     geo = rest_geometry(p)
     K = stiffness_matrix(p, geo)
     values, vectors = np.linalg.eigh(K)
@@ -210,7 +269,18 @@ def natural_modes(p: Params, geo: RestGeometry, K: np.ndarray, C: np.ndarray) ->
 
 
 def analyze(p: Params) -> Analysis:
-    """Full analysis of ``p``: never raises for a physically odd set, it reports it."""
+    """Full static and modal analysis (never raises for a physically odd set: it reports it).
+
+    Parameters
+    ----------
+    p : Params
+        The parameter set.
+
+    Returns
+    -------
+    Analysis
+        Preloads, K, C, natural modes, the verdict and the static figures.
+    """
     geo = rest_geometry(p)
     K = stiffness_matrix(p, geo)
     C = damping_matrix(p, geo)
