@@ -25,7 +25,18 @@ COLUMNS = ("t", "x", "y", "vx", "vy", "ax", "ay", "feet_x", "feet_z", "feet_vx",
 
 
 def state_row(s: State) -> tuple[float, ...]:
-    """One trajectory row in ``COLUMNS`` order."""
+    """One trajectory row.
+
+    Parameters
+    ----------
+    s : State
+        The state.
+
+    Returns
+    -------
+    tuple of float, length len(COLUMNS)
+        Its values in ``COLUMNS`` order (SI units; codes as floats).
+    """
     e = s.energy
     return (s.t, s.x, s.y, s.vx, s.vy, s.ax, s.ay, s.feet_x, s.feet_z, s.feet_vx, int(s.mode),
             s.normal_force, s.friction_force, s.friction_utilization, s.leg_lengths[0],
@@ -37,8 +48,18 @@ def state_row(s: State) -> tuple[float, ...]:
 
 
 def chunk_rows(chunk: Chunk) -> np.ndarray:
-    """The rows of a :meth:`Stepper.advance` chunk in ``COLUMNS`` order, shape (n, len(COLUMNS));
-    the same bits as :func:`state_row` of each period's State."""
+    """The rows of a :meth:`Stepper.advance` chunk.
+
+    Parameters
+    ----------
+    chunk : Chunk
+        n periods' ends.
+
+    Returns
+    -------
+    ndarray, shape (n, len(COLUMNS))
+        Rows in ``COLUMNS`` order, the same bits as :func:`state_row` of each period's State.
+    """
     d, R = chunk.data, layout.R
     out = np.empty((len(d), len(COLUMNS)))
     for j, name in enumerate(COLUMNS):
@@ -57,7 +78,18 @@ def chunk_rows(chunk: Chunk) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Time history of a run: ``data[:, COLUMNS.index(name)]``; row 0 is the initial state."""
+    """Time history of a run.
+
+    Attributes
+    ----------
+    data : ndarray, shape (n + 1, len(COLUMNS))
+        One row per period end, row 0 the initial state; ``traj["x"]`` is the column ``x``
+        (SI units, as ``COLUMNS``).
+    period : float
+        Physics period [s].
+    final : State
+        The state of the last row.
+    """
 
     data: np.ndarray
     period: float
@@ -69,12 +101,32 @@ class Trajectory:
 
 @dataclass(frozen=True)
 class RunSummary:
-    """Figures of a run (SI; definitions in docs/model.md, "Figures of a run").
+    """Figures of a run (SI units; definitions in docs/model.md, "Figures of a run").
 
-    average_speed [m/s] = (x(T) - x(0))/T: body travel over the whole run, start-up included
-    (not ``mean_speed``, the steady walking speed of BatchResult); mode_share: fraction of
-    steps ending in each mode; energy_residual [-]: |ledger residual| / largest energy flow;
-    energy_residual_joules [J]: the ledger residual itself."""
+    Attributes
+    ----------
+    duration : float
+        Simulated time [s].
+    average_speed : float
+        (x(T) - x(0))/T [m/s]: body travel over the whole run, start-up included (not
+        ``mean_speed``, the steady walking speed of BatchResult).
+    distance : float
+        x(T) - x(0) [m].
+    max_abs_y, max_vx, max_abs_vy : float
+        Largest |y| [m], vx and |vy| [m/s] over the rows.
+    max_abs_ax, max_abs_ay : float
+        Largest |ax|, |ay| [m/s^2].
+    mode_share : dict of str to float
+        Fraction of steps ending in each Mode, by name [-].
+    energy_residual : float
+        |ledger residual| / largest energy flow at the end [-].
+    energy_residual_joules : float
+        The ledger residual itself [J].
+    events : int
+        Mode changes between consecutive rows.
+    detached : bool
+        Some step ended in FLIGHT.
+    """
 
     duration: float
     average_speed: float
@@ -91,13 +143,37 @@ class RunSummary:
     detached: bool
 
     def as_dict(self) -> dict:
+        """dict: the fields by name (what ``vibro-run --json`` prints)."""
         return dict(self.__dict__)
 
 
 def simulate(params: Params, duration: float, *, period: float = 1e-3,
              external_force: tuple[float, float] = (0.0, 0.0)) -> Trajectory:
-    """Step ``params`` from rest for ``duration`` [s] with a constant ``external_force``
-    = (fx, fy) [N]."""
+    """Step a parameter set from rest and keep the whole history in memory.
+
+    Parameters
+    ----------
+    params : Params
+        The parameter set.
+    duration : float
+        Simulated time [s], > 0.
+    period : float
+        Physics period [s].
+    external_force : tuple of float, shape (2,)
+        Constant (fx, fy) on the body [N], paper axes.
+
+    Returns
+    -------
+    Trajectory
+        round(duration/period) + 1 rows, the initial state first.
+
+    Raises
+    ------
+    ValueError
+        For a duration that is not a positive number of seconds.
+    SimulationError, WellPosednessError
+        As the Stepper raises them.
+    """
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
     stepper = Stepper(params, period)
@@ -109,9 +185,11 @@ def simulate(params: Params, duration: float, *, period: float = 1e-3,
 
 
 class RunFigures:
-    """The figures of a :class:`RunSummary`, accumulated block by block in constant memory:
-    ``add`` rows (shape (n, len(COLUMNS)), in order; the first row is the initial state), then
-    ``summary(final)``. Gives the same bits as a summary of the whole history at once."""
+    """The figures of a :class:`RunSummary`, accumulated block by block in constant memory.
+
+    ``add`` rows (shape (n, len(COLUMNS)), in order; the first row is the initial state),
+    then ``summary(final)``: the same bits as a summary of the whole history at once.
+    """
 
     def __init__(self) -> None:
         self._first: np.ndarray | None = None
@@ -122,7 +200,13 @@ class RunFigures:
         self.rows = 0
 
     def add(self, rows: np.ndarray) -> None:
-        """Fold rows (n, len(COLUMNS)) into the figures."""
+        """Fold rows into the figures.
+
+        Parameters
+        ----------
+        rows : array_like, shape (n, len(COLUMNS))
+            The next rows, in time order.
+        """
         rows = np.atleast_2d(np.asarray(rows, dtype=float))
         if not len(rows):
             return
@@ -143,7 +227,18 @@ class RunFigures:
         self.rows += len(rows)
 
     def summary(self, final: State) -> RunSummary:
-        """The figures of the rows added so far; ``final``: the state of the last row."""
+        """The figures of the rows added so far.
+
+        Parameters
+        ----------
+        final : State
+            The state of the last row (its energy ledger gives the residuals).
+
+        Returns
+        -------
+        RunSummary
+            The figures; ValueError when no rows were added.
+        """
         if self._first is None or self._last is None:
             raise ValueError("no rows added")
         t, x = COLUMNS.index("t"), COLUMNS.index("x")
@@ -169,7 +264,18 @@ class RunFigures:
 
 
 def summarize(traj: Trajectory) -> RunSummary:
-    """The run's headline figures."""
+    """The run's headline figures.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A run, e.g. from :func:`simulate`.
+
+    Returns
+    -------
+    RunSummary
+        Its figures.
+    """
     figures = RunFigures()
     figures.add(traj.data)
     return figures.summary(traj.final)
