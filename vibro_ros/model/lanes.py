@@ -45,9 +45,19 @@ _REASONS = {
 
 @dataclass(frozen=True)
 class Outcome:
-    """How a run (or a lane) ended: ``kind`` (one of KINDS, or "invalid" for a parameter set
-    refused at load), ``time`` [s] of the failed period's start (nan when ok or refused),
-    ``message`` (human readable; "" when ok)."""
+    """How a run (or a lane) ended: the one failure record of the Stepper, the BatchStepper,
+    the reference solver and the node.
+
+    Attributes
+    ----------
+    kind : str
+        "ok", one of ``KINDS`` (e.g. "touchdown", "non_finite"), or "invalid" for a
+        parameter set refused at load.
+    time : float
+        Start of the failed period [s] (nan when ok or refused).
+    message : str
+        Human-readable reason ("" when ok).
+    """
 
     kind: str
     time: float
@@ -55,6 +65,7 @@ class Outcome:
 
     @property
     def ok(self) -> bool:
+        """bool: kind == "ok"."""
         return self.kind == "ok"
 
 

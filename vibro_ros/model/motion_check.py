@@ -34,12 +34,23 @@ SINK_FRACTION = 0.5      # mean height below -SINK_FRACTION*body_clearance over 
 class MotionCheck:
     """Outcome of :func:`large_motion_check` (SI units, paper axes).
 
-    outcome : "ok", "fails", "collapses" or "sinks" (module docstring);  ok : outcome == "ok"
-    message : one sentence saying what happened;  time : when the problem started [s]
-        (nan when ok);  duration : simulated time [s] (up to the failure)
-    average_speed : body travel / duration [m/s];  y_min, y_max : body height range [m]
-        relative to rest;  flight_share, stop_share : fraction of periods ending with the feet
-        off the ground / with a leg on one of its end stops [-]
+    Attributes
+    ----------
+    outcome : str
+        "ok", "fails", "collapses" or "sinks" (module docstring); ``ok``: outcome == "ok".
+    message : str
+        One sentence saying what happened.
+    time : float
+        When the problem started [s] (nan when ok).
+    duration : float
+        Simulated time [s] (up to the failure).
+    average_speed : float
+        Body travel / duration [m/s].
+    y_min, y_max : float
+        Body height range relative to rest [m].
+    flight_share, stop_share : float
+        Fraction of periods ending with the feet off the ground / with a leg on one of its
+        end stops [-].
     """
 
     outcome: str
@@ -54,6 +65,7 @@ class MotionCheck:
 
     @property
     def ok(self) -> bool:
+        """bool: outcome == "ok"."""
         return self.outcome == "ok"
 
 
@@ -77,11 +89,28 @@ def on_stop(params: Params, lengths: tuple[float, float],
 
 def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
                        period: float = 1e-3) -> MotionCheck:
-    """Run the Stepper from rest for ``duration`` [s] (``period`` [s] per step) under
-    ``params.excitation`` and no external force, and classify the motion (module docstring).
+    """Run the Stepper from rest under the scenario's own excitation and classify the motion.
 
-    Raises ``ValueError`` for a duration that is not a positive number of seconds, and the
-    Stepper's WellPosednessError when the set is refused before any motion.
+    Parameters
+    ----------
+    params : Params
+        The parameter set (``params.excitation`` drives it; no external force).
+    duration : float
+        Simulated time [s], > 0.
+    period : float
+        Physics period [s].
+
+    Returns
+    -------
+    MotionCheck
+        ok, fails, collapses or sinks (module docstring), with the figures.
+
+    Raises
+    ------
+    ValueError
+        For a duration that is not a positive number of seconds.
+    WellPosednessError
+        The Stepper refuses the set before any motion.
     """
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0.0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
