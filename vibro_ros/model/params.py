@@ -200,6 +200,11 @@ class Params:
             both axes (units as the field: amplitude/offset [N], omega [rad/s], phase [rad]);
             applied in the order given.
 
+        Returns
+        -------
+        Params
+            The new parameter set.
+
         Raises
         ------
         ConfigError

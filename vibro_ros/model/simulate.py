@@ -143,7 +143,13 @@ class RunSummary:
     detached: bool
 
     def as_dict(self) -> dict:
-        """dict: the fields by name (what ``vibro-run --json`` prints)."""
+        """The fields by name.
+
+        Returns
+        -------
+        dict
+            Field name -> value (units as the attributes).
+        """
         return dict(self.__dict__)
 
 
