@@ -22,6 +22,9 @@ KI = 0.6            # integral gain [1/s]: request correction per second per m/s
 # proportional term only feeds back into the force.
 KP = 0.0
 WINDOW = 0.5        # speed window [s] when the map knows no slow period
+# Force changes smaller than this [N] are not applied: each applied change is one parameter
+# call on the sim (logged there); 0.5 N is well below a force step of the map's grid.
+DEADBAND = 0.5
 
 
 class SpeedEstimator:
@@ -125,14 +128,14 @@ class SpeedLoop:
     settle : float or None
         Extra wait after a target change before integrating [s]; None: one speed window.
     window : float or None
-        Speed window [s], rounded to whole periods of the drive family's frequency; None:
+        Speed window [s], rounded to whole periods of the drive family's frequency; None or 0:
         the map's slow_period (the lower natural mode rings in the walking speed; a window
         of about its period averages it out), else WINDOW.
     """
 
     def __init__(self, planner: Planner, *, kp: float = KP, ki: float = KI,
                  settle: float | None = None, window: float | None = None) -> None:
-        if window is None:
+        if window is None or window == 0.0:
             slow = planner.speed_map.slow_period
             window = slow if math.isfinite(slow) else WINDOW
         for name, v in (("kp", kp), ("ki", ki), ("window", window)):
@@ -233,7 +236,12 @@ class SpeedLoop:
                 fam = self.planner.family(self._target)
                 speed = fam.speed_at(force) if fam is not None else raw.speed
                 applied = Plan(raw.gait.scaled(force), speed, raw.saturated, raw.reason)
-        if applied != self._applied:
+        cur = self._applied
+        small = (not applied.gait.is_stop and not cur.gait.is_stop
+                 and applied.gait.omega == cur.gait.omega
+                 and abs(applied.gait.force - cur.gait.force) < DEADBAND
+                 and applied.saturated == cur.saturated)
+        if applied != cur and not small:
             self._applied = applied
         return self._applied
 
@@ -275,4 +283,4 @@ class SpeedLoop:
         self._state = LoopState(target, measured, request, self._integral, self._plan)
 
 
-__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW"]
+__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND"]

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
 import sys
-import time
 from pathlib import Path
 
 from vibro_ros.config import load_scenario
@@ -19,6 +19,9 @@ from vibro_ros.control.speed_map import ControlRanges, SpeedMap
 BEGIN, END = "<!-- control:begin (python -m vibro_ros.control) -->", "<!-- control:end -->"
 FRICTION = (1.0, 1.2, 0.8)     # the sim's mu_s and mu_k relative to the map's
 HOLD = 6.0                     # [s] per step of the program
+# What the loop measures: the feet (the map's mean_speed, the sim's friction_state position)
+# and, for comparison, the body (odom).
+POSITIONS = (("feet_x", "feet (friction_state)"), ("x", "body (odom)"))
 
 
 def _deg(g) -> float:
@@ -46,7 +49,8 @@ def section(scenario: str = "config/default.yaml") -> str:
              f"amplitudes from 0 to min(max_force = {ranges.max_force:g} N, weight / "
              "sin(direction)); "
              f"{len(m)} lanes of {m.duration:g} s (speed after {m.transient:g} s), computed with "
-             f"the batch stepper in {m.wall_time:.1f} s wall time (at start; the node logs its own).",
+             f"the batch stepper in {m.wall_time:.1f} s wall time, {m.cpu_time:.1f} s of CPU over "
+             f"{os.cpu_count()} cores (the node computes it at start and logs its own time).",
              f"- {len(fams)} families start without lift-off; "
              f"{sum(1 for x in fams if x.top(+1) >= 0.2)} of them reach 0.20 m/s before the feet "
              "lift off, so the default scenario **"
@@ -79,27 +83,29 @@ def section(scenario: str = "config/default.yaml") -> str:
                  + f" m/s, a step every {HOLD:g} s; band ±{TOLERANCE * 100:.0f} % (for 0: the "
                  "band of 0.05 m/s).")
     lines.append("")
-    lines.append("| sim friction / map's | limit [s] | step [m/s] | in the band after [s] | "
-                 "worst after the limit [mm/s] | verdict |")
-    lines.append("|---|---|---|---|---|---|")
-    verdicts_all = []
-    for k in FRICTION:
-        sim = params.replace(mu_s=params.mu_s * k, mu_k=params.mu_k * k)
-        steps = program(hold=HOLD)
-        t0 = time.perf_counter()
-        run = run_schedule(sim, SpeedLoop(p), steps, HOLD * len(steps))
-        limit = SETTLE if k == 1.0 else SETTLE_OFF
-        for v in judge(run.t, run.measured, steps, run.t[-1], limit=limit):
-            verdicts_all.append(v.meets)
-            lines.append(f"| {k:g} | {limit:g} | {v.target:.2f} | {v.settled_after:.2f} | "
-                         f"{v.worst * 1000:.1f} | {'meets' if v.meets else 'misses'} |")
-        if run.failure or run.lifted_off:
-            lines.append(f"| {k:g} | | | model: {run.failure or 'ok'}, lift-offs "
-                         f"{run.lifted_off} | | |")
-        del t0
-    met = sum(verdicts_all)
-    lines += ["", f"{met} of {len(verdicts_all)} steps meet their limit"
-              + ("." if met == len(verdicts_all) else "; the others **miss**."), "", END]
+    lines.append("| position measured | sim friction / map's | limit [s] | step [m/s] | "
+                 "in the band after [s] | worst after the limit [mm/s] | verdict |")
+    lines.append("|---|---|---|---|---|---|---|")
+    by_position: dict[str, list[bool]] = {}
+    for position, label in POSITIONS:
+        for k in FRICTION:
+            sim = params.replace(mu_s=params.mu_s * k, mu_k=params.mu_k * k)
+            steps = program(hold=HOLD)
+            run = run_schedule(sim, SpeedLoop(p), steps, HOLD * len(steps), position=position)
+            limit = SETTLE if k == 1.0 else SETTLE_OFF
+            for v in judge(run.t, run.measured, steps, run.t[-1], limit=limit):
+                by_position.setdefault(label, []).append(v.meets)
+                lines.append(f"| {label} | {k:g} | {limit:g} | {v.target:.2f} | "
+                             f"{v.settled_after:.2f} | {v.worst * 1000:.1f} | "
+                             f"{'meets' if v.meets else 'misses'} |")
+            if run.failure or run.lifted_off:
+                lines.append(f"| {label} | {k:g} | | | model: {run.failure or 'ok'}, "
+                             f"lift-offs {run.lifted_off} | | |")
+    lines.append("")
+    for label, got in by_position.items():
+        lines.append(f"- Measured on the {label}: {sum(got)} of {len(got)} steps meet their limit"
+                     + ("." if all(got) else "; the others **miss**."))
+    lines += ["", END]
     return "\n".join(lines) + "\n"
 
 

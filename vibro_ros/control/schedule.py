@@ -60,12 +60,15 @@ class ScheduleRun:
 
 
 def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, float]],
-                 duration: float, *, sample_rate: float = SAMPLE_RATE,
-                 period: float = 1e-3) -> ScheduleRun:
+                 duration: float, *, sample_rate: float = SAMPLE_RATE, period: float = 1e-3,
+                 position: str = "feet_x") -> ScheduleRun:
     """Run ``steps`` (see :func:`program`) for ``duration`` [s] on a Stepper of ``params``
-    (the "real" robot: its friction may differ from the map's), closing ``loop`` on the body
-    position sampled at ``sample_rate`` [Hz]. The generator is the loop's gait; a gait change
+    (the "real" robot: its friction may differ from the map's), closing ``loop`` on
+    ``position`` ("feet_x": the feet, as the map's mean_speed and the sim's friction_state;
+    "x": the body, as odom) sampled at ``sample_rate`` [Hz]. The generator is the loop's gait; a gait change
     takes effect at the next physics period, as a parameter change does in the sim."""
+    if position not in ("feet_x", "x"):
+        raise ValueError(f"position must be 'feet_x' or 'x', got {position!r}")
     per_sample = int(round(1.0 / (sample_rate * period)))
     if per_sample < 1:
         raise ValueError(f"sample_rate {sample_rate!r} Hz is faster than the physics period")
@@ -88,7 +91,7 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
         was_flying = bool(flight[-1])
         t = st.time
         target = target_at(steps, t)
-        plan = loop.update(t, float(chunk["x"][-1]), target)
+        plan = loop.update(t, float(chunk[position][-1]), target)
         if plan.gait != gait:
             gait = plan.gait
             st.set_excitation(gait.excitation())
@@ -107,8 +110,9 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
 class StepVerdict:
     """One step of a program judged: target [m/s]; band [m/s] (half width); settled_after
     [s] after the step from which the measured speed stays in the band up to the next step
-    (inf if it never does); worst [m/s]: the largest |measured - target| after ``limit``;
-    limit [s]; meets: settled_after <= limit."""
+    (inf if it never does); worst [m/s]: the largest |measured - target| after ``limit``
+    (NaN if the step is not longer); limit [s]; meets: settled_after <= limit on a step
+    longer than the limit."""
 
     start: float
     target: float
@@ -143,9 +147,10 @@ def judge(t: np.ndarray, measured: np.ndarray, steps: Sequence[tuple[float, floa
             last_bad = int(np.nonzero(~ok)[0][-1])
             settled = float(ts[last_bad] - start) if last_bad + 1 < len(ts) else math.inf
         late = err[ts >= start + limit]
-        worst = float(np.nanmax(late)) if len(late) and np.isfinite(late).any() else math.inf
+        worst = float(np.nanmax(late)) if np.isfinite(late).any() else math.nan
+        # a step no longer than the limit cannot show that the speed stays in the band
         out.append(StepVerdict(float(start), float(target), float(band), settled, worst,
-                               float(limit), settled <= limit))
+                               float(limit), settled <= limit and stop - start > limit))
     return out
 
 

@@ -117,7 +117,8 @@ class SpeedMap:
     wall_time : seconds it took to compute (NaN when loaded);  duration, transient [s]:
     the run behind each lane (NaN when unknown);  status : per lane "ok" or why it stopped;
     slow_period : 2*pi/omega1 [s], the period of the scenario's lower natural mode (it rings
-    in the walking speed; the feedback loop averages over it).
+    in the walking speed; the feedback loop averages over it);  cpu_time : CPU seconds of the
+    computation, all threads (wall_time is longer on a loaded machine, shorter with more cores).
     """
 
     gaits: tuple[Gait, ...]
@@ -130,6 +131,7 @@ class SpeedMap:
     transient: float = math.nan
     status: tuple[str, ...] = field(default=())
     slow_period: float = math.nan
+    cpu_time: float = math.nan
 
     def __len__(self) -> int:
         return len(self.gaits)
@@ -141,14 +143,14 @@ class SpeedMap:
         (``duration`` [s], speed over whole periods after ``transient`` [s])."""
         gaits = ranges.gaits()
         lanes = [params.replace(excitation=g.excitation()) for g in gaits]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         rows = run_lanes(lanes, duration, transient, period=period)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         return cls(tuple(gaits), np.array([r["mean_speed"] for r in rows], float),
                    np.array([r["detached"] for r in rows], bool),
                    np.array([r["valid"] for r in rows], bool),
                    f"computed: {len(gaits)} gaits x {duration:g} s", wall, float(duration),
-                   float(transient), tuple(r["status"] for r in rows), slow_period(params))
+                   float(transient), tuple(r["status"] for r in rows), slow_period(params), cpu)
 
     @classmethod
     def load(cls, path: str | Path, params: Params) -> "SpeedMap":
