@@ -17,7 +17,7 @@ from vibro_ros.model.jit import jit
 from vibro_ros.model.layout import (BODY, BODY_FREE, BODY_RELEASED, BODY_SLIP_BACKWARD,
                                     BODY_SLIP_FORWARD, BODY_STICK, ERR_FLIGHT, ERR_PAINLEVE,
                                     ERR_SHAPE, ERR_TOUCHDOWN, FEET, FK1, FK2, FLIGHT, FREE1,
-                                    FREE2, FREE_KEEP, FREE_UNDEFINED, A0X, B0X, H, IMPACT, MF,
+                                    FREE2, FREE_KEEP, FREE_UNDEFINED, A0X, B0X, H, IMPACT, M1, MF,
                                     MU_K, MU_S, OK, SHAPE_L1, SHAPE_L2, SHAPE_U, SHAPE_Y,
                                     SLIP_BACKWARD, SLIP_FORWARD, STICK, STOP1, STOP2, STOP_FREE,
                                     STOP_LONG, STOP_SHORT, UM, LIFTOFFS, LIFT_FROM, LMIN1, NG,
@@ -184,11 +184,98 @@ def _liftoff(t, s, M, P, A, fx, fy):
 
 
 @jit
+def _kinetic(s, P):
+    return 0.5 * P[M1] * (s[2] * s[2] + s[3] * s[3]) + 0.5 * P[MF] * (s[6] * s[6] + s[7] * s[7])
+
+
+@jit
+def _body_landing(s, M, P, A):
+    """The body's bottom lands on the floor: a plastic impact (the floor's compliance carries
+    the load that follows, not the landing), with a Coulomb-bounded tangential impulse, as
+    the feet's touchdown. The kinetic energy lost is booked as an impact loss."""
+    vz, vx = -s[3], s[2]
+    if vz <= 0.0:
+        return
+    if abs(vx) <= P[MU_S] * vz:
+        new_vx = 0.0
+    else:
+        new_vx = vx - math.copysign(P[MU_K] * vz, vx)
+    A[IMPACT] += 0.5 * P[M1] * (vz * vz + vx * vx - new_vx * new_vx)
+    s[2], s[3] = new_vx, 0.0
+
+
+@jit
+def _stop_impulse(s, M, P, ex, ey, rate):
+    """Plastic impact of a leg (axis (ex, ey), B->D / A->D) on its end stop, feet of mass:
+    the axial impulse J (on the body +J*e, on the feet -J*e) that stops the leg's rate, the
+    feet on the ground taking a normal impulse (never pulling) and a Coulomb-bounded
+    tangential one. Returns (J, feet vx after, feet leave the ground)."""
+    m1, mf = P[M1], P[MF]
+    free = 1.0 / m1 + 1.0 / mf
+    if M[FEET] == FLIGHT:
+        return -rate / free, s[6] - (-rate / free) * ex / mf, False
+    vxf = s[6]
+    # Feet held by friction (vxf -> 0): J = -m1*(rate + ex*vxf), ground impulse (Jt, J*ey).
+    j = -m1 * (rate + ex * vxf)
+    if j * ey < 0.0:
+        # The impulse pulls the feet up: they leave the ground, a free two-body impact.
+        return -rate / free, s[6] - (-rate / free) * ex / mf, True
+    jt = j * ex - mf * vxf
+    if abs(jt) <= P[MU_S] * j * ey:
+        return j, 0.0, False
+    for sigma in (1.0, -1.0):
+        den = 1.0 / m1 + ex * (ex + sigma * P[MU_K] * ey) / mf
+        if den <= 0.0:
+            continue
+        j = -rate / den
+        new_vx = vxf + j * (-ex - sigma * P[MU_K] * ey) / mf
+        if j * ey >= 0.0 and sigma * new_vx > 0.0:
+            return j, new_vx, False
+    return -rate / free, s[6] - (-rate / free) * ex / mf, True
+
+
+@jit
+def _stop_landing(t, s, M, P, A, fx, fy, one, short):
+    """A leg of feet of mass reaches its end stop: plastic impact along the leg (see
+    :func:`_stop_impulse`), so that a fast leg does not overrun its stop by its rate over the
+    stop's frequency; the kinetic energy lost is booked as an impact loss."""
+    u = s[0] - s[4]
+    rx = (P[A0X] if one else P[B0X]) + u
+    ry = P[H] + s[1] - s[5]
+    length = math.sqrt(rx * rx + ry * ry)
+    ex, ey = rx / length, ry / length
+    rate = ex * (s[2] - s[6]) + ey * (s[3] - s[7])
+    if (rate >= 0.0) if short else (rate <= 0.0):
+        return   # grazing: the leg does not move into the stop
+    before = _kinetic(s, P)
+    j, new_vxf, leaves = _stop_impulse(s, M, P, ex, ey, rate)
+    s[2] += j * ex / P[M1]
+    s[3] += j * ey / P[M1]
+    s[6] = new_vxf
+    if M[FEET] == FLIGHT or leaves:
+        s[7] -= j * ey / P[MF]
+        if leaves:
+            M[FEET] = FLIGHT
+    elif new_vxf > 0.0:
+        M[FEET] = SLIP_FORWARD
+    elif new_vxf < 0.0:
+        M[FEET] = SLIP_BACKWARD
+    else:
+        M[FEET] = contact_mode(t, s, M, P, A, fx, fy)
+    if M[BODY] != BODY_FREE and M[BODY] != BODY_RELEASED:
+        # The impulse changed the body's velocity: its floor friction state follows it.
+        M[BODY] = _body_tangential(t, s, M, P, A, fx, fy)
+    A[IMPACT] += before - _kinetic(s, P)
+
+
+@jit
 def _stop_event(t, s, M, P, A, fx, fy, slot, k):
     """End stop of leg ``slot`` (STOP1 or STOP2): its switching function ``k`` fired."""
     state = M[slot]
     if state == STOP_FREE:
         M[slot] = STOP_SHORT if k == 0 else STOP_LONG
+        if P[MF] != 0.0:
+            _stop_landing(t, s, M, P, A, fx, fy, slot == STOP1, k == 0)
     elif state == STOP_SHORT or state == STOP_LONG:
         # The stop would pull: released while the leg is still in it, else clear of it
         # (an undamped stop lets go exactly at zero depth).
@@ -228,7 +315,10 @@ def _body_event(t, s, M, P, A, fx, fy, k):
     """The body's floor-contact function ``k`` fired."""
     bm = M[BODY]
     d, _ = body_depth(P, s)
-    if bm == BODY_FREE or (bm == BODY_RELEASED and k == 0):
+    if bm == BODY_FREE:
+        _body_landing(s, M, P, A)
+        M[BODY] = _body_tangential(t, s, M, P, A, fx, fy)
+    elif bm == BODY_RELEASED and k == 0:
         M[BODY] = _body_tangential(t, s, M, P, A, fx, fy)
     elif bm == BODY_RELEASED:
         M[BODY] = BODY_FREE
