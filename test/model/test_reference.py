@@ -33,8 +33,9 @@ def test_stepper_energy_audit_closes_within_tolerance(default_run):
 # Each is checked to 3x its measured value.
 AUDIT_CASES = {
     "massive feet": (1.0, None, 1.5e-13, 3.0e-7, 4.0e-8),
-    "massive feet, flight": (1.0, 250.0, 1.2e-12, 5.9e-7, 3.0e-5),   # the body meets the floor
-    "massless feet, flight": (0.0, 250.0, 1.6e-11, 5.2e-5, 3.7e-6),   # (the floor, too)
+    # The body meets the floor (a plastic landing, then the compliant floor).
+    "massive feet, flight": (1.0, 250.0, 4.0e-13, 5.7e-7, 4.3e-6),
+    "massless feet, flight": (0.0, 250.0, 9.8e-12, 1.5e-5, 4.4e-5),   # (the floor, too)
 }
 
 

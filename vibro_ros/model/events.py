@@ -21,7 +21,7 @@ from vibro_ros.model.layout import (BODY, BODY_FREE, BODY_RELEASED, BODY_SLIP_BA
                                     MU_K, MU_S, OK, SHAPE_L1, SHAPE_L2, SHAPE_U, SHAPE_Y,
                                     SLIP_BACKWARD, SLIP_FORWARD, STICK, STOP1, STOP2, STOP_FREE,
                                     STOP_LONG, STOP_SHORT, UM, LIFTOFFS, LIFT_FROM, LMIN1, NG,
-                                    LMIN2, LMAX1, LMAX2)
+                                    LMIN2, LMAX1, LMAX2, FOLD, LFOLD)
 from vibro_ros.model.physics import (F_ERR, F_FRICTION, F_L1, F_L2, F_NB, F_NORMAL, F_SLIP,
                                      F_TB, NF, body_depth, copy_forces, forces_at,
                                      spring_energy, switching_at)
@@ -205,48 +205,61 @@ def _body_landing(s, M, P, A):
 
 
 @jit
-def _stop_impulse(s, M, P, ex, ey, rate):
-    """Plastic impact of a leg (axis (ex, ey), B->D / A->D) on its end stop, feet of mass:
-    the axial impulse J (on the body +J*e, on the feet -J*e) that stops the leg's rate, the
-    feet on the ground taking a normal impulse (never pulling) and a Coulomb-bounded
-    tangential one. Returns (J, feet vx after, feet leave the ground)."""
-    m1, mf = P[M1], P[MF]
-    free = 1.0 / m1 + 1.0 / mf
-    if M[FEET] == FLIGHT:
-        return -rate / free, s[6] - (-rate / free) * ex / mf, False
-    vxf = s[6]
-    # Feet held by friction (vxf -> 0): J = -m1*(rate + ex*vxf), ground impulse (Jt, J*ey).
-    j = -m1 * (rate + ex * vxf)
-    if j * ey < 0.0:
-        # The impulse pulls the feet up: they leave the ground, a free two-body impact.
-        return -rate / free, s[6] - (-rate / free) * ex / mf, True
-    jt = j * ex - mf * vxf
-    if abs(jt) <= P[MU_S] * j * ey:
-        return j, 0.0, False
-    for sigma in (1.0, -1.0):
-        den = 1.0 / m1 + ex * (ex + sigma * P[MU_K] * ey) / mf
-        if den <= 0.0:
-            continue
-        j = -rate / den
-        new_vx = vxf + j * (-ex - sigma * P[MU_K] * ey) / mf
-        if j * ey >= 0.0 and sigma * new_vx > 0.0:
-            return j, new_vx, False
-    return -rate / free, s[6] - (-rate / free) * ex / mf, True
+def _slip_impulse(s, P, ex, ey, rate, sigma):
+    """Axial impulse J of a plastic stop impact with the feet on the ground sliding in
+    direction ``sigma`` (+1 forward) during it: the ground's normal impulse J*ey, its
+    friction impulse mu_k*J*ey against the sliding. Returns (J, feet vx after), or (nan, 0)
+    where that sliding is not consistent."""
+    den = 1.0 / P[M1] + ex * (ex + sigma * P[MU_K] * ey) / P[MF]
+    if den <= 0.0:
+        return math.nan, 0.0
+    j = -rate / den
+    new_vx = s[6] + j * (-ex - sigma * P[MU_K] * ey) / P[MF]
+    if j * ey >= 0.0 and sigma * new_vx > 0.0:
+        return j, new_vx
+    return math.nan, 0.0
 
 
 @jit
-def _stop_landing(t, s, M, P, A, fx, fy, one, short):
-    """A leg of feet of mass reaches its end stop: plastic impact along the leg (see
-    :func:`_stop_impulse`), so that a fast leg does not overrun its stop by its rate over the
-    stop's frequency; the kinetic energy lost is booked as an impact loss."""
-    u = s[0] - s[4]
-    rx = (P[A0X] if one else P[B0X]) + u
-    ry = P[H] + s[1] - s[5]
-    length = math.sqrt(rx * rx + ry * ry)
-    ex, ey = rx / length, ry / length
+def _stop_impulse(s, M, P, ex, ey, rate):
+    """Plastic impact of a stop of feet of mass along the axis (ex, ey): the impulse J (on the
+    body +J*e, on the feet -J*e) that stops the rate along it. Feet on the ground take a
+    normal impulse (never pulling) and a Coulomb-bounded tangential one: sliding feet go on
+    sliding unless that is inconsistent, feet at rest stay if friction can hold them.
+    Returns (J, feet vx after, feet leave the ground)."""
+    m1, mf = P[M1], P[MF]
+    j_free = -rate / (1.0 / m1 + 1.0 / mf)
+    vxf_free = s[6] - j_free * ex / mf
+    if M[FEET] == FLIGHT:
+        return j_free, vxf_free, False
+    vxf = s[6]
+    # Feet held by friction (vxf -> 0): J = -m1*(rate + ex*vxf), ground impulse (Jt, J*ey).
+    j_hold = -m1 * (rate + ex * vxf)
+    hold = j_hold * ey >= 0.0 and abs(j_hold * ex - mf * vxf) <= P[MU_S] * j_hold * ey
+    first = 1.0 if vxf > 0.0 else -1.0
+    if vxf != 0.0:
+        j, new_vx = _slip_impulse(s, P, ex, ey, rate, first)
+        if not math.isnan(j):
+            return j, new_vx, False
+    if hold:
+        return j_hold, 0.0, False
+    for sigma in (first, -first):
+        j, new_vx = _slip_impulse(s, P, ex, ey, rate, sigma)
+        if not math.isnan(j):
+            return j, new_vx, False
+    # No contact impulse fits (the stop pulls the feet up): they leave the ground.
+    return j_free, vxf_free, True
+
+
+@jit
+def _axis_impact(t, s, M, P, A, fx, fy, ex, ey, short):
+    """A stop of feet of mass engages along the axis (ex, ey) from the feet to the body: a
+    plastic impact (see :func:`_stop_impulse`), so that a fast approach does not overrun
+    the stop by its speed over the stop's frequency; the kinetic energy lost is booked as
+    an impact loss. ``short``: the stop holds the axis from shortening."""
     rate = ex * (s[2] - s[6]) + ey * (s[3] - s[7])
     if (rate >= 0.0) if short else (rate <= 0.0):
-        return   # grazing: the leg does not move into the stop
+        return   # grazing: no approach speed into the stop
     before = _kinetic(s, P)
     j, new_vxf, leaves = _stop_impulse(s, M, P, ex, ey, rate)
     s[2] += j * ex / P[M1]
@@ -269,23 +282,34 @@ def _stop_landing(t, s, M, P, A, fx, fy, one, short):
 
 
 @jit
+def _stop_geometry(s, P, slot):
+    """(length [m], axis x, axis y, lower limit, upper limit) of the stop in ``slot``: a leg's
+    length along its axis (feet hinge -> D), or the fold stop's height of D above the feet's
+    hinge line (axis up, no upper limit)."""
+    ry = P[H] + (s[1] - s[5])
+    if slot == FOLD:
+        return ry, 0.0, 1.0, P[LFOLD], math.inf
+    one = slot == STOP1
+    rx = (P[A0X] if one else P[B0X]) + (s[0] - s[4])
+    length = math.sqrt(rx * rx + ry * ry)
+    if one:
+        return length, rx / length, ry / length, P[LMIN1], P[LMAX1]
+    return length, rx / length, ry / length, P[LMIN2], P[LMAX2]
+
+
+@jit
 def _stop_event(t, s, M, P, A, fx, fy, slot, k):
-    """End stop of leg ``slot`` (STOP1 or STOP2): its switching function ``k`` fired."""
+    """End stop ``slot`` (STOP1, STOP2 or FOLD): its switching function ``k`` fired."""
     state = M[slot]
+    length, ex, ey, lmin, lmax = _stop_geometry(s, P, slot)
     if state == STOP_FREE:
         M[slot] = STOP_SHORT if k == 0 else STOP_LONG
         if P[MF] != 0.0:
-            _stop_landing(t, s, M, P, A, fx, fy, slot == STOP1, k == 0)
+            _axis_impact(t, s, M, P, A, fx, fy, ex, ey, k == 0)
     elif state == STOP_SHORT or state == STOP_LONG:
         # The stop would pull: released while the leg is still in it, else clear of it
         # (an undamped stop lets go exactly at zero depth).
-        F = forces_at(t, s, M, P, A, fx, fy)
-        one = slot == STOP1
-        length = F[F_L1] if one else F[F_L2]
-        if state == STOP_SHORT:
-            depth = (P[LMIN1] if one else P[LMIN2]) - length
-        else:
-            depth = length - (P[LMAX1] if one else P[LMAX2])
+        depth = lmin - length if state == STOP_SHORT else length - lmax
         M[slot] = STOP_FREE if depth <= 0.0 else state + 1
     else:
         M[slot] = state - 1 if k == 0 else STOP_FREE
@@ -343,7 +367,9 @@ def transition(t, s, M, P, A, fx, fy, index):
         return _feet_event(t, s, M, P, A, fx, fy, index)
     if index < 7:
         return _stop_event(t, s, M, P, A, fx, fy, STOP1 if index < 5 else STOP2, (index - 3) % 2)
-    return _body_event(t, s, M, P, A, fx, fy, index - 7)
+    if index < 10:
+        return _body_event(t, s, M, P, A, fx, fy, index - 7)
+    return _stop_event(t, s, M, P, A, fx, fy, FOLD, index - 10)
 
 
 @jit

@@ -24,8 +24,8 @@ from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, 
                                     MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NS, NSUB, OK, HSTIFF,
                                     STOP_FREE, BODY_FREE,
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
-                                    BODY)
-from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB,
+                                    BODY, FOLD)
+from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB, F_Q3, F_RY,
                                      F_NORMAL, F_S1, F_S2, F_SLIP, F_TB, NF, copy_forces,
                                      excitation, forces,
                                      forces_at, gravity_energy, kinetic_energy, rates,
@@ -155,7 +155,8 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
         t_end = (steps + 1) * period if k == n_sub else steps * period + k * (period / n_sub)
         while True:
             seg_end = t_end
-            if M[STOP1] != STOP_FREE or M[STOP2] != STOP_FREE or M[BODY] != BODY_FREE:
+            if (M[STOP1] != STOP_FREE or M[STOP2] != STOP_FREE or M[BODY] != BODY_FREE
+                    or M[FOLD] != STOP_FREE):
                 # A stiff contact is engaged: shorter RK4 steps until it lets go.
                 seg_end = min(t_end, t + P[HSTIFF])
             h = seg_end - t
@@ -242,6 +243,7 @@ def record(S, M, A, P, fx, fy, events, row, d, F):
     row[27], row[28], row[29], row[30], row[31] = S[9], S[10], A[IMPACT], S[11], S[12]
     row[32], row[33], row[34] = F[F_NB], F[F_TB], M[BODY]
     row[35], row[36], row[37] = M[STOP1], M[STOP2], events
+    row[38], row[39], row[40] = F[F_RY], M[FOLD], F[F_Q3]
 
 
 @jit

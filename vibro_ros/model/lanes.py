@@ -87,13 +87,23 @@ def stiff_step(p: Params, period: float) -> float:
     """Longest RK4 step [s] while an end stop or the floor is engaged (their stiffness on the
     feet and the body), a whole fraction of the period."""
     ks, cs = p.stop_stiffness, p.stop_damping
-    legs_k, legs_c = p.k1 + p.k2 + 2.0 * ks, p.c1 + p.c2 + 2.0 * cs
+    # Two leg stops and the fold stop can press at once.
+    legs_k, legs_c = p.k1 + p.k2 + 3.0 * ks, p.c1 + p.c2 + 3.0 * cs
     lam = max(math.sqrt((legs_k + p.ground_stiffness) / p.m1), (legs_c + p.ground_damping) / p.m1)
     if p.foot_mass > 0.0:
         lam = max(lam, math.sqrt(legs_k / p.foot_mass), legs_c / p.foot_mass)
     # The count is taken at 1 ms for shorter periods, so that the steps keep shrinking with
     # the period (a convergence study halves every step, not only the clear ones).
     return period / max(_steps(max(period, 1e-3), lam), substeps(p, period))
+
+
+def fold_limit(p: Params) -> float:
+    """The fold stop's limit [m]: hinge D is kept at least stop_min_ratio * h above the feet's
+    hinge line (h: its rest height), so that the legs never fold flat (feet of mass with end
+    stops; -inf, no fold stop, otherwise: massless feet keep the ``inverted`` outcome)."""
+    if p.foot_mass > 0.0 and p.stop_stiffness > 0.0:
+        return p.stop_min_ratio * rest_geometry(p).h
+    return -math.inf
 
 
 def lane_parameters(p: Params, period: float) -> np.ndarray:
@@ -110,7 +120,8 @@ def lane_parameters(p: Params, period: float) -> np.ndarray:
                   lmin1=p.stop_min_ratio * geo.l10, lmax1=p.stop_max_ratio * geo.l10,
                   lmin2=p.stop_min_ratio * geo.l20, lmax2=p.stop_max_ratio * geo.l20,
                   kg=p.ground_stiffness, cg=p.ground_damping, clear=p.body_clearance,
-                  n_sub=substeps(p, period), period=period, h_stiff=stiff_step(p, period))
+                  n_sub=substeps(p, period), period=period, h_stiff=stiff_step(p, period),
+                  lfold=fold_limit(p))
     for i, (k, pre, l0) in enumerate(((p.k1, geo.p1, geo.l10), (p.k2, geo.p2, geo.l20))):
         if k > 0.0:
             values[f"free{i + 1}"], values[f"fk{i + 1}"] = l0 + pre / k, L.FREE_FIXED

@@ -11,7 +11,8 @@ compiled function serves one lane (Stepper) and many lanes (BatchStepper). Per l
     8 work_in, 9 damper_loss, 10 friction_loss, 11 stop_loss, 12 ground_loss   energy [J]
 
 ``M`` (NM,) int64: feet mode (Mode codes), the two legs' end-stop states (STOP_*), the body's
-floor contact (BODY_*), the period count, the outcome code (OK or ERR_*), lift-offs counted, switches made.
+floor contact (BODY_*), the period count, the outcome code (OK or ERR_*), lift-offs counted,
+switches made, the fold stop's state (STOP_FREE / STOP_SHORT / STOP_SHORT_RELEASED).
 
 ``A`` (NA,) float64: flight shape of massless feet (u, y [m], leg lengths [m]), the impact
 losses booked so far [J], the time of the failure [s], the time from which lift-offs count.
@@ -24,8 +25,8 @@ from __future__ import annotations
 NS = 13
 X1, Y1, VX1, VY1, XF, ZF, VXF, VZF, WORK, DAMP, FRIC, STOPL, GROUNDL = range(NS)
 
-NM = 8
-FEET, STOP1, STOP2, BODY, STEPS, OUTCOME, LIFTOFFS, EVENTS = range(NM)
+NM = 9
+FEET, STOP1, STOP2, BODY, STEPS, OUTCOME, LIFTOFFS, EVENTS, FOLD = range(NM)
 
 NA = 7
 SHAPE_U, SHAPE_Y, SHAPE_L1, SHAPE_L2, IMPACT, FAIL_T, LIFT_FROM = range(NA)
@@ -33,11 +34,13 @@ SHAPE_U, SHAPE_Y, SHAPE_L1, SHAPE_L2, IMPACT, FAIL_T, LIFT_FROM = range(NA)
 P_NAMES = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
            "l20", "p1", "p2", "rx", "ry", "um", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo",
            "fx", "fy", "ks", "cs", "lmin1", "lmax1", "lmin2", "lmax2", "kg", "cg", "clear",
-           "free1", "free2", "fk1", "fk2", "n_sub", "period", "h_stiff")
+           "free1", "free2", "fk1", "fk2", "n_sub", "period", "h_stiff", "lfold")
 NP = len(P_NAMES)
 (M1, G, K1, K2, C1, C2, MU_S, MU_K, MF, A0X, B0X, H, L10, L20, P1, P2, RX, RY, UM, XA, XW, XP,
  XO, YA, YW, YP, YO, FX, FY, KS, CS, LMIN1, LMAX1, LMIN2, LMAX2, KG, CG, CLEAR, FREE1, FREE2,
- FK1, FK2, NSUB, PERIOD, HSTIFF) = range(NP)
+ FK1, FK2, NSUB, PERIOD, HSTIFF, LFOLD) = range(NP)
+# lfold: the fold stop's limit [m], the least height of hinge D above the feet's hinge line
+# (feet of mass with end stops; -inf: no fold stop).
 # fk1, fk2: how a leg's unloaded length is known: FREE_FIXED (free1/free2), FREE_KEEP (a leg
 # with neither stiffness nor preload keeps its current length), FREE_UNDEFINED (preloaded,
 # zero stiffness: flight of massless feet is undefined).
@@ -55,9 +58,10 @@ BODY_FREE, BODY_STICK, BODY_SLIP_FORWARD, BODY_SLIP_BACKWARD, BODY_RELEASED = 0,
 
 # Switching functions (NG): 0-2 the feet's (by feet mode: STICK slip_backward, slip_forward,
 # liftoff; SLIP stop, liftoff; FLIGHT touchdown), 3-4 leg 1's stop, 5-6 leg 2's stop, 7-9 the
-# body's floor contact. A function that goes from >= 0 to < 0 ends its part's state.
-NG = 10
-G_FEET, G_STOP1, G_STOP2, G_BODY = 0, 3, 5, 7
+# body's floor contact, 10-11 the fold stop. A function that goes from >= 0 to < 0 ends its
+# part's state.
+NG = 12
+G_FEET, G_STOP1, G_STOP2, G_BODY, G_FOLD = 0, 3, 5, 7, 10
 
 # Outcome codes (M[OUTCOME]).
 OK, ERR_PAINLEVE, ERR_TOUCHDOWN, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE, ERR_FLIGHT, ERR_SHAPE = range(8)
@@ -68,7 +72,8 @@ RECORD = ("t", "x", "y", "vx", "vy", "ax", "ay", "feet_x", "feet_z", "feet_vx", 
           "leg2_length", "leg1_force", "leg2_force", "excitation_x", "excitation_y",
           "external_x", "external_y", "work_in", "kinetic", "spring", "gravity", "damper_loss",
           "friction_loss", "impact_loss", "stop_loss", "ground_loss", "body_normal_force",
-          "body_friction_force", "body_contact", "leg1_stop", "leg2_stop", "events")
+          "body_friction_force", "body_contact", "leg1_stop", "leg2_stop", "events", "fold_height",
+          "fold_stop", "fold_force")
 NR = len(RECORD)
 R = {name: i for i, name in enumerate(RECORD)}
 

@@ -23,13 +23,13 @@ from vibro_ros.model.layout import (A0X, B0X, BODY_FREE, BODY_RELEASED, BODY_SLI
                                     LMIN2, M1, MF, MU_K, MU_S, P1, P2, RX, RY, SHAPE_L1,
                                     SHAPE_L2, SLIP_FORWARD, STICK, STOP1, STOP2, STOP_FREE,
                                     STOP_LONG, STOP_SHORT, STOP_SHORT_RELEASED, UM, XA, XO, XP,
-                                    XW, YA, YO, YP, YW, BODY)
+                                    XW, YA, YO, YP, YW, BODY, FOLD, LFOLD)
 
 INF = math.inf
 # Entries of the forces tuple.
 (F_FH, F_FV, F_NORMAL, F_FRICTION, F_SLIP, F_S1, F_S2, F_L1, F_L2, F_L1DOT, F_L2DOT, F_Q1, F_Q2,
- F_NB, F_TB, F_F1X, F_F1Y, F_ERR) = range(18)
-NF = 18
+ F_NB, F_TB, F_F1X, F_F1Y, F_ERR, F_RY, F_RYDOT, F_Q3) = range(21)
+NF = 21
 
 
 @jit
@@ -61,29 +61,31 @@ def forces(s, M, P, A, f1x, f1y):
     """All forces in the modes ``M`` at state ``s`` with total excitation (f1x, f1y) [N].
 
     Returns (fh, fv, normal, friction, slip, S1, S2, L1, L2, dL1/dt, dL2/dt, q1, q2, Nb, Tb,
-    f1x, f1y, err): leg resultant on the body; ground reaction on the feet (up, forward); feet
-    slip velocity; axial leg forces; leg lengths and rates; end-stop forces (compression
-    positive); floor reaction on the body (up, forward); the excitation; err = 1.0 where the
-    slip of massless feet is indeterminate (Painleve), else 0.0.
+    f1x, f1y, err, ry, dry/dt, q3): resultant of the legs and the fold stop on the body; ground
+    reaction on the feet (up, forward); feet slip velocity; axial leg forces; leg lengths and
+    rates; end-stop forces (compression positive); floor reaction on the body (up, forward);
+    the excitation; err = 1.0 where the slip of massless feet is indeterminate (Painleve),
+    else 0.0; height [m] of hinge D above the feet's hinge line, its rate [m/s], and the fold
+    stop's force [N] (up on the body, down on the feet).
     """
     fm = M[FEET]
     st1 = M[STOP1]
     st2 = M[STOP2]
     massless = P[MF] == 0.0
     err = 0.0
+    q3 = 0.0
+    ry = P[H] + (s[1] - s[5])
+    dy = s[3] - s[7]
     if fm == FLIGHT and massless:
-        fh = fv = normal = friction = s1 = s2 = l1dot = l2dot = q1 = q2 = 0.0
+        fh = fv = normal = friction = s1 = s2 = l1dot = l2dot = q1 = q2 = dy = 0.0
         slip = s[2]
         l1 = A[SHAPE_L1]
         l2 = A[SHAPE_L2]
     else:
         u = s[0] - s[4]
-        y = s[1] - s[5]
         du = s[2] if massless else s[2] - s[6]
-        dy = s[3] - s[7]
         r1x = P[A0X] + u
         r2x = P[B0X] + u
-        ry = P[H] + y
         l1 = math.sqrt(r1x * r1x + ry * ry)
         l2 = math.sqrt(r2x * r2x + ry * ry)
         e1x, e1y, e2x, e2y = r1x / l1, ry / l1, r2x / l2, ry / l2
@@ -106,8 +108,11 @@ def forces(s, M, P, A, f1x, f1y):
             q2 = q2 if st2 == STOP_SHORT else -q2
             s2 += q2
             c2 = c2 + P[CS]
+        if M[FOLD] == STOP_SHORT:
+            # Fold stop (feet of mass only): hinge D held above the feet's hinge line.
+            q3 = P[KS] * (P[LFOLD] - ry) - P[CS] * dy
         fh = s1 * e1x + s2 * e2x - P[RX]
-        fv = s1 * e1y + s2 * e2y - P[RY]
+        fv = s1 * e1y + s2 * e2y - P[RY] + q3
         slip = 0.0
         if massless:
             normal, friction = fv, fh
@@ -153,7 +158,7 @@ def forces(s, M, P, A, f1x, f1y):
         else:
             tb = P[MU_K] * nb
     return (fh, fv, normal, friction, slip, s1, s2, l1, l2, l1dot, l2dot, q1, q2, nb, tb,
-            f1x, f1y, err)
+            f1x, f1y, err, ry, dy, q3)
 
 
 @jit
@@ -213,7 +218,8 @@ def rates(s, M, P, F, out):
     if bm == BODY_SLIP_FORWARD or bm == BODY_SLIP_BACKWARD:
         out[10] += -F[F_TB] * vx
     out[11] = (stop_loss_rate(M[STOP1], F[F_L1], F[F_L1DOT], P[LMIN1], P[LMAX1], P[KS], P[CS])
-               + stop_loss_rate(M[STOP2], F[F_L2], F[F_L2DOT], P[LMIN2], P[LMAX2], P[KS], P[CS]))
+               + stop_loss_rate(M[STOP2], F[F_L2], F[F_L2DOT], P[LMIN2], P[LMAX2], P[KS], P[CS])
+               + stop_loss_rate(M[FOLD], F[F_RY], F[F_RYDOT], P[LFOLD], INF, P[KS], P[CS]))
     if bm == BODY_FREE:
         out[12] = 0.0
     else:
@@ -257,6 +263,10 @@ def switching(s, M, P, F, G):
     else:
         _stop_switching(M[STOP1], F[F_L1], F[F_L1DOT], P[LMIN1], P[LMAX1], P[KS], P[CS], G, 3)
         _stop_switching(M[STOP2], F[F_L2], F[F_L2DOT], P[LMIN2], P[LMAX2], P[KS], P[CS], G, 5)
+    if P[LFOLD] == -INF or fm == FLIGHT and P[MF] == 0.0:
+        G[10], G[11] = INF, INF
+    else:
+        _stop_switching(M[FOLD], F[F_RY], F[F_RYDOT], P[LFOLD], INF, P[KS], P[CS], G, 10)
     bm = M[BODY]
     nb, tb = F[F_NB], F[F_TB]
     if bm == BODY_FREE:
@@ -273,8 +283,8 @@ def switching(s, M, P, F, G):
 
 @jit
 def spring_energy(s, M, P, F):
-    """Spring potential [J]: legs (P*dL + k*dL^2/2, zero at rest), engaged stops and the floor
-    under the body (k*depth^2/2)."""
+    """Spring potential [J]: legs (P*dL + k*dL^2/2, zero at rest), engaged stops (the fold
+    stop too) and the floor under the body (k*depth^2/2)."""
     d1 = P[L10] - F[F_L1]
     d2 = P[L20] - F[F_L2]
     e = P[P1] * d1 + 0.5 * P[K1] * d1 * d1 + P[P2] * d2 + 0.5 * P[K2] * d2 * d2
@@ -283,6 +293,9 @@ def spring_energy(s, M, P, F):
         e += 0.5 * P[KS] * d * d
     if M[STOP2] != STOP_FREE:
         d, _ = stop_depth(M[STOP2], F[F_L2], 0.0, P[LMIN2], P[LMAX2])
+        e += 0.5 * P[KS] * d * d
+    if M[FOLD] != STOP_FREE:
+        d = P[LFOLD] - F[F_RY]
         e += 0.5 * P[KS] * d * d
     if M[BODY] != BODY_FREE:
         d, _ = body_depth(P, s)
