@@ -96,20 +96,41 @@ class Params:
     def __post_init__(self) -> None:
         _validate(self)
 
+    @property
+    def leg1_rest_angle(self) -> float:
+        """Rest angle of leg 1 (A-D) to the ground [rad]: the paper's (and the file's) ``phi20``."""
+        return self.phi20
+
+    @property
+    def leg2_rest_angle(self) -> float:
+        """Rest angle of leg 2 (B-D) to the ground [rad]: the paper's (and the file's) ``phi10``."""
+        return self.phi10
+
     def replace(self, **changes: Any) -> "Params":
         """A copy with ``changes`` applied (validated again)."""
         return dataclasses.replace(self, **changes)
 
-    def with_excitation(self, **axis_values: float) -> "Params":
-        """A copy with excitation entries changed, e.g. ``with_excitation(x_omega=25.0)``."""
-        ex = {"x": dataclasses.asdict(self.excitation.x), "y": dataclasses.asdict(self.excitation.y)}
-        for key, value in axis_values.items():
-            axis, _, name = key.partition("_")
-            if axis not in ex or name not in ex[axis]:
-                raise ConfigError(f"unknown excitation entry {key!r}; expected x_/y_ + "
-                                  f"one of {sorted(ex['x'])}")
-            ex[axis][name] = value
-        return self.replace(excitation=Excitation(AxisExcitation(**ex["x"]), AxisExcitation(**ex["y"])))
+    def with_excitation(self, **entries: float) -> "Params":
+        """A copy with excitation entries changed (validated again).
+
+        Parameters
+        ----------
+        **entries : float
+            Code names of :data:`EXCITATION_NAMES`: ``x_omega=25.0`` one axis, ``omega=25.0``
+            both axes (units as the field: amplitude/offset [N], omega [rad/s], phase [rad]);
+            applied in the order given.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown name or a value the model refuses.
+        """
+        unknown = sorted(set(entries) - set(EXCITATION_NAMES))
+        if unknown:
+            raise ConfigError(f"unknown excitation entry {unknown[0]!r}; expected one of "
+                              f"{', '.join(EXCITATION_NAMES)}")
+        flat = {key: value for name, value in entries.items() for key in EXCITATION_NAMES[name]}
+        return params_from_flat(flat, self)
 
 
 # Allowed ranges, used by the validator and as ROS parameter descriptors.
@@ -136,6 +157,13 @@ SCALAR_RANGES: dict[str, tuple[float, float, bool, str]] = {
     "ground_damping": (0.0, math.inf, True, "floor contact damping under the body [N*s/m]"),
 }
 EXCITATION_FIELDS = ("amplitude", "omega", "phase", "offset")
+# The one naming scheme of excitation entries in code (Params.with_excitation, the sweep and
+# optimiser names): "<axis>_<field>" for one axis (x_omega), "<field>" for both (omega). Files
+# and ROS parameters use the dotted names they map to (excitation.x.omega).
+EXCITATION_NAMES: dict[str, tuple[str, ...]] = {
+    **{f"{axis}_{f}": (f"excitation.{axis}.{f}",) for axis in ("x", "y") for f in EXCITATION_FIELDS},
+    **{f: (f"excitation.x.{f}", f"excitation.y.{f}") for f in EXCITATION_FIELDS},
+}
 # Largest force per axis the model is asked to integrate, in body weights (m1*g): a finite
 # force is not enough (1e200 N turns the state into inf/NaN within one period), and beyond
 # ~1000 g the body moves metres per millisecond, outside anything the legs can represent.
@@ -187,19 +215,19 @@ def _validate(p: Params) -> None:
             raise ConfigError(f"excitation.{axis}: |amplitude| + |offset| = {peak!r} N exceeds "
                               f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight "
                               "m1*g), more than the model can integrate")
-    hinge_height = p.l_db0 * math.sin(p.phi10)
+    hinge_height = p.l_db0 * math.sin(p.leg2_rest_angle)
     if p.body_clearance >= hinge_height:
         raise ConfigError(f"parameter 'body_clearance' = {p.body_clearance!r} m must be below the "
                           f"hinge height l_db0*sin(phi10) = {hinge_height:.6g} m (the body's bottom "
                           "is under hinge D)")
     # Parallel legs cannot carry the weight (eq. 13 has no solution).
-    if abs(math.sin(p.phi10 - (math.pi - p.phi20))) < 1e-9:
+    if abs(math.sin(p.leg2_rest_angle - (math.pi - p.leg1_rest_angle))) < 1e-9:
         raise ConfigError(f"legs are parallel (phi10 = {p.phi10!r}, phi20 = {p.phi20!r} give "
                           "the same line): the static equilibrium has no solution")
     if p.foot_mass == 0.0:
         # Massless feet slip at a velocity set by the dampers' horizontal action.
-        e1x = math.cos(math.pi - p.phi20)
-        e2x = math.cos(p.phi10)
+        e1x = math.cos(math.pi - p.leg1_rest_angle)
+        e2x = math.cos(p.leg2_rest_angle)
         c_hh = p.c1 * e1x * e1x + p.c2 * e2x * e2x
         if c_hh <= 1e-12:
             raise ConfigError("massless feet (foot_mass = 0) need a damper that acts "
