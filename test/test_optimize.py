@@ -8,13 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.batch import BatchStepper
-from vibro_ros.model.params import Params
+from vibro_ros.model.params import AxisExcitation, Excitation, Params, force_limit
 from vibro_ros.optimize import (DETACHED, INVALID, Bound, Objective, base_value, main, optimize,
-                                parse_bound)
+                                parse_bound, scenario_document)
 
 BASE = Params()
 CONFIG = "config/default.yaml"
@@ -84,6 +86,52 @@ def test_cli_saves_a_loadable_scenario(tmp_path, capsys):
     assert loaded.settings.physics_rate == 1000.0
     assert summary["mean_speed"] >= summary["base_speed"] and summary["budget"] == 200.0
     assert out.read_text().startswith("# Written by vibro-optimize")
+
+
+def floats(low: float, high: float):
+    # Normal floats only: a subnormal (< 2.2e-308) is a string to rcl, as to the sim node.
+    return st.floats(low, high, allow_subnormal=False)
+
+
+def positive(high: float):
+    return floats(1e-300, high)
+
+
+@st.composite
+def parameter_sets(draw) -> Params:
+    """Any valid Params, values spread over many decades (what the file must carry exactly)."""
+    m1, g = draw(positive(1e6)), draw(positive(1e3))
+    phi10, phi20 = draw(floats(1e-3, 3.14)), draw(floats(1e-3, 3.14))
+    mu_s, l_db0 = draw(positive(10.0)), draw(positive(1e3))
+    half = force_limit(Params(m1=m1, g=g, excitation=Excitation())) / 2
+
+    def axis():
+        return AxisExcitation(draw(floats(-half, half)), draw(floats(0.0, 1e4)),
+                              draw(floats(-1e3, 1e3)), draw(floats(-half, half)))
+    values = dict(m1=m1, g=g, phi10=phi10, phi20=phi20, mu_s=mu_s,
+                  mu_k=mu_s * draw(floats(1e-3, 1.0)), l_db0=l_db0,
+                  body_clearance=l_db0 * math.sin(phi10) * draw(floats(1e-3, 0.999)),
+                  stop_min_ratio=draw(floats(1e-3, 0.999)), stop_max_ratio=draw(floats(1.001, 1e3)),
+                  excitation=Excitation(axis(), axis()), allow_unstable=draw(st.booleans()),
+                  **{name: draw(floats(0.0, 1e9)) for name in ("k1", "k2", "c1", "c2",
+                     "stop_stiffness", "stop_damping", "ground_damping", "foot_mass")},
+                  ground_stiffness=draw(positive(1e12)))
+    try:
+        return Params(**values)
+    except ConfigError:              # parallel legs, massless feet without a horizontal damper
+        assume(False)
+
+
+@settings(max_examples=60, derandomize=True, database=None, deadline=None)
+@given(parameter_sets())
+def test_a_saved_scenario_loads_back_bit_for_bit(tmp_path_factory, params):
+    """Property (seeded examples): whatever parameter set vibro-optimize saves, the scenario
+    file reads back (as the sim node reads it) as exactly the same set, every float to the bit."""
+    scenario = load_scenario(ROOT / CONFIG)
+    path = tmp_path_factory.mktemp("saved") / "best.yaml"
+    path.write_text(scenario_document(params, scenario, "property test"))
+    loaded = load_scenario(path)
+    assert loaded.params == params and loaded.settings == scenario.settings
 
 
 @pytest.mark.parametrize("args,match", [

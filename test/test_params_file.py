@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 import rclpy
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from rclpy.context import Context
 from rclpy.node import Node
 
@@ -64,6 +66,37 @@ def test_scalars_are_typed_like_rclpy(tmp_path):
         assert ours[name] == theirs[name] or (ours[name] != ours[name] and theirs[name] != theirs[name])
     assert ours["exp_no_dot"] == 20000.0 and ours["hex"] == 16 and ours["octal"] == 8
     assert ours["underscore"] == "1_000" and ours["overflow"] == "1e400"
+
+
+# Unquoted scalars as people type them: integers of any size (decimal, hex, octal), floats as
+# Python prints them and as typed by hand (exponents without a dot, a trailing dot, hex
+# floats), the words rcl or YAML give a meaning to, and odd strings.
+TYPED_SCALARS = st.one_of(
+    st.integers(-2 ** 70, 2 ** 70).map(str),
+    st.integers(0, 2 ** 66).map(lambda i: f"{i:#x}"), st.integers(0, 2 ** 66).map(lambda i: f"0{i:o}"),
+    st.floats(allow_nan=False).map(repr),
+    st.from_regex(r"\A[+-]?([0-9]{1,4}\.?[0-9]{0,3}|\.[0-9]{1,3})([eE][+-]?[0-9]{1,3})?\Z"),
+    st.from_regex(r"\A[+-]?0[xX][0-9a-f]{1,3}(\.[0-9a-f]{0,2})?[pP][+-]?[0-9]{1,4}\Z"),
+    st.sampled_from(sorted({"yes", "No", "on", "OFF", "y", "N", "True", "false", ".inf", "-.Inf",
+                            ".nan", "nan", "NaN", "inf", "-infinity", "null", "~", "1_0",
+                            "1:30", "0x", "08", "1e", "2024-01-01"})),
+)
+
+
+@settings(max_examples=25, derandomize=True, database=None, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.lists(TYPED_SCALARS, min_size=1, max_size=20))
+def test_any_scalars_are_typed_like_rclpy(tmp_path, texts):
+    """Property (seeded examples: the same every run): whatever unquoted scalars a file holds,
+    the tools read the same Python values and types from it as the sim node (rclpy) does."""
+    body = "\n".join(f"    p{i}: {text}" for i, text in enumerate(texts))
+    path = write(tmp_path, f"/**/vibro_sim:\n  ros__parameters:\n{body}\n")
+    ours = node_parameters(path, "/vibro_sim")
+    theirs = rclpy_parameters(path, "vibro_sim", "/")
+    assert set(ours) == set(theirs)
+    for name, value in ours.items():
+        same = value == theirs[name] or (value != value and theirs[name] != theirs[name])
+        assert type(value) is type(theirs[name]) and same, (name, texts[int(name[1:])], value, theirs[name])
 
 
 @pytest.mark.parametrize("namespace", ["/", "/robot1", "/a/b"])
