@@ -94,8 +94,9 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
 
 
 def status_line(then: Window, now: Window, settings: SimSettings, condition: Condition) -> str:
-    """``sim 60.00 s | travelled 11.0 m, average 0.184 m/s | stick 61% ... | RTF 1.00``
-    (average: travel / sim time, the ``average_speed`` of docs/model.md)."""
+    """``sim T s | travelled D m, average V m/s | stick S% slip+ F% slip- B% flight L% | RTF R``
+    (average: travel / sim time, the ``average_speed`` of docs/model.md; mode shares and the
+    achieved real-time factor over the window since ``then``)."""
     achieved = achieved_factor(then, now, settings.physics_rate)
     speed = condition.distance / condition.sim_time if condition.sim_time > 0 else 0.0
     modes = " ".join(f"{MODE_LABELS[m]} {100 * s:.0f}%"
