@@ -25,6 +25,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from vibro_ros.exceptions import VibroError
+from vibro_ros.model.params import EXCITATION_UNITS
 from vibro_ros.process import RosProcess, parse_arguments
 from vibro_ros.ros import convert
 
@@ -32,7 +33,6 @@ DRIVE_DEFAULTS = {
     "x.amplitude": 100.0, "x.omega": 30.0, "x.phase": 0.0, "x.offset": 0.0,
     "y.amplitude": 100.0, "y.omega": 30.0, "y.phase": 0.0, "y.offset": 0.0,
 }
-UNITS = {"amplitude": "N", "omega": "rad/s", "phase": "rad", "offset": "N"}
 
 
 class Drive(Node):
@@ -43,7 +43,8 @@ class Drive(Node):
         for name, default in DRIVE_DEFAULTS.items():
             axis, _, field = name.partition(".")
             label = "forward (ROS x)" if axis == "x" else "up (ROS z, the sim's excitation.y)"
-            desc = ParameterDescriptor(description=f"{label} force {field} [{UNITS[field]}]")
+            unit = EXCITATION_UNITS[field]
+            desc = ParameterDescriptor(description=f"{label} force {field} [{unit}]")
             if field == "omega":
                 desc.floating_point_range = [FloatingPointRange(from_value=0.0, to_value=math.inf)]
             self.declare_parameter(name, default, desc)
