@@ -3,7 +3,7 @@
 The well-posedness verdict (:func:`vibro_ros.model.analysis.check_well_posed`) linearizes the
 legs about the rest state, so it covers small motions only: a set whose rest state is stable
 can still be driven by its excitation far from rest, where the hinged legs' geometry softens,
-and collapse (e.g. ``phi10 = pi/3`` with the default legs lands the body on the floor within
+and collapse (e.g. leg 2's rest angle ``phi10 = pi/3`` with the default legs lands the body on the floor within
 about 1.5 s). :func:`large_motion_check` runs the Stepper from rest for a few seconds and
 says what happened, in the terms the model uses for it:
 
@@ -34,19 +34,30 @@ SINK_FRACTION = 0.5      # mean height below -SINK_FRACTION*body_clearance over 
 class MotionCheck:
     """Outcome of :func:`large_motion_check` (SI units, paper axes).
 
-    outcome : "ok", "fails", "collapses" or "sinks" (module docstring);  ok : outcome == "ok"
-    message : one sentence saying what happened;  time : when the problem started [s]
-        (nan when ok);  duration : simulated time [s] (up to the failure)
-    mean_speed : body travel / duration [m/s];  y_min, y_max : body height range [m]
-        relative to rest;  flight_share, stop_share : fraction of periods ending with the feet
-        off the ground / with a leg on one of its end stops [-]
+    Attributes
+    ----------
+    outcome : str
+        "ok", "fails", "collapses" or "sinks" (module docstring); ``ok``: outcome == "ok".
+    message : str
+        One sentence saying what happened.
+    time : float
+        When the problem started [s] (nan when ok).
+    duration : float
+        Simulated time [s] (up to the failure).
+    average_speed : float
+        Body travel / duration [m/s].
+    y_min, y_max : float
+        Body height range relative to rest [m].
+    flight_share, stop_share : float
+        Fraction of periods ending with the feet off the ground / with a leg on one of its
+        end stops [-].
     """
 
     outcome: str
     message: str
     time: float
     duration: float
-    mean_speed: float
+    average_speed: float
     y_min: float
     y_max: float
     flight_share: float
@@ -54,6 +65,7 @@ class MotionCheck:
 
     @property
     def ok(self) -> bool:
+        """bool: outcome == "ok"."""
         return self.outcome == "ok"
 
 
@@ -77,11 +89,28 @@ def on_stop(params: Params, lengths: tuple[float, float],
 
 def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
                        period: float = 1e-3) -> MotionCheck:
-    """Run the Stepper from rest for ``duration`` [s] (``period`` [s] per step) under
-    ``params.excitation`` and no external force, and classify the motion (module docstring).
+    """Run the Stepper from rest under the scenario's own excitation and classify the motion.
 
-    Raises ``ValueError`` for a duration that is not a positive number of seconds, and the
-    Stepper's WellPosednessError when the set is refused before any motion.
+    Parameters
+    ----------
+    params : Params
+        The parameter set (``params.excitation`` drives it; no external force).
+    duration : float
+        Simulated time [s], > 0.
+    period : float
+        Physics period [s].
+
+    Returns
+    -------
+    MotionCheck
+        ok, fails, collapses or sinks (module docstring), with the figures.
+
+    Raises
+    ------
+    ValueError
+        For a duration that is not a positive number of seconds.
+    WellPosednessError
+        The Stepper refuses the set before any motion.
     """
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0.0):
         raise ValueError(f"duration must be a positive number of seconds, got {duration!r}")
@@ -112,7 +141,7 @@ def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
         if k > n - last:
             tail_sum += state.y
     t = done * period
-    figures = dict(duration=t, mean_speed=state.x / t if t > 0.0 else 0.0, y_min=y_min,
+    figures = dict(duration=t, average_speed=state.x / t if t > 0.0 else 0.0, y_min=y_min,
                    y_max=y_max, flight_share=flights / max(done, 1), stop_share=stops / max(done, 1))
     if failure is not None:
         before = ("" if math.isnan(touched) else
@@ -129,7 +158,7 @@ def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
                            f"{SINK_FRACTION:.0%} of its {1000 * -floor:.1f} mm clearance)",
                            n * period - last * period, **figures)
     return MotionCheck("ok", f"stays up for {t:g} s from rest: height {1000 * y_min:+.1f} to "
-                       f"{1000 * y_max:+.1f} mm, travel {figures['mean_speed']:+.3f} m/s, "
+                       f"{1000 * y_max:+.1f} mm, travel {figures['average_speed']:+.3f} m/s, "
                        f"{figures['flight_share']:.0%} of the time in flight, "
                        f"{figures['stop_share']:.0%} on a leg end stop", math.nan, **figures)
 
