@@ -36,7 +36,11 @@ def test_estimator_waits_for_a_whole_window_and_restarts_when_time_goes_back():
     for t, x in odom(0.1, t0=0.9, until=0.2):
         est.add(t, x)
     assert est.speed() is not None
-    est.add(0.05, 0.0)                  # the sim was reset
+    est.add(0.05, 0.0)                  # the sim was reset: the clock went back
+    assert est.speed() is None
+    for t, x in odom(0.1, until=1.5):
+        est.add(t, x)
+    est.add(1.51, 0.0)                  # reset with the clock running on: the origin jumped
     assert est.speed() is None
 
 

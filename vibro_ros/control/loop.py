@@ -22,6 +22,9 @@ KI = 0.6            # integral gain [1/s]: request correction per second per m/s
 # proportional term only feeds back into the force.
 KP = 0.0
 WINDOW = 0.5        # speed window [s] when the map knows no slow period
+# A sample that moves faster than this [m/s] from the last one is a jump of the odometry
+# origin (the sim's reset), not motion: 20 times the fastest gait of the default map.
+JUMP_SPEED = 10.0
 # Force changes smaller than this [N] are not applied: each applied change is one parameter
 # call on the sim (logged there); 0.5 N is well below a force step of the map's grid.
 DEADBAND = 0.5
@@ -47,11 +50,14 @@ class SpeedEstimator:
 
     def add(self, t: float, x: float) -> None:
         """One odometry sample: time ``t`` [s], position ``x`` [m]. A sample earlier than the
-        last one restarts the estimate (a reset of the sim or of the clock)."""
+        last one, or one that jumps faster than JUMP_SPEED from it, restarts the estimate (a
+        reset of the sim: the clock or the odometry origin went back)."""
         if self._t and t <= self._t[-1]:
             if t == self._t[-1]:
                 self._x[-1] = float(x)
                 return
+            self.clear()
+        if self._t and abs(x - self._x[-1]) > JUMP_SPEED * (t - self._t[-1]):
             self.clear()
         self._t.append(float(t))
         self._x.append(float(x))
@@ -192,7 +198,8 @@ class SpeedLoop:
             self._last_update = t
             self._replan(t, measured, 0.0)
         elif t - self._last_update >= self.period - 1e-9:
-            dt = t - self._last_update
+            # a gap in the samples (lost messages) integrates at most two periods' worth
+            dt = min(t - self._last_update, 2.0 * self.period)
             self._last_update = t
             error = 0.0
             if target != 0.0 and measured is not None:
@@ -283,4 +290,4 @@ class SpeedLoop:
         self._state = LoopState(target, measured, request, self._integral, self._plan)
 
 
-__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND"]
+__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED"]
