@@ -10,6 +10,8 @@ import platform
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from vibro_ros.config import load_scenario
 from vibro_ros.control.loop import SpeedLoop
 from vibro_ros.control.planner import HEADROOM, Planner, families
@@ -28,7 +30,32 @@ def _deg(g) -> float:
     return math.degrees(math.atan2(g.y_amplitude, g.x_amplitude))
 
 
-def section(scenario: str = "config/default.yaml") -> str:
+FIGURE = "img/speed_control_offline.png"
+
+
+def figure(runs: list[tuple[str, object]], path: Path) -> None:
+    """Target and measured speed against time, one panel per run (label, ScheduleRun)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.2 * len(runs)), sharex=True)
+    for ax, (label, run) in zip(np.atleast_1d(axes), runs):
+        ax.plot(run.t, run.target, "k--", lw=1, label="target")
+        ax.fill_between(run.t, run.target * (1 - TOLERANCE), run.target * (1 + TOLERANCE),
+                        color="0.85", label=f"±{TOLERANCE * 100:.0f} %")
+        ax.plot(run.t, run.measured, lw=1.2, label="measured (feet, whole periods)")
+        ax.set_ylabel("speed [m/s]")
+        ax.set_title(label, fontsize=9)
+    np.atleast_1d(axes)[0].legend(fontsize=8, loc="upper right")
+    np.atleast_1d(axes)[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def section(scenario: str = "config/default.yaml", figure_path: Path | None = None) -> str:
+    """The marked section's text; the closed-loop figure written to ``figure_path``."""
     sc = load_scenario(scenario)
     params = sc.params
     ranges = ControlRanges.for_scenario(params, sc.settings.max_force)
@@ -84,19 +111,30 @@ def section(scenario: str = "config/default.yaml") -> str:
                  "band of 0.05 m/s).")
     lines.append("")
     lines.append("| position measured | sim friction / map's | limit [s] | step [m/s] | "
-                 "in the band after [s] | worst after the limit [mm/s] | verdict |")
-    lines.append("|---|---|---|---|---|---|---|")
+                 "in the band after [s] | worst after the limit [mm/s] | force at the end / "
+                 "map's gait | verdict |")
+    lines.append("|---|---|---|---|---|---|---|---|")
+    corrections: dict[float, list[float]] = {}
     by_position: dict[str, list[bool]] = {}
+    shown: list = []
     for position, label in POSITIONS:
         for k in FRICTION:
             sim = params.replace(mu_s=params.mu_s * k, mu_k=params.mu_k * k)
             steps = program(hold=HOLD)
             run = run_schedule(sim, SpeedLoop(p), steps, HOLD * len(steps), position=position)
+            if position == POSITIONS[0][0]:
+                shown.append((f"sim friction {k:g} x the map's", run))
             limit = SETTLE if k == 1.0 else SETTLE_OFF
-            for v in judge(run.t, run.measured, steps, run.t[-1], limit=limit):
+            for j, v in enumerate(judge(run.t, run.measured, steps, run.t[-1], limit=limit)):
                 by_position.setdefault(label, []).append(v.meets)
+                end = steps[j + 1][0] if j + 1 < len(steps) else run.t[-1] + 1.0
+                final = float(run.force[run.t < end][-1])
+                mapped = p.plan(v.target).gait.force
+                ratio = f"{final / mapped:.3f}" if mapped > 0 else "stop"
+                if mapped > 0 and position == POSITIONS[0][0]:
+                    corrections.setdefault(k, []).append(abs(final / mapped - 1.0))
                 lines.append(f"| {label} | {k:g} | {limit:g} | {v.target:.2f} | "
-                             f"{v.settled_after:.2f} | {v.worst * 1000:.1f} | "
+                             f"{v.settled_after:.2f} | {v.worst * 1000:.1f} | {ratio} | "
                              f"{'meets' if v.meets else 'misses'} |")
             if run.failure or run.lifted_off:
                 lines.append(f"| {label} | {k:g} | | | model: {run.failure or 'ok'}, "
@@ -105,6 +143,17 @@ def section(scenario: str = "config/default.yaml") -> str:
     for label, got in by_position.items():
         lines.append(f"- Measured on the {label}: {sum(got)} of {len(got)} steps meet their limit"
                      + ("." if all(got) else "; the others **miss**."))
+    off = max(max(c) for k, c in corrections.items() if k != 1.0)
+    lines.append(f"- With the sim's friction 20 % off the map's, the loop ends each moving step "
+                 f"at a force at most {off * 100:.1f} % from the map's gait for the target"
+                 + (": this drive family's speed depends little on the friction, so the "
+                    "integral has little to correct" if off < TOLERANCE else
+                    ": the integral supplies that correction")
+                 + "; test/control/test_loop.py checks the integral on a robot 20 % slower "
+                 "than its map.")
+    if figure_path is not None:
+        figure(shown, figure_path)
+        lines += ["", f"![closed loop on the Stepper]({FIGURE})"]
     lines += ["", END]
     return "\n".join(lines) + "\n"
 
@@ -127,11 +176,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="docs/speed_control.md")
     ap.add_argument("--print", action="store_true", help="print instead of writing --out")
     args = ap.parse_args(argv)
-    text = section(args.scenario)
+    out = Path(args.out)
+    text = section(args.scenario, None if args.print else out.parent / FIGURE)
     if args.print:
         sys.stdout.write(text)
     else:
-        write(Path(args.out), text)
+        write(out, text)
     return 0
 
 
