@@ -34,6 +34,7 @@ setup(
             "sim = vibro_ros.ros.sim_node:main",
             "drive = vibro_ros.ros.drive_node:main",
             "fleet = vibro_ros.ros.fleet:main",
+            "speed_controller = vibro_ros.ros.speed_controller:main",
             "record = vibro_ros.recording.record_node:main",
             "play = vibro_ros.recording.play:main",
             "recover = vibro_ros.recording.recover:main",

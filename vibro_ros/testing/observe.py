@@ -95,7 +95,10 @@ class Observer(Node):
         self.create_subscription(UInt8, "contact_mode", self.mode_callback, QOS, **raw)
         if clock:  # (the in-process harness reads sim time from the node itself)
             self.create_subscription(Clock, "/clock", self.clock_callback, QOS)
-        self.create_subscription(DiagnosticArray, "diagnostics", self.diagnostics_callback, QOS)
+        # The sim publishes on the absolute /diagnostics (as do other nodes: a controller, an
+        # aggregator); only its own status counts here.
+        self._sim_status = f"{self.get_namespace().rstrip('/')}/vibro_sim: simulation"
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics_callback, QOS)
 
     def odom_callback(self, data: bytes) -> None:
         self.odom_stream.append(data)
@@ -118,9 +121,12 @@ class Observer(Node):
         self.clock = stamp_seconds(msg.clock)
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
+        statuses = [status for status in msg.status if status.name == self._sim_status]
+        if not statuses:
+            return
         self.diagnostics = msg
         self.diagnostics_received += 1
-        for status in msg.status:
+        for status in statuses:
             values = {kv.key: kv.value for kv in status.values}
             fault = values.get("fault", "")
             if status.level == DiagnosticStatus.ERROR and fault and fault not in self.faults:

@@ -1,0 +1,269 @@
+"""Speed-control benchmark: issue 14's acceptance run over ROS at real-time factor 1.
+
+Writes docs/img/speed_control.png and the ``speed-control`` section of docs/speed_control.md
+(``--no-write``: print only). Run::
+
+    python bench/bench_speed_control.py                 # about 3 minutes
+    python bench/bench_speed_control.py --segment 6 --no-write
+
+The default scenario's speed map is computed once here (the function the node calls at start,
+timed) and saved as CSV. Then, for the map's friction and for the sim's mu_s and mu_k 20 %
+below and above it, the installed ``sim`` (real-time factor 1) and ``speed_controller``
+(``use_sim_time``, loading the CSV) run as subprocesses in the namespace /robot1; this
+process publishes the target steps 0 -> 0.10 -> 0.20 -> 0.05 -> 0 m/s on cmd_vel (every 0.05 s
+of sim time, ``--segment`` s per step), then 0.10 m/s and silence (the command timeout), and
+records odom and both nodes' diagnostics. Per step it reports the mean speed from 3 s
+(friction off: 5 s) after the step to the next step against +-10 % of the target (for 0: 10 %
+of the smallest target).
+"""
+
+from __future__ import annotations
+
+import argparse
+import bisect
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 80))
+os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+
+import rclpy  # noqa: E402  (after the environment is set)
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import Twist  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from vibro_ros.config import load_scenario  # noqa: E402
+from vibro_ros.control import SpeedMap  # noqa: E402
+from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+
+STEPS = (0.0, 0.10, 0.20, 0.05, 0.0)    # [m/s]
+TOLERANCE = 0.10
+ZERO_TOLERANCE = TOLERANCE * min(v for v in STEPS if v > 0)
+CASES = (("map's friction", 1.0, 3.0), ("friction -20 %", 0.8, 5.0),
+         ("friction +20 %", 1.2, 5.0))   # (label, mu factor, settle [s])
+NAMESPACE = "/robot1"
+COMMAND_PERIOD = 0.05                    # [s] sim time
+TIMEOUT_RUN = 3.0                        # [s] at 0.10 m/s before the teleop goes silent
+SILENCE = 3.0                            # [s] after it; measured over its last 1.5 s
+START_TIMEOUT = 60.0                     # [s] wall
+
+
+def within(target: float, mean: float) -> bool:
+    return abs(mean - target) <= (TOLERANCE * target if target else ZERO_TOLERANCE)
+
+
+class Bench(Node):
+    """cmd_vel from a schedule on sim time; odom and diagnostics recorded."""
+
+    def __init__(self) -> None:
+        super().__init__("bench_speed_control", namespace=NAMESPACE,
+                         parameter_overrides=[Parameter("use_sim_time", value=True)])
+        self.odom: list[tuple[float, float]] = []
+        self.gaits: list[tuple[float, float, float]] = []   # (t, amplitude_x, omega)
+        self.controller: dict[str, str] = {}
+        self.sim: dict[str, str] = {}
+        self.speed: float | None = None
+        self.pub = self.create_publisher(Twist, "cmd_vel", 10)
+        self.create_subscription(Odometry, "odom", self.odom_callback, 100)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics_callback, 10)
+        self.create_timer(COMMAND_PERIOD, self.tick)
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def tick(self) -> None:
+        if self.speed is not None:
+            msg = Twist()
+            msg.linear.x = self.speed
+            self.pub.publish(msg)
+
+    def odom_callback(self, msg: Odometry) -> None:
+        self.odom.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                          msg.pose.pose.position.x))
+
+    def diagnostics_callback(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name.endswith(": speed control"):
+                self.controller = values
+                self.gaits.append((self.now(), float(values["excitation.x.amplitude"]),
+                                   float(values["excitation.x.omega"])))
+            elif status.name.endswith(": simulation"):
+                self.sim = values
+
+    def mean_speed(self, t0: float, t1: float) -> float:
+        times = [t for t, _ in self.odom]
+        i, j = bisect.bisect_left(times, t0), bisect.bisect_right(times, t1) - 1
+        (ta, xa), (tb, xb) = self.odom[i], self.odom[j]
+        return (xb - xa) / (tb - ta)
+
+
+def spin_for(executor, node: Bench, seconds: float) -> None:
+    """Spin until ``seconds`` of sim time have passed."""
+    end = node.now() + seconds
+    while node.now() < end:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def run_case(scenario: Path, csv: Path, mu_factor: float, settle: float, segment: float,
+             log: Path) -> dict:
+    params = load_scenario(scenario).params
+    bin_dir = Path(sys.executable).parent
+    ros = ["-r", f"__ns:={NAMESPACE}"]
+    sim = [str(bin_dir / "sim"), "--ros-args", "--params-file", str(scenario),
+           "-p", f"mu_s:={params.mu_s * mu_factor!r}", "-p", f"mu_k:={params.mu_k * mu_factor!r}",
+           "-p", "status_period:=0.0", "-p", "real_time_factor:=1.0", *ros]
+    controller = [str(bin_dir / "speed_controller"), "--ros-args", "-p", "use_sim_time:=true",
+                  "-p", f"speed_map:={csv}", "-p", "diagnostics_rate:=10.0", *ros]
+    rclpy.init()
+    node, procs = Bench(), []
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        with open(log, "w") as out:
+            procs = [subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT)
+                     for cmd in (sim, controller)]
+        deadline = time.monotonic() + START_TIMEOUT
+        while not (node.controller.get("sim_ready") == "True" and node.odom
+                   and node.pub.get_subscription_count()):
+            if time.monotonic() > deadline or any(p.poll() is not None for p in procs):
+                raise RuntimeError(f"sim and controller did not come up (see {log})")
+            executor.spin_once(timeout_sec=0.1)
+        start, rows = node.now(), []
+        for k, target in enumerate(STEPS):
+            node.speed = target
+            spin_for(executor, node, segment)
+            t_step = start + k * segment
+            mean = node.mean_speed(t_step + settle, t_step + segment)
+            rows.append({"target": target, "mean": mean, "ok": within(target, mean),
+                         "amplitude": float(node.controller["excitation.x.amplitude"]),
+                         "saturated": node.controller["saturated"]})
+        node.speed = 0.10
+        spin_for(executor, node, TIMEOUT_RUN)
+        node.speed, silent = None, node.now()
+        spin_for(executor, node, SILENCE)
+        stopped = node.mean_speed(silent + SILENCE / 2, silent + SILENCE)
+        spin_for(executor, node, 0.3)   # a last diagnostics report of both
+        return {"rows": rows, "stopped": stopped, "start": start, "odom": list(node.odom),
+                "gaits": list(node.gaits), "failures": int(node.sim.get("model_failures", -1)),
+                "timeouts": int(node.controller["command_timeouts"]),
+                "refused": int(node.controller["parameter_sets_refused"]),
+                "rtf": float(node.sim.get("real_time_factor_total", "nan"))}
+    finally:
+        for proc in procs:
+            proc.send_signal(signal.SIGINT)
+        for proc in procs:
+            proc.wait(timeout=30)
+        node.destroy_node()
+        rclpy.shutdown()
+
+
+def plot(results: dict, segment: float, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_v, ax_a) = plt.subplots(2, 1, figsize=(9, 6), sharex=True,
+                                     gridspec_kw={"height_ratios": [2, 1]})
+    window = 0.5   # [s] of the moving mean drawn
+    for label, res in results.items():
+        odom, start = res["odom"], res["start"]
+        times = [t for t, _ in odom]
+        ts, vs = [], []
+        for i, (t, x) in enumerate(odom):
+            j = bisect.bisect_left(times, t - window)
+            if t - times[j] >= window * 0.99:
+                ts.append(t - start)
+                vs.append((x - odom[j][1]) / (t - times[j]))
+        ax_v.plot(ts, vs, lw=1, label=label)
+        ax_a.step([t - start for t, _, _ in res["gaits"]], [a for _, a, _ in res["gaits"]],
+                  where="post", lw=1, label=label)
+    edges = [k * segment for k in range(len(STEPS) + 1)]
+    target_t = [t for k in range(len(STEPS)) for t in (edges[k], edges[k + 1])]
+    target_v = [v for v in STEPS for _ in (0, 1)]
+    ax_v.plot(target_t, target_v, "k--", lw=1, label="target")
+    ax_v.set_ylabel(f"speed, {window:g} s mean [m/s]")
+    ax_a.set_ylabel("excitation.x.amplitude [N]")
+    ax_a.set_xlabel("sim time since the first step [s]")
+    ax_v.legend(loc="upper right", fontsize=8)
+    ax_v.grid(alpha=0.3)
+    ax_a.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def report(results: dict, map_seconds: float, gaits: int, segment: float, image: str) -> str:
+    lines = ["## Acceptance run (bench)", "",
+             f"`python bench/bench_speed_control.py --segment {segment:g}`: sim at real-time "
+             "factor 1 and `speed_controller` (use_sim_time, namespace /robot1) as "
+             f"processes, {segment:g} s per step; machine: {machine_info()}. The default "
+             f"scenario's map ({gaits} gaits) took {map_seconds:.1f} s to compute.", "",
+             f"![speed steps]({image})", "",
+             "| sim friction | target [m/s] | mean from the settle time [m/s] | error | "
+             "amplitude [N] | saturated | verdict |", "|---|---:|---:|---:|---:|---|---|"]
+    for label, res in results.items():
+        for row in res["rows"]:
+            err = (f"{100 * (row['mean'] - row['target']) / row['target']:+.1f} %"
+                   if row["target"] else f"{row['mean']:+.4f} m/s")
+            lines.append(f"| {label} | {row['target']:.2f} | {row['mean']:.4f} | {err} | "
+                         f"{row['amplitude']:.1f} | {row['saturated']} | "
+                         f"{'meets' if row['ok'] else 'misses'} |")
+    lines.append("")
+    for (label, _, settle), res in zip(CASES, results.values()):
+        ok = all(r["ok"] for r in res["rows"])
+        stopped = abs(res["stopped"]) <= ZERO_TOLERANCE
+        lines.append(
+            f"- {label} (settle time {settle:g} s): {'meets' if ok else 'misses'} +-10 % on "
+            f"every step; the command timeout {'stops' if stopped else 'does not stop'} the "
+            f"robot ({res['stopped']:+.4f} m/s {SILENCE / 2:g}-{SILENCE:g} s after the last "
+            f"cmd_vel; {res['timeouts']} timeouts); model failures {res['failures']}, "
+            f"excitation changes refused {res['refused']}, achieved real-time factor "
+            f"{res['rtf']:.3f}.")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--segment", type=float, default=8.0, help="sim seconds per step")
+    parser.add_argument("--scenario", type=Path, default=REPO / "config" / "default.yaml")
+    parser.add_argument("--output", type=Path, default=REPO / "docs" / "speed_control.md")
+    parser.add_argument("--image", type=Path, default=REPO / "docs" / "img" / "speed_control.png")
+    parser.add_argument("--no-write", action="store_true", help="print only")
+    args = parser.parse_args(argv)
+    start = time.perf_counter()
+    speed_map = SpeedMap.compute(load_scenario(args.scenario).params)
+    map_seconds = time.perf_counter() - start
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = Path(tmp) / "speed_map.csv"
+        speed_map.save(csv)
+        for label, factor, settle in CASES:
+            print(f"bench_speed_control: {label} ...", flush=True)
+            results[label] = run_case(args.scenario, csv, factor, settle, args.segment,
+                                      Path(tmp) / "nodes.log")
+    image = args.image if not args.no_write else Path(tempfile.gettempdir()) / args.image.name
+    plot(results, args.segment, image)
+    body = report(results, map_seconds, len(speed_map.mean_speed), args.segment,
+                  os.path.relpath(args.image, args.output.parent))
+    print(body)
+    if not args.no_write:
+        write_section(args.output, "speed-control", body, title="# Speed control")
+        print(f"bench_speed_control: wrote {args.image} and the 'speed-control' section of "
+              f"{args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,248 @@
+"""The speed controller node: cmd_vel in, the sim's excitation parameters out, closed on odom.
+
+The acceptance runs of issue 14 in the in-process harness (lockstep, as fast as possible, the
+controller on sim time), the command line and a run against the sim in another process at
+real-time factor 0, in a namespace.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+from sensor_msgs.msg import JointState
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+from vibro_ros.config import load_scenario
+from vibro_ros.control import Planner
+from vibro_ros.ros.speed_controller import SpeedController, compute_speed_map
+from vibro_ros.ros.speed_report import command_error
+
+STEPS = (0.0, 0.10, 0.20, 0.05, 0.0)   # [m/s] the issue's target profile
+TOLERANCE = 0.10                       # +-10 % of the target (issue 14)
+# For a target of 0 "+-10 %" is read as 10 % of the smallest non-zero target.
+ZERO_TOLERANCE = TOLERANCE * min(v for v in STEPS if v > 0)
+SETTLE = 3.0                           # [s] within this of a step the mean is on target
+SETTLE_OFF = 5.0                       # [s] the same with the sim's friction 20 % off the map's
+SEGMENT = 5.0                          # [s] sim time per step
+COMMAND_PERIOD = 0.1                   # [s] sim time between cmd_vel messages
+
+
+@pytest.fixture(scope="session")
+def speed_map(config_dir):
+    """The default scenario's speed map as the node computes it at start, once a session."""
+    return compute_speed_map(load_scenario(config_dir / "default.yaml"))
+
+
+@pytest.fixture
+def map_csv(speed_map, tmp_path):
+    """The map as a file, as ``vibro-sweep`` writes it."""
+    path = tmp_path / "speed_map.csv"
+    speed_map.save(path)
+    return path
+
+
+class Teleop(Node):
+    """Publishes ``speed`` on cmd_vel every COMMAND_PERIOD of sim time (None: silent) and
+    keeps the controller's diagnostics."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("teleop", **kwargs)
+        self.speed: float | None = None
+        self.twist = Twist()
+        self.pub = self.create_publisher(Twist, "cmd_vel", QoSProfile(depth=10))
+        self.status: DiagnosticStatus | None = None
+        self.feet: list[tuple[float, float]] = []    # (t [s], feet position [m])
+        self.create_subscription(JointState, "friction_state", self.feet_callback,
+                                 QoSProfile(depth=10))
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics_callback,
+                                 QoSProfile(depth=10))
+        self.create_timer(COMMAND_PERIOD, self.tick)
+
+    def tick(self) -> None:
+        if self.speed is not None:
+            self.twist.linear.x = float(self.speed)
+            self.pub.publish(self.twist)
+
+    def feet_callback(self, msg: JointState) -> None:
+        self.feet.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                          msg.position[0]))
+
+    def feet_speed(self, window: float) -> float:
+        """Mean speed of the feet over the last ``window`` [s] of sim time [m/s]."""
+        t1, x1 = self.feet[-1]
+        t0, x0 = next((t, x) for t, x in reversed(self.feet) if t <= t1 - window + 1e-9)
+        return (x1 - x0) / (t1 - t0)
+
+    def feet_stuck(self, window: float) -> bool:
+        """The feet did not move over the last ``window`` [s] (at least 10 samples in it:
+        a subscriber of a sim in another process may miss some)."""
+        t1 = self.feet[-1][0]
+        recent = [x for t, x in self.feet if t >= t1 - window]
+        return len(recent) >= 10 and max(recent) == min(recent)
+
+    def diagnostics_callback(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.endswith(": speed control"):
+                self.status = status
+
+    def values(self) -> dict[str, str]:
+        return {kv.key: kv.value for kv in self.status.values} if self.status else {}
+
+
+def controlled(harness, speed_map, **params):
+    """A controller (``speed_map``: a SpeedMap, or the path of a CSV for its ``speed_map``
+    parameter) and a teleop node in ``harness``'s loop, in the sim's namespace."""
+    namespace = harness.node.get_namespace()
+    if isinstance(speed_map, Path):
+        speed_map, params = None, {**params, "speed_map": str(speed_map)}
+    controller = harness.add_node(SpeedController(speed_map=speed_map, namespace=namespace,
+                                                  **harness.node_options(**params)))
+    teleop = harness.add_node(Teleop(namespace=namespace, **harness.node_options()))
+    return controller, teleop
+
+
+def step_means(sim, teleop, steps, segment, settle) -> list[tuple[float, float]]:
+    """(target, mean speed from ``settle`` after the step to the next step) per step: of the
+    body (odom), and for a target of 0 of the feet: a stopped robot's body keeps swaying on
+    its lightly damped legs (+-5 mm at 1.5 Hz) while the feet stick."""
+    rows = []
+    for target in steps:
+        teleop.speed = target
+        sim.advance(segment)
+        window = segment - settle
+        rows.append((target, sim.mean_speed(window) if target else teleop.feet_speed(window)))
+    return rows
+
+
+def off_target(rows) -> list[tuple[float, float]]:
+    return [(target, mean) for target, mean in rows
+            if abs(mean - target) > max(TOLERANCE * target, ZERO_TOLERANCE if target == 0 else 0)]
+
+
+def test_only_forward_finite_commands_are_followed():
+    assert command_error(Twist()) == ""
+    twist = Twist()
+    twist.linear.x = 0.1
+    assert command_error(twist) == ""
+    twist.angular.z = 0.5
+    assert "angular.z = 0.5" in command_error(twist)
+    twist.angular.z, twist.linear.x = 0.0, math.nan
+    assert "not finite" in command_error(twist)
+
+
+def test_the_planner_map_reaches_the_issue_targets(speed_map):
+    v_min, v_max = Planner(speed_map).reachable
+    assert v_max > max(STEPS) and v_min <= 0.0
+
+
+@pytest.mark.vibro_sim(namespace="/robot1")
+def test_tracks_the_target_steps(vibro_sim, speed_map):
+    controller, teleop = controlled(vibro_sim, speed_map)
+    rows = step_means(vibro_sim, teleop, STEPS, SEGMENT, SETTLE)
+    assert not off_target(rows), rows
+    assert vibro_sim.never_failed, vibro_sim.failures
+    # diagnostics come on wall time: wait for one from after the last step
+    assert vibro_sim.spin_until(lambda: teleop.values().get("target_speed") == "0.000000")
+    values = teleop.values()
+    assert teleop.status.name == "/robot1/speed_controller: speed control"
+    assert values["saturated"] == "False" and values["excitation.x.amplitude"] == "0"
+    assert int(values["commands_received"]) > 0 and values["commands_refused"] == "0"
+    assert controller.counters.parameter_sets_refused == 0
+
+
+@pytest.mark.parametrize("factor", [0.8, 1.2])
+def test_tracks_with_the_friction_20_percent_off_the_map(vibro_sim_factory, speed_map,
+                                                          default_params, factor):
+    sim = vibro_sim_factory(params={"mu_s": default_params.mu_s * factor,
+                                    "mu_k": default_params.mu_k * factor})
+    _, teleop = controlled(sim, speed_map)
+    rows = step_means(sim, teleop, (0.10, 0.20, 0.05), SETTLE_OFF + 2.0, SETTLE_OFF)
+    assert not off_target(rows), rows
+    assert sim.never_failed, sim.failures
+
+
+def test_command_timeout_stops_the_robot(vibro_sim, map_csv):
+    controller, teleop = controlled(vibro_sim, map_csv, command_timeout=0.5)
+    assert controller.speed_map.source == "loaded: speed_map.csv"
+    teleop.speed = 0.1
+    vibro_sim.advance(3.0)
+    assert vibro_sim.mean_speed(window=1.0) > 0.05
+    teleop.speed = None              # the teleop goes silent
+    vibro_sim.advance(0.6)
+    assert controller.counters.command_timeouts == 1 and controller.target == 0.0
+    vibro_sim.advance(1.5)
+    assert teleop.feet_stuck(window=1.0)
+    node = vibro_sim.node
+    assert node.get_parameter("excitation.x.amplitude").value == 0.0
+    assert node.get_parameter("excitation.y.amplitude").value == 0.0
+    assert vibro_sim.never_failed
+
+
+def test_refused_commands_leave_the_target(vibro_sim, speed_map):
+    controller, teleop = controlled(vibro_sim, speed_map)
+    teleop.speed = 0.1
+    vibro_sim.advance(0.5)
+    teleop.twist.angular.z = 1.0     # a turn: this robot cannot
+    vibro_sim.advance(0.3)
+    assert controller.counters.commands_refused >= 2 and controller.target == 0.1
+    vibro_sim.advance(0.5)           # the last good command timed out meanwhile
+    assert controller.target == 0.0 and controller.counters.command_timeouts == 1
+
+
+def test_a_sim_that_refuses_the_excitation_is_not_pressed(vibro_sim, speed_map):
+    # Pointed at itself, the controller sets parameters a node without a generator refuses.
+    controller, teleop = controlled(vibro_sim, speed_map, sim="speed_controller")
+    teleop.speed = 0.1
+    vibro_sim.advance(2.0)
+    assert controller.counters.parameter_sets_refused >= 1
+    assert controller.counters.parameter_sets == controller.counters.parameter_sets_refused
+    assert vibro_sim.spin_until(lambda: teleop.status is not None
+                                and teleop.status.level == DiagnosticStatus.WARN)
+    assert "refused" in teleop.status.message
+
+
+def controller_command(*ros_args: str) -> list[str]:
+    return [sys.executable, "-m", "vibro_ros.ros.speed_controller", "--ros-args", *ros_args]
+
+
+@pytest.mark.vibro_sim(namespace="/robot1", real_time_factor=0.0)
+def test_drives_a_sim_process_at_factor_0_in_a_namespace(vibro_sim_process, ros_env):
+    sim = vibro_sim_process
+    process = subprocess.Popen(   # computes its speed map at start
+        controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
+                           "-r", "__ns:=/robot1"),
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        teleop = sim.add_node(Teleop(namespace="/robot1", **sim.node_options()))
+        assert sim.wait_matched(teleop.pub, timeout=60.0)   # after its map
+        assert sim.spin_until(lambda: teleop.values().get("sim_ready") == "True", 60.0)
+        teleop.speed = 0.1
+        sim.advance(6.0)
+        assert abs(sim.mean_speed(window=2.0) - 0.1) <= TOLERANCE * 0.1
+        teleop.speed = None
+        sim.advance(3.0)
+        assert teleop.feet_stuck(window=1.0)
+        assert int(teleop.values()["command_timeouts"]) == 1
+    finally:
+        process.send_signal(signal.SIGINT)
+        out, _ = process.communicate(timeout=30)
+    assert process.returncode == 0, out
+    assert re.search(r"speed map computed: \d+ gaits x [\d.]+ s in [\d.]+ s", out), out
+    assert "cmd_vel (0 refused)" in out and "Traceback" not in out
+
+
+def test_a_missing_speed_map_stops_at_start(ros_env, tmp_path):
+    done = subprocess.run(controller_command("-p", f"speed_map:={tmp_path / 'none.csv'}"),
+                          env=ros_env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.startswith("speed_controller: ") and "none.csv" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1

@@ -1,0 +1,300 @@
+"""The ``speed_controller`` node: cmd_vel speed control of the vibration-driven robot
+(``ros2 run vibro_ros speed_controller``).
+
+A mobile robot's base controller for a robot without wheels: it takes the forward speed from
+``cmd_vel`` (geometry_msgs/Twist, ``linear.x``), plans the excitation that walks the robot at
+that speed from its speed map (vibro_ros.control: computed at start or read from a
+``vibro-sweep`` CSV), closes the loop on the speed measured from ``odom`` over whole excitation
+periods, and drives the sim by setting its generator parameters (``excitation.x.*``,
+``excitation.y.*``) with one SetParametersAtomically call per change. The force is then made
+inside the sim, in sim time at the physics rate, so it is exact at any real-time factor and
+independent of DDS latency (a wrench stream over DDS would be sampled at the sender's rate and
+delayed by the transport). This node only translates between ROS and the pure control package.
+
+Names are relative (``cmd_vel``, ``odom``, ``<sim>/set_parameters_atomically``), so the node
+works in the robot's namespace; its loop runs on the node clock (sim time with
+``use_sim_time:=true``). Reference: docs/speed_control.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+
+from vibro_ros.config import Scenario, load_scenario
+from vibro_ros.control import ControlRanges, Plan, Planner, SpeedLoop, SpeedMap
+from vibro_ros.control.loop import KI, KP, WINDOW
+from vibro_ros.exceptions import ConfigError, VibroError
+from vibro_ros.process import RosProcess, parse_arguments
+from vibro_ros.ros.parameters import default_scenario_path
+from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
+                                        diagnostic_status)
+
+NODE_NAME = "speed_controller"
+DIAGNOSTICS_TOPIC = "/diagnostics"   # absolute, as the sim's
+LOG_THROTTLE = 2.0                   # [s] wall between repeated warnings
+ODOM_DEPTH = 10    # a controller that lags a fast sim works on the latest odom, not old ones
+CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered this long is dropped
+GAINS = {   # SpeedLoop's keyword arguments: (default, description)
+    "kp": (KP, "proportional gain of the speed loop [-]"),
+    "ki": (KI, "integral gain of the speed loop [1/s]"),
+    "window": (WINDOW, "shortest speed window [s] (whole excitation periods, at least this)"),
+}
+
+
+def compute_speed_map(scenario: Scenario) -> SpeedMap:
+    """The map the node computes at start: the default control ranges of ``scenario``, force
+    amplitudes up to its sim's ``max_force``."""
+    ranges = ControlRanges.for_scenario(scenario.params, scenario.settings.max_force)
+    return SpeedMap.compute(scenario.params, ranges)
+
+
+def _described(description: str, *, read_only: bool = True, low: float | None = None,
+               high: float = math.inf) -> ParameterDescriptor:
+    desc = ParameterDescriptor(description=description, read_only=read_only)
+    if low is not None:
+        desc.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+    return desc
+
+
+class SpeedController(Node):
+    """The controller node (see the module docstring).
+
+    Parameters
+    ----------
+    speed_map : SpeedMap, optional
+        A map to use instead of the ``speed_map`` file or a computation at start (tests and
+        programs that already have one).
+    **node_kwargs
+        Passed to rclpy's Node (``context``, ``namespace``, ``parameter_overrides`` ...).
+    """
+
+    def __init__(self, *, speed_map: SpeedMap | None = None, **node_kwargs) -> None:
+        super().__init__(NODE_NAME, **node_kwargs)
+        self.declare_parameter("sim", "vibro_sim", _described(
+            "name of the sim node to drive, relative to this node's namespace"))
+        self.declare_parameter("scenario", "", _described(
+            "scenario file (params-file YAML) the speed map is computed for; '' = the default"))
+        self.declare_parameter("speed_map", "", _described(
+            "speed map CSV written by vibro-sweep; '' = compute it at start"))
+        self.declare_parameter("command_timeout", 0.5, _described(
+            "stop the excitation this long after the last accepted cmd_vel [s, node clock]",
+            read_only=False, low=1e-3))
+        self.declare_parameter("diagnostics_rate", 1.0, _described(
+            "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
+        for name, (default, text) in GAINS.items():
+            self.declare_parameter(name, default, _described(text, low=0.0))
+        self.counters = Counters()
+        self.speed_map = self._speed_map(speed_map)
+        try:
+            self.planner = Planner(self.speed_map)
+        except ValueError as exc:      # a map with no gait that walks
+            raise ConfigError(str(exc)) from None
+        self.loop = SpeedLoop(self.planner, **{name: self.get_parameter(name).value
+                                               for name in GAINS})
+        self.target = 0.0
+        self.plan = self.loop.state.plan
+        self._last_command_ns: int | None = None
+        self._wanted = self.plan.gait          # what the sim should run
+        self._applied = None                   # what the sim accepted last
+        self._refused = None                   # a gait the sim refused (not sent again)
+        self._in_flight: tuple[object, object, float] | None = None   # (gait, future, wall)
+        log = self.get_logger()
+        sim = self.get_parameter("sim").value
+        try:
+            self._client = self.create_client(SetParametersAtomically,
+                                              f"{sim}/set_parameters_atomically")
+        except Exception as exc:  # rclpy's InvalidServiceNameException and the like
+            raise ConfigError(f"parameter sim: {sim!r} is no valid node name ({exc})") from None
+        self.sim_service = self._client.srv_name
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                                      QoSProfile(depth=10))
+        self.create_subscription(Twist, "cmd_vel", self.cmd_vel_callback, QoSProfile(depth=10))
+        self.create_subscription(Odometry, "odom", self.odom_callback,
+                                 QoSProfile(depth=ODOM_DEPTH))
+        timeout = self.get_parameter("command_timeout").value
+        self.create_timer(min(0.05, timeout / 4.0), self.watchdog_callback)
+        self.create_timer(1.0 / self.get_parameter("diagnostics_rate").value,
+                          self.diagnostics_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        v_min, v_max = self.planner.reachable
+        took = (f" in {self.speed_map.wall_time:.1f} s"
+                if math.isfinite(self.speed_map.wall_time) else "")
+        log.info(f"speed map {self.speed_map.source}{took}: reachable {v_min:.4f} .. "
+                 f"{v_max:.4f} m/s; driving {self.sim_service}")
+
+    # ------------------------------------------------------------------ set-up
+    def _speed_map(self, given: SpeedMap | None) -> SpeedMap:
+        """The given map, the ``speed_map`` file's, or one computed for the scenario."""
+        if given is not None:
+            return given
+        scenario = load_scenario(self.get_parameter("scenario").value
+                                 or default_scenario_path())
+        path = self.get_parameter("speed_map").value
+        if path:
+            return SpeedMap.load(Path(path), scenario.params)
+        self.get_logger().info(f"computing the speed map of {scenario.source} ...")
+        return compute_speed_map(scenario)
+
+    # ------------------------------------------------------------------ inputs
+    def cmd_vel_callback(self, msg: Twist) -> None:
+        """A new target speed, or a refusal (the previous target stays until its timeout)."""
+        self.counters.commands += 1
+        reason = command_error(msg)
+        if reason:
+            self.counters.commands_refused += 1
+            self.get_logger().warning(f"cmd_vel refused ({self.counters.commands_refused} so "
+                                      f"far): {reason}", throttle_duration_sec=LOG_THROTTLE)
+            return
+        self.target = float(msg.linear.x)      # taken by the loop at the next odom
+        self._last_command_ns = self.get_clock().now().nanoseconds
+
+    def odom_callback(self, msg: Odometry) -> None:
+        """One measurement: the loop's next plan."""
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.counters.odom += 1
+        self._set_plan(self.loop.update(t, msg.pose.pose.position.x, self.target))
+
+    def watchdog_callback(self) -> None:
+        """Command timeout (node clock) and retries of a pending parameter set."""
+        if self._last_command_ns is not None:
+            age = (self.get_clock().now().nanoseconds - self._last_command_ns) * 1e-9
+            if age > self.get_parameter("command_timeout").value:
+                self._last_command_ns = None
+                self.counters.command_timeouts += 1
+                if self.target != 0.0:
+                    self.get_logger().warning(
+                        f"no cmd_vel for {age:.2f} s: stopping (timeout "
+                        f"{self.counters.command_timeouts})", throttle_duration_sec=LOG_THROTTLE)
+                self.target = 0.0
+                self.loop.reset()             # stop now, not at the next odom
+                self._set_plan(self.loop.state.plan)
+        self._send()
+
+    # ------------------------------------------------------------------ outputs
+    def _set_plan(self, plan: Plan) -> None:
+        if plan is self.plan:
+            return
+        if plan.reason and plan.reason != self.plan.reason:
+            self.get_logger().warning(f"target {self.target:g} m/s: {plan.reason}",
+                                      throttle_duration_sec=LOG_THROTTLE)
+        self.plan = plan
+        self._wanted = plan.gait
+        self._send()
+
+    def _send(self) -> None:
+        """Ask the sim for the wanted gait: one call at a time, never one it refused."""
+        if self._in_flight is not None:
+            gait, future, sent = self._in_flight
+            if future.done() or time.monotonic() - sent < CALL_TIMEOUT:
+                return
+            future.cancel()   # the sim went away: try again
+            self._in_flight = None
+        if self._wanted in (self._applied, self._refused):
+            return
+        if not self._client.service_is_ready():
+            self.get_logger().warning(f"waiting for {self.sim_service}",
+                                      throttle_duration_sec=LOG_THROTTLE)
+            return
+        values = self._wanted.parameters()
+        request = SetParametersAtomically.Request(
+            parameters=[Parameter(name, value=float(v)).to_parameter_msg()
+                        for name, v in values.items()])
+        future = self._client.call_async(request)
+        gait = self._wanted
+        self._in_flight = (gait, future, time.monotonic())
+        future.add_done_callback(lambda done: self._answered(gait, done))
+        self.counters.parameter_sets += 1
+
+    def _answered(self, gait, future) -> None:
+        self._in_flight = None
+        if future.cancelled():
+            return
+        result = future.result().result
+        if result.successful:
+            self._applied = gait
+        else:
+            self._refused = gait
+            self.counters.parameter_sets_refused += 1
+            self.get_logger().warning(f"{self.sim_service} refused the excitation: "
+                                      f"{result.reason}", throttle_duration_sec=LOG_THROTTLE)
+        self._send()
+
+    def diagnostics_callback(self) -> None:
+        """/diagnostics (wall time): target, measured speed, gait, saturation, range."""
+        self._send()
+        status = diagnostic_status(
+            self.snapshot(), name=f"{self.get_fully_qualified_name()}: speed control",
+            hardware_id=f"vibro_ros speed_controller {self.get_namespace()}")
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics_pub.publish(msg)
+
+    def snapshot(self) -> Snapshot:
+        """The state reported on diagnostics."""
+        state = self.loop.state
+        return Snapshot(
+            target=self.target, request=state.request, measured=state.measured,
+            gait=self.plan.gait.parameters(), applied=self._applied == self.plan.gait,
+            saturated=self.plan.saturated, reason=self.plan.reason,
+            reachable=self.planner.reachable, map_source=self.speed_map.source,
+            map_gaits=len(self.speed_map), map_seconds=self.speed_map.wall_time,
+            command_active=self._last_command_ns is not None,
+            sim_ready=self._client.service_is_ready(), counters=replace(self.counters))
+
+    def summary(self) -> str:
+        c = self.counters
+        return (f"{c.commands} cmd_vel ({c.commands_refused} refused), {c.command_timeouts} "
+                f"timeouts, {c.parameter_sets} excitation changes sent "
+                f"({c.parameter_sets_refused} refused)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``speed_controller [--ros-args ...]``: run until Ctrl-C/SIGTERM (exit status 0); 2 for
+    bad arguments, parameters or speed map."""
+    argv = list(sys.argv if argv is None else argv)
+    parser = argparse.ArgumentParser(
+        prog="speed_controller",
+        description="Speed control of the vibro_ros robot: cmd_vel (linear.x) in, the sim's "
+                    "excitation parameters out, closed on odom; reports on /diagnostics.",
+        epilog="Parameters: sim (default vibro_sim), scenario, speed_map, command_timeout "
+               "(0.5 s), diagnostics_rate (1 Hz). Example: speed_controller --ros-args "
+               "-p use_sim_time:=true -r __ns:=/robot1")
+    parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
+    node = None
+    try:
+        with RosProcess(NODE_NAME, argv) as process:
+            try:
+                node = SpeedController()
+                executor = SingleThreadedExecutor()
+                executor.add_node(node)
+                process.spin(executor)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            finally:
+                if node is not None:
+                    rclpy.logging.get_logger(node.get_logger().name).info(node.summary())
+                    node.destroy_node()
+    except VibroError as exc:  # bad ROS arguments, parameter or speed map
+        print(f"speed_controller: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

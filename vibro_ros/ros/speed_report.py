@@ -1,0 +1,102 @@
+"""What the speed controller checks and reports: the cmd_vel check and its diagnostics status.
+
+The keys are documented in docs/speed_control.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Twist
+
+NON_FORWARD_TOLERANCE = 1e-9   # [m/s, rad/s] a component the robot cannot follow, if larger
+
+
+@dataclass
+class Counters:
+    """What the node counted since its start (mutable: the node adds to it)."""
+
+    commands: int = 0                 # cmd_vel messages received
+    commands_refused: int = 0         # of those, refused (non-finite, non-forward)
+    command_timeouts: int = 0         # commands stopped by the command timeout
+    odom: int = 0                     # odom messages received
+    parameter_sets: int = 0           # SetParametersAtomically calls sent to the sim
+    parameter_sets_refused: int = 0   # of those, refused by the sim
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The controller's state at one report.
+
+    target, request, measured [m/s]: the commanded speed, what the loop asks the planner for
+    (target + integral), the speed measured over whole excitation periods (None before one
+    window of odom). gait: the planned excitation (its ``parameters()``); applied: whether
+    the sim accepted it; saturated and reason: the planner's verdict; reachable [m/s]: the
+    map's (v_min, v_max).
+    """
+
+    target: float
+    request: float
+    measured: float | None
+    gait: dict[str, float]
+    applied: bool
+    saturated: bool
+    reason: str
+    reachable: tuple[float, float]
+    map_source: str
+    map_gaits: int
+    map_seconds: float
+    command_active: bool
+    sim_ready: bool
+    counters: Counters
+
+
+def command_error(msg: Twist) -> str:
+    """Why a cmd_vel cannot be followed ('' = it can): only ``linear.x`` may be non-zero
+    (the robot walks straight ahead), every component must be finite."""
+    components = {"linear.x": msg.linear.x, "linear.y": msg.linear.y, "linear.z": msg.linear.z,
+                  "angular.x": msg.angular.x, "angular.y": msg.angular.y,
+                  "angular.z": msg.angular.z}
+    bad = [f"{k} = {v!r}" for k, v in components.items() if not math.isfinite(v)]
+    if bad:
+        return "not finite: " + ", ".join(bad)
+    other = [f"{k} = {v!r}" for k, v in components.items()
+             if k != "linear.x" and abs(v) > NON_FORWARD_TOLERANCE]
+    if other:
+        return ("the robot only walks straight ahead (linear.x); non-zero " + ", ".join(other))
+    return ""
+
+
+def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> DiagnosticStatus:
+    """The controller's DiagnosticStatus: OK; WARN while the sim's service is missing, the
+    target is saturated or refused, or the sim refused the excitation."""
+    problems = []
+    if not s.sim_ready:
+        problems.append("waiting for the sim's parameter service")
+    if s.reason:
+        problems.append(s.reason)
+    elif s.saturated:
+        problems.append("saturated")
+    if s.counters.parameter_sets_refused:
+        problems.append(f"{s.counters.parameter_sets_refused} excitation changes refused by "
+                        "the sim")
+    level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+    c = s.counters
+    values = {
+        "target_speed": f"{s.target:.6f}", "request_speed": f"{s.request:.6f}",
+        "measured_speed": "" if s.measured is None else f"{s.measured:.6f}",
+        **{name: f"{value:.6g}" for name, value in s.gait.items()},
+        "excitation_applied": s.applied, "saturated": s.saturated, "reason": s.reason,
+        "reachable_min": f"{s.reachable[0]:.6f}", "reachable_max": f"{s.reachable[1]:.6f}",
+        "map_source": s.map_source, "map_gaits": s.map_gaits,
+        "map_seconds": f"{s.map_seconds:.3f}",
+        "command_active": s.command_active, "commands_received": c.commands,
+        "commands_refused": c.commands_refused, "command_timeouts": c.command_timeouts,
+        "odom_received": c.odom, "sim_ready": s.sim_ready,
+        "parameter_sets": c.parameter_sets, "parameter_sets_refused": c.parameter_sets_refused,
+    }
+    message = "; ".join(problems) or ("tracking" if s.target else "stopped")
+    return DiagnosticStatus(level=level, name=name, hardware_id=hardware_id, message=message,
+                            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
