@@ -210,6 +210,17 @@ def test_a_sim_that_refuses_the_excitation_is_not_pressed(vibro_sim, speed_map):
     assert "refused" in teleop.status.message
 
 
+def test_waits_for_a_sim_that_is_not_there(vibro_sim, speed_map):
+    controller, teleop = controlled(vibro_sim, speed_map, sim="no_such_sim")
+    teleop.speed = 0.1
+    vibro_sim.advance(1.0)
+    assert controller.counters.parameter_sets == 0 and controller.target == 0.1
+    assert vibro_sim.spin_until(lambda: teleop.status is not None)
+    assert teleop.status.level == DiagnosticStatus.WARN
+    assert "waiting for the sim" in teleop.status.message
+    assert teleop.values()["sim_ready"] == "False"
+
+
 def controller_command(*ros_args: str) -> list[str]:
     return [sys.executable, "-m", "vibro_ros.ros.speed_controller", "--ros-args", *ros_args]
 

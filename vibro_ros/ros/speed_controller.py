@@ -205,11 +205,13 @@ class SpeedController(Node):
                 return
             future.cancel()   # the sim went away: try again
             self._in_flight = None
-        if self._wanted in (self._applied, self._refused):
-            return
         if not self._client.service_is_ready():
+            # a sim that comes (back) gets the gait anew: a restarted one runs its defaults
+            self._applied = self._refused = None
             self.get_logger().warning(f"waiting for {self.sim_service}",
                                       throttle_duration_sec=LOG_THROTTLE)
+            return
+        if self._wanted in (self._applied, self._refused):
             return
         values = self._wanted.parameters()
         request = SetParametersAtomically.Request(
@@ -222,9 +224,9 @@ class SpeedController(Node):
         self.counters.parameter_sets += 1
 
     def _answered(self, gait, future) -> None:
-        self._in_flight = None
-        if future.cancelled():
+        if future.cancelled():      # dropped by _send; another call may be in flight
             return
+        self._in_flight = None
         result = future.result().result
         if result.successful:
             self._applied = gait
