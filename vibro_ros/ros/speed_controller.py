@@ -39,7 +39,7 @@ from rclpy.qos import QoSProfile
 
 from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.control import ControlRanges, Plan, Planner, SpeedLoop, SpeedMap
-from vibro_ros.control.loop import KI, KP, WINDOW
+from vibro_ros.control.loop import KI, KP
 from vibro_ros.exceptions import ConfigError, VibroError
 from vibro_ros.process import RosProcess, parse_arguments
 from vibro_ros.ros.parameters import default_scenario_path
@@ -54,7 +54,6 @@ CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered thi
 GAINS = {   # SpeedLoop's keyword arguments: (default, description)
     "kp": (KP, "proportional gain of the speed loop [-]"),
     "ki": (KI, "integral gain of the speed loop [1/s]"),
-    "window": (WINDOW, "shortest speed window [s] (whole excitation periods, at least this)"),
 }
 
 
