@@ -1,8 +1,8 @@
 """The speed controller node: cmd_vel in, the sim's excitation parameters out, closed on odom.
 
 The acceptance runs of issue 14 in the in-process harness (lockstep, as fast as possible, the
-controller on sim time), the command line and a run against the sim in another process at
-real-time factor 0, in a namespace.
+controller on sim time), the command line and a run of the executable against the sim in
+another process (real-time factor 2), in a namespace.
 """
 
 from __future__ import annotations
@@ -225,8 +225,11 @@ def controller_command(*ros_args: str) -> list[str]:
     return [sys.executable, "-m", "vibro_ros.ros.speed_controller", "--ros-args", *ros_args]
 
 
-@pytest.mark.vibro_sim(namespace="/robot1", real_time_factor=0.0)
-def test_drives_a_sim_process_at_factor_0_in_a_namespace(vibro_sim_process, ros_env):
+# Factor 2: the three processes keep up with the sim's 100 Hz topics on a loaded CI box. At
+# factor 0 a subscriber in another process falls behind by its own processing time (its
+# queues keep the newest messages): as fast as possible is the lockstep harness's, above.
+@pytest.mark.vibro_sim(namespace="/robot1", real_time_factor=2.0)
+def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
     sim = vibro_sim_process
     process = subprocess.Popen(   # computes its speed map at start
         controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
