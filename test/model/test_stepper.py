@@ -120,8 +120,8 @@ def test_default_scenario_walks_forward_in_contact(default_run):
 
 
 def test_same_inputs_give_bit_identical_outputs(default_params):
-    a = simulate(default_params, 1.0, force=(3.0, -2.0))
-    b = simulate(default_params, 1.0, force=(3.0, -2.0))
+    a = simulate(default_params, 1.0, external_force=(3.0, -2.0))
+    b = simulate(default_params, 1.0, external_force=(3.0, -2.0))
     assert a.data.tobytes() == b.data.tobytes()
 
 
@@ -132,6 +132,15 @@ def test_reset_returns_to_rest_and_runs_identically(default_params):
     assert stepper.state.x == 0.0 and stepper.time == 0.0
     again = [stepper.step() for _ in range(500)][-1]
     assert first == again
+
+
+def test_hybrid_state_vector_is_the_state_and_read_only(default_params):
+    """Stepper.s: the layout slots (x, y, vx, vy, feet x, z, vx, vz, ...) of the State it gave."""
+    stepper = Stepper(default_params)
+    s = stepper.step()
+    assert tuple(stepper.s[:8]) == (s.x, s.y, s.vx, s.vy, s.feet_x, s.feet_z, s.feet_vx, s.feet_vz)
+    with pytest.raises(ValueError, match="read-only"):
+        stepper.s[0] = 1.0
 
 
 def test_switch_is_located_to_the_event_tolerance():
@@ -173,7 +182,7 @@ def test_excitation_can_change_between_steps(default_params):
     stepper.step()
     stepper.set_excitation(QUIET)
     s = stepper.step()
-    assert s.excitation == (0.0, 0.0)
+    assert s.applied_force == (0.0, 0.0)
     with pytest.raises(TypeError):
         stepper.set_excitation({"x": 1})
 
