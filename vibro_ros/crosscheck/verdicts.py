@@ -56,12 +56,21 @@ class Verdict:
         return self.amp_distance <= AMPLITUDE_AGREEMENT
 
     @property
+    def resolved(self) -> bool:
+        """False where the runs' statistical error of the speed exceeds the speed tolerance:
+        the window cannot tell a 5 % difference from run-to-run scatter (chaotic impacts)."""
+        return not self.noise[0] > SPEED_TOLERANCE
+
+    @property
     def status(self) -> str:
-        """FAIL; agrees (speed and amplitude); or what differs and the term that explains it."""
+        """FAIL; agrees (speed and amplitude); not resolved (noise); or what differs and the
+        term that explains it."""
         if self.failures:
             return "FAIL"
         if self.speed_ok and self.amplitude_ok:
             return "agrees" if self.tight else "agrees (wide bracket)"
+        if not self.resolved:
+            return f"not resolved (noise ±{self.noise[0]:.0%} on speed)"
         parts = []
         if not self.speed_ok:
             parts.append(f"speed differs ({largest(self.speed_terms)})")
@@ -163,7 +172,7 @@ def verdict(res: ScenarioResult) -> Verdict:
                                 + (f" ({stiff:.1%} at the finest rung)" if stiff_k else "")
                                 + f" (limit {100 * SHARE_TOLERANCE:.0f} points"
                                 + (f" or the runs' noise ±{100 * n_chosen:.1f}" if flight else "") + ")")
-    if tight and distance > SPEED_TOLERANCE:
+    if tight and not _within(distance, SPEED_TOLERANCE, noisy[0]):
         failures.append(f"model speed {distance:.1%} outside a tight MuJoCo bracket")
     return Verdict(res.scenario.name, (lo, hi), width, distance, tight, (a_lo, a_hi),
                    _outside(a_model, a_lo, a_hi), ek, es, ak,
