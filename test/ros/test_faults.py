@@ -44,17 +44,24 @@ def failed(probe) -> bool:
 
 def push(executor, spin_until, probe, force, seconds: float, rate: float = 20.0, until=None):
     """Publish the wrench ``force`` (forward, up) [N] at ``rate`` Hz for ``seconds`` of sim
-    time (or until ``until()``), as ``ros2 topic pub -r 20 /wrench ...`` does."""
+    time (or until ``until()``), as ``ros2 topic pub -r 20 /wrench ...`` does; ``force`` may
+    also be a function of the sim time [s] since the push began (a command program)."""
     pub = probe.create_publisher(WrenchStamped, "wrench", 10)
     assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
-    end = clock_now(probe) + seconds
-    msg = convert.force_to_wrench(force, 0)
+    begin = clock_now(probe)
+    end = begin + seconds
+    program = force if callable(force) else (lambda _t: force)
     last = 0.0
     while clock_now(probe) < end and not (until is not None and until()):
         if time.monotonic() - last >= 1.0 / rate:
-            pub.publish(msg)
+            pub.publish(convert.force_to_wrench(program(clock_now(probe) - begin), 0))
             last = time.monotonic()
         executor.spin_once(timeout_sec=0.01)
+
+
+def bang_bang(amplitude: float, half_period: float):
+    """A bang-bang command: +amplitude forward, then -amplitude, each for ``half_period`` [s]."""
+    return lambda t: (amplitude if int(t / half_period) % 2 == 0 else -amplitude, 0.0)
 
 
 def last_report(executor, spin_until, probe, after: float) -> dict[str, str]:
@@ -109,10 +116,15 @@ def test_auto_reset_goes_on_by_itself_counted(executor, probe, spin_until, sim_p
 # The other commands that stopped the device. On the default device they must not fail at
 # all (issue 10); on whatever model runs, time and topics never stop and diagnostics tell the
 # truth about it.
+GENERATOR_OFF = ["-p", "excitation.x.amplitude:=0.0", "-p", "excitation.y.amplitude:=0.0"]
 FORMER_FAILURES = {
     "200 N forward, default": ([], (200.0, 0.0)),
     "-200 N, default": ([], (-200.0, 0.0)),
     "200 N with foot_mass 0.5": (["-p", "foot_mass:=0.5"], (200.0, 0.0)),
+    "300 N constant, default": ([], (300.0, 0.0)),
+    "300 N constant, generator off": (GENERATOR_OFF, (300.0, 0.0)),
+    "200 N bang-bang at 2 Hz, default": ([], bang_bang(200.0, 0.25)),
+    "200 N bang-bang at 10 Hz, default": ([], bang_bang(200.0, 0.05)),
 }
 
 
@@ -127,7 +139,7 @@ def test_former_failures_never_stop_time_or_topics(executor, probe, spin_until, 
     assert spin_until(executor, lambda: clock_now(probe) > t + 1.0, timeout=START_TIMEOUT)
     assert len(probe.received["odom"]) - n >= 90           # odom at 100 Hz all along
     report = last_report(executor, spin_until, probe, clock_now(probe))
-    if report["model_failures"] != "0":                    # the node tells the truth about it
-        assert report["level"] == DiagnosticStatus.ERROR and report["fault"], report
+    # The device (feet of mass, its stops and floor) is defined for every command it accepts.
+    assert report["model_failures"] == "0", report
     rc, out = finish(proc, signal.SIGINT)
     assert rc == 0 and "Traceback" not in out, out
