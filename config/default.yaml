@@ -18,7 +18,7 @@
     g: 9.81
     stop_min_ratio: 0.5     # end stops: each leg within [0.5, 1.5] x its rest length [-]
     stop_max_ratio: 1.5
-    stop_stiffness: 1000000.0  # end-stop spring [N/m] (unilateral, never pulls)
+    stop_stiffness: 10000000.0  # end-stop spring [N/m] (unilateral, never pulls)
     stop_damping: 200.0     # end-stop damper [N*s/m]
     body_clearance: 0.06    # body bottom above the floor at rest [m] (< hinge height 0.1414 m)
     ground_stiffness: 10000000.0  # floor under the body: compliant contact [N/m]

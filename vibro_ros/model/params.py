@@ -154,7 +154,7 @@ class Params:
     foot_mass: float = 1.0
     stop_min_ratio: float = 0.5
     stop_max_ratio: float = 1.5
-    stop_stiffness: float = 1.0e6
+    stop_stiffness: float = 1.0e7
     stop_damping: float = 200.0
     body_clearance: float = 0.06
     ground_stiffness: float = 1.0e7
