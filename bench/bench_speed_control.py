@@ -12,9 +12,13 @@ below and above it, the installed ``sim`` (real-time factor 1) and ``speed_contr
 (``use_sim_time``, loading the CSV) run as subprocesses in the namespace /robot1; this
 process publishes the target steps 0 -> 0.10 -> 0.20 -> 0.05 -> 0 m/s on cmd_vel (every 0.05 s
 of sim time, ``--segment`` s per step), then 0.10 m/s and silence (the command timeout), and
-records odom and both nodes' diagnostics. Per step it reports the mean speed from 3 s
-(friction off: 5 s) after the step to the next step against +-10 % of the target (for 0: 10 %
-of the smallest target).
+records odom, the feet (friction_state) and both nodes' diagnostics.
+
+Per step it judges, with the offline evaluator (vibro_ros.control.judge), the measured speed
+(odom over the loop's window of whole excitation periods; for a target of 0 over one period of
+the slow mode, on which the body sways on its stuck feet) against +-10 % of the target (for
+0: 10 % of the smallest target), within 3 s of the step (friction off: 5 s); and it reports
+the mean speed from that limit to the next step.
 """
 
 from __future__ import annotations
@@ -43,9 +47,13 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+import numpy as np  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
 from vibro_ros.config import load_scenario  # noqa: E402
-from vibro_ros.control import SpeedMap  # noqa: E402
+from vibro_ros.control import Planner, SpeedLoop, judge  # noqa: E402
 from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+from vibro_ros.ros.speed_controller import compute_speed_map  # noqa: E402
 
 STEPS = (0.0, 0.10, 0.20, 0.05, 0.0)    # [m/s]
 TOLERANCE = 0.10
@@ -57,6 +65,7 @@ COMMAND_PERIOD = 0.05                    # [s] sim time
 TIMEOUT_RUN = 3.0                        # [s] at 0.10 m/s before the teleop goes silent
 SILENCE = 3.0                            # [s] after it; measured over its last 1.5 s
 START_TIMEOUT = 60.0                     # [s] wall
+COMMAND_TIMEOUT = 0.5                    # [s] the controller's default
 
 
 def within(target: float, mean: float) -> bool:
@@ -70,12 +79,15 @@ class Bench(Node):
         super().__init__("bench_speed_control", namespace=NAMESPACE,
                          parameter_overrides=[Parameter("use_sim_time", value=True)])
         self.odom: list[tuple[float, float]] = []
+        self.feet: list[tuple[float, float]] = []       # (t, feet position [m])
         self.gaits: list[tuple[float, float, float]] = []   # (t, amplitude_x, omega)
         self.controller: dict[str, str] = {}
         self.sim: dict[str, str] = {}
         self.speed: float | None = None
+        self.sent: list[float] = []       # sim times [s] of the cmd_vel sent
         self.pub = self.create_publisher(Twist, "cmd_vel", 10)
         self.create_subscription(Odometry, "odom", self.odom_callback, 100)
+        self.create_subscription(JointState, "friction_state", self.feet_callback, 100)
         self.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics_callback, 10)
         self.create_timer(COMMAND_PERIOD, self.tick)
 
@@ -87,10 +99,15 @@ class Bench(Node):
             msg = Twist()
             msg.linear.x = self.speed
             self.pub.publish(msg)
+            self.sent.append(self.now())
 
     def odom_callback(self, msg: Odometry) -> None:
         self.odom.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
                           msg.pose.pose.position.x))
+
+    def feet_callback(self, msg: JointState) -> None:
+        self.feet.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                          msg.position[0]))
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -102,11 +119,22 @@ class Bench(Node):
             elif status.name.endswith(": simulation"):
                 self.sim = values
 
-    def mean_speed(self, t0: float, t1: float) -> float:
-        times = [t for t, _ in self.odom]
+    def mean_speed(self, t0: float, t1: float, feet: bool = False) -> float:
+        """Mean speed [m/s] of the body (odom) or the feet between the samples nearest
+        inside [t0, t1]."""
+        series = self.feet if feet else self.odom
+        times = [t for t, _ in series]
         i, j = bisect.bisect_left(times, t0), bisect.bisect_right(times, t1) - 1
-        (ta, xa), (tb, xb) = self.odom[i], self.odom[j]
+        (ta, xa), (tb, xb) = series[i], series[j]
         return (xb - xa) / (tb - ta)
+
+
+def windowed(odom: list[tuple[float, float]], window: float) -> tuple[np.ndarray, np.ndarray]:
+    """(t, mean speed over the ``window`` [s] before t) at every odom sample a window in."""
+    t, x = np.array(odom).T
+    keep = t >= t[0] + window
+    back = np.interp(t[keep] - window, t, x)
+    return t[keep], (x[keep] - back) / window
 
 
 def spin_for(executor, node: Bench, seconds: float) -> None:
@@ -145,20 +173,22 @@ def run_case(scenario: Path, csv: Path, mu_factor: float, settle: float, segment
             node.speed = target
             spin_for(executor, node, segment)
             t_step = start + k * segment
-            mean = node.mean_speed(t_step + settle, t_step + segment)
-            rows.append({"target": target, "mean": mean, "ok": within(target, mean),
+            mean = node.mean_speed(t_step + settle, t_step + segment, feet=target == 0.0)
+            rows.append({"start": t_step, "target": target, "mean": mean,
                          "amplitude": float(node.controller["excitation.x.amplitude"]),
                          "saturated": node.controller["saturated"]})
         node.speed = 0.10
         spin_for(executor, node, TIMEOUT_RUN)
         node.speed, silent = None, node.now()
         spin_for(executor, node, SILENCE)
-        stopped = node.mean_speed(silent + SILENCE / 2, silent + SILENCE)
+        stopped = node.mean_speed(silent + SILENCE / 2, silent + SILENCE, feet=True)
         spin_for(executor, node, 0.3)   # a last diagnostics report of both
-        return {"rows": rows, "stopped": stopped, "start": start, "odom": list(node.odom),
+        return {"rows": rows, "stopped": stopped, "start": start, "end": start + len(STEPS) * segment,
+                "settle": settle, "odom": list(node.odom),
                 "gaits": list(node.gaits), "failures": int(node.sim.get("model_failures", -1)),
                 "timeouts": int(node.controller["command_timeouts"]),
                 "refused": int(node.controller["parameter_sets_refused"]),
+                "gap": float(np.max(np.diff(node.sent))),
                 "rtf": float(node.sim.get("real_time_factor_total", "nan"))}
     finally:
         for proc in procs:
@@ -169,33 +199,38 @@ def run_case(scenario: Path, csv: Path, mu_factor: float, settle: float, segment
         rclpy.shutdown()
 
 
-def plot(results: dict, segment: float, path: Path) -> None:
+def judged(res: dict, window: float, stop_window: float) -> list:
+    """The run's steps judged by vibro_ros.control.judge on the measured speed: over
+    ``window`` [s] while the target moves the robot, over ``stop_window`` [s] while it is 0."""
+    t, moving = windowed(res["odom"], window)
+    t0, still = windowed(res["odom"], stop_window)
+    steps = [(row["start"], row["target"]) for row in res["rows"]]
+    targets = np.array([row["target"] for row in res["rows"]])
+    which = np.clip(np.searchsorted([s for s, _ in steps], t, side="right") - 1, 0, None)
+    measured = np.where(targets[which] == 0.0, np.interp(t, t0, still), moving)
+    res["measured"] = (t, measured)
+    return judge(t, measured, steps, res["end"], limit=res["settle"])
+
+
+def plot(results: dict, segment: float, window: float, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (ax_v, ax_a) = plt.subplots(2, 1, figsize=(9, 6), sharex=True,
                                      gridspec_kw={"height_ratios": [2, 1]})
-    window = 0.5   # [s] of the moving mean drawn
     for label, res in results.items():
-        odom, start = res["odom"], res["start"]
-        times = [t for t, _ in odom]
-        ts, vs = [], []
-        for i, (t, x) in enumerate(odom):
-            j = bisect.bisect_left(times, t - window)
-            if t - times[j] >= window * 0.99:
-                ts.append(t - start)
-                vs.append((x - odom[j][1]) / (t - times[j]))
-        ax_v.plot(ts, vs, lw=1, label=label)
-        ax_a.step([t - start for t, _, _ in res["gaits"]], [a for _, a, _ in res["gaits"]],
+        t, measured = res["measured"]
+        ax_v.plot(t - res["start"], measured, lw=1, label=label)
+        ax_a.step([t - res["start"] for t, _, _ in res["gaits"]], [a for _, a, _ in res["gaits"]],
                   where="post", lw=1, label=label)
     edges = [k * segment for k in range(len(STEPS) + 1)]
     target_t = [t for k in range(len(STEPS)) for t in (edges[k], edges[k + 1])]
     target_v = [v for v in STEPS for _ in (0, 1)]
     ax_v.plot(target_t, target_v, "k--", lw=1, label="target")
-    ax_v.set_ylabel(f"speed, {window:g} s mean [m/s]")
+    ax_v.set_ylabel(f"measured speed [m/s] ({window:.3f} s windows)")
     ax_a.set_ylabel("excitation.x.amplitude [N]")
-    ax_a.set_xlabel("sim time since the first step [s]")
+    ax_a.set_xlabel("sim time since the first step [s] (then 0.10 m/s and silence: the timeout)")
     ax_v.legend(loc="upper right", fontsize=8)
     ax_v.grid(alpha=0.3)
     ax_a.grid(alpha=0.3)
@@ -204,31 +239,47 @@ def plot(results: dict, segment: float, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
-def report(results: dict, map_seconds: float, gaits: int, segment: float, image: str) -> str:
-    lines = ["## Acceptance run (bench)", "",
-             f"`python bench/bench_speed_control.py --segment {segment:g}`: sim at real-time "
-             "factor 1 and `speed_controller` (use_sim_time, namespace /robot1) as "
-             f"processes, {segment:g} s per step; machine: {machine_info()}. The default "
-             f"scenario's map ({gaits} gaits) took {map_seconds:.1f} s to compute.", "",
-             f"![speed steps]({image})", "",
-             "| sim friction | target [m/s] | mean from the settle time [m/s] | error | "
-             "amplitude [N] | saturated | verdict |", "|---|---:|---:|---:|---:|---|---|"]
-    for label, res in results.items():
-        for row in res["rows"]:
-            err = (f"{100 * (row['mean'] - row['target']) / row['target']:+.1f} %"
-                   if row["target"] else f"{row['mean']:+.4f} m/s")
-            lines.append(f"| {label} | {row['target']:.2f} | {row['mean']:.4f} | {err} | "
-                         f"{row['amplitude']:.1f} | {row['saturated']} | "
-                         f"{'meets' if row['ok'] else 'misses'} |")
+def report(results: dict, verdicts: dict, speed_map, window: float, stop_window: float,
+           segment: float, image: str) -> str:
+    lines = ["## Acceptance run over ROS (bench)", "",
+             f"`python bench/bench_speed_control.py --segment {segment:g}`: the sim at real-time "
+             "factor 1 and `speed_controller` (use_sim_time, namespace /robot1) as processes, "
+             f"{segment:g} s per step; machine: {machine_info()}. The default scenario's map "
+             f"({len(speed_map)} gaits, the node's default) took {speed_map.wall_time:.1f} s to "
+             "compute here. Measured speed: odom over "
+             f"{window:.3f} s (whole excitation periods; for a target of 0 over {stop_window:.3f} "
+             "s, one period of the slow mode), judged as the offline loop is "
+             "(`vibro_ros.control.judge`); the mean is over the step from the limit on (for 0: "
+             "of the feet).", "",
+             f"![speed steps over ROS]({image})", "",
+             "| sim friction / map's | limit [s] | target [m/s] | in the band after [s] | "
+             "worst after the limit [mm/s] | mean from the limit [m/s] | amplitude [N] | "
+             "verdict |", "|---|---:|---:|---:|---:|---:|---:|---|"]
+    for (label, factor, settle), res in zip(CASES, results.values()):
+        for row, v in zip(res["rows"], verdicts[label]):
+            lines.append(f"| {factor:g} | {settle:g} | {row['target']:.2f} | "
+                         f"{v.settled_after:.2f} | {1000 * v.worst:.1f} | {row['mean']:.4f} | "
+                         f"{row['amplitude']:.1f} | {'meets' if v.meets else 'misses'} |")
     lines.append("")
-    for (label, _, settle), res in zip(CASES, results.values()):
-        ok = all(r["ok"] for r in res["rows"])
+    total = sum(len(v) for v in verdicts.values())
+    met = sum(v.meets for vs in verdicts.values() for v in vs)
+    means = sum(within(r["target"], r["mean"]) for res in results.values() for r in res["rows"])
+    lines.append(f"{met} of {total} steps meet their limit"
+                 + ("." if met == total else "; the others **miss**.")
+                 + f" The mean from the limit on is within ±10 % on {means} of {total} steps.")
+    lines.append("")
+    for (label, _, _), res in zip(CASES, results.values()):
         stopped = abs(res["stopped"]) <= ZERO_TOLERANCE
+        if res["timeouts"] == 1:
+            timeouts = "1 timeout: the final silence"
+        else:
+            timeouts = (f"{res['timeouts']} timeouts: besides the final silence, gaps in this "
+                        f"process's cmd_vel, the longest {res['gap']:.2f} s of sim time against "
+                        f"the command_timeout of {COMMAND_TIMEOUT:g} s")
         lines.append(
-            f"- {label} (settle time {settle:g} s): {'meets' if ok else 'misses'} +-10 % on "
-            f"every step; the command timeout {'stops' if stopped else 'does not stop'} the "
-            f"robot ({res['stopped']:+.4f} m/s {SILENCE / 2:g}-{SILENCE:g} s after the last "
-            f"cmd_vel; {res['timeouts']} timeouts); model failures {res['failures']}, "
+            f"- {label}: the command timeout {'stops' if stopped else '**does not stop**'} "
+            f"the robot (feet {1000 * res['stopped']:+.2f} mm/s {SILENCE / 2:g} to {SILENCE:g} "
+            f"s after the last cmd_vel; {timeouts}); model failures {res['failures']}, "
             f"excitation changes refused {res['refused']}, achieved real-time factor "
             f"{res['rtf']:.3f}.")
     return "\n".join(lines) + "\n"
@@ -242,20 +293,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--image", type=Path, default=REPO / "docs" / "img" / "speed_control.png")
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args(argv)
-    start = time.perf_counter()
-    speed_map = SpeedMap.compute(load_scenario(args.scenario).params)
-    map_seconds = time.perf_counter() - start
+    longest = max(settle for _, _, settle in CASES)
+    if not args.segment > longest + 0.5:
+        parser.error(f"--segment must exceed the longest limit {longest:g} s by 0.5 s, got "
+                     f"{args.segment:g}")
+    speed_map = compute_speed_map(load_scenario(args.scenario))
+    loop = SpeedLoop(Planner(speed_map))
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         csv = Path(tmp) / "speed_map.csv"
         speed_map.save(csv)
         for label, factor, settle in CASES:
             print(f"bench_speed_control: {label} ...", flush=True)
-            results[label] = run_case(args.scenario, csv, factor, settle, args.segment,
-                                      Path(tmp) / "nodes.log")
+            log = Path(tmp) / "nodes.log"
+            try:
+                results[label] = run_case(args.scenario, csv, factor, settle, args.segment, log)
+            except RuntimeError:
+                print(log.read_text(), file=sys.stderr)
+                raise
+    verdicts = {label: judged(res, loop.window, loop.stop_window)
+                for label, res in results.items()}
     image = args.image if not args.no_write else Path(tempfile.gettempdir()) / args.image.name
-    plot(results, args.segment, image)
-    body = report(results, map_seconds, len(speed_map.mean_speed), args.segment,
+    plot(results, args.segment, loop.window, image)
+    body = report(results, verdicts, speed_map, loop.window, loop.stop_window, args.segment,
                   os.path.relpath(args.image, args.output.parent))
     print(body)
     if not args.no_write:
