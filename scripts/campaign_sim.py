@@ -259,7 +259,8 @@ def item21(procs, rng):
 
 
 FLOODER = Path(__file__).resolve().parent / "campaign_flood.py"
-FLOOD_BOUND = 0.5      # [s] wall: longest /clock silence allowed (sim time drops at 1 s)
+FLOOD_LATE = 0.5       # [s] wall: latest publish the sim may report (sim time drops at 1 s)
+FLOOD_GAP = 1.0        # [s] wall: longest /clock silence in this (loaded) process
 
 
 def cpu_seconds(pid: int) -> float:
@@ -299,10 +300,12 @@ def item22(procs, rng, seconds: float = 10.0):
     dropped = float(after.get("dropped_time", "nan")) - float(before.get("dropped_time", "nan"))
     taken = int(after.get("commands_received", 0)) - int(before.get("commands_received", 0))
     oversize = int(after.get("rejected_oversize", 0)) - int(before.get("rejected_oversize", 0))
-    held = dropped == 0.0 and abs(sim / wall - 1.0) < 0.05 and gap < FLOOD_BOUND
+    held = (dropped == 0.0 and abs(sim / wall - 1.0) < 0.05 and late < 1e3 * FLOOD_LATE
+            and gap < FLOOD_GAP)
     return [Outcome(22, f"2 flooder processes (reliable, best-effort), 30-64 kB frame ids, "
                         f"{seconds:g} s, sim at factor 1",
-                    f"no sim time dropped, /clock/wall 1 +- 5 %, no /clock gap >= {FLOOD_BOUND:g} s",
+                    f"no sim time dropped; /clock/wall 1 +- 5 %; the sim's latest publish < "
+                    f"{FLOOD_LATE:g} s; no /clock gap >= {FLOOD_GAP:g} s here",
                     f"{sent} sent, {taken} taken ({oversize} refused oversize); dropped "
                     f"{dropped:.3f} s; /clock {sim:.2f} s in {wall:.2f} s wall; longest /clock "
                     f"gap {gap:.3f} s; latest publish {late:.1f} ms; sim CPU {cpu:.0f} %", held)]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from vibro_ros.ros.pacing import (LATENCY_BIN, LEAD_STEPS, Pacer, RunStats, quantile, shares,
-                                  tick_period)
+                                  Throttle, tick_period)
 
 
 def test_pacer_maps_wall_time_to_steps():
@@ -52,3 +52,17 @@ def test_run_stats_counts_latencies_and_rejections():
     assert stats.reject("too large") == 2
     assert stats.reject("non-finite") == 3
     assert stats.rejected == {"non-finite": 2, "too large": 1}
+
+
+def test_throttle_lets_one_message_per_key_through_per_period():
+    throttle = Throttle(1e9)           # a period no test outlives
+    assert throttle.ready("rejected") and not throttle.ready("rejected")
+    assert throttle.ready("watchdog")  # keys are held back separately
+    assert all(Throttle(0.0).ready("x") for _ in range(3))
+
+
+def test_drop_backlog_gives_up_only_what_exceeds_the_limit():
+    pacer = Pacer(1000.0, 1.0, wall=0.0)
+    assert pacer.drop_backlog(target=800, steps=0, limit=1000) == 0 and pacer.anchor_steps == 0
+    assert pacer.drop_backlog(target=5000, steps=1000, limit=1000) == 3000
+    assert pacer.target(5.0) == 2000      # due now: the steps made plus the limit

@@ -152,6 +152,25 @@ class RunStats:
                       rejected=self.rejected_total)
 
 
+class Throttle:
+    """Lets a repeated log message through at most once per ``period`` [s of wall time] per
+    key. rclpy's own ``throttle_duration_sec`` inspects the caller's frame (and stats its
+    file) on every call, suppressed or not: about 0.7 ms each here, which a flood of refused
+    commands would spend in the executor thread."""
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self._next: dict[str, float] = {}
+
+    def ready(self, key: str) -> bool:
+        """True (and the next one held back for ``period``) when ``key`` may be logged now."""
+        now = time.monotonic()
+        if now < self._next.get(key, -math.inf):
+            return False
+        self._next[key] = now + self.period
+        return True
+
+
 def shares(modes_now: list[int], modes_then: list[int]) -> list[float]:
     """Fraction of steps in each mode between two snapshots (zeros when no step was made)."""
     diff = [a - b for a, b in zip(modes_now, modes_then)]

@@ -37,7 +37,7 @@ from vibro_ros.process import RosProcess, parse_arguments
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
 from vibro_ros.ros.outputs import QOS, SimOutputs
-from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, tick_period
+from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, Throttle, tick_period
 from vibro_ros.ros.live_view import LiveView
 from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.sim_control import SimControl
@@ -77,7 +77,7 @@ class VibroSim(ParameterSets, Node):
         self.stepper = Stepper(scenario.params, period=1.0 / settings.physics_rate)
         warm_up(scenario.params, self.stepper.period)   # before the pacing starts
         self.geometry = rest_geometry(scenario.params)
-        self.stats = RunStats()
+        self.stats, self._throttle = RunStats(), Throttle(LOG_THROTTLE)
         self.paused = False
         self._finished: Future | None = None
         self._closed = False
@@ -188,14 +188,13 @@ class VibroSim(ParameterSets, Node):
 
     # ------------------------------------------------------------------ stepping
     def _log(self, level: str, text: str) -> None:
-        log = self.get_logger()
         if level == "error":
-            log.error(text)
+            self.get_logger().error(text)
             if (self.loop.fault is not None and self._finished is not None
                     and not self._finished.done()):
                 self._finished.set_result(self.sim_time)  # a scripted run ends (exit 1)
-        else:
-            getattr(log, level)(text, throttle_duration_sec=LOG_THROTTLE)
+        elif self._throttle.ready(text[:40]):
+            getattr(self.get_logger(), level)(text)
 
     def tick_callback(self) -> None:
         """Pacing timer: catch the physics up to the wall clock (or step a batch at factor 0),
@@ -265,8 +264,9 @@ class VibroSim(ParameterSets, Node):
             force, reason = convert.wrench_to_force(msg, self.settings.max_force)
         if force is None:
             total = self.stats.reject(reason.partition(":")[0])
-            self.get_logger().warning(f"rejected wrench command ({total} rejected so far): "
-                                      f"{reason}", throttle_duration_sec=LOG_THROTTLE)
+            if self._throttle.ready("rejected"):
+                self.get_logger().warning(f"rejected wrench command ({total} rejected so "
+                                          f"far): {reason}")
             return
         self.loop.hold(force, self.settings.command_timeout)
 
