@@ -47,6 +47,7 @@ setup(
             "vibro-sweep = vibro_ros.sweep:main",
             "vibro-optimize = vibro_ros.optimize:main",
             "vibro-explore = vibro_ros.explore:main",
+            "vibro-speed-map = vibro_ros.control.cli:main",
             "vibro-crosscheck = vibro_ros.crosscheck:main",
             "vibro-robustness = vibro_ros.robustness.cli:main",
         ],

@@ -64,3 +64,28 @@ def test_a_sweep_over_other_parameters_is_refused(default_params, tmp_path):
         SpeedMap.load(tmp_path / "bad.csv", default_params)
     with pytest.raises(ConfigError, match="cannot read it"):
         SpeedMap.load(tmp_path / "missing.csv", default_params)
+
+
+def test_vibro_speed_map_writes_a_map_the_controller_loads(default_params, config_dir, tmp_path,
+                                                           capsys):
+    from vibro_ros.control.cli import main
+    out = tmp_path / "map.csv"
+    assert main([str(config_dir / "default.yaml"), "-o", str(out), "--forces", "3", "--duration", "0.6",
+                 "--transient", "0.3"]) == 0
+    assert "108 gaits in" in capsys.readouterr().out
+    assert len(SpeedMap.load(out, default_params)) == 108
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--forces", "1"], "ControlRanges.forces must be a whole number >= 2"),
+    (["--transient", "5"], "--transient must be in [0, --duration)"),
+    (["--max-force", "-1"], "ControlRanges.max_force must be > 0 N"),
+])
+def test_vibro_speed_map_refuses_bad_input_in_one_line(config_dir, tmp_path, capsys, args, message):
+    from vibro_ros.control.cli import main
+    out = tmp_path / "map.csv"
+    with pytest.raises(SystemExit) as exc:
+        main([str(config_dir / "default.yaml"), "-o", str(out), *args])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and err.count("\n") == 1 and message in err
+    assert not out.exists()
