@@ -80,7 +80,7 @@ class Bench(Node):
                          parameter_overrides=[Parameter("use_sim_time", value=True)])
         self.odom: list[tuple[float, float]] = []
         self.feet: list[tuple[float, float]] = []       # (t, feet position [m])
-        self.gaits: list[tuple[float, float, float]] = []   # (t, amplitude_x, omega)
+        self.gaits: list[tuple[float, float, float]] = []   # (t, x_amplitude, omega)
         self.controller: dict[str, str] = {}
         self.sim: dict[str, str] = {}
         self.speed: float | None = None

@@ -78,8 +78,8 @@ class Gait:
             raise ValueError(f"a gait has no offsets, got {x.offset!r} N / {y.offset!r} N")
         omega = x.omega if x.amplitude != 0.0 else y.omega
         if x.amplitude != 0.0 and y.amplitude != 0.0 and x.omega != y.omega:
-            raise ValueError(f"a gait has one frequency, got omega_x = {x.omega!r} and "
-                             f"omega_y = {y.omega!r} rad/s")
+            raise ValueError(f"a gait has one frequency, got x_omega = {x.omega!r} and "
+                             f"y_omega = {y.omega!r} rad/s")
         return cls(abs(x.amplitude), abs(y.amplitude), omega,
                    wrap_angle(x.phase + (math.pi if x.amplitude < 0.0 else 0.0)),
                    wrap_angle(y.phase + (math.pi if y.amplitude < 0.0 else 0.0)))
