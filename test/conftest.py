@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Callable
 
@@ -59,6 +61,15 @@ def session_domain():
         yield domain_id
     finally:
         lock.close()
+
+
+def pytest_configure(config):
+    """Hypothesis keeps its caches (constants, unicode data) in a temp dir removed at the end,
+    not in ./.hypothesis of the work tree; the property tests use no example database."""
+    from hypothesis.configuration import set_hypothesis_home_dir
+    home = tempfile.mkdtemp(prefix="vibro_ros-hypothesis-")
+    set_hypothesis_home_dir(home)
+    config.add_cleanup(lambda: shutil.rmtree(home, ignore_errors=True))
 
 
 def work_tree_snapshot() -> str | None:
