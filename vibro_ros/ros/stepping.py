@@ -95,9 +95,10 @@ class Stepping:
         return math.ceil(index * self.physics_rate / self.publish_rate - 1e-9)
 
     # ------------------------------------------------------------------ commands
-    def hold(self, force: tuple[float, float], timeout: float) -> None:
-        """Apply ``force`` [N] (paper axes) until ``timeout`` [s] of sim time passes."""
-        self.command = force
+    def hold(self, external_force: tuple[float, float], timeout: float) -> None:
+        """Apply ``external_force`` = (fx, fy) [N] (paper axes) until ``timeout`` [s] of sim
+        time passes."""
+        self.command = external_force
         self.command_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
 
     def reset(self) -> Outcome | None:
