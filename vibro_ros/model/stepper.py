@@ -30,9 +30,16 @@ _BODY = tuple(BodyContact)
 
 
 class Chunk:
-    """Periods advanced by one :meth:`Stepper.advance` call: ``data`` (n, len(RECORD)), one row
-    per period end, columns ``layout.RECORD`` (SI, paper axes); ``chunk["x"]`` is a column.
-    ``outcome``: how the chunk ended (rows stop at a failed period)."""
+    """Periods advanced by one :meth:`Stepper.advance` call.
+
+    Attributes
+    ----------
+    data : ndarray, shape (n, len(layout.RECORD))
+        One row per period end, columns ``layout.RECORD`` (SI units, paper axes);
+        ``chunk["x"]`` is the column ``x`` [m], shape (n,).
+    outcome : Outcome
+        How the chunk ended: the rows stop before a failed period.
+    """
 
     __slots__ = ("data", "outcome")
 
@@ -51,9 +58,24 @@ _new = object.__new__
 
 
 def state_from_row(row) -> State:
-    """The State of one record row (layout.RECORD), with Python floats. Built without the
-    dataclasses' __init__ (which sets each of the frozen fields through object.__setattr__):
-    this is most of a ``step()`` call's cost otherwise; the records are the same."""
+    """The State of one record row.
+
+    Parameters
+    ----------
+    row : ndarray, shape (len(layout.RECORD),)
+        One row of a Chunk (SI units).
+
+    Returns
+    -------
+    State
+        The same values as Python floats and enums.
+
+    Notes
+    -----
+    Built without the dataclasses' ``__init__`` (which sets each frozen field through
+    ``object.__setattr__``; that was most of a ``step()`` call's cost); the records compare,
+    hash and print as any other.
+    """
     r = row.tolist()
     e = _new(EnergyLedger)
     e.__dict__.update(work_in=r[23], kinetic=r[24], spring=r[25], gravity=r[26],
@@ -64,7 +86,7 @@ def state_from_row(row) -> State:
                       feet_z=r[8], feet_vx=r[9], mode=_MODES[int(r[11])], normal_force=r[12],
                       friction_force=r[13], friction_utilization=r[14],
                       leg_lengths=(r[15], r[16]), leg_forces=(r[17], r[18]),
-                      excitation=(r[19], r[20]), external=(r[21], r[22]), energy=e,
+                      applied_force=(r[19], r[20]), external_force=(r[21], r[22]), energy=e,
                       events=int(r[37]), feet_vz=r[10], body_normal_force=r[32],
                       body_friction_force=r[33], body_contact=_BODY[int(r[34])],
                       leg_stops=(_STOPS[int(r[35])], _STOPS[int(r[36])]))
@@ -80,7 +102,23 @@ class Stepper:
         The parameter set; refused with WellPosednessError if the rest state is not stable
         unless ``params.allow_unstable``.
     period : float
-        Physics period [s] (default 1 ms); stiff contacts are sub-stepped inside it.
+        Physics period [s] (default 1 ms), in (0, 0.1]; stiff contacts are sub-stepped
+        inside it.
+
+    Attributes
+    ----------
+    params : Params
+        The parameter set in use (its excitation as last set).
+    period : float
+        Physics period [s].
+
+    Raises
+    ------
+    WellPosednessError
+        The rest state is not stable, or the period cannot resolve the fastest dynamics
+        (unless ``params.allow_unstable``).
+    ValueError
+        For a period outside (0, 0.1] s.
     """
 
     def __init__(self, params: Params, period: float = 1e-3) -> None:
@@ -105,7 +143,25 @@ class Stepper:
 
     # ----------------------------------------------------------------- control
     def reset(self, *, x: float = 0.0, y: float = 0.0, vx: float = 0.0, vy: float = 0.0) -> State:
-        """Back to rest (or to a body offset [m] / velocity [m/s] with the feet at rest)."""
+        """Back to rest, or to a body offset and velocity with the feet at rest.
+
+        Parameters
+        ----------
+        x, y : float
+            Body offset from rest [m].
+        vx, vy : float
+            Body velocity [m/s].
+
+        Returns
+        -------
+        State
+            The state at t = 0.
+
+        Raises
+        ------
+        SimulationError
+            When that state has no ground contact or puts the body's bottom below the floor.
+        """
         P = self._P.copy()
         self._F[:] = 0.0       # state, work space and the carried forces
         self._I[:] = 0
@@ -123,7 +179,13 @@ class Stepper:
         return self._state
 
     def set_excitation(self, excitation: Excitation) -> None:
-        """Replace the built-in generator from the next step on (the model stays as it is)."""
+        """Replace the built-in generator from the next step on (the state stays as it is).
+
+        Parameters
+        ----------
+        excitation : Excitation
+            The new generator (forces [N], omega [rad/s], phase [rad]).
+        """
         if not isinstance(excitation, Excitation):
             raise TypeError(f"excitation must be an Excitation, got {excitation!r}")
         self.params = self.params.replace(excitation=excitation)
@@ -132,13 +194,23 @@ class Stepper:
 
     @property
     def state(self) -> State:
-        """The state after the last step (or the reset)."""
+        """State: the state after the last step (or the reset)."""
         if self._state is None:
             self._state = state_from_row(self._last)
         return self._state
 
     @property
+    def s(self) -> np.ndarray:
+        """Hybrid state, shape (NS,): the layout slots (x1, y1 [m], vx1, vy1 [m/s], xf, zf [m],
+        vxf, vzf [m/s], energy quadratures [J]), as a row of ``BatchStepper.s`` and
+        ``ReferenceResult.s``; a read-only view."""
+        view = self._S.view()
+        view.flags.writeable = False
+        return view
+
+    @property
     def mode(self) -> Mode:
+        """The feet's contact mode after the last step."""
         return _MODES[int(self._M[L.FEET])]
 
     @property
@@ -156,11 +228,29 @@ class Stepper:
         """RK4 sub-steps per period (more than one where stiff stops need them)."""
         return int(self._P[L.NSUB])
 
-    def step(self, force_ext: tuple[float, float] = (0.0, 0.0), *, record: bool = True) -> State | None:  # noqa: F811
-        """Advance one period with the external force ``force_ext`` = (fx, fy) [N] on the body
-        (paper axes), held over the period. Returns the new State (None when ``record`` is
-        False). A failed period raises SimulationError and leaves the stepper as it was."""
-        if step_lane(self._F, self._I, float(force_ext[0]), float(force_ext[1])) < 0:
+    def step(self, external_force: tuple[float, float] = (0.0, 0.0), *,  # noqa: F811
+             record: bool = True) -> State | None:
+        """Advance one period.
+
+        Parameters
+        ----------
+        external_force : tuple of float, shape (2,)
+            (fx, fy) [N] on the body (paper axes), held over the period, added to the
+            generator.
+        record : bool
+            Build the State (False: skip it, the fast path when only the last one is read).
+
+        Returns
+        -------
+        State or None
+            The state at the period's end (None when ``record`` is False).
+
+        Raises
+        ------
+        SimulationError
+            The period failed (``.outcome`` says how); the stepper is left as it was.
+        """
+        if step_lane(self._F, self._I, float(external_force[0]), float(external_force[1])) < 0:
             self._raise()
         if not record:
             self._state, self._last = None, self._row   # built from the row when asked for
@@ -168,21 +258,39 @@ class Stepper:
         self._state = state_from_row(self._row)
         return self._state
 
-    def advance(self, n: int, force_ext=(0.0, 0.0)) -> Chunk:
-        """Advance ``n`` periods in one call; ``force_ext``: (fx, fy) [N] held throughout, or an
-        (n, 2) array of one force per period. Returns the periods' ends (a Chunk); a failed
-        period ends the chunk early (``chunk.outcome``, also ``self.outcome``) without raising."""
+    def advance(self, n: int, external_force=(0.0, 0.0)) -> Chunk:
+        """Advance ``n`` periods in one call (the same bits as ``n`` calls of :meth:`step`).
+
+        Parameters
+        ----------
+        n : int
+            Number of periods, >= 0.
+        external_force : array_like, shape (2,) or (n, 2)
+            (fx, fy) [N] held throughout, or one force per period.
+
+        Returns
+        -------
+        Chunk
+            The periods' ends, shape (m, len(layout.RECORD)) with m <= n: a failed period
+            ends the chunk early (``chunk.outcome``, also ``self.outcome``) without raising.
+
+        Raises
+        ------
+        ValueError
+            For n < 0 or a force of another shape.
+        """
         n = int(n)
         if n < 0:
             raise ValueError(f"n must be >= 0 periods, got {n!r}")
-        f = np.asarray(force_ext, dtype=float)
+        f = np.asarray(external_force, dtype=float)
         if f.shape == (2,):                     # held: one-element arrays, no copies
             fx, fy = self._held[0:1], self._held[1:2]
             self._held[:] = f
         elif f.shape == (n, 2):
             fx, fy = np.ascontiguousarray(f[:, 0]), np.ascontiguousarray(f[:, 1])
         else:
-            raise ValueError(f"force_ext must be (fx, fy) or shape ({n}, 2), got shape {f.shape}")
+            raise ValueError(f"external_force must be (fx, fy) or shape ({n}, 2), "
+                             f"got shape {f.shape}")
         rec = np.empty((n, L.NR))
         done = advance_lane(self._F, self._I, fx, fy, rec)
         if done:

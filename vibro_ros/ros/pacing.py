@@ -48,6 +48,16 @@ class Pacer:
         return self.anchor_steps + math.floor((wall - self.anchor_wall) * self.steps_per_second
                                               + LEAD_STEPS)
 
+    def drop_backlog(self, target: int, steps: int, limit: int) -> int:
+        """Give up the backlog beyond ``limit`` steps (the process was stopped or starved):
+        re-anchor so that the step count due now is at most ``steps + limit``. Returns the
+        steps given up (0 when ``target - steps <= limit``)."""
+        excess = target - steps - limit
+        if excess <= 0:
+            return 0
+        self.anchor_steps -= excess
+        return excess
+
     def due(self, steps: int) -> float:
         """Wall time [s] at which step count ``steps`` is due."""
         return self.anchor_wall + (steps - self.anchor_steps) / self.steps_per_second
@@ -140,6 +150,25 @@ class RunStats:
         return Window(wall=time.monotonic(), cpu=time.process_time(), steps=self.steps,
                       distance=distance, modes=list(self.mode_steps), overruns=self.overruns,
                       rejected=self.rejected_total)
+
+
+class Throttle:
+    """Lets a repeated log message through at most once per ``period`` [s of wall time] per
+    key. rclpy's own ``throttle_duration_sec`` inspects the caller's frame (and stats its
+    file) on every call, suppressed or not: about 0.7 ms each here, which a flood of refused
+    commands would spend in the executor thread."""
+
+    def __init__(self, period: float) -> None:
+        self.period = period
+        self._next: dict[str, float] = {}
+
+    def ready(self, key: str) -> bool:
+        """True (and the next one held back for ``period``) when ``key`` may be logged now."""
+        now = time.monotonic()
+        if now < self._next.get(key, -math.inf):
+            return False
+        self._next[key] = now + self.period
+        return True
 
 
 def shares(modes_now: list[int], modes_then: list[int]) -> list[float]:

@@ -1,0 +1,293 @@
+"""The feedback loop: the measured mean speed over whole excitation periods, and a PI loop on
+the speed requested from the planner, so that the robot tracks a target speed when the real
+robot (its friction, say) differs from the map's.
+
+Pure and deterministic: no clock of its own. The caller passes the time of each odometry
+sample (the sim time under use_sim_time) and the position.
+"""
+
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from vibro_ros.control.gait import Gait, wrap_angle as _wrap
+from vibro_ros.control.planner import Plan, Planner
+
+KI = 0.6            # integral gain [1/s]: request correction per second per m/s of error
+# Proportional gain [-]: 0 by default: the map's feed-forward is the proportional action, and
+# the measured speed lags the gait by a window and carries the slow mode's ripple, which a
+# proportional term only feeds back into the force.
+KP = 0.0
+WINDOW = 0.5        # speed window [s] when the map knows no slow period
+# A sample that moves faster than this [m/s] from the last one is a jump of the odometry
+# origin (the sim's reset), not motion: 20 times the fastest gait of the default map.
+JUMP_SPEED = 10.0
+# Force changes smaller than this [N] are not applied: each applied change is one parameter
+# call on the sim (logged there); 0.5 N is well below a force step of the map's grid.
+DEADBAND = 0.5
+
+
+class SpeedEstimator:
+    """Mean speed [m/s] of the odometry positions over a window of whole periods.
+
+    Parameters
+    ----------
+    window : float
+        Longest window [s] asked of :meth:`speed` (the samples kept span it). Over whole
+        periods of a periodic motion the oscillation inside a period cancels, so the mean is
+        the walking speed; the caller picks the window (whole excitation periods).
+    """
+
+    def __init__(self, window: float) -> None:
+        if not (math.isfinite(window) and window > 0.0):
+            raise ValueError(f"window must be a positive number of seconds, got {window!r}")
+        self.window = float(window)
+        self._t: list[float] = []
+        self._x: list[float] = []
+
+    def add(self, t: float, x: float) -> None:
+        """One odometry sample: time ``t`` [s], position ``x`` [m]. A sample earlier than the
+        last one, or one that jumps faster than JUMP_SPEED from it, restarts the estimate (a
+        reset of the sim: the clock or the odometry origin went back)."""
+        if self._t and t <= self._t[-1]:
+            if t == self._t[-1]:
+                self._x[-1] = float(x)
+                return
+            self.clear()
+        if self._t and abs(x - self._x[-1]) > JUMP_SPEED * (t - self._t[-1]):
+            self.clear()
+        self._t.append(float(t))
+        self._x.append(float(x))
+        # keep one sample before the longest window's start for the interpolation
+        cut = bisect.bisect_left(self._t, self._t[-1] - self.window) - 1
+        if cut > 0:
+            del self._t[:cut], self._x[:cut]
+
+    @property
+    def last_time(self) -> float:
+        """Time [s] of the latest sample (-inf before the first)."""
+        return self._t[-1] if self._t else -math.inf
+
+    def clear(self) -> None:
+        self._t.clear()
+        self._x.clear()
+
+    def speed(self, window: float | None = None) -> float | None:
+        """(x(t) - x(t - window)) / window [m/s] for the latest t, x interpolated linearly
+        between samples; ``window`` [s] defaults to (and may not exceed) ``self.window``.
+        None until the samples span the window."""
+        w = self.window if window is None else float(window)
+        if not (0.0 < w <= self.window + 1e-12):
+            raise ValueError(f"window must be in (0, {self.window!r}] s, got {window!r}")
+        if not self._t or self._t[-1] - self._t[0] < w - 1e-9:
+            return None
+        t0 = self._t[-1] - w
+        i = max(1, bisect.bisect_left(self._t, t0))
+        ta, tb, xa, xb = self._t[i - 1], self._t[i], self._x[i - 1], self._x[i]
+        x0 = xa + (xb - xa) * (t0 - ta) / (tb - ta) if tb > ta else xb
+        return (self._x[-1] - x0) / w
+
+
+def whole_periods(period: float, span: float) -> float:
+    """The whole number of ``period`` [s] nearest to ``span`` [s] (at least one), in s."""
+    return period * max(1, round(span / period))
+
+
+@dataclass(frozen=True)
+class LoopState:
+    """What the loop did at its last update: target and measured speed [m/s] (measured None
+    until a whole window is there), the speed requested from the planner [m/s], the
+    integral term [m/s], and the plan."""
+
+    target: float
+    measured: float | None
+    request: float
+    integral: float
+    plan: Plan
+
+
+class SpeedLoop:
+    """PI on the speed request: request = target + kp*error + integral, the planner's gait
+    for the request applied.
+
+    - The plan changes at most once per excitation period (the sim gets one parameter change
+      per period at most); the integral grows by ``ki * error * dt`` at those instants, but
+      only once the speed window holds no motion from before the last target change plus
+      ``settle`` [s] (the gait's own transient), so the integral does not learn a transient.
+    - Anti-windup: no integration in the direction that pushes a saturated plan further, and
+      the request is held inside the reachable range.
+    - A new target of the same sign scales the integral with it (a friction error changes the
+      needed request in proportion to the speed); zero or a change of sign resets it.
+    - Only the amplitude changes while the robot moves in one direction; when a plan changes
+      omega, its phases are shifted so the x generator's argument is continuous.
+
+    Parameters
+    ----------
+    planner : Planner
+    kp : float
+        Proportional gain [-].
+    ki : float
+        Integral gain [1/s].
+    settle : float or None
+        Extra wait after a target change before integrating [s]; None: one speed window.
+    window : float or None
+        Speed window [s], rounded to whole periods of the drive family's frequency; None or 0:
+        the map's slow_period (the lower natural mode rings in the walking speed; a window
+        of about its period averages it out), else WINDOW.
+    """
+
+    def __init__(self, planner: Planner, *, kp: float = KP, ki: float = KI,
+                 settle: float | None = None, window: float | None = None) -> None:
+        if window is None or window == 0.0:
+            slow = planner.speed_map.slow_period
+            window = slow if math.isfinite(slow) else WINDOW
+        for name, v in (("kp", kp), ("ki", ki), ("window", window)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        self.planner = planner
+        self.kp, self.ki = float(kp), float(ki)
+        period = planner.stop().period
+        self.period = period
+        # moving: whole excitation periods; stopped: one period of the slow mode, the free
+        # sway of the body on its stuck feet (no excitation period then)
+        self.window = whole_periods(period, window)
+        slow = planner.speed_map.slow_period
+        self.stop_window = slow if math.isfinite(slow) else self.window
+        self.estimator = SpeedEstimator(max(self.window, self.stop_window))
+        self.settle = self.window if settle is None else float(settle)
+        self.shaper_delay = slow / 2.0 if math.isfinite(slow) else 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (stopped, no integral, no samples)."""
+        self.estimator.clear()
+        self._target = 0.0
+        self._integral = 0.0
+        self._changed = -math.inf
+        self._last_update = -math.inf
+        self._plan = self.planner.plan(0.0)
+        self._raw_omega = self._plan.gait.omega
+        self._shift = 0.0
+        self._history: list[tuple[float, Plan]] = []
+        self._applied = self._plan
+        self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
+
+    @property
+    def state(self) -> LoopState:
+        return self._state
+
+    def update(self, t: float, x: float, target: float) -> Plan:
+        """One odometry sample (time ``t`` [s], position ``x`` [m]) and the current target
+        speed [m/s] -> the plan to apply (the same object while nothing changes)."""
+        if not math.isfinite(target):
+            raise ValueError(f"target must be a finite speed in m/s, got {target!r}")
+        if t < self.estimator.last_time:
+            self.reset()                                  # the clock went back
+        self.estimator.add(t, x)
+        measured = self.estimator.speed(self.stop_window if self._plan.gait.is_stop
+                                        else self.window)
+        if target != self._target:
+            old = self._target
+            same_way = old * target > 0.0
+            self._integral = self._integral * target / old if same_way else 0.0
+            self._target = float(target)
+            self._changed = t
+            self._last_update = t
+            self._replan(t, measured, 0.0)
+        elif t - self._last_update >= self.period - 1e-9:
+            # a gap in the samples (lost messages) integrates at most two periods' worth
+            dt = min(t - self._last_update, 2.0 * self.period)
+            self._last_update = t
+            error = 0.0
+            if target != 0.0 and measured is not None:
+                error = target - measured
+                if t - self.window >= self._changed + self.settle:
+                    push = error * (1.0 if target > 0 else -1.0)
+                    blocked = self._plan.saturated and push > 0.0
+                    if not blocked:
+                        self._integral += self.ki * error * dt
+            self._replan(t, measured, error if measured is not None else 0.0)
+        else:
+            self._state = LoopState(self._target, measured, self._state.request,
+                                    self._integral, self._plan)
+        applied = self._shaped(t)
+        self._state = dataclasses.replace(self._state, plan=applied)
+        return applied
+
+    def _shaped(self, t: float) -> Plan:
+        """The plan to apply at ``t``: the planned force shaped against the slow mode (half
+        the step now, the other half half a slow period later: a zero-vibration shaper for
+        the mode the force envelope rings), within one family; a stop, a start from another
+        family or a map without a slow period get the plan at once."""
+        if not self._history or self._history[-1][1] is not self._plan:
+            self._history.append((t, self._plan))
+        delayed = None
+        while self._history and self._history[0][0] <= t - self.shaper_delay:
+            delayed = self._history.pop(0)
+        if delayed is not None:
+            self._history.insert(0, delayed)
+        raw = self._plan
+        old = delayed[1] if delayed is not None else None
+        if raw.gait.is_stop or old is None or old is raw or \
+                (old.gait.omega, old.gait.x_phase, old.gait.y_phase) != \
+                (raw.gait.omega, raw.gait.x_phase, raw.gait.y_phase):
+            applied = raw
+        else:
+            force = 0.5 * (raw.gait.force + old.gait.force)
+            if force == raw.gait.force:
+                applied = raw
+            else:
+                fam = self.planner.family(self._target)
+                speed = fam.speed_at(force) if fam is not None else raw.speed
+                applied = Plan(raw.gait.scaled(force), speed, raw.saturated, raw.reason)
+        cur = self._applied
+        small = (not applied.gait.is_stop and not cur.gait.is_stop
+                 and applied.gait.omega == cur.gait.omega
+                 and abs(applied.gait.force - cur.gait.force) < DEADBAND
+                 and applied.saturated == cur.saturated)
+        if applied != cur and not small:
+            self._applied = applied
+        return self._applied
+
+    def _replan(self, t: float, measured: float | None, error: float) -> None:
+        target = self._target
+        lo, hi = self.planner.reachable
+        clamped = ""
+        if target == 0.0 or not lo <= target <= hi:
+            # stop, or a target out of reach: the planner's own answer (saturated, with its
+            # reason); no correction to learn
+            request = target
+            self._integral = 0.0
+        else:
+            wanted = target + self.kp * error + self._integral
+            # never the other direction, never beyond the reachable range
+            request = min(max(wanted, 0.0), hi) if target > 0 else max(min(wanted, 0.0), lo)
+            if request != wanted:
+                clamped = (f"the loop's request {wanted:.3f} m/s (target {target:.3f} m/s + "
+                           f"correction) is held at {request:.3f} m/s: {self.planner.range_text()}")
+            if request == 0.0:
+                request = math.copysign(1e-9, target)
+            self._integral = min(max(self._integral, lo - target), hi - target)
+        plan = self.planner.plan(request)
+        if clamped and not plan.saturated:
+            plan = Plan(plan.gait, plan.speed, True, clamped)
+        gait = plan.gait
+        if gait.omega != self._raw_omega:
+            # a new frequency: shift its phases so that the x generator's argument
+            # omega*t + phase runs on continuously from the gait applied so far
+            prev = self._plan.gait
+            self._shift = _wrap(prev.omega * t + prev.x_phase - gait.omega * t - gait.x_phase)
+            self._raw_omega = gait.omega
+        if self._shift != 0.0:
+            gait = Gait(gait.x_amplitude, gait.y_amplitude, gait.omega,
+                        _wrap(gait.x_phase + self._shift), _wrap(gait.y_phase + self._shift))
+            plan = Plan(gait, plan.speed, plan.saturated, plan.reason)
+        if plan != self._plan:
+            self._plan = plan
+        self._state = LoopState(target, measured, request, self._integral, self._plan)
+
+
+__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED"]
