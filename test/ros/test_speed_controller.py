@@ -254,9 +254,15 @@ def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
     assert "cmd_vel (0 refused)" in out and "Traceback" not in out
 
 
-def test_a_missing_speed_map_stops_at_start(ros_env, tmp_path):
-    done = subprocess.run(controller_command("-p", f"speed_map:={tmp_path / 'none.csv'}"),
+@pytest.mark.parametrize("setting, named", [
+    ("speed_map:={tmp}/none.csv", "none.csv"),
+    ("scenario:={tmp}/none.yaml", "none.yaml"),
+    ("sim:=bad name", "sim"),
+    ("command_timeout:=-1.0", "command_timeout"),
+])
+def test_bad_settings_stop_at_start(ros_env, tmp_path, setting, named):
+    done = subprocess.run(controller_command("-p", setting.format(tmp=tmp_path)),
                           env=ros_env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
-    assert done.stderr.startswith("speed_controller: ") and "none.csv" in done.stderr
+    assert done.stderr.startswith("speed_controller: ") and named in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1

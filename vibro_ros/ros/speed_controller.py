@@ -32,6 +32,7 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -99,6 +100,14 @@ class SpeedController(Node):
             "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
         for name, (default, text) in GAINS.items():
             self.declare_parameter(name, default, _described(text, low=0.0))
+        sim = self.get_parameter("sim").value
+        try:   # before the map: a bad name fails at once
+            self._client = self.create_client(SetParametersAtomically,
+                                              f"{sim}/set_parameters_atomically")
+        except NameValidationException as exc:
+            reason = str(exc).splitlines()[0].rstrip(":")
+            raise ConfigError(f"parameter sim: {sim!r} is no valid node name ({reason})") from None
+        self.sim_service = self._client.srv_name
         self.counters = Counters()
         self.speed_map = self._speed_map(speed_map)
         try:
@@ -115,13 +124,6 @@ class SpeedController(Node):
         self._refused = None                   # a gait the sim refused (not sent again)
         self._in_flight: tuple[object, object, float] | None = None   # (gait, future, wall)
         log = self.get_logger()
-        sim = self.get_parameter("sim").value
-        try:
-            self._client = self.create_client(SetParametersAtomically,
-                                              f"{sim}/set_parameters_atomically")
-        except Exception as exc:  # rclpy's InvalidServiceNameException and the like
-            raise ConfigError(f"parameter sim: {sim!r} is no valid node name ({exc})") from None
-        self.sim_service = self._client.srv_name
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                       QoSProfile(depth=10))
         self.create_subscription(Twist, "cmd_vel", self.cmd_vel_callback, QoSProfile(depth=10))
@@ -281,7 +283,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with RosProcess(NODE_NAME, argv) as process:
             try:
-                node = SpeedController()
+                try:
+                    node = SpeedController()
+                except ParameterException as exc:   # a value out of range, of a wrong type
+                    raise ConfigError(" ".join(str(exc).split())) from None
                 executor = SingleThreadedExecutor()
                 executor.add_node(node)
                 process.spin(executor)
