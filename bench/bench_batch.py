@@ -23,7 +23,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import resource
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Callable
@@ -46,6 +51,67 @@ ACCURACY_LANES = 5    # lanes (spread over the same frequencies) of the accuracy
 TARGET_LANES = 10_000        # issue 11: the batch at this many lanes ...
 TARGET_RATE = 1e7            # ... makes at least this many lane-steps per wall second
 TARGET_VS_MUJOCO = 10.0      # ... and at least this many times MuJoCo's sim-s/s
+
+
+SWEEP_GRID = (100, 100)      # issue 11: a 10,000-lane speed map ...
+SWEEP_SECONDS = 4.0          # ... of 4 s per lane ...
+SWEEP_TARGET = 60.0          # ... "in seconds": read here as under a minute of wall time
+
+
+def run_tool(args: list[str], cwd: str) -> tuple[float, float, list[str]]:
+    """Wall and CPU time [s] (children's user + system) of one CLI run, and its output lines."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run(args, cwd=cwd, capture_output=True, text=True, check=True,
+                          env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, done.stdout.strip().splitlines()
+
+
+def tools(config: str, rate: float | None) -> list[str]:
+    """The sweep and optimize CLIs as a user runs them, timed; ``rate``: the batch's measured
+    lane-steps per second at 1000 lanes, for the kernel's share of the sweep."""
+    bin_dir = Path(sys.executable).parent
+    nx, ny = SWEEP_GRID
+    lanes_n = nx * ny
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = [str(bin_dir / "vibro-sweep"), config, "-p", f"omega=20:40:{nx}",
+                 "-p", f"phase_shift=-pi:pi:{ny}", "--duration", f"{SWEEP_SECONDS:g}",
+                 "--csv", "map.csv", "--quiet"]
+        s_wall, s_cpu, out = run_tool(sweep, tmp)
+        s_line = next((line for line in out if line.startswith("fastest")), out[-1])
+        opt = [str(bin_dir / "vibro-optimize"), config, "-b", "omega=20:40",
+               "-b", "phase_shift=-pi:pi", "--budget", "150", "--out", "best.yaml", "--quiet"]
+        o_wall, o_cpu, out = run_tool(opt, tmp)
+        o_line = "; ".join(out[:2])
+    # The Python side of a sweep: checking and converting each lane's parameters.
+    params = lanes(load_scenario(config).params, 256)
+    start = time.perf_counter()
+    BatchStepper(params)
+    setup = (time.perf_counter() - start) / len(params)
+    kernel = "" if rate is None else (
+        f" Of that, the kernel's share at the batch's rate measured above (1000 lanes): "
+        f"{lanes_n * SWEEP_SECONDS / PERIOD / rate:.1f} s; setting up a lane in Python (its "
+        f"parameter checks and kernel row, BatchStepper's constructor) {setup * 1e3:.2f} ms, "
+        f"{setup * lanes_n:.1f} s for the map.")
+    return [
+        f"**Tools on the batch**, run as a user runs them (subprocess, wall time; CPU time of "
+        f"the process, all threads):",
+        "",
+        "| command | wall | CPU | output |",
+        "|---|---:|---:|---|",
+        f"| `vibro-sweep default.yaml -p omega=20:40:{nx} -p phase_shift=-pi:pi:{ny} "
+        f"--duration {SWEEP_SECONDS:g}` ({lanes_n:,} lanes, CSV and PNG) | {s_wall:.1f} s | "
+        f"{s_cpu:.1f} s | {s_line} |",
+        f"| `vibro-optimize default.yaml -b omega=20:40 -b phase_shift=-pi:pi --budget 150` "
+        f"| {o_wall:.1f} s | {o_cpu:.1f} s | {o_line} |",
+        "",
+        f"Target: a {lanes_n:,}-lane, {SWEEP_SECONDS:g}-s speed map \"in seconds\" (read as under "
+        f"{SWEEP_TARGET:g} s of wall time): {s_wall:.1f} s, "
+        f"{'meets' if s_wall < SWEEP_TARGET else '**misses**'}.{kernel}",
+    ]
 
 
 def lanes(base, n: int):
@@ -166,6 +232,8 @@ def main(argv=None) -> int:
     parser.add_argument("--config", default=str(ROOT / "config" / "default.yaml"))
     parser.add_argument("--output", default=str(ROOT / "docs" / "performance.md"))
     parser.add_argument("--no-write", action="store_true", help="print, do not write the doc")
+    parser.add_argument("--no-tools", action="store_true",
+                        help="do not time vibro-sweep and vibro-optimize")
     args = parser.parse_args(argv)
     counts = [int(v) for v in args.lanes.split(",")]
     base = load_scenario(args.config).params
@@ -286,6 +354,8 @@ def main(argv=None) -> int:
         + mj_note,
         "",
         target,
+        *([] if args.no_tools else
+          ["", *tools(args.config, next((r["batch"] / PERIOD for r in rows if r["n"] == 1000), None))]),
     ])
     print(body)
     if not args.no_write:

@@ -35,6 +35,9 @@ from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.reporting import machine_info, write_section
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from kernel_profile import profile  # noqa: E402  (bench/kernel_profile.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = 4.0                                     # [s] simulated span of the accuracy runs
 PERIODS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)     # [s] stepper settings tried
@@ -51,33 +54,37 @@ def verdict(ok: bool) -> str:
     return "meets" if ok else "**misses**"
 
 
-def stepper_speed(params, sim_seconds: float, repeats: int, record: bool) -> tuple[float, float]:
-    """Median real-time factor and wall time per step [us] of the 1 ms stepper."""
-    factors = []
+def stepper_speed(params, sim_seconds: float, repeats: int, record: bool) -> tuple[float, float, float]:
+    """Median real-time factor and wall time per step [us] of the 1 ms stepper, and the
+    median CPU time of this thread per step [ns] (what the profile's parts add up to)."""
+    factors, cpu = [], []
     steps = int(round(sim_seconds / 1e-3))
     for _ in range(repeats):
         stepper = Stepper(params)
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.thread_time()
         for _ in range(steps):
             stepper.step(record=record)
+        cpu.append((time.thread_time() - start_cpu) / steps * 1e9)
         factors.append(sim_seconds / (time.perf_counter() - start))
     rtf = statistics.median(factors)
-    return rtf, 1e3 / rtf  # a 1 ms period takes 1000/rtf microseconds
+    return rtf, 1e3 / rtf, statistics.median(cpu)  # a 1 ms period takes 1000/rtf us
 
 
-def chunked_speed(params, sim_seconds: float, repeats: int, chunk: int) -> float:
+def chunked_speed(params, sim_seconds: float, repeats: int, chunk: int) -> tuple[float, float]:
     """Median periods per wall second of ``Stepper.advance`` in chunks of ``chunk`` periods
-    (every period recorded into arrays), as the node and ``vibro-run`` step."""
-    rates = []
+    (every period recorded into arrays), as the node and ``vibro-run`` step, and the median
+    CPU time of this thread per period [ns]."""
+    rates, cpu = [], []
     n = int(round(sim_seconds / 1e-3))
     for _ in range(repeats):
         stepper = Stepper(params)
         stepper.advance(chunk)                      # compiled and warm before timing
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.thread_time()
         for _ in range(n // chunk):
             stepper.advance(chunk)
+        cpu.append((time.thread_time() - start_cpu) / ((n // chunk) * chunk) * 1e9)
         rates.append((n // chunk) * chunk / (time.perf_counter() - start))
-    return statistics.median(rates)
+    return statistics.median(rates), statistics.median(cpu)
 
 
 def kernel_speed(params, sim_seconds: float, repeats: int) -> float:
@@ -211,10 +218,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-write", action="store_true", help="print, do not write the doc")
     args = parser.parse_args(argv)
     params = load_scenario(ROOT / "config" / "default.yaml").params
-    rtf, us = stepper_speed(params, args.seconds, args.repeats, record=True)
-    rtf_bare, us_bare = stepper_speed(params, args.seconds, args.repeats, record=False)
-    chunk10 = chunked_speed(params, args.seconds, args.repeats, 10)
-    chunk1k = chunked_speed(params, args.seconds * 5, args.repeats, 1000)
+    rtf, us, step_cpu = stepper_speed(params, args.seconds, args.repeats, record=True)
+    rtf_bare, us_bare, _ = stepper_speed(params, args.seconds, args.repeats, record=False)
+    chunk10, per_chunk10 = chunked_speed(params, args.seconds, args.repeats, 10)
+    chunk1k, per_chunked = chunked_speed(params, args.seconds * 5, args.repeats, 1000)
     bare = kernel_speed(params, args.seconds * 5, args.repeats)
     starts = start_times()
     truth = solve_reference(params, WINDOW, rtol=1e-12, atol=1e-14).s[-1]
@@ -237,9 +244,8 @@ def main(argv: list[str] | None = None) -> int:
         ratio_row = (f"| speed ratio at equal error | not measurable: {cmp['where']} | "
                      f">= {RATIO_GOAL:g}x (goal): not judged |")
         evals = ""
-    per_kernel = 1e6 / bare
-    per_record = 1e6 / chunk1k - per_kernel
-    per_call = us - 1e6 / chunk1k
+    prof = profile(params, repeats=args.repeats)
+    wall_share = per_chunked * 1e-9 * chunk1k          # CPU / wall of the chunked runs
     body = "\n".join([
         "## Physics core (bench/bench_model.py)",
         "",
@@ -254,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{chunk10:,.0f} periods/s | >= {CHUNK_TARGET:,.0f}: {verdict(chunk10 >= CHUNK_TARGET)} |",
         f"| `advance()` in chunks of 1000 periods | {chunk1k:,.0f} periods/s | >= "
         f"{CHUNK_TARGET:,.0f}: {verdict(chunk1k >= CHUNK_TARGET)} |",
+        f"| the bare kernel (one BatchStepper lane, nothing recorded) | {bare:,.0f} periods/s | |",
         f"| one `step()` from Python, returning a State | {us:.2f} us ({rtf:,.0f}x real time) "
         f"| <= {STEP_TARGET:g} us: {verdict(us <= STEP_TARGET)}; >= {RTF_TARGET:g}x real time: "
         f"{verdict(rtf >= RTF_TARGET)} |",
@@ -266,11 +273,36 @@ def main(argv: list[str] | None = None) -> int:
         f"{starts['warm']:.2f} s, {starts['interpreted']:.2f} s | warm <= interpreted + 1 s: "
         f"{verdict(starts['warm'] <= starts['interpreted'] + 1.0)} |",
         "",
-        "Where a period's time goes (measured): the bare kernel (one BatchStepper lane, no "
-        f"record) {per_kernel:.3f} us per period; recording the period into the chunk's row "
-        f"{max(per_record, 0.0):.3f} us; a `step()` call from Python adds {max(per_call, 0.0):.2f} us "
-        "(argument passing and building the State), which is why one call per period cannot "
-        "reach the chunked rate.",
+        f"Where the time goes (bench/kernel_profile.py: each part in a compiled loop, best of "
+        f"{args.repeats}, this thread's CPU time, on a lane of the default scenario mid-run):",
+        "",
+        "| part | per call |",
+        "|---|---:|",
+        f"| excitation (the generator's two sines) | {prof['excitation']:.1f} ns |",
+        f"| forces at a state (excitation included) | {prof['forces']:.1f} ns |",
+        f"| rates from the forces | {prof['rates']:.1f} ns |",
+        f"| switching functions from the forces | {prof['switching']:.1f} ns |",
+        f"| one RK4 step (three stages: 3 forces, 3 rates) | {prof['rk4']:.1f} ns |",
+        f"| **one period** (`step_period` on the run, switches included) | "
+        f"**{prof['step_period']:.1f} ns** |",
+        f"| recording a period into its row | {prof['record']:.1f} ns |",
+        f"| Python: the dispatcher's call of a compiled function with step()'s arguments "
+        f"(two arrays, two floats) | {prof['dispatch']:.1f} ns |",
+        f"| Python: building the State from the row | {prof['state']:.1f} ns |",
+        "",
+        f"A period without switches is one rates call, one RK4 step, the forces and switching "
+        f"values at its end ({prof['parts']:.0f} ns together, four force evaluations in all: "
+        f"{4 * prof['forces'] / prof['step_period']:.0%} of the period); the remaining "
+        f"{max(prof['rest'], 0.0):.0f} ns are the period's bookkeeping (saving the state, "
+        "checks) and its switches (Illinois iterations, each an RK4 step and a forces "
+        f"evaluation). In CPU time of the benchmark's thread (the speeds above are wall time, "
+        f"{wall_share:.0%} of it CPU here: on a loaded machine the rest is waiting for a core), "
+        f"a period chunked costs {per_chunked:.0f} ns in chunks of 1000 (period + record = "
+        f"{prof['step_period'] + prof['record']:.0f} ns, the rest the chunk's call and its "
+        f"arrays) and {per_chunk10:.0f} ns in chunks of 10 (one call and its arrays per 10 "
+        f"periods); a `step()` call {step_cpu:.0f} ns, of which a period and its record, the "
+        f"dispatch and the State are "
+        f"{prof['step_period'] + prof['record'] + prof['dispatch'] + prof['state']:.0f} ns.",
         "",
         "Work-precision curves (error after 4 s against solve_ivp at rtol 1e-12; wall time: median "
         f"of {reps} runs; every stepper period, and the reference settings no other reference "

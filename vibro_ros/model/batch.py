@@ -31,8 +31,12 @@ from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome,
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import ENERGY_FLOOR
 
-# Periods per kernel call in run(): progress is reported between calls.
+# Kernel calls in run(): at most _RUN_CALLS (progress is reported between calls), each of at
+# least _CALL_WORK lane-periods: a parallel call waits for every thread to wake and finish,
+# which on a loaded machine can take a scheduler time slice, so short calls cost more than
+# their work (a 10,000-lane sweep in chunks of 256 lanes made 4,000 calls).
 _RUN_CALLS = 100
+_CALL_WORK = 200_000
 
 
 class BatchStepper:
@@ -285,7 +289,7 @@ class BatchStepper:
         stats[:, 1] = np.nan
         stats[:, 2], stats[:, 3], stats[:, 4] = np.inf, -np.inf, -np.inf
         stats[:, 5:] = 0.0
-        every = max(1, n_total // _RUN_CALLS)
+        every = max(1, n_total // _RUN_CALLS, -(-_CALL_WORK // self.n))
         k = 0
         while k < n_total:
             k_next = min(n_total, k + every)
