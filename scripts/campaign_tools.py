@@ -43,7 +43,7 @@ def item1(procs, rng):
                     f"bag has {count} messages", held)]
 
 
-def item2(procs, rng, kills: int = 3):
+def item2(procs, rng, kills: int = 5):
     losses = []
     for k in range(kills):
         bag = procs.workdir / f"killed_{k}"
