@@ -17,9 +17,10 @@ from pathlib import Path
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
-from sensor_msgs.msg import JointState
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from vibro_ros.config import load_scenario
 from vibro_ros.control import Planner
@@ -185,6 +186,17 @@ def test_command_timeout_stops_the_robot(vibro_sim, map_csv):
     assert node.get_parameter("excitation.x.amplitude").value == 0.0
     assert node.get_parameter("excitation.y.amplitude").value == 0.0
     assert vibro_sim.never_failed
+
+
+def test_tracks_again_after_a_reset_of_the_sim(vibro_sim, speed_map):
+    # ~/reset puts the robot at rest and restarts the odom origin at 0 (sim time runs on)
+    controller, teleop = controlled(vibro_sim, speed_map)
+    teleop.speed = 0.1
+    vibro_sim.advance(4.0)
+    vibro_sim.node.reset_callback(Trigger.Request(), Trigger.Response())
+    vibro_sim.advance(SETTLE + 2.0)
+    assert abs(vibro_sim.mean_speed(window=2.0) - 0.1) <= TOLERANCE * 0.1
+    assert not controller.plan.saturated
 
 
 def test_refused_commands_leave_the_target(vibro_sim, speed_map):
