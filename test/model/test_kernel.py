@@ -4,6 +4,7 @@ events included."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import subprocess
@@ -15,7 +16,8 @@ import pytest
 
 from vibro_ros.model.batch import BatchStepper
 from vibro_ros.model.params import Params
-from vibro_ros.model.stepper import Stepper
+from vibro_ros.model.state import EnergyLedger, State
+from vibro_ros.model.stepper import Stepper, state_from_row
 
 DATA = Path(__file__).parent / "data"
 sys.path.insert(0, str(DATA))
@@ -104,3 +106,28 @@ def test_batch_lanes_with_many_switches_per_period_are_the_single_stepper():
         floor = max(floor, chunk["body_contact"].max())
     assert most >= 5, f"no lane switches more than {most} times in one period any more"
     assert floor > 0   # the floor's contact took part
+
+
+def test_a_state_from_a_row_is_the_dataclass_state():
+    """step()'s State is built without the dataclass __init__ (for speed): it must have
+    exactly the dataclass's fields and equal the State the constructor makes from them."""
+    st = Stepper(MANY["floor"])
+    chunk = st.advance(300)
+    assert chunk["events"].max() > 0 and len(set(chunk["mode"])) > 1
+    for row in chunk.data[::7]:
+        fast = state_from_row(row)
+        assert set(vars(fast)) == {f.name for f in dataclasses.fields(State)}
+        assert set(vars(fast.energy)) == {f.name for f in dataclasses.fields(EnergyLedger)}
+        slow = State(**{f.name: getattr(fast, f.name) for f in dataclasses.fields(State)})
+        assert fast == slow and hash(fast) == hash(slow) and repr(fast) == repr(slow)
+    assert st.state == state_from_row(chunk.data[-1])
+
+
+def test_a_held_force_is_the_same_as_one_force_per_period():
+    """advance() holds a constant force in one-element arrays; an (n, 2) array of the same
+    force gives the same bits."""
+    p = Params().with_excitation(y_amplitude=400.0, y_phase=math.pi)
+    a, b = Stepper(p), Stepper(p)
+    held = a.advance(250, (40.0, -30.0)).data
+    each = b.advance(250, np.tile([40.0, -30.0], (250, 1))).data
+    np.testing.assert_array_equal(held, each)
