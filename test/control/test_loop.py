@@ -93,3 +93,22 @@ def test_control_imports_no_ros():
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_force_changes_ramp_over_one_slow_period_and_a_stop_is_at_once():
+    # the slow mode's sway after a force step hardly decays (leg 1 is undamped): the loop
+    # ramps a change linearly over one slow period instead of stepping it
+    import dataclasses
+    slow = 0.6
+    loop = SpeedLoop(Planner(dataclasses.replace(make_map({(OMEGA, 30, 0.0): PROPORTIONAL}),
+                                                 slow_period=slow)), ki=0.0)
+    forces = {}
+    for k in range(1, 101):
+        t = k / 100
+        forces[round(t, 2)] = loop.update(t, 0.0, 0.2).gait.force
+    # from the target change at 0.01 s: linear up to the planned 200 N one slow period later
+    assert forces[0.01 + slow / 2] == pytest.approx(100.0, abs=2.0)
+    assert forces[0.01 + slow] == pytest.approx(200.0) and forces[1.0] == pytest.approx(200.0)
+    ramp = [forces[round(k / 100, 2)] for k in range(1, 62)]
+    assert ramp == sorted(ramp) and max(b - a for a, b in zip(ramp, ramp[1:])) < 200.0 * 0.02
+    assert loop.update(1.01, 0.0, 0.0).gait.is_stop

@@ -158,7 +158,7 @@ class SpeedLoop:
         self.stop_window = slow if math.isfinite(slow) else self.window
         self.estimator = SpeedEstimator(max(self.window, self.stop_window))
         self.settle = self.window if settle is None else float(settle)
-        self.shaper_delay = slow / 2.0 if math.isfinite(slow) else 0.0
+        self.shaper_delay = slow if math.isfinite(slow) else 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -171,7 +171,8 @@ class SpeedLoop:
         self._plan = self.planner.plan(0.0)
         self._raw_omega = self._plan.gait.omega
         self._shift = 0.0
-        self._history: list[tuple[float, Plan]] = []
+        # (since [s], plan): the plans of the last slow period, for the shaper
+        self._history: list[tuple[float, Plan]] = [(-math.inf, self._plan)]
         self._applied = self._plan
         self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
 
@@ -218,26 +219,34 @@ class SpeedLoop:
         return applied
 
     def _shaped(self, t: float) -> Plan:
-        """The plan to apply at ``t``: the planned force shaped against the slow mode (half
-        the step now, the other half half a slow period later: a zero-vibration shaper for
-        the mode the force envelope rings), within one family; a stop, a start from another
-        family or a map without a slow period get the plan at once."""
+        """The plan to apply at ``t``: the planned force shaped against the slow mode, a
+        linear ramp over one slow period (the planned force averaged over the last slow
+        period: a boxcar of that length has no content at the mode's frequency and its
+        harmonics; unlike a two-impulse ZV shaper it also does not rely on the mode's exact
+        frequency, which stick-slip shifts, and it leaves much less sway on the slow gaits
+        where the body's sway hardly decays, leg 1 being undamped), within one family (its
+        stop gait included: a start ramps up too); a stop, a change of family or a map
+        without a slow period get the plan at once."""
         if not self._history or self._history[-1][1] is not self._plan:
             self._history.append((t, self._plan))
-        delayed = None
-        while self._history and self._history[0][0] <= t - self.shaper_delay:
-            delayed = self._history.pop(0)
-        if delayed is not None:
-            self._history.insert(0, delayed)
+        start = t - self.shaper_delay
+        while len(self._history) > 1 and self._history[1][0] <= start:
+            self._history.pop(0)
         raw = self._plan
-        old = delayed[1] if delayed is not None else None
-        if raw.gait.is_stop or old is None or old is raw or \
-                (old.gait.omega, old.gait.x_phase, old.gait.y_phase) != \
-                (raw.gait.omega, raw.gait.x_phase, raw.gait.y_phase):
+        key = (raw.gait.omega, raw.gait.x_phase, raw.gait.y_phase)
+        same = all((p.gait.omega, p.gait.x_phase, p.gait.y_phase) == key
+                   for _, p in self._history)
+        if raw.gait.is_stop or len(self._history) == 1 or not same or self.shaper_delay <= 0.0:
             applied = raw
         else:
-            force = 0.5 * (raw.gait.force + old.gait.force)
-            if force == raw.gait.force:
+            # the history's first entry is the plan in force at the window's start
+            begin = max(start, self._history[0][0])
+            force = self._history[0][1].gait.force
+            if t > begin:
+                ends = [since for since, _ in self._history[1:]] + [t]
+                force = sum(plan.gait.force * (end - max(since, begin))
+                            for (since, plan), end in zip(self._history, ends)) / (t - begin)
+            if abs(force - raw.gait.force) < 1e-9:
                 applied = raw
             else:
                 fam = self.planner.family(self._target)
