@@ -6,6 +6,7 @@ import math
 import pytest
 
 from vibro_ros.control import Planner, SpeedEstimator, SpeedLoop
+from vibro_ros.control.loop import RAMP_STEP
 from test_planner import PROPORTIONAL, make_map
 
 OMEGA = 30.0
@@ -107,8 +108,15 @@ def test_force_changes_ramp_over_one_slow_period_and_a_stop_is_at_once():
         t = k / 100
         forces[round(t, 2)] = loop.update(t, 0.0, 0.2).gait.force
     # from the target change at 0.01 s: linear up to the planned 200 N one slow period later
-    assert forces[0.01 + slow / 2] == pytest.approx(100.0, abs=2.0)
-    assert forces[0.01 + slow] == pytest.approx(200.0) and forces[1.0] == pytest.approx(200.0)
+    # (within a step of the staircase)
+    stair = 200.0 * (RAMP_STEP * T + 0.01) / slow        # one step of the staircase [N]
+    assert forces[0.01 + slow / 2] == pytest.approx(100.0, abs=stair)
+    assert forces[0.01 + slow] >= 200.0 - stair and forces[1.0] == pytest.approx(200.0)
     ramp = [forces[round(k / 100, 2)] for k in range(1, 62)]
-    assert ramp == sorted(ramp) and max(b - a for a, b in zip(ramp, ramp[1:])) < 200.0 * 0.02
+    assert ramp == sorted(ramp)
+    # a staircase: a change at most every RAMP_STEP excitation periods (each is a call to the
+    # sim), at least 5 of them over the slow period
+    changes = [k / 100 for k in range(2, 62) if ramp[k - 1] != ramp[k - 2]]
+    assert len(changes) >= 5
+    assert min(b - a for a, b in zip(changes, changes[1:])) >= RAMP_STEP * T - 1e-9
     assert loop.update(1.01, 0.0, 0.0).gait.is_stop

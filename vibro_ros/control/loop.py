@@ -28,6 +28,10 @@ JUMP_SPEED = 10.0
 # Force changes smaller than this [N] are not applied: each applied change is one parameter
 # call on the sim (logged there); 0.5 N is well below a force step of the map's grid.
 DEADBAND = 0.5
+# A ramp of the shaper changes the force at most once per this fraction of an excitation
+# period: on the Stepper such a staircase settles the sway as a smooth ramp does, a step per
+# period does not; each change is a parameter call to the sim.
+RAMP_STEP = 0.25
 
 
 class SpeedEstimator:
@@ -174,6 +178,7 @@ class SpeedLoop:
         # (since [s], plan): the plans of the last slow period, for the shaper
         self._history: list[tuple[float, Plan]] = [(-math.inf, self._plan)]
         self._applied = self._plan
+        self._applied_at = -math.inf
         self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
 
     @property
@@ -253,12 +258,16 @@ class SpeedLoop:
                 speed = fam.speed_at(force) if fam is not None else raw.speed
                 applied = Plan(raw.gait.scaled(force), speed, raw.saturated, raw.reason)
         cur = self._applied
-        small = (not applied.gait.is_stop and not cur.gait.is_stop
-                 and applied.gait.omega == cur.gait.omega
-                 and abs(applied.gait.force - cur.gait.force) < DEADBAND
+        # a change of force within the family (not a stop, a start or a change of family)
+        within = (not applied.gait.is_stop and not cur.gait.is_stop
+                  and (applied.gait.omega, applied.gait.x_phase, applied.gait.y_phase)
+                  == (cur.gait.omega, cur.gait.x_phase, cur.gait.y_phase))
+        small = (within and abs(applied.gait.force - cur.gait.force) < DEADBAND
                  and applied.saturated == cur.saturated)
-        if applied != cur and not small:
+        ramping = within and t - self._applied_at < RAMP_STEP * self.period - 1e-9
+        if applied != cur and not small and not ramping:
             self._applied = applied
+            self._applied_at = t
         return self._applied
 
     def _replan(self, t: float, measured: float | None, error: float) -> None:
@@ -299,4 +308,5 @@ class SpeedLoop:
         self._state = LoopState(target, measured, request, self._integral, self._plan)
 
 
-__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED"]
+__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED",
+           "RAMP_STEP"]

@@ -105,7 +105,7 @@ def section(scenario: str = "config/default.yaml", figure_path: Path | None = No
     loop = SpeedLoop(p)
     lines.append(f"PI on the speed request (kp = {loop.kp:g}, ki = {loop.ki:g} 1/s), speed over "
                  f"{loop.window:.3f} s (whole excitation periods nearest the slow mode's period "
-                 f"{m.slow_period:.3f} s), force changes ramped linearly over one slow period. Program: "
+                 f"{m.slow_period:.3f} s), force changes ramped over one slow period (a staircase, a step at most every quarter excitation period). Program: "
                  + " -> ".join(f"{v:.2f}" for v in (0.0, 0.10, 0.20, 0.05, 0.0))
                  + f" m/s, a step every {HOLD:g} s; band ±{TOLERANCE * 100:.0f} % (for 0: the "
                  "band of 0.05 m/s).")
