@@ -17,11 +17,12 @@ from vibro_ros.model.lanes import stiff_step, substeps
 from vibro_ros.model.params import Params
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.state import BodyContact, Mode, StopState
-from vibro_ros.model.stepper import Stepper
+from vibro_ros.model.stepper import EVENT_TOLERANCE, Stepper
 
 FOOT_MASSES = (0.0, 0.25, 0.5, 1.0, 2.0, 4.0)     # [kg]; 0 = the paper's massless feet
 PERIODS = (1e-3, 5e-4, 2.5e-4, 1.25e-4)           # [s]
 DURATION = 2.0                                    # [s] per convergence run
+TIGHT_TOLERANCE = 1e-13   # [s] switch instants located this tightly: the event-location floor
 
 
 def regimes(device: Params) -> dict[str, tuple[Params, tuple[float, float], str]]:
@@ -51,23 +52,26 @@ def _visited(chunk) -> str:
 
 def convergence_rows(device: Params) -> list[tuple]:
     """Per regime: (name, what, contacts visited at 1 ms, errors [m] at PERIODS, orders,
-    stepper energy residual at 1 ms, reference residual, reference switches)."""
+    stepper energy residual at 1 ms, reference residual, reference switches, orders with the
+    switch instants located to TIGHT_TOLERANCE)."""
     rows = []
     for name, (p, force, what) in regimes(device).items():
         ref = solve_reference(p, DURATION, external_force=force, rtol=1e-12, atol=1e-14)
-        errors, visited, residual = [], "", math.nan
+        errors, tight, visited, residual = [], [], "", math.nan
         for period in PERIODS:
-            st = Stepper(p, period)
-            chunk = st.advance(int(round(DURATION / period)), force)
-            if not chunk.outcome.ok:
-                raise RuntimeError(f"{name} at {period:g} s: {chunk.outcome.message}")
-            errors.append(math.hypot(chunk["x"][-1] - ref.s[-1, 0], chunk["y"][-1] - ref.s[-1, 1]))
-            if period == PERIODS[0]:
-                visited = _visited(chunk)
-                residual = st.state.energy.relative_residual()
+            for tolerance, out in ((EVENT_TOLERANCE, errors), (TIGHT_TOLERANCE, tight)):
+                st = Stepper(p, period, event_tolerance=tolerance)
+                chunk = st.advance(int(round(DURATION / period)), force)
+                if not chunk.outcome.ok:
+                    raise RuntimeError(f"{name} at {period:g} s: {chunk.outcome.message}")
+                out.append(math.hypot(chunk["x"][-1] - ref.s[-1, 0], chunk["y"][-1] - ref.s[-1, 1]))
+                if period == PERIODS[0] and tolerance == EVENT_TOLERANCE:
+                    visited = _visited(chunk)
+                    residual = st.state.energy.relative_residual()
         orders = [math.log2(a / b) for a, b in zip(errors, errors[1:])]
+        tight_orders = [math.log2(a / b) for a, b in zip(tight, tight[1:])]
         rows.append((name, what, visited, errors, orders, residual,
-                     ref.ledger.relative_residual(), len(ref.events), ref.success))
+                     ref.ledger.relative_residual(), len(ref.events), ref.success, tight_orders))
     return rows
 
 
@@ -119,20 +123,31 @@ def section(device: Params) -> list[str]:
         "(|residual| / largest flow; stop and floor losses booked):",
         "",
         "| regime | what | contacts visited (1 ms) | " + " | ".join(f"err {p * 1e3:g} ms [m]" for p in PERIODS)
-        + " | orders | ledger, stepper 1 ms | ledger, reference | reference switches |",
-        "|---|---|---|" + "---|" * len(PERIODS) + "---|---|---|---|",
+        + f" | orders | orders, switches to {TIGHT_TOLERANCE:g} s | ledger, stepper 1 ms "
+        "| ledger, reference | reference switches |",
+        "|---|---|---|" + "---|" * len(PERIODS) + "---|---|---|---|---|",
     ]
-    worst = math.inf
-    for name, what, visited, errors, orders, res, ref_res, n_ev, ok in conv:
+    worst = tight_worst = math.inf
+    low = []
+    for name, what, visited, errors, orders, res, ref_res, n_ev, ok, tight in conv:
         worst = min(worst, min(orders))
+        tight_worst = min(tight_worst, min(tight))
+        if min(orders) < 3.5:
+            low.append(name)
         lines.append(f"| {name} | {what} | {visited} | " + " | ".join(f"{e:.2e}" for e in errors)
-                     + f" | {', '.join(f'{o:.2f}' for o in orders)} | {res:.1e} | {ref_res:.1e} | "
+                     + f" | {', '.join(f'{o:.2f}' for o in orders)} | "
+                     f"{', '.join(f'{o:.2f}' for o in tight)} | {res:.1e} | {ref_res:.1e} | "
                      f"{n_ev}{'' if ok else ' (failed)'} |")
     lines += [
         "",
-        f"The smallest observed order is {worst:.2f} "
-        f"({'4th order, RK4, holds' if worst >= 3.5 else 'below 3.5: the order is not reached'}"
-        " through impacts, stops and floor contact, with every switch located to 1e-10 s).",
+        f"With every switch located to {EVENT_TOLERANCE:g} s (the stepper's default) the smallest "
+        f"observed order is {worst:.2f} "
+        f"({'4th order, RK4, holds' if worst >= 3.5 else 'below 3.5 in ' + ', '.join(low) + ': the order is not reached'}"
+        "); with the switches located to "
+        f"{TIGHT_TOLERANCE:g} s it is {tight_worst:.2f}"
+        + (f" ({'4th order holds' if tight_worst >= 3.5 else 'still below 3.5'}"
+           f"{': where the default misses, the finest steps meet the error floor of event location, a switch instant known to ' + format(EVENT_TOLERANCE, 'g') + ' s moving the state by up to that times the jump of the rates at the switch (an impact, a stop taking up load)' if worst < 3.5 <= tight_worst else ''})")
+        + ".",
         "",
     ]
     return lines

@@ -228,3 +228,19 @@ def test_a_failed_step_leaves_the_last_completed_state(paper_params):
         stepper.step()
     assert str(again.value) == str(first.value)
     assert stepper.time == t_failed == last.t and stepper.state is last
+
+
+@pytest.mark.parametrize("bad", [0.0, -1e-10, 2e-9, float("nan"), "1e-10"])
+def test_an_event_tolerance_outside_its_range_is_refused(default_params, bad):
+    with pytest.raises(ValueError, match="event_tolerance"):
+        Stepper(default_params, 1e-3, event_tolerance=bad)
+
+
+def test_a_tighter_event_tolerance_moves_a_switching_run_by_less_than_it_allows(default_params):
+    """Switch instants bracketed to 1e-13 s instead of 1e-10 s: the same modes, positions
+    within what 1e-10 s at the body's speed can move them (a few switches, 1e-9 m margin)."""
+    p = default_params.with_excitation(y_amplitude=400.0)   # flight: touchdowns and lift-offs
+    runs = [Stepper(p, 1e-3, event_tolerance=tol).advance(500) for tol in (1e-10, 1e-13)]
+    assert (runs[0]["mode"] == runs[1]["mode"]).all()
+    assert runs[0]["events"].sum() > 5
+    assert np.abs(runs[0]["x"] - runs[1]["x"]).max() < 1e-9

@@ -7,7 +7,7 @@ Each period (``P[PERIOD]``, split into ``P[NSUB]`` equal sub-steps where feet of
 it, and into steps of at most ``P[HSTIFF]`` while an end stop or the floor is engaged) is integrated with the classical 4th-order Runge-Kutta method in the current modes; when
 a switching function goes from >= 0 to < 0 the switch instant is bracketed by the Illinois
 (modified regula falsi) method on RK4 sub-steps from the segment's start until the bracket is
-shorter than ``EVENT_TOLERANCE``, the state is taken at the bracket's far side, the
+shorter than ``P[EVTOL]`` (default ``EVENT_TOLERANCE``), the state is taken at the bracket's far side, the
 transition applied (:mod:`events`), and integration restarts there. Work per period is
 bounded by ``MAX_EVENTS_PER_STEP`` switches per sub-step. A failed period leaves the lane's
 arrays as they were and sets its outcome code.
@@ -19,7 +19,7 @@ import numpy as np
 
 from vibro_ros.model.events import settle, transition
 from vibro_ros.model.jit import jit, jit_parallel, prange
-from vibro_ros.model.layout import (EVENT_TOLERANCE, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
+from vibro_ros.model.layout import (EVTOL, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
                                     ERR_PAINLEVE, EVENTS, FAIL_T, FEET, FX, FY, H, IMPACT,
                                     MAX_EVENTS_PER_STEP, MU_S, NA, NG, NM, NS, NSUB, OK, HSTIFF,
                                     STOP_FREE, BODY_FREE,
@@ -104,11 +104,12 @@ def find_switch(i, g_lo, g_hi, h, t, s, M, P, A, fx, fy, W, Fs, G):
     Painleve flag). Illinois method: superlinear, never leaves the bracket."""
     lo, hi = 0.0, h
     side = 0
+    tol = P[EVTOL]
     out = W[SEV]
     for _ in range(ROOT_ITERATIONS):
-        if hi - lo <= EVENT_TOLERANCE:
+        if hi - lo <= tol:
             break
-        mid = illinois_trial(lo, hi, g_lo, g_hi, EVENT_TOLERANCE)
+        mid = illinois_trial(lo, hi, g_lo, g_hi, tol)
         if rk4(t, s, mid, M, P, A, fx, fy, W, Fs, out) != 0.0:
             return hi, 1.0
         if switching_at(t + mid, out, M, P, A, fx, fy, G) != 0.0:

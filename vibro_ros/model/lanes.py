@@ -117,8 +117,10 @@ def fold_limit(p: Params) -> float:
     return -math.inf
 
 
-def lane_parameters(p: Params, period: float) -> np.ndarray:
-    """One lane's parameter row (NP,) for ``p`` stepped at ``period`` [s]."""
+def lane_parameters(p: Params, period: float,
+                    event_tolerance: float = L.EVENT_TOLERANCE) -> np.ndarray:
+    """One lane's parameter row (NP,) for ``p`` stepped at ``period`` [s], switch instants
+    bracketed to ``event_tolerance`` [s]."""
     geo = rest_geometry(p)
     ex = p.excitation
     row = np.zeros(L.NP)
@@ -132,7 +134,7 @@ def lane_parameters(p: Params, period: float) -> np.ndarray:
                   lmin2=p.stop_min_ratio * geo.l20, lmax2=p.stop_max_ratio * geo.l20,
                   kg=p.ground_stiffness, cg=p.ground_damping, clear=p.body_clearance,
                   n_sub=substeps(p, period), period=period, h_stiff=stiff_step(p, period),
-                  lfold=fold_limit(p))
+                  lfold=fold_limit(p), evtol=event_tolerance)
     for i, (k, pre, l0) in enumerate(((p.k1, geo.p1, geo.l10), (p.k2, geo.p2, geo.l20))):
         if k > 0.0:
             values[f"free{i + 1}"], values[f"fk{i + 1}"] = l0 + pre / k, L.FREE_FIXED

@@ -34,13 +34,14 @@ SHAPE_U, SHAPE_Y, SHAPE_L1, SHAPE_L2, IMPACT, FAIL_T, LIFT_FROM = range(NA)
 P_NAMES = ("m1", "g", "k1", "k2", "c1", "c2", "mu_s", "mu_k", "mf", "a0x", "b0x", "h", "l10",
            "l20", "p1", "p2", "rx", "ry", "um", "xa", "xw", "xp", "xo", "ya", "yw", "yp", "yo",
            "fx", "fy", "ks", "cs", "lmin1", "lmax1", "lmin2", "lmax2", "kg", "cg", "clear",
-           "free1", "free2", "fk1", "fk2", "n_sub", "period", "h_stiff", "lfold")
+           "free1", "free2", "fk1", "fk2", "n_sub", "period", "h_stiff", "lfold", "evtol")
 NP = len(P_NAMES)
 (M1, G, K1, K2, C1, C2, MU_S, MU_K, MF, A0X, B0X, H, L10, L20, P1, P2, RX, RY, UM, XA, XW, XP,
  XO, YA, YW, YP, YO, FX, FY, KS, CS, LMIN1, LMAX1, LMIN2, LMAX2, KG, CG, CLEAR, FREE1, FREE2,
- FK1, FK2, NSUB, PERIOD, HSTIFF, LFOLD) = range(NP)
+ FK1, FK2, NSUB, PERIOD, HSTIFF, LFOLD, EVTOL) = range(NP)
 # lfold: the fold stop's limit [m], the least height of hinge D above the feet's hinge line
-# (feet of mass with end stops; -inf: no fold stop).
+# (feet of mass with end stops; -inf: no fold stop). evtol: the width [s] to which switch
+# instants are bracketed (EVENT_TOLERANCE unless a study asks for less).
 # fk1, fk2: how a leg's unloaded length is known: FREE_FIXED (free1/free2), FREE_KEEP (a leg
 # with neither stiffness nor preload keeps its current length), FREE_UNDEFINED (preloaded,
 # zero stiffness: flight of massless feet is undefined).
@@ -78,7 +79,8 @@ NR = len(RECORD)
 R = {name: i for i, name in enumerate(RECORD)}
 
 MAX_EVENTS_PER_STEP = 16     # mode switches per period (and sub-step) before the run stops
-EVENT_TOLERANCE = 1e-10      # switch instants are bracketed to this width [s] (spec: <= 1e-9)
+EVENT_TOLERANCE = 1e-10      # switch instants are bracketed to this width [s] (spec: <= 1e-9);
+# the default of a lane's P[EVTOL]
 ROOT_ITERATIONS = 100        # Illinois iterations per switch (converges in ~10)
 # Normal force, relative to the weight, counted as zero when choosing a landing mode.
 CONTACT_TOLERANCE = 1e-9

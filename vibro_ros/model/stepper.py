@@ -86,6 +86,9 @@ class Stepper:
     period : float
         Physics period [s] (default 1 ms), in (0, 0.1]; stiff contacts are sub-stepped
         inside it.
+    event_tolerance : float
+        Width [s] to which each switch instant is bracketed, in (0, 1e-9] (default
+        EVENT_TOLERANCE; a convergence study may ask for less).
 
     Attributes
     ----------
@@ -100,19 +103,22 @@ class Stepper:
         The rest state is not stable, or the period cannot resolve the fastest dynamics
         (unless ``params.allow_unstable``).
     ValueError
-        For a period outside (0, 0.1] s.
+        For a period outside (0, 0.1] s or an event tolerance outside (0, 1e-9] s.
     """
 
-    def __init__(self, params: Params, period: float = 1e-3) -> None:
+    def __init__(self, params: Params, period: float = 1e-3,
+                 event_tolerance: float = EVENT_TOLERANCE) -> None:
         if not (isinstance(period, (int, float)) and 0.0 < period <= 0.1):
             raise ValueError(f"period must be in (0, 0.1] s, got {period!r}")
+        if not (isinstance(event_tolerance, (int, float)) and 0.0 < event_tolerance <= 1e-9):
+            raise ValueError(f"event_tolerance must be in (0, 1e-9] s, got {event_tolerance!r}")
         step = period / substeps(params, period)      # what RK4 takes inside a period
         for report in (check_well_posed(params), check_period(params, step)):
             if not report.ok and not params.allow_unstable:
                 raise WellPosednessError(report.message)
         self.params = params
         self.period = float(period)
-        self._P = lane_parameters(params, self.period)
+        self._P = lane_parameters(params, self.period, float(event_tolerance))
         self._one_fx = np.zeros(1)
         self._one_fy = np.zeros(1)
         self._one = np.zeros((1, L.NR))
