@@ -35,7 +35,7 @@ def regimes(device: Params) -> dict[str, tuple[Params, tuple[float, float], str]
         "floor": (ex(y_amplitude=700.0, x_omega=20.0, y_omega=20.0), (0.0, 0.0),
                   "F1y amplitude 700 N at 20 rad/s: the body lands on the floor"),
         "push": (device, (150.0, -200.0), "a constant push (150, -200) N on the default"),
-        "stops": (device, (-150.0, 0.0), "a push of 150 N backward: legs on their stops, body on the floor"),
+        "stops": (device, (-150.0, 0.0), "a push of 150 N backward: a leg on its long stop"),
     }
 
 

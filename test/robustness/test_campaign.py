@@ -81,7 +81,8 @@ def small_campaign(default_params):
 
 
 HOLDS = ("model failures", "non-finite values", "feet below the ground", "energy residual (relative)")
-OPEN = ("body into the floor", "leg past its end stop")   # issue 10: overrun by impacts today
+# The contacts' limits (issue 10): held since landings on the floor and the stops are impacts.
+CONTACTS = ("body into the floor", "leg past its end stop")
 
 
 def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
@@ -89,7 +90,7 @@ def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
     non-finite value, no feet below the ground, an energy ledger that closes; and the runs
     really reach the regimes the campaign is for (flight, the floor, the stops)."""
     checks = {c.name: c for c in criteria(small_campaign)}
-    assert set(checks) == set(HOLDS) | set(OPEN)
+    assert set(checks) == set(HOLDS) | set(CONTACTS)
     for name in HOLDS:
         assert checks[name].meets, (name, checks[name].worst, checks[name].bad)
     r = small_campaign.records
@@ -100,5 +101,5 @@ def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
 
 def test_floor_and_stops_hold_in_the_small_campaign(small_campaign):
     checks = {c.name: c for c in criteria(small_campaign)}
-    missed = {name: (checks[name].worst, checks[name].bad) for name in OPEN if not checks[name].meets}
+    missed = {name: (checks[name].worst, checks[name].bad) for name in CONTACTS if not checks[name].meets}
     assert not missed, missed
