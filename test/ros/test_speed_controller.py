@@ -17,9 +17,10 @@ from pathlib import Path
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
-from sensor_msgs.msg import JointState
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from vibro_ros.config import load_scenario
 from vibro_ros.control import Planner
@@ -187,6 +188,17 @@ def test_command_timeout_stops_the_robot(vibro_sim, map_csv):
     assert vibro_sim.never_failed
 
 
+def test_tracks_again_after_a_reset_of_the_sim(vibro_sim, speed_map):
+    # ~/reset puts the robot at rest and restarts the odom origin at 0 (sim time runs on)
+    controller, teleop = controlled(vibro_sim, speed_map)
+    teleop.speed = 0.1
+    vibro_sim.advance(4.0)
+    vibro_sim.node.reset_callback(Trigger.Request(), Trigger.Response())
+    vibro_sim.advance(SETTLE + 2.0)
+    assert abs(vibro_sim.mean_speed(window=2.0) - 0.1) <= TOLERANCE * 0.1
+    assert not controller.plan.saturated
+
+
 def test_refused_commands_leave_the_target(vibro_sim, speed_map):
     controller, teleop = controlled(vibro_sim, speed_map)
     teleop.speed = 0.1
@@ -254,9 +266,15 @@ def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
     assert "cmd_vel (0 refused)" in out and "Traceback" not in out
 
 
-def test_a_missing_speed_map_stops_at_start(ros_env, tmp_path):
-    done = subprocess.run(controller_command("-p", f"speed_map:={tmp_path / 'none.csv'}"),
+@pytest.mark.parametrize("setting, named", [
+    ("speed_map:={tmp}/none.csv", "none.csv"),
+    ("scenario:={tmp}/none.yaml", "none.yaml"),
+    ("sim:=bad name", "sim"),
+    ("command_timeout:=-1.0", "command_timeout"),
+])
+def test_bad_settings_stop_at_start(ros_env, tmp_path, setting, named):
+    done = subprocess.run(controller_command("-p", setting.format(tmp=tmp_path)),
                           env=ros_env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
-    assert done.stderr.startswith("speed_controller: ") and "none.csv" in done.stderr
+    assert done.stderr.startswith("speed_controller: ") and named in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
