@@ -60,10 +60,11 @@ def test_run_refuses_bad_input_with_a_clear_message(tmp_path):
 
 def test_validate_writes_the_report_and_keeps_foreign_sections(tmp_path):
     target = tmp_path / "validation.md"
-    target.write_text("old\n<!-- crosscheck:begin -->\nMUJOCO TABLE\n<!-- crosscheck:end -->\n")
+    target.write_text("old\n<!-- crosscheck:begin -->\nMUJOCO TABLE\n<!-- crosscheck:end -->\n"
+                      "<!-- robustness:begin -->\nCAMPAIGN TABLE\n<!-- robustness:end -->\n")
     validate.main(["--output", str(target)])
     text = target.read_text()
-    assert "MUJOCO TABLE" in text and "Not generated yet" not in text
+    assert "MUJOCO TABLE" in text and "CAMPAIGN TABLE" in text and "Not generated yet" not in text
     # The paper's figure beside the one the massless scenario gives over the same window.
     params = load_scenario(ROOT / "config" / "massless.yaml").params
     speed = summarize(simulate(params, validate.WINDOW)).average_speed

@@ -315,6 +315,10 @@ def report(img: Path, root: Path = ROOT) -> str:
         "Not generated yet: run `python -m vibro_ros.crosscheck`.",
         "<!-- crosscheck:end -->",
         "",
+        "<!-- robustness:begin -->",
+        "Not generated yet: run `python -m vibro_ros.robustness --soak 600`.",
+        "<!-- robustness:end -->",
+        "",
     ]
     return "\n".join(lines)
 
