@@ -103,3 +103,14 @@ def test_floor_and_stops_hold_in_the_small_campaign(small_campaign):
     checks = {c.name: c for c in criteria(small_campaign)}
     missed = {name: (checks[name].worst, checks[name].bad) for name in CONTACTS if not checks[name].meets}
     assert not missed, missed
+
+
+def test_the_report_names_the_runs_with_the_largest_stop_overruns(small_campaign):
+    """The section says which runs press hardest on a stop and how far their bodies went."""
+    text = format_section(small_campaign)
+    worst = max(small_campaign.records, key=lambda x: x.stop_overrun)
+    assert worst.stop_overrun > 0.0   # the small campaign reaches a stop (asserted above too)
+    assert f"{worst.stop_overrun:.2%} in run {worst.index}" in text
+    pressed = [x for x in small_campaign.records if x.stop_overrun > 0.0]
+    far = sorted(abs(x.travel) for x in sorted(pressed, key=lambda x: -x.stop_overrun)[:3])
+    assert f"whose body ends {far[0]:.0f} to {far[-1]:.0f} m from where it started" in text

@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from collections import Counter
 
+import numpy as np
+
 from vibro_ros.robustness.campaign import CampaignResult, criteria
 from vibro_ros.robustness.programs import KINDS, MAX_COMPONENTS, SINUSOID_OMEGA
 
@@ -46,6 +48,14 @@ def format_section(result: CampaignResult, soak=None, command: str = "") -> str:
             f"{_share(x.stop_share for x in r)} of the time (mean over runs); "
             f"{sum(x.flight_share > 0 for x in r)} runs flew, {sum(x.floor_share > 0 for x in r)} "
             f"touched the floor with the body, {sum(x.stop_share > 0 for x in r)} reached a stop."]
+    worst = sorted((x for x in r if x.stop_overrun > 0.0), key=lambda x: -x.stop_overrun)[:3]
+    if worst:
+        far = sorted(abs(x.travel) for x in worst)
+        out += ["", f"The {len(worst)} largest overruns past a stop "
+                f"({', '.join(f'{x.stop_overrun:.2%} in run {x.index}' for x in worst)}) are in runs "
+                f"whose body ends {far[0]:.0f} to {far[-1]:.0f} m from where it started "
+                f"({far[0] / result.duration:.0f} to {far[-1] / result.duration:.0f} m/s on average), "
+                f"against {float(np.median([abs(x.travel) for x in r])):.1f} m for the median run."]
     if failed:
         kinds = Counter(f"{x.failure.kind}: {_reason(x.failure.message)}" for x in failed)
         times = sorted(x.failure.time for x in failed)
