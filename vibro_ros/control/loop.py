@@ -28,6 +28,10 @@ JUMP_SPEED = 10.0
 # Force changes smaller than this [N] are not applied: each applied change is one parameter
 # call on the sim (logged there); 0.5 N is well below a force step of the map's grid.
 DEADBAND = 0.5
+# A ramp of the shaper changes the force at most once per this fraction of an excitation
+# period: on the Stepper such a staircase settles the sway as a smooth ramp does, a step per
+# period does not; each change is a parameter call to the sim.
+RAMP_STEP = 0.25
 
 
 class SpeedEstimator:
@@ -158,7 +162,7 @@ class SpeedLoop:
         self.stop_window = slow if math.isfinite(slow) else self.window
         self.estimator = SpeedEstimator(max(self.window, self.stop_window))
         self.settle = self.window if settle is None else float(settle)
-        self.shaper_delay = slow / 2.0 if math.isfinite(slow) else 0.0
+        self.shaper_delay = slow if math.isfinite(slow) else 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -171,8 +175,10 @@ class SpeedLoop:
         self._plan = self.planner.plan(0.0)
         self._raw_omega = self._plan.gait.omega
         self._shift = 0.0
-        self._history: list[tuple[float, Plan]] = []
+        # (since [s], plan): the plans of the last slow period, for the shaper
+        self._history: list[tuple[float, Plan]] = [(-math.inf, self._plan)]
         self._applied = self._plan
+        self._applied_at = -math.inf
         self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
 
     @property
@@ -218,38 +224,50 @@ class SpeedLoop:
         return applied
 
     def _shaped(self, t: float) -> Plan:
-        """The plan to apply at ``t``: the planned force shaped against the slow mode (half
-        the step now, the other half half a slow period later: a zero-vibration shaper for
-        the mode the force envelope rings), within one family; a stop, a start from another
-        family or a map without a slow period get the plan at once."""
+        """The plan to apply at ``t``: the planned force shaped against the slow mode, a
+        linear ramp over one slow period (the planned force averaged over the last slow
+        period: a boxcar of that length has no content at the mode's frequency and its
+        harmonics; unlike a two-impulse ZV shaper it also does not rely on the mode's exact
+        frequency, which stick-slip shifts, and it leaves much less sway on the slow gaits
+        where the body's sway hardly decays, leg 1 being undamped), within one family (its
+        stop gait included: a start ramps up too); a stop, a change of family or a map
+        without a slow period get the plan at once."""
         if not self._history or self._history[-1][1] is not self._plan:
             self._history.append((t, self._plan))
-        delayed = None
-        while self._history and self._history[0][0] <= t - self.shaper_delay:
-            delayed = self._history.pop(0)
-        if delayed is not None:
-            self._history.insert(0, delayed)
+        start = t - self.shaper_delay
+        while len(self._history) > 1 and self._history[1][0] <= start:
+            self._history.pop(0)
         raw = self._plan
-        old = delayed[1] if delayed is not None else None
-        if raw.gait.is_stop or old is None or old is raw or \
-                (old.gait.omega, old.gait.x_phase, old.gait.y_phase) != \
-                (raw.gait.omega, raw.gait.x_phase, raw.gait.y_phase):
+        key = (raw.gait.omega, raw.gait.x_phase, raw.gait.y_phase)
+        same = all((p.gait.omega, p.gait.x_phase, p.gait.y_phase) == key
+                   for _, p in self._history)
+        if raw.gait.is_stop or len(self._history) == 1 or not same or self.shaper_delay <= 0.0:
             applied = raw
         else:
-            force = 0.5 * (raw.gait.force + old.gait.force)
-            if force == raw.gait.force:
+            # the history's first entry is the plan in force at the window's start
+            begin = max(start, self._history[0][0])
+            force = self._history[0][1].gait.force
+            if t > begin:
+                ends = [since for since, _ in self._history[1:]] + [t]
+                force = sum(plan.gait.force * (end - max(since, begin))
+                            for (since, plan), end in zip(self._history, ends)) / (t - begin)
+            if abs(force - raw.gait.force) < 1e-9:
                 applied = raw
             else:
                 fam = self.planner.family(self._target)
                 speed = fam.speed_at(force) if fam is not None else raw.speed
                 applied = Plan(raw.gait.scaled(force), speed, raw.saturated, raw.reason)
         cur = self._applied
-        small = (not applied.gait.is_stop and not cur.gait.is_stop
-                 and applied.gait.omega == cur.gait.omega
-                 and abs(applied.gait.force - cur.gait.force) < DEADBAND
+        # a change of force within the family (not a stop, a start or a change of family)
+        within = (not applied.gait.is_stop and not cur.gait.is_stop
+                  and (applied.gait.omega, applied.gait.x_phase, applied.gait.y_phase)
+                  == (cur.gait.omega, cur.gait.x_phase, cur.gait.y_phase))
+        small = (within and abs(applied.gait.force - cur.gait.force) < DEADBAND
                  and applied.saturated == cur.saturated)
-        if applied != cur and not small:
+        ramping = within and t - self._applied_at < RAMP_STEP * self.period - 1e-9
+        if applied != cur and not small and not ramping:
             self._applied = applied
+            self._applied_at = t
         return self._applied
 
     def _replan(self, t: float, measured: float | None, error: float) -> None:
@@ -290,4 +308,5 @@ class SpeedLoop:
         self._state = LoopState(target, measured, request, self._integral, self._plan)
 
 
-__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED"]
+__all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED",
+           "RAMP_STEP"]
