@@ -42,6 +42,9 @@ from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.reporting import machine_info, write_section
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from kernel_profile import profile  # noqa: E402  (bench/kernel_profile.py)
+
 ROOT = Path(__file__).resolve().parents[1]
 PERIOD = 1e-3         # [s] the batch's and the Stepper's physics period
 WARMUP = 0.3          # [s] simulated, stepped untimed before each timed span
@@ -293,6 +296,17 @@ def main(argv=None) -> int:
         target = (f"Target: {TARGET_LANES:,} lanes at >= {TARGET_RATE:,.0f} lane-steps/s: "
                   f"{fmt(rate)} lane-steps/s, {'meets' if rate >= TARGET_RATE else '**misses**'} "
                   f"({rate / TARGET_RATE:.2f} of the target).")
+        if rate < TARGET_RATE:
+            prof = profile(base, repeats=args.repeats)
+            cores = numba.get_num_threads()
+            need = cores / TARGET_RATE * 1e9
+            target += (f" Why (bench/kernel_profile.py, one core's CPU time): a lane-step is one "
+                       f"kernel period, {prof['step_period']:.0f} ns, so {cores} cores give at "
+                       f"most {fmt(cores / prof['step_period'] * 1e9)} lane-steps/s; the target "
+                       f"needs {need:.0f} ns per period, while its four force evaluations alone "
+                       f"take {4 * prof['forces']:.0f} ns ({prof['forces']:.0f} ns each: two "
+                       f"square roots, four divisions, the generator's two sines at "
+                       f"{prof['excitation']:.0f} ns, and the call).")
     mj_rows = [r for r in rows if r["mujoco"] is not None]
     if mj_rows:
         r = max(mj_rows, key=lambda r: r["n"])
