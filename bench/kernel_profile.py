@@ -23,6 +23,8 @@ from vibro_ros.model.physics import copy_forces, excitation, forces_at, rates, s
 from vibro_ros.model.stepper import Stepper, state_from_row
 
 _njit = numba.njit(nogil=True, error_model="numpy")   # not cached: nothing written here
+# One loop per part, alike on purpose: a loop taking the part as a compiled-function argument
+# adds that call (eight arrays) to each figure (measured: forces 71 -> 93 ns, rates 18 -> 35).
 
 
 @_njit

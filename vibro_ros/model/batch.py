@@ -16,8 +16,10 @@ lane's period touches one contiguous block of memory; ``s`` and ``P`` are views 
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from typing import Callable, Sequence
 
+import numba
 import numpy as np
 
 from vibro_ros.exceptions import WellPosednessError
@@ -37,6 +39,25 @@ from vibro_ros.model.state import ENERGY_FLOOR
 # their work (a 10,000-lane sweep in chunks of 256 lanes made 4,000 calls).
 _RUN_CALLS = 100
 _CALL_WORK = 200_000
+# A call of fewer lane-periods runs on one thread: waking the other threads and waiting for
+# them costs more than they save there (measured, 1 lane x 1000 periods under load: 85,000
+# lane-steps/s on 2 threads, 2,060,000 on 1).
+_PARALLEL_WORK = 20_000
+
+
+@contextmanager
+def _threads_for(work: int):
+    """Run the kernel calls inside on one thread when ``work`` (lane-periods per call) is
+    small, on numba's threads otherwise (the setting is restored after)."""
+    if work >= _PARALLEL_WORK:
+        yield
+        return
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 class BatchStepper:
@@ -211,7 +232,8 @@ class BatchStepper:
         n_steps : int
             Number of periods; a lane that fails stops at the start of its failed period.
         """
-        advance_lanes(self._F, self._I, int(n_steps))
+        with _threads_for(self.n * int(n_steps)):
+            advance_lanes(self._F, self._I, int(n_steps))
         self._steps += int(n_steps)
 
     # ------------------------------------------------------------------ output
@@ -291,12 +313,13 @@ class BatchStepper:
         stats[:, 5:] = 0.0
         every = max(1, n_total // _RUN_CALLS, -(-_CALL_WORK // self.n))
         k = 0
-        while k < n_total:
-            k_next = min(n_total, k + every)
-            run_lanes(self._F, self._I, k, k_next, n_tr, end_at, stats)
-            self._steps = k = k_next
-            if progress is not None:
-                progress(k, n_total)
+        with _threads_for(self.n * every):
+            while k < n_total:
+                k_next = min(n_total, k + every)
+                run_lanes(self._F, self._I, k, k_next, n_tr, end_at, stats)
+                self._steps = k = k_next
+                if progress is not None:
+                    progress(k, n_total)
         out = self.output()
         return BatchResult.build(self, stats[:, 0], stats[:, 1], w, stats[:, 2], stats[:, 3],
                                  stats[:, 4], stats[:, 5], stats[:, 6:].T / (n_total - n_tr),
