@@ -125,6 +125,7 @@ def test_end_stops_push_like_the_model(default_params, depth, rate):
     h = lo / p.stop_min_ratio            # leg 1 is vertical: its rest length is the hinge height
     d.qpos[robots.q_bz] = lo - depth - h  # body down: leg 1 = lo - depth
     d.qvel[robots.v_bz] = -rate
+    robots._gates.was[:] = True   # engaged already: the law that follows the impact
     robots.gate()
     mujoco.mj_forward(m, d)
     leg = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, "leg1_0")
@@ -163,6 +164,7 @@ def test_floor_pushes_and_holds_like_the_model(default_params, depth, rate):
     m, d = robots.model, robots.data
     d.qpos[robots.q_bz] = -p.body_clearance - depth
     d.qvel[robots.v_bz] = -rate
+    robots._gates.was[:] = True   # engaged already: the law that follows the impact
     robots.gate()
     mujoco.mj_forward(m, d)
     floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "floor0")
@@ -173,7 +175,7 @@ def test_floor_pushes_and_holds_like_the_model(default_params, depth, rate):
 
 @needs_mujoco
 def test_floor_stops_a_sliding_body_like_coulomb(default_params):
-    """A body that lands on the floor sliding (legs and stops cut in the compiled model) loses
+    """A body pressed into the floor sliding (legs and stops cut in the compiled model) loses
     its sliding speed by at most mu_k times the normal impulse, as Coulomb friction on a
     spring-damper floor does (solve_ivp of that law), and bounces off at the same speed."""
     mujoco = pytest.importorskip("mujoco")
@@ -186,10 +188,11 @@ def test_floor_stops_a_sliding_body_like_coulomb(default_params):
         m, d = robots.model, robots.data
         m.tendon_stiffness[:] = 0.0
         m.tendon_damping[:] = 0.0
-        floor = robots._gates.floor[0]
+        floor = robots._gates.ids[4][0]
         m.actuator_gainprm[[i for i in range(m.nu) if i != floor], :] = 0.0   # stops off
-        d.qpos[robots.q_bz] = -p.body_clearance
+        d.qpos[robots.q_bz] = -p.body_clearance - 1e-9   # just in contact
         d.qvel[robots.v_bx], d.qvel[robots.v_bz] = vx0, -0.85
+        robots._gates.was[:] = True   # the compliant law alone (no landing impact)
         mujoco.mj_forward(m, d)
         robots.step(int(round(0.015 / m.opt.timestep)), excite=False)
 
@@ -198,7 +201,7 @@ def test_floor_stops_a_sliding_body_like_coulomb(default_params):
             n = max(0.0, k * depth + c * rate) if depth > 0 else 0.0
             t = -mu * n * np.sign(s[2]) if s[2] > 0 else 0.0
             return [s[2], s[3], t / m1, n / m1 - g]
-        ref = solve_ivp(law, (0.0, 0.015), [0.0, 0.0, vx0, -0.85], max_step=1e-5, rtol=1e-9,
+        ref = solve_ivp(law, (0.0, 0.015), [0.0, -1e-9, vx0, -0.85], max_step=1e-5, rtol=1e-9,
                         atol=1e-12).y[:, -1]
         # First order in the MuJoCo step (stops and floor switch at step starts): at 25 us the
         # speeds are 3.8e-3 and 1.7e-3 m/s off, half that at 12.5 us.
@@ -321,7 +324,9 @@ def test_regimes_provoke_what_they_name(default_params):
     """The regime scenarios: names, what they change, and the jump program's timing."""
     from vibro_ros.crosscheck.scenarios import PulseTrain, regimes
     rs = {sc.name: sc for sc in regimes(default_params)}
-    assert list(rs) == ["hop", "landing", "stops", "floor"]
+    assert list(rs) == ["hop", "landing", "jumps", "stops", "floor"]
+    assert rs["jumps"].command == rs["landing"].command
+    assert rs["jumps"].params.excitation.x.amplitude == rs["jumps"].params.excitation.y.amplitude == 0.0
     weight = (default_params.m1 + default_params.foot_mass) * default_params.g
     assert rs["hop"].params.excitation.y.amplitude > weight      # lifts the feet off
     jump = rs["landing"].command
@@ -330,3 +335,32 @@ def test_regimes_provoke_what_they_name(default_params):
     assert jump.force(1.0) == (jump.fx, jump.fy) and jump.force(1.5) == (0.0, 0.0)
     assert rs["stops"].params.stop_max_ratio - rs["stops"].params.stop_min_ratio < 0.2
     assert rs["floor"].params.body_clearance < default_params.body_clearance
+
+
+@needs_mujoco
+@pytest.mark.parametrize("case", range(6))
+def test_twin_impacts_equal_the_model(default_params, case):
+    """The twin's plastic impacts (a leg reaching a stop, feet in flight or on the ground,
+    at rest or sliding; the body landing on the floor) give the model's velocity jumps."""
+    from vibro_ros.crosscheck.impacts import landing, stop_impulse
+    from vibro_ros.model import events, layout
+    from vibro_ros.model.lanes import lane_parameters
+    p = default_params.replace(mu_s=default_params.mu_k)
+    P = lane_parameters(p, 1e-3)
+    rng = np.random.default_rng(case)
+    s = np.zeros(layout.NS)
+    s[2], s[3], s[6], s[7] = rng.normal(0.0, 0.8, 4)
+    M = np.zeros(layout.NM, dtype=np.int64)
+    M[layout.FEET] = (layout.FLIGHT, layout.STICK, layout.SLIP_FORWARD)[case % 3]
+    if M[layout.FEET] != layout.FLIGHT:
+        s[7] = 0.0
+        s[6] = 0.0 if M[layout.FEET] == layout.STICK else abs(s[6])
+    ex, ey = math.cos(0.3 + case), math.sin(0.3 + case)
+    rate = ex * (s[2] - s[6]) + ey * (s[3] - s[7])
+    j, vxf, leaves = events._stop_impulse(s, M, P, ex, ey, rate)
+    tj, tvxf, tleaves = stop_impulse(s[6], ex, ey, rate, p.m1, p.foot_mass, p.mu_k,
+                                     M[layout.FEET] != layout.FLIGHT)
+    assert (tj, tvxf, tleaves) == pytest.approx((j, vxf, leaves), rel=1e-12, abs=1e-12)
+    body = s.copy()
+    events._body_landing(body, M, P, np.zeros(layout.NA))
+    assert landing(s[2], s[3], p.mu_k) == pytest.approx((body[2], body[3]) if s[3] < 0 else (s[2], s[3]))

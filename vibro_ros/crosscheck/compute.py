@@ -84,7 +84,7 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
     specs, keys = [], []
     for sc in chosen:
         p = sc.params
-        win = window_for(p, transient, length)
+        win = window_for(p, transient, length, sc.command)
         mf = settings.foot_mass(p)
         keep = sc.name == "default"
         cmd = sc.command
@@ -133,7 +133,7 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
             creep.append((key[1], key[2], out))
         else:
             mcreep = out
-    results = [ScenarioResult(sc, window_for(sc.params, transient, length),
+    results = [ScenarioResult(sc, window_for(sc.params, transient, length, sc.command),
                               settings.foot_mass(sc.params), by_scenario[sc.name]) for sc in chosen]
 
     # Where impacts shape the motion, converge MuJoCo: its step, then its soft feet contact

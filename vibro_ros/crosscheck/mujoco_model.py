@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
@@ -16,8 +15,7 @@ import numpy as np
 from vibro_ros.crosscheck.mjcf import (DEFAULT_SETTINGS, FLIGHT, SLIP_BACKWARD, SLIP_FORWARD,
                                        STICK, MujocoSettings, as_list, build_mjcf,
                                        excitation_row, import_mujoco, mujoco_available)
-from vibro_ros.model.geometry import rest_geometry
-from vibro_ros.model.motion_check import leg_stop_lengths
+from vibro_ros.crosscheck.gates import Gates
 from vibro_ros.model.params import Excitation, Params
 
 
@@ -56,8 +54,8 @@ class MujocoRobots:
         self._robot_of_geom[foot_geoms] = np.arange(self.n)
         self.pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._ex = np.array([excitation_row(p.excitation) for p in params]).T
-        self._gates = _Gates(model, params, settings, (self.q_bx, self.q_bz, self.q_fx, self.q_fz,
-                                                       self.v_bx, self.v_bz))
+        self._gates = Gates(model, params, settings, (self.q_bx, self.q_bz, self.q_fx, self.q_fz,
+                                                      self.v_bx, self.v_bz, self.v_fx, self.v_fz))
         self.z0 = data.qpos[self.q_bz].copy()
         self.x0 = data.qpos[self.q_bx].copy()
         mujoco.mj_forward(model, data)
@@ -126,9 +124,10 @@ class MujocoRobots:
     # -------------------------------------------------------------- stepping
     def gate(self) -> None:
         """Switch each robot's end stops and floor on or off for the next MuJoCo step from the
-        state now (actuator control 1 for a leg past a stop, a body below the floor), and set
-        the floor's friction bound: mu times the floor's normal force now. Called before
-        every ``mj_step`` (the contacts' own collision test happens once per step, too)."""
+        state now (actuator control 1 for a leg past a stop, a body below the floor), with the
+        model's plastic impact where one switches on, and set the floor's friction bound: mu
+        times the floor's normal force now. Called before every ``mj_step`` (the contacts'
+        own collision test happens once per step, too). See :mod:`.gates`."""
         self._gates.apply(self.model, self.data)
 
     def excitation_forces(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -189,70 +188,6 @@ class MujocoRobots:
     def penetration(self) -> np.ndarray:
         """How deep each foot sphere sits in the plane [m] (soft contact; at rest after settle)."""
         return -self.data.qpos[self.q_fz].copy()
-
-
-class _Gates:
-    """What :meth:`MujocoRobots.gate` needs, per robot: the rest geometry (leg lengths from the
-    joint positions, as the MJCF's sites place the hinges), the stop lengths, the floor's
-    height and law, and the actuator ids (-1: none)."""
-
-    def __init__(self, model, params: list[Params], settings: MujocoSettings, joints) -> None:
-        mujoco = import_mujoco()
-        self.joints = joints   # index arrays q_bx, q_bz, q_fx, q_fz, v_bx, v_bz
-        geos = [rest_geometry(p) for p in params]
-        self.a0x = np.array([g.a0x for g in geos])
-        self.b0x = np.array([g.b0x for g in geos])
-        self.h = np.array([g.h for g in geos])
-        limits = [leg_stop_lengths(p) for p in params]
-        self.limits = np.array([[lo1, hi1, lo2, hi2] for (lo1, hi1), (lo2, hi2) in limits]).T
-
-        def actuator(name):
-            return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-        self.stops = np.array([[actuator(f"stop_{side}_leg{i}_{n}") for n in range(len(params))]
-                               for i in (1, 2) for side in ("short", "long")])
-        self.floor = np.array([actuator(f"floor{n}") for n in range(len(params))])
-        self.z_floor = np.array([-p.body_clearance for p in params])
-        self.kg = np.array([p.ground_stiffness for p in params])
-        self.cg = np.array([p.ground_damping for p in params])
-        self.mu = np.array([settings.friction(p) for p in params])
-        # One robot (every cross-check run): the same with Python floats, several times faster.
-        self.one = None
-        if len(params) == 1:
-            self.one = (float(self.a0x[0]), float(self.b0x[0]), float(self.h[0]),
-                        *(float(v) for v in self.limits[:, 0]), *(int(i) for i in self.stops[:, 0]),
-                        int(self.floor[0]), float(self.z_floor[0]), float(self.kg[0]),
-                        float(self.cg[0]), float(self.mu[0]), *(int(j[0]) for j in joints))
-
-    def apply(self, model, data) -> None:
-        q, v, ctrl = data.qpos, data.qvel, data.ctrl
-        if self.one is not None:
-            (a0x, b0x, h, lo1, hi1, lo2, hi2, s1, l1_, s2, l2_, fl, zf, kg, cg, mu,
-             qbx, qbz, qfx, qfz, vbx, vbz) = self.one
-            u = q[qbx] - q[qfx]
-            ry = h + q[qbz] - q[qfz]
-            l1 = math.hypot(a0x + u, ry)
-            l2 = math.hypot(b0x + u, ry)
-            for ident, on in ((s1, l1 < lo1), (l1_, l1 > hi1), (s2, l2 < lo2), (l2_, l2 > hi2)):
-                if ident >= 0:
-                    ctrl[ident] = on
-            depth = zf - q[qbz]
-            ctrl[fl] = depth > 0.0
-            model.dof_frictionloss[vbx] = mu * max(kg * depth - cg * v[vbz], 0.0) if depth > 0.0 else 0.0
-            return
-        q_bx, q_bz, q_fx, q_fz, v_bx, v_bz = self.joints
-        u = q[q_bx] - q[q_fx]
-        ry = self.h + q[q_bz] - q[q_fz]
-        l1 = np.hypot(self.a0x + u, ry)
-        l2 = np.hypot(self.b0x + u, ry)
-        lim = self.limits
-        for ids, on in zip(self.stops, (l1 < lim[0], l1 > lim[1], l2 < lim[2], l2 > lim[3])):
-            present = ids >= 0   # robots without stops (stop_stiffness 0) have no actuators
-            ctrl[ids[present]] = on[present]
-        depth = self.z_floor - q[q_bz]
-        below = depth > 0.0
-        ctrl[self.floor] = below
-        normal = np.where(below, np.maximum(self.kg * depth - self.cg * v[v_bz], 0.0), 0.0)
-        model.dof_frictionloss[v_bx] = self.mu * normal
 
 
 def build_model(params: Params | Sequence[Params], settings: MujocoSettings = DEFAULT_SETTINGS,

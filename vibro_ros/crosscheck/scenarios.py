@@ -51,18 +51,23 @@ def scenarios(base: Params) -> list[CrossScenario]:
     ]
 
 
-REGIME_NAMES = ("hop", "landing", "stops", "floor")
+REGIME_NAMES = ("hop", "landing", "jumps", "stops", "floor")
 
 
 def regimes(base: Params) -> list[CrossScenario]:
     """The regimes of the total physics, each provoked from the default scenario: feet that
-    hop, a robot that jumps and lands, legs on their end stops, the body on the floor."""
+    hop, a robot that jumps and lands (on top of the excitation: chaotic; and from a robot
+    left to ring down between jumps, excitation off), legs on their end stops, the body on
+    the floor."""
     weight = (base.m1 + base.foot_mass) * base.g
+    jump = PulseTrain(80.0, round(2.5 * weight), 0.1, 1.0)
     return [
         CrossScenario("hop", "F1y amplitude 1.5 x weight (feet hop)",
                       base.with_excitation(y_amplitude=round(1.5 * weight))),
         CrossScenario("landing", "jumps: 2.5 x weight up, 80 N forward, 0.1 s every 1 s",
-                      base, PulseTrain(80.0, round(2.5 * weight), 0.1, 1.0)),
+                      base, jump),
+        CrossScenario("jumps", "the landing jumps, excitation off",
+                      base.with_excitation(x_amplitude=0.0, y_amplitude=0.0), jump),
         CrossScenario("stops", "end stops at 0.92 / 1.08 x rest length",
                       base.replace(stop_min_ratio=0.92, stop_max_ratio=1.08)),
         CrossScenario("floor", "body_clearance 12 mm (body bottoms out)",
@@ -81,12 +86,18 @@ class Window:
     t1: float
 
 
-def window_for(params: Params, transient: float, length: float) -> Window:
-    """Whole excitation periods: t0 >= ``transient``, t1 - t0 <= ``length`` [s]."""
-    omega = max(params.excitation.x.omega, params.excitation.y.omega)
-    if omega <= 0.0:
+def window_for(params: Params, transient: float, length: float,
+               command: PulseTrain | None = None) -> Window:
+    """Whole periods: t0 >= ``transient``, t1 - t0 <= ``length`` [s]; of the excitation, or of
+    the ``command``'s pulses where the excitation is off (both amplitudes 0)."""
+    ex = params.excitation
+    omega = max(ex.x.omega, ex.y.omega)
+    if command is not None and ex.x.amplitude == 0.0 and ex.y.amplitude == 0.0:
+        period = command.every
+    elif omega <= 0.0:
         return Window(transient, transient + length)
-    period = 2.0 * math.pi / omega
+    else:
+        period = 2.0 * math.pi / omega
     t0 = math.ceil(transient / period) * period
     return Window(t0, t0 + math.floor(length / period) * period)
 
