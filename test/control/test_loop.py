@@ -6,6 +6,7 @@ import math
 import pytest
 
 from vibro_ros.control import Planner, SpeedEstimator, SpeedLoop
+from vibro_ros.control.loop import RAMP_STEP
 from test_planner import PROPORTIONAL, make_map
 
 OMEGA = 30.0
@@ -93,3 +94,29 @@ def test_control_imports_no_ros():
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_force_changes_ramp_over_one_slow_period_and_a_stop_is_at_once():
+    # the slow mode's sway after a force step hardly decays (leg 1 is undamped): the loop
+    # ramps a change linearly over one slow period instead of stepping it
+    import dataclasses
+    slow = 0.6
+    loop = SpeedLoop(Planner(dataclasses.replace(make_map({(OMEGA, 30, 0.0): PROPORTIONAL}),
+                                                 slow_period=slow)), ki=0.0)
+    forces = {}
+    for k in range(1, 101):
+        t = k / 100
+        forces[round(t, 2)] = loop.update(t, 0.0, 0.2).gait.force
+    # from the target change at 0.01 s: linear up to the planned 200 N one slow period later
+    # (within a step of the staircase)
+    stair = 200.0 * (RAMP_STEP * T + 0.01) / slow        # one step of the staircase [N]
+    assert forces[0.01 + slow / 2] == pytest.approx(100.0, abs=stair)
+    assert forces[0.01 + slow] >= 200.0 - stair and forces[1.0] == pytest.approx(200.0)
+    ramp = [forces[round(k / 100, 2)] for k in range(1, 62)]
+    assert ramp == sorted(ramp)
+    # a staircase: a change at most every RAMP_STEP excitation periods (each is a call to the
+    # sim), at least 5 of them over the slow period
+    changes = [k / 100 for k in range(2, 62) if ramp[k - 1] != ramp[k - 2]]
+    assert len(changes) >= 5
+    assert min(b - a for a, b in zip(changes, changes[1:])) >= RAMP_STEP * T - 1e-9
+    assert loop.update(1.01, 0.0, 0.0).gait.is_stop

@@ -81,7 +81,8 @@ def small_campaign(default_params):
 
 
 HOLDS = ("model failures", "non-finite values", "feet below the ground", "energy residual (relative)")
-OPEN = ("body into the floor", "leg past its end stop")   # issue 10: overrun by impacts today
+# The contacts' limits (issue 10): held since landings on the floor and the stops are impacts.
+CONTACTS = ("body into the floor", "leg past its end stop")
 
 
 def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
@@ -89,7 +90,7 @@ def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
     non-finite value, no feet below the ground, an energy ledger that closes; and the runs
     really reach the regimes the campaign is for (flight, the floor, the stops)."""
     checks = {c.name: c for c in criteria(small_campaign)}
-    assert set(checks) == set(HOLDS) | set(OPEN)
+    assert set(checks) == set(HOLDS) | set(CONTACTS)
     for name in HOLDS:
         assert checks[name].meets, (name, checks[name].worst, checks[name].bad)
     r = small_campaign.records
@@ -100,5 +101,16 @@ def test_small_seeded_campaign_on_the_default_scenario(small_campaign):
 
 def test_floor_and_stops_hold_in_the_small_campaign(small_campaign):
     checks = {c.name: c for c in criteria(small_campaign)}
-    missed = {name: (checks[name].worst, checks[name].bad) for name in OPEN if not checks[name].meets}
+    missed = {name: (checks[name].worst, checks[name].bad) for name in CONTACTS if not checks[name].meets}
     assert not missed, missed
+
+
+def test_the_report_names_the_runs_with_the_largest_stop_overruns(small_campaign):
+    """The section says which runs press hardest on a stop and how far their bodies went."""
+    text = format_section(small_campaign)
+    worst = max(small_campaign.records, key=lambda x: x.stop_overrun)
+    assert worst.stop_overrun > 0.0   # the small campaign reaches a stop (asserted above too)
+    assert f"{worst.stop_overrun:.2%} in run {worst.index}" in text
+    pressed = [x for x in small_campaign.records if x.stop_overrun > 0.0]
+    far = sorted(abs(x.travel) for x in sorted(pressed, key=lambda x: -x.stop_overrun)[:3])
+    assert f"whose body ends {far[0]:.0f} to {far[-1]:.0f} m from where it started" in text
