@@ -146,3 +146,8 @@ def profile(params, n: int = 200_000, repeats: int = 5) -> dict[str, float]:
 
 
 __all__ = ["profile"]
+
+if __name__ == "__main__":   # `make bench` runs every bench/*.py: print the profile
+    from vibro_ros.model.params import Params
+    for name, ns in profile(Params()).items():
+        print(f"{name:12s} {ns:9.1f} ns")
