@@ -17,6 +17,7 @@ import os
 import shutil
 import signal
 import socket
+import struct
 import subprocess
 import time
 from pathlib import Path
@@ -31,7 +32,6 @@ from rclpy.serialization import deserialize_message
 from simcheck import diagnostics_values, finish
 
 from vibro_ros.recording.schema import MessageDefinitions
-from vibro_ros.ros import convert
 from vibro_ros.ros.live_view import set_nodelay
 
 pytest.importorskip("foxglove")
@@ -60,6 +60,13 @@ def foxglove_client() -> Path:
         if done.returncode != 0:
             pytest.skip(f"npm install of the Foxglove client failed: {done.stderr[-500:]}")
     return modules
+
+
+def cdr_stamp_ns(data: bytes) -> int:
+    """header.stamp [ns] of a little-endian CDR message that starts with a std_msgs/Header:
+    read in place, so the probe keeps up with the sim on a loaded machine."""
+    sec, nanosec = struct.unpack_from("<iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def free_port() -> int:
@@ -97,7 +104,7 @@ def test_foxglove_client_gets_the_dds_bytes_parameters_and_drives_the_sim(
     assert listening.laddr.ip == "127.0.0.1"  # this machine only, by default
     raw: dict[int, bytes] = {}
     subs = [probe.create_subscription(Odometry, f"{NS}/odom", lambda data: raw.__setitem__(
-        convert.stamp_to_ns(deserialize_message(data, Odometry).header.stamp), data),
+        cdr_stamp_ns(data), data),
         QoSProfile(depth=1000), raw=True),
         probe.listen(f"{NS}/wrench", WrenchStamped), probe.listen("/diagnostics", DiagnosticArray)]
     for sub in subs:  # (the sim republishes client messages on DDS: /wrench has a publisher)
@@ -135,10 +142,14 @@ def test_foxglove_client_gets_the_dds_bytes_parameters_and_drives_the_sim(
     assert rc == 0, sim_out
     odom = [line["odom"] for line in lines if "odom" in line]
     assert len(odom) == 50, out
-    for o in odom:  # the same CDR bytes as on DDS (DDS pads to a multiple of 4 with zeros)
-        stamp = o["sec"] * 1_000_000_000 + o["nanosec"]
-        assert o["log_time"] == stamp
-        fox, dds = base64.b64decode(o["cdr"]), raw[stamp]
+    # odom is reliable keep-last 10 (docs/ros_interface.md): a probe that falls behind on a
+    # loaded machine may miss a sample by design, so the bytes are compared on the samples the
+    # probe has, and it must have most of them.
+    assert all(o["log_time"] == o["sec"] * 1_000_000_000 + o["nanosec"] for o in odom)
+    both = [o for o in odom if o["log_time"] in raw]
+    assert len(both) >= len(odom) // 2, (len(both), len(odom))
+    for o in both:  # the same CDR bytes as on DDS (DDS pads to a multiple of 4 with zeros)
+        fox, dds = base64.b64decode(o["cdr"]), raw[o["log_time"]]
         assert dds[:len(fox)] == fox and not dds[len(fox):].strip(b"\0")
         assert o["x"] == deserialize_message(dds, Odometry).pose.pose.position.x
     (tf,) = [line["tf"] for line in lines if "tf" in line]
