@@ -4,9 +4,11 @@ events included."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vibro_ros.model import layout as L
 from vibro_ros.model.batch import BatchStepper
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import EnergyLedger, State
@@ -131,3 +134,26 @@ def test_a_held_force_is_the_same_as_one_force_per_period():
     held = a.advance(250, (40.0, -30.0)).data
     each = b.advance(250, np.tile([40.0, -30.0], (250, 1))).data
     np.testing.assert_array_equal(held, each)
+
+
+def test_copies_of_steppers_step_on_their_own_rows():
+    """A lane's named arrays are views of its two rows: a deepcopy or a pickle must give a
+    stepper whose views are of its own rows (the same bits as the original, independent)."""
+    p = MANY["hopping"]
+    st = Stepper(p)
+    st.advance(100)
+    twin = copy.deepcopy(st)
+    again = pickle.loads(pickle.dumps(st))
+    a = st.advance(200, (10.0, 0.0)).data
+    for other in (twin, again):
+        np.testing.assert_array_equal(other.advance(200, (10.0, 0.0)).data, a)
+        np.testing.assert_array_equal(other.s, st.s)
+        assert other.state == st.state and other.s.base is not st.s.base
+    b = BatchStepper([p, MANY["floor"]])
+    b.step(100)
+    b2 = copy.deepcopy(b)
+    b.step(200)
+    b2.step(200)
+    np.testing.assert_array_equal(b2.s, b.s)
+    b2.set_external_force(50.0, 0.0)
+    assert b.P[0, L.FX] == 0.0 and b2.P[0, L.FX] == 50.0

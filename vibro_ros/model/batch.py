@@ -121,12 +121,23 @@ class BatchStepper:
                         raise WellPosednessError(f"lane {j}: {report.message}")
                     refused.setdefault(j, report.message)
             rows[j] = lane_parameters(p, self.period)
-        self.P = rows            # a view: the lanes' parameter rows
-        self._S, self._A = self._F[:, LF_S:LF_A], self._F[:, LF_A:LF_P]
-        self._M = self._I[:, LI_M:LI_MS]
+        self._views()
         self._refused = refused
         self.count_liftoffs_from = 0.0
         self.reset()
+
+    def _views(self) -> None:
+        self.P = self._F[:, LF_P:LF_FB]     # the lanes' parameter rows, a view
+        self._S, self._A = self._F[:, LF_S:LF_A], self._F[:, LF_A:LF_P]
+        self._M = self._I[:, LI_M:LI_MS]
+
+    def __getstate__(self) -> dict:
+        # The named parts are views of the lanes' rows: copies (deepcopy, pickle) rebuild them.
+        return {k: v for k, v in self.__dict__.items() if k not in ("P", "_S", "_A", "_M")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._views()
 
     # ----------------------------------------------------------------- control
     def reset(self) -> None:

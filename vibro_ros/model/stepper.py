@@ -140,12 +140,23 @@ class Stepper:
         # call passes two arrays; the named parts are views of them.
         self._F = np.zeros(NLF)
         self._I = np.zeros(NLI, dtype=np.int64)
-        self._S, self._A = self._F[LF_S:LF_A], self._F[LF_A:LF_P]
-        self._P, self._row = self._F[LF_P:LF_FB], self._F[LF_ROW:LF_D]
-        self._M = self._I[LI_M:LI_MS]
+        self._views()
         self._held = np.zeros(2)                # advance()'s held force
         self._P[:] = lane_parameters(params, self.period, float(event_tolerance))
         self.reset()
+
+    def _views(self) -> None:
+        self._S, self._A = self._F[LF_S:LF_A], self._F[LF_A:LF_P]
+        self._P, self._row = self._F[LF_P:LF_FB], self._F[LF_ROW:LF_D]
+        self._M = self._I[LI_M:LI_MS]
+
+    def __getstate__(self) -> dict:
+        # The named parts are views of the two rows: copies (deepcopy, pickle) rebuild them.
+        return {k: v for k, v in self.__dict__.items() if k not in ("_S", "_A", "_P", "_row", "_M")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._views()
 
     # ----------------------------------------------------------------- control
     def reset(self, *, x: float = 0.0, y: float = 0.0, vx: float = 0.0, vy: float = 0.0) -> State:
