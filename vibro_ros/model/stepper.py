@@ -299,10 +299,13 @@ class Stepper:
         n = int(n)
         if n < 0:
             raise ValueError(f"n must be >= 0 periods, got {n!r}")
-        f = np.asarray(external_force, dtype=float)
-        if f.shape == (2,):                     # held: one-element arrays, no copies
+        f = external_force
+        if not (type(f) is tuple and len(f) == 2 and isinstance(f[0], float)
+                and isinstance(f[1], float)):   # (fx, fy) floats, the node's call, go as they are
+            f = np.asarray(f, dtype=float)
+        if type(f) is tuple or f.shape == (2,):   # held: one-element arrays, no copies
             fx, fy = self._held[0:1], self._held[1:2]
-            self._held[:] = f
+            self._held[0], self._held[1] = f[0], f[1]
         elif f.shape == (n, 2):
             fx, fy = np.ascontiguousarray(f[:, 0]), np.ascontiguousarray(f[:, 1])
         else:
