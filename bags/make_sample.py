@@ -39,8 +39,10 @@ def make_sample(output: str | Path, seconds: float = SECONDS, context: Context |
         context = Context()
         rclpy.init(context=context)
     try:
+        # real_time_factor 0: the sample is stepped as fast as it can go, and its diagnostics
+        # say so (at the default 1 they would warn that the factor is missed).
         node = VibroSim(run_timer=False, context=context, parameter_overrides=[
-            Parameter("record", value=str(output))])
+            Parameter("record", value=str(output)), Parameter("real_time_factor", value=0.0)])
         try:
             for _ in range(math.ceil(seconds / DIAGNOSTICS_PERIOD - 1e-9)):
                 node.advance(min(DIAGNOSTICS_PERIOD, seconds - node.sim_time))
