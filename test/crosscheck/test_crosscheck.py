@@ -364,3 +364,28 @@ def test_twin_impacts_equal_the_model(default_params, case):
     body = s.copy()
     events._body_landing(body, M, P, np.zeros(layout.NA))
     assert landing(s[2], s[3], p.mu_k) == pytest.approx((body[2], body[3]) if s[3] < 0 else (s[2], s[3]))
+
+
+@needs_mujoco
+@pytest.mark.parametrize("vx", [0.3, 2.0])
+def test_feet_touch_down_plastically_like_the_model(default_params, vx):
+    """Feet reaching the ground at (vx, -1.5 m/s): at the step their sphere touches the plane
+    they lose their sinking speed and min(|vx|, mu*1.5) of their sliding speed, as the
+    model's touchdown (stopped at 0.3 m/s, still sliding at 2 m/s); feet already down keep
+    theirs."""
+    from vibro_ros.crosscheck.impacts import landing
+    from vibro_ros.crosscheck.mujoco_model import build_model
+    p = default_params
+    robots = build_model(p, settle=False)
+    d = robots.data
+    d.qpos[robots.q_fz] = 0.001
+    robots.gate()                                  # the feet are in the air
+    d.qpos[robots.q_fz] = -1e-6
+    d.qvel[robots.v_fx], d.qvel[robots.v_fz] = vx, -1.5
+    robots.gate()
+    expected = (0.0 if vx <= p.mu_k * 1.5 else vx - p.mu_k * 1.5, 0.0)
+    assert (d.qvel[robots.v_fx][0], d.qvel[robots.v_fz][0]) == pytest.approx(expected, abs=1e-12)
+    assert landing(vx, -1.5, p.mu_k) == pytest.approx(expected, abs=1e-12)
+    d.qvel[robots.v_fx], d.qvel[robots.v_fz] = vx, -1.5
+    robots.gate()                                  # still down: no second impact
+    assert (d.qvel[robots.v_fx][0], d.qvel[robots.v_fz][0]) == (vx, -1.5)

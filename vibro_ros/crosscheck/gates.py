@@ -5,7 +5,9 @@ Before each ``mj_step``, from the state at the step's start (MuJoCo tests its ow
 once per step, too): a stop's actuator is on (control 1) while its leg is past it, the floor's
 while the body is below it; the floor's friction bound on the body's horizontal joint is mu
 times the floor's force. Where a stop or the floor switches on, the model's plastic impact
-(:mod:`~vibro_ros.crosscheck.impacts`) sets the velocities first. Leg lengths come from the
+(:mod:`~vibro_ros.crosscheck.impacts`) sets the velocities first; so does the model's plastic
+touchdown where the feet's sphere reaches the plane (MuJoCo's soft contact alone stops their
+slide too late: over its time constant, while they bounce). Leg lengths come from the
 joint positions as the MJCF's sites place the hinges (test: equal to MuJoCo's tendon lengths).
 """
 
@@ -53,6 +55,7 @@ class Gates:
         self.m1 = np.array([p.m1 for p in params])
         self.mf = np.array([settings.foot_mass(p) for p in params])
         self.was = np.zeros((SWITCHES, n), dtype=bool)
+        self.feet_down = np.ones(n, dtype=bool)   # built resting on the plane
 
     def states(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(on (SWITCHES, n), leg lengths l1, l2, floor depth) at the joint positions ``q``."""
@@ -72,11 +75,23 @@ class Gates:
         for k in np.flatnonzero((on & ~self.was).any(axis=0)):
             self._impacts(q, v, int(k), on[:, k] & ~self.was[:, k], float(l1[k]), float(l2[k]))
         self.was = on
+        self._touchdowns(q, v)
         present = self.ids >= 0
         data.ctrl[self.ids[present]] = on[present]
         v_bx, v_bz = self.joints[4], self.joints[5]
         normal = np.where(on[4], np.maximum(self.kg * depth - self.cg * v[v_bz], 0.0), 0.0)
         model.dof_frictionloss[v_bx] = self.mu * normal
+
+    def _touchdowns(self, q, v) -> None:
+        """Feet whose sphere reaches the plane at this step (it touches at q_fz <= 0): the
+        model's plastic touchdown, their sinking speed gone and their sliding speed cut by at
+        most mu times it (:func:`~vibro_ros.crosscheck.impacts.landing`)."""
+        q_fz, v_fx, v_fz = self.joints[3], self.joints[6], self.joints[7]
+        down = q[q_fz] <= 0.0
+        for k in np.flatnonzero(down & ~self.feet_down):
+            a, b = int(v_fx[k]), int(v_fz[k])
+            v[a], v[b] = landing(float(v[a]), float(v[b]), float(self.mu[k]))
+        self.feet_down = down
 
     def _impacts(self, q, v, k: int, engaged, l1: float, l2: float) -> None:
         """Robot ``k``: the plastic impacts of the stops and the floor in ``engaged``."""

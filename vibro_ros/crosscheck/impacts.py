@@ -1,8 +1,8 @@
 """The plastic impacts of the model's contacts, for the MuJoCo twin (plain Python floats).
 
 vibro_ros's model engages its end stops and its floor with a plastic impact (docs/model.md):
-the body landing on the floor loses its sinking speed and a Coulomb-bounded part of its
-sliding speed; a leg reaching a stop stops its rate by an axial impulse J (+J*e on the body,
+the body landing on the floor, and the feet touching down, lose their sinking speed and a
+Coulomb-bounded part of their sliding speed; a leg reaching a stop stops its rate by an axial impulse J (+J*e on the body,
 -J*e on the feet), the feet on the ground taking a normal and a Coulomb-bounded tangential
 impulse from it. MuJoCo's actuators carry the spring-damper that follows; these functions
 give the velocity jumps at the step where a stop or the floor switches on
@@ -16,8 +16,9 @@ import math
 
 
 def landing(vx: float, vz: float, mu: float) -> tuple[float, float]:
-    """Body velocity (vx, vz) [m/s] after it lands on the floor at (vx, vz): vz -> 0, and the
-    floor's impulse m1*|vz| brings a tangential one of at most mu times it."""
+    """Velocity (vx, vz) [m/s] of the body landing on the floor, or of the feet touching down
+    on the ground, at (vx, vz): vz -> 0, and the normal impulse m*|vz| brings a tangential one
+    of at most mu times it."""
     if vz >= 0.0:
         return vx, vz
     sink = -vz

@@ -30,7 +30,8 @@ The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the
   device, too slow to stop a body that slides onto the floor within an impact.) A box under
   hinge D shows the body's bottom; it touches nothing.
 * stops and floor are switched on per MuJoCo step (actuator control 0 or 1, the floor's friction
-  bound) from the state at the step's start: :meth:`MujocoRobots.gate
+  bound) from the state at the step's start, with the model's plastic impacts where they switch
+  on and where the feet touch down: :meth:`MujocoRobots.gate
   <vibro_ros.crosscheck.mujoco_model.MujocoRobots.gate>`.
 * excitation F1 = ``params.excitation`` (plus an optional constant force) enters each step
   through ``qfrc_applied`` on the body's slide joints, evaluated at the step's midpoint.
