@@ -1,5 +1,6 @@
 """Start, spin and stop a ROS process cleanly: the life cycle every executable shares (sim,
-drive, record, play).
+drive, record, play, speed_controller); :func:`run_node` is the whole main of a one-node
+executable.
 
 rclpy's own signal handlers shut the context down the moment SIGINT arrives, whatever the
 process is doing, so a publish or a wait in flight then fails with ``RCLError`` ("publisher's
@@ -29,16 +30,19 @@ import argparse
 import math
 import re
 import signal
+import sys
 import threading
 from pathlib import Path
 from typing import Callable, Sequence
 
 import rclpy
-from rclpy.executors import Executor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 import yaml
 
-from vibro_ros.exceptions import ConfigError
+from vibro_ros.exceptions import ConfigError, VibroError
 
 SPIN_TIMEOUT = 0.1      # [s] longest wait of one spin_once: how late a signal is noticed
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -216,3 +220,49 @@ class RosProcess:
         """
         while self.ok() and not (until is not None and until()):
             executor.spin_once(timeout_sec=timeout)
+
+
+def run_node(prog: str, argv: Sequence[str], make_node: Callable[[], Node],
+             until: Callable[[Node], Callable[[], bool] | None] | None = None) -> int:
+    """The main of a one-node executable: start rclpy in a :class:`RosProcess`, build the
+    node, spin it on a single-threaded executor until a stop signal (or ``until(node)()``
+    turns true), log the node's ``summary()`` and destroy it.
+
+    Parameters
+    ----------
+    prog : str
+        The program's name (log and error prefix).
+    argv : sequence of str
+        The full command line, ROS arguments included.
+    make_node : callable
+        Builds the node (after ``rclpy.init``); a ``ParameterException`` (a value out of range
+        or of a wrong type) is a bad-argument error.
+    until : callable, optional
+        ``until(node)`` returns the spin's stop condition, or None to spin until a signal.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 2 after one line on stderr for bad arguments or parameters.
+    """
+    node = None
+    try:
+        with RosProcess(prog, argv) as process:
+            try:
+                try:
+                    node = make_node()
+                except ParameterException as exc:
+                    raise ConfigError(" ".join(str(exc).split())) from None
+                executor = SingleThreadedExecutor()
+                executor.add_node(node)
+                process.spin(executor, until=None if until is None else until(node))
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            finally:
+                if node is not None:
+                    rclpy.logging.get_logger(node.get_logger().name).info(node.summary())
+                    node.destroy_node()
+    except VibroError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    return 0

@@ -16,17 +16,14 @@ import argparse
 import math
 import sys
 
-import rclpy
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
-from vibro_ros.exceptions import VibroError
 from vibro_ros.model.params import EXCITATION_UNITS
-from vibro_ros.process import RosProcess, parse_arguments
+from vibro_ros.process import parse_arguments, run_node
 from vibro_ros.ros import convert
 
 DRIVE_DEFAULTS = {
@@ -129,29 +126,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="stop after this many seconds of node time (default: until Ctrl-C; inf: "
                              "the same)")
     args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
-    node = None
-    try:
-        with RosProcess("drive", argv) as process:
-            try:
-                node = Drive()
-                executor = SingleThreadedExecutor()
-                executor.add_node(node)
-                until = None
-                if args.duration is not None:
-                    end = node.get_clock().now().nanoseconds + round(args.duration * 1e9)
-                    until = lambda: node.get_clock().now().nanoseconds >= end  # noqa: E731
-                process.spin(executor, until=until)
-            except (KeyboardInterrupt, ExternalShutdownException):
-                pass
-            finally:
-                if node is not None:
-                    rclpy.logging.get_logger(node.get_logger().name).info(node.summary())
-                    node.destroy_node()
-    except VibroError as exc:  # bad ROS arguments
-        print(f"drive: {exc}", file=sys.stderr)
-        return 2
-    return 0
 
+    def until(node: Drive):
+        if args.duration is None:
+            return None
+        end = node.get_clock().now().nanoseconds + round(args.duration * 1e9)
+        return lambda: node.get_clock().now().nanoseconds >= end
+    return run_node("drive", argv, Drive, until)
 
 if __name__ == "__main__":
     sys.exit(main())

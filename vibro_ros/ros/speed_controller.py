@@ -25,15 +25,13 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.exceptions import NameValidationException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -41,8 +39,8 @@ from rclpy.qos import QoSProfile
 from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.control import ControlRanges, Plan, Planner, SpeedLoop, SpeedMap
 from vibro_ros.control.loop import KI, KP
-from vibro_ros.exceptions import ConfigError, VibroError
-from vibro_ros.process import RosProcess, parse_arguments
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.process import parse_arguments, run_node
 from vibro_ros.ros.parameters import default_scenario_path
 from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
                                         diagnostic_status)
@@ -279,28 +277,7 @@ def main(argv: list[str] | None = None) -> int:
                "(0.5 s), diagnostics_rate (1 Hz). Example: speed_controller --ros-args "
                "-p use_sim_time:=true -r __ns:=/robot1")
     parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
-    node = None
-    try:
-        with RosProcess(NODE_NAME, argv) as process:
-            try:
-                try:
-                    node = SpeedController()
-                except ParameterException as exc:   # a value out of range, of a wrong type
-                    raise ConfigError(" ".join(str(exc).split())) from None
-                executor = SingleThreadedExecutor()
-                executor.add_node(node)
-                process.spin(executor)
-            except (KeyboardInterrupt, ExternalShutdownException):
-                pass
-            finally:
-                if node is not None:
-                    rclpy.logging.get_logger(node.get_logger().name).info(node.summary())
-                    node.destroy_node()
-    except VibroError as exc:  # bad ROS arguments, parameter or speed map
-        print(f"speed_controller: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
+    return run_node(NODE_NAME, argv, SpeedController)  # 2: bad parameter or speed map
 
 if __name__ == "__main__":
     sys.exit(main())
