@@ -117,6 +117,16 @@ def massless_liftoff(t, s, M, P, A, fx, fy):
 
 
 @jit
+def _coulomb_tangential(vx, vz, P):
+    """Tangential velocity [m/s] after a plastic impact that stops the normal speed ``vz``
+    [m/s] (> 0): the tangential impulse is at most mu times the normal one, so ``vx`` stops
+    if mu_s allows, else loses mu_k*vz (the feet's touchdown and the body's landing)."""
+    if abs(vx) <= P[MU_S] * vz:
+        return 0.0
+    return vx - math.copysign(P[MU_K] * vz, vx)
+
+
+@jit
 def _feet_event(t, s, M, P, A, fx, fy, k):
     """Feet switching function ``k`` of the current feet mode fired at (t, s)."""
     mode = M[FEET]
@@ -156,10 +166,7 @@ def _feet_event(t, s, M, P, A, fx, fy, k):
     # Plastic impact with Coulomb friction: the normal impulse m_f*|vz| also brings a
     # tangential one of at most mu times it (stopping the feet if mu_s allows).
     vz, vx = abs(s[7]), s[6]
-    if abs(vx) <= P[MU_S] * vz:
-        new_vx = 0.0
-    else:
-        new_vx = vx - math.copysign(P[MU_K] * vz, vx)
+    new_vx = _coulomb_tangential(vx, vz, P)
     A[IMPACT] += 0.5 * P[MF] * (vz * vz + vx * vx - new_vx * new_vx)
     s[6], s[7] = new_vx, 0.0
     if _forces_as(t, s, M, P, A, fx, fy, np.int64(STICK))[F_NORMAL] <= 0.0:
@@ -196,10 +203,7 @@ def _body_landing(s, M, P, A):
     vz, vx = -s[3], s[2]
     if vz <= 0.0:
         return
-    if abs(vx) <= P[MU_S] * vz:
-        new_vx = 0.0
-    else:
-        new_vx = vx - math.copysign(P[MU_K] * vz, vx)
+    new_vx = _coulomb_tangential(vx, vz, P)
     A[IMPACT] += 0.5 * P[M1] * (vz * vz + vx * vx - new_vx * new_vx)
     s[2], s[3] = new_vx, 0.0
 
