@@ -158,3 +158,13 @@ def test_force_to_wrench_round_trip():
     msg = convert.force_to_wrench((12.5, -7.0), 1_500_000_000)
     assert msg.header.frame_id == "base_link" and msg.header.stamp.sec == 1
     assert convert.wrench_to_force(msg, 100.0) == ((12.5, -7.0), "")
+
+
+@pytest.mark.parametrize("data", [b"\x00\x01\x00\x00", b"", b"\x00", b"\x00\x01\x00\x00" + b"\xff" * 60,
+                                  b"\x7fELF" + bytes(80), "not bytes"])
+def test_a_malformed_wrench_is_refused_never_raised(data):
+    """Issue 22 item 1: the four bytes 00 01 00 00 made deserialize_message raise RMWError,
+    which ended the sim; every malformed input is now a refusal of kind malformed."""
+    got, reason = convert.wrench_from_cdr(data)
+    assert got is None and reason.partition(":")[0] == convert.REJECT_MALFORMED
+    assert convert.REJECT_MALFORMED in convert.REJECT_KINDS

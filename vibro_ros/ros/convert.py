@@ -14,7 +14,6 @@ import math
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, TransformStamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt8
@@ -22,6 +21,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from vibro_ros.model.geometry import RestGeometry
 from vibro_ros.model.state import State
+from vibro_ros.ros import inbound
 
 ODOM_FRAME = "odom"
 BASE_FRAME = "base_link"
@@ -41,8 +41,9 @@ GROUND_THICKNESS = 0.002
 NON_PLANAR_TOLERANCE = 1e-6
 # Kinds of refused commands; a refusal reason starts with its kind and a colon.
 REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR = "non-finite", "too large", "non-planar"
-REJECT_OVERSIZE = "oversize"
-REJECT_KINDS = (REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR, REJECT_OVERSIZE)
+REJECT_OVERSIZE, REJECT_MALFORMED = inbound.OVERSIZE, inbound.MALFORMED
+REJECT_KINDS = (REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR, REJECT_OVERSIZE,
+                REJECT_MALFORMED)
 # Largest serialized wrench command taken [bytes of CDR]: 64 B of numbers and stamp plus a
 # frame id of up to ~950 characters. Longer ones (a flood of 64 kB frame ids) are refused
 # from their size alone, before anything is built from them in Python.
@@ -215,11 +216,11 @@ def force_to_wrench(force: tuple[float, float], stamp_ns: int, out: WrenchStampe
 
 def wrench_from_cdr(data: bytes) -> tuple[WrenchStamped | None, str]:
     """A serialized geometry_msgs/WrenchStamped (CDR) as ``(msg, "")``, or ``(None, reason)``
-    when it is longer than MAX_COMMAND_BYTES (reason kind REJECT_OVERSIZE)."""
-    if len(data) > MAX_COMMAND_BYTES:
-        return None, (f"{REJECT_OVERSIZE}: {len(data)} bytes serialized, more than the "
-                      f"{MAX_COMMAND_BYTES} a wrench command may take (a frame id that long?)")
-    return deserialize_message(data, WrenchStamped), ""
+    when it is longer than MAX_COMMAND_BYTES (reason kind REJECT_OVERSIZE) or no
+    WrenchStamped at all (REJECT_MALFORMED: truncated, not CDR); never raises
+    (:func:`vibro_ros.ros.inbound.decode`)."""
+    return inbound.decode(data, WrenchStamped, MAX_COMMAND_BYTES,
+                          "a wrench command")
 
 
 def wrench_to_force(msg: WrenchStamped, max_force: float) -> tuple[tuple[float, float] | None, str]:

@@ -5,8 +5,12 @@ It serves every topic the sim publishes as the same CDR bytes it puts on DDS (me
 encoding ``cdr``, schema encoding ``ros2msg`` with ``MSG: pkg/Type`` sections, the recorder's
 schema texts), the sim time (so Foxglove's clock is sim time), the node's parameters (get,
 set: Foxglove's parameter panel changes the excitation live; refused sets come back unchanged)
-and accepts client publishing on the sim's ``wrench`` topic (CDR), which it republishes on
-DDS, so the command takes the same path as any ROS node's.
+and accepts client publishing on the sim's ``wrench`` topic (CDR): each message is decoded
+first (:func:`vibro_ros.ros.convert.wrench_from_cdr`) and only a WrenchStamped is
+republished on DDS, as the bytes rclpy makes of it, so the command takes the same path as any
+ROS node's and no other subscriber of ``wrench`` ever gets a client's unchecked bytes.
+Refused ones are counted by kind (the sim adds them to its ``rejected_*`` diagnostics) and
+logged throttled.
 
 Where the SDK falls short of live control it is helped: every client socket gets TCP_NODELAY
 (without it small messages wait for ACKs, tens of ms), the per-client backlog is large enough
@@ -29,10 +33,13 @@ from rclpy.serialization import serialize_message
 
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+from vibro_ros.ros import convert
 from vibro_ros.ros.outputs import QOS, SimOutputs
+from vibro_ros.ros.pacing import Throttle
 
 BACKLOG = 8192           # messages per client: seconds of every topic at 100 Hz
 SET_TIMEOUT = 2.0        # [s] wall a parameter set from a client waits for the executor
+LOG_THROTTLE = 2.0       # [s] wall between two warnings about refused client messages
 TCP_ESTABLISHED = "01"   # state column of /proc/net/tcp
 
 
@@ -105,6 +112,10 @@ class LiveView:
         self.wrench_topic = node.resolve_topic_name("wrench")
         self._wrench = node.create_publisher(WrenchStamped, "wrench", QOS)
         self._client_channels: dict[tuple[int, int], bool] = {}
+        # Refused client messages by kind; the SDK's thread adds, the executor's takes.
+        self._rejected: dict[str, int] = {}
+        self._rejected_lock = threading.Lock()
+        self._throttle = Throttle(LOG_THROTTLE)
         self._sets: queue.Queue = queue.Queue()
         self._guard = node.create_guard_condition(self._apply_sets)
         try:
@@ -156,8 +167,24 @@ class LiveView:
         self._client_channels.pop((client.id, client_channel_id), None)
 
     def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
-        if self._client_channels.get((client.id, client_channel_id)):
-            self._wrench.publish(data)     # the sim's own subscription takes it from DDS
+        if not self._client_channels.get((client.id, client_channel_id)):
+            return
+        msg, reason = convert.wrench_from_cdr(data)
+        if msg is None:
+            kind = reason.partition(":")[0]
+            with self._rejected_lock:
+                self._rejected[kind] = self._rejected.get(kind, 0) + 1
+            if self._throttle.ready("rejected"):
+                self.node.get_logger().warning(
+                    f"rejected a wrench command from Foxglove client {client.id}: {reason}")
+            return
+        self._wrench.publish(msg)     # the sim's own subscription takes it from DDS
+
+    def take_rejected(self) -> dict[str, int]:
+        """Client messages refused since the last call, by kind (REJECT_MALFORMED, ...)."""
+        with self._rejected_lock:
+            taken, self._rejected = self._rejected, {}
+        return taken
 
     def on_get_parameters(self, client, param_names, request_id=None):
         return self._parameters(param_names)
