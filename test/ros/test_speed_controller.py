@@ -12,6 +12,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -24,6 +25,7 @@ from std_srvs.srv import Trigger
 
 from vibro_ros.config import load_scenario
 from vibro_ros.control import Planner
+from vibro_ros.ros import speed_controller as speed_controller_module
 from vibro_ros.ros.speed_controller import SpeedController, compute_speed_map
 from vibro_ros.ros.speed_report import command_error
 
@@ -243,14 +245,15 @@ def controller_command(*ros_args: str) -> list[str]:
 @pytest.mark.vibro_sim(namespace="/robot1", real_time_factor=2.0)
 def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
     sim = vibro_sim_process
-    process = subprocess.Popen(   # computes its speed map at start
+    process = subprocess.Popen(   # holds the robot, computes its speed map at start
         controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
                            "-r", "__ns:=/robot1"),
         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         teleop = sim.add_node(Teleop(namespace="/robot1", **sim.node_options()))
-        assert sim.wait_matched(teleop.pub, timeout=60.0)   # after its map
-        assert sim.spin_until(lambda: teleop.values().get("sim_ready") == "True", 60.0)
+        assert sim.wait_matched(teleop.pub, timeout=60.0)
+        assert sim.spin_until(lambda: teleop.values().get("ready") == "True", 60.0)
+        assert teleop.values()["sim_ready"] == "True"
         teleop.speed = 0.1
         sim.advance(6.0)
         assert abs(sim.mean_speed(window=2.0) - 0.1) <= TOLERANCE * 0.1
@@ -278,3 +281,47 @@ def test_bad_settings_stop_at_start(ros_env, tmp_path, setting, named):
     assert done.returncode == 2
     assert done.stderr.startswith("speed_controller: ") and named in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
+
+
+HELD_WALL_LIMIT = 30.0   # [s] wall: the slow map waits this long for the test at most
+
+
+def test_holds_the_robot_before_it_computes_its_map(vibro_sim_process, speed_map, monkeypatch):
+    # The sim walks on its own generator (real time, another process). A controller that has
+    # to compute its map must stop the robot first, not seconds later once the map is in.
+    sim = vibro_sim_process
+    released = threading.Event()
+
+    def slow_map(scenario):   # the computation, held until the test has looked
+        released.wait(HELD_WALL_LIMIT)
+        return speed_map
+
+    monkeypatch.setattr(speed_controller_module, "compute_speed_map", slow_map)
+    controller = sim.add_node(SpeedController(**sim.node_options()))
+    teleop = sim.add_node(Teleop(**sim.node_options()))
+    teleop.speed = 0.1                       # a command while not ready is kept, not followed
+    assert sim.run_until(lambda: teleop.feet_stuck(window=1.0), timeout_sim=10.0)
+    assert not released.is_set() and not controller.ready, "held only after the map was in"
+    assert sim.spin_until(lambda: teleop.values().get("ready") == "False")
+    assert "not ready" in teleop.status.message
+    assert teleop.values()["map_source"] == "computing"
+    assert controller.plan.gait.is_stop and controller.counters.commands > 0
+    released.set()
+    assert sim.spin_until(lambda: controller.ready)
+    x_ready = sim.odom.x
+    assert sim.run_until(lambda: sim.odom.x - x_ready > 0.1, timeout_sim=10.0), \
+        "the command received while the map was computed is followed once it is in"
+    assert sim.never_failed
+
+
+def test_a_computed_map_that_cannot_drive_keeps_the_robot_stopped(vibro_sim, monkeypatch):
+    def no_map(scenario):
+        raise ValueError("no gait of the map walks")
+
+    monkeypatch.setattr(speed_controller_module, "compute_speed_map", no_map)
+    controller = vibro_sim.add_node(SpeedController(**vibro_sim.node_options()))
+    assert vibro_sim.spin_until(lambda: controller.failure is not None)
+    assert "no gait of the map walks" in controller.failure and not controller.ready
+    vibro_sim.advance(0.5)
+    assert vibro_sim.node.get_parameter("excitation.x.amplitude").value == 0.0
+    assert controller.snapshot().failure == controller.failure

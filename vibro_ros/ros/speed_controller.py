@@ -14,6 +14,11 @@ delayed by the transport). This node only translates between ROS and the pure co
 Names are relative (``cmd_vel``, ``odom``, ``<sim>/set_parameters_atomically``), so the node
 works in the robot's namespace; its loop runs on the node clock (sim time with
 ``use_sim_time:=true``). Reference: docs/speed_control.md.
+
+Start-up: a robot must not move before it is told to. A node that has to compute its speed map
+(seconds) first holds the robot (the stop gait, sent as soon as the sim's service is there),
+computes the map in a worker thread while it spins, and reports "not ready" on diagnostics
+until the map is in; cmd_vel received meanwhile is kept and followed from then on.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -37,7 +43,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from vibro_ros.config import Scenario, load_scenario
-from vibro_ros.control import ControlRanges, Plan, Planner, SpeedLoop, SpeedMap
+from vibro_ros.control import ControlRanges, Gait, Plan, Planner, SpeedLoop, SpeedMap
 from vibro_ros.control.loop import KI, KP
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import parse_arguments, run_node
@@ -49,6 +55,7 @@ NODE_NAME = "speed_controller"
 DIAGNOSTICS_TOPIC = "/diagnostics"   # absolute, as the sim's
 LOG_THROTTLE = 2.0                   # [s] wall between repeated warnings
 ODOM_DEPTH = 10    # a controller that lags a fast sim works on the latest odom, not old ones
+MAP_POLL = 0.05                      # [s] wall between looks at the map's worker thread
 CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered this long is dropped
 GAINS = {   # SpeedLoop's keyword arguments: (default, description)
     "kp": (KP, "proportional gain of the speed loop [-]"),
@@ -61,6 +68,13 @@ def compute_speed_map(scenario: Scenario) -> SpeedMap:
     amplitudes up to its sim's ``max_force``."""
     ranges = ControlRanges.for_scenario(scenario.params, scenario.settings.max_force)
     return SpeedMap.compute(scenario.params, ranges)
+
+
+def _hold_gait(scenario: Scenario) -> Gait:
+    """What the robot is held with until its map is in: the stop gait (no force, no offset)
+    at the scenario generator's frequency, so the phase goes on where the map's gait starts."""
+    x, y = scenario.params.excitation.x, scenario.params.excitation.y
+    return Gait(0.0, 0.0, x.omega if x.amplitude != 0.0 or y.amplitude == 0.0 else y.omega)
 
 
 def _described(description: str, *, read_only: bool = True, low: float | None = None,
@@ -107,23 +121,28 @@ class SpeedController(Node):
             raise ConfigError(f"parameter sim: {sim!r} is no valid node name ({reason})") from None
         self.sim_service = self._client.srv_name
         self.counters = Counters()
-        self.speed_map = self._speed_map(speed_map)
-        try:
-            self.planner = Planner(self.speed_map)
-        except ValueError as exc:      # a map with no gait that walks
-            raise ConfigError(str(exc)) from None
-        self.loop = SpeedLoop(self.planner, **{name: self.get_parameter(name).value
-                                               for name in GAINS})
         self.target = 0.0
-        self.plan = self.loop.state.plan
         self._last_command_ns: int | None = None
-        self._wanted = self.plan.gait          # what the sim should run
         self._applied = None                   # what the sim accepted last
         self._refused = None                   # a gait the sim refused (not sent again)
         self._in_flight: tuple[object, object, float] | None = None   # (gait, future, wall)
+        self.speed_map: SpeedMap | None = None
+        self.planner: Planner | None = None
+        self.loop: SpeedLoop | None = None
+        self.failure: str | None = None        # why the map could not be used (exit 2)
+        self._computed: SpeedMap | BaseException | None = None   # the worker's result
+        self._worker: threading.Thread | None = None
+        self._map_timer = None                 # polls the worker (wall time) until it is done
         log = self.get_logger()
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                       QoSProfile(depth=10))
+        ready, scenario = self._speed_map(speed_map)
+        if ready is None:
+            # hold the robot first: the stop gait of the scenario's generator (omega kept)
+            self.plan = Plan(_hold_gait(scenario), 0.0)
+        else:
+            self._use_map(ready)
+        self._wanted = self.plan.gait          # what the sim should run
         self.create_subscription(Twist, "cmd_vel", self.cmd_vel_callback, QoSProfile(depth=10))
         self.create_subscription(Odometry, "odom", self.odom_callback,
                                  QoSProfile(depth=ODOM_DEPTH))
@@ -131,24 +150,76 @@ class SpeedController(Node):
         self.create_timer(min(0.05, timeout / 4.0), self.watchdog_callback)
         self.create_timer(1.0 / self.get_parameter("diagnostics_rate").value,
                           self.diagnostics_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        v_min, v_max = self.planner.reachable
-        took = (f" in {self.speed_map.wall_time:.1f} s"
-                if math.isfinite(self.speed_map.wall_time) else "")
-        log.info(f"speed map {self.speed_map.source}{took}: reachable {v_min:.4f} .. "
-                 f"{v_max:.4f} m/s; driving {self.sim_service}")
+        if ready is None:
+            log.info(f"holding the robot stopped while the speed map of {scenario.source} is "
+                     f"computed (driving {self.sim_service}) ...")
+            # a wall-time poll, not a guard condition: rclpy's EventsExecutor has none
+            self._map_timer = self.create_timer(MAP_POLL, self._map_computed,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._worker = threading.Thread(target=self._compute, args=(scenario,),
+                                            name="speed_map", daemon=True)
+            self._worker.start()
+
+    @property
+    def ready(self) -> bool:
+        """True once the speed map is in (the node follows cmd_vel from then on)."""
+        return self.loop is not None
 
     # ------------------------------------------------------------------ set-up
-    def _speed_map(self, given: SpeedMap | None) -> SpeedMap:
-        """The given map, the ``speed_map`` file's, or one computed for the scenario."""
+    def _speed_map(self, given: SpeedMap | None) -> tuple[SpeedMap | None, Scenario | None]:
+        """(map, scenario): the given map, the ``speed_map`` file's, or (None, the scenario)
+        when the map has to be computed."""
         if given is not None:
-            return given
+            return given, None
         scenario = load_scenario(self.get_parameter("scenario").value
                                  or default_scenario_path())
         path = self.get_parameter("speed_map").value
         if path:
-            return SpeedMap.load(Path(path), scenario.params)
-        self.get_logger().info(f"computing the speed map of {scenario.source} ...")
-        return compute_speed_map(scenario)
+            return SpeedMap.load(Path(path), scenario.params), scenario
+        return None, scenario
+
+    def _use_map(self, speed_map: SpeedMap) -> None:
+        """Plan with ``speed_map`` from now on; ConfigError if no gait of it walks."""
+        try:
+            planner = Planner(speed_map)
+        except ValueError as exc:      # a map with no gait that walks
+            raise ConfigError(str(exc)) from None
+        self.speed_map, self.planner = speed_map, planner
+        self.loop = SpeedLoop(planner, **{name: self.get_parameter(name).value
+                                          for name in GAINS})
+        self.plan = self.loop.state.plan
+        self._wanted = self.plan.gait
+        v_min, v_max = planner.reachable
+        took = f" in {speed_map.wall_time:.1f} s" if math.isfinite(speed_map.wall_time) else ""
+        self.get_logger().info(f"speed map {speed_map.source}{took}: reachable {v_min:.4f} .. "
+                               f"{v_max:.4f} m/s; driving {self.sim_service}")
+
+    def _compute(self, scenario: Scenario) -> None:
+        """The worker thread: compute the map; the executor takes it (``_map_computed``)."""
+        try:
+            result: SpeedMap | BaseException = compute_speed_map(scenario)
+        except Exception as exc:  # handed to the executor thread, which reports it
+            result = exc
+        self._computed = result   # one reference assignment: atomic under the GIL
+
+    def _map_computed(self) -> None:
+        """In the executor: take the worker's map (or its failure) and follow the target."""
+        result = self._computed
+        if result is None:
+            return
+        self._computed = None
+        self._map_timer.cancel()   # (destroying a timer inside its own callback is refused)
+        try:
+            if isinstance(result, BaseException):
+                raise ConfigError(f"speed map of the scenario: {result}")
+            self._use_map(result)
+        except ConfigError as exc:
+            self.failure = str(exc)
+            self.get_logger().error(f"{exc}: the robot stays stopped")
+            return
+        self._send()
+        # the target received meanwhile is taken by the loop at the next odom
+
 
     # ------------------------------------------------------------------ inputs
     def cmd_vel_callback(self, msg: Twist) -> None:
@@ -167,7 +238,8 @@ class SpeedController(Node):
         """One measurement: the loop's next plan."""
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.counters.odom += 1
-        self._set_plan(self.loop.update(t, msg.pose.pose.position.x, self.target))
+        if self.loop is not None:     # else: held stopped until the map is in
+            self._set_plan(self.loop.update(t, msg.pose.pose.position.x, self.target))
 
     def watchdog_callback(self) -> None:
         """Command timeout (node clock) and retries of a pending parameter set."""
@@ -181,8 +253,9 @@ class SpeedController(Node):
                         f"no cmd_vel for {age:.2f} s: stopping (timeout "
                         f"{self.counters.command_timeouts})", throttle_duration_sec=LOG_THROTTLE)
                 self.target = 0.0
-                self.loop.reset()             # stop now, not at the next odom
-                self._set_plan(self.loop.state.plan)
+                if self.loop is not None:
+                    self.loop.reset()         # stop now, not at the next odom
+                    self._set_plan(self.loop.state.plan)
         self._send()
 
     # ------------------------------------------------------------------ outputs
@@ -248,13 +321,20 @@ class SpeedController(Node):
 
     def snapshot(self) -> Snapshot:
         """The state reported on diagnostics."""
-        state = self.loop.state
+        if self.loop is None:   # holding the robot while the map is computed
+            request, measured, reachable = 0.0, None, (math.nan, math.nan)
+            source, gaits, seconds = "computing", 0, math.nan
+        else:
+            state = self.loop.state
+            request, measured, reachable = state.request, state.measured, self.planner.reachable
+            source = self.speed_map.source
+            gaits, seconds = len(self.speed_map), self.speed_map.wall_time
         return Snapshot(
-            target=self.target, request=state.request, measured=state.measured,
+            target=self.target, request=request, measured=measured,
             gait=self.plan.gait.parameters(), applied=self._applied == self.plan.gait,
             saturated=self.plan.saturated, reason=self.plan.reason,
-            reachable=self.planner.reachable, map_source=self.speed_map.source,
-            map_gaits=len(self.speed_map), map_seconds=self.speed_map.wall_time,
+            reachable=reachable, map_source=source, map_gaits=gaits, map_seconds=seconds,
+            ready=self.ready, failure=self.failure or "",
             command_active=self._last_command_ns is not None,
             sim_ready=self._client.service_is_ready(), counters=replace(self.counters))
 
@@ -277,7 +357,19 @@ def main(argv: list[str] | None = None) -> int:
                "(0.5 s), diagnostics_rate (1 Hz). Example: speed_controller --ros-args "
                "-p use_sim_time:=true -r __ns:=/robot1")
     parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
-    return run_node(NODE_NAME, argv, SpeedController)  # 2: bad parameter or speed map
+    nodes: list[SpeedController] = []
+
+    def make() -> SpeedController:
+        nodes.append(SpeedController())
+        return nodes[-1]
+
+    # 2: bad parameter or speed map (a computed map that cannot drive stops the spin)
+    status = run_node(NODE_NAME, argv, make, until=lambda node: lambda: node.failure is not None)
+    if status == 0 and nodes and nodes[0].failure:
+        print(f"{NODE_NAME}: {nodes[0].failure}", file=sys.stderr)
+        return 2
+    return status
+
 
 if __name__ == "__main__":
     sys.exit(main())

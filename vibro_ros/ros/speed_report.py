@@ -51,6 +51,8 @@ class Snapshot:
     command_active: bool
     sim_ready: bool
     counters: Counters
+    ready: bool = True        # the map is in (before: the robot is held stopped)
+    failure: str = ""         # why the computed map cannot drive (the node then stops)
 
 
 def command_error(msg: Twist) -> str:
@@ -73,6 +75,10 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
     """The controller's DiagnosticStatus: OK; WARN while the sim's service is missing, the
     target is saturated or refused, or the sim refused the excitation."""
     problems = []
+    if s.failure:
+        problems.append(s.failure)
+    elif not s.ready:
+        problems.append("not ready: computing the speed map (the robot is held stopped)")
     if not s.sim_ready:
         problems.append("waiting for the sim's parameter service")
     if s.reason:
@@ -82,7 +88,8 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
     if s.counters.parameter_sets_refused:
         problems.append(f"{s.counters.parameter_sets_refused} excitation changes refused by "
                         "the sim")
-    level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+    level = (DiagnosticStatus.ERROR if s.failure else
+             DiagnosticStatus.WARN if problems else DiagnosticStatus.OK)
     c = s.counters
     values = {
         "target_speed": f"{s.target:.6f}", "request_speed": f"{s.request:.6f}",
@@ -92,7 +99,7 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
         "reachable_min": f"{s.reachable[0]:.6f}", "reachable_max": f"{s.reachable[1]:.6f}",
         "map_source": s.map_source, "map_gaits": s.map_gaits,
         "map_seconds": f"{s.map_seconds:.3f}",
-        "command_active": s.command_active, "commands_received": c.commands,
+        "ready": s.ready, "command_active": s.command_active, "commands_received": c.commands,
         "commands_refused": c.commands_refused, "command_timeouts": c.command_timeouts,
         "odom_received": c.odom, "sim_ready": s.sim_ready,
         "parameter_sets": c.parameter_sets, "parameter_sets_refused": c.parameter_sets_refused,
