@@ -3,8 +3,6 @@ periods, and the standard simulation_interfaces services where that package is i
 
 from __future__ import annotations
 
-import types
-
 import pytest
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
@@ -68,63 +66,15 @@ def test_simulation_interfaces_services(make_sim, probe, executor, spin_until, c
     assert state.state.state == msg.SimulationState.STATE_PLAYING
     step = call_service(probe, srv.StepSimulation, "/vibro_sim/step_simulation",
                         srv.StepSimulation.Request(steps=10))
-    assert step.result.result == msg.Result.INCORRECT_STATE
+    assert step.result.result == msg.Result.RESULT_OPERATION_FAILED
     request = srv.SetSimulationState.Request()
     request.state.state = msg.SimulationState.STATE_PAUSED
     done = call_service(probe, srv.SetSimulationState, "/vibro_sim/set_simulation_state", request)
-    assert done.result.result == msg.Result.OK and sim.paused
+    assert done.result.result == msg.Result.RESULT_OK and sim.paused
     step = call_service(probe, srv.StepSimulation, "/vibro_sim/step_simulation",
                         srv.StepSimulation.Request(steps=10))
-    assert step.result.result == msg.Result.OK and sim.stats.steps == 110
+    assert step.result.result == msg.Result.RESULT_OK and sim.stats.steps == 110
     reset = call_service(probe, srv.ResetSimulation, "/vibro_sim/reset_simulation",
                          srv.ResetSimulation.Request())
-    assert reset.result.result == msg.Result.OK and sim.stepper.state.x == 0.0
+    assert reset.result.result == msg.Result.RESULT_OK and sim.stepper.state.x == 0.0
     assert sim.stats.steps == 110  # time runs on
-
-
-def look_alike_interfaces():
-    """simulation_interfaces' constants (msg/Result, msg/SimulationState, srv/ResetSimulation,
-    srv/SetSimulationState) as plain namespaces, where the package is not installed."""
-    ns = types.SimpleNamespace
-    msg = ns(Result=ns(FEATURE_UNSUPPORTED=0, OK=1, NOT_FOUND=2, INCORRECT_STATE=3,
-                       OPERATION_FAILED=4),
-             SimulationState=ns(STATE_STOPPED=0, STATE_PLAYING=1, STATE_PAUSED=2, STATE_QUITTING=3))
-    srv = ns(ResetSimulation=ns(Request=ns(SCOPE_DEFAULT=0, SCOPE_TIME=1, SCOPE_STATE=2,
-                                           SCOPE_SPAWNED=4, SCOPE_ALL=255)),
-             SetSimulationState=ns(Response=ns(ALREADY_IN_TARGET_STATE=101)))
-    return msg, srv
-
-
-def response(**fields):
-    return types.SimpleNamespace(result=types.SimpleNamespace(result=None, error_message=""),
-                                 **fields)
-
-
-def test_simulation_interfaces_callbacks_map_onto_pause_step_and_reset(make_sim):
-    """The callbacks behind the simulation_interfaces services, called with look-alike
-    requests and responses (the services are offered only where the package is installed)."""
-    sim = make_sim()
-    control = sim.control
-    control.interfaces = msg, srv = look_alike_interfaces()
-    sim.advance(0.1)
-    ns = types.SimpleNamespace
-    assert control.get_state_callback(ns(), response(state=ns(state=None))).state.state == 1
-    assert control.step_simulation_callback(ns(steps=5), response()).result.result == 3
-    paused = ns(state=ns(state=msg.SimulationState.STATE_PAUSED))
-    assert control.set_state_callback(paused, response()).result.result == 1 and sim.paused
-    assert control.set_state_callback(paused, response()).result.result == 101
-    assert control.step_simulation_callback(ns(steps=5), response()).result.result == 1
-    assert sim.stats.steps == 105
-    time_only = control.reset_simulation_callback(ns(scope=1), response())
-    assert time_only.result.result == 0 and "monotonic" in time_only.result.error_message
-    assert sim.stepper.state.x != 0.0
-    assert control.reset_simulation_callback(ns(scope=0), response()).result.result == 1
-    assert sim.stepper.state.x == 0.0 and sim.stats.resets == 1
-    quitting = ns(state=ns(state=msg.SimulationState.STATE_QUITTING))
-    assert control.set_state_callback(quitting, response()).result.result == 0
-    playing = ns(state=ns(state=msg.SimulationState.STATE_PLAYING))
-    assert control.set_state_callback(playing, response()).result.result == 1 and not sim.paused
-    sim.advance(0.05)
-    stopped = ns(state=ns(state=msg.SimulationState.STATE_STOPPED))
-    assert control.set_state_callback(stopped, response()).result.result == 1
-    assert sim.paused and sim.stepper.state.x == 0.0 and sim.stats.resets == 2

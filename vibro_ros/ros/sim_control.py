@@ -94,22 +94,22 @@ class SimControl:
         msg, _ = self.interfaces
         refused = self.step(int(request.steps))
         if refused:
-            return self._result(response, msg.Result.INCORRECT_STATE, refused)
-        return self._result(response, msg.Result.OK)
+            return self._result(response, msg.Result.RESULT_OPERATION_FAILED, refused)
+        return self._result(response, msg.Result.RESULT_OK)
 
     def reset_simulation_callback(self, request, response):
         msg, srv = self.interfaces
         if request.scope == srv.ResetSimulation.Request.SCOPE_TIME:
-            return self._result(response, msg.Result.FEATURE_UNSUPPORTED,
+            return self._result(response, msg.Result.RESULT_FEATURE_UNSUPPORTED,
                                 "sim time is monotonic: it is never reset")
         self._reset()  # SCOPE_STATE, SCOPE_ALL/DEFAULT: the model to rest, time runs on
-        return self._result(response, msg.Result.OK)
+        return self._result(response, msg.Result.RESULT_OK)
 
     def get_state_callback(self, request, response):
         msg, _ = self.interfaces
         response.state.state = (msg.SimulationState.STATE_PAUSED if self.node.paused
                                 else msg.SimulationState.STATE_PLAYING)
-        return self._result(response, msg.Result.OK)
+        return self._result(response, msg.Result.RESULT_OK)
 
     def set_state_callback(self, request, response):
         msg, srv = self.interfaces
@@ -119,10 +119,10 @@ class SimControl:
             self._pause(True)
             self._reset()
         elif target not in (states.STATE_PLAYING, states.STATE_PAUSED):
-            return self._result(response, msg.Result.FEATURE_UNSUPPORTED,
+            return self._result(response, msg.Result.RESULT_FEATURE_UNSUPPORTED,
                                 f"state {target} is not supported (stop the process to quit)")
         elif target == current:
             return self._result(response, srv.SetSimulationState.Response.ALREADY_IN_TARGET_STATE)
         else:
             self._pause(target == states.STATE_PAUSED)
-        return self._result(response, msg.Result.OK)
+        return self._result(response, msg.Result.RESULT_OK)
