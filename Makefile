@@ -30,7 +30,7 @@ bootstrap:
 	@scripts/bootstrap.sh
 
 sim: bootstrap
-	$(VENV)/bin/sim --ros-args --params-file $(CONFIG) $(ARGS)
+	$(VENV)/bin/vibro-sim --ros-args --params-file $(CONFIG) $(ARGS)
 
 test: bootstrap
 	$(PY) -m pytest test examples/vibro_examples/test $(ARGS)

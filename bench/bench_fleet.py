@@ -50,7 +50,7 @@ def measure(count: int, seconds: float, warmup: float) -> dict:
         (time.monotonic(), m.clock.sec + 1e-9 * m.clock.nanosec)), 10)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    proc = subprocess.Popen([str(Path(sys.executable).parent / "fleet"), "--robots", str(count),
+    proc = subprocess.Popen([str(Path(sys.executable).parent / "vibro-fleet"), "--robots", str(count),
                              "--ros-args", "-p", "status_period:=0.0"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
     try:

@@ -74,7 +74,7 @@ class Listener(Node):
 
 
 def sim_command() -> list[str]:
-    script = Path(sys.executable).parent / "sim"
+    script = Path(sys.executable).parent / "vibro-sim"
     return [str(script)] if script.is_file() else [sys.executable, "-m", "vibro_ros.ros.sim_node"]
 
 

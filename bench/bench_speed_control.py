@@ -149,10 +149,10 @@ def run_case(scenario: Path, csv: Path, mu_factor: float, settle: float, segment
     params = load_scenario(scenario).params
     bin_dir = Path(sys.executable).parent
     ros = ["-r", f"__ns:={NAMESPACE}"]
-    sim = [str(bin_dir / "sim"), "--ros-args", "--params-file", str(scenario),
+    sim = [str(bin_dir / "vibro-sim"), "--ros-args", "--params-file", str(scenario),
            "-p", f"mu_s:={params.mu_s * mu_factor!r}", "-p", f"mu_k:={params.mu_k * mu_factor!r}",
            "-p", "status_period:=0.0", "-p", "real_time_factor:=1.0", *ros]
-    controller = [str(bin_dir / "speed_controller"), "--ros-args", "-p", "use_sim_time:=true",
+    controller = [str(bin_dir / "vibro-speed-controller"), "--ros-args", "-p", "use_sim_time:=true",
                   "-p", f"speed_map:={csv}", "-p", "diagnostics_rate:=10.0", *ros]
     rclpy.init()
     node, procs = Bench(), []

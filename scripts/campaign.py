@@ -60,7 +60,9 @@ class Procs:
 
     def start(self, program: str, *args: str, env: dict[str, str] | None = None
               ) -> subprocess.Popen:
-        proc = subprocess.Popen([str(BIN / program), *args], cwd=self.workdir, text=True,
+        # The attacks name the ROS names (sim, speed_controller); on PATH: vibro-sim, ...
+        exe = program if program.startswith("vibro-") else "vibro-" + program.replace("_", "-")
+        proc = subprocess.Popen([str(BIN / exe), *args], cwd=self.workdir, text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 env={**os.environ, **(env or {})})
         self.started.append(proc)

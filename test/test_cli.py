@@ -17,6 +17,20 @@ from vibro_ros.exceptions import ConfigError
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def test_every_program_on_the_path_has_the_vibro_prefix():
+    """pip puts the console scripts on the venv's PATH: none may take a generic name (`play`
+    would shadow SoX's); the ROS names are for `ros2 run` (test/ros/test_package_build.py)."""
+    from importlib.metadata import distribution
+    names = {ep.name for ep in distribution("vibro_ros").entry_points
+             if ep.group == "console_scripts"}
+    assert {"vibro-sim", "vibro-drive", "vibro-fleet", "vibro-speed-controller", "vibro-record",
+            "vibro-play", "vibro-recover", "vibro-run"} <= names
+    assert all(name.startswith("vibro-") for name in names), sorted(names)
+    bin_dir = Path(sys.executable).parent
+    assert all((bin_dir / name).is_file() for name in names)
+    assert not any((bin_dir / n).exists() for n in ("sim", "drive", "play", "speed_controller"))
+
+
 def strict(text: str):
     def refuse(token):
         raise ValueError(f"{token} is not JSON")

@@ -84,10 +84,10 @@ def test_rcl_errors_lose_their_source_locations():
 # exit 0 without a traceback every time. (Signals during Python's start-up, before the program
 # installed its handlers, get Python's default behaviour.)
 INTERRUPTED = [
-    ("sim", ["--ros-args", "-p", "real_time_factor:=0.0", "-p", "status_period:=0.0"], 4),
-    ("sim", ["--executor", "events", "--ros-args", "-p", "real_time_factor:=0.0"], 3),
-    ("sim", ["--ros-args", "-p", "real_time_factor:=1.0"], 3),
-    ("drive", [], 3),
+    ("vibro-sim", ["--ros-args", "-p", "real_time_factor:=0.0", "-p", "status_period:=0.0"], 4),
+    ("vibro-sim", ["--executor", "events", "--ros-args", "-p", "real_time_factor:=0.0"], 3),
+    ("vibro-sim", ["--ros-args", "-p", "real_time_factor:=1.0"], 3),
+    ("vibro-drive", [], 3),
 ]
 
 
@@ -114,5 +114,5 @@ def test_interrupted_at_random_moments_every_executable_exits_cleanly(ros_env, p
         out = first + out
         assert proc.returncode == 0, f"run {run}, signal {sig}: {out}"
         assert "Traceback" not in out and "RCLError" not in out, f"run {run}: {out}"
-        if program == "sim":
+        if program == "vibro-sim":
             assert "stopped at sim time" in out, out

@@ -59,7 +59,7 @@ def stop(proc: subprocess.Popen, signum: int) -> tuple[int, str, float]:
 @pytest.fixture
 def busy_sim(ros_env):
     """A sim in its own namespace stepping as fast as it can (topics that never go quiet)."""
-    proc = popen("sim", ros_env, "--ros-args", "-r", f"__ns:={NS}", "-p", "real_time_factor:=0.0",
+    proc = popen("vibro-sim", ros_env, "--ros-args", "-r", f"__ns:={NS}", "-p", "real_time_factor:=0.0",
                  "-p", "publish_clock:=false")
     read_until(proc, "vibro_sim")
     yield proc
@@ -76,7 +76,7 @@ def assert_clean(code: int, out: str) -> None:
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_record_stops_at_the_signal_while_topics_are_busy(tmp_path, ros_env, busy_sim, signum):
     bag = tmp_path / "bag"
-    proc = popen("record", ros_env, "-o", str(bag), "--namespace", NS)
+    proc = popen("vibro-record", ros_env, "-o", str(bag), "--namespace", NS)
     read_until(proc, f"receiving {NS}/odom")  # data flows (subscribing alone is not enough)
     code, out, took = stop(proc, signum)
     assert_clean(code, out)
@@ -90,7 +90,7 @@ def test_record_interrupted_at_random_moments_exits_cleanly(tmp_path, ros_env, b
     rng = random.Random(7)
     for run in range(4):
         bag = tmp_path / f"bag{run}"
-        proc = popen("record", ros_env, "-o", str(bag), "--namespace", NS)
+        proc = popen("vibro-record", ros_env, "-o", str(bag), "--namespace", NS)
         read_until(proc, "recording to")
         time.sleep(rng.uniform(0.0, 1.5))  # the random moment itself, not a DDS wait
         code, out, _ = stop(proc, rng.choice([signal.SIGINT, signal.SIGINT, signal.SIGTERM]))
@@ -101,7 +101,7 @@ def test_record_interrupted_at_random_moments_exits_cleanly(tmp_path, ros_env, b
 def test_play_interrupted_at_random_moments_exits_cleanly(ros_env):
     rng = random.Random(11)
     for run in range(5):
-        proc = popen("play", ros_env, str(SAMPLE), "--loop", "--rate", "4")
+        proc = popen("vibro-play", ros_env, str(SAMPLE), "--loop", "--rate", "4")
         read_until(proc, "playing")
         time.sleep(rng.uniform(0.0, 1.5))  # the random moment itself, not a DDS wait
         code, out, _ = stop(proc, rng.choice([signal.SIGINT, signal.SIGINT, signal.SIGTERM]))
@@ -112,11 +112,11 @@ def test_play_interrupted_at_random_moments_exits_cleanly(ros_env):
 def test_record_overwrite_refuses_a_bag_the_sim_is_recording(tmp_path, ros_env):
     """The attack: the sim records in-process to P, then `record -o P --overwrite`."""
     bag = tmp_path / "live"
-    sim = popen("sim", ros_env, "--ros-args", "-r", f"__ns:={NS}_live", "-p", f"record:={bag}",
+    sim = popen("vibro-sim", ros_env, "--ros-args", "-r", f"__ns:={NS}_live", "-p", f"record:={bag}",
                 "-p", "publish_clock:=false")
     try:
         read_until(sim, "vibro_sim")
-        rec = subprocess.run([str(VENV_BIN / "record"), "-o", str(bag), "--overwrite"],
+        rec = subprocess.run([str(VENV_BIN / "vibro-record"), "-o", str(bag), "--overwrite"],
                              env=ros_env, cwd=REPO_ROOT, text=True, capture_output=True,
                              timeout=TIMEOUT)
         assert rec.returncode == 2 and "being recorded now" in rec.stderr, rec.stderr

@@ -48,8 +48,8 @@ def diagnostics_values(msg) -> dict[str, str]:
 
 
 def sim_command() -> list[str]:
-    """The installed ``sim`` script next to this interpreter, else ``python -m``."""
-    script = Path(sys.executable).parent / "sim"
+    """The installed ``vibro-sim`` script next to this interpreter, else ``python -m``."""
+    script = Path(sys.executable).parent / "vibro-sim"
     if script.is_file():
         return [str(script)]
     return [sys.executable, "-m", "vibro_ros.ros.sim_node"]

@@ -97,7 +97,7 @@ def test_a_fleet_tick_past_its_deadline_stops_with_the_robots_together(fleet):
 
 
 def test_fleet_process_stamps_agree_with_clock(executor, probe, spin_until, wait_matched, ros_env):
-    script = Path(sys.executable).parent / "fleet"
+    script = Path(sys.executable).parent / "vibro-fleet"
     subs = [probe.listen("/clock", Clock), probe.listen(f"/{PREFIX}1/odom", Odometry),
             probe.listen(f"/{PREFIX}3/odom", Odometry)]
     proc = subprocess.Popen([str(script), "--robots", "3", "--prefix", PREFIX,

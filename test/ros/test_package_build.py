@@ -16,6 +16,8 @@ import pytest
 REPO_ROOT = Path(__file__).resolve().parents[2]
 VENV_BIN = Path(sys.executable).parent
 EXECUTABLES = ("sim", "drive", "record", "play")
+# `ros2 run vibro_ros NAME` names; on the venv's PATH the same programs are vibro-NAME.
+ROS_NAMES = {"sim", "drive", "fleet", "speed_controller", "record", "play", "recover"}
 NOT_SOURCE = ("build", "install", "log", "bags", "__pycache__", "*.egg-info", ".*")
 
 
@@ -54,6 +56,18 @@ def test_install_layout(workspace):
         assert exe.is_file() and os.access(exe, os.X_OK), exe
         shebang = exe.read_text().splitlines()[0]
         assert Path(shebang[2:].strip()).parent == VENV_BIN, f"{exe} runs {shebang!r}"
+
+
+def test_lib_has_the_ros_names_and_the_tools(workspace):
+    """lib/vibro_ros (what `ros2 run` searches) has the ROS names, no vibro-sim twin; the
+    tools (vibro-run, ...) have their one name there too; no bin/ on the workspace's PATH."""
+    prefix = workspace / "install" / "vibro_ros"
+    names = {p.name for p in (prefix / "lib" / "vibro_ros").iterdir()}
+    others = names - ROS_NAMES
+    assert ROS_NAMES <= names, sorted(names)
+    assert others and all(n.startswith("vibro-") for n in others), sorted(others)
+    assert not {"vibro-" + n.replace("_", "-") for n in ROS_NAMES} & names, sorted(names)
+    assert not (prefix / "bin").exists()
 
 
 def test_ament_index_resolves_the_installed_package(workspace, ros_env):

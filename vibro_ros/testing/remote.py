@@ -1,4 +1,4 @@
-"""The cross-process harness: the sim as a subprocess (the installed ``sim`` program, as a
+"""The cross-process harness: the sim as a subprocess (the installed ``vibro-sim`` program, as a
 user runs it), observed and driven from the test over DDS with the helpers of the in-process
 harness.
 
@@ -37,8 +37,8 @@ DIAGNOSTICS_RATE = 10.0      # [Hz] wall: how soon the test learns of a model fa
 
 
 def sim_command() -> list[str]:
-    """The ``sim`` script next to this interpreter, else ``python -m vibro_ros.ros.sim_node``."""
-    script = Path(sys.executable).parent / "sim"
+    """The ``vibro-sim`` script next to this interpreter, else ``python -m vibro_ros.ros.sim_node``."""
+    script = Path(sys.executable).parent / "vibro-sim"
     if script.is_file():
         return [str(script)]
     return [sys.executable, "-m", "vibro_ros.ros.sim_node"]
