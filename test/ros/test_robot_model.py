@@ -6,6 +6,8 @@ and both against the hinge positions of the model's own markers."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 import xml.etree.ElementTree as ET
 
@@ -92,6 +94,23 @@ def test_urdf_is_a_tree_of_the_body_legs_and_feet(default_params):
     assert links - set(children) == {"robot1/base_link"}          # the root
     assert float(root.find("link/inertial/mass").get("value")) == default_params.m1
 
+
+
+@pytest.mark.parametrize("foot_mass", [1.0, 0.25, 0.0])
+def test_the_urdf_weighs_what_the_scenario_does(default_params, foot_mass):
+    # every link with mass has an inertial: body m1 plus feet foot_mass (legs are massless)
+    params = dataclasses.replace(default_params, foot_mass=foot_mass)
+    root = ET.fromstring(urdf(robot_model(params)))
+    masses = {link.get("name"): float(link.find("inertial/mass").get("value"))
+              for link in root.iter("link") if link.find("inertial") is not None}
+    assert sum(masses.values()) == pytest.approx(params.m1 + params.foot_mass, rel=1e-12)
+    assert masses.get("feet", 0.0) == foot_mass
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is not None:   # a proper inertia: positive, and the triangle inequality
+            i = inertial.find("inertia")
+            ixx, iyy, izz = (float(i.get(k)) for k in ("ixx", "iyy", "izz"))
+            assert min(ixx, iyy, izz) > 0 and ixx + iyy >= izz and iyy + izz >= ixx
 
 def test_joints_are_zero_at_rest_and_close_the_loop_in_motion(default_params):
     model = robot_model(default_params)

@@ -63,11 +63,13 @@ class Joint:
 @dataclass(frozen=True)
 class RobotModel:
     """The tree of one robot: ``joints`` in JOINT_NAMES order, the rest geometry, the body's
-    mass [kg] and drawing sizes [m]."""
+    and the feet's masses [kg] (the legs are massless springs in the model) and drawing sizes
+    [m]."""
 
     joints: tuple[Joint, ...]
     geometry: RestGeometry
     mass: float
+    feet_mass: float
     body_length: float
     feet_length: float
     feet_offset: float          # x of the feet plate's centre in the feet frame (origin at A) [m]
@@ -118,8 +120,14 @@ def robot_model(params: Params) -> RobotModel:
         Joint("leg2_spring", "prismatic", "leg2_link", "leg2_end", (0.0, -g.l20), 0.0, (0, 0, -1),
               (-g.l20, g.l20)),
     )
-    return RobotModel(joints=joints, geometry=g, mass=params.m1, body_length=max(span, 0.05) + 0.04,
-                      feet_length=span + 0.02, feet_offset=0.5 * (g.a0x - g.b0x))
+    return RobotModel(joints=joints, geometry=g, mass=params.m1, feet_mass=params.foot_mass,
+                      body_length=max(span, 0.05) + 0.04, feet_length=span + 0.02,
+                      feet_offset=0.5 * (g.a0x - g.b0x))
+
+
+def total_mass(model: RobotModel) -> float:
+    """Mass of the robot [kg]: the body's and the feet's (what the URDF's inertials add up to)."""
+    return model.mass + model.feet_mass
 
 
 def joint_positions(model: RobotModel, state: State) -> tuple[float, ...]:
@@ -159,6 +167,15 @@ def _visual(geometry: str, xyz: tuple[float, float, float], color: str) -> str:
             f'<geometry>{geometry}</geometry><material name="{color}"/></visual>\n')
 
 
+def _inertial(mass: float, xyz: tuple[float, float, float],
+              size: tuple[float, float, float]) -> str:
+    """An inertial: ``mass`` [kg] spread as a solid box of ``size`` [m] centred at ``xyz``."""
+    (x, y, z), (lx, ly, lz), m = xyz, size, mass
+    return (f'    <inertial><mass value="{m!r}"/><origin xyz="{x!r} {y!r} {z!r}" rpy="0 0 0"/>'
+            f'<inertia ixx="{m * (ly * ly + lz * lz) / 12!r}" iyy="{m * (lx * lx + lz * lz) / 12!r}" '
+            f'izz="{m * (lx * lx + ly * ly) / 12!r}" ixy="0" ixz="0" iyz="0"/></inertial>\n')
+
+
 def _box(x: float, y: float, z: float) -> str:
     return f'<box size="{x!r} {y!r} {z!r}"/>'
 
@@ -174,7 +191,9 @@ def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
 
     Visuals: the body a box on D, each leg a tube from D and a rod from its lower hinge (they
     overlap and slide as the leg's length changes), the feet a plate under hinges A and B.
-    The body carries the mass m1 [kg] (inertia of the drawn box); massless feet have none.
+    Every link with mass has an inertial (inertia of its drawn box), so the URDF's mass is the
+    robot's (:func:`total_mass`): the body m1 [kg], the feet foot_mass [kg] (massless feet,
+    foot_mass = 0, have none); the legs are massless springs.
     """
     g = model.geometry
     links = {
@@ -190,12 +209,11 @@ def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
         "leg2_end": _visual(_cylinder(TUBE_FRACTION * g.l20), (0, 0, 0.5 * TUBE_FRACTION * g.l20),
                             "leg2"),
     }
-    lx, ly, lz = model.body_length, BODY_WIDTH, BODY_HEIGHT
-    m = model.mass
-    links[BASE_LINK] += (
-        f'    <inertial><mass value="{m!r}"/><origin xyz="0 0 0" rpy="0 0 0"/>'
-        f'<inertia ixx="{m * (ly * ly + lz * lz) / 12!r}" iyy="{m * (lx * lx + lz * lz) / 12!r}" '
-        f'izz="{m * (lx * lx + ly * ly) / 12!r}" ixy="0" ixz="0" iyz="0"/></inertial>\n')
+    links[BASE_LINK] += _inertial(model.mass, (0.0, 0.0, 0.0),
+                                  (model.body_length, BODY_WIDTH, BODY_HEIGHT))
+    if model.feet_mass > 0.0:
+        links["feet"] += _inertial(model.feet_mass, (model.feet_offset, 0.0, -0.5 * FOOT_THICKNESS),
+                                   (model.feet_length, FOOT_WIDTH, FOOT_THICKNESS))
     parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(ROBOT_NAME)}>\n']
     for name, (r, gr, b, a) in COLORS.items():
         parts.append(f'  <material name="{name}"><color rgba="{r} {gr} {b} {a}"/></material>\n')
