@@ -36,7 +36,7 @@ from rclpy.utilities import remove_ros_args
 
 from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.process import RosProcess
-from vibro_ros.recording.derive import stamp_reader
+from vibro_ros.recording.derive import MalformedMessage, stamp_reader
 from vibro_ros.recording.qos import QosProfile
 from vibro_ros.recording.recorder import Recorder, resolve_topic
 from vibro_ros.recording.schema import normalize_type_name
@@ -49,6 +49,7 @@ SIM_TOPICS = ("/tf", "robot_description", "wrench", "odom", "contact", "friction
               "contact_mode", "joint_states", "robot_markers", "/diagnostics", "/clock")
 NODE_NAME = "vibro_record"
 TAKE_LIMIT = 0.25  # [s] at most this long after the stop signal taking already delivered messages
+LOG_THROTTLE = 2.0  # [s] between two warnings about malformed messages
 
 
 def import_message(type_name: str) -> type:
@@ -95,6 +96,7 @@ class RecordNode(Node):
         self.skipped: set[str] = set()
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.receiving: set[str] = set()
+        self.failed: RecordingError | None = None   # a write failed: the recording ends
         self.discover_callback()
         self.discovery_timer = self.create_timer(options.poll, self.discover_callback)
         self.get_logger().info(f"recording to {options.output}: {', '.join(self.wanted)}")
@@ -137,11 +139,23 @@ class RecordNode(Node):
     def message_callback(self, topic: str, stamp: Callable[[bytes], int | None] | None,
                          now: Callable[[], int], data: bytes,
                          info: dict[str, int]) -> None:
-        """Record one payload: publish_time is its header stamp, else when it was sent."""
-        published = stamp(data) if stamp is not None else None
+        """Record one payload: publish_time is its header stamp, else when it was sent. A
+        payload that is no serialization of its type (anyone on the domain can send any
+        bytes) is recorded as it came, counted and logged (throttled): the bag stays complete."""
+        malformed = False
+        try:
+            published = stamp(data) if stamp is not None else None
+        except MalformedMessage as err:
+            malformed, published = True, None
+            self.get_logger().warning(f"recording a malformed message on {topic} as it came: "
+                                      f"{err}", throttle_duration_sec=LOG_THROTTLE)
         if published is None:
             published = info["source_timestamp"]
-        self.recorder.record_raw(topic, data, now(), published)
+        try:
+            self.recorder.record_raw(topic, data, now(), published, malformed=malformed)
+        except RecordingError as err:   # the bag cannot be written on (a full disk)
+            self.failed = err
+            return
         if topic not in self.receiving:
             # Once per topic: tells the user (and the tests) that data flows, not only that
             # the subscription exists (DDS matching takes a moment after subscribing).
@@ -167,6 +181,10 @@ class RecordNode(Node):
         self.recorder.close()
         received, written = self.recorder.received(), self.recorder.written()
         summary = ", ".join(f"{t}: {written.get(t, 0)}" for t in received)
+        malformed = self.recorder.malformed()
+        if malformed:
+            summary += (f"; {sum(malformed.values())} malformed, recorded as they came ("
+                        + ", ".join(f"{t}: {n}" for t, n in malformed.items()) + ")")
         logger = self.get_logger() if self.context.ok() else rclpy.logging.get_logger(NODE_NAME)
         level = logger.info if received == written else logger.error
         level(f"bag {self.options.output} closed, {sum(written.values())} messages ({summary})")
@@ -258,8 +276,9 @@ def record(argv: list[str]) -> int:
             executor = SingleThreadedExecutor()
             executor.add_node(node)
             try:
-                process.spin(executor)  # until SIGINT/SIGTERM
-                node.take_delivered(executor)
+                process.spin(executor, until=lambda: node.failed is not None)  # or SIGINT/SIGTERM
+                if node.failed is None:
+                    node.take_delivered(executor)
             except ExternalShutdownException:
                 pass
             finally:
@@ -271,6 +290,9 @@ def record(argv: list[str]) -> int:
                     return 1
                 finally:
                     node.destroy_node()
+            if node.failed is not None:
+                print(f"record: {node.failed}", file=sys.stderr)
+                return 1
     except ConfigError as err:
         print(f"record: {err}", file=sys.stderr)
         return 2

@@ -34,7 +34,8 @@ from typing import Any, Callable, NamedTuple
 
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.cdr import CdrEncoders
-from vibro_ros.recording.derive import ODOMETRY, TF_MESSAGE, TF_QOS, TF_TOPIC, tf_from_odometry
+from vibro_ros.recording.derive import (ODOMETRY, TF_MESSAGE, TF_QOS, TF_TOPIC, MalformedMessage,
+                                       tf_from_odometry)
 from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
 from vibro_ros.recording.writer import BagOptions, BagWriter
 
@@ -140,6 +141,7 @@ class Recorder:
         self._entries: dict[str, _Entry] = {}
         self._pending: deque[Any] = deque()
         self._received: dict[str, int] = {}
+        self._malformed: dict[str, int] = {}   # recorded as they came; nothing derived
         self._wake = threading.Event()
         self._stop = False
         self._thread: threading.Thread | None = None
@@ -222,14 +224,29 @@ class Recorder:
     __call__ = record
 
     def record_raw(self, topic: str, data: bytes, log_time_ns: int,
-                   publish_time_ns: int | None = None, type_name: object | None = None) -> None:
-        """Record serialized CDR bytes (e.g. a raw DDS payload); the topic must be known or typed."""
+                   publish_time_ns: int | None = None, type_name: object | None = None,
+                   malformed: bool = False) -> None:
+        """Record serialized CDR bytes (e.g. a raw DDS payload); the topic must be known or
+        typed. ``malformed``: the caller found the bytes unreadable (they are recorded as
+        they came, counted, and nothing is derived from them)."""
         entry = self._entries.get(topic)
         if entry is None:
             if type_name is None:
                 raise RecordingError(f"topic {topic!r} has no type: add_topic() it or pass type_name")
             entry = self._register(topic, normalize_type_name(type_name), None, None)
-        self._push(entry, data, log_time_ns, log_time_ns if publish_time_ns is None else publish_time_ns)
+        if malformed:
+            self.note_malformed(entry.name)
+        self._push(entry, data, log_time_ns, log_time_ns if publish_time_ns is None else publish_time_ns,
+                   derive=not malformed)
+
+    def note_malformed(self, topic: str) -> None:
+        """Count a message of ``topic`` (absolute) whose bytes are no serialization of its
+        type: it is recorded as it came, and nothing is derived from it."""
+        self._malformed[topic] = self._malformed.get(topic, 0) + 1
+
+    def malformed(self) -> dict[str, int]:
+        """Malformed messages per topic (recorded as they came, see :meth:`note_malformed`)."""
+        return dict(self._malformed)
 
     def received(self) -> dict[str, int]:
         """Messages handed to the recorder per topic (derived /tf counted under /tf)."""
@@ -305,7 +322,8 @@ class Recorder:
             self._enqueue(QueuedTopic(TF_TOPIC, TF_MESSAGE, TF_QOS))
         return entry
 
-    def _push(self, entry: _Entry, data: bytes, log_time: int, publish_time: int) -> None:
+    def _push(self, entry: _Entry, data: bytes, log_time: int, publish_time: int,
+              derive: bool = True) -> None:
         if self._error is not None or self._state != "open":
             self._check()
         if publish_time < 0:
@@ -313,10 +331,15 @@ class Recorder:
         self._received[entry.name] += 1
         now = time.monotonic()
         self._pending.append(QueuedMessage(entry.name, data, log_time, publish_time, now))
-        if entry.tf_source and self.derive_tf:
-            self._received[TF_TOPIC] += 1
-            self._pending.append(QueuedMessage(TF_TOPIC, tf_from_odometry(data), log_time,
-                                               publish_time, now))
+        if entry.tf_source and self.derive_tf and derive:
+            try:
+                tf = tf_from_odometry(data)
+            except MalformedMessage:   # (a raw payload from outside) no /tf from it
+                self.note_malformed(entry.name)
+                tf = None
+            if tf is not None:
+                self._received[TF_TOPIC] += 1
+                self._pending.append(QueuedMessage(TF_TOPIC, tf, log_time, publish_time, now))
         self._after_enqueue()
 
     def _enqueue(self, item: Any) -> None:
