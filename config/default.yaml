@@ -24,6 +24,7 @@
     ground_stiffness: 10000000.0  # floor under the body: compliant contact [N/m]
     ground_damping: 5000.0  # [N*s/m]; friction mu_s / mu_k as for the feet
     excitation:       # F1 = amplitude*sin(omega*t + phase) + offset [N]
+      model: force    # the ideal generator (the paper's); unbalanced: config/unbalanced.yaml
       x: {amplitude: 100.0, omega: 30.0, phase: 0.0, offset: 0.0}
       y: {amplitude: 100.0, omega: 30.0, phase: 0.0, offset: 0.0}
     allow_unstable: false

@@ -26,9 +26,8 @@ from vibro_ros.exceptions import WellPosednessError
 from vibro_ros.model import layout as L
 from vibro_ros.model.analysis import check_period, check_well_posed
 from vibro_ros.model.batch_result import BatchResult, window_steps
-from vibro_ros.model.events import contact_mode
 from vibro_ros.model.kernel import (LF_A, LF_FB, LF_P, LF_S, LI_M, LI_MS, NLF, NLI,
-                                    advance_lanes, record_lanes, run_lanes)
+                                    advance_lanes, record_lanes, run_lanes, start_lane)
 from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome, substeps
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import ENERGY_FLOOR
@@ -151,8 +150,7 @@ class BatchStepper:
             if j in self._refused:
                 self._M[j, L.OUTCOME] = -1
             else:
-                self._M[j, L.FEET] = contact_mode(0.0, self._S[j], self._M[j], self.P[j],
-                                                  self._A[j], 0.0, 0.0)
+                start_lane(self._F[j], self._I[j], 0.0, 0.0)
         self.count_liftoffs_from = 0.0
 
     def set_external_force(self, fx, fy) -> None:

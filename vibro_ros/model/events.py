@@ -18,12 +18,14 @@ from vibro_ros.model.layout import (BODY, BODY_FREE, BODY_RELEASED, BODY_SLIP_BA
                                     BODY_SLIP_FORWARD, BODY_STICK, ERR_FLIGHT, ERR_PAINLEVE,
                                     ERR_SHAPE, ERR_TOUCHDOWN, FEET, FK1, FK2, FLIGHT, FREE1,
                                     FREE2, FREE_KEEP, FREE_UNDEFINED, A0X, B0X, H, IMPACT, M1, MF,
-                                    MU_K, MU_S, OK, SHAPE_L1, SHAPE_L2, SHAPE_U, SHAPE_Y,
+                                    MUS_B, MUK_B, MUS_F, MUK_F, OK, SHAPE_L1, SHAPE_L2, SHAPE_U, SHAPE_Y,
                                     SLIP_BACKWARD, SLIP_FORWARD, STICK, STOP1, STOP2, STOP_FREE,
                                     STOP_LONG, STOP_SHORT, UM, LIFTOFFS, LIFT_FROM, LMIN1, NG,
-                                    LMIN2, LMAX1, LMAX2, FOLD, LFOLD)
+                                    LMIN2, LMAX1, LMAX2, FOLD, LFOLD, ZONE_F, ZONE_B)
+from vibro_ros.model.impacts import coulomb_tangential, stop_impulse
 from vibro_ros.model.physics import (F_ERR, F_FRICTION, F_L1, F_L2, F_NB, F_NORMAL, F_SLIP,
-                                     F_TB, NF, body_depth, copy_forces, forces_at,
+                                     F_TB, NF, body_depth, copy_forces, forces_at, kinetic_energy,
+                                     set_friction,
                                      spring_energy, switching_at)
 
 
@@ -54,7 +56,7 @@ def contact_mode(t, s, M, P, A, fx, fy):
     (massless feet: whose solved velocity agrees with it); FLIGHT if none is consistent."""
     F = _forces_as(t, s, M, P, A, fx, fy, np.int64(STICK))
     normal, friction = F[F_NORMAL], F[F_FRICTION]
-    if normal > 0.0 and abs(friction) <= P[MU_S] * normal:
+    if normal > 0.0 and abs(friction) <= A[MUS_F] * normal:
         return STICK
     first, second = (SLIP_BACKWARD, SLIP_FORWARD) if friction > 0.0 else (SLIP_FORWARD, SLIP_BACKWARD)
     if P[MF] != 0.0:
@@ -117,16 +119,6 @@ def massless_liftoff(t, s, M, P, A, fx, fy):
 
 
 @jit
-def _coulomb_tangential(vx, vz, P):
-    """Tangential velocity [m/s] after a plastic impact that stops the normal speed ``vz``
-    [m/s] (> 0): the tangential impulse is at most mu times the normal one, so ``vx`` stops
-    if mu_s allows, else loses mu_k*vz (the feet's touchdown and the body's landing)."""
-    if abs(vx) <= P[MU_S] * vz:
-        return 0.0
-    return vx - math.copysign(P[MU_K] * vz, vx)
-
-
-@jit
 def _feet_event(t, s, M, P, A, fx, fy, k):
     """Feet switching function ``k`` of the current feet mode fired at (t, s)."""
     mode = M[FEET]
@@ -166,7 +158,7 @@ def _feet_event(t, s, M, P, A, fx, fy, k):
     # Plastic impact with Coulomb friction: the normal impulse m_f*|vz| also brings a
     # tangential one of at most mu times it (stopping the feet if mu_s allows).
     vz, vx = abs(s[7]), s[6]
-    new_vx = _coulomb_tangential(vx, vz, P)
+    new_vx = coulomb_tangential(vx, vz, A[MUS_F], A[MUK_F])
     A[IMPACT] += 0.5 * P[MF] * (vz * vz + vx * vx - new_vx * new_vx)
     s[6], s[7] = new_vx, 0.0
     if _forces_as(t, s, M, P, A, fx, fy, np.int64(STICK))[F_NORMAL] <= 0.0:
@@ -191,11 +183,6 @@ def _liftoff(t, s, M, P, A, fx, fy):
 
 
 @jit
-def _kinetic(s, P):
-    return 0.5 * P[M1] * (s[2] * s[2] + s[3] * s[3]) + 0.5 * P[MF] * (s[6] * s[6] + s[7] * s[7])
-
-
-@jit
 def _body_landing(s, M, P, A):
     """The body's bottom lands on the floor: a plastic impact (the floor's compliance carries
     the load that follows, not the landing), with a Coulomb-bounded tangential impulse, as
@@ -203,56 +190,9 @@ def _body_landing(s, M, P, A):
     vz, vx = -s[3], s[2]
     if vz <= 0.0:
         return
-    new_vx = _coulomb_tangential(vx, vz, P)
+    new_vx = coulomb_tangential(vx, vz, A[MUS_B], A[MUK_B])
     A[IMPACT] += 0.5 * P[M1] * (vz * vz + vx * vx - new_vx * new_vx)
     s[2], s[3] = new_vx, 0.0
-
-
-@jit
-def _slip_impulse(s, P, ex, ey, rate, sigma):
-    """Axial impulse J of a plastic stop impact with the feet on the ground sliding in
-    direction ``sigma`` (+1 forward) during it: the ground's normal impulse J*ey, its
-    friction impulse mu_k*J*ey against the sliding. Returns (J, feet vx after), or (nan, 0)
-    where that sliding is not consistent."""
-    den = 1.0 / P[M1] + ex * (ex + sigma * P[MU_K] * ey) / P[MF]
-    if den <= 0.0:
-        return math.nan, 0.0
-    j = -rate / den
-    new_vx = s[6] + j * (-ex - sigma * P[MU_K] * ey) / P[MF]
-    if j * ey >= 0.0 and sigma * new_vx > 0.0:
-        return j, new_vx
-    return math.nan, 0.0
-
-
-@jit
-def _stop_impulse(s, M, P, ex, ey, rate):
-    """Plastic impact of a stop of feet of mass along the axis (ex, ey): the impulse J (on the
-    body +J*e, on the feet -J*e) that stops the rate along it. Feet on the ground take a
-    normal impulse (never pulling) and a Coulomb-bounded tangential one: sliding feet go on
-    sliding unless that is inconsistent, feet at rest stay if friction can hold them.
-    Returns (J, feet vx after, feet leave the ground)."""
-    m1, mf = P[M1], P[MF]
-    j_free = -rate / (1.0 / m1 + 1.0 / mf)
-    vxf_free = s[6] - j_free * ex / mf
-    if M[FEET] == FLIGHT:
-        return j_free, vxf_free, False
-    vxf = s[6]
-    # Feet held by friction (vxf -> 0): J = -m1*(rate + ex*vxf), ground impulse (Jt, J*ey).
-    j_hold = -m1 * (rate + ex * vxf)
-    hold = j_hold * ey >= 0.0 and abs(j_hold * ex - mf * vxf) <= P[MU_S] * j_hold * ey
-    first = 1.0 if vxf > 0.0 else -1.0
-    if vxf != 0.0:
-        j, new_vx = _slip_impulse(s, P, ex, ey, rate, first)
-        if not math.isnan(j):
-            return j, new_vx, False
-    if hold:
-        return j_hold, 0.0, False
-    for sigma in (first, -first):
-        j, new_vx = _slip_impulse(s, P, ex, ey, rate, sigma)
-        if not math.isnan(j):
-            return j, new_vx, False
-    # No contact impulse fits (the stop pulls the feet up): they leave the ground.
-    return j_free, vxf_free, True
 
 
 @jit
@@ -264,8 +204,8 @@ def _axis_impact(t, s, M, P, A, fx, fy, ex, ey, short):
     rate = ex * (s[2] - s[6]) + ey * (s[3] - s[7])
     if (rate >= 0.0) if short else (rate <= 0.0):
         return   # grazing: no approach speed into the stop
-    before = _kinetic(s, P)
-    j, new_vxf, leaves = _stop_impulse(s, M, P, ex, ey, rate)
+    before = kinetic_energy(s, P)
+    j, new_vxf, leaves = stop_impulse(s, M, P, A, ex, ey, rate)
     s[2] += j * ex / P[M1]
     s[3] += j * ey / P[M1]
     s[6] = new_vxf
@@ -282,7 +222,7 @@ def _axis_impact(t, s, M, P, A, fx, fy, ex, ey, short):
     if M[BODY] != BODY_FREE and M[BODY] != BODY_RELEASED:
         # The impulse changed the body's velocity: its floor friction state follows it.
         M[BODY] = _body_tangential(t, s, M, P, A, fx, fy)
-    A[IMPACT] += before - _kinetic(s, P)
+    A[IMPACT] += before - kinetic_energy(s, P)
 
 
 @jit
@@ -333,7 +273,7 @@ def _body_tangential(t, s, M, P, A, fx, fy):
     F = _forces_as(t, s, M, P, A, fx, fy, M[FEET])
     M[BODY] = keep
     nb, tb = F[F_NB], F[F_TB]
-    if abs(tb) <= P[MU_S] * nb:
+    if abs(tb) <= A[MUS_B] * nb:
         return BODY_STICK
     return BODY_SLIP_BACKWARD if tb > 0.0 else BODY_SLIP_FORWARD
 
@@ -373,7 +313,14 @@ def transition(t, s, M, P, A, fx, fy, index):
         return _stop_event(t, s, M, P, A, fx, fy, STOP1 if index < 5 else STOP2, (index - 3) % 2)
     if index < 10:
         return _body_event(t, s, M, P, A, fx, fy, index - 7)
-    return _stop_event(t, s, M, P, A, fx, fy, FOLD, index - 10)
+    if index < 12:
+        return _stop_event(t, s, M, P, A, fx, fy, FOLD, index - 10)
+    # A zone edge (12-13 the feet's, 14-15 the body's; even: the edge on the left): the
+    # friction coefficients change there; a mode they leave inconsistent switches at once
+    # (settle).
+    M[ZONE_F if index < 14 else ZONE_B] += -1 if index % 2 == 0 else 1
+    set_friction(P, M, A)
+    return OK
 
 
 @jit

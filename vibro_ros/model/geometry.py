@@ -50,12 +50,28 @@ def rest_geometry(p: Params) -> RestGeometry:
     l20 = math.sqrt(b0x * b0x + h * h)
     e1 = (a0x / l10, h / l10)
     e2 = (b0x / l20, h / l20)
-    # P1*e1 + P2*e2 = (0, m1*g): the legs alone carry the body's weight (eq. 13, exact).
+    # P1*e1 + P2*e2 = m1*(-gt, gn): the legs alone carry the body's weight (eq. 13, exact),
+    # on an incline both its components.
     det = e1[0] * e2[1] - e2[0] * e1[1]
-    weight = p.m1 * p.g
-    p1 = -e2[0] * weight / det
-    p2 = e1[0] * weight / det
+    gt, gn = gravity_components(p)
+    if gt == 0.0:
+        weight = p.m1 * p.g
+        p1 = -e2[0] * weight / det
+        p2 = e1[0] * weight / det
+    else:
+        wx, wy = -p.m1 * gt, p.m1 * gn
+        p1 = (wx * e2[1] - e2[0] * wy) / det
+        p2 = (e1[0] * wy - wx * e1[1]) / det
     return RestGeometry(a0x, b0x, h, l10, l20, e1, e2, p1, p2)
+
+
+def gravity_components(p: Params) -> tuple[float, float]:
+    """Gravity in the ground's axes [m/s^2]: (forward component -g*sin(incline), normal
+    magnitude g*cos(incline)); exactly (0, g) on level ground."""
+    a = p.ground.incline
+    if a == 0.0:
+        return 0.0, p.g
+    return -p.g * math.sin(a), p.g * math.cos(a)
 
 
 def free_lengths(p: Params, geo: RestGeometry, current: tuple[float, float]) -> tuple[float, float]:

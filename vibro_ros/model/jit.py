@@ -30,7 +30,8 @@ prange = numba.prange
 
 # The modules whose compiled code is cached together (constants of layout.py are compiled
 # into the others).
-KERNEL_FILES = ("jit.py", "layout.py", "physics.py", "events.py", "kernel.py")
+KERNEL_FILES = ("jit.py", "layout.py", "exciter.py", "physics.py", "impacts.py", "events.py",
+                "kernel.py")
 _HERE = Path(__file__).resolve().parent
 _STAMP = hashlib.sha256(b"".join((_HERE / name).read_bytes() for name in KERNEL_FILES)).hexdigest()
 # Compiler options: IEEE arithmetic (no fastmath: the regression is bit for bit); division

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from vibro_ros.model.events import settle, transition
+from vibro_ros.model.events import contact_mode, settle, transition
+from vibro_ros.model.exciter import advance_rotors
 from vibro_ros.model.jit import borrow, jit, jit_parallel, prange
 from vibro_ros.model.layout import (EVTOL, ERR_CHATTER, ERR_INVERTED, ERR_NONFINITE,
                                     ERR_PAINLEVE, EVENTS, FAIL_T, FEET, FX, FY, H, IMPACT,
@@ -25,12 +26,13 @@ from vibro_ros.model.layout import (EVTOL, ERR_CHATTER, ERR_INVERTED, ERR_NONFIN
                                     HSTIFF,
                                     STOP_FREE, BODY_FREE,
                                     OUTCOME, PERIOD, ROOT_ITERATIONS, STEPS, STICK, STOP1, STOP2,
-                                    BODY, FOLD)
+                                    BODY, FOLD, EXM, MUS_F, ROTORS, ROT_A1, ROT_W1, ROT_A2,
+                                    ROT_W2, STORED0)
 from vibro_ros.model.physics import (F_ERR, F_F1X, F_F1Y, F_FRICTION, F_L1, F_L2, F_NB, F_Q3, F_RY,
                                      F_NORMAL, F_S1, F_S2, F_SLIP, F_TB, NF, copy_forces,
                                      excitation, forces,
                                      forces_at, gravity_energy, kinetic_energy, rates,
-                                     spring_energy, switching, switching_at)
+                                     spring_energy, start_ground, switching, switching_at)
 
 # Rows of a lane's work space W (NW, NS): RK4 stages, trial states, the saved state.
 K1, K2, K3, K4, TMP, SNEW, SEV, SAVE = range(8)
@@ -74,7 +76,7 @@ def rk4(t, s, h, M, P, A, fx, fy, W, F, out):
     the rates at (t, s); ``F`` (NF,): scratch for the stages' forces. Returns the Painleve
     flag of the stages (0.0: none)."""
     half = 0.5 * h
-    ex, ey = excitation(P, t + half, fx, fy)      # k2 and k3 share their instant
+    ex, ey = excitation(P, A, t + half, fx, fy)      # k2 and k3 share their instant
     k1, k2, k3, k4, tmp = W[K1], W[K2], W[K3], W[K4], W[TMP]
     for i in range(NS):
         tmp[i] = s[i] + half * k1[i]
@@ -86,7 +88,7 @@ def rk4(t, s, h, M, P, A, fx, fy, W, F, out):
     copy_forces(forces(tmp, M, P, A, ex, ey), F)
     err += F[F_ERR]
     rates(tmp, M, P, F, k3)
-    ex, ey = excitation(P, t + h, fx, fy)
+    ex, ey = excitation(P, A, t + h, fx, fy)
     for i in range(NS):
         tmp[i] = s[i] + h * k3[i]
     copy_forces(forces(tmp, M, P, A, ex, ey), F)
@@ -204,7 +206,7 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 break
             if fresh:
                 copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
-                switching(S, M, P, F0, g0)
+                switching(S, M, P, A, F0, g0)
             rates(S, M, P, F0, k1)
             bad = F0[F_ERR] + rk4(t, S, h, M, P, A, fx, fy, W, Fs, s_new)
             if t + h == seg_end:   # the last RK4 stage's excitation is the one at seg_end
@@ -217,7 +219,7 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
                 # Finishing the period without switches would break the friction law, and
                 # looping on would never end: stop, saying where.
                 return _fail(S, M, A, W, Ms, As, np.int64(ERR_CHATTER), t)
-            switching(s_new, M, P, F1, g1)
+            switching(s_new, M, P, A, F1, g1)
             best_i = -1
             best_h = h
             for i in range(NG):
@@ -257,9 +259,11 @@ def step_period(S, M, A, P, fx, fy, W, GS, FB, CV, Ms, As):
             return _fail(S, M, A, W, Ms, As, np.int64(ERR_NONFINITE), t)
     M[STEPS] = steps + 1
     M[EVENTS] += events
+    if P[EXM] != 0.0:   # the rotors' closed-form motion restarts from the period's end
+        advance_rotors(P, A, t)
     if fresh:   # the period ended on a switch: forces at its end in the new modes
         copy_forces(forces_at(t, S, M, P, A, fx, fy), F0)
-        switching(S, M, P, F0, g0)
+        switching(S, M, P, A, F0, g0)
     CV[0], CV[1], CV[2] = 1.0, fx, fy
     return events
 
@@ -270,7 +274,7 @@ def record(S, M, A, P, fx, fy, events, row, d, F):
     ``F`` there (see :func:`forces_at`); ``d``: (NS,) work space."""
     t = M[STEPS] * P[PERIOD]
     rates(S, M, P, F, d)
-    limit = P[MU_S] * F[F_NORMAL]
+    limit = A[MUS_F] * F[F_NORMAL]
     mode = M[FEET]
     kinetic = kinetic_energy(S, P)
     spring = spring_energy(S, M, P, F)
@@ -287,6 +291,9 @@ def record(S, M, A, P, fx, fy, events, row, d, F):
     row[32], row[33], row[34] = F[F_NB], F[F_TB], M[BODY]
     row[35], row[36], row[37] = M[STOP1], M[STOP2], events
     row[38], row[39], row[40] = F[F_RY], M[FOLD], F[F_Q3]
+    row[41] = A[STORED0]
+    row[42] = P[ROTORS] if P[EXM] != 0.0 else 0.0
+    row[43], row[44], row[45], row[46] = A[ROT_A1], A[ROT_W1], A[ROT_A2], A[ROT_W2]
 
 
 @jit
@@ -318,6 +325,20 @@ def step_lane(F, I, fx, fy):
     if events >= 0:
         record(S, M, A, P, fx, fy, events, row, d, FB[0])
     return events
+
+
+@jit
+def start_lane(F, I, fx, fy):
+    """A lane whose state S was just set (feet at rest, t = 0): its ground intervals and
+    friction, the feet's consistent contact mode, and the stored energy the ledger audits
+    from. Returns the feet mode (FLIGHT: no ground contact)."""
+    S, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F, I)
+    start_ground(S, M, P, A)
+    M[FEET] = contact_mode(0.0, S, M, P, A, fx, fy)
+    Fs = FB[2]
+    copy_forces(forces_at(0.0, S, M, P, A, fx, fy), Fs)
+    A[STORED0] = kinetic_energy(S, P) + spring_energy(S, M, P, Fs) + gravity_energy(S, P)
+    return M[FEET]
 
 
 @jit

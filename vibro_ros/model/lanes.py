@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vibro_ros.model import layout as L
-from vibro_ros.model.geometry import rest_geometry
+from vibro_ros.model.geometry import gravity_components, rest_geometry
+from vibro_ros.model.ground import partition
 from vibro_ros.model.physics import forces_at
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
@@ -147,20 +148,56 @@ def lane_parameters(p: Params, period: float,
             lo, hi = p.stop_min_ratio * l0, p.stop_max_ratio * l0
             if p.stop_stiffness > 0.0:
                 values[f"free{i + 1}"] = min(max(values[f"free{i + 1}"], lo), hi)
+    gt, gn = gravity_components(p)
+    values.update(gn=gn, gt=gt)
+    edges, mus = partition(p.ground, p.mu_s, p.mu_k)
+    values["nedges"] = len(edges)
     for name, value in values.items():
         row[L.P_NAMES.index(name)] = value
+    row[L.EDGES:L.EDGES + len(edges)] = edges
+    for i, (mu_s, mu_k) in enumerate(mus):
+        row[L.ZMU + 2 * i], row[L.ZMU + 2 * i + 1] = mu_s, mu_k
+    set_excitation_row(row, ex)
     # Rounding of the preload balance, measured with the kernel's own arithmetic, so that the
     # rest state is an exact fixed point (no creep).
     F = forces_at(0.0, np.zeros(L.NS), np.zeros(L.NM, dtype=np.int64), row, np.zeros(L.NA),
                   0.0, 0.0)
-    row[L.RX] = F[0]
-    row[L.RY] = F[1] - p.m1 * p.g
+    row[L.RX] = F[0] - p.m1 * -gt if gt else F[0]
+    row[L.RY] = F[1] - p.m1 * p.g if gn == p.g else F[1] - p.m1 * gn
     return row
 
 
+def rotor_commands(p: Params, speeds) -> tuple[float, float]:
+    """The P[WC1], P[WC2] values of rotor speed command(s) ``speeds`` [rad/s] (one for all
+    rotors, or one per rotor) for ``p``'s unbalanced exciter; ValueError for a command the
+    exciter refuses (no unbalanced exciter, a wrong count, not finite, past max_speed)."""
+    u = p.excitation.unbalanced
+    if p.excitation.model != "unbalanced":
+        raise ValueError("rotor speed commands need excitation.model = unbalanced (it is "
+                         f"{p.excitation.model!r})")
+    values = [speeds] if isinstance(speeds, (int, float)) else list(speeds)
+    if len(values) not in (1, u.rotors):
+        raise ValueError(f"{len(values)} rotor speed commands for {u.rotors} rotor(s): give 1 "
+                         f"(all rotors) or {u.rotors}")
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"rotor speed command {v!r} is not a finite number")
+        if abs(v) > u.max_speed:
+            raise ValueError(f"rotor speed command {v!r} rad/s exceeds max_speed = "
+                             f"{u.max_speed:g} rad/s")
+    w1 = float(values[0])
+    return w1, float(values[-1]) if u.rotors == 2 else w1
+
+
 def set_excitation_row(row: np.ndarray, ex) -> None:
-    """Write the generator ``ex`` (an Excitation) into a lane's parameter row."""
+    """Write the exciter ``ex`` (an Excitation) into a lane's parameter row: the ideal
+    generator, or the unbalanced rotors with their speed commands set to ``ex.unbalanced.speed``."""
+    u = ex.unbalanced
     for slot, value in ((L.XA, ex.x.amplitude), (L.XW, ex.x.omega), (L.XP, ex.x.phase),
                         (L.XO, ex.x.offset), (L.YA, ex.y.amplitude), (L.YW, ex.y.omega),
-                        (L.YP, ex.y.phase), (L.YO, ex.y.offset)):
+                        (L.YP, ex.y.phase), (L.YO, ex.y.offset),
+                        (L.EXM, float(ex.model == "unbalanced")), (L.ROTORS, u.rotors),
+                        (L.ME, u.unbalance), (L.RDIR, u.direction), (L.TAU, u.time_constant),
+                        (L.WMAX, u.max_speed), (L.AMAX, u.max_acceleration), (L.WC1, u.speed),
+                        (L.WC2, u.speed)):
         row[..., slot] = value

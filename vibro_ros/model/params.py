@@ -13,74 +13,9 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from vibro_ros.exceptions import ConfigError
-
-
-@dataclass(frozen=True)
-class AxisExcitation:
-    """One axis of the built-in periodic force: ``amplitude*sin(omega*t + phase) + offset``.
-
-    Attributes
-    ----------
-    amplitude : float
-        Amplitude [N].
-    omega : float
-        Angular frequency [rad/s], >= 0.
-    phase : float
-        Phase at t = 0 [rad].
-    offset : float
-        Constant part [N].
-    """
-
-    amplitude: float = 0.0
-    omega: float = 0.0
-    phase: float = 0.0
-    offset: float = 0.0
-
-    def force(self, t: float) -> float:
-        """The force at a time.
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-
-        Returns
-        -------
-        float
-            amplitude*sin(omega*t + phase) + offset [N].
-        """
-        return self.amplitude * math.sin(self.omega * t + self.phase) + self.offset
-
-
-@dataclass(frozen=True)
-class Excitation:
-    """The built-in generator F1 = (F1x, F1y) acting on the body (paper axes).
-
-    Attributes
-    ----------
-    x : AxisExcitation
-        The forward component F1x.
-    y : AxisExcitation
-        The upward component F1y.
-    """
-
-    x: AxisExcitation = field(default_factory=AxisExcitation)
-    y: AxisExcitation = field(default_factory=AxisExcitation)
-
-    def force(self, t: float) -> tuple[float, float]:
-        """The generator's force at a time.
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-
-        Returns
-        -------
-        tuple of float, shape (2,)
-            (F1x, F1y) [N], paper axes.
-        """
-        return self.x.force(t), self.y.force(t)
+from vibro_ros.model.exciter import (EXCITER_MODELS, AxisExcitation, Excitation, Unbalanced,
+                                     validate_unbalanced)
+from vibro_ros.model.ground import Ground, validate_ground, zones_from_flat
 
 
 PAPER_EXCITATION = Excitation(
@@ -128,7 +63,9 @@ class Params:
         The floor's compliant, unilateral contact with the body's bottom [N/m], [N*s/m]
         (Coulomb friction mu_s/mu_k, exact stick/slip).
     excitation : Excitation
-        The built-in periodic force on the body (the generator).
+        The built-in exciter on the body (the ideal generator or the unbalanced rotors).
+    ground : Ground
+        The ground's incline and friction zones (:mod:`vibro_ros.model.ground`).
     allow_unstable : bool
         Run even if the rest state is not stable (explicit override).
 
@@ -160,6 +97,7 @@ class Params:
     ground_stiffness: float = 1.0e7
     ground_damping: float = 5000.0
     excitation: Excitation = PAPER_EXCITATION
+    ground: Ground = field(default_factory=Ground)
     allow_unstable: bool = False
 
     def __post_init__(self) -> None:
@@ -312,6 +250,17 @@ def _validate(p: Params) -> None:
             raise ConfigError(f"excitation.{axis}: |amplitude| + |offset| = {peak!r} N exceeds "
                               f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight "
                               "m1*g), more than the model can integrate")
+    if p.excitation.model not in EXCITER_MODELS:
+        raise ConfigError(f"parameter 'excitation.model' must be one of {', '.join(EXCITER_MODELS)}, "
+                          f"got {p.excitation.model!r}")
+    if not isinstance(p.excitation.unbalanced, Unbalanced):
+        raise ConfigError(f"parameter 'excitation.unbalanced' must be an Unbalanced, got "
+                          f"{p.excitation.unbalanced!r}")
+    validate_unbalanced(p.excitation.unbalanced,
+                        force_limit(p) if p.excitation.model == "unbalanced" else None)
+    if not isinstance(p.ground, Ground):
+        raise ConfigError(f"parameter 'ground' must be a Ground, got {p.ground!r}")
+    validate_ground(p.ground)
     hinge_height = p.l_db0 * math.sin(p.leg2_rest_angle)
     if p.body_clearance >= hinge_height:
         raise ConfigError(f"parameter 'body_clearance' = {p.body_clearance!r} m must be below the "
@@ -349,10 +298,16 @@ def params_to_flat(p: Params) -> dict[str, Any]:
     for axis in ("x", "y"):
         for fname in EXCITATION_FIELDS:
             flat[f"excitation.{axis}.{fname}"] = getattr(getattr(p.excitation, axis), fname)
+    flat["excitation.model"] = p.excitation.model
+    for fname in UNBALANCED_FIELDS:
+        flat[f"excitation.unbalanced.{fname}"] = getattr(p.excitation.unbalanced, fname)
+    flat["ground.incline"] = p.ground.incline
+    flat["ground.zones"] = p.ground.flat_zones()
     flat["allow_unstable"] = p.allow_unstable
     return flat
 
 
+UNBALANCED_FIELDS = tuple(f.name for f in dataclasses.fields(Unbalanced))
 MODEL_KEYS = frozenset(params_to_flat(Params()))
 
 
@@ -387,5 +342,7 @@ def params_from_flat(values: Mapping[str, Any], base: Params | None = None) -> P
                                                          flat[f"excitation.{axis}.{f}"])
                                       for f in EXCITATION_FIELDS})
     scalars = {name: flat[name] for name in SCALAR_RANGES}
-    return Params(excitation=Excitation(axes["x"], axes["y"]),
-                  allow_unstable=flat["allow_unstable"], **scalars)
+    rotors = Unbalanced(**{f: flat[f"excitation.unbalanced.{f}"] for f in UNBALANCED_FIELDS})
+    ground = Ground(incline=flat["ground.incline"], zones=zones_from_flat(flat["ground.zones"]))
+    return Params(excitation=Excitation(axes["x"], axes["y"], flat["excitation.model"], rotors),
+                  ground=ground, allow_unstable=flat["allow_unstable"], **scalars)

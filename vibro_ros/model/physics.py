@@ -23,7 +23,9 @@ from vibro_ros.model.layout import (A0X, B0X, BODY_FREE, BODY_RELEASED, BODY_SLI
                                     LMIN2, M1, MF, MU_K, MU_S, P1, P2, RX, RY, SHAPE_L1,
                                     SHAPE_L2, SLIP_FORWARD, STICK, STOP1, STOP2, STOP_FREE,
                                     STOP_LONG, STOP_SHORT, STOP_SHORT_RELEASED, UM, XA, XO, XP,
-                                    XW, YA, YO, YP, YW, BODY, FOLD, LFOLD)
+                                    XW, YA, YO, YP, YW, BODY, FOLD, LFOLD, EXM, ROT_T0, GN, GT,
+                                    MUS_F, MUK_F, MUS_B, MUK_B, NEDGES, EDGES, ZONE_F, ZONE_B, ZMU)
+from vibro_ros.model.exciter import rotors_force
 
 INF = math.inf
 # Entries of the forces tuple.
@@ -33,11 +35,15 @@ NF = 21
 
 
 @jit
-def excitation(P, t, fx, fy):
-    """(F1x, F1y) [N]: the built-in generator at ``t`` [s] plus the external force (fx, fy)."""
-    f1x = P[XA] * math.sin(P[XW] * t + P[XP]) + P[XO] + fx
-    f1y = P[YA] * math.sin(P[YW] * t + P[YP]) + P[YO] + fy
-    return f1x, f1y
+def excitation(P, A, t, fx, fy):
+    """(F1x, F1y) [N]: the built-in exciter at ``t`` [s] (the ideal generator, or the
+    unbalanced rotors from their state at A[ROT_T0]) plus the external force (fx, fy)."""
+    if P[EXM] == 0.0:
+        f1x = P[XA] * math.sin(P[XW] * t + P[XP]) + P[XO] + fx
+        f1y = P[YA] * math.sin(P[YW] * t + P[YP]) + P[YO] + fy
+        return f1x, f1y
+    rx, ry = rotors_force(P, A, t - A[ROT_T0])
+    return rx + fx, ry + fy
 
 
 @jit
@@ -120,7 +126,7 @@ def forces(s, M, P, A, f1x, f1y):
                 # Feet velocity v from the feet's force balance F_h(v) = -mu_k*sign(v)*N(v);
                 # the forces depend on v linearly through the dampers (du = vx1 - v).
                 sgn = 1.0 if fm == SLIP_FORWARD else -1.0
-                mk = P[MU_K] * sgn
+                mk = A[MUK_F] * sgn
                 chh = c1 * e1x * e1x + c2 * e2x * e2x
                 chv = c1 * e1x * e1y + c2 * e2x * e2y
                 den = chh + mk * chv
@@ -138,25 +144,25 @@ def forces(s, M, P, A, f1x, f1y):
                     l2dot -= e2x * slip
                 normal, friction = fv, fh
         else:
-            normal = fv + P[MF] * P[G]
+            normal = fv + P[MF] * P[GN]
             slip = s[6]
             if fm == STICK:
-                friction = fh
+                friction = fh - P[MF] * P[GT]   # the feet's own weight down the slope too
             elif fm == FLIGHT:
                 normal = friction = 0.0
             else:
-                friction = -P[MU_K] * normal * (1.0 if fm == SLIP_FORWARD else -1.0)
+                friction = -A[MUK_F] * normal * (1.0 if fm == SLIP_FORWARD else -1.0)
     bm = M[BODY]
     nb = tb = 0.0
     if bm != BODY_FREE and bm != BODY_RELEASED:
         d, dd = body_depth(P, s)
         nb = P[KG] * d + P[CG] * dd
         if bm == BODY_STICK:
-            tb = -(fh + f1x)
+            tb = -(fh + f1x + P[M1] * P[GT])
         elif bm == BODY_SLIP_FORWARD:
-            tb = -P[MU_K] * nb
+            tb = -A[MUK_B] * nb
         else:
-            tb = P[MU_K] * nb
+            tb = A[MUK_B] * nb
     return (fh, fv, normal, friction, slip, s1, s2, l1, l2, l1dot, l2dot, q1, q2, nb, tb,
             f1x, f1y, err, ry, dy, q3)
 
@@ -170,7 +176,9 @@ def stop_loss_rate(state, length, rate, lmin, lmax, ks, cs):
     d, dd = stop_depth(state, length, rate, lmin, lmax)
     if state == STOP_SHORT or state == STOP_LONG:
         return cs * dd * dd
-    return -ks * d * dd
+    # Never negative: RK4's trial states can put d or dd past zero, and a dissipation total
+    # must not decrease.
+    return max(-ks * d * dd, 0.0)
 
 
 @jit
@@ -178,7 +186,7 @@ def rates(s, M, P, F, out):
     """ds/dt into ``out`` from the state and its forces ``F`` (see :func:`forces`)."""
     fm = M[FEET]
     bm = M[BODY]
-    m1, g = P[M1], P[G]
+    m1, g, gt = P[M1], P[GN], P[GT]
     vx, vy = s[2], s[3]
     fh, fv, friction, slip = F[F_FH], F[F_FV], F[F_FRICTION], F[F_SLIP]
     f1x, f1y = F[F_F1X], F[F_F1Y]
@@ -195,7 +203,7 @@ def rates(s, M, P, F, out):
         ny += F[F_NB]
     out[0] = vx
     out[1] = vy
-    out[2] = 0.0 if bm == BODY_STICK else nx / m1
+    out[2] = 0.0 if bm == BODY_STICK else nx / m1 + gt
     out[3] = ny / m1 - g
     out[8] = power
     if massless:
@@ -211,9 +219,9 @@ def rates(s, M, P, F, out):
         if fm == STICK:
             out[4], out[5], out[6], out[7], out[10] = 0.0, 0.0, 0.0, 0.0, 0.0
         elif fm == FLIGHT:
-            out[4], out[5], out[6], out[7], out[10] = s[6], s[7], -fh / mf, -fv / mf - g, 0.0
+            out[4], out[5], out[6], out[7], out[10] = s[6], s[7], -fh / mf + gt, -fv / mf - g, 0.0
         else:
-            out[4], out[5], out[6], out[7] = s[6], 0.0, (friction - fh) / mf, 0.0
+            out[4], out[5], out[6], out[7] = s[6], 0.0, (friction - fh) / mf + gt, 0.0
             out[10] = -friction * s[6]
     if bm == BODY_SLIP_FORWARD or bm == BODY_SLIP_BACKWARD:
         out[10] += -F[F_TB] * vx
@@ -224,7 +232,7 @@ def rates(s, M, P, F, out):
         out[12] = 0.0
     else:
         d, dd = body_depth(P, s)
-        out[12] = -P[KG] * d * dd if bm == BODY_RELEASED else P[CG] * dd * dd
+        out[12] = max(-P[KG] * d * dd, 0.0) if bm == BODY_RELEASED else P[CG] * dd * dd
 
 
 @jit
@@ -243,7 +251,7 @@ def _stop_switching(state, length, rate, lmin, lmax, ks, cs, G, i):
 
 
 @jit
-def switching(s, M, P, F, G):
+def switching(s, M, P, A, F, G):
     """Switching functions of the modes ``M`` into ``G`` (NG,), from the forces ``F``;
     a part's state ends when its function goes from >= 0 to < 0 (+inf: not armed)."""
     fm = M[FEET]
@@ -253,7 +261,7 @@ def switching(s, M, P, F, G):
     elif fm == STICK:
         # Lift-off at N = -CONTACT_TOLERANCE*m1*g, not at 0, so that a landing accepted with
         # N ~ 0 starts with its lift-off function armed (>= 0).
-        limit = P[MU_S] * normal
+        limit = A[MUS_F] * normal
         G[0], G[1], G[2] = limit - friction, limit + friction, normal + P[UM]
     else:
         direction = 1.0 if fm == SLIP_FORWARD else -1.0
@@ -272,13 +280,25 @@ def switching(s, M, P, F, G):
     if bm == BODY_FREE:
         G[7], G[8], G[9] = s[1] + P[CLEAR], INF, INF
     elif bm == BODY_STICK:
-        G[7], G[8], G[9] = P[MU_S] * nb - tb, P[MU_S] * nb + tb, nb
+        G[7], G[8], G[9] = A[MUS_B] * nb - tb, A[MUS_B] * nb + tb, nb
     elif bm == BODY_RELEASED:
         d, dd = body_depth(P, s)
         G[7], G[8], G[9] = -(P[KG] * d + P[CG] * dd), d, INF
     else:
         direction = 1.0 if bm == BODY_SLIP_FORWARD else -1.0
         G[7], G[8], G[9] = direction * s[2], nb, INF
+    if P[NEDGES] == 0.0:
+        G[12], G[13], G[14], G[15] = INF, INF, INF, INF
+    else:
+        _zone_switching(P, M[ZONE_F], s[4], G, 12)
+        _zone_switching(P, M[ZONE_B], s[0], G, 14)
+
+
+@jit
+def _zone_switching(P, k, x, G, i):
+    """The edges left and right of ground interval ``k`` seen from ``x`` [m] (>= 0 inside)."""
+    G[i] = x - P[EDGES + k - 1] if k > 0 else INF
+    G[i + 1] = P[EDGES + k] - x if k < P[NEDGES] else INF
 
 
 @jit
@@ -312,14 +332,37 @@ def kinetic_energy(s, P):
 
 @jit
 def gravity_energy(s, P):
-    """Gravity potential relative to rest [J]."""
-    return P[G] * (P[M1] * s[1] + P[MF] * s[5])
+    """Gravity potential relative to rest [J] (on an incline the along-slope part too)."""
+    e = P[GN] * (P[M1] * s[1] + P[MF] * s[5])
+    if P[GT] != 0.0:
+        e -= P[GT] * (P[M1] * s[0] + P[MF] * s[4])
+    return e
+
+
+@jit
+def set_friction(P, M, A):
+    """The friction coefficients under the feet and the body from their ground intervals."""
+    f, b = ZMU + 2 * M[ZONE_F], ZMU + 2 * M[ZONE_B]
+    A[MUS_F], A[MUK_F], A[MUS_B], A[MUK_B] = P[f], P[f + 1], P[b], P[b + 1]
+
+
+@jit
+def start_ground(s, M, P, A):
+    """The ground intervals of the feet and the body at state ``s`` and their friction (a
+    lane's start: reset, reference solve)."""
+    for slot, x in ((ZONE_F, s[4]), (ZONE_B, s[0])):
+        k = 0
+        for i in range(int(P[NEDGES])):
+            if P[EDGES + i] <= x:
+                k = i + 1
+        M[slot] = k
+    set_friction(P, M, A)
 
 
 @jit
 def forces_at(t, s, M, P, A, fx, fy):
     """The forces tuple (see physics.forces) at time ``t`` with external force (fx, fy)."""
-    f1x, f1y = excitation(P, t, fx, fy)
+    f1x, f1y = excitation(P, A, t, fx, fy)
     return forces(s, M, P, A, f1x, f1y)
 
 
@@ -345,5 +388,5 @@ def switching_at(t, s, M, P, A, fx, fy, G):
     """Switching functions at (t, s) into ``G``; returns the Painleve flag."""
     F = np.empty(NF)
     copy_forces(forces_at(t, s, M, P, A, fx, fy), F)
-    switching(s, M, P, F, G)
+    switching(s, M, P, A, F, G)
     return F[F_ERR]

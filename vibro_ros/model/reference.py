@@ -21,7 +21,7 @@ from vibro_ros.model.events import contact_mode, settle, transition
 from vibro_ros.model.lanes import OK_OUTCOME, Outcome, lane_parameters, outcome
 from vibro_ros.model.params import Params
 from vibro_ros.model.physics import (derivative, forces_at, gravity_energy, kinetic_energy,
-                                     spring_energy, switching_at)
+                                     spring_energy, start_ground, switching_at)
 from vibro_ros.model.state import EnergyLedger, Mode
 
 # Events closer together than this are one chattering cluster; more than MAX_ZENO such
@@ -192,7 +192,10 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
     s[:4] = initial
     M = np.zeros(L.NM, dtype=np.int64)
     A = np.zeros(L.NA)
+    start_ground(s, M, P, A)
     M[L.FEET] = contact_mode(0.0, s, M, P, A, fx, fy)
+    F = forces_at(0.0, s, M, P, A, fx, fy)
+    initial = kinetic_energy(s, P) + spring_energy(s, M, P, F) + gravity_energy(s, P)
     G = np.empty(L.NG)
     t = 0.0
     out_s = np.full((len(t_eval), L.NS), np.nan)
@@ -253,5 +256,5 @@ def solve_reference(params: Params, duration: float, *, t_eval: np.ndarray | Non
                           spring=spring_energy(s, M, P, F), gravity=gravity_energy(s, P),
                           damper_loss=float(s[9]), friction_loss=float(s[10]),
                           impact_loss=float(A[L.IMPACT]), stop_loss=float(s[11]),
-                          ground_loss=float(s[12]))
+                          ground_loss=float(s[12]), initial=float(initial))
     return ReferenceResult(t_eval, out_s, out_mode, tuple(events), ledger, result, nfev, mode_time)

@@ -42,7 +42,7 @@ class BodyContact(enum.IntEnum):
 
 @dataclass(frozen=True)
 class EnergyLedger:
-    """Energy account since the last reset [J]; all zero at rest.
+    """Energy account since the last reset [J]; all zero from rest.
 
     Attributes
     ----------
@@ -59,10 +59,14 @@ class EnergyLedger:
     stop_loss, ground_loss : float
         Energy dissipated in the legs' end stops, and in the floor's contact damper under the
         body (its friction is in ``friction_loss``) [J].
+    initial : float
+        Stored energy (kinetic + spring + gravity) at the reset [J]: 0 from rest, the
+        initial kinetic energy after a reset with a velocity.
 
     Notes
     -----
-    ``residual`` = work_in - (stored + dissipated) is zero for an exact solution.
+    ``residual`` = work_in - (stored - initial + dissipated) is zero for an exact solution:
+    the audit is of the change since the reset. The dissipation totals never decrease.
     """
 
     work_in: float = 0.0
@@ -74,6 +78,7 @@ class EnergyLedger:
     impact_loss: float = 0.0
     stop_loss: float = 0.0
     ground_loss: float = 0.0
+    initial: float = 0.0
 
     @property
     def stored(self) -> float:
@@ -88,8 +93,8 @@ class EnergyLedger:
 
     @property
     def residual(self) -> float:
-        """work_in - stored - dissipated [J]: what the integration lost or made up."""
-        return self.work_in - self.stored - self.dissipated
+        """work_in - (stored - initial) - dissipated [J]: what the integration lost or made up."""
+        return self.work_in - (self.stored - self.initial) - self.dissipated
 
     def relative_residual(self) -> float:
         """|residual| relative to the largest energy flow in the ledger [-].
@@ -100,10 +105,11 @@ class EnergyLedger:
         Returns
         -------
         float
-            |residual| / max(|work_in|, dissipated, |kinetic|, |spring|, |gravity|, floor).
+            |residual| / max(|work_in|, dissipated, |kinetic|, |spring|, |gravity|,
+            |initial|, floor).
         """
         scale = max(abs(self.work_in), self.dissipated, abs(self.kinetic), abs(self.spring),
-                    abs(self.gravity), ENERGY_FLOOR)
+                    abs(self.gravity), abs(self.initial), ENERGY_FLOOR)
         return abs(self.residual) / scale
 
 
@@ -152,6 +158,11 @@ class State:
         State of the body's floor contact.
     leg_stops : tuple of StopState, shape (2,)
         End-stop states of leg 1 and leg 2.
+    rotor_angle : tuple of float
+        The unbalanced exciter's rotor angles [rad] in [0, 2*pi), each positive in its own
+        sense of rotation, 0 at the reset (one per rotor; () with the ideal generator).
+    rotor_speed : tuple of float
+        The rotors' speeds [rad/s], positive in their own sense (as ``rotor_angle``).
     """
 
     t: float
@@ -179,3 +190,5 @@ class State:
     body_friction_force: float = 0.0
     body_contact: BodyContact = BodyContact.CLEAR
     leg_stops: tuple[StopState, StopState] = (StopState.CLEAR, StopState.CLEAR)
+    rotor_angle: tuple[float, ...] = ()
+    rotor_speed: tuple[float, ...] = ()

@@ -13,11 +13,10 @@ import numpy as np
 from vibro_ros.exceptions import SimulationError, WellPosednessError
 from vibro_ros.model import layout as L
 from vibro_ros.model.analysis import check_period, check_well_posed
-from vibro_ros.model.events import contact_mode
 from vibro_ros.model.kernel import (LF_A, LF_CV, LF_D, LF_FB, LF_P, LF_ROW, LF_S, LI_M, LI_MS,
-                                    NLF, NLI, advance_lane, record_lane, step_lane)
+                                    NLF, NLI, advance_lane, record_lane, start_lane, step_lane)
 from vibro_ros.model.lanes import (OK_OUTCOME, Outcome, lane_parameters, outcome,
-                                   set_excitation_row, substeps)
+                                   rotor_commands, set_excitation_row, substeps)
 from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import BodyContact, EnergyLedger, Mode, State, StopState
 
@@ -80,7 +79,8 @@ def state_from_row(row) -> State:
     e = _new(EnergyLedger)
     e.__dict__.update(work_in=r[23], kinetic=r[24], spring=r[25], gravity=r[26],
                       damper_loss=r[27], friction_loss=r[28], impact_loss=r[29],
-                      stop_loss=r[30], ground_loss=r[31])
+                      stop_loss=r[30], ground_loss=r[31], initial=r[41])
+    n = int(r[42])
     s = _new(State)
     s.__dict__.update(t=r[0], x=r[1], y=r[2], vx=r[3], vy=r[4], ax=r[5], ay=r[6], feet_x=r[7],
                       feet_z=r[8], feet_vx=r[9], mode=_MODES[int(r[11])], normal_force=r[12],
@@ -89,7 +89,8 @@ def state_from_row(row) -> State:
                       applied_force=(r[19], r[20]), external_force=(r[21], r[22]), energy=e,
                       events=int(r[37]), feet_vz=r[10], body_normal_force=r[32],
                       body_friction_force=r[33], body_contact=_BODY[int(r[34])],
-                      leg_stops=(_STOPS[int(r[35])], _STOPS[int(r[36])]))
+                      leg_stops=(_STOPS[int(r[35])], _STOPS[int(r[36])]),
+                      rotor_angle=tuple(r[43:43 + 2 * n:2]), rotor_speed=tuple(r[44:44 + 2 * n:2]))
     return s
 
 
@@ -184,8 +185,7 @@ class Stepper:
         self._I[:] = 0
         self._P[:] = P
         self._S[:4] = (x, y, vx, vy)
-        self._M[L.FEET] = contact_mode(0.0, self._S, self._M, self._P, self._A, 0.0, 0.0)
-        if self._M[L.FEET] == L.FLIGHT:
+        if start_lane(self._F, self._I, 0.0, 0.0) == L.FLIGHT:
             raise SimulationError(f"the initial state (x={x}, y={y}, vx={vx}, vy={vy}) has no "
                                   "ground contact")
         if y + self.params.body_clearance < 0.0:
@@ -205,9 +205,29 @@ class Stepper:
         """
         if not isinstance(excitation, Excitation):
             raise TypeError(f"excitation must be an Excitation, got {excitation!r}")
+        old = self.params.excitation
         self.params = self.params.replace(excitation=excitation)
+        if excitation.model == "unbalanced" and old.model != "unbalanced":
+            self._A[L.ROT_T0] = self.time   # the rotors (at rest) start here
         set_excitation_row(self._P, excitation)
         self._F[LF_CV] = 0.0   # the carried forces hold the old generator's
+
+    def set_rotor_speed(self, speeds) -> None:
+        """Command the unbalanced exciter's rotor speeds from the next step on.
+
+        Parameters
+        ----------
+        speeds : float or sequence of float
+            One speed [rad/s] for every rotor, or one per rotor; |speed| <= max_speed.
+
+        Raises
+        ------
+        ValueError
+            Without the unbalanced exciter, for a count that is neither 1 nor the rotors', or
+            a speed that is not finite or past max_speed.
+        """
+        self._P[L.WC1:L.WC2 + 1] = rotor_commands(self.params, speeds)
+        self._F[LF_CV] = 0.0   # the carried forces hold the old command's acceleration
 
     @property
     def state(self) -> State:
