@@ -25,6 +25,8 @@ from rclpy.parameter import Parameter
 
 from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, flatten, scenario_from_flat
 from vibro_ros.exceptions import ConfigError
+from vibro_ros.model.exciter import EXCITER_MODELS, UNBALANCED_RANGES
+from vibro_ros.model.ground import MAX_INCLINE, MAX_ZONES
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_UNITS, SCALAR_RANGES,
                                     FORCE_LIMIT_WEIGHTS, force_limit, params_to_flat)
 
@@ -117,6 +119,23 @@ def descriptors() -> dict[str, ParameterDescriptor]:
                 out[name] = _descriptor(name, what, 0.0, math.inf)
             else:
                 out[name] = _descriptor(name, what)
+    out["excitation.model"] = _descriptor(
+        "excitation.model", f"the exciter: {' or '.join(EXCITER_MODELS)} (the ideal generator "
+        "above, or the unbalanced rotors below, commanded on 'commands')")
+    out["excitation.unbalanced.rotors"] = _descriptor(
+        "excitation.unbalanced.rotors", "unbalanced exciter: 1 rotor, or 2 counter-rotating")
+    for field, (lower, upper, inclusive, what) in UNBALANCED_RANGES.items():
+        name = f"excitation.unbalanced.{field}"
+        note = "" if inclusive else " (lower bound exclusive)"
+        bounded = math.isfinite(lower) or math.isfinite(upper)
+        out[name] = (_descriptor(name, f"unbalanced exciter: {what}{note}", lower, upper)
+                     if bounded else _descriptor(name, f"unbalanced exciter: {what}"))
+    out["ground.incline"] = _descriptor(
+        "ground.incline", "slope of the ground, rising forward [rad] (bounds exclusive)",
+        -MAX_INCLINE, MAX_INCLINE)
+    out["ground.zones"] = _descriptor(
+        "ground.zones", f"friction zones: [x_min, x_max, mu_s, mu_k, ...] along the ground "
+        f"from the feet's start [m, m, -, -], increasing, not overlapping, at most {MAX_ZONES}")
     out["allow_unstable"] = _descriptor(
         "allow_unstable", "run even if the rest state is not stable (explicit override)")
     for name, (what, lower, upper) in SETTING_INFO.items():
@@ -159,6 +178,9 @@ def declare(node: Node, defaults: Mapping[str, Any],
             overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
     for name, value in defaults.items():
         try:
+            if isinstance(value, list):
+                _declare_list(node, name, [float(v) for v in value], descs[name])
+                continue
             node.declare_parameter(name, value, descs[name])
         except InvalidParameterTypeException as exc:
             kind = type(value).__name__
@@ -167,6 +189,18 @@ def declare(node: Node, defaults: Mapping[str, Any],
         except InvalidParameterValueException as exc:
             raise ConfigError(f"parameter {name!r}: {exc}") from exc
     return unknown
+
+
+def _declare_list(node: Node, name: str, value: list[float], desc: ParameterDescriptor) -> None:
+    """Declare a list of doubles: rclpy types an empty default ([]) as a byte array, so the
+    type is declared first and the default set while the parameter is still writable."""
+    writable = ParameterDescriptor(name=name, description=desc.description,
+                                   type=Parameter.Type.DOUBLE_ARRAY.value)
+    declared = node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, writable)
+    if declared.type_ == Parameter.Type.NOT_SET:   # no override: the default
+        Node.set_parameters(node, [Parameter(name, Parameter.Type.DOUBLE_ARRAY, value)])
+    desc.type = Parameter.Type.DOUBLE_ARRAY.value
+    node.set_descriptor(name, desc)
 
 
 def _section_pattern(key: str) -> re.Pattern:
