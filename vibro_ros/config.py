@@ -26,6 +26,9 @@ from vibro_ros.model.params import MODEL_KEYS, Params, params_from_flat
 from vibro_ros.params_file import node_parameters
 
 NODE_NAME = "vibro_sim"
+# Most physics steps one stepping request may ask for (~/step's step_periods, StepSimulation,
+# SimulateSteps): 1000 s of sim time at 1 kHz; a longer run is what playing is for.
+MAX_STEPS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -83,8 +86,9 @@ class SimSettings:
         if not isinstance(self.publish_clock, bool):
             raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
         if (isinstance(self.step_periods, bool) or not isinstance(self.step_periods, int)
-                or self.step_periods < 1):
-            raise ConfigError(f"setting 'step_periods' must be an integer >= 1, got {self.step_periods!r}")
+                or not 1 <= self.step_periods <= MAX_STEPS):
+            raise ConfigError(f"setting 'step_periods' must be an integer 1..{MAX_STEPS}, "
+                              f"got {self.step_periods!r}")
         if (isinstance(self.foxglove_port, bool) or not isinstance(self.foxglove_port, int)
                 or not 0 <= self.foxglove_port <= 65535):
             raise ConfigError(f"setting 'foxglove_port' must be a TCP port 0..65535 (0 = off), "

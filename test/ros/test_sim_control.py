@@ -1,5 +1,8 @@
 """Pause and step over ROS: the frozen /clock while paused, ~/step by step_periods physics
-periods, and the standard simulation_interfaces services where that package is installed."""
+periods (bounded, sliced), and the simulation state services of simulation_interfaces with the
+result codes their .srv files document (rclpy clients; the installed simulation_interfaces: the
+real one with a sourced ROS or the overlay, else the venv's own build). The entity services are
+in test_entities.py, the fleet's in test_fleet_spawn.py."""
 
 from __future__ import annotations
 
@@ -11,7 +14,8 @@ from std_srvs.srv import SetBool, Trigger
 
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros import convert
-from vibro_ros.ros.sim_control import simulation_interfaces
+from vibro_ros.config import MAX_STEPS
+from vibro_ros.ros.standard import simulation_interfaces
 
 
 def pause(call_service, probe, paused: bool) -> None:
@@ -52,29 +56,158 @@ def test_step_advances_a_paused_sim_by_step_periods(make_sim, probe, executor, s
         state = reference.step((0.0, 0.0))
     assert probe.received["odom"][-1].pose.pose.position.x == state.x
     assert not sim.set_parameters([Parameter("step_periods", value=0)])[0].successful
+    # A request is bounded: step_periods above the limit is refused like any bad value.
+    assert not sim.set_parameters([Parameter("step_periods", value=MAX_STEPS + 1)])[0].successful
 
 
-def test_simulation_interfaces_services(make_sim, probe, executor, spin_until, call_service):
+def interfaces():
     modules = simulation_interfaces()
     if modules is None:
-        pytest.skip("simulation_interfaces is not installed (a full ROS 2 install has it)")
-    msg, srv = modules
+        pytest.skip("simulation_interfaces is not installed (scripts/bootstrap.sh builds it into "
+                    "the venv; a full ROS 2 install has it)")
+    return modules
+
+
+def test_simulator_features_list_what_is_implemented(make_sim, probe, call_service):
+    si = interfaces()
+    make_sim()
+    f = si.msg.SimulatorFeatures
+    got = call_service(probe, si.srv.GetSimulatorFeatures, "/vibro_sim/get_simulator_features",
+                       si.srv.GetSimulatorFeatures.Request()).features
+    assert sorted(got.features) == sorted([
+        f.ENTITY_TAGS, f.ENTITY_CATEGORIES, f.ENTITY_STATE_GETTING, f.ENTITY_STATE_SETTING,
+        f.ENTITY_INFO_GETTING, f.SIMULATION_RESET, f.SIMULATION_RESET_STATE,
+        f.SIMULATION_STATE_GETTING, f.SIMULATION_STATE_SETTING, f.SIMULATION_STATE_PAUSE,
+        f.STEP_SIMULATION_SINGLE, f.STEP_SIMULATION_MULTIPLE, f.STEP_SIMULATION_ACTION])
+    assert list(got.spawn_formats) == []          # a lone sim spawns nothing
+    # Every service a listed feature names is offered (and none of the spawning ones).
+    services = dict(probe.get_service_names_and_types())
+    for name in ("get_simulation_state", "set_simulation_state", "reset_simulation",
+                 "step_simulation", "get_entities", "get_entity_state", "set_entity_state",
+                 "get_entity_info"):
+        assert f"/vibro_sim/{name}" in services, name
+    assert "/vibro_sim/spawn_entity" not in services
+
+
+def test_simulation_state_semantics_and_result_codes(make_sim, probe, call_service):
+    si = interfaces()
+    msg, srv = si.msg, si.srv
+    states, result = msg.SimulationState, msg.Result
     sim = make_sim()
     sim.advance(0.1)
-    state = call_service(probe, srv.GetSimulationState, "/vibro_sim/get_simulation_state",
-                         srv.GetSimulationState.Request())
-    assert state.state.state == msg.SimulationState.STATE_PLAYING
-    step = call_service(probe, srv.StepSimulation, "/vibro_sim/step_simulation",
-                        srv.StepSimulation.Request(steps=10))
-    assert step.result.result == msg.Result.RESULT_OPERATION_FAILED
-    request = srv.SetSimulationState.Request()
-    request.state.state = msg.SimulationState.STATE_PAUSED
-    done = call_service(probe, srv.SetSimulationState, "/vibro_sim/set_simulation_state", request)
-    assert done.result.result == msg.Result.RESULT_OK and sim.paused
-    step = call_service(probe, srv.StepSimulation, "/vibro_sim/step_simulation",
-                        srv.StepSimulation.Request(steps=10))
-    assert step.result.result == msg.Result.RESULT_OK and sim.stats.steps == 110
-    reset = call_service(probe, srv.ResetSimulation, "/vibro_sim/reset_simulation",
-                         srv.ResetSimulation.Request())
-    assert reset.result.result == msg.Result.RESULT_OK and sim.stepper.state.x == 0.0
-    assert sim.stats.steps == 110  # time runs on
+
+    def get() -> int:
+        return call_service(probe, srv.GetSimulationState, "/vibro_sim/get_simulation_state",
+                            srv.GetSimulationState.Request()).state.state
+
+    def set_to(state: int) -> int:
+        request = srv.SetSimulationState.Request()
+        request.state.state = state
+        return call_service(probe, srv.SetSimulationState, "/vibro_sim/set_simulation_state",
+                            request).result.result
+
+    def step(steps: int):
+        return call_service(probe, srv.StepSimulation, "/vibro_sim/step_simulation",
+                            srv.StepSimulation.Request(steps=steps)).result
+
+    codes = srv.SetSimulationState.Response
+    assert get() == states.STATE_PLAYING
+    refused = step(10)           # StepSimulation.srv: not paused -> RESULT_OPERATION_FAILED
+    assert refused.result == result.RESULT_OPERATION_FAILED and "pause" in refused.error_message
+    assert set_to(states.STATE_PAUSED) == result.RESULT_OK and sim.paused
+    assert set_to(states.STATE_PAUSED) == codes.ALREADY_IN_TARGET_STATE
+    assert get() == states.STATE_PAUSED
+    assert step(10).result == result.RESULT_OK and sim.stats.steps == 110
+    too_many = step(MAX_STEPS + 1)
+    assert too_many.result == result.RESULT_FEATURE_UNSUPPORTED and sim.stats.steps == 110
+    assert str(MAX_STEPS) in too_many.error_message
+    # STOPPED: paused and reset to rest, reported as STOPPED (not PAUSED), not steppable.
+    assert set_to(states.STATE_STOPPED) == result.RESULT_OK
+    assert get() == states.STATE_STOPPED and sim.paused and sim.stepper.state.x == 0.0
+    assert sim.stats.steps == 110                # time does not go back
+    assert set_to(states.STATE_STOPPED) == codes.ALREADY_IN_TARGET_STATE
+    assert set_to(states.STATE_PAUSED) == codes.INCORRECT_TRANSITION
+    assert step(1).result == result.RESULT_OPERATION_FAILED
+    assert set_to(states.STATE_PLAYING) == result.RESULT_OK and not sim.paused
+    assert get() == states.STATE_PLAYING
+    # In-process there is no process to end; loading states are not ours.
+    assert set_to(states.STATE_QUITTING) == result.RESULT_FEATURE_UNSUPPORTED
+    assert set_to(states.STATE_NO_WORLD) == result.RESULT_FEATURE_UNSUPPORTED
+    # ~/pause false ends a stop as playing does.
+    assert set_to(states.STATE_STOPPED) == result.RESULT_OK
+    pause(call_service, probe, False)
+    pause(call_service, probe, True)
+    assert get() == states.STATE_PAUSED
+
+
+def test_reset_simulation_scopes(make_sim, probe, call_service):
+    si = interfaces()
+    req, result = si.srv.ResetSimulation.Request, si.msg.Result
+    sim = make_sim()
+
+    def reset(scope: int):
+        return call_service(probe, si.srv.ResetSimulation, "/vibro_sim/reset_simulation",
+                            req(scope=scope)).result
+
+    for scope in (req.SCOPE_DEFAULT, req.SCOPE_ALL, req.SCOPE_STATE):
+        sim.advance(0.05)
+        assert sim.stepper.state.x != 0.0
+        done = reset(scope)
+        assert done.result == result.RESULT_OK, scope
+        assert sim.stepper.state.x == 0.0
+    assert sim.stats.steps == 150 and sim.stats.resets == 3    # time runs on
+    sim.advance(0.05)
+    for scope in (req.SCOPE_TIME, req.SCOPE_TIME | req.SCOPE_STATE, req.SCOPE_SPAWNED, 8):
+        assert reset(scope).result == result.RESULT_FEATURE_UNSUPPORTED, scope
+    assert sim.stepper.state.x != 0.0 and sim.stats.resets == 3
+
+
+def test_simulate_steps_gives_feedback_serves_others_and_cancels(make_sim, probe, executor,
+                                                                spin_until, call_service):
+    si = interfaces()
+    from rclpy.action import ActionClient
+    from action_msgs.msg import GoalStatus
+    sim = make_sim()
+    pause(call_service, probe, True)
+    client = ActionClient(probe, si.action.SimulateSteps, "/vibro_sim/simulate_steps")
+    try:
+        assert spin_until(executor, client.server_is_ready)
+        short = client.send_goal_async(si.action.SimulateSteps.Goal(steps=250))
+        assert spin_until(executor, short.done) and short.result().accepted
+        finished = short.result().get_result_async()
+        assert spin_until(executor, finished.done)
+        assert finished.result().status == GoalStatus.STATUS_SUCCEEDED
+        assert finished.result().result.result.result == si.msg.Result.RESULT_OK
+        assert sim.stats.steps == 250
+        feedback = []
+        goal = client.send_goal_async(si.action.SimulateSteps.Goal(steps=MAX_STEPS),
+                                      feedback_callback=lambda m: feedback.append(m.feedback))
+        assert spin_until(executor, goal.done) and goal.result().accepted
+        assert spin_until(executor, lambda: sim.stats.steps > 250)
+        # While it steps, the node answers services and parameter requests.
+        state = call_service(probe, si.srv.GetSimulationState, "/vibro_sim/get_simulation_state",
+                             si.srv.GetSimulationState.Request())
+        assert state.state.state == si.msg.SimulationState.STATE_PAUSED
+        assert sim.stats.steps < 250 + MAX_STEPS
+        assert spin_until(executor, lambda: feedback)
+        cancel = goal.result().cancel_goal_async()
+        assert spin_until(executor, cancel.done)
+        outcome = goal.result().get_result_async()
+        assert spin_until(executor, outcome.done)
+        assert outcome.result().status == GoalStatus.STATUS_CANCELED
+        assert outcome.result().result.result.result == si.msg.Result.RESULT_OPERATION_FAILED
+        assert "canceled after" in outcome.result().result.result.error_message
+        assert 250 < sim.stats.steps < 250 + MAX_STEPS and sim.paused
+        done = [f.completed_steps for f in feedback]
+        assert done == sorted(done) and all(f.completed_steps + f.remaining_steps == MAX_STEPS
+                                            for f in feedback)
+        # A goal while playing is refused with the result StepSimulation.srv gives.
+        pause(call_service, probe, False)
+        playing = client.send_goal_async(si.action.SimulateSteps.Goal(steps=5))
+        assert spin_until(executor, playing.done)
+        refused = playing.result().get_result_async()
+        assert spin_until(executor, refused.done)
+        assert refused.result().status == GoalStatus.STATUS_ABORTED
+        assert refused.result().result.result.result == si.msg.Result.RESULT_OPERATION_FAILED
+    finally:
+        client.destroy()

@@ -23,7 +23,7 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, flatten, scenario_from_flat
+from vibro_ros.config import MAX_STEPS, ROS_STANDARD_KEYS, Scenario, flatten, scenario_from_flat
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_UNITS, SCALAR_RANGES,
                                     FORCE_LIMIT_WEIGHTS, force_limit, params_to_flat)
@@ -49,8 +49,8 @@ SETTING_INFO: dict[str, tuple[str, float, float]] = {
     "diagnostics_rate": ("diagnostics rate in wall time [Hz] (exclusive 0)", 0.0, 1000.0),
     "publish_clock": ("publish /clock (one sim per ROS domain should)", 0.0, 0.0),
     "record": ("MCAP bag directory recorded in-process; '' = off", 0.0, 0.0),
-    "step_periods": ("physics periods one ~/step call advances a paused sim by (integer >= 1)",
-                     1.0, 0.0),
+    "step_periods": ("physics periods one ~/step call advances a paused sim by (integer "
+                     f"1..{MAX_STEPS})", 1.0, 0.0),
     "foxglove_port": ("TCP port of the live Foxglove WebSocket server; 0 = off", 0.0, 0.0),
     "foxglove_host": ("address the Foxglove server binds to (127.0.0.1 = this machine only)",
                       0.0, 0.0),

@@ -41,6 +41,7 @@ from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, Throttle, tick_p
 from vibro_ros.ros.live_view import LiveView
 from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.sim_control import SimControl
+from vibro_ros.ros.standard import SERVICE_QOS
 from vibro_ros.ros.parameter_sets import ParameterSets
 from vibro_ros.ros.stepping import Stepping, fault_text, warm_up
 
@@ -57,10 +58,12 @@ class VibroSim(ParameterSets, Node):
     ROS parameter overrides win. With ``run_timer=False`` nothing steps by itself: call
     :meth:`advance` (in-process tests). ``ros_argv`` (the command line) tells overrides given
     for this node alone from shared wildcard sections (see parameters.override_sources).
-    Other keyword arguments go to :class:`Node`."""
+    ``in_fleet``: a robot of a fleet (vibro_ros.ros.fleet: the fleet steps it and serves the
+    standard services). Other keyword arguments go to :class:`Node`."""
 
     def __init__(self, *, scenario: Scenario | None = None, run_timer: bool = True,
-                 ros_argv: list[str] | None = None, **node_kwargs) -> None:
+                 ros_argv: list[str] | None = None, in_fleet: bool = False,
+                 **node_kwargs) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
         scenario = scenario or load_scenario(parameters.default_scenario_path())
         defaults_source = scenario.source
@@ -92,9 +95,9 @@ class VibroSim(ParameterSets, Node):
                                   publish_clock=settings.publish_clock, record=settings.record)
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS, raw=True)
-        self.create_service(Trigger, "~/reset", self.reset_callback)
-        self.create_service(SetBool, "~/pause", self.pause_callback)
-        self.control = SimControl(self)
+        self.create_service(Trigger, "~/reset", self.reset_callback, qos_profile=SERVICE_QOS)
+        self.create_service(SetBool, "~/pause", self.pause_callback, qos_profile=SERVICE_QOS)
+        self.control = SimControl(self, in_fleet)
         self.live = (LiveView(self, self.outputs, port=settings.foxglove_port,
                               host=settings.foxglove_host) if settings.foxglove_port else None)
         self._register_parameter_callbacks()
@@ -286,6 +289,7 @@ class VibroSim(ParameterSets, Node):
         """~/pause: true stops stepping (sim time and /clock stand still), false resumes."""
         was = self.paused
         self.paused = bool(request.data)
+        self.control.world.pause_changed(self.paused)
         if was and not self.paused:
             self._retime()  # re-anchor the pacing on the wall clock
         response.success = True
@@ -373,6 +377,7 @@ def main(argv: list[str] | None = None) -> int:
         with RosProcess("sim", argv) as process:
             try:
                 node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
+                node.control.on_quit(process.request_stop)
                 executor = EXECUTORS[args.executor]()
                 executor.add_node(node)
                 done = node.stop_after(args.duration) if args.duration is not None else None

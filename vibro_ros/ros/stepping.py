@@ -10,6 +10,10 @@ running and publishes the last good state at every publish instant, so /clock an
 topics never stop; the failure is kept as the model's typed outcome record
 (:class:`~vibro_ros.model.Outcome`, with the node's sim time) until :meth:`Stepping.reset`,
 or reset at once when ``auto_reset`` is on.
+
+Where a robot is, along the ground, is the model's x plus ``offset`` [m]: a move
+(simulation_interfaces' SetEntityState) or a spawn pose shifts the whole robot (body and feet)
+without touching the model, whose dynamics on the flat, uniform ground do not depend on x.
 """
 
 from __future__ import annotations
@@ -81,6 +85,8 @@ class Stepping:
         self.next_publish = self.publish_step(1)
         self.stop_step: int | None = None
         self.on_stop: Callable[[], None] | None = None
+        self.origin = 0.0                    # [m] where a reset puts the robot (its spawn pose)
+        self.offset = 0.0                    # [m] added to the model's x (and the feet's)
 
     # ------------------------------------------------------------------ time
     @property
@@ -94,6 +100,30 @@ class Stepping:
         """Step count of publish instant ``index``: first step at or after index/publish_rate."""
         return math.ceil(index * self.physics_rate / self.publish_rate - 1e-9)
 
+    def join(self, steps: int) -> None:
+        """Start at step count ``steps`` (a robot spawned into a running fleet takes the fleet's
+        time); its first publish instant is the fleet's next one."""
+        self.stats.steps = steps
+        index = max(1, math.floor(steps * self.publish_rate / self.physics_rate))
+        while self.publish_step(index) <= steps:
+            index += 1
+        self.publish_index = index
+        self.next_publish = self.publish_step(index)
+
+    # ------------------------------------------------------------------ place
+    def placed(self, state: State) -> State:
+        """``state`` shifted by ``offset`` along the ground (itself when the offset is 0)."""
+        if self.offset == 0.0:
+            return state
+        moved = object.__new__(State)    # as stepper.state_from_row: no frozen __init__
+        moved.__dict__.update(state.__dict__, x=state.x + self.offset,
+                              feet_x=state.feet_x + self.offset)
+        return moved
+
+    def move_to(self, x: float) -> None:
+        """Put the robot at ``x`` [m] along the ground from now on (its motion unchanged)."""
+        self.offset = x - self.last_state.x
+
     # ------------------------------------------------------------------ commands
     def hold(self, external_force: tuple[float, float], timeout: float) -> None:
         """Apply ``external_force`` = (fx, fy) [N] (paper axes) until ``timeout`` [s] of sim
@@ -106,6 +136,7 @@ class Stepping:
         self.stats.distance += self.last_state.x
         self.stepper.reset()
         self.last_state = self.stepper.state
+        self.offset = self.origin
         self.command = None
         cleared, self.fault = self.fault, None
         return cleared
@@ -167,7 +198,7 @@ class Stepping:
 
     def _published_at(self, end: int, state: State) -> None:
         if end == self.next_publish:
-            self._publish(state, self.stamp_ns())
+            self._publish(self.placed(state), self.stamp_ns())
             self.publish_index += 1
             self.next_publish = self.publish_step(self.publish_index)
 
