@@ -125,5 +125,6 @@ def test_the_ideal_generator_is_the_default_and_carries_no_rotors():
 ])
 def test_bad_exciter_values_are_refused_in_one_line(entry, value, words):
     with pytest.raises(ConfigError, match=words) as info:
-        params_from_flat({entry: value})
+        params_from_flat({"excitation.model": "unbalanced", entry: value} if entry != "excitation.model"
+                         else {entry: value})
     assert "\n" not in str(info.value)
