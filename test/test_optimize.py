@@ -1,5 +1,6 @@
 """vibro-optimize: bounds input, the vectorized objective, constraints, saved scenario."""
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -14,7 +15,8 @@ from hypothesis import strategies as st
 from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.batch import BatchStepper
-from vibro_ros.model.params import AxisExcitation, Excitation, Params, force_limit
+from vibro_ros.model.params import (EXCITATION_RANGES, SCALAR_RANGES, AxisExcitation, Excitation,
+                                    Params, force_limit)
 from vibro_ros.optimize import (DETACHED, INVALID, Bound, Objective, base_value, main, optimize,
                                 parse_bound, scenario_document)
 
@@ -97,25 +99,33 @@ def positive(high: float):
     return floats(1e-300, high)
 
 
+def below(name: str) -> float:
+    """The largest value SCALAR_RANGES allows for ``name`` (its upper bound is excluded)."""
+    return math.nextafter(SCALAR_RANGES[name][1], 0.0)
+
+
 @st.composite
 def parameter_sets(draw) -> Params:
-    """Any valid Params, values spread over many decades (what the file must carry exactly)."""
-    m1, g = draw(positive(1e6)), draw(positive(1e3))
+    """Any valid Params, values spread over many decades up to the ranges' bounds (what the
+    file must carry exactly)."""
+    m1, g = draw(positive(below("m1"))), draw(positive(below("g")))
     phi10, phi20 = draw(floats(1e-3, 3.14)), draw(floats(1e-3, 3.14))
-    mu_s, l_db0 = draw(positive(10.0)), draw(positive(1e3))
+    mu_s, l_db0 = draw(positive(below("mu_s"))), draw(positive(below("l_db0")))
     half = force_limit(Params(m1=m1, g=g, excitation=Excitation())) / 2
 
     def axis():
-        return AxisExcitation(draw(floats(-half, half)), draw(floats(0.0, 1e4)),
-                              draw(floats(-1e3, 1e3)), draw(floats(-half, half)))
+        return AxisExcitation(draw(floats(-half, half)), draw(floats(*EXCITATION_RANGES["omega"])),
+                              draw(floats(*EXCITATION_RANGES["phase"])), draw(floats(-half, half)))
     values = dict(m1=m1, g=g, phi10=phi10, phi20=phi20, mu_s=mu_s,
                   mu_k=mu_s * draw(floats(1e-3, 1.0)), l_db0=l_db0,
                   body_clearance=l_db0 * math.sin(phi10) * draw(floats(1e-3, 0.999)),
-                  stop_min_ratio=draw(floats(1e-3, 0.999)), stop_max_ratio=draw(floats(1.001, 1e3)),
+                  stop_min_ratio=draw(floats(1e-3, 0.999)),
+                  stop_max_ratio=draw(floats(1.001, below("stop_max_ratio"))),
                   excitation=Excitation(axis(), axis()), allow_unstable=draw(st.booleans()),
-                  **{name: draw(floats(0.0, 1e9)) for name in ("k1", "k2", "c1", "c2",
-                     "stop_stiffness", "stop_damping", "ground_damping", "foot_mass")},
-                  ground_stiffness=draw(positive(1e12)))
+                  **{name: draw(floats(0.0, below(name))) for name in (
+                      "k1", "k2", "c1", "c2", "stop_stiffness", "stop_damping", "ground_damping",
+                      "foot_mass")},
+                  ground_stiffness=draw(positive(below("ground_stiffness"))))
     try:
         return Params(**values)
     except ConfigError:              # parallel legs, massless feet without a horizontal damper
@@ -128,6 +138,10 @@ def test_a_saved_scenario_loads_back_bit_for_bit(tmp_path_factory, params):
     """Property (seeded examples): whatever parameter set vibro-optimize saves, the scenario
     file reads back (as the sim node reads it) as exactly the same set, every float to the bit."""
     scenario = load_scenario(ROOT / CONFIG)
+    # max_force may not exceed the force limit of the body's weight (the sim refuses it).
+    limit = min(scenario.settings.max_force, force_limit(params))
+    scenario = dataclasses.replace(
+        scenario, settings=dataclasses.replace(scenario.settings, max_force=limit))
     path = tmp_path_factory.mktemp("saved") / "best.yaml"
     path.write_text(scenario_document(params, scenario, "property test"))
     loaded = load_scenario(path)

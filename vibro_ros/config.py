@@ -22,15 +22,99 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.model.params import MODEL_KEYS, Params, params_from_flat
+from vibro_ros.model.params import (FORCE_LIMIT_WEIGHTS, MODEL_KEYS, Params, force_limit,
+                                    params_from_flat)
 from vibro_ros.params_file import node_parameters
 
 NODE_NAME = "vibro_sim"
 
 
 @dataclass(frozen=True)
+class Range:
+    """The allowed values of a number: from ``lower`` (excluded unless ``lower_inclusive``) to
+    ``upper`` (included), both finite; ``integer``: whole numbers only."""
+
+    lower: float
+    upper: float
+    lower_inclusive: bool = True
+    integer: bool = False
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` is inside (NaN never is)."""
+        above = value >= self.lower if self.lower_inclusive else value > self.lower
+        return above and value <= self.upper
+
+    def text(self) -> str:
+        """``[10, 100000]``, ``(0, 86400]``: the range as the docs write it."""
+        low = "[" if self.lower_inclusive else "("
+        return f"{low}{self.lower:g}, {self.upper:g}]"
+
+
+MIN_STATUS_PERIOD = 0.1       # [s] wall: a shorter status log period would flood the log
+# The node settings: name -> (description [unit], allowed range or None for a bool or a
+# string). The one table behind SimSettings (the tools), the node's ROS parameter descriptors
+# (ros/parameters.py) and docs/ros_interface.md's parameter table. Every bound is finite and
+# one the node serves: rates whose timers exist (a period in int64 nanoseconds, at least a
+# step), durations up to a day, a ~/step the executor finishes in seconds.
+SETTING_INFO: dict[str, tuple[str, Range | None]] = {
+    "physics_rate": ("model steps per second of sim time [Hz]", Range(10.0, 100000.0)),
+    "publish_rate": ("rate of odom, contact, friction_state, contact_mode, robot_markers, "
+                     "joint_states, /clock and /tf in sim time [Hz]", Range(0.001, 100000.0)),
+    "real_time_factor": ("sim seconds per wall second; 0 = as fast as possible (what the CPU "
+                         "achieves beyond that is reported in diagnostics)", Range(0.0, 1e6)),
+    "publish_clock": ("publish /clock (one sim per ROS domain should)", None),
+    "command_timeout": ("a wrench command older than this (sim time) drops to zero [s]",
+                        Range(0.0, 86400.0, lower_inclusive=False)),
+    "max_force": ("wrench commands with a larger planar force are rejected [N]",
+                  Range(0.0, 1e9, lower_inclusive=False)),
+    "status_period": (f"wall seconds between one-line status logs; 0 = never, else >= "
+                      f"{MIN_STATUS_PERIOD:g} [s]", Range(0.0, 86400.0)),
+    "diagnostics_rate": ("diagnostics rate in wall time [Hz]", Range(0.01, 1000.0)),
+    "record": ("MCAP bag directory recorded in-process (docs/recording.md); '' = off", None),
+    "odom_frame_id": ("frame of the ground (odom's frame_id, the root of /tf); a frame name: "
+                      "non-empty, no leading '/', no spaces", None),
+    "base_frame_id": ("frame of the body (odom's child_frame_id, the URDF's root link); a frame "
+                      "name, not odom_frame_id", None),
+    "frame_prefix": ("put before every frame name; default: the namespace ('robot1/' in "
+                     "/robot1, '' at the root); no leading '/', no spaces", None),
+    "auto_reset": ("after a model failure reset to rest and go on (counted in diagnostics); "
+                   "false = keep publishing the last state until ~/reset", None),
+    "step_periods": ("physics periods one ~/step call advances a paused sim by",
+                     Range(1, 1_000_000, integer=True)),
+    "foxglove_port": ("TCP port of the live Foxglove WebSocket server; 0 = off",
+                      Range(0, 65535, integer=True)),
+    "foxglove_host": ("address the Foxglove server binds to (127.0.0.1 = this machine only)",
+                      None),
+}
+# Constraints between parameters (checked by Params, SimSettings and Scenario), as `ros2
+# param describe` shows them ("Additional constraints") and the docs' table.
+CONSTRAINTS = {"mu_k": "<= mu_s", "publish_rate": "<= physics_rate",
+               "max_force": "<= force limit (FORCE_LIMIT_WEIGHTS * m1 * g)",
+               "status_period": f"0 or >= {MIN_STATUS_PERIOD:g}"}
+
+
+def _check_setting(name: str, value: Any) -> Any:
+    """``value`` of setting ``name`` checked against SETTING_INFO (a float for a real range);
+    ConfigError naming the setting, the value and the range."""
+    what, allowed = SETTING_INFO[name]
+    if allowed is None:
+        return value
+    if allowed.integer:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"setting {name!r} must be an integer in {allowed.text()}, "
+                              f"got {value!r}")
+    elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"setting {name!r} must be a finite number, got {value!r}")
+    if not allowed.contains(value):
+        raise ConfigError(f"setting {name!r} ({what}) = {value!r} is outside the allowed range "
+                          f"{allowed.text()}")
+    return value if allowed.integer else float(value)
+
+
+@dataclass(frozen=True)
 class SimSettings:
-    """Settings of the real-time node (not of the physics).
+    """Settings of the real-time node (not of the physics); each one's meaning, unit and
+    allowed range is in SETTING_INFO.
 
     physics_rate [Hz]: model steps per simulated second.
     publish_rate [Hz]: odometry/contact publishing rate in sim time.
@@ -68,31 +152,20 @@ class SimSettings:
     foxglove_host: str = "127.0.0.1"
 
     def __post_init__(self) -> None:
-        positive = ("physics_rate", "publish_rate", "command_timeout", "max_force", "diagnostics_rate")
-        for name in positive + ("real_time_factor", "status_period"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ConfigError(f"setting {name!r} must be a finite number, got {value!r}")
-            if value < 0 or (name in positive and value == 0):
-                raise ConfigError(f"setting {name!r} = {value!r} must be "
-                                  f"{'> 0' if name in positive else '>= 0'}")
-            object.__setattr__(self, name, float(value))
+        for name in SETTING_INFO:
+            object.__setattr__(self, name, _check_setting(name, getattr(self, name)))
         if self.publish_rate > self.physics_rate:
             raise ConfigError(f"setting 'publish_rate' = {self.publish_rate!r} exceeds "
                               f"'physics_rate' = {self.physics_rate!r}")
-        if not isinstance(self.publish_clock, bool):
-            raise ConfigError(f"setting 'publish_clock' must be true or false, got {self.publish_clock!r}")
-        if (isinstance(self.step_periods, bool) or not isinstance(self.step_periods, int)
-                or self.step_periods < 1):
-            raise ConfigError(f"setting 'step_periods' must be an integer >= 1, got {self.step_periods!r}")
-        if (isinstance(self.foxglove_port, bool) or not isinstance(self.foxglove_port, int)
-                or not 0 <= self.foxglove_port <= 65535):
-            raise ConfigError(f"setting 'foxglove_port' must be a TCP port 0..65535 (0 = off), "
-                              f"got {self.foxglove_port!r}")
+        if 0.0 < self.status_period < MIN_STATUS_PERIOD:
+            raise ConfigError(f"setting 'status_period' = {self.status_period!r} s "
+                              f"must be 0 (off) or >= {MIN_STATUS_PERIOD:g} s")
+        for name in ("publish_clock", "auto_reset"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"setting {name!r} must be true or false, "
+                                  f"got {getattr(self, name)!r}")
         if not isinstance(self.foxglove_host, str) or not self.foxglove_host:
             raise ConfigError(f"setting 'foxglove_host' must be an address, got {self.foxglove_host!r}")
-        if not isinstance(self.auto_reset, bool):
-            raise ConfigError(f"setting 'auto_reset' must be true or false, got {self.auto_reset!r}")
         if not isinstance(self.record, str):
             raise ConfigError(f"setting 'record' must be a path string, got {self.record!r}")
         for name in ("odom_frame_id", "base_frame_id", "frame_prefix"):
@@ -143,6 +216,11 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
         settings = SimSettings(**{k: v for k, v in flat.items() if k in SETTINGS_KEYS})
     except (ConfigError, TypeError) as exc:
         raise ConfigError(f"{source}: {exc}") from exc
+    limit = force_limit(params)
+    if settings.max_force > limit:
+        raise ConfigError(f"{source}: setting 'max_force' = {settings.max_force!r} N exceeds "
+                          f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight m1*g), "
+                          "more than the model can integrate")
     return Scenario(params=params, settings=settings, source=source)
 
 

@@ -67,3 +67,15 @@ def test_drive_logs_what_it_publishes_and_a_summary(ros_env):
     log = done.stdout + done.stderr
     assert "Fx = 100*sin(30*t + 0) + 0 N, Fy = 20*sin(30*t + 0) + 0 N" in log
     assert re.search(r"published \d+ wrench commands over 0\.\d\d s", log), log
+
+
+@pytest.mark.parametrize("override", ["x.omega:=1.0e308", "y.phase:=1.0e300"])
+def test_an_omega_or_phase_beyond_the_sims_range_is_one_line_and_exit_2(ros_env, override):
+    """The driver's ranges are the sim's generator's (finite): 1e308 rad/s would overflow
+    omega*t into a math domain error."""
+    done = subprocess.run([sys.executable, "-m", "vibro_ros.ros.drive_node", "--duration", "0.3",
+                           "--ros-args", "-p", override], env=ros_env, text=True,
+                          capture_output=True, timeout=60)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert "Traceback" not in done.stderr and override.split(":=")[0] in done.stderr
+    assert len([line for line in done.stderr.splitlines() if line.strip()]) == 1, done.stderr

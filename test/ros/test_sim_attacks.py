@@ -71,7 +71,12 @@ def test_a_params_file_for_another_node_says_it_sets_nothing(executor, probe, sp
     (["--params-file", "MALFORMED"], "is not valid YAML at line"),
     (["--params-file", "/no/such/file.yaml"], "does not exist"),
     (["-p", "excitation.y.offset:=1e200"], "more than the model can integrate"),
-    (["-p", "max_force:=1e308"], "more than the model can integrate"),
+    (["-p", "max_force:=1e308"], "max_force"),
+    (["-p", "max_force:=5e5"], "more than the model can integrate"),
+    # Inside no finite range: omega*t overflows, a 1e300 s publish period has no timer.
+    (["-p", "excitation.x.omega:=1.0e308"], "excitation.x.omega"),
+    (["-p", "publish_rate:=1.0e-300"], "publish_rate"),
+    (["-p", "step_periods:=1000000000"], "step_periods"),
     (["-p", "status_period:=1e-9"], "must be 0 (off) or >= 0.1 s"),
     (["-p", "real_time_factor:=1e300"], "real_time_factor"),
 ])

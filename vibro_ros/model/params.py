@@ -219,28 +219,34 @@ class Params:
 
 
 # Allowed ranges, used by the validator and as ROS parameter descriptors.
-# (name, lower, upper, lower_inclusive, description)
+# name: (lower, upper, lower_inclusive, description); the upper bound is excluded. Every bound
+# is finite: far beyond any device, but where the model still integrates (a stiffness of 1e300
+# N/m or a mass of 1e300 kg would turn the state into inf/NaN).
 SCALAR_RANGES: dict[str, tuple[float, float, bool, str]] = {
-    "m1": (0.0, math.inf, False, "body mass [kg]"),
-    "foot_mass": (0.0, math.inf, True, "feet mass [kg], 0 = massless feet"),
-    "k1": (0.0, math.inf, True, "stiffness of leg 1 (A-D) [N/m]"),
-    "k2": (0.0, math.inf, True, "stiffness of leg 2 (B-D) [N/m]"),
-    "c1": (0.0, math.inf, True, "damping of leg 1 [N*s/m]"),
-    "c2": (0.0, math.inf, True, "damping of leg 2 [N*s/m]"),
-    "mu_s": (0.0, math.inf, False, "static friction coefficient [-]"),
-    "mu_k": (0.0, math.inf, False, "kinetic friction coefficient [-]"),
-    "l_db0": (0.0, math.inf, False, "rest length of leg 2 (D-B) [m]"),
+    "m1": (0.0, 1e5, False, "body mass [kg]"),
+    "foot_mass": (0.0, 1e5, True, "feet mass [kg], 0 = massless feet"),
+    "k1": (0.0, 1e10, True, "stiffness of leg 1 (A-D) [N/m]"),
+    "k2": (0.0, 1e10, True, "stiffness of leg 2 (B-D) [N/m]"),
+    "c1": (0.0, 1e8, True, "damping of leg 1 [N*s/m]"),
+    "c2": (0.0, 1e8, True, "damping of leg 2 [N*s/m]"),
+    "mu_s": (0.0, 100.0, False, "static friction coefficient [-]"),
+    "mu_k": (0.0, 100.0, False, "kinetic friction coefficient [-]"),
+    "l_db0": (0.0, 100.0, False, "rest length of leg 2 (D-B) [m]"),
     "phi10": (0.0, math.pi, False, "rest angle of leg 2 to the ground [rad]"),
     "phi20": (0.0, math.pi, False, "rest angle of leg 1 to the ground [rad]"),
-    "g": (0.0, math.inf, False, "gravity [m/s^2]"),
+    "g": (0.0, 1000.0, False, "gravity [m/s^2]"),
     "stop_min_ratio": (0.0, 1.0, False, "shortest leg length / rest length (end stop) [-]"),
-    "stop_max_ratio": (1.0, math.inf, False, "longest leg length / rest length (end stop) [-]"),
-    "stop_stiffness": (0.0, math.inf, True, "end-stop stiffness [N/m], 0 = no end stops"),
-    "stop_damping": (0.0, math.inf, True, "end-stop damping [N*s/m]"),
-    "body_clearance": (0.0, math.inf, False, "gap body bottom - floor at rest [m], < hinge height"),
-    "ground_stiffness": (0.0, math.inf, False, "floor contact stiffness under the body [N/m]"),
-    "ground_damping": (0.0, math.inf, True, "floor contact damping under the body [N*s/m]"),
+    "stop_max_ratio": (1.0, 100.0, False, "longest leg length / rest length (end stop) [-]"),
+    "stop_stiffness": (0.0, 1e12, True, "end-stop stiffness [N/m], 0 = no end stops"),
+    "stop_damping": (0.0, 1e10, True, "end-stop damping [N*s/m]"),
+    "body_clearance": (0.0, 100.0, False, "gap body bottom - floor at rest [m], < hinge height"),
+    "ground_stiffness": (0.0, 1e12, False, "floor contact stiffness under the body [N/m]"),
+    "ground_damping": (0.0, 1e10, True, "floor contact damping under the body [N*s/m]"),
 }
+# The generator's frequency and phase, [lower, upper] both included (amplitude and offset are
+# bounded by force_limit instead): omega*t + phase must stay an exact angle over any run; at
+# 1e308 rad/s omega*t overflows to inf within two seconds and every force after is NaN.
+EXCITATION_RANGES: dict[str, tuple[float, float]] = {"omega": (0.0, 1e4), "phase": (-100.0, 100.0)}
 EXCITATION_FIELDS = ("amplitude", "omega", "phase", "offset")
 # The one naming scheme of excitation entries in code (Params.with_excitation, the sweep and
 # optimiser names): "<axis>_<field>" for one axis (x_omega), "<field>" for both (omega). Files
@@ -304,9 +310,13 @@ def _validate(p: Params) -> None:
         ax = getattr(p.excitation, axis)
         for fname in EXCITATION_FIELDS:
             _check_number(f"excitation.{axis}.{fname}", getattr(ax, fname))
-        if ax.omega < 0.0:
-            raise ConfigError(f"parameter 'excitation.{axis}.omega' = {ax.omega!r} must be >= 0 "
-                              "(use the phase to flip the sign)")
+        for fname, (lower, upper) in EXCITATION_RANGES.items():
+            value = getattr(ax, fname)
+            if not lower <= value <= upper:
+                hint = " (use the phase to flip the sign)" if fname == "omega" and value < 0 else ""
+                raise ConfigError(f"parameter 'excitation.{axis}.{fname}' = {value!r} "
+                                  f"[{EXCITATION_UNITS[fname]}] is outside the allowed range "
+                                  f"[{lower:g}, {upper:g}]{hint}")
         peak, limit = abs(ax.amplitude) + abs(ax.offset), force_limit(p)
         if peak > limit:
             raise ConfigError(f"excitation.{axis}: |amplitude| + |offset| = {peak!r} N exceeds "

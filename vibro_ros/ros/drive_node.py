@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
-from vibro_ros.model.params import EXCITATION_UNITS
+from vibro_ros.model.params import EXCITATION_RANGES, EXCITATION_UNITS
 from vibro_ros.process import parse_arguments, run_node
 from vibro_ros.ros import convert
 
@@ -42,8 +42,9 @@ class Drive(Node):
             label = "forward (ROS x)" if axis == "x" else "up (ROS z, the sim's excitation.y)"
             unit = EXCITATION_UNITS[field]
             desc = ParameterDescriptor(description=f"{label} force {field} [{unit}]")
-            if field == "omega":
-                desc.floating_point_range = [FloatingPointRange(from_value=0.0, to_value=math.inf)]
+            if field in EXCITATION_RANGES:   # the sim's generator's ranges (finite)
+                lower, upper = EXCITATION_RANGES[field]
+                desc.floating_point_range = [FloatingPointRange(from_value=lower, to_value=upper)]
             self.declare_parameter(name, default, desc)
         self.declare_parameter("rate", 100.0, ParameterDescriptor(
             description="publishing rate [Hz] (node clock: sim time with use_sim_time)",

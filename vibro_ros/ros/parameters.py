@@ -18,51 +18,20 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import yaml
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, flatten, scenario_from_flat
+from vibro_ros.config import (CONSTRAINTS, ROS_STANDARD_KEYS, SETTING_INFO, Range,
+                              Scenario, flatten, scenario_from_flat)
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_UNITS, SCALAR_RANGES,
-                                    FORCE_LIMIT_WEIGHTS, force_limit, params_to_flat)
+from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_RANGES, EXCITATION_UNITS,
+                                    SCALAR_RANGES, params_to_flat)
 
 # Node settings that may change while the sim runs (the others fix rates, topics or files).
 RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period",
                               "auto_reset", "step_periods"})
-MIN_STATUS_PERIOD = 0.1       # [s] wall: a shorter status log period would flood the log
-SETTING_INFO: dict[str, tuple[str, float, float]] = {
-    # name: (description, lowest, highest); lower bounds marked (exclusive) are checked by
-    # SimSettings, a FloatingPointRange being inclusive.
-    "physics_rate": ("model steps per simulated second [Hz]", 10.0, 100000.0),
-    "publish_rate": ("odom/contact/markers/clock rate in sim time [Hz] "
-                     "(exclusive 0)", 0.0, 100000.0),
-    "real_time_factor": ("sim seconds per wall second; 0 = as fast as possible (what the CPU "
-                         "achieves beyond that is reported in diagnostics)", 0.0, 1e6),
-    "command_timeout": ("a wrench command older than this (sim time) drops to zero [s] "
-                        "(exclusive 0)", 0.0, math.inf),
-    "max_force": ("wrench commands with a larger planar force are rejected [N] (exclusive 0; at "
-                  "most force_limit = 1000 body weights)", 0.0, math.inf),
-    "status_period": (f"wall seconds between one-line status logs; 0 = never, else >= "
-                      f"{MIN_STATUS_PERIOD:g} [s]", 0.0, math.inf),
-    "diagnostics_rate": ("diagnostics rate in wall time [Hz] (exclusive 0)", 0.0, 1000.0),
-    "publish_clock": ("publish /clock (one sim per ROS domain should)", 0.0, 0.0),
-    "record": ("MCAP bag directory recorded in-process; '' = off", 0.0, 0.0),
-    "step_periods": ("physics periods one ~/step call advances a paused sim by (integer >= 1)",
-                     1.0, 0.0),
-    "foxglove_port": ("TCP port of the live Foxglove WebSocket server; 0 = off", 0.0, 0.0),
-    "foxglove_host": ("address the Foxglove server binds to (127.0.0.1 = this machine only)",
-                      0.0, 0.0),
-    "odom_frame_id": ("frame of the ground (odom's frame_id, the root of /tf)", 0.0, 0.0),
-    "base_frame_id": ("frame of the body (odom's child_frame_id, the URDF's root link)", 0.0, 0.0),
-    "frame_prefix": ("put before every frame name; default: the namespace ('robot1/' in "
-                     "/robot1, '' at the root)", 0.0, 0.0),
-    "auto_reset": ("after a model failure reset to rest and go on (counted in diagnostics); "
-                   "false = keep publishing the last state until ~/reset", 0.0, 0.0),
-}
-UNBOUNDED = ("publish_clock", "record", "auto_reset", "odom_frame_id", "base_frame_id",
-             "frame_prefix", "step_periods", "foxglove_port", "foxglove_host")   # no numeric range
 
 
 def default_scenario_path() -> Path:
@@ -85,46 +54,46 @@ def is_runtime(name: str) -> bool:
     return name.startswith("excitation.") or name in RUNTIME_SETTINGS
 
 
-# Constraints between parameters (checked by Params/SimSettings), as `ros2 param describe` shows
-# them ("Additional constraints") and at the end of the description.
-CONSTRAINTS = {"mu_k": "<= mu_s", "publish_rate": "<= physics_rate"}
-
-
-def _descriptor(name: str, description: str, lower: float | None = None,
-                upper: float | None = None) -> ParameterDescriptor:
+def _descriptor(name: str, description: str, allowed: Range | None = None) -> ParameterDescriptor:
     constraint = CONSTRAINTS.get(name, "")
+    if allowed is not None and not allowed.lower_inclusive:
+        description = f"{description} (lower bound exclusive)"
     if constraint:
         description = f"{description}; {constraint}"
     d = ParameterDescriptor(name=name, description=description, read_only=not is_runtime(name),
                             additional_constraints=constraint)
-    if lower is not None:
-        d.floating_point_range = [FloatingPointRange(from_value=lower, to_value=upper, step=0.0)]
+    if allowed is not None and allowed.integer:
+        d.integer_range = [IntegerRange(from_value=int(allowed.lower), to_value=int(allowed.upper),
+                                        step=1)]
+    elif allowed is not None:
+        d.floating_point_range = [FloatingPointRange(from_value=float(allowed.lower),
+                                                     to_value=float(allowed.upper), step=0.0)]
     return d
+
+
+def parameter_ranges() -> dict[str, tuple[str, Range | None]]:
+    """Every sim parameter: name -> (description [unit], allowed range or None), made from
+    the model's SCALAR_RANGES and EXCITATION_RANGES and the settings' SETTING_INFO: the one
+    source of the node's descriptors and of docs/ros_interface.md's table. A model range's
+    upper bound is excluded by Params; a ROS range, inclusive, shows it as it is."""
+    out: dict[str, tuple[str, Range | None]] = {}
+    for name, (lower, upper, inclusive, what) in SCALAR_RANGES.items():
+        out[name] = (what, Range(lower, upper, inclusive))
+    for axis, label in (("x", "forward (ROS x)"), ("y", "up (ROS z)")):
+        for field in EXCITATION_FIELDS:
+            what = (f"built-in generator {label}: F = amplitude*sin(omega*t + phase) + offset; "
+                    f"{field} [{EXCITATION_UNITS[field]}]")
+            bounds = EXCITATION_RANGES.get(field)
+            out[f"excitation.{axis}.{field}"] = (what, None if bounds is None else Range(*bounds))
+    out["allow_unstable"] = ("run even if the rest state is not stable (explicit override)", None)
+    out.update(SETTING_INFO)
+    return out
 
 
 def descriptors() -> dict[str, ParameterDescriptor]:
     """Descriptor of every sim parameter, by name."""
-    out: dict[str, ParameterDescriptor] = {}
-    for name, (lower, upper, inclusive, what) in SCALAR_RANGES.items():
-        note = "" if inclusive else " (lower bound exclusive)"
-        out[name] = _descriptor(name, f"{what}{note}", lower, upper)
-    for axis, label in (("x", "forward (ROS x)"), ("y", "up (ROS z)")):
-        for field in EXCITATION_FIELDS:
-            name = f"excitation.{axis}.{field}"
-            what = (f"built-in generator {label}: F = amplitude*sin(omega*t + phase) + offset; "
-                    f"{field} [{EXCITATION_UNITS[field]}]")
-            if field == "omega":
-                out[name] = _descriptor(name, what, 0.0, math.inf)
-            else:
-                out[name] = _descriptor(name, what)
-    out["allow_unstable"] = _descriptor(
-        "allow_unstable", "run even if the rest state is not stable (explicit override)")
-    for name, (what, lower, upper) in SETTING_INFO.items():
-        if name in UNBOUNDED:
-            out[name] = _descriptor(name, what)
-        else:
-            out[name] = _descriptor(name, what, lower, upper)
-    return out
+    return {name: _descriptor(name, what, allowed)
+            for name, (what, allowed) in parameter_ranges().items()}
 
 
 def scenario_defaults(scenario: Scenario) -> dict[str, Any]:
@@ -222,18 +191,8 @@ def current(node: Node, names: Iterable[str]) -> dict[str, Any]:
 
 def check(flat: Mapping[str, Any], source: str = "parameters") -> Scenario:
     """Build and validate a Scenario from flat values; raise ConfigError naming the value.
-    Besides the scenario's own checks: ``max_force`` within the model's force_limit and
-    ``status_period`` 0 or at least MIN_STATUS_PERIOD."""
-    scenario = scenario_from_flat(flat, source=source)
-    settings, limit = scenario.settings, force_limit(scenario.params)
-    if settings.max_force > limit:
-        raise ConfigError(f"{source}: setting 'max_force' = {settings.max_force!r} N exceeds "
-                          f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight m1*g), more than the "
-                          "model can integrate")
-    if 0.0 < settings.status_period < MIN_STATUS_PERIOD:
-        raise ConfigError(f"{source}: setting 'status_period' = {settings.status_period!r} s "
-                          f"must be 0 (off) or >= {MIN_STATUS_PERIOD:g} s")
-    return scenario
+    The same checks as the tools' load_scenario (config.scenario_from_flat)."""
+    return scenario_from_flat(flat, source=source)
 
 
 def check_change(flat: Mapping[str, Any],
