@@ -11,7 +11,6 @@ from rclpy.parameter import Parameter
 
 from vibro_ros.config import SETTING_INFO, load_scenario, scenario_from_flat
 from vibro_ros.exceptions import VibroError
-from vibro_ros.model.params import SCALAR_RANGES
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros import parameters
 from vibro_ros.ros.sim_node import VibroSim
@@ -23,13 +22,16 @@ RANGES = {name: allowed for name, (_, allowed) in parameters.parameter_ranges().
 
 
 def probes(name, allowed):
-    """(value, inside the range's own bounds) at and just beyond both ends."""
+    """(value, inside the range's own bounds) at and just beyond each finite end."""
     lo, up = allowed.lower, allowed.upper
     if allowed.integer:
         return [(int(lo) - 1, False), (int(lo), True), (int(up), True), (int(up) + 1, False)]
-    model = name in SCALAR_RANGES          # Params excludes the upper bound
-    return [(math.nextafter(lo, -math.inf), False), (lo, allowed.lower_inclusive),
-            (up, not model), (math.nextafter(up, math.inf), False)]
+    out = []
+    if math.isfinite(lo):
+        out += [(math.nextafter(lo, -math.inf), False), (lo, allowed.lower_inclusive)]
+    if math.isfinite(up):
+        out += [(up, allowed.upper_inclusive), (math.nextafter(up, math.inf), False)]
+    return out
 
 
 CASES = [(name, value, inside) for name, allowed in RANGES.items()
@@ -65,11 +67,13 @@ def node_verdict(ros_context, name, value) -> str | None:
 
 def test_every_range_is_finite():
     for name, allowed in RANGES.items():
+        if name.startswith("excitation.unbalanced."):
+            continue       # model/exciter.py's UNBALANCED_RANGES: still open-ended
         assert math.isfinite(allowed.lower) and math.isfinite(allowed.upper), name
     # Every number of the node has a range (a bool or a string has none).
     unbounded = {n for n, (_, a) in parameters.parameter_ranges().items() if a is None}
     assert {n for n in unbounded if isinstance(DEFAULTS[n], (int, float))
-            and not isinstance(DEFAULTS[n], bool)} == {
+            and not isinstance(DEFAULTS[n], bool) and n != "excitation.unbalanced.rotors"} == {
         f"excitation.{axis}.{f}" for axis in "xy" for f in ("amplitude", "offset")}
 
 

@@ -24,19 +24,23 @@ FORCE_LIMITED = {"amplitude", "offset"}
 
 
 def _number(value: float) -> str:
-    if value == math.pi:
-        return "π"
+    if abs(value) == math.pi:
+        return "-π" if value < 0 else "π"
+    if abs(value) == math.pi / 3:
+        return "-π/3" if value < 0 else "π/3"
+    if math.isinf(value):
+        return "-inf" if value < 0 else "inf"
     return f"{value:g}".replace("e+0", "e").replace("e+", "e")
 
 
-def _range(name: str, allowed: Range | None, model: bool) -> str:
+def _range(name: str, allowed: Range | None) -> str:
     if allowed is None:
         field = name.rpartition(".")[2]
-        if name.startswith("excitation.") and field in FORCE_LIMITED:
+        if name.startswith("excitation.") and field in FORCE_LIMITED and name.count(".") == 2:
             return "\\|amplitude\\| + \\|offset\\| ≤ force limit"
         return ""
     low = "[" if allowed.lower_inclusive else "("
-    high = ")" if model else "]"
+    high = "]" if allowed.upper_inclusive else ")"
     text = f"{low}{_number(allowed.lower)}, {_number(allowed.upper)}{high}"
     if allowed.integer:
         text = f"integer {text}"
@@ -57,12 +61,11 @@ def _default(value) -> str:
 
 def table() -> str:
     """The Markdown table: one row per sim parameter, in declaration order."""
-    from vibro_ros.model.params import SCALAR_RANGES
     defaults = scenario_defaults(load_scenario(ROOT / "config" / "default.yaml"))
     rows = ["| parameter | default | range | change | description |",
             "|---|---:|---|---|---|"]
     for name, (what, allowed) in parameter_ranges().items():
-        bounds = _range(name, allowed, name in SCALAR_RANGES)
+        bounds = _range(name, allowed)
         constraint = CONSTRAINTS.get(name)
         if constraint:
             bounds = f"{bounds}, {constraint}" if bounds else constraint

@@ -27,27 +27,32 @@ from vibro_ros.model.params import (FORCE_LIMIT_WEIGHTS, MODEL_KEYS, Params, for
 from vibro_ros.params_file import node_parameters
 
 NODE_NAME = "vibro_sim"
+# Most physics steps one stepping request may ask for (~/step's step_periods, StepSimulation,
+# SimulateSteps): 1000 s of sim time at 1 kHz; a longer run is what playing is for.
+MAX_STEPS = 1_000_000
 
 
 @dataclass(frozen=True)
 class Range:
-    """The allowed values of a number: from ``lower`` (excluded unless ``lower_inclusive``) to
-    ``upper`` (included), both finite; ``integer``: whole numbers only."""
+    """The allowed values of a number: from ``lower`` to ``upper``, each end included unless
+    its ``*_inclusive`` says not; ``integer``: whole numbers only."""
 
     lower: float
     upper: float
     lower_inclusive: bool = True
     integer: bool = False
+    upper_inclusive: bool = True
 
     def contains(self, value: float) -> bool:
         """Whether ``value`` is inside (NaN never is)."""
         above = value >= self.lower if self.lower_inclusive else value > self.lower
-        return above and value <= self.upper
+        below = value <= self.upper if self.upper_inclusive else value < self.upper
+        return above and below
 
     def text(self) -> str:
         """``[10, 100000]``, ``(0, 86400]``: the range as the docs write it."""
-        low = "[" if self.lower_inclusive else "("
-        return f"{low}{self.lower:g}, {self.upper:g}]"
+        low, high = "[" if self.lower_inclusive else "(", "]" if self.upper_inclusive else ")"
+        return f"{low}{self.lower:g}, {self.upper:g}{high}"
 
 
 MIN_STATUS_PERIOD = 0.1       # [s] wall: a shorter status log period would flood the log
@@ -80,7 +85,7 @@ SETTING_INFO: dict[str, tuple[str, Range | None]] = {
     "auto_reset": ("after a model failure reset to rest and go on (counted in diagnostics); "
                    "false = keep publishing the last state until ~/reset", None),
     "step_periods": ("physics periods one ~/step call advances a paused sim by",
-                     Range(1, 1_000_000, integer=True)),
+                     Range(1, MAX_STEPS, integer=True)),
     "foxglove_port": ("TCP port of the live Foxglove WebSocket server; 0 = off",
                       Range(0, 65535, integer=True)),
     "foxglove_host": ("address the Foxglove server binds to (127.0.0.1 = this machine only)",

@@ -26,6 +26,8 @@ from rclpy.parameter import Parameter
 from vibro_ros.config import (CONSTRAINTS, ROS_STANDARD_KEYS, SETTING_INFO, Range,
                               Scenario, flatten, scenario_from_flat)
 from vibro_ros.exceptions import ConfigError
+from vibro_ros.model.exciter import EXCITER_MODELS, UNBALANCED_RANGES
+from vibro_ros.model.ground import MAX_INCLINE, MAX_ZONES
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_RANGES, EXCITATION_UNITS,
                                     SCALAR_RANGES, params_to_flat)
 
@@ -56,8 +58,10 @@ def is_runtime(name: str) -> bool:
 
 def _descriptor(name: str, description: str, allowed: Range | None = None) -> ParameterDescriptor:
     constraint = CONSTRAINTS.get(name, "")
-    if allowed is not None and not allowed.lower_inclusive:
-        description = f"{description} (lower bound exclusive)"
+    if allowed is not None and not (allowed.lower_inclusive and allowed.upper_inclusive):
+        ends = [end for end, inclusive in (("lower", allowed.lower_inclusive),
+                                           ("upper", allowed.upper_inclusive)) if not inclusive]
+        description = f"{description} ({' and '.join(ends)} bound exclusive)"
     if constraint:
         description = f"{description}; {constraint}"
     d = ParameterDescriptor(name=name, description=description, read_only=not is_runtime(name),
@@ -78,13 +82,30 @@ def parameter_ranges() -> dict[str, tuple[str, Range | None]]:
     upper bound is excluded by Params; a ROS range, inclusive, shows it as it is."""
     out: dict[str, tuple[str, Range | None]] = {}
     for name, (lower, upper, inclusive, what) in SCALAR_RANGES.items():
-        out[name] = (what, Range(lower, upper, inclusive))
+        out[name] = (what, Range(lower, upper, inclusive, upper_inclusive=False))
     for axis, label in (("x", "forward (ROS x)"), ("y", "up (ROS z)")):
         for field in EXCITATION_FIELDS:
             what = (f"built-in generator {label}: F = amplitude*sin(omega*t + phase) + offset; "
                     f"{field} [{EXCITATION_UNITS[field]}]")
             bounds = EXCITATION_RANGES.get(field)
             out[f"excitation.{axis}.{field}"] = (what, None if bounds is None else Range(*bounds))
+    out["excitation.model"] = (f"the exciter: {' or '.join(EXCITER_MODELS)} (the ideal generator "
+                               "above, or the unbalanced rotors below, commanded on 'commands')",
+                               None)
+    out["excitation.unbalanced.rotors"] = ("unbalanced exciter: 1 rotor, or 2 counter-rotating",
+                                           None)
+    for field, (lower, upper, inclusive, what) in UNBALANCED_RANGES.items():
+        # (exciter.py: the upper bound excluded, but direction's [-pi, pi]; none if both infinite)
+        bounded = math.isfinite(lower) or math.isfinite(upper)
+        out[f"excitation.unbalanced.{field}"] = (
+            f"unbalanced exciter: {what}",
+            Range(lower, upper, inclusive, upper_inclusive=field == "direction") if bounded
+            else None)
+    out["ground.incline"] = ("slope of the ground, rising forward [rad]",
+                             Range(-MAX_INCLINE, MAX_INCLINE, False, upper_inclusive=False))
+    out["ground.zones"] = (f"friction zones: [x_min, x_max, mu_s, mu_k, ...] along the ground from "
+                           f"the feet's start [m, m, -, -], increasing, not overlapping, at most "
+                           f"{MAX_ZONES}", None)
     out["allow_unstable"] = ("run even if the rest state is not stable (explicit override)", None)
     out.update(SETTING_INFO)
     return out
@@ -128,6 +149,9 @@ def declare(node: Node, defaults: Mapping[str, Any],
             overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
     for name, value in defaults.items():
         try:
+            if isinstance(value, list):
+                _declare_list(node, name, [float(v) for v in value], descs[name])
+                continue
             node.declare_parameter(name, value, descs[name])
         except InvalidParameterTypeException as exc:
             kind = type(value).__name__
@@ -136,6 +160,18 @@ def declare(node: Node, defaults: Mapping[str, Any],
         except InvalidParameterValueException as exc:
             raise ConfigError(f"parameter {name!r}: {exc}") from exc
     return unknown
+
+
+def _declare_list(node: Node, name: str, value: list[float], desc: ParameterDescriptor) -> None:
+    """Declare a list of doubles: rclpy types an empty default ([]) as a byte array, so the
+    type is declared first and the default set while the parameter is still writable."""
+    writable = ParameterDescriptor(name=name, description=desc.description,
+                                   type=Parameter.Type.DOUBLE_ARRAY.value)
+    declared = node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, writable)
+    if declared.type_ == Parameter.Type.NOT_SET:   # no override: the default
+        Node.set_parameters(node, [Parameter(name, Parameter.Type.DOUBLE_ARRAY, value)])
+    desc.type = Parameter.Type.DOUBLE_ARRAY.value
+    node.set_descriptor(name, desc)
 
 
 def _section_pattern(key: str) -> re.Pattern:
