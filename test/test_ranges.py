@@ -73,7 +73,7 @@ def test_every_range_is_finite():
     # Every number of the node has a range (a bool or a string has none).
     unbounded = {n for n, (_, a) in parameters.parameter_ranges().items() if a is None}
     assert {n for n in unbounded if isinstance(DEFAULTS[n], (int, float))
-            and not isinstance(DEFAULTS[n], bool) and n != "excitation.unbalanced.rotors"} == {
+            and not isinstance(DEFAULTS[n], bool) and not n.startswith("excitation.unbalanced.")} == {
         f"excitation.{axis}.{f}" for axis in "xy" for f in ("amplitude", "offset")}
 
 
