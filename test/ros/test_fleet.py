@@ -17,7 +17,8 @@ from simcheck import finish
 from std_srvs.srv import SetBool, Trigger
 
 from vibro_ros.ros import convert
-from vibro_ros.ros.fleet import Fleet, make_robots
+from vibro_ros.ros.fleet import MAX_ROBOTS, Fleet, make_robots
+from vibro_ros.ros.fleet_world import serve
 from vibro_ros.ros.stepping import CHUNK_STEPS
 
 START_TIMEOUT = 30.0  # [s] wall: interpreter start, imports and DDS discovery on a busy box
@@ -34,6 +35,7 @@ def fleet(ros_context, executor):
         robots = make_robots(count, PREFIX, overrides=[Parameter("status_period", value=0.0)],
                              context=ros_context)
         node = Fleet(robots, run_timer=False, context=ros_context)
+        serve(node)
         for n in (*robots, node):
             executor.add_node(n)
         made.append(node)
@@ -59,7 +61,9 @@ def test_fleet_robots_share_the_clock_and_pause_and_reset_alone(fleet, probe, ex
         assert wait_matched(executor, sub)
     publishing_clock = [ns for ns in names if "/clock" in {
         topic for topic, _ in probe.get_publisher_names_and_types_by_node("vibro_sim", ns)}]
-    assert publishing_clock == [names[0]]                 # only robot 1 publishes it
+    assert publishing_clock == []                         # the fleet node publishes it
+    assert "/clock" in {topic for topic, _ in
+                        probe.get_publisher_names_and_types_by_node("vibro_fleet", "/")}
     f.advance_to(200)
     pause = call_service(probe, SetBool, f"{names[1]}/vibro_sim/pause", SetBool.Request(data=True))
     assert pause.success
@@ -87,11 +91,13 @@ def test_fleet_robots_share_the_clock_and_pause_and_reset_alone(fleet, probe, ex
 
 def test_a_fleet_tick_past_its_deadline_stops_with_the_robots_together(fleet):
     # A tick works at most TICK_BUDGET of wall time (a huge real-time factor must not keep
-    # the executor from services): past the deadline, advance_to ends after one chunk.
+    # the executor from services): past the deadline, advance_to ends after one chunk (at
+    # most CHUNK_STEPS, ending at the next publish instant, where /clock goes out).
     f = fleet(3)
+    first = min(CHUNK_STEPS, 10)                       # 1 kHz physics, 100 Hz publishing
     f.advance_to(50 * CHUNK_STEPS, deadline=0.0)     # a deadline long past
-    assert f.steps == CHUNK_STEPS
-    assert [r.stats.steps for r in f.robots] == [CHUNK_STEPS] * 3
+    assert f.steps == first
+    assert [r.stats.steps for r in f.robots] == [first] * 3
     f.advance_to(CHUNK_STEPS + 50)                     # no deadline: all the way
     assert [r.stats.steps for r in f.robots] == [CHUNK_STEPS + 50] * 3 and f.steps == 150
 
@@ -109,6 +115,11 @@ def test_fleet_process_stamps_agree_with_clock(executor, probe, spin_until, wait
         got = probe.received
         assert spin_until(executor, lambda: len(got[f"/{PREFIX}3/odom"]) >= 100,
                           timeout=START_TIMEOUT)
+        # /clock goes out after the robots' topics of an instant: wait for the instants seen.
+        seen = max(convert.stamp_to_ns(m.header.stamp) for t in (f"/{PREFIX}1/odom",
+                   f"/{PREFIX}3/odom") for m in got[t])
+        assert spin_until(executor, lambda: any(convert.stamp_to_ns(m.clock) >= seen
+                                                for m in got["/clock"]))
     finally:
         rc, out = finish(proc, signal.SIGINT)
     assert rc == 0, out
@@ -118,3 +129,33 @@ def test_fleet_process_stamps_agree_with_clock(executor, probe, spin_until, wait
         # Every robot publishes at the instants /clock announces, 10 ms apart, none lost.
         assert set(stamps) <= clock, topic
         assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:])), topic
+
+
+def test_fleet_refuses_more_robots_than_its_cap_in_one_line(ros_env):
+    script = Path(sys.executable).parent / "vibro-fleet"
+    proc = subprocess.run([str(script), "--robots", str(MAX_ROBOTS + 1)], env=ros_env, text=True,
+                          capture_output=True, timeout=START_TIMEOUT)
+    assert proc.returncode == 2
+    assert f"--robots must be 1..{MAX_ROBOTS}" in proc.stderr and proc.stdout == ""
+    assert "Traceback" not in proc.stderr
+
+
+def test_fleet_stops_on_a_signal_while_it_builds_its_robots(ros_env):
+    # Building MAX_ROBOTS robots takes many seconds; a SIGINT after the first one ends the
+    # start-up there (exit 0, no traceback), it is not ignored until all are built.
+    script = Path(sys.executable).parent / "vibro-fleet"
+    proc = subprocess.Popen([str(script), "--robots", str(MAX_ROBOTS), "--prefix", PREFIX,
+                             "--ros-args", "-p", "status_period:=0.0"], env=ros_env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    lines = []
+    try:
+        for line in proc.stdout:            # each robot logs one "defaults from" line at start
+            lines.append(line)
+            if "defaults from" in line:
+                break
+    finally:
+        rc, out = finish(proc, signal.SIGINT)
+    out = "".join(lines) + out
+    assert rc == 0, out
+    assert "Traceback" not in out
+    assert out.count("defaults from") < MAX_ROBOTS

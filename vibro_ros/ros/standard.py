@@ -255,8 +255,10 @@ class StandardServices:
         return self._result(response, code, message)
 
     def delete_entity(self, request, response):
-        code, message = self.world.delete(request.entity, self.msg)
-        return self._result(response, code, message)
+        if not self.world.delete(request.entity):
+            return self._result(response, self.msg.Result.RESULT_NOT_FOUND,
+                                f"no entity {request.entity!r} (there are {sorted(self.world.robots)})")
+        return self._result(response, self.msg.Result.RESULT_OK)
 
     def get_spawnables(self, request, response):
         spawnables = []

@@ -32,6 +32,16 @@ from vibro_ros.ros.pacing import RunStats
 CHUNK_STEPS = 100          # physics steps between two looks at the wall-clock deadline
 
 
+def publish_step(index: int, physics_rate: float, publish_rate: float) -> int:
+    """Step count of publish instant ``index``: first step at or after index/publish_rate."""
+    return math.ceil(index * physics_rate / publish_rate - 1e-9)
+
+
+def stamp_ns(steps: int, ns_per_step: float) -> int:
+    """Sim time [ns] of step count ``steps``."""
+    return round(steps * ns_per_step)
+
+
 def fault_text(fault: Outcome) -> str:
     """``touchdown at sim time 1.234 s: <the model's message>``."""
     return f"{fault.kind} at sim time {fault.time:.3f} s: {fault.message}"
@@ -94,11 +104,11 @@ class Stepping:
         return self.stats.steps / self.physics_rate
 
     def stamp_ns(self) -> int:
-        return round(self.stats.steps * self.ns_per_step)
+        return stamp_ns(self.stats.steps, self.ns_per_step)
 
     def publish_step(self, index: int) -> int:
         """Step count of publish instant ``index``: first step at or after index/publish_rate."""
-        return math.ceil(index * self.physics_rate / self.publish_rate - 1e-9)
+        return publish_step(index, self.physics_rate, self.publish_rate)
 
     def join(self, steps: int) -> None:
         """Start at step count ``steps`` (a robot spawned into a running fleet takes the fleet's
