@@ -185,16 +185,22 @@ class Planner:
         if fam is None:
             way = "backward" if speed < 0 else "forward"
             return Plan(self.stop(), 0.0, True,
-                        f"{way} speed {speed:.3f} m/s refused: the speed map has no {way} gait "
-                        f"without lift-off; {self.range_text()}")
+                        f"{way} speed {speed_text(speed)} m/s refused: the speed map has no "
+                        f"{way} gait without lift-off; {self.range_text()}")
         sign = 1 if speed > 0 else -1
         force = fam.force_for(speed)
         gait = fam.unit.scaled(force)
         got = fam.speed_at(force)
         if abs(speed) > fam.top(sign):
-            return Plan(gait, got, True, f"speed {speed:.3f} m/s is out of reach: "
+            return Plan(gait, got, True, f"speed {speed_text(speed)} m/s is out of reach: "
                         f"{self.range_text()} (saturated at {got:.3f} m/s, {force:.1f} N)")
         return Plan(gait, got)
+
+
+def speed_text(speed: float) -> str:
+    """A speed [m/s] for a message: three decimals, or three digits where that would print
+    hundreds of them (a saturated cmd_vel of 1e308)."""
+    return f"{speed:.3f}" if abs(speed) < 1e6 else f"{speed:.3g}"
 
 
 def _best(fams: list[Family], sign: int, design: float) -> Family | None:

@@ -56,6 +56,9 @@ DIAGNOSTICS_TOPIC = "/diagnostics"   # absolute, as the sim's
 LOG_THROTTLE = 2.0                   # [s] wall between repeated warnings
 ODOM_DEPTH = 10    # a controller that lags a fast sim works on the latest odom, not old ones
 MAP_POLL = 0.05                      # [s] wall between looks at the map's worker thread
+# [m] |position.x| beyond this is no travel but a broken odometry: ignored (1e308 would
+# overflow the loop's speed estimate)
+ODOM_LIMIT = 1e9
 CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered this long is dropped
 GAINS = {   # SpeedLoop's keyword arguments: (default, description)
     "kp": (KP, "proportional gain of the speed loop [-]"),
@@ -235,9 +238,17 @@ class SpeedController(Node):
         self._last_command_ns = self.get_clock().now().nanoseconds
 
     def odom_callback(self, msg: Odometry) -> None:
-        """One measurement: the loop's next plan."""
+        """One measurement: the loop's next plan. An odometry whose position is not finite
+        (or beyond any travel, ODOM_LIMIT) is ignored and counted: it used to end the node."""
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.counters.odom += 1
+        x = msg.pose.pose.position.x
+        if not (math.isfinite(x) and abs(x) <= ODOM_LIMIT):
+            self.counters.odom_refused += 1
+            self.get_logger().warning(
+                f"odom ignored ({self.counters.odom_refused} so far): position.x = {x!r} m is "
+                f"not a finite travel within {ODOM_LIMIT:g} m", throttle_duration_sec=LOG_THROTTLE)
+            return
         if self.loop is not None:     # else: held stopped until the map is in
             self._set_plan(self.loop.update(t, msg.pose.pose.position.x, self.target))
 

@@ -22,6 +22,7 @@ class Counters:
     commands_refused: int = 0         # of those, refused (non-finite, non-forward)
     command_timeouts: int = 0         # commands stopped by the command timeout
     odom: int = 0                     # odom messages received
+    odom_refused: int = 0             # of those, ignored (position not finite)
     parameter_sets: int = 0           # SetParametersAtomically calls sent to the sim
     parameter_sets_refused: int = 0   # of those, refused by the sim
 
@@ -101,7 +102,7 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
         "map_seconds": f"{s.map_seconds:.3f}",
         "ready": s.ready, "command_active": s.command_active, "commands_received": c.commands,
         "commands_refused": c.commands_refused, "command_timeouts": c.command_timeouts,
-        "odom_received": c.odom, "sim_ready": s.sim_ready,
+        "odom_received": c.odom, "odom_refused": c.odom_refused, "sim_ready": s.sim_ready,
         "parameter_sets": c.parameter_sets, "parameter_sets_refused": c.parameter_sets_refused,
     }
     message = "; ".join(problems) or ("tracking" if s.target else "stopped")
