@@ -14,6 +14,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    # The test dependency colcon looks for: without it `colcon test` runs no test at all and
+    # reports success (pytest and the vibro_ros harness come with vibro_ros, package.xml).
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="vibro_ros maintainers",
     maintainer_email="maintainers@vibro-ros.invalid",

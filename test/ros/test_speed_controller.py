@@ -104,12 +104,11 @@ class Teleop(Node):
 def controlled(harness, speed_map, **params):
     """A controller (``speed_map``: a SpeedMap, or the path of a CSV for its ``speed_map``
     parameter) and a teleop node in ``harness``'s loop, in the sim's namespace."""
-    namespace = harness.node.get_namespace()
     if isinstance(speed_map, Path):
         speed_map, params = None, {**params, "speed_map": str(speed_map)}
-    controller = harness.add_node(SpeedController(speed_map=speed_map, namespace=namespace,
+    controller = harness.add_node(SpeedController(speed_map=speed_map,
                                                   **harness.node_options(**params)))
-    teleop = harness.add_node(Teleop(namespace=namespace, **harness.node_options()))
+    teleop = harness.add_node(Teleop(**harness.node_options()))
     return controller, teleop
 
 
@@ -250,7 +249,7 @@ def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
                            "-r", "__ns:=/robot1"),
         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        teleop = sim.add_node(Teleop(namespace="/robot1", **sim.node_options()))
+        teleop = sim.add_node(Teleop(**sim.node_options()))
         assert sim.wait_matched(teleop.pub, timeout=60.0)
         assert sim.spin_until(lambda: teleop.values().get("ready") == "True", 60.0)
         assert teleop.values()["sim_ready"] == "True"

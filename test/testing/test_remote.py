@@ -15,7 +15,7 @@ def test_the_sim_process_answers_the_helpers_and_leaves_its_bag(vibro_isolation,
     bag = tmp_path / "bag"
     with SimProcess(vibro_isolation, params=GENERATOR_OFF, real_time_factor=0.0, bag=bag,
                     namespace="/robot1") as sim:
-        pusher = sim.add_node(Pusher(namespace="/robot1", **sim.node_options()))
+        pusher = sim.add_node(Pusher(**sim.node_options()))
         start = sim.sim_time
         assert sim.advance(1.0) >= start + 1.0
         assert sim.run_until(lambda: pusher.pushes > 10, timeout_sim=5.0)

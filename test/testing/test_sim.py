@@ -97,7 +97,7 @@ def test_checks_travel_and_mean_speed(vibro_sim):
 
 @pytest.mark.vibro_sim(params={"publish_rate": 50.0}, namespace="/robot1")
 def test_marker_options_reach_the_sim(vibro_sim):
-    pusher = vibro_sim.add_node(Pusher(namespace="/robot1", **vibro_sim.node_options()))
+    pusher = vibro_sim.add_node(Pusher(**vibro_sim.node_options()))
     vibro_sim.advance(1.0)
     assert len(vibro_sim.odom_stream) == 50 and pusher.pushes + pusher.releases == 50
     assert vibro_sim.node.get_namespace() == "/robot1"

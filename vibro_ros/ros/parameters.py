@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import sys
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -66,18 +67,34 @@ UNBOUNDED = ("publish_clock", "record", "auto_reset", "odom_frame_id", "base_fra
 
 
 def default_scenario_path() -> Path:
-    """config/default.yaml from the package's share directory, else from the source tree."""
+    """config/default.yaml of vibro_ros: from its share directory in the ament index
+    (AMENT_PREFIX_PATH), else from the install it was imported from (a colcon or pip prefix's
+    share/vibro_ros, the interpreter's prefix) or its source tree, so that plain ``pytest``
+    in a user's package finds it without a sourced workspace. ConfigError (one line: what to
+    set) where none is there."""
     try:
         from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
         try:
             shared = Path(get_package_share_directory("vibro_ros")) / "config" / "default.yaml"
             if shared.is_file():
                 return shared
-        except PackageNotFoundError:
+        except (PackageNotFoundError, OSError):   # OSError: AMENT_PREFIX_PATH is not set
             pass
     except ImportError:  # pragma: no cover
         pass
-    return Path(__file__).resolve().parents[2] / "config" / "default.yaml"
+    here = Path(__file__).resolve()
+    tree = here.parents[2]   # the source tree (an editable install)
+    candidates = [tree / "config" / "default.yaml"] if (tree / "package.xml").is_file() else []
+    # <prefix>/lib/pythonX.Y/site-packages/vibro_ros/ros/parameters.py -> <prefix>/share
+    candidates += [parent / "share" / "vibro_ros" / "config" / "default.yaml"
+                   for parent in here.parents]
+    candidates.append(Path(sys.prefix) / "share" / "vibro_ros" / "config" / "default.yaml")
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ConfigError("vibro_ros's config/default.yaml is in none of its install's share "
+                      "directories: set AMENT_PREFIX_PATH to the prefix that holds "
+                      "share/vibro_ros (source install/setup.bash), or pass a scenario file")
 
 
 def is_runtime(name: str) -> bool:

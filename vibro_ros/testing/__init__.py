@@ -15,6 +15,8 @@ are all a test needs. The same parts work without pytest::
   in lockstep in sim time (deterministic, faster than real time).
 - :class:`SimProcess`: the sim as a subprocess, with the same helpers, paced by its clock.
 - :class:`Odom`, :class:`Contact`: the latest odom and contact as values.
+- :func:`add_speed_controller`, :class:`SpeedMaps`: the speed controller in the loop, for
+  nodes that drive the robot with cmd_vel (the map computed once per robot).
 
 Guide with complete examples: docs/testing.md.
 
@@ -33,11 +35,13 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
     from vibro_ros.testing.observe import Contact, Odom
     from vibro_ros.testing.remote import SimProcess
     from vibro_ros.testing.sim import DEFAULT_WALL_TIMEOUT, SimHarness
+    from vibro_ros.testing.speed import SpeedMaps, add_speed_controller
 
 _HOMES = {"Mode": "vibro_ros.model.state", "HarnessError": "vibro_ros.testing.isolation",
           "RosIsolation": "vibro_ros.testing.isolation", "Contact": "vibro_ros.testing.observe",
           "Odom": "vibro_ros.testing.observe", "SimProcess": "vibro_ros.testing.remote",
-          "DEFAULT_WALL_TIMEOUT": "vibro_ros.testing.sim", "SimHarness": "vibro_ros.testing.sim"}
+          "DEFAULT_WALL_TIMEOUT": "vibro_ros.testing.sim", "SimHarness": "vibro_ros.testing.sim",
+          "SpeedMaps": "vibro_ros.testing.speed", "add_speed_controller": "vibro_ros.testing.speed"}
 __all__ = sorted(_HOMES)
 
 

@@ -174,11 +174,15 @@ class SimView:
     context: Any
 
     def node_options(self, **parameters: Any) -> dict[str, Any]:
-        """Keyword arguments for a node of the test: this context, ``use_sim_time`` and
-        ``parameters`` as overrides (``MyNode(**sim.node_options(gain=2.0))``)."""
+        """Keyword arguments for a node of the test: this context, the sim's namespace (so
+        the node's relative names, ``wrench``, ``odom``, ``cmd_vel``, meet the sim's),
+        ``use_sim_time`` and ``parameters`` as overrides
+        (``MyNode(**sim.node_options(gain=2.0))``). For a node elsewhere, replace the
+        namespace: ``MyNode(**{**sim.node_options(), "namespace": "/other"})``."""
         overrides = [Parameter("use_sim_time", value=True)]
         overrides += [Parameter(name, value=value) for name, value in parameters.items()]
-        return {"context": self.context, "parameter_overrides": overrides}
+        return {"context": self.context, "namespace": self.observer.get_namespace(),
+                "parameter_overrides": overrides}
 
     def _adopt(self, node: Node) -> None:
         """Check that ``node`` was made on :attr:`context`, put it on sim time (its clock and

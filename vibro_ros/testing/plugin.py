@@ -17,9 +17,14 @@ Fixtures (function scope):
 ``vibro_sim_process``
     a :class:`~vibro_ros.testing.SimProcess` (the sim as a subprocess), same marker, plus
     ``real_time_factor``.
+``vibro_speed_controller``
+    ``vibro_speed_controller(sim, **parameters) -> SpeedController``: the speed controller
+    (cmd_vel in, the sim's excitation out) in ``sim``'s loop and namespace, its speed map
+    computed once per session per robot (session fixture ``vibro_speed_maps``).
 
 Each sim records its run; the bag is kept only when the test fails, and its path is added
-to the failure report (section "vibro_ros bag"). Opt out per test with ``bag=False`` in the
+to the failure report (section "vibro_ros bag") and to the JUnit XML (property
+``vibro_ros_bag``, with any ``junit_family``). Opt out per test with ``bag=False`` in the
 marker, for the whole run with ``--vibro-no-bag``; ``--vibro-bag-dir DIR`` keeps failure bags
 in DIR (e.g. a CI artifact folder) instead of the test's tmp_path.
 """
@@ -61,7 +66,10 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
             lines = [f"{path}  (finished at teardown; open with Foxglove, `ros2 bag info`, "
                      "mcap or rosbags)" for path in bags]
             report.sections.append(("vibro_ros bag", "\n".join(lines)))
-            report.user_properties.extend(("vibro_ros_bag", str(path)) for path in bags)
+            # junitxml writes the properties of the teardown report, which pytest makes
+            # from the item's: put them there (once), not on this report only
+            props = [("vibro_ros_bag", str(path)) for path in bags]
+            item.user_properties.extend(p for p in props if p not in item.user_properties)
     return report
 
 
@@ -162,3 +170,24 @@ def vibro_sim_process(request, vibro_isolation, tmp_path):
     finally:
         sim.close()
         bags.finish()
+
+
+@pytest.fixture(scope="session")
+def vibro_speed_maps():
+    """The session's speed maps (:class:`~vibro_ros.testing.SpeedMaps`): each robot's once."""
+    from vibro_ros.testing.speed import SpeedMaps
+
+    return SpeedMaps()
+
+
+@pytest.fixture
+def vibro_speed_controller(vibro_speed_maps):
+    """``vibro_speed_controller(sim, speed_map=None, **parameters) -> SpeedController``: the
+    speed controller in ``sim``'s loop (see :func:`~vibro_ros.testing.add_speed_controller`),
+    with the session's map of the sim's robot."""
+    from vibro_ros.testing.speed import add_speed_controller
+
+    def make(sim, speed_map=None, **parameters):
+        return add_speed_controller(sim, speed_map, maps=vibro_speed_maps, **parameters)
+
+    return make

@@ -21,11 +21,12 @@ from typing import Any, Callable, Mapping, TypeVar
 
 from rclpy.node import Node
 
-from vibro_ros.config import Scenario
+from vibro_ros.config import Scenario, load_scenario
+from vibro_ros.ros import parameters
 from vibro_ros.testing.isolation import HarnessError, RosIsolation
 from vibro_ros.testing.lockstep import spin_until, wait_matched
 from vibro_ros.testing.observe import Observer, SimView
-from vibro_ros.testing.sim import DEFAULT_WALL_TIMEOUT, EXECUTORS
+from vibro_ros.testing.sim import DEFAULT_WALL_TIMEOUT, EXECUTORS, as_scenario
 
 NodeT = TypeVar("NodeT", bound=Node)
 # The sim's topics (docs/ros_interface.md), relative to its namespace
@@ -123,6 +124,7 @@ class SimProcess(SimView):
         self.isolation = isolation
         self.context = isolation.context
         self.namespace = namespace
+        self._scenario, self._params = scenario, dict(params or {})
         self.bag = Path(bag) if bag is not None else None
         self.real_time_factor = real_time_factor
         self.wall_timeout = wall_timeout
@@ -188,6 +190,14 @@ class SimProcess(SimView):
                                    f"the sim process after {self.wall_timeout:g} s")
         return node
 
+
+    @property
+    def scenario(self) -> Scenario:
+        """The robot the sim process runs: its scenario with the ``params`` overrides, read
+        as the node reads them (the same checks)."""
+        base = as_scenario(self._scenario) or load_scenario(parameters.default_scenario_path())
+        return parameters.check({**parameters.scenario_defaults(base), **self._params},
+                                f"the sim process's parameters ({base.source})")
 
     # ------------------------------------------------------------------ waiting on sim time
     @property

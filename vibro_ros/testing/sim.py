@@ -184,6 +184,13 @@ class SimHarness(SimView):
 
     # ------------------------------------------------------------------ checks
     @property
+    def scenario(self) -> Scenario:
+        """The robot the sim runs (its model parameters and settings, overrides applied)."""
+        node = self.node
+        return Scenario(params=node.stepper.params, settings=node.settings,
+                        source=f"the sim {node.get_fully_qualified_name()}")
+
+    @property
     def distance(self) -> float:
         """Travel [m] since the sim started, across resets."""
         return self.node.distance

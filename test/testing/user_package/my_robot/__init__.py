@@ -1,0 +1,1 @@
+"""A user's package outside vibro_ros, tested through its public harness only."""
