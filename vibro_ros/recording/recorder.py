@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import atexit
 import os
+import shutil
 import threading
 import time
 from collections import deque
@@ -274,6 +275,24 @@ class Recorder:
             if queued is not None:
                 return queued
         return None
+
+    def bytes_written(self) -> int:
+        """Bytes in the bag's files so far (what the writer thread has written)."""
+        return self._writer.bytes_written
+
+    @property
+    def error(self) -> BaseException | None:
+        """The writer's failure (a full disk, say), None while it writes."""
+        return self._error
+
+    def discard(self) -> None:
+        """Stop recording and remove the bag this recorder created (a refused start must
+        leave nothing behind). Safe after :meth:`close`."""
+        try:
+            self.close()
+        except RecordingError:
+            pass
+        shutil.rmtree(self.path, ignore_errors=True)
 
     def written(self) -> dict[str, int]:
         """Messages in the bag per topic (equals received() once closed or flushed)."""

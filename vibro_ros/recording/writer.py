@@ -113,6 +113,7 @@ class BagWriter:
         self._mcap: FastWriter | None = None
         self._file: FileInfo | None = None
         self._splits = bool(options.split_size or options.split_duration)
+        self._bytes_closed = 0   # bytes of the files finished (or failed) so far
         self._lock = BagLock(self.path)
         self._state = "new"
 
@@ -252,6 +253,12 @@ class BagWriter:
     def message_count(self) -> int:
         return sum(t.info.message_count for t in self._topics.values())
 
+    @property
+    def bytes_written(self) -> int:
+        """Bytes written into the bag's files so far (all files, the open one included)."""
+        sink = self._sink
+        return self._bytes_closed + (sink.size if sink is not None else 0)
+
     def counts(self) -> dict[str, int]:
         """Messages written per topic."""
         return {name: t.info.message_count for name, t in self._topics.items()}
@@ -270,6 +277,7 @@ class BagWriter:
     def _fail(self) -> None:
         """After a write error: close the file, keep what is on disk (``recover`` restores it)."""
         if self._sink is not None:
+            self._bytes_closed += self._sink.size
             self._sink.close()
         self._sink = self._mcap = None
         self._state = "failed"
@@ -329,6 +337,7 @@ class BagWriter:
         except RecordingError:
             self._fail()
             raise
+        self._bytes_closed += self._sink.size
         self._sink.close()
         self._sink = self._mcap = None
 

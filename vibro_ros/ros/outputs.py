@@ -23,6 +23,7 @@ from vibro_ros.exceptions import RecordingError
 from vibro_ros.model.state import State
 from vibro_ros.recording.cdr import CdrEncoders
 from vibro_ros.ros import convert, robot_model
+from vibro_ros.ros.reports import RecordingState
 from vibro_ros.ros.robot_model import Frames, RobotModel
 
 QOS = QoSProfile(depth=10)          # reliable, volatile, keep last 10: the ROS default
@@ -61,6 +62,8 @@ class SimOutputs:
         self.description_publisher.publish(self.description)
         self.tap = None     # tap(stamp_ns, {topic: CDR bytes}) at every publish instant
         self.recorder = None
+        self.record_path = record
+        self._stopped: RecordingState | None = None   # how the recording ended, if it did
         if record:
             from vibro_ros.recording.sim_recorder import open_sim_recorder
 
@@ -173,6 +176,29 @@ class SimOutputs:
             recorder.close()
         except RecordingError:
             pass
+        self._stopped = RecordingState("stopped", self.record_path,
+                                       sum(recorder.written().values()),
+                                       recorder.bytes_written(), " ".join(str(exc).split()))
+
+    def recording_state(self) -> RecordingState:
+        """What the sim's diagnostics report about its recording (RecordingState)."""
+        if self._stopped is not None:
+            return self._stopped
+        recorder = self.recorder
+        if recorder is None:
+            return RecordingState()
+        if recorder.error is not None:   # the writer thread failed: the next record() says so
+            return RecordingState("stopped", self.record_path, sum(recorder.written().values()),
+                                  recorder.bytes_written(),
+                                  f"recording to {recorder.path} failed: {recorder.error}")
+        return RecordingState("recording", self.record_path, sum(recorder.written().values()),
+                              recorder.bytes_written())
+
+    def discard_recording(self) -> None:
+        """Remove the bag this run started (a refused start leaves nothing behind)."""
+        if self.recorder is not None:
+            recorder, self.recorder = self.recorder, None
+            recorder.discard()
 
     def close(self) -> None:
         """Finish the recording, if any (safe to call twice)."""

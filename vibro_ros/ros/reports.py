@@ -21,6 +21,31 @@ MODE_LABELS = {Mode.STICK: "stick", Mode.SLIP_FORWARD: "slip+", Mode.SLIP_BACKWA
 
 
 @dataclass(frozen=True)
+class RecordingState:
+    """The sim's own recording (``record`` setting): ``state`` is "off" (no record path),
+    "recording", or "stopped" (a write failed: nothing is recorded from then on);
+    messages and bytes written so far; the error that stopped it."""
+
+    state: str = "off"
+    path: str = ""
+    messages: int = 0
+    bytes: int = 0
+    error: str = ""
+
+
+@dataclass(frozen=True)
+class LeaseState:
+    """The excitation lease (ros/lease.py): its length [s of sim time] (0: no lease held),
+    the sim time left on it [s] (None: none held), how often one expired, and the sim time
+    [s] of the last expiry while no commander has set the excitation since (None: none)."""
+
+    seconds: float = 0.0
+    remaining: float | None = None
+    expiries: int = 0
+    expired_at: float | None = None
+
+
+@dataclass(frozen=True)
 class Condition:
     """The node's state besides its counters."""
 
@@ -29,6 +54,8 @@ class Condition:
     paused: bool
     fault: str | None        # the model failure, if any
     command_active: bool
+    recording: RecordingState = RecordingState()
+    lease: LeaseState = LeaseState()
 
 
 def rejected_key(kind: str) -> str:
@@ -48,6 +75,9 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
     achieved = achieved_factor(then, now, settings.physics_rate)
     target = settings.real_time_factor
     problems = [condition.fault] if condition.fault else []
+    recording, lease = condition.recording, condition.lease
+    if recording.state == "stopped":
+        problems.append(f"recording stopped: {recording.error}")
     if now.overruns > then.overruns:
         problems.append(f"{now.overruns - then.overruns} step overruns")
     if now.rejected > then.rejected:
@@ -55,7 +85,10 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
     running = not (condition.paused or condition.fault)
     if running and target > 0 and abs(achieved - target) > RTF_WARN_FRACTION * target:
         problems.append(f"real-time factor {achieved:.3f} instead of {target:g}")
-    if condition.fault:
+    if lease.expired_at is not None:
+        problems.append(f"excitation lease expired at sim time {lease.expired_at:.3f} s: "
+                        "generator off")
+    if condition.fault or recording.state == "stopped":
         level = DiagnosticStatus.ERROR
     else:
         level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
@@ -85,6 +118,12 @@ def diagnostic_status(stats: RunStats, then: Window, now: Window, settings: SimS
         "model_failures": stats.model_failures, "auto_resets": stats.auto_resets,
         "auto_reset": settings.auto_reset,
         "distance": f"{condition.distance:.6f}",
+        "recording": recording.state, "recording_path": recording.path,
+        "recorded_messages": recording.messages, "recorded_bytes": recording.bytes,
+        "recording_error": recording.error,
+        "excitation_lease": f"{lease.seconds:g}",
+        "excitation_lease_remaining": "" if lease.remaining is None else f"{lease.remaining:.3f}",
+        "excitation_lease_expiries": lease.expiries,
         **{f"mode_share_{mode.name.lower()}": f"{share:.4f}"
            for mode, share in zip(Mode, shares(now.modes, then.modes))},
     }

@@ -313,7 +313,8 @@ class VibroSim(ParameterSets, Node):
         fault = self.loop.fault
         return reports.Condition(sim_time=self.sim_time, distance=self.distance, paused=self.paused,
                                  fault=fault_text(fault) if fault else None,
-                                 command_active=self.loop.command is not None)
+                                 command_active=self.loop.command is not None,
+                                 recording=self.outputs.recording_state())
 
     def diagnostics_callback(self) -> None:
         """/diagnostics (wall time): achieved factor, overruns, late publishes, commands, modes."""
@@ -390,6 +391,7 @@ def main(argv: list[str] | None = None) -> int:
                 process.spin(executor, until=lambda: check.done() or (
                     done is not None and done.done()))
                 if check.conflict is not None:
+                    node.outputs.discard_recording()   # a refused start leaves no bag
                     print(f"sim: {check.conflict}", file=sys.stderr)
                     return 2
                 if node.fault is not None and done is not None:
