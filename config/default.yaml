@@ -33,3 +33,29 @@
     publish_clock: true
     command_timeout: 0.5
     max_force: 1000.0
+    # The robot's own sensors (docs/model.md, "Sensors"; docs/ros_interface.md): an IMU with
+    # the noise of a Bosch BMI088 and an AS5600-class 12-bit rotor encoder, on; a lab's
+    # tracked pose, off. Every noise comes from sensors.seed: the same seed, the same samples.
+    sensors:
+      seed: 0
+      imu:
+        enabled: true
+        rate: 200.0                      # [Hz]
+        accel:                           # BMI088 accelerometer, +-12 g range, 16 bits
+          noise_density: 0.0015690640    # 160 ug/sqrt(Hz) [m/s^2/sqrt(Hz)]
+          bias_instability: 0.00049033   # 50 ug [m/s^2] (assumed: no data-sheet figure)
+          bias_random_walk: 1.0e-5       # [m/s^3/sqrt(Hz)] (assumed)
+          bias: {x: 0.03, y: -0.02, z: 0.05}   # [m/s^2], within the +-20 mg offset
+        gyro:                            # BMI088 gyroscope, +-500 deg/s range, 16 bits
+          noise_density: 0.00024434610   # 0.014 deg/s/sqrt(Hz) [rad/s/sqrt(Hz)]
+          bias_instability: 4.8481368e-05   # 10 deg/h [rad/s] (assumed)
+          bias_random_walk: 3.0e-7       # [rad/s^2/sqrt(Hz)] (assumed)
+          bias: {x: 0.002, y: -0.003, z: 0.001}  # [rad/s], within the +-1 deg/s offset
+      encoder:
+        enabled: true
+        rate: 200.0                      # [Hz]
+        counts_per_revolution: 4096      # 12 bits (AS5600-class magnetic encoder)
+        angle_noise: 0.0015              # [rad], about one count (assumed)
+        speed_window: 0.02               # [s]
+      tracked_pose:
+        enabled: false

@@ -24,6 +24,7 @@ from typing import Any, Mapping
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import MODEL_KEYS, Params, params_from_flat
 from vibro_ros.params_file import node_parameters
+from vibro_ros.sensors.params import DEFAULT_SENSORS, SENSOR_KEYS, SensorParams, sensors_from_flat
 
 NODE_NAME = "vibro_sim"
 
@@ -113,11 +114,13 @@ ROS_STANDARD_KEYS = frozenset({"use_sim_time", "start_type_description_service"}
 
 @dataclass(frozen=True)
 class Scenario:
-    """A loaded scenario file: model parameters, node settings and where it came from."""
+    """A loaded scenario file: model parameters, node settings, where it came from and the
+    robot's sensors (``sensors.*``, vibro_ros.sensors)."""
 
     params: Params
     settings: SimSettings
     source: str
+    sensors: SensorParams = DEFAULT_SENSORS
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -134,16 +137,18 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scenario:
     """Split flat parameter names into model parameters and node settings."""
-    unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - ROS_STANDARD_KEYS)
+    unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - SENSOR_KEYS - ROS_STANDARD_KEYS)
     if unknown:
         raise ConfigError(f"{source}: unknown parameter(s) {unknown}; model parameters are "
-                          f"{sorted(MODEL_KEYS)}, node settings {sorted(SETTINGS_KEYS)}")
+                          f"{sorted(MODEL_KEYS)}, node settings {sorted(SETTINGS_KEYS)}, "
+                          "sensor parameters sensors.* (docs/ros_interface.md)")
     try:
         params = params_from_flat({k: v for k, v in flat.items() if k in MODEL_KEYS})
         settings = SimSettings(**{k: v for k, v in flat.items() if k in SETTINGS_KEYS})
+        sensors = sensors_from_flat({k: v for k, v in flat.items() if k in SENSOR_KEYS})
     except (ConfigError, TypeError) as exc:
         raise ConfigError(f"{source}: {exc}") from exc
-    return Scenario(params=params, settings=settings, source=source)
+    return Scenario(params=params, settings=settings, source=source, sensors=sensors)
 
 
 def load_scenario(path: str | Path, node_name: str = NODE_NAME, namespace: str = "") -> Scenario:

@@ -22,7 +22,8 @@ from vibro_ros.config import SimSettings
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros import convert
-from vibro_ros.ros.robot_model import JOINT_NAMES, Frames, joint_positions, robot_model, urdf
+from vibro_ros.ros.robot_model import (IMU_JOINT, IMU_LINK, JOINT_NAMES, Frames, joint_positions,
+                                       robot_model, urdf)
 
 TOLERANCE = 1e-9  # [m] the transforms are computed in float64 from the same state
 
@@ -49,10 +50,15 @@ def urdf_tree(text: str, positions: dict[str, float]) -> dict[str, tuple[str, np
     root = ET.fromstring(text)
     out = {}
     for joint in root.iter("joint"):
-        origin, axis = joint.find("origin"), floats(joint.find("axis").get("xyz"))
+        origin = joint.find("origin")
         roll, pitch, yaw = floats(origin.get("rpy"))
         assert roll == 0.0 and yaw == 0.0
         rotation, translation = pitch_matrix(pitch), floats(origin.get("xyz"))
+        if joint.get("type") == "fixed":   # the IMU: no motion, not in joint_states
+            out[joint.find("child").get("link")] = (joint.find("parent").get("link"), rotation,
+                                                    translation)
+            continue
+        axis = floats(joint.find("axis").get("xyz"))
         q = positions[joint.get("name")]
         if joint.get("type") == "revolute":
             assert list(axis) == [0.0, 1.0, 0.0]
@@ -83,10 +89,12 @@ def test_urdf_is_a_tree_of_the_body_legs_and_feet(default_params):
     root = ET.fromstring(text)
     links = {link.get("name") for link in root.iter("link")}
     assert links == {f"robot1/{n}" for n in ("base_link", "leg1_link", "leg1_end", "feet",
-                                              "leg2_link", "leg2_end")}
+                                              "leg2_link", "leg2_end", IMU_LINK)}
     joints = {j.get("name"): (j.get("type"), j.find("parent").get("link"), j.find("child").get("link"))
               for j in root.iter("joint")}
-    assert set(joints) == set(JOINT_NAMES)
+    assert set(joints) == set(JOINT_NAMES) | {IMU_JOINT}
+    # The IMU is fixed on the body (the frame of the imu topic's header).
+    assert joints[IMU_JOINT] == ("fixed", "robot1/base_link", f"robot1/{IMU_LINK}")
     children = [child for _, _, child in joints.values()]
     assert len(children) == len(set(children)) == len(links) - 1  # one parent per link
     assert links - set(children) == {"robot1/base_link"}          # the root
@@ -129,13 +137,17 @@ def test_sim_publishes_description_joint_states_and_the_tree(make_sim, probe, ex
     description = []
     probe.create_subscription(String, "/r1/robot_description", description.append,
                               QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    # joint_states also carries the exciter rotor's encoder, in messages of its own.
+    def mechanism():
+        return [m for m in probe.received["/r1/joint_states"] if "exciter_rotor" not in m.name]
+
     assert spin_until(executor, lambda: description and len(probe.received["/tf"]) == 50
-                      and len(probe.received["/r1/joint_states"]) == 50
+                      and len(mechanism()) == 50
                       and len(probe.received["/r1/robot_markers"]) == 50)
     text = description[0].data
     assert 'link name="r1/base_link"' in text
     geo = sim.geometry
-    for tf, joints, markers in zip(probe.received["/tf"], probe.received["/r1/joint_states"],
+    for tf, joints, markers in zip(probe.received["/tf"], mechanism(),
                                    probe.received["/r1/robot_markers"]):
         assert list(joints.name) == list(JOINT_NAMES)
         assert convert.stamp_to_ns(joints.header.stamp) == convert.stamp_to_ns(tf.transforms[0].header.stamp)

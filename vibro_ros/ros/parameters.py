@@ -27,6 +27,9 @@ from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, flatten, scenario_from
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_UNITS, SCALAR_RANGES,
                                     FORCE_LIMIT_WEIGHTS, force_limit, params_to_flat)
+from vibro_ros.sensors.params import RUNTIME_KEYS as SENSOR_RUNTIME_KEYS
+from vibro_ros.sensors.params import SPECS as SENSOR_SPECS
+from vibro_ros.sensors.params import sensors_to_flat
 
 # Node settings that may change while the sim runs (the others fix rates, topics or files).
 RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period",
@@ -82,7 +85,7 @@ def default_scenario_path() -> Path:
 
 def is_runtime(name: str) -> bool:
     """Whether parameter ``name`` may change while the node runs."""
-    return name.startswith("excitation.") or name in RUNTIME_SETTINGS
+    return name.startswith("excitation.") or name in RUNTIME_SETTINGS or name in SENSOR_RUNTIME_KEYS
 
 
 # Constraints between parameters (checked by Params/SimSettings), as `ros2 param describe` shows
@@ -124,6 +127,12 @@ def descriptors() -> dict[str, ParameterDescriptor]:
             out[name] = _descriptor(name, what)
         else:
             out[name] = _descriptor(name, what, lower, upper)
+    for name, spec in SENSOR_SPECS.items():
+        if type(spec.default) is float and spec.lower > -math.inf:
+            note = "" if spec.inclusive else " (lower bound exclusive)"
+            out[name] = _descriptor(name, spec.what + note, spec.lower, spec.upper)
+        else:   # bool, str, int (checked by vibro_ros.sensors.params)
+            out[name] = _descriptor(name, spec.what)
     return out
 
 
@@ -131,6 +140,7 @@ def scenario_defaults(scenario: Scenario) -> dict[str, Any]:
     """Flat name -> value of a scenario (model parameters and node settings)."""
     flat = params_to_flat(scenario.params)
     flat.update(dataclasses.asdict(scenario.settings))
+    flat.update(sensors_to_flat(scenario.sensors))
     return flat
 
 

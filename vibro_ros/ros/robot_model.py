@@ -9,6 +9,7 @@ loop is cut at hinge B, as a mechanical engineer would draw it:
           feet_hinge (revolute at A)   -> feet        (the foot assembly, parallel to odom)
       leg2_hinge  (revolute at D)      -> leg2_link
         leg2_spring (prismatic)        -> leg2_end    (at hinge B: the cut of the loop)
+      imu_joint   (fixed)              -> imu_link    (the IMU, on top of the body)
 
 Every joint is zero at the rest state: a hinge's position is the leg's rotation from its rest
 angle about the y axis [rad], a spring's the leg's extension beyond its rest length [m]
@@ -31,6 +32,8 @@ from vibro_ros.model.state import State
 ROBOT_NAME = "vibro_robot"
 BASE_LINK = "base_link"
 JOINT_NAMES = ("leg1_hinge", "leg1_spring", "feet_hinge", "leg2_hinge", "leg2_spring")
+IMU_LINK = "imu_link"      # the IMU's frame (sensor_msgs/Imu header), parallel to the body's
+IMU_JOINT = "imu_joint"    # fixed: the body does not turn, so the IMU reads the body's motion
 # Drawing sizes [m]: the model has no body or foot dimensions (as the markers' in convert).
 BODY_HEIGHT = 0.04
 BODY_WIDTH = 0.08
@@ -40,8 +43,11 @@ LEG_RADIUS = 0.004
 TUBE_FRACTION = 0.6        # each leg's tube and rod are this fraction of its rest length
 JOINT_EFFORT = 1.0e6       # URDF wants effort/velocity limits; the model sets none [N, N*m]
 JOINT_VELOCITY = 1.0e3     # [m/s, rad/s]
+IMU_SIZE = 0.01            # [m] the drawn IMU chip
+IMU_OFFSET = (0.0, 0.0, 0.5 * BODY_HEIGHT + 0.5 * IMU_SIZE)   # on top of the body box [m]
 COLORS = {"body": (0.2, 0.4, 0.8, 0.9), "leg1": (0.9, 0.5, 0.1, 1.0),
-          "leg2": (0.9, 0.8, 0.1, 1.0), "feet": (0.3, 0.3, 0.3, 1.0)}
+          "leg2": (0.9, 0.8, 0.1, 1.0), "feet": (0.3, 0.3, 0.3, 1.0),
+          "imu": (0.1, 0.7, 0.2, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -136,7 +142,8 @@ def joint_positions(model: RobotModel, state: State) -> tuple[float, ...]:
 def transforms(model: RobotModel, positions: tuple[float, ...]
                ) -> list[tuple[str, str, tuple[float, float, float], tuple[float, float, float, float]]]:
     """(parent, child, translation (x, y, z) [m], rotation quaternion (x, y, z, w)) of each
-    joint at ``positions``: origin, then the joint's motion, as robot_state_publisher does."""
+    joint at ``positions``: origin, then the joint's motion, as robot_state_publisher does;
+    the fixed IMU joint last."""
     out = []
     for joint, q in zip(model.joints, positions):
         x, z = joint.origin
@@ -150,6 +157,7 @@ def transforms(model: RobotModel, positions: tuple[float, ...]
             z += q * (-s * ax + c * az)
         out.append((joint.parent, joint.child, (x, 0.0, z),
                     (0.0, math.sin(pitch / 2), 0.0, math.cos(pitch / 2))))
+    out.append((BASE_LINK, IMU_LINK, IMU_OFFSET, (0.0, 0.0, 0.0, 1.0)))
     return out
 
 
@@ -189,6 +197,7 @@ def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
                              "leg2"),
         "leg2_end": _visual(_cylinder(TUBE_FRACTION * g.l20), (0, 0, 0.5 * TUBE_FRACTION * g.l20),
                             "leg2"),
+        IMU_LINK: _visual(_box(IMU_SIZE, IMU_SIZE, IMU_SIZE), (0, 0, 0), "imu"),
     }
     lx, ly, lz = model.body_length, BODY_WIDTH, BODY_HEIGHT
     m = model.mass
@@ -211,5 +220,10 @@ def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
             f'<axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
             f'<limit lower="{lower!r}" upper="{upper!r}" effort="{JOINT_EFFORT!r}" '
             f'velocity="{JOINT_VELOCITY!r}"/></joint>\n')
+    x, y, z = IMU_OFFSET
+    parts.append(
+        f'  <joint name={quoteattr(IMU_JOINT)} type="fixed">'
+        f'<parent link={quoteattr(frames.link(BASE_LINK))}/><child link={quoteattr(frames.link(IMU_LINK))}/>'
+        f'<origin xyz="{x!r} {y!r} {z!r}" rpy="0 0 0"/></joint>\n')
     parts.append("</robot>\n")
     return "".join(parts)

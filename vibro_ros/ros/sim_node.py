@@ -40,6 +40,7 @@ from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, Throttle, tick_period
 from vibro_ros.ros.live_view import LiveView
 from vibro_ros.ros.robot_model import Frames, robot_model
+from vibro_ros.ros.sensors_out import SensorOutputs
 from vibro_ros.ros.sim_control import SimControl
 from vibro_ros.ros.parameter_sets import ParameterSets
 from vibro_ros.ros.stepping import Stepping, fault_text, warm_up
@@ -88,8 +89,12 @@ class VibroSim(ParameterSets, Node):
         # (diagnostics first: the recorder takes each channel's QoS from the node's publishers)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS)
         frames = Frames(settings.frame_prefix, settings.odom_frame_id, settings.base_frame_id)
+        self.sensors = SensorOutputs(self, scenario.sensors, scenario.params, settings.physics_rate,
+                                     frames, self.stepper, self._diagnostics_pub)
+        self.loop.sensors = self.sensors
         self.outputs = SimOutputs(self, robot_model(scenario.params), frames, self.stepper.state,
                                   publish_clock=settings.publish_clock, record=settings.record)
+        self.sensors.outputs = self.outputs
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS, raw=True)
         self.create_service(Trigger, "~/reset", self.reset_callback)
@@ -297,8 +302,10 @@ class VibroSim(ParameterSets, Node):
     def apply_parameters(self, scenario: Scenario, changes: list[Parameter]) -> None:
         """An accepted run-time change (ParameterSets): excitation now, settings from now on."""
         old, self.settings = self.settings, scenario.settings
-        if scenario.params.excitation != self.stepper.params.excitation:
-            self.stepper.set_excitation(scenario.params.excitation)
+        if scenario.sensors != self.sensors.suite.params:
+            self.sensors.set_sensors(scenario.sensors, self.stats.steps)
+        if scenario.params.excitation != self.sensors.commanded_excitation:
+            self.sensors.command_excitation(scenario.params.excitation)  # unless the rotor is stuck
         self.loop.auto_reset = self.settings.auto_reset
         if (old.real_time_factor, old.status_period) != (self.settings.real_time_factor,
                                                          self.settings.status_period):
@@ -318,7 +325,7 @@ class VibroSim(ParameterSets, Node):
             self.stats, self._diag_window, now, self.settings, self.condition(),
             name=f"{self.get_fully_qualified_name()}: simulation",
             hardware_id=f"vibro_ros sim {self.get_namespace()}")
-        msg = DiagnosticArray(status=[status])
+        msg = DiagnosticArray(status=[status, self.sensors.status(self.stats.steps)])
         convert.to_stamp(self.sim_time_ns, msg.header.stamp)
         self._diagnostics_pub.publish(msg)
         self.outputs.record(DIAGNOSTICS_TOPIC, msg, self.sim_time_ns)

@@ -81,6 +81,9 @@ class Stepping:
         self.next_publish = self.publish_step(1)
         self.stop_step: int | None = None
         self.on_stop: Callable[[], None] | None = None
+        # The robot's sensors (ros/sensors_out.SensorOutputs): ``at(step, state)`` whenever
+        # the step count reaches their ``next_step``, before that instant's publish.
+        self.sensors = None
 
     # ------------------------------------------------------------------ time
     @property
@@ -119,10 +122,13 @@ class Stepping:
             target = min(target, self.stop_step)
         counts = stats.mode_steps
         step = stepper.step
+        sensors = self.sensors
         while stats.steps < target:
             if deadline is not None and time.monotonic() > deadline:
                 break
             end = min(target, self.next_publish, stats.steps + CHUNK_STEPS)
+            if sensors is not None and sensors.next_step < end:
+                end = sensors.next_step
             if self.fault is not None:   # frozen: time runs on, the last state is published
                 stats.steps = end
                 self._published_at(end, self.last_state)
@@ -159,13 +165,18 @@ class Stepping:
         """Let sim time run to step count ``target`` without stepping the model, publishing
         the last state at each publish instant: a paused robot of a fleet keeps the fleet's
         time (vibro_ros.ros.fleet)."""
-        stats = self.stats
+        stats, sensors = self.stats, self.sensors
         while stats.steps < target:
             end = min(target, self.next_publish)
+            if sensors is not None and sensors.next_step < end:
+                end = sensors.next_step
             stats.steps = end
             self._published_at(end, self.last_state)
 
     def _published_at(self, end: int, state: State) -> None:
+        sensors = self.sensors
+        if sensors is not None and end == sensors.next_step:
+            sensors.at(end, state)
         if end == self.next_publish:
             self._publish(state, self.stamp_ns())
             self.publish_index += 1

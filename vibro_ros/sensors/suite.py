@@ -1,0 +1,185 @@
+"""All sensors of one robot on the sim's step count (no ROS): when each samples, when each
+sample is delivered (latency, latency spikes, dropouts) and when the exciter's rotor is
+jammed (the stuck-rotor fault).
+
+Time is the node's step count (sim time x physics_rate, monotonic across resets). Sensor
+``name`` at ``rate`` samples at steps ceil(k * physics_rate / rate), k = 1, 2, ...; its
+sample k's noise depends on the seed and k only, so a run is the same, bit for bit, however
+it is stepped. A sample is delivered ``latency`` later (plus a spike's extra latency while
+one lasts), never before an earlier sample of the same sensor (a link delivers in order),
+and a sample taken during a dropout is lost.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from vibro_ros.model.geometry import rest_geometry
+from vibro_ros.model.params import Excitation, Params
+from vibro_ros.model.state import State
+from vibro_ros.sensors.devices import Encoder, Imu, PoseTracker, generator_rotor
+from vibro_ros.sensors.params import SENSOR_NAMES, Fault, SensorParams
+
+ENCODER_JOINT = "exciter_rotor"   # the `force` model's virtual rotor (devices.generator_rotor)
+
+
+@dataclass(frozen=True)
+class Delivery:
+    """One sample handed to its consumer: ``sensor`` (SENSOR_NAMES), ``stamp`` the step it
+    was taken at (its header stamp), ``data``: imu (specific force (3,) [m/s^2], angular
+    velocity (3,) [rad/s]); encoder (joint names, angles [rad], speeds [rad/s]); tracked_pose
+    (x, y, z [m], qx, qy, qz, qw)."""
+
+    sensor: str
+    stamp: int
+    data: Any
+
+
+@dataclass
+class Counts:
+    """Samples of one sensor: taken, delivered, lost to a dropout, delayed by a spike."""
+
+    taken: int = 0
+    delivered: int = 0
+    dropped: int = 0
+    delayed: int = 0
+
+
+def _window(fault: Fault, rate: float, now: int) -> tuple[int, int]:
+    """[first, end) steps of a fault (start < 0: from ``now``); empty when off."""
+    if fault.duration <= 0.0:
+        return (0, 0)
+    first = now if fault.start < 0.0 else round(fault.start * rate)
+    return first, first + max(1, round(fault.duration * rate))
+
+
+class SensorSuite:
+    """The sensors of ``sensors`` on a robot of ``params`` stepped at ``physics_rate`` [Hz].
+
+    The node calls :meth:`at` whenever its step count reaches :attr:`next_step`, with the
+    model's state there; it returns the deliveries due, and :attr:`jammed` tells whether the
+    rotor must stand still from that step on."""
+
+    def __init__(self, sensors: SensorParams, params: Params, physics_rate: float,
+                 now: int = 0) -> None:
+        self.params = sensors
+        self.rate = float(physics_rate)
+        self.excitation: Excitation = params.excitation
+        self.counts = {name: Counts() for name in SENSOR_NAMES}
+        self.devices: dict[str, Any] = {}
+        if sensors.imu.enabled:
+            self.devices["imu"] = Imu(sensors.imu, sensors.seed, params.g)
+        if sensors.encoder.enabled:
+            self.devices["encoder"] = Encoder(sensors.encoder, sensors.seed)
+        if sensors.tracked_pose.enabled:
+            self.devices["tracked_pose"] = PoseTracker(sensors.tracked_pose, sensors.seed,
+                                                       rest_geometry(params).h)
+        self._rates = {name: getattr(sensors, name).rate for name in self.devices}
+        self._index = {name: 1 for name in self.devices}
+        self._next = {name: self._sample_step(name, 1) for name in self.devices}
+        self._last_due = {name: 0 for name in self.devices}
+        self._queue: list[tuple[int, int, Delivery]] = []     # (due, order, delivery)
+        self._order = 0
+        self._jam_angle: float | None = None
+        self.encoder_joints = (ENCODER_JOINT,)
+        self.set_faults(sensors, now)
+
+    # ------------------------------------------------------------------ schedule
+    def _sample_step(self, name: str, k: int) -> int:
+        return math.ceil(k * self.rate / self._rates[name] - 1e-9)
+
+    @property
+    def next_step(self) -> int:
+        """The next step count at which :meth:`at` must be called."""
+        steps = list(self._next.values())
+        if self._queue:
+            steps.append(self._queue[0][0])
+        steps += [s for w in (self._dropout, self._spike, self._jam) for s in w if s > self._now]
+        return min(steps) if steps else math.inf
+
+    def set_faults(self, sensors: SensorParams, now: int) -> None:
+        """Take the fault windows of ``sensors`` (set at step ``now``: a start < 0 means now)."""
+        self.params = sensors
+        self._now = now
+        self._dropout = _window(sensors.dropout, self.rate, now)
+        self._spike = _window(sensors.latency_spike, self.rate, now)
+        self._jam = _window(sensors.stuck_rotor, self.rate, now)
+
+    def set_excitation(self, excitation: Excitation) -> None:
+        """The generator commanded now (the `force` model's virtual rotor follows it)."""
+        self.excitation = excitation
+
+    def jammed(self, step: int) -> bool:
+        """Whether the exciter's rotor is stuck at step ``step``."""
+        return self._jam[0] <= step < self._jam[1]
+
+    def active(self, step: int) -> dict[str, str]:
+        """The faults standing at ``step``: kind -> description."""
+        out = {}
+        for kind, (first, end), fault in (("dropout", self._dropout, self.params.dropout),
+                                          ("latency_spike", self._spike, self.params.latency_spike),
+                                          ("stuck_rotor", self._jam, self.params.stuck_rotor)):
+            if first <= step < end:
+                what = {"dropout": f"{fault.sensor} drops out",
+                        "latency_spike": f"{fault.sensor} +{fault.latency:g} s latency",
+                        "stuck_rotor": "exciter rotor stuck"}[kind]
+                out[kind] = f"{what} until sim time {end / self.rate:.3f} s"
+        return out
+
+    # ------------------------------------------------------------------ sampling
+    def at(self, step: int, state: State) -> list[Delivery]:
+        """Sample every sensor due at ``step`` from ``state`` and return what is delivered
+        at ``step`` (in sample order)."""
+        self._now = step
+        jammed = self.jammed(step)
+        if not jammed:
+            self._jam_angle = None
+        for name, due in self._next.items():
+            if due == step:
+                self._take(name, step, state, jammed)
+                self._index[name] += 1
+                self._next[name] = self._sample_step(name, self._index[name])
+        out = []
+        queue = self._queue
+        while queue and queue[0][0] <= step:
+            delivery = heapq.heappop(queue)[2]
+            self.counts[delivery.sensor].delivered += 1
+            out.append(delivery)
+        return out
+
+    def _take(self, name: str, step: int, state: State, jammed: bool) -> None:
+        counts = self.counts[name]
+        counts.taken += 1
+        device = self.devices[name]
+        if name == "encoder":
+            angle, speed = self._rotor(state, jammed)
+            reading = device.sample(state.t, angle)
+            data = (self.encoder_joints, (reading[0],), (reading[1],))
+        else:
+            data = device.sample(state)
+        fault = self.params
+        if fault.dropout.hits(name) and self._dropout[0] <= step < self._dropout[1]:
+            counts.dropped += 1
+            return
+        latency = getattr(fault, name).latency
+        if fault.latency_spike.hits(name) and self._spike[0] <= step < self._spike[1]:
+            latency += fault.latency_spike.latency
+            counts.delayed += 1
+        due = max(step + round(latency * self.rate), self._last_due[name])
+        self._last_due[name] = due
+        self._order += 1
+        heapq.heappush(self._queue, (due, self._order, Delivery(name, step, data)))
+
+    def _rotor(self, state: State, jammed: bool) -> tuple[float, float]:
+        """True (angle [rad], speed [rad/s]) of the rotor the encoder is on: the generator's
+        virtual rotor, frozen while jammed."""
+        omega, phase = generator_rotor(self.excitation)
+        angle = omega * state.t + phase
+        if jammed:
+            if self._jam_angle is None:
+                self._jam_angle = angle
+            return self._jam_angle, 0.0
+        return angle, omega
