@@ -46,6 +46,16 @@ class Imu:
         rate = self.gyro.next()
         return digitize(force, p.accel), digitize(rate, p.gyro)
 
+    def sample_many(self, ax: np.ndarray, ay: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The next len(ax) samples at once from the body's accelerations ``ax``, ``ay``
+        [m/s^2] (paper axes) at the sample instants: the same bits as :meth:`sample` one by
+        one; shapes (n, 3)."""
+        true = np.column_stack([ax, np.zeros_like(ax), np.asarray(ay) + self.g])
+        n = len(true)
+        p = self.params
+        return (digitize(true + self.accel.take(n), p.accel),
+                digitize(self.gyro.take(n), p.gyro))
+
     def covariances(self) -> tuple[float, float]:
         """Per-sample variance of one axis (accelerometer [(m/s^2)^2], gyroscope
         [(rad/s)^2]): the white noise at this rate plus the quantization's LSB^2/12. The
