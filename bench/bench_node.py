@@ -70,7 +70,9 @@ class Listener(Node):
         self.odom.append((time.monotonic(), stamp.sec + 1e-9 * stamp.nanosec))
 
     def diagnostics_callback(self, msg: DiagnosticArray) -> None:
-        self.reports.append({kv.key: kv.value for kv in msg.status[0].values})
+        for status in msg.status:   # the simulation's status (not the sensors' events)
+            if status.name.endswith(": simulation"):
+                self.reports.append({kv.key: kv.value for kv in status.values})
 
 
 def sim_command() -> list[str]:
@@ -182,8 +184,15 @@ def fifo_prefix() -> tuple[str, ...] | None:
     return (chrt, "-f", "10")
 
 
+# The sensors (docs/model.md, "Sensors"): config/default.yaml has the IMU and the encoder on,
+# the tracked pose off; "all on" adds the tracked pose, "off" switches all three off.
+SENSORS = {"all on": ["-p", "sensors.tracked_pose.enabled:=true"],
+           "off": ["-p", "sensors.imu.enabled:=false", "-p", "sensors.encoder.enabled:=false"]}
+SENSOR_CPU = 15.0            # [% of a core] target at real time with all sensors on
+
+
 def real_time(seconds: float, warmup: float, prefix: tuple[str, ...] = (),
-              executor_name: str = "single") -> dict:
+              executor_name: str = "single", extra: list[str] = ()) -> dict:
     rclpy.init()
     listener = Listener()
     executor = SingleThreadedExecutor()
@@ -191,7 +200,7 @@ def real_time(seconds: float, warmup: float, prefix: tuple[str, ...] = (),
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.monotonic()
     out = run_sim(["--duration", f"{warmup + seconds + 1.5:g}", "--executor", executor_name,
-                   "--ros-args", "-p", "status_period:=0.0"], listener, executor, prefix)
+                   "--ros-args", "-p", "status_period:=0.0", *extra], listener, executor, prefix)
     wall_total = time.monotonic() - started
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     executor.remove_node(listener)
@@ -367,7 +376,9 @@ def report(rt: dict, rt_events: dict, rt_fifo: dict | None, fast_runs: dict, bd:
         "",
         f"Workload: `sim` as a subprocess on the default scenario, physics 1000 Hz, publishing "
         f"odom, contact, friction_state, contact_mode, robot_markers and /clock at 100 Hz "
-        f"(sim time), diagnostics at 1 Hz; {seconds:g} s of wall time measured after a warm-up, "
+        f"(sim time), its IMU and encoder at 200 Hz each (config/default.yaml; the section "
+        f"below compares the sensors on and off), diagnostics at 1 Hz; {seconds:g} s of wall "
+        f"time measured after a warm-up, "
         "from the node's own reports, with a subscriber in the bench process. Then the same as "
         "fast as possible (`--real-time-factor 0`), without and with an odom subscriber.",
         "",
@@ -391,6 +402,40 @@ def report(rt: dict, rt_events: dict, rt_fifo: dict | None, fast_runs: dict, bd:
     ])
 
 
+def sensors_report(runs: dict, load: float, seconds: float) -> str:
+    """The ``node_sensors`` section: CPU at real time with all sensors on, the default set and
+    none, each a run of ``seconds`` of the sim alone (default executor)."""
+    on, default, off = runs["all on"], runs["default"], runs["off"]
+    ok = on["cpu"] < SENSOR_CPU
+    lines = [
+        "## Sim node with its sensors (bench/bench_node.py --sensors-only)", "",
+        f"Machine: {machine_info()}; load average {load:.1f} at the start (a machine shared "
+        f"with other work: CPU shares under load read high); {versions()}.", "",
+        f"Workload: `vibro-sim` at real-time factor 1 on the default scenario for {seconds:g} s "
+        "of wall time after a warm-up (CPU from the node's own diagnostics: process_time of all "
+        "its threads over wall time), with: all sensors on (IMU 200 Hz, encoder 200 Hz, "
+        "tracked pose 100 Hz); config/default.yaml's (IMU and encoder); none.", "",
+        "| sensors | CPU [% of a core] | real-time factor | step overruns | target | met |",
+        "|---|---:|---:|---:|---|---|",
+        f"| all on | {on['cpu']:.1f} | {on['rtf']:.4f} | {on['overruns']:.0f} | < {SENSOR_CPU:g} % "
+        f"| {mark(ok)} |",
+        f"| default (IMU, encoder) | {default['cpu']:.1f} | {default['rtf']:.4f} | "
+        f"{default['overruns']:.0f} | | |",
+        f"| off | {off['cpu']:.1f} | {off['rtf']:.4f} | {off['overruns']:.0f} | | |", "",
+        f"All sensors on cost {on['cpu'] - off['cpu']:+.1f} % of a core against none "
+        f"(500 more messages per second of sim time).", ""]
+    return "\n".join(lines)
+
+
+def sensor_runs(seconds: float, warmup: float) -> dict:
+    runs = {}
+    for name, extra in (("all on", SENSORS["all on"]), ("default", []), ("off", SENSORS["off"])):
+        runs[name] = real_time(seconds, warmup, extra=extra)
+        print(f"  sensors {name}: cpu {runs[name]['cpu']:.1f} %, rtf {runs[name]['rtf']:.4f}",
+              flush=True)
+    return runs
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -405,8 +450,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="a second real-time run under SCHED_FIFO (chrt -f 10) [s]; 0 = none")
     parser.add_argument("--output", type=Path, default=REPO / "docs" / "performance.md")
     parser.add_argument("--no-write", action="store_true", help="print only")
+    parser.add_argument("--sensors-seconds", type=float, default=30.0,
+                        help="each real-time run with the sensors all on, default, off [s]")
+    parser.add_argument("--sensors-only", action="store_true",
+                        help="only the sensor runs (the node_sensors section)")
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    sensors = sensor_runs(args.sensors_seconds, args.warmup)
+    sensors_body = sensors_report(sensors, load, args.sensors_seconds)
+    print(sensors_body)
+    if not args.no_write:
+        write_section(args.output, "node_sensors", sensors_body)
+    if args.sensors_only:
+        return 0 if sensors["all on"]["cpu"] < SENSOR_CPU else 1
     print(f"bench_node: load {load:.2f}; control, then real time for {args.seconds:g} s ...",
           flush=True)
     controls = [wakeup_control(10.0)]

@@ -20,7 +20,9 @@ SIM_TOPICS = {"/odom": "nav_msgs/msg/Odometry", "/contact": "geometry_msgs/msg/W
               "/robot_markers": "visualization_msgs/msg/MarkerArray",
               "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray", "/tf": "tf2_msgs/msg/TFMessage",
               "/clock": "rosgraph_msgs/msg/Clock", "/wrench": "geometry_msgs/msg/WrenchStamped",
-              "/robot_description": "std_msgs/msg/String", "/joint_states": "sensor_msgs/msg/JointState"}
+              "/robot_description": "std_msgs/msg/String", "/joint_states": "sensor_msgs/msg/JointState",
+              "/imu": "sensor_msgs/msg/Imu",
+              "/tracked_pose": "geometry_msgs/msg/PoseWithCovarianceStamped"}
 SAMPLE = LAYOUT.parents[2] / "bags" / "default_10s"
 ROBOT_SIZE = 0.2  # [m] about the default robot's body length and height with legs (URDF)
 

@@ -16,7 +16,7 @@ from vibro_ros.recording.metadata import read_metadata
 REPO_ROOT = Path(__file__).resolve().parents[2]
 SAMPLE = REPO_ROOT / "bags" / "default_10s"
 SIM_TOPICS = {"/odom", "/tf", "/contact", "/friction_state", "/contact_mode", "/robot_markers",
-              "/clock", "/diagnostics", "/robot_description", "/joint_states"}
+              "/clock", "/diagnostics", "/robot_description", "/joint_states", "/imu"}
 WALL_TIME_TOPICS = {"/diagnostics"}  # their values hold wall-time figures of the run
 
 
@@ -56,7 +56,7 @@ def test_sample_script_reproduces_the_committed_log(tmp_path, ros_context):
     for a, b in zip(old, new):
         if a["topic"] not in WALL_TIME_TOPICS:
             close(a["value"], b["value"], a["topic"])
-    assert len(read_rosbags(SAMPLE)) == info.message_count == 8011
+    assert len(read_rosbags(SAMPLE)) == info.message_count == 12011
 
 
 def test_rosbag2_reads_the_sample_files_metadata_record():

@@ -158,3 +158,16 @@ def test_the_same_seed_gives_the_same_bag_bit_for_bit(vibro_sim_factory):
         assert sum(1 for _ in reader.messages(connections=imu)) == 200
     differ = {topic for (topic, _, x), (_, _, y) in zip(runs["a"], runs["c"]) if x != y}
     assert differ == {"/imu", "/joint_states", "/tracked_pose"}
+
+
+def test_setting_a_fault_again_fires_it_again(vibro_sim_factory):
+    sim = vibro_sim_factory(bag=False)
+    sensors = read_sensors(sim)
+    inject_fault(sim, "dropout", sensor="imu", duration=0.1)
+    sim.advance(0.3)
+    inject_fault(sim, "dropout", sensor="imu", duration=0.1)   # the same values, from now
+    sim.advance(0.3)
+    samples = [round(s.t * 200) for s in sensors.imu]          # sample numbers, 200 Hz
+    assert not [k for k in samples if 0 < k < 20 or 60 < k < 80]
+    assert len(samples) == 120 - 2 * 19 and sensors.faults_reported().count(
+        "imu drops out until sim time 0.400 s") == 1

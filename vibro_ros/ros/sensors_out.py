@@ -132,9 +132,11 @@ class SensorOutputs:
         self.publishers[name].publish(data)
 
     # ------------------------------------------------------------------ faults
-    def set_sensors(self, sensors: SensorParams, step: int) -> None:
-        """New fault windows (run-time parameters), taken at step ``step``."""
-        self.suite.set_faults(sensors, step)
+    def set_sensors(self, sensors: SensorParams, step: int, names) -> None:
+        """Parameters ``names`` changed at step ``step``: the faults they name are armed anew
+        (from the set values: a start < 0 is now), the others stay as they are."""
+        kinds = {name.split(".")[2] for name in names if name.startswith("sensors.faults.")}
+        self.suite.set_faults(sensors, step, kinds)
         self._faults_changed(step)
 
     def command_excitation(self, excitation: Excitation) -> None:

@@ -302,8 +302,8 @@ class VibroSim(ParameterSets, Node):
     def apply_parameters(self, scenario: Scenario, changes: list[Parameter]) -> None:
         """An accepted run-time change (ParameterSets): excitation now, settings from now on."""
         old, self.settings = self.settings, scenario.settings
-        if scenario.sensors != self.sensors.suite.params:
-            self.sensors.set_sensors(scenario.sensors, self.stats.steps)
+        if any(p.name.startswith("sensors.") for p in changes):   # a set re-arms its fault
+            self.sensors.set_sensors(scenario.sensors, self.stats.steps, [p.name for p in changes])
         if scenario.params.excitation != self.sensors.commanded_excitation:
             self.sensors.command_excitation(scenario.params.excitation)  # unless the rotor is stuck
         self.loop.auto_reset = self.settings.auto_reset

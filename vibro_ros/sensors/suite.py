@@ -24,6 +24,7 @@ from vibro_ros.sensors.devices import Encoder, Imu, PoseTracker, generator_rotor
 from vibro_ros.sensors.params import SENSOR_NAMES, Fault, SensorParams
 
 ENCODER_JOINT = "exciter_rotor"   # the `force` model's virtual rotor (devices.generator_rotor)
+FAULT_KINDS = ("dropout", "latency_spike", "stuck_rotor")
 
 
 @dataclass(frozen=True)
@@ -100,13 +101,17 @@ class SensorSuite:
         steps += [s for w in (self._dropout, self._spike, self._jam) for s in w if s > self._now]
         return min(steps) if steps else math.inf
 
-    def set_faults(self, sensors: SensorParams, now: int) -> None:
-        """Take the fault windows of ``sensors`` (set at step ``now``: a start < 0 means now)."""
+    def set_faults(self, sensors: SensorParams, now: int, kinds=FAULT_KINDS) -> None:
+        """Take the fault windows of ``kinds`` from ``sensors`` (set at step ``now``: a start
+        < 0 means now); the other faults' windows stay as they were armed."""
         self.params = sensors
         self._now = now
-        self._dropout = _window(sensors.dropout, self.rate, now)
-        self._spike = _window(sensors.latency_spike, self.rate, now)
-        self._jam = _window(sensors.stuck_rotor, self.rate, now)
+        if "dropout" in kinds:
+            self._dropout = _window(sensors.dropout, self.rate, now)
+        if "latency_spike" in kinds:
+            self._spike = _window(sensors.latency_spike, self.rate, now)
+        if "stuck_rotor" in kinds:
+            self._jam = _window(sensors.stuck_rotor, self.rate, now)
 
     def set_excitation(self, excitation: Excitation) -> None:
         """The generator commanded now (the `force` model's virtual rotor follows it)."""
