@@ -20,7 +20,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
 from vibro_ros.exceptions import RecordingError
-from vibro_ros.model.params import AxisExcitation, Excitation, Params
+from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import State
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.recording.cdr import CdrEncoders
@@ -37,8 +37,8 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 
 def jammed_excitation(excitation: Excitation) -> Excitation:
     """The generator with its rotor stuck: no oscillating force (the offsets are no rotor's)."""
-    return Excitation(*(AxisExcitation(0.0, a.omega, a.phase, a.offset)
-                        for a in (excitation.x, excitation.y)))
+    return dataclasses.replace(excitation, **{
+        axis: dataclasses.replace(getattr(excitation, axis), amplitude=0.0) for axis in "xy"})
 
 
 class SensorOutputs:
