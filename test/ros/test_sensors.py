@@ -19,6 +19,7 @@ from vibro_ros.sensors.params import DEFAULT_SENSORS
 from vibro_ros.testing.sensors import inject_fault, read_sensors
 
 ALL_ON = {"sensors.tracked_pose.enabled": True}
+EXECUTOR = "single"      # rclpy's SingleThreadedExecutor (the harness runs both in the same order)
 STATE_TOPICS = ("/odom", "/imu", "/joint_states", "/tracked_pose", "/contact", "/tf", "/clock")
 
 
@@ -34,7 +35,7 @@ def mcap_messages(bag) -> list[tuple[str, int, bytes]]:
 
 
 def test_imu_follows_rep_145_with_covariances_from_the_noise_model(vibro_sim_factory):
-    sim = vibro_sim_factory(params=ALL_ON, bag=False)
+    sim = vibro_sim_factory(executor=EXECUTOR, params=ALL_ON, bag=False)
     sensors = read_sensors(sim)
     imu_msgs = []
     sensors.create_subscription(type(sim.node.sensors.messages["imu"]), "imu", imu_msgs.append, 1000)
@@ -65,7 +66,7 @@ def test_noise_and_seeds_are_parameters(vibro_sim_factory):
     quiet = {f"sensors.imu.{kind}.{name}": 0.0 for kind in ("accel", "gyro")
              for name in ("noise_density", "bias_instability", "bias_random_walk", "bias.x",
                           "bias.y", "bias.z", "resolution")}
-    sim = vibro_sim_factory(params=quiet, bag=False)
+    sim = vibro_sim_factory(executor=EXECUTOR, params=quiet, bag=False)
     sensors = read_sensors(sim)
     sim.advance(0.2)
     # an ideal IMU reads the model's acceleration minus gravity exactly
@@ -75,7 +76,7 @@ def test_noise_and_seeds_are_parameters(vibro_sim_factory):
 
 
 def test_sensors_switch_off_and_bad_values_are_refused(vibro_sim_factory, ros_context):
-    sim = vibro_sim_factory(params={"sensors.imu.enabled": False, "sensors.encoder.enabled": False},
+    sim = vibro_sim_factory(executor=EXECUTOR, params={"sensors.imu.enabled": False, "sensors.encoder.enabled": False},
                             bag=False)
     sensors = read_sensors(sim)
     sim.advance(0.2)
@@ -90,7 +91,7 @@ def test_sensors_switch_off_and_bad_values_are_refused(vibro_sim_factory, ros_co
 
 
 def test_faults_on_demand_are_seen_in_diagnostics_and_in_the_bag(vibro_sim_factory):
-    sim = vibro_sim_factory(params=ALL_ON, bag=True)
+    sim = vibro_sim_factory(executor=EXECUTOR, params=ALL_ON, bag=True)
     bag = sim.bag
     sensors = read_sensors(sim)
     sim.advance(0.5)
@@ -125,7 +126,7 @@ def test_faults_on_demand_are_seen_in_diagnostics_and_in_the_bag(vibro_sim_facto
 
 
 def test_a_stuck_rotor_stops_the_generator(vibro_sim_factory):
-    sim = vibro_sim_factory(params={"sensors.faults.stuck_rotor.start": 0.5,
+    sim = vibro_sim_factory(executor=EXECUTOR, params={"sensors.faults.stuck_rotor.start": 0.5,
                                     "sensors.faults.stuck_rotor.duration": 0.5}, bag=False)
     sim.advance(0.7)
     assert sim.node.stepper.params.excitation.x.amplitude == 0.0
@@ -145,7 +146,7 @@ def test_the_same_seed_gives_the_same_bag_bit_for_bit(vibro_sim_factory):
     is the same, bytes and log times; another seed changes the sensors and nothing else."""
     runs, bags = {}, {}
     for name, seed in (("a", 7), ("b", 7), ("c", 8)):
-        sim = vibro_sim_factory(params={**ALL_ON, "sensors.seed": seed}, bag=True)
+        sim = vibro_sim_factory(executor=EXECUTOR, params={**ALL_ON, "sensors.seed": seed}, bag=True)
         sim.advance(1.0)
         sim.close()
         bags[name] = sim.bag
@@ -161,7 +162,7 @@ def test_the_same_seed_gives_the_same_bag_bit_for_bit(vibro_sim_factory):
 
 
 def test_setting_a_fault_again_fires_it_again(vibro_sim_factory):
-    sim = vibro_sim_factory(bag=False)
+    sim = vibro_sim_factory(executor=EXECUTOR, bag=False)
     sensors = read_sensors(sim)
     inject_fault(sim, "dropout", sensor="imu", duration=0.1)
     sim.advance(0.3)
