@@ -31,15 +31,16 @@ def test_flat_names_round_trip():
 
 
 @pytest.mark.parametrize("name, value, words", [
-    ("sensors.imu.accel.noise_density", -1e-3, ">= 0"),
+    ("sensors.imu.accel.noise_density", -1e-3, "outside the allowed range [0, 1000]"),
     ("sensors.imu.gyro.bias_random_walk", math.nan, "finite number"),
-    ("sensors.imu.rate", 0.0, "> 0"),
-    ("sensors.encoder.counts_per_revolution", 1, ">= 2"),
+    ("sensors.imu.rate", 0.0, "outside the allowed range (0, 100000]"),
+    ("sensors.encoder.counts_per_revolution", 1, "outside the allowed range [2, "),
     ("sensors.encoder.counts_per_revolution", 4096.5, "integer"),
-    ("sensors.seed", -3, ">= 0"),
+    ("sensors.seed", -3, "outside the allowed range [0, "),
     ("sensors.imu.enabled", "yes", "true or false"),
     ("sensors.faults.dropout.sensor", "lidar", "one of"),
-    ("sensors.tracked_pose.latency", -0.01, ">= 0"),
+    ("sensors.tracked_pose.latency", -0.01, "outside the allowed range [0, 86400]"),
+    ("sensors.faults.stuck_rotor.duration", 1e300, "outside the allowed range [0, 86400]"),
 ])
 def test_bad_values_are_refused_with_one_line_naming_them(name, value, words):
     with pytest.raises(ConfigError) as info:

@@ -30,17 +30,30 @@ SENSOR_NAMES = ("imu", "encoder", "tracked_pose")
 FAULT_SENSORS = ("", "all") + SENSOR_NAMES      # "" = no sensor (the fault is off)
 
 
+DAY = 86400.0                     # [s] the longest latency or fault (the node's rule for durations)
+NOISE = 1e3                       # the largest noise, bias or resolution (any unit): finite bounds
+
+
 @dataclass(frozen=True)
 class Spec:
-    """One sensor parameter: default, range (``lower`` exclusive unless ``inclusive``),
-    what it is (with its unit) and whether it may change while the sim runs."""
+    """One sensor parameter: default, range [lower, upper] (``lower`` excluded unless
+    ``inclusive``; a bool or a string has none), what it is (with its unit) and whether it
+    may change while the sim runs. The node turns the range into its ROS descriptor and
+    docs/ros_interface.md's table (ros/parameters.parameter_ranges)."""
 
     default: Any
-    lower: float = -math.inf
-    upper: float = math.inf
+    lower: float = -NOISE
+    upper: float = NOISE
     inclusive: bool = True
     what: str = ""
     runtime: bool = False
+
+    @property
+    def bounded(self) -> bool:
+        return type(self.default) in (int, float)
+
+    def text(self) -> str:
+        return f"{'[' if self.inclusive else '('}{self.lower:g}, {self.upper:g}]"
 
 
 def _inertial(kind: str, unit: str, rw_unit: str, density: float, instability: float,
@@ -52,13 +65,13 @@ def _inertial(kind: str, unit: str, rw_unit: str, density: float, instability: f
                                         what=f"bias instability B (flicker floor of the Allan "
                                              f"deviation, 0.664 B) [{unit}]"),
         base + "bias_random_walk": Spec(walk, 0.0, what=f"bias random walk [{rw_unit}]"),
-        base + "bias_correlation_min": Spec(1.0, 0.0, inclusive=False,
+        base + "bias_correlation_min": Spec(1.0, 0.0, 1e6, inclusive=False,
                                             what="shortest correlation time of the bias "
                                                  "instability (the floor's start) [s]"),
-        base + "bias_correlation_max": Spec(1000.0, 0.0, inclusive=False,
+        base + "bias_correlation_max": Spec(1000.0, 0.0, 1e6, inclusive=False,
                                             what="longest correlation time of the bias "
                                                  "instability (the floor's end) [s]"),
-        base + "range": Spec(limit, 0.0, inclusive=False,
+        base + "range": Spec(limit, 0.0, 1e6, inclusive=False,
                              what=f"saturation: readings clip at +-range [{unit}]"),
         base + "resolution": Spec(2.0 * limit / 65536.0, 0.0,
                                   what=f"quantization step (one LSB; 0 = none) [{unit}]"),
@@ -69,52 +82,55 @@ def _inertial(kind: str, unit: str, rw_unit: str, density: float, instability: f
 
 
 SPECS: dict[str, Spec] = {
-    PREFIX + "seed": Spec(0, 0, 2 ** 63 - 1, what="seed of every sensor's noise (integer >= 0): "
+    PREFIX + "seed": Spec(0, 0, 2 ** 31 - 1, what="seed of every sensor's noise (integer >= 0): "
                                                   "the same seed gives the same samples"),
     PREFIX + "imu.enabled": Spec(True, what="publish the IMU (imu)"),
-    PREFIX + "imu.rate": Spec(200.0, 0.0, inclusive=False, what="IMU output data rate "
-                                                                "(sim time) [Hz]"),
-    PREFIX + "imu.latency": Spec(0.0, 0.0, what="IMU delivery latency (sim time) [s]"),
+    PREFIX + "imu.rate": Spec(200.0, 0.0, 1e5, inclusive=False, what="IMU output data rate "
+                                                                     "(sim time) [Hz]"),
+    PREFIX + "imu.latency": Spec(0.0, 0.0, DAY, what="IMU delivery latency (sim time) [s]"),
     **_inertial("accel", "m/s^2", "m/s^3/sqrt(Hz)", 160e-6 * G0, 50e-6 * G0, 1e-5,
                 (0.03, -0.02, 0.05), 12.0 * G0),
     **_inertial("gyro", "rad/s", "rad/s^2/sqrt(Hz)", 0.014 * DEG, 10.0 * DEG / 3600.0, 3e-7,
                 (0.002, -0.003, 0.001), 500.0 * DEG),
     PREFIX + "encoder.enabled": Spec(True, what="publish the exciter rotor's encoder in "
                                                 "joint_states"),
-    PREFIX + "encoder.rate": Spec(200.0, 0.0, inclusive=False, what="encoder sample rate "
-                                                                    "(sim time) [Hz]"),
-    PREFIX + "encoder.latency": Spec(0.0, 0.0, what="encoder delivery latency [s]"),
+    PREFIX + "encoder.rate": Spec(200.0, 0.0, 1e5, inclusive=False, what="encoder sample rate "
+                                                                         "(sim time) [Hz]"),
+    PREFIX + "encoder.latency": Spec(0.0, 0.0, DAY, what="encoder delivery latency [s]"),
     PREFIX + "encoder.counts_per_revolution": Spec(4096, 2, 2 ** 31 - 1,
                                                    what="counts per revolution (integer >= 2)"),
-    PREFIX + "encoder.angle_noise": Spec(1.5e-3, 0.0, what="white angle noise before the "
+    PREFIX + "encoder.angle_noise": Spec(1.5e-3, 0.0, 1.0, what="white angle noise before the "
                                                            "counting, standard deviation [rad]"),
-    PREFIX + "encoder.speed_window": Spec(0.02, 0.0, inclusive=False,
+    PREFIX + "encoder.speed_window": Spec(0.02, 0.0, 60.0, inclusive=False,
                                           what="speed = counted angle change over this "
                                                "window [s] (at least one sample)"),
     PREFIX + "tracked_pose.enabled": Spec(False, what="publish a tracked pose (tracked_pose)"),
-    PREFIX + "tracked_pose.rate": Spec(100.0, 0.0, inclusive=False, what="tracking rate [Hz]"),
-    PREFIX + "tracked_pose.latency": Spec(0.01, 0.0, what="tracking latency [s]"),
-    PREFIX + "tracked_pose.position_noise": Spec(5e-4, 0.0, what="position noise per axis, "
+    PREFIX + "tracked_pose.rate": Spec(100.0, 0.0, 1e5, inclusive=False,
+                                       what="tracking rate [Hz]"),
+    PREFIX + "tracked_pose.latency": Spec(0.01, 0.0, DAY, what="tracking latency [s]"),
+    PREFIX + "tracked_pose.position_noise": Spec(5e-4, 0.0, 1.0, what="position noise per axis, "
                                                                  "standard deviation [m]"),
-    PREFIX + "tracked_pose.orientation_noise": Spec(2e-3, 0.0, what="orientation noise per "
+    PREFIX + "tracked_pose.orientation_noise": Spec(2e-3, 0.0, 1.0, what="orientation noise per "
                                                                     "axis, std [rad]"),
     PREFIX + "faults.dropout.sensor": Spec("", what="sensor that drops out: imu, encoder, "
                                                     "tracked_pose, all; '' = none", runtime=True),
-    PREFIX + "faults.dropout.start": Spec(-1.0, what="sim time it starts [s]; < 0: when set",
-                                          runtime=True),
-    PREFIX + "faults.dropout.duration": Spec(0.0, 0.0, what="how long [s] (0 = off)", runtime=True),
+    PREFIX + "faults.dropout.start": Spec(-1.0, -1.0, 1e9, what="sim time it starts [s]; < 0: "
+                                                                "when set", runtime=True),
+    PREFIX + "faults.dropout.duration": Spec(0.0, 0.0, DAY, what="how long [s] (0 = off)",
+                                             runtime=True),
     PREFIX + "faults.latency_spike.sensor": Spec("", what="sensor whose delivery is delayed "
                                                           "(as dropout.sensor)", runtime=True),
-    PREFIX + "faults.latency_spike.start": Spec(-1.0, what="sim time it starts [s]; < 0: when "
-                                                           "set", runtime=True),
-    PREFIX + "faults.latency_spike.duration": Spec(0.0, 0.0, what="how long [s] (0 = off)",
+    PREFIX + "faults.latency_spike.start": Spec(-1.0, -1.0, 1e9, what="sim time it starts [s]; "
+                                                                      "< 0: when set", runtime=True),
+    PREFIX + "faults.latency_spike.duration": Spec(0.0, 0.0, DAY, what="how long [s] (0 = off)",
                                                    runtime=True),
-    PREFIX + "faults.latency_spike.latency": Spec(0.1, 0.0, what="extra latency of the samples "
+    PREFIX + "faults.latency_spike.latency": Spec(0.1, 0.0, DAY, what="extra latency of the samples "
                                                                  "taken meanwhile [s]",
                                                   runtime=True),
-    PREFIX + "faults.stuck_rotor.start": Spec(-1.0, what="sim time the exciter's rotor jams "
-                                                         "[s]; < 0: when set", runtime=True),
-    PREFIX + "faults.stuck_rotor.duration": Spec(0.0, 0.0, what="how long [s] (0 = off)",
+    PREFIX + "faults.stuck_rotor.start": Spec(-1.0, -1.0, 1e9, what="sim time the exciter's "
+                                                                    "rotor jams [s]; < 0: when set",
+                                              runtime=True),
+    PREFIX + "faults.stuck_rotor.duration": Spec(0.0, 0.0, DAY, what="how long [s] (0 = off)",
                                                  runtime=True),
 }
 SENSOR_KEYS = frozenset(SPECS)
@@ -140,10 +156,8 @@ def _check(name: str, value: Any) -> Any:
                           f"{'integer' if integer else 'number'}, got {value!r}")
     low, high = spec.lower, spec.upper
     if value > high or value < low or (value == low and not spec.inclusive):
-        bound = f"{'>=' if spec.inclusive else '>'} {low:g}"
-        if high < math.inf:
-            bound += f" and <= {high:g}"
-        raise ConfigError(f"sensor parameter {name!r} = {value!r} must be {bound}")
+        raise ConfigError(f"sensor parameter {name!r} ({spec.what}) = {value!r} is outside the "
+                          f"allowed range {spec.text()}")
     return int(value) if integer else float(value)
 
 
