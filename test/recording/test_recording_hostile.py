@@ -5,10 +5,13 @@ takes a minimum period (item 10)."""
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from bagcheck import stop_process
 from geometry_msgs.msg import WrenchStamped
@@ -18,7 +21,12 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
+from test_recording_recorder import run
+from vibro_ros.recording.lock import LOCK_FILE, RECOVERING, BagLock
 from vibro_ros.recording.metadata import read_metadata
+from vibro_ros.recording.recorder import Recorder
+from vibro_ros.recording.recover import recover
+from vibro_ros.recording.writer import BagOptions
 
 REPO = Path(__file__).resolve().parents[2]
 TIMEOUT = 20.0
@@ -70,3 +78,96 @@ def test_record_keeps_malformed_messages_as_they_came_and_runs_on(tmp_path, ros_
     # /tf only from the odometry that is one
     assert sum(t == "/tf" for t, _ in messages) == 3
     assert read_metadata(bag).message_count == 15
+
+
+def unfinished_bag(tmp_path: Path) -> Path:
+    """What a SIGKILL leaves: a copy of a live split bag (files unfinished, lock unlocked)."""
+    bag, copy = tmp_path / "live", tmp_path / "bag"
+    recorder = Recorder(bag, BagOptions(split_duration=50_000_000), background=False).open()
+    run(recorder, 120)  # 0.12 s: two files finished, the third open
+    recorder.flush()
+    shutil.copytree(bag, copy)
+    recorder.close()
+    return copy
+
+
+def files_of(bag: Path) -> dict[str, bytes]:
+    """Every file of the bag and its bytes (the lock file's: whether it is there: it names
+    its last holder)."""
+    return {p.name: b"" if p.name == LOCK_FILE else p.read_bytes() for p in sorted(bag.iterdir())}
+
+
+@pytest.fixture(scope="module")
+def can_mount():
+    if shutil.which("unshare") is None:
+        pytest.skip("no unshare(1)")
+    trial = subprocess.run(["unshare", "-Urm", "sh", "-c", "mount -t tmpfs -o size=1m tmpfs /mnt"],
+                           capture_output=True, text=True, timeout=30)
+    if trial.returncode != 0:
+        pytest.skip(f"no mount namespace here: {trial.stderr.strip()}")
+
+
+def recover_on_a_mount(tmp_path: Path, bag: Path, ros_env, then: str) -> tuple[subprocess.CompletedProcess, Path]:
+    """``recover`` of a copy of ``bag`` on a 4 MB tmpfs of its own (a mount namespace,
+    ``unshare -Urm``), after the shell commands ``then`` ($M: the mount); the copy is copied
+    back out to tmp_path/after for the checks."""
+    mount, after = tmp_path / "mount", tmp_path / "after"
+    mount.mkdir()
+    after.mkdir()
+    script = (f"M={mount}; mount -t tmpfs -o size=4m tmpfs $M && cp -a {bag} $M/bag && {then}; "
+              f"{sys.executable} -m vibro_ros.recording.recover $M/bag; rc=$?; "
+              f"cp -a $M/bag/. {after}/; exit $rc")
+    done = subprocess.run(["unshare", "-Urm", "sh", "-c", script], env=ros_env, cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    return done, after
+
+
+def test_recover_on_a_full_disk_says_so_and_leaves_the_bag_as_it_was(tmp_path, can_mount, ros_env):
+    bag = unfinished_bag(tmp_path)
+    done, after = recover_on_a_mount(tmp_path, bag, ros_env,
+                                     "dd if=/dev/zero of=$M/fill bs=4k 2>/dev/null; true")
+    assert done.returncode == 1, done.stdout + done.stderr
+    (line,) = done.stderr.strip().splitlines()
+    assert "No space left on device" in line and "Traceback" not in done.stderr
+    assert "recover " not in line.split("recover:", 1)[1]   # no advice to run what failed
+    assert files_of(after) == files_of(bag)
+    assert not list(after.glob("*.recovering"))
+
+
+def test_recover_on_a_read_only_filesystem_is_one_line(tmp_path, can_mount, ros_env):
+    bag = unfinished_bag(tmp_path)
+    done, after = recover_on_a_mount(tmp_path, bag, ros_env, "mount -o remount,ro $M")
+    assert done.returncode == 1, done.stdout + done.stderr
+    (line,) = done.stderr.strip().splitlines()
+    assert "read-only" in line and "Traceback" not in done.stderr
+    assert files_of(after) == files_of(bag)
+    recover(bag)                                   # a whole bag there is reported as whole
+    (tmp_path / "again").mkdir()
+    whole, _ = recover_on_a_mount(tmp_path / "again", bag, ros_env, "mount -o remount,ro $M")
+    assert whole.returncode == 0 and "nothing changed" in whole.stdout, whole.stderr
+
+
+def test_a_bag_being_recovered_is_refused_by_a_second_recover(tmp_path, ros_env):
+    bag = unfinished_bag(tmp_path)
+    lock = BagLock(bag, RECOVERING).acquire()      # as a running recover holds it
+    try:
+        done = subprocess.run([sys.executable, "-m", "vibro_ros.recording.recover", str(bag)],
+                              env=ros_env, cwd=REPO, capture_output=True, text=True, timeout=60)
+    finally:
+        lock.release(finished=False)
+    assert done.returncode == 2 and "being recovered now" in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_two_concurrent_recovers_leave_one_whole_bag(tmp_path, ros_env):
+    """They raced and left the bag without metadata and with the lock (FileNotFoundError)."""
+    bag = unfinished_bag(tmp_path)
+    procs = [subprocess.Popen([sys.executable, "-m", "vibro_ros.recording.recover", str(bag)],
+                              env=ros_env, cwd=REPO, stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    results = [(p.wait(timeout=60), *p.communicate()) for p in procs]
+    codes = sorted(rc for rc, _, _ in results)
+    assert codes in ([0, 0], [0, 2]), results
+    assert all("Traceback" not in err for _, _, err in results)
+    assert not (bag / LOCK_FILE).exists() and not list(bag.glob("*.recovering"))
+    assert read_metadata(bag).message_count == 4 * 120

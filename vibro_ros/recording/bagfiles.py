@@ -17,9 +17,10 @@ from vibro_ros.recording.metadata import METADATA_FILE
 class Sink:
     """An unbuffered binary file with the write/tell/flush the MCAP writer needs."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, hint: bool = True) -> None:
         self.path = path
         self.size = 0
+        self.hint = hint   # a write error tells how to recover the bag (not when recovering)
         try:
             self._file = open(path, "xb", buffering=0)  # noqa: SIM115
         except OSError as err:
@@ -31,10 +32,10 @@ class Sink:
             try:
                 written = self._file.write(view)
             except OSError as err:
-                raise RecordingError(
-                    f"writing {self.path} failed after {self.size} bytes: {err.strerror or err} "
-                    f"(complete chunks are kept; `ros2 run vibro_ros recover {self.path.parent}` "
-                    "restores them)") from err
+                hint = (f" (complete chunks are kept; `ros2 run vibro_ros recover "
+                        f"{self.path.parent}` restores them)" if self.hint else "")
+                raise RecordingError(f"writing {self.path} failed after {self.size} bytes: "
+                                     f"{err.strerror or err}{hint}") from err
             view = view[written:]
             self.size += written
         return len(data)

@@ -52,12 +52,23 @@ def lock_state(bag: Path) -> tuple[str, str]:
     return STALE, _owner(path)
 
 
+RECOVERING = "recovering"   # the purpose a recover run writes into the lock file
+
+
+def _doing(owner: str) -> str:
+    return "being recovered now" if owner.endswith(RECOVERING) else "being recorded now"
+
+
 def check_not_live(bag: Path, action: str) -> str:
-    """Raise if a recorder is writing ``bag`` now; else return its lock state."""
+    """Raise if a recorder (or a recover run) holds ``bag`` now; else return its lock state."""
     state, owner = lock_state(bag)
     if state == LIVE:
-        raise RecordingError(f"bag {bag} is being recorded now ({owner}); not {action} it")
+        raise BagBusyError(f"bag {bag} is {_doing(owner)} ({owner}); not {action} it")
     return state
+
+
+class BagBusyError(RecordingError):
+    """Another process holds the bag's lock (a recorder writing it, or a recover run)."""
 
 
 def unfinished_message(bag: Path, owner: str) -> str:
@@ -68,8 +79,9 @@ def unfinished_message(bag: Path, owner: str) -> str:
 class BagLock:
     """The held lock of one bag directory (see the module docstring)."""
 
-    def __init__(self, bag: Path) -> None:
+    def __init__(self, bag: Path, purpose: str = "") -> None:
         self.path = Path(bag) / LOCK_FILE
+        self.purpose = purpose     # written after the owner: RECOVERING for recover
         self._fd: int | None = None
 
     def acquire(self) -> "BagLock":
@@ -82,11 +94,13 @@ class BagLock:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
-            raise RecordingError(f"bag {self.path.parent} is being recorded now "
-                                 f"({_owner(self.path)}); not writing it") from None
+            owner = _owner(self.path)
+            raise BagBusyError(f"bag {self.path.parent} is {_doing(owner)} ({owner}); not "
+                               f"{'recovering' if self.purpose else 'writing'} it") from None
         try:
             os.ftruncate(fd, 0)
-            os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode())
+            purpose = f", {self.purpose}" if self.purpose else ""
+            os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}{purpose}\n".encode())
         except OSError as err:
             os.close(fd)
             raise RecordingError(f"cannot write {self.path}: {err.strerror or err}") from err

@@ -150,11 +150,15 @@ def serialize_metadata(info: BagInfo) -> str:
 def write_metadata(bag_dir: Path, info: BagInfo) -> Path:
     """Write ``metadata.yaml`` atomically (a temporary file, then rename)."""
     path = Path(bag_dir) / METADATA_FILE
-    tmp = path.with_name(METADATA_FILE + ".tmp")
+    tmp = path.with_name(f"{METADATA_FILE}.{os.getpid()}.tmp")   # one of this process's own
     try:
         tmp.write_text(dump_metadata(info), encoding="utf-8")
         os.replace(tmp, path)
     except OSError as err:
+        try:
+            tmp.unlink(missing_ok=True)      # (a full disk: no half file left behind)
+        except OSError:
+            pass
         raise RecordingError(f"cannot write {path}: {err.strerror or err}") from err
     return path
 

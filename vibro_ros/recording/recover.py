@@ -10,12 +10,21 @@ writes ``metadata.yaml`` from what the files now hold, keeping the bag's ``custo
 A bag that is whole is left exactly as it is; a bag being recorded, or whose metadata.yaml
 is of a newer rosbag2, is refused. ``mcap recover`` (the Go CLI) does the file part as
 well; this command also restores the rosbag2 metadata.
+
+A run holds the bag's lock (:mod:`.lock`, marked ``recovering``) from its first look to its
+last write, so a recorder, a player or a second recover of the same bag is refused while it
+works; each damaged file is rewritten into a temporary file of the run's own and only then
+replaces the original. Exit status: 0 done (or nothing to do); 1 the bag could not be written
+(a full disk, a read-only filesystem: the bag is as it was, every file whole or untouched);
+2 a refusal (not a bag, being recorded or recovered now, a newer rosbag2's metadata).
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import os
+import secrets
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,7 +34,8 @@ import yaml
 
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.fastmcap import FastWriter
-from vibro_ros.recording.lock import STALE, check_not_live, remove_stale
+from vibro_ros.recording.lock import (FREE, LIVE, RECOVERING, STALE, BagBusyError, BagLock,
+                                     lock_state)
 from vibro_ros.recording.metadata import (METADATA_FILE, BagInfo, FileInfo, NewerVersionError,
                                           TopicInfo, read_metadata, serialize_metadata,
                                           write_metadata)
@@ -33,6 +43,13 @@ from vibro_ros.recording.reader import BagReader, channel_profiles, mcap_files
 from vibro_ros.recording.scan import Salvage
 from vibro_ros.recording.bagfiles import Sink
 from vibro_ros.recording.writer import COMPRESSIONS, LIBRARY
+
+
+class RecoverWriteError(RecordingError):
+    """The bag could not be written (full disk, read-only filesystem): exit status 1."""
+
+
+TEMP_SUFFIX = ".recovering"
 
 
 @dataclass
@@ -70,9 +87,13 @@ def rewrite(path: Path, compression: str = "zstd", bag: BagInfo | None = None) -
     """Rewrite one damaged MCAP file in place from its good part; ``bag`` is the metadata of
     the files before it, for the file's ``rosbag2`` record."""
     salvage = Salvage(path)
-    tmp = path.with_name(path.name + ".recovering")
-    tmp.unlink(missing_ok=True)
-    sink = Sink(tmp)
+    # a name of this run's own: two runs (or a killed one's leftover) never share it
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.{secrets.token_hex(4)}{TEMP_SUFFIX}")
+    try:
+        sink = Sink(tmp, hint=False)
+    except RecordingError as err:
+        raise RecoverWriteError(f"cannot write the recovered copy of {path.name}: "
+                                f"{_cause(err)}; the bag is unchanged") from err
     bag = bag or BagInfo([], [])
     try:
         writer = FastWriter(sink, compression=COMPRESSIONS[compression])
@@ -108,13 +129,27 @@ def rewrite(path: Path, compression: str = "zstd", bag: BagInfo | None = None) -
         writer.add_metadata("rosbag2", {"ROS_DISTRO": info.ros_distro,
                                         "serialized_metadata": serialize_metadata(info)})
         writer.finish()
-    except BaseException:
+    except BaseException as err:
         sink.close()
         tmp.unlink(missing_ok=True)
+        if isinstance(err, RecordingError) and not isinstance(err, RecoverWriteError):
+            raise RecoverWriteError(f"cannot write the recovered copy of {path.name}: "
+                                    f"{_cause(err)}; {path.name} is unchanged") from err
         raise
     sink.close()
-    os.replace(tmp, path)
+    try:
+        os.replace(tmp, path)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise RecoverWriteError(f"cannot replace {path}: {err.strerror or err}; it is "
+                                "unchanged") from err
     return FileReport(path, count, True, salvage.error or "file ended without a summary", salvage.lost)
+
+
+def _cause(err: BaseException) -> str:
+    """The operating system's words for a write error (``No space left on device``)."""
+    cause = err.__cause__ if isinstance(err.__cause__, OSError) else err
+    return (cause.strerror or str(cause)) if isinstance(cause, OSError) else str(err)
 
 
 def _topic_info(channel, schema) -> TopicInfo:
@@ -190,7 +225,64 @@ def recover(bag: str | os.PathLike[str], compression: str = "zstd") -> Recovery:
     path = Path(bag)
     if not path.is_dir():
         raise RecordingError(f"not a bag directory: {path}")
-    lock = check_not_live(path, "recovering")
+    state, _ = lock_state(path)
+    if state == LIVE:
+        raise BagBusyError(lock_state_message(path))
+    held = BagLock(path, RECOVERING)
+    try:
+        held.acquire()
+    except BagBusyError:
+        raise
+    except RecordingError as err:
+        if _read_only(path):      # nothing can change here: say whether something must
+            return _check_only(path, state)
+        raise RecoverWriteError(f"cannot lock {path}: {_cause(err)}") from err
+    finished = False
+    try:
+        result = _recover_locked(path, state, compression)
+        finished = True
+        return result
+    finally:
+        # the lock file goes once the bag is whole; a bag that was unfinished stays so
+        held.release(finished=finished or state == FREE)
+
+
+def lock_state_message(path: Path) -> str:
+    state, owner = lock_state(path)
+    doing = "being recovered now" if owner.endswith(RECOVERING) else "being recorded now"
+    return f"bag {path} is {doing} ({owner}); not recovering it"
+
+
+def _read_only(path: Path) -> bool:
+    try:
+        return bool(os.statvfs(path).f_flag & os.ST_RDONLY) or not os.access(path, os.W_OK)
+    except OSError:
+        return False
+
+
+def _check_only(path: Path, state: str) -> Recovery:
+    """Recovery on a filesystem that cannot be written: the report if the bag is whole,
+    else RecoverWriteError saying what would have to be rewritten."""
+    files = _bag_files(path)
+    reports, info = [], BagInfo([], [])
+    for file in files:
+        if not check(file).whole:
+            raise RecoverWriteError(f"{file.name} needs rewriting but {path} is on a read-only "
+                                    f"filesystem ({os.strerror(errno.EROFS)}); copy the bag "
+                                    "to a writable place and recover the copy")
+        entry, topics = file_info(file)
+        reports.append(FileReport(file, entry.message_count, False))
+        info = _merge(info, entry, topics)
+    if state == STALE or not _metadata_matches(path, info):
+        raise RecoverWriteError(f"{METADATA_FILE} of {path} needs rewriting but the "
+                                f"filesystem is read-only ({os.strerror(errno.EROFS)})")
+    return Recovery(reports, False)
+
+
+def _recover_locked(path: Path, lock: str, compression: str) -> Recovery:
+    """:func:`recover` with the bag's lock held (``lock``: its state before)."""
+    for leftover in path.glob(f"*{TEMP_SUFFIX}"):   # of a killed run: the lock is ours now
+        leftover.unlink(missing_ok=True)
     try:
         files = _bag_files(path)
     except NewerVersionError as err:
@@ -210,8 +302,11 @@ def recover(bag: str | os.PathLike[str], compression: str = "zstd") -> Recovery:
     if all(not r.rewritten for r in reports) and lock != STALE and _metadata_matches(path, info):
         return Recovery(reports, False)  # whole: metadata.yaml and its custom_data stay as they are
     custom = _old_custom_data(path, salvages)
-    write_metadata(path, BagInfo(info.topics, info.files, {**custom, "recovered_by": LIBRARY}))
-    remove_stale(path)
+    try:
+        write_metadata(path, BagInfo(info.topics, info.files, {**custom, "recovered_by": LIBRARY}))
+    except RecordingError as err:
+        raise RecoverWriteError(f"{err}; the files are whole, run recover again once "
+                                "there is room") from err
     return Recovery(reports, True)
 
 
@@ -223,9 +318,15 @@ def main(args: Sequence[str] | None = None) -> int:
     options = parser.parse_args(sys.argv[1:] if args is None else list(args))
     try:
         result = recover(options.bag, options.compression)
+    except RecoverWriteError as err:
+        print(f"recover: {err}", file=sys.stderr)
+        return 1
     except RecordingError as err:
         print(f"recover: {err}", file=sys.stderr)
         return 2
+    except OSError as err:   # reading the bag failed (an I/O error of the disk)
+        print(f"recover: cannot read {options.bag}: {err.strerror or err}", file=sys.stderr)
+        return 1
     for report in result.files:
         if report.rewritten:
             lost = f"; {report.lost} messages lost" if report.lost else ""
