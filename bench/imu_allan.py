@@ -31,6 +31,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from vibro_ros.config import load_scenario  # noqa: E402
+from vibro_ros.model.geometry import gravity_components  # noqa: E402
 from vibro_ros.model.params import Excitation  # noqa: E402
 from vibro_ros.model.stepper import Stepper  # noqa: E402
 from vibro_ros.reporting import machine_info, write_section  # noqa: E402
@@ -56,7 +57,7 @@ def record(hours: float, seed: int):
         raise SystemExit(f"imu_allan: the IMU rate {imu_params.rate:g} Hz does not divide the "
                          f"physics rate {rate:g} Hz")
     stepper = Stepper(params, period=1.0 / rate)
-    imu = Imu(imu_params, seed, params.g)
+    imu = Imu(imu_params, seed, gravity_components(params))
     per_bin = round(BIN * imu_params.rate)
     full, binned = [], []
     steps = round(CHUNK * rate)

@@ -172,3 +172,16 @@ def test_setting_a_fault_again_fires_it_again(vibro_sim_factory):
     assert not [k for k in samples if 0 < k < 20 or 60 < k < 80]
     assert len(samples) == 120 - 2 * 19 and sensors.faults_reported().count(
         "imu drops out until sim time 0.400 s") == 1
+
+
+def test_the_unbalanced_exciters_rotors_have_an_encoder_each(vibro_sim_factory, config_dir):
+    sim = vibro_sim_factory(executor=EXECUTOR, scenario=config_dir / "unbalanced.yaml", bag=False)
+    sensors = read_sensors(sim)
+    sim.advance(2.0)
+    last = sensors.encoder[-1]
+    assert last.names == ("exciter_rotor1", "exciter_rotor2")
+    state = sim.node.loop.last_state
+    assert last.speeds == pytest.approx(state.rotor_speed, abs=0.5)
+    # the stuck rotor is the `force` model's only: refused here, with the reason
+    result = sim.node.set_parameters([Parameter("sensors.faults.stuck_rotor.duration", value=1.0)])
+    assert not result[0].successful and "unbalanced" in result[0].reason

@@ -39,7 +39,7 @@ def test_imu_sample_many_equals_sample():
     imu_params = DEFAULT_SENSORS.imu
     stepper = Stepper(_params_at_rest(), period=1e-3)
     states = [stepper.step() for _ in range(50)]
-    a, b = Imu(imu_params, 3, 9.81), Imu(imu_params, 3, 9.81)
+    a, b = Imu(imu_params, 3, (0.0, 9.81)), Imu(imu_params, 3, (0.0, 9.81))
     singles = [a.sample(s) for s in states]
     force, rate = b.sample_many(np.array([s.ax for s in states]), np.array([s.ay for s in states]))
     assert np.array_equal(np.array([f for f, _ in singles]), force)
@@ -65,7 +65,7 @@ def test_imu_at_rest_reproduces_noise_density_and_bias_instability():
     seconds, every = 2000, round(1e3 / RATE)
     chunk = stepper.advance(int(seconds * 1e3))
     ax, ay = chunk["ax"][every - 1::every], chunk["ay"][every - 1::every]
-    imu = Imu(dataclasses.replace(DEFAULT_SENSORS.imu, rate=RATE, accel=FAST, gyro=FAST), 11, 9.81)
+    imu = Imu(dataclasses.replace(DEFAULT_SENSORS.imu, rate=RATE, accel=FAST, gyro=FAST), 11, (0.0, 9.81))
     force, rate = imu.sample_many(ax, ay)
     assert force.mean(axis=0) == pytest.approx(np.array(FAST.bias) + [0.0, 0.0, 9.81], abs=0.01)
     for signal in (force, rate):

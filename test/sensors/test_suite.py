@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from vibro_ros.model.params import AxisExcitation
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.sensors.params import DEFAULT_SENSORS, sensors_from_flat
 from vibro_ros.sensors.suite import SensorSuite
@@ -131,3 +132,37 @@ def test_the_same_seed_gives_the_same_samples_whatever_the_stepping(default_para
         assert repr(da.data) == repr(db.data)                  # the same bits
     c, _, _ = run(default_params, dataclasses.replace(sensors, seed=43), 1.0)
     assert repr([d.data for _, d in c]) != repr([d.data for _, d in a])
+
+
+def test_on_an_incline_the_imu_at_rest_reads_gravity_in_the_grounds_axes(default_params):
+    """The body frame is the ground's: on a 5 deg incline rising forward, at rest the
+    accelerometer reads (g sin a, 0, g cos a) (BMI088 convention: +1 g on z when level)."""
+    alpha = math.radians(5.0)
+    params = default_params.replace(ground=dataclasses.replace(default_params.ground, incline=alpha),
+                                    excitation=dataclasses.replace(default_params.excitation,
+                                                                   x=AxisExcitation(),
+                                                                   y=AxisExcitation()))
+    quiet = sensors_from_flat({f"sensors.imu.accel.{n}": 0.0 for n in (
+        "noise_density", "bias_instability", "bias_random_walk", "bias.x", "bias.y", "bias.z",
+        "resolution")})
+    deliveries, states, _ = run(params, quiet, 0.5)
+    force = np.array([d.data[0] for _, d in deliveries if d.sensor == "imu"])
+    g = params.g
+    assert force[-1] == pytest.approx([g * math.sin(alpha), 0.0, g * math.cos(alpha)], abs=1e-9)
+
+
+def test_with_the_unbalanced_exciter_the_encoders_count_the_rotors(config_dir):
+    from vibro_ros.config import load_scenario
+    params = load_scenario(config_dir / "unbalanced.yaml").params
+    deliveries, states, suite = run(params, DEFAULT_SENSORS, 3.0)
+    enc = [d for _, d in deliveries if d.sensor == "encoder"]
+    assert suite.encoder_joints == ("exciter_rotor1", "exciter_rotor2") and len(enc) == 600
+    count = 2 * math.pi / 4096
+    last = enc[-1]
+    state = states[last.stamp]
+    for i in range(2):
+        # multi-turn: the counted angle is the model's angle plus whole turns
+        turns = (last.data[1][i] - state.rotor_angle[i]) / (2 * math.pi)
+        assert turns == pytest.approx(round(turns), abs=(count + 5 * 1.5e-3) / (2 * math.pi))
+        assert round(turns) > 5                      # it has spun up and kept counting
+        assert last.data[2][i] == pytest.approx(state.rotor_speed[i], abs=0.5)

@@ -17,23 +17,26 @@ from vibro_ros.sensors.noise import NoiseSource, digitize, stream
 from vibro_ros.sensors.params import EncoderParams, ImuParams, PoseParams
 
 # Noise streams of the seed, one per sensor (noise.stream).
-ACCEL_STREAM, GYRO_STREAM, ENCODER_STREAM, POSE_STREAM = range(4)
+ACCEL_STREAM, GYRO_STREAM, ENCODER_STREAM, POSE_STREAM, ENCODER2_STREAM = range(5)
 TWO_PI = 2.0 * math.pi
 
 
-def specific_force(state: State, g: float) -> tuple[float, float, float]:
+def specific_force(state: State, gravity: tuple[float, float]) -> tuple[float, float, float]:
     """What an ideal accelerometer on the body reads [m/s^2]: the body's acceleration minus
-    gravity, in the body frame (parallel to odom: the body does not rotate). At rest (0, 0, g)."""
-    return (state.ax, 0.0, state.ay + g)
+    gravity, in the body frame (the ground's axes: the body does not turn). ``gravity`` =
+    (forward component, normal magnitude) of the model (geometry.gravity_components: (0, g)
+    on level ground, (-g sin a, g cos a) on an incline a). At rest on level ground (0, 0, g)."""
+    forward, normal = gravity
+    return (state.ax - forward, 0.0, state.ay + normal)
 
 
 class Imu:
     """The body's IMU: specific force and angular velocity with the noise of ``params``, taken
     every 1/params.rate of sim time (the noise sources' period)."""
 
-    def __init__(self, params: ImuParams, seed: int, g: float) -> None:
+    def __init__(self, params: ImuParams, seed: int, gravity: tuple[float, float]) -> None:
         self.params = params
-        self.g = g
+        self.gravity = gravity
         dt = 1.0 / params.rate
         self.accel = NoiseSource(params.accel, dt, stream(seed, ACCEL_STREAM))
         self.gyro = NoiseSource(params.gyro, dt, stream(seed, GYRO_STREAM))
@@ -42,7 +45,7 @@ class Imu:
         """(specific force [m/s^2], angular velocity [rad/s]), each shape (3,): the body never
         turns, so the gyroscope reads its noise and bias alone."""
         p = self.params
-        force = np.array(specific_force(state, self.g)) + self.accel.next()
+        force = np.array(specific_force(state, self.gravity)) + self.accel.next()
         rate = self.gyro.next()
         return digitize(force, p.accel), digitize(rate, p.gyro)
 
@@ -50,7 +53,9 @@ class Imu:
         """The next len(ax) samples at once from the body's accelerations ``ax``, ``ay``
         [m/s^2] (paper axes) at the sample instants: the same bits as :meth:`sample` one by
         one; shapes (n, 3)."""
-        true = np.column_stack([ax, np.zeros_like(ax), np.asarray(ay) + self.g])
+        forward, normal = self.gravity
+        true = np.column_stack([np.asarray(ax) - forward, np.zeros_like(ax),
+                                np.asarray(ay) + normal])
         n = len(true)
         p = self.params
         return (digitize(true + self.accel.take(n), p.accel),

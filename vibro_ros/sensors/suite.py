@@ -17,13 +17,16 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from vibro_ros.model.geometry import rest_geometry
+from vibro_ros.model.geometry import gravity_components, rest_geometry
 from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import State
-from vibro_ros.sensors.devices import Encoder, Imu, PoseTracker, generator_rotor
+from vibro_ros.sensors.devices import (ENCODER2_STREAM, ENCODER_STREAM, TWO_PI, Encoder, Imu,
+                                       PoseTracker, generator_rotor)
 from vibro_ros.sensors.params import SENSOR_NAMES, Fault, SensorParams
 
 ENCODER_JOINT = "exciter_rotor"   # the `force` model's virtual rotor (devices.generator_rotor)
+ROTOR_JOINTS = ("exciter_rotor1", "exciter_rotor2")   # the unbalanced exciter's rotors
+ENCODER_STREAMS = (ENCODER_STREAM, ENCODER2_STREAM)   # noise streams of their encoders
 FAULT_KINDS = ("dropout", "latency_spike", "stuck_rotor")
 
 
@@ -72,9 +75,14 @@ class SensorSuite:
         self.counts = {name: Counts() for name in SENSOR_NAMES}
         self.devices: dict[str, Any] = {}
         if sensors.imu.enabled:
-            self.devices["imu"] = Imu(sensors.imu, sensors.seed, params.g)
+            self.devices["imu"] = Imu(sensors.imu, sensors.seed, gravity_components(params))
+        self.rotors = (params.excitation.unbalanced.rotors
+                       if params.excitation.model == "unbalanced" else 0)
+        # One encoder per rotor (the `force` model's one virtual rotor), each its own stream.
+        self.encoder_joints = ROTOR_JOINTS[:self.rotors] if self.rotors else (ENCODER_JOINT,)
         if sensors.encoder.enabled:
-            self.devices["encoder"] = Encoder(sensors.encoder, sensors.seed)
+            self.devices["encoder"] = [Encoder(sensors.encoder, sensors.seed, key)
+                                       for key in ENCODER_STREAMS[:len(self.encoder_joints)]]
         if sensors.tracked_pose.enabled:
             self.devices["tracked_pose"] = PoseTracker(sensors.tracked_pose, sensors.seed,
                                                        rest_geometry(params).h)
@@ -85,7 +93,8 @@ class SensorSuite:
         self._queue: list[tuple[int, int, Delivery]] = []     # (due, order, delivery)
         self._order = 0
         self._jam_angle: float | None = None
-        self.encoder_joints = (ENCODER_JOINT,)
+        self._turns = [0.0] * len(self.encoder_joints)     # unwrapping the rotors' angles
+        self._last_angle: list[float | None] = [None] * len(self.encoder_joints)
         self.set_faults(sensors, now)
 
     # ------------------------------------------------------------------ schedule
@@ -160,9 +169,10 @@ class SensorSuite:
         counts.taken += 1
         device = self.devices[name]
         if name == "encoder":
-            angle, speed = self._rotor(state, jammed)
-            reading = device.sample(state.t, angle)
-            data = (self.encoder_joints, (reading[0],), (reading[1],))
+            readings = [encoder.sample(state.t, angle)
+                        for encoder, angle in zip(device, self._rotor_angles(state, jammed))]
+            data = (self.encoder_joints, tuple(r[0] for r in readings),
+                    tuple(r[1] for r in readings))
         else:
             data = device.sample(state)
         fault = self.params
@@ -178,13 +188,25 @@ class SensorSuite:
         self._order += 1
         heapq.heappush(self._queue, (due, self._order, Delivery(name, step, data)))
 
-    def _rotor(self, state: State, jammed: bool) -> tuple[float, float]:
-        """True (angle [rad], speed [rad/s]) of the rotor the encoder is on: the generator's
-        virtual rotor, frozen while jammed."""
+    def _rotor_angles(self, state: State, jammed: bool) -> list[float]:
+        """True multi-turn angles [rad] of the rotors the encoders are on: the unbalanced
+        exciter's (the model's state, in [0, 2 pi) each, unwrapped here: a rotor turns less
+        than half a turn between samples below pi * rate), or the generator's virtual rotor,
+        frozen while jammed."""
+        if self.rotors:
+            out = []
+            for i, angle in enumerate(state.rotor_angle[:self.rotors]):
+                last = self._last_angle[i]
+                if last is not None:
+                    step = angle - last
+                    self._turns[i] -= TWO_PI * round(step / TWO_PI)
+                self._last_angle[i] = angle
+                out.append(angle + self._turns[i])
+            return out
         omega, phase = generator_rotor(self.excitation)
         angle = omega * state.t + phase
         if jammed:
             if self._jam_angle is None:
                 self._jam_angle = angle
-            return self._jam_angle, 0.0
-        return angle, omega
+            return [self._jam_angle]
+        return [angle]
