@@ -24,7 +24,7 @@ def run(*args, timeout=120):
 
 
 def test_run_prints_the_documented_json(tmp_path):
-    out = run("config/default.yaml", "--duration", "1.0", "--json", "--csv", tmp_path / "h.csv")
+    out = run("config/default.yaml", "--duration", "1.0", "--json", "--output", tmp_path / "h.csv")
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
     for key in ("duration", "average_speed", "max_abs_y", "max_vx", "max_abs_vy", "mode_share",
@@ -54,7 +54,7 @@ def test_run_refuses_bad_input_with_a_clear_message(tmp_path):
     assert missing.returncode == 2 and "nope.yaml" in missing.stderr
     duration = run("config/default.yaml", "--duration", "-1")
     assert duration.returncode == 2 and "--duration" in duration.stderr
-    unwritable = run("config/default.yaml", "--duration", "0.1", "--csv", tmp_path / "no" / "h.csv")
+    unwritable = run("config/default.yaml", "--duration", "0.1", "--output", tmp_path / "no" / "h.csv")
     assert unwritable.returncode == 2 and "h.csv" in unwritable.stderr
 
 

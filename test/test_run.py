@@ -58,7 +58,7 @@ def failing_scenario(tmp_path: Path) -> Path:
 
 
 def test_a_failed_run_writes_the_history_up_to_the_failure(tmp_path):
-    out = vibro_run(failing_scenario(tmp_path), "--duration", "5", "--csv", tmp_path / "h.csv",
+    out = vibro_run(failing_scenario(tmp_path), "--duration", "5", "--output", tmp_path / "h.csv",
                     "--json")
     one_line_error(out, 1, "model failure at t = ", f"{tmp_path / 'h.csv'} holds the ")
     summary = strict_json(out.stdout)
@@ -77,7 +77,7 @@ def test_extreme_excitation_is_refused_before_the_run(tmp_path):
     path = tmp_path / "huge.yaml"
     path.write_text("vibro_sim:\n  ros__parameters:\n    excitation:\n"
                     "      x: {offset: 1e200}\n      y: {offset: 1e200}\n")
-    out = vibro_run(path, "--duration", "1", "--json", "--csv", tmp_path / "h.csv")
+    out = vibro_run(path, "--duration", "1", "--json", "--output", tmp_path / "h.csv")
     one_line_error(out, 2, "excitation.x", "more than the model can integrate")
     assert out.stdout == "" and not (tmp_path / "h.csv").exists()
 
@@ -135,9 +135,9 @@ def test_streaming_keeps_memory_flat_and_matches_the_in_memory_summary(default_p
     (["--period", "5", "--duration", "1"], ["--period 5.0 s is longer than --duration"]),
     (["--duration", "inf"], ["--duration"]),
     (["--duration", "1e300", "--period", "1e-300"], ["steps, more than"]),
-    (["--duration", "1e7", "--csv", "big.csv"], ["--csv 'big.csv'", "rows need at least",
+    (["--duration", "1e7", "--output", "big.csv"], ["--output 'big.csv'", "rows need at least",
                                                  "GB free"]),
-    (["--csv", "no/such/dir/h.csv"], ["the directory 'no/such/dir' does not exist"]),
+    (["--output", "no/such/dir/h.csv"], ["the directory 'no/such/dir' does not exist"]),
 ])
 def test_bad_options_are_refused_before_the_run(tmp_path, args, words):
     out = vibro_run(DEFAULT, *args, cwd=tmp_path)
@@ -148,7 +148,7 @@ def test_bad_options_are_refused_before_the_run(tmp_path, args, words):
 def test_an_existing_csv_survives_a_refused_run(tmp_path):
     old = tmp_path / "h.csv"
     old.write_text("precious\n")
-    one_line_error(vibro_run(DEFAULT, "--period", "0", "--csv", old), 2, "--period")
+    one_line_error(vibro_run(DEFAULT, "--period", "0", "--output", old), 2, "--period")
     assert old.read_text() == "precious\n"
 
 
@@ -160,8 +160,8 @@ def test_binary_scenario_file_is_one_line(tmp_path):
 
 def test_a_full_disk_keeps_the_summary(tmp_path):
     """--csv /dev/full: every write fails; the run and its summary are not lost."""
-    out = vibro_run(DEFAULT, "--duration", "2", "--csv", "/dev/full", "--json")
-    one_line_error(out, 1, "cannot write --csv '/dev/full': No space left on device",
+    out = vibro_run(DEFAULT, "--duration", "2", "--output", "/dev/full", "--json")
+    one_line_error(out, 1, "cannot write --output '/dev/full': No space left on device",
                    "the summary above covers the run")
     summary = strict_json(out.stdout)
     assert summary["completed"] is True and summary["duration"] == pytest.approx(2.0)
@@ -178,7 +178,7 @@ def test_flight_can_be_audited_from_the_csv_alone(tmp_path):
     old_y = "y: {amplitude: 100.0,"
     assert old_y in text
     path.write_text(text.replace(old_y, "y: {amplitude: 300.0,"))
-    out = vibro_run(path, "--duration", "3", "--csv", tmp_path / "h.csv")
+    out = vibro_run(path, "--duration", "3", "--output", tmp_path / "h.csv")
     assert out.returncode == 0, out.stderr
     with open(tmp_path / "h.csv") as fh:
         rows = list(csv.reader(fh))
@@ -194,3 +194,69 @@ def test_flight_can_be_audited_from_the_csv_alone(tmp_path):
     assert np.max(np.abs(np.diff(col["feet_z"]) - trapezoid)[both]) < 1e-5
     assert {"body_normal_force", "body_contact", "leg1_stop", "leg2_stop", "stop_loss",
             "ground_loss"} <= set(col)
+
+
+def run_json(*args, cwd=ROOT):
+    out = vibro_run(*args, "--json", cwd=cwd)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def test_a_parameter_override_is_the_run_of_the_changed_scenario(default_params):
+    """-p NAME=VALUE (vibro-sweep's names) runs what the changed parameter set gives."""
+    got = run_json(DEFAULT, "--duration", "1", "-p", "omega=25", "-p", "k1=12000")
+    changed = dataclasses.replace(default_params.with_excitation(omega=25.0), k1=12000.0)
+    want = summarize(simulate(changed, 1.0))
+    assert got["average_speed"] == want.average_speed
+    assert got["average_speed"] != summarize(simulate(default_params, 1.0)).average_speed
+
+
+def test_an_initial_state_and_a_constant_force_are_applied(default_params, tmp_path):
+    """--initial starts from Stepper.reset's state; --force FX,FY is simulate()'s external
+    force."""
+    run_json(DEFAULT, "--duration", "0.1", "--initial", "vx=0.3", "--initial", "y=-0.001",
+             "-o", tmp_path / "h.csv")
+    with open(tmp_path / "h.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    stepper = Stepper(default_params, 1e-3)
+    stepper.reset(vx=0.3, y=-0.001)
+    assert [float(rows[0][k]) for k in COLUMNS] == list(state_row(stepper.state))
+    assert float(rows[0]["vx"]) == 0.3 and float(rows[0]["y"]) == -0.001
+    pushed = run_json(DEFAULT, "--duration", "1", "--force", "40,-10")
+    want = summarize(simulate(default_params, 1.0, external_force=(40.0, -10.0)))
+    assert pushed["average_speed"] == want.average_speed
+
+
+def test_a_force_program_is_held_from_each_row_on(default_params, tmp_path):
+    """A CSV force program = the same run stepped by hand with the force switched at t."""
+    program = tmp_path / "force.csv"
+    program.write_text("t,fx,fy\n0.2,50,0\n0.5,-20,10\n")
+    got = run_json(DEFAULT, "--duration", "1", "--force", program, "-o", tmp_path / "h.csv")
+    stepper = Stepper(default_params, 1e-3)
+    rows = [state_row(stepper.state)]
+    for k in range(1000):
+        force = (0.0, 0.0) if k < 200 else (50.0, 0.0) if k < 500 else (-20.0, 10.0)
+        rows.append(state_row(stepper.step(force)))
+    with open(tmp_path / "h.csv") as fh:
+        written = np.array([[float(v) for v in row] for row in list(csv.reader(fh))[1:]])
+    np.testing.assert_array_equal(written, np.array(rows))
+    assert got["completed"]
+
+
+@pytest.mark.parametrize("args,words", [
+    (["-p", "k1=1:2:3"], ["NAME=VALUE"]),
+    (["-p", "bogus=1"], ["unknown sweep parameter 'bogus'"]),
+    (["-p", "k1=-5"], ["k1"]),
+    (["--initial", "z=1"], ["--initial 'z=1'", "x, y, vx, vy"]),
+    (["--initial", "y=1"], ["no ground contact"]),
+    (["--force", "1e300,0"], ["--force", "limit"]),
+    (["--force", "nope.csv"], ["neither FX,FY nor a CSV file"]),
+])
+def test_bad_run_inputs_are_one_line_and_exit_2(tmp_path, args, words):
+    one_line_error(vibro_run(DEFAULT, "--duration", "0.1", *args, cwd=tmp_path), 2, *words)
+
+
+def test_a_bad_force_csv_names_its_line(tmp_path):
+    program = tmp_path / "f.csv"
+    program.write_text("t,fx,fy\n0.5,1,2\n0.2,1,2\n")
+    one_line_error(vibro_run(DEFAULT, "--force", program), 2, "line 3", "later than the row")

@@ -1,21 +1,96 @@
-"""Shared pieces of the command-line tools: loading a scenario with a clear exit on error, and
-the up-front checks every tool makes before it starts work (one line on stderr, exit 2)."""
+"""Shared pieces of the command-line tools: their one contract and vocabulary, loading a
+scenario with a clear exit on error, and the up-front checks every tool makes before it
+starts work.
+
+The contract of every ``vibro-*`` tool: a bad option, value or file is one line on stderr
+(``PROG: error: ...`` from the parser, ``error: ...`` from the checks) and exit status 2,
+before any work, with no traceback and no usage text; nothing is created for a bad output
+path; a reader that goes away (``| head``) ends the tool quietly; Ctrl-C is one line and
+exit 130. The vocabulary: the scenario is the positional ``config``; ``-o/--output FILE`` the
+file the tool writes; ``--json`` (a flag) prints the result as one JSON object; ``--quiet``
+drops the progress lines on stderr (the results on stdout stay); a tool that can regenerate a
+section of the repository's docs does it only when asked with ``--write``.
+"""
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
 import sys
 from pathlib import Path
+from typing import Callable
 
 from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.exceptions import ConfigError, VibroError
 
 
-def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("config", help="scenario file (ROS 2 params YAML), e.g. config/default.yaml")
+class ToolParser(argparse.ArgumentParser):
+    """argparse with the tools' contract: an error is one line and exit 2 (no usage dump)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see --help)\n")
+
+
+def tool_parser(prog: str, description: str | None, *, raw: bool = False) -> ToolParser:
+    """The parser of a ``vibro-*`` tool, with the shared ``--quiet``; ``raw``: keep the
+    description's line breaks (a docstring with a layout)."""
+    formatter = (argparse.RawDescriptionHelpFormatter if raw
+                 else argparse.ArgumentDefaultsHelpFormatter)
+    parser = ToolParser(prog=prog, description=description, formatter_class=formatter)
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress lines on stderr (results and errors stay)")
+    return parser
+
+
+def add_output(parser: argparse.ArgumentParser, what: str, default: str | None = None,
+               old: tuple[str, ...] = (), **kwargs) -> None:
+    """``-o/--output FILE``: the file the tool writes (``what``); ``old``: earlier names of the
+    option, still accepted but not shown."""
+    parser.add_argument("-o", "--output", metavar="FILE", default=default, help=what, **kwargs)
+    for name in old:
+        parser.add_argument(name, dest="output", help=argparse.SUPPRESS)
+
+
+def progress(args: argparse.Namespace) -> Callable[[str], None]:
+    """A function printing one progress line on stderr, silent with ``--quiet``."""
+    if getattr(args, "quiet", False):
+        return lambda line: None
+    return lambda line: print(line, file=sys.stderr, flush=True)
+
+
+def tool_main(main: Callable[..., int]) -> Callable[..., int]:
+    """Wrap a tool's ``main(argv) -> status``: a closed stdout (``vibro-analyze --json | head``)
+    ends it quietly (status 1: its output was cut), Ctrl-C is one line and status 130."""
+    @functools.wraps(main)
+    def wrapper(argv: list[str] | None = None) -> int:
+        try:
+            status = main(argv)
+            sys.stdout.flush()      # a broken pipe shows here, not at the interpreter's exit
+            return status
+        except BrokenPipeError:
+            try:   # the interpreter flushes stdout again at exit: give it somewhere to go
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())
+            except (OSError, ValueError):
+                pass
+            return 1
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return 130
+    return wrapper
+
+
+def add_scenario_argument(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    """The positional scenario file (``default``: optional, this file when left out)."""
+    if default is None:
+        parser.add_argument("config", help="scenario file (ROS 2 params YAML), e.g. "
+                                           "config/default.yaml")
+    else:
+        parser.add_argument("config", nargs="?", default=default, help="scenario file (ROS 2 "
+                                                                       "params YAML)")
     parser.add_argument("--allow-unstable", action="store_true",
                         help="run a configuration without a stable rest state anyway")
 
