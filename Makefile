@@ -3,7 +3,7 @@
 #
 #   make sim        run the sim node on config/default.yaml (Ctrl-C to stop)
 #   make test       run the whole test suite (pytest test/ and the examples' tests)
-#   make validate   model validation (python -m vibro_ros.validate)
+#   make validate   regenerate docs/validation.md (python -m vibro_ros.validate --write)
 #   make bench      the benchmark scripts in bench/
 #   make build      colcon build of this package into build/ install/ (ROS-native workflow)
 
@@ -36,7 +36,7 @@ test: bootstrap
 	$(PY) -m pytest test examples/vibro_examples/test $(ARGS)
 
 validate: bootstrap
-	$(PY) -m vibro_ros.validate $(ARGS)
+	$(PY) -m vibro_ros.validate --write $(ARGS)
 
 bench: bootstrap
 	@shopt -s nullglob; scripts=(bench/*.py); \

@@ -82,11 +82,11 @@ def tools(config: str, rate: float | None) -> list[str]:
     with tempfile.TemporaryDirectory() as tmp:
         sweep = [str(bin_dir / "vibro-sweep"), config, "-p", f"omega=20:40:{nx}",
                  "-p", f"phase_shift=-pi:pi:{ny}", "--duration", f"{SWEEP_SECONDS:g}",
-                 "--csv", "map.csv", "--quiet"]
+                 "--output", "map.csv", "--quiet"]
         s_wall, s_cpu, out = run_tool(sweep, tmp)
         s_line = next((line for line in out if line.startswith("fastest")), out[-1])
         opt = [str(bin_dir / "vibro-optimize"), config, "-b", "omega=20:40",
-               "-b", "phase_shift=-pi:pi", "--budget", "150", "--out", "best.yaml", "--quiet"]
+               "-b", "phase_shift=-pi:pi", "--budget", "150", "--output", "best.yaml", "--quiet"]
         o_wall, o_cpu, out = run_tool(opt, tmp)
         o_line = "; ".join(out[:2])
     # The Python side of a sweep: checking and converting each lane's parameters.

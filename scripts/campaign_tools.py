@@ -71,7 +71,7 @@ def item7(procs, rng):
                         ("force 5000:10000 --no-detach", ["-b", "force=5000:10000", "--no-detach"])):
         js = procs.workdir / "opt.json"
         rc, text, _ = procs.run("vibro-optimize", DEFAULT, *args, "--maxiter", "2", "--popsize",
-                                "4", "--duration", "2", "--json", str(js), "--out",
+                                "4", "--duration", "2", "--output",
                                 str(procs.workdir / "opt.yaml"), "--quiet", timeout=120.0)
         valid = True
         try:

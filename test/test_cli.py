@@ -69,3 +69,107 @@ def test_check_writable_touches_nothing(tmp_path):
 def test_positive_seconds_refuses(value):
     with pytest.raises(ConfigError, match="--period must be a finite number of seconds > 0"):
         positive_seconds(value, "--period")
+
+
+# Every tool's main and the arguments it needs besides an option under test (a config where
+# it takes one positionally and has no default).
+TOOLS = {
+    "vibro-analyze": ("vibro_ros.analyze", ["config/default.yaml"]),
+    "vibro-run": ("vibro_ros.run", ["config/default.yaml"]),
+    "vibro-validate": ("vibro_ros.validate", []),
+    "vibro-sweep": ("vibro_ros.sweep.cli", ["config/default.yaml", "-p", "omega=30"]),
+    "vibro-optimize": ("vibro_ros.optimize", ["config/default.yaml", "-b", "omega=20:40"]),
+    "vibro-explore": ("vibro_ros.explore.cli", []),
+    "vibro-speed-map": ("vibro_ros.control.cli", ["config/default.yaml"]),
+    "vibro-crosscheck": ("vibro_ros.crosscheck.cli", []),
+    "vibro-robustness": ("vibro_ros.robustness.cli", []),
+    "python -m vibro_ros.control": ("vibro_ros.control.report", []),
+}
+WRITERS = set(TOOLS) - {"vibro-analyze"}      # every tool but analyze can write a file
+# The tools whose config is positional but optional: they take another file in its place.
+CONFIG_FIRST = {"vibro-analyze", "vibro-run", "vibro-sweep", "vibro-optimize", "vibro-explore",
+                "vibro-speed-map", "vibro-crosscheck", "vibro-robustness",
+                "python -m vibro_ros.control"}
+
+
+def tool(name):
+    import importlib
+    module, args = TOOLS[name]
+    return importlib.import_module(module).main, args
+
+
+def one_line_exit_2(capsys, call) -> str:
+    with pytest.raises(SystemExit) as exc:
+        call()
+    err = capsys.readouterr().err
+    assert exc.value.code == 2, err
+    assert err.count("\n") == 1 and "usage:" not in err and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("name", sorted(TOOLS))
+def test_a_bad_option_is_one_line_and_exit_2(capsys, monkeypatch, name):
+    monkeypatch.chdir(ROOT)
+    main, args = tool(name)
+    err = one_line_exit_2(capsys, lambda: main([*args, "--no-such-option"]))
+    assert "--no-such-option" in err
+
+
+@pytest.mark.parametrize("name", sorted(CONFIG_FIRST))
+def test_a_missing_config_is_one_line_and_exit_2(capsys, monkeypatch, tmp_path, name):
+    monkeypatch.chdir(ROOT)
+    main, args = tool(name)
+    rest = args[1:] if args and args[0].endswith(".yaml") else args
+    out = ["-o", str(tmp_path / "out.txt")] if name in WRITERS else []
+    err = one_line_exit_2(capsys, lambda: main([str(tmp_path / "nope.yaml"), *rest, *out]))
+    assert "nope.yaml" in err
+
+
+@pytest.mark.parametrize("name", sorted(WRITERS))
+def test_an_output_in_a_missing_directory_is_refused_and_nothing_is_created(capsys, monkeypatch,
+                                                                            tmp_path, name):
+    monkeypatch.chdir(ROOT)
+    main, args = tool(name)
+    target = tmp_path / "missing" / "deeper" / "out.file"
+    err = one_line_exit_2(capsys, lambda: main([*args, "--quiet", "-o", str(target)]))
+    assert "does not exist" in err and not (tmp_path / "missing").exists()
+
+
+@pytest.mark.parametrize("name", sorted(TOOLS))
+def test_every_tool_speaks_the_one_vocabulary(capsys, name):
+    """--quiet everywhere, -o/--output the file written; --json, where there, is a flag; no
+    tool writes the repository's docs unless --write says so (the tools that can have it)."""
+    main, _ = tool(name)
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    text = capsys.readouterr().out
+    assert exc.value.code == 0
+    assert "--quiet" in text, text
+    assert ("-o FILE, --output FILE" in text) == (name in WRITERS), text
+    assert "--json FILE" not in text and "--json JSON" not in text
+    for old in ("--csv", "--out ", "--doc", "--no-write", "--config"):
+        assert old not in text, (name, old)
+
+
+def test_the_doc_writers_leave_the_docs_alone_by_default(capsys, monkeypatch):
+    """The tools that can regenerate a doc section have --write and, without it, print."""
+    from vibro_ros.control import report
+    writes = []
+    monkeypatch.setattr(report, "write", lambda path, text: writes.append(path))
+    monkeypatch.setattr(report, "section", lambda config, figure: "SECTION\n")
+    assert report.main([]) == 0
+    assert capsys.readouterr().out == "SECTION\n" and writes == []
+    assert report.main(["--write", "--quiet"]) == 0 and writes == [report.DOC]
+    for name in ("vibro-validate", "vibro-explore", "vibro-crosscheck", "vibro-robustness"):
+        main, _ = tool(name)
+        with pytest.raises(SystemExit):
+            main(["--help"])
+        assert "--write" in capsys.readouterr().out, name
+
+
+def test_a_closed_pipe_ends_a_tool_quietly():
+    """`vibro-analyze --json | head -c 20`: no BrokenPipeError traceback."""
+    done = subprocess.run(f'"{sys.executable}" -m vibro_ros.analyze config/default.yaml --json '
+                          "--motion-check 0 | head -c 20", shell=True, cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert len(done.stdout) == 20 and done.stderr == "", done.stderr

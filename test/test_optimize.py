@@ -77,7 +77,7 @@ def test_optimize_beats_the_base_within_the_budget():
 def test_cli_saves_a_loadable_scenario(tmp_path, capsys):
     out = tmp_path / "best.yaml"
     rc = main([CONFIG, "-b", "omega=20:35", "--duration", "1.2", "--transient", "0.4",
-               "--popsize", "3", "--maxiter", "2", "--budget", "200", "--out", str(out), "--quiet"])
+               "--popsize", "3", "--maxiter", "2", "--budget", "200", "--output", str(out), "--quiet"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "optimum: omega = " in text and "gain" in text and "base scenario" in text
@@ -156,14 +156,14 @@ def test_a_saved_scenario_loads_back_bit_for_bit(tmp_path_factory, params):
 ])
 def test_cli_bad_input(tmp_path, capsys, args, match):
     with pytest.raises(SystemExit) as exc:
-        main([CONFIG, "--out", str(tmp_path / "o.yaml"), "--quiet", *args])
+        main([CONFIG, "--output", str(tmp_path / "o.yaml"), "--quiet", *args])
     assert exc.value.code == 2 and match in capsys.readouterr().err
 
 
 def optimize_process(tmp_path, *args):
     return subprocess.run([sys.executable, "-m", "vibro_ros.optimize", str(ROOT / CONFIG),
                            "--duration", "0.6", "--transient", "0.2", "--popsize", "2",
-                           "--maxiter", "1", "--quiet", "--out", "o.yaml", *args],
+                           "--maxiter", "1", "--quiet", "--output", "o.yaml", *args],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
 
 
@@ -207,7 +207,7 @@ def test_saved_scenario_applies_to_a_sim_in_a_namespace(tmp_path):
     (["-b", "omega=20:35", "--period", "0"], "--period must be a finite number"),
     (["-b", "omega=20:35", "--period", "nan"], "--period must be a finite number"),
     (["-b", "omega=20:35", "--popsize", "0"], "--popsize and --maxiter must be >= 1"),
-    (["-b", "omega=20:35", "--out", "missing/o.yaml"], "the directory 'missing' does not exist"),
+    (["-b", "omega=20:35", "--output", "missing/o.yaml"], "the directory 'missing' does not exist"),
     (["-b", "omega=" + "9" * 400 + ":1"], "too long for a number"),
 ])
 def test_bad_options_exit_2_before_the_search(tmp_path, args, match):

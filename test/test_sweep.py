@@ -93,7 +93,7 @@ def test_sweep_reports_invalid_lanes_and_matches_the_batch_stepper(tmp_path):
 def test_cli_writes_csv_and_plot(tmp_path, capsys):
     csv_path = tmp_path / "grid.csv"
     rc = main([CONFIG, "-p", "omega=25,35", "-p", "phase_shift=0,pi/2", "--duration", "1",
-               "--transient", "0.3", "--csv", str(csv_path), "--quiet"])
+               "--transient", "0.3", "--output", str(csv_path), "--quiet"])
     assert rc == 0
     out = capsys.readouterr().out
     assert "4 lanes (0 invalid)" in out and "fastest:" in out
@@ -102,7 +102,7 @@ def test_cli_writes_csv_and_plot(tmp_path, capsys):
     assert table["omega"].tolist() == [25.0, 25.0, 35.0, 35.0]
     assert table["phase_shift"].tolist() == pytest.approx([0, math.pi / 2] * 2)
     rc = main([CONFIG, "-p", "omega=30", "--duration", "0.5", "--transient", "0.1",
-               "--csv", str(tmp_path / "one.csv"), "--no-plot"])
+               "--output", str(tmp_path / "one.csv"), "--no-plot"])
     assert rc == 0 and not (tmp_path / "one.png").exists()
     assert "sweep: [" in capsys.readouterr().err              # the progress bar
 
@@ -116,7 +116,7 @@ def test_cli_writes_csv_and_plot(tmp_path, capsys):
 ])
 def test_cli_bad_input_exits_with_the_name(tmp_path, capsys, args, match):
     with pytest.raises(SystemExit) as exc:
-        main([CONFIG, "--csv", str(tmp_path / "x.csv"), "--quiet", *args])
+        main([CONFIG, "--output", str(tmp_path / "x.csv"), "--quiet", *args])
     assert exc.value.code == 2
     assert match in capsys.readouterr().err
 
@@ -152,14 +152,14 @@ def test_cli_on_a_dask_scheduler(dask_client, tmp_path, capsys):
     a, b = tmp_path / "local.csv", tmp_path / "dask.csv"
     common = [CONFIG, "-p", "omega=25,30,35", "--duration", "0.8", "--transient", "0.2",
               "--quiet", "--no-plot"]
-    assert main(common + ["--csv", str(a)]) == 0
-    assert main(common + ["--csv", str(b), "--scheduler", address, "--chunk", "1"]) == 0
+    assert main(common + ["--output", str(a)]) == 0
+    assert main(common + ["--output", str(b), "--scheduler", address, "--chunk", "1"]) == 0
     assert a.read_text() == b.read_text()
 
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
-        main([CONFIG, "-p", "omega=30", "--csv", str(tmp_path / "x.csv"), "--quiet",
+        main([CONFIG, "-p", "omega=30", "--output", str(tmp_path / "x.csv"), "--quiet",
               "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1"])
     assert "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in capsys.readouterr().err
 
@@ -198,7 +198,7 @@ def sweep_process(tmp_path, *args):
     (["-p", "omega=" + "(" * 49 + "-1" + ")" * 49], "'omega' = -1 must be >= 0"),
     (["-p", "omega=30", "--plot", "missing/dir/map.png"], "--plot 'missing/dir/map.png': the "
                                                           "directory 'missing/dir' does not exist"),
-    (["-p", "omega=30", "--csv", "nodir/s.csv"], "the directory 'nodir' does not exist"),
+    (["-p", "omega=30", "--output", "nodir/s.csv"], "the directory 'nodir' does not exist"),
     (["-p", "omega=30", "--period", "nan"], "--period must be a finite number of seconds > 0"),
     (["-p", "omega=30", "--period", "0"], "--period must be a finite number of seconds > 0"),
     (["-p", "omega=30", "--period", "1"], "period must be in (0, duration]"),
@@ -217,7 +217,7 @@ def test_hostile_cli_input_is_one_line_and_exit_2_before_any_work(tmp_path, args
 
 def test_an_unwritable_plot_after_the_sweep_keeps_the_csv_and_figures(tmp_path):
     """A write that fails at the end (here: the PNG onto a full device) loses nothing else."""
-    out = sweep_process(tmp_path, "-p", "omega=25,35", "--csv", "s.csv", "--plot", "/dev/full")
+    out = sweep_process(tmp_path, "-p", "omega=25,35", "--output", "s.csv", "--plot", "/dev/full")
     assert out.returncode == 1 and "cannot write --plot '/dev/full'" in out.stderr
     assert "2 lanes (0 invalid) -> s.csv" in out.stdout and "fastest:" in out.stdout
     assert read_csv(str(tmp_path / "s.csv"))["omega"].tolist() == [25.0, 35.0]

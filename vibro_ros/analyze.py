@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import argparse
 
-from vibro_ros.cli import add_scenario_argument, json_text, scenario_or_exit
+from vibro_ros.cli import (add_scenario_argument, json_text, scenario_or_exit, tool_main,
+                           tool_parser)
 from vibro_ros.model.analysis import analyze, format_analysis
 from vibro_ros.model.motion_check import DEFAULT_DURATION, MotionCheck, large_motion_check
 
@@ -22,9 +23,9 @@ def _positive_seconds(text: str) -> float:
     return value
 
 
+@tool_main
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="vibro-analyze", description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser = tool_parser("vibro-analyze", __doc__.split("\n\n")[0])
     add_scenario_argument(parser)
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
     parser.add_argument("--motion-check", type=_positive_seconds, default=DEFAULT_DURATION,

@@ -11,9 +11,10 @@ a run the model cannot continue) rank last.
 
 Prints the optimum and its gain over the base scenario (``config/default.yaml``: the paper's
 excitation), confirms it with a run twice as long, and saves it as a scenario file
-(``--out``, ROS 2 params YAML keyed ``/**/vibro_sim`` so a sim in any namespace applies it,
-loadable by every vibro_ros tool) plus a JSON summary (``feasible``, ``violations``; no NaN:
-a figure that does not exist is null).
+(``-o/--output``, ROS 2 params YAML keyed ``/**/vibro_sim`` so a sim in any namespace applies
+it, loadable by every vibro_ros tool) plus a JSON summary beside it (the same name, ``.json``:
+``feasible``, ``violations``; no NaN: a figure that does not exist is null); ``--json`` prints
+that summary instead of the text lines.
 
 If the best candidate breaks a constraint (a budget below every candidate's amplitude norm,
 ``--no-detach`` where every candidate hops, nothing the model can run) the answer is
@@ -23,7 +24,6 @@ options exit with 2 before the search starts.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import sys
@@ -255,11 +255,16 @@ def scenario_document(params: Params, scenario: Scenario, comment: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from vibro_ros.cli import (add_scenario_argument, check_writable, fail, json_text,
-                               physics_period, scenario_or_exit)
+    from vibro_ros.cli import tool_main
+    return tool_main(_main)(argv)
 
-    parser = argparse.ArgumentParser(prog="vibro-optimize", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+
+def _main(argv: list[str] | None) -> int:
+    from vibro_ros.cli import (add_output, add_scenario_argument, check_writable, fail,
+                               json_text, physics_period, progress, scenario_or_exit,
+                               tool_parser)
+
+    parser = tool_parser("vibro-optimize", __doc__, raw=True)
     add_scenario_argument(parser)
     parser.add_argument("-b", "--bound", action="append", default=[], metavar="NAME=LO:HI",
                         help="an optimization variable and its bounds (repeat)")
@@ -272,13 +277,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tol", type=float, default=0.01, help="relative convergence tolerance (0.01)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (0)")
     parser.add_argument("--period", type=float, default=None, help="physics period [s]")
-    parser.add_argument("--out", default="optimum.yaml", help="scenario file of the optimum")
-    parser.add_argument("--json", default=None, help="JSON summary (default: --out with .json)")
+    add_output(parser, "scenario file of the optimum; its JSON summary goes beside it "
+               "(optimum.yaml)", default="optimum.yaml", old=("--out",))
+    parser.add_argument("--json", action="store_true", help="print the JSON summary")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="evaluate on this Dask scheduler")
-    parser.add_argument("--quiet", action="store_true", help="no per-generation lines")
     args = parser.parse_args(argv)
     scenario = scenario_or_exit(args)
-    json_path = args.json or args.out.rsplit(".", 1)[0] + ".json"
+    json_path = args.output.rsplit(".", 1)[0] + ".json"
     client = None
     try:   # every check before the search: a bad option never costs a search
         bounds = [parse_bound(spec) for spec in args.bound]
@@ -286,10 +291,10 @@ def main(argv: list[str] | None = None) -> int:
         if not (args.popsize >= 1 and args.maxiter >= 1 and math.isfinite(args.tol) and args.tol > 0):
             raise ConfigError(f"--popsize and --maxiter must be >= 1 and --tol a finite number "
                               f"> 0, got {args.popsize}, {args.maxiter}, {args.tol}")
-        check_writable(args.out, "--out")
-        check_writable(json_path, "--json")
+        check_writable(args.output, "--output")
+        check_writable(json_path, "--output's summary")
         client = connect(args.scheduler) if args.scheduler else None
-        log = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+        log = None if args.quiet else progress(args)
         opt = optimize(scenario.params, bounds, duration=args.duration, transient=args.transient,
                        budget=args.budget, no_detach=args.no_detach, popsize=args.popsize,
                        maxiter=args.maxiter, tol=args.tol, seed=args.seed, period=period,
@@ -310,7 +315,6 @@ def main(argv: list[str] | None = None) -> int:
              f"amplitude norm {opt.amplitude_norm:.1f} N",
              f"base scenario ({scenario.source}): {speed(opt.base_speed)}; gain {gain}",
              f"{opt.evaluations} candidates in {opt.generations} generations ({opt.message})"]
-    print("\n".join(lines))
     summary = {"scenario": scenario.source, "bounds": {b.name: [b.low, b.high] for b in bounds},
                "budget": args.budget, "no_detach": args.no_detach, "duration": args.duration,
                "transient": args.transient, "feasible": opt.feasible,
@@ -328,16 +332,17 @@ def main(argv: list[str] | None = None) -> int:
             comment = (f"Written by vibro-optimize from {scenario.source}: maximum mean speed "
                        "over " + ", ".join(f"{b.name} in [{b.low:g}, {b.high:g}]" for b in bounds)
                        + f"; constraints: {constraints}.\n" + "\n".join(lines))
-            with open(args.out, "w") as fh:
+            with open(args.output, "w") as fh:
                 fh.write(scenario_document(opt.params, scenario, comment))
         with open(json_path, "w") as fh:
             fh.write(json_text(summary, indent=2) + "\n")
     except OSError as exc:
         fail(f"cannot save the result: {exc}", code=1)
+    print(json_text(summary, indent=2) if args.json else "\n".join(lines))
     if not opt.feasible:
-        print(f"saved {json_path} (no scenario: infeasible)")
+        progress(args)(f"saved {json_path} (no scenario: infeasible)")
         fail(f"infeasible: {'; '.join(opt.violations)}", code=1)
-    print(f"saved {args.out} and {json_path}")
+    progress(args)(f"saved {args.output} and {json_path}")
     return 0
 
 if __name__ == "__main__":

@@ -304,11 +304,14 @@ def test_section_is_generated_between_markers(quick_results, tmp_path):
 def test_command_line_runs(tmp_path, capsys):
     from vibro_ros.crosscheck import main
     doc = tmp_path / "v.md"
-    assert main(["--quick", "--scenario", "default", "--jobs", "1", "--doc", str(doc)]) == 0
-    out = capsys.readouterr().out
-    assert "default" in out and "wall time" in out
+    assert main(["--quick", "--scenario", "default", "--jobs", "1", "-o", str(doc)]) == 0
+    captured = capsys.readouterr()
+    assert "default" in captured.out and "wall time" in captured.out
     assert "<!-- crosscheck:begin -->" in doc.read_text()
-    assert main(["--scenario", "nonsense", "--no-write"]) == 2
+    assert "crosscheck: 1/" in captured.err and "runs done" in captured.err   # progress lines
+    with pytest.raises(SystemExit) as exc:
+        main(["--scenario", "nonsense"])
+    assert exc.value.code == 2 and "unknown scenario" in capsys.readouterr().err
 
 
 def test_window_is_whole_periods(default_params):

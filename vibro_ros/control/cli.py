@@ -4,19 +4,20 @@ computing it at start; prints how long it took, the drive family and the reachab
 
 from __future__ import annotations
 
-import argparse
 import math
 
-from vibro_ros.cli import add_scenario_argument, check_writable, fail, positive_seconds, scenario_or_exit
+from vibro_ros.cli import (add_output, add_scenario_argument, check_writable, fail,
+                           positive_seconds, scenario_or_exit, tool_main, tool_parser)
 from vibro_ros.control.planner import Planner
 from vibro_ros.control.speed_map import DURATION, FORCES, TRANSIENT, ControlRanges, SpeedMap
 from vibro_ros.exceptions import VibroError
 
 
+@tool_main
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="vibro-speed-map", description=__doc__)
+    ap = tool_parser("vibro-speed-map", __doc__)
     add_scenario_argument(ap)
-    ap.add_argument("--out", "-o", required=True, help="CSV to write (vibro-sweep's format)")
+    add_output(ap, "CSV to write (vibro-sweep's format), required", old=("--out",))
     ap.add_argument("--max-force", type=float, default=None,
                     help="largest force amplitude [N] (default: the scenario's max_force)")
     ap.add_argument("--forces", type=int, default=FORCES, help="force amplitudes per family")
@@ -24,19 +25,21 @@ def main(argv=None) -> int:
     ap.add_argument("--transient", type=float, default=TRANSIENT,
                     help="seconds left out of the mean speed")
     args = ap.parse_args(argv)
+    if args.output is None:
+        ap.error("-o/--output FILE is required")
     sc = scenario_or_exit(args)
     try:
         positive_seconds(args.duration, "--duration")
         if not (math.isfinite(args.transient) and 0.0 <= args.transient < args.duration):
             raise ValueError(f"--transient must be in [0, --duration), got {args.transient!r}")
-        check_writable(args.out, "--out")
+        check_writable(args.output, "--output")
         max_force = sc.settings.max_force if args.max_force is None else args.max_force
         ranges = ControlRanges.for_scenario(sc.params, max_force, forces=args.forces)
     except (VibroError, ValueError) as exc:
         fail(exc)
     m = SpeedMap.compute(sc.params, ranges, args.duration, args.transient)
-    m.save(args.out)
-    print(f"{len(m)} gaits in {m.wall_time:.1f} s wall time ({m.cpu_time:.1f} s CPU) -> {args.out}")
+    m.save(args.output)
+    print(f"{len(m)} gaits in {m.wall_time:.1f} s wall time ({m.cpu_time:.1f} s CPU) -> {args.output}")
     try:
         p = Planner(m)
     except ValueError as exc:

@@ -63,10 +63,11 @@ class Results:
 def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick: bool = False,
             names: tuple[str, ...] | None = None, jobs: int | None = None,
             foot_mass_ratios: tuple[float, ...] | None = None,
-            device: Params | None = None) -> Results:
+            device: Params | None = None, log=None) -> Results:
     """Run every comparison (in ``jobs`` processes) and return the figures: the scenarios
     varied from ``base`` and, with ``device`` (the device's parameters, feet with mass), the
-    regimes provoked from it (:func:`~vibro_ros.crosscheck.scenarios.regimes`)."""
+    regimes provoked from it (:func:`~vibro_ros.crosscheck.scenarios.regimes`). ``log(line)``:
+    a progress line per finished run."""
     start = time.perf_counter()
     import_mujoco()   # fail early with the install hint
     jobs = jobs or min(2, os.cpu_count() or 1)
@@ -117,7 +118,7 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
             specs.append(("mujoco", label, default.params, dwin,
                           settings.replace(mu=default.params.mu_k, **changes)))
             keys.append(("alt", label))
-    outputs = run_specs(specs, jobs)
+    outputs = run_specs(specs, jobs, log)
 
     by_scenario: dict[str, dict[str, Metrics]] = {}
     foot: dict[float, dict[str, Metrics]] = {}

@@ -181,15 +181,25 @@ def _job(spec):
     raise ValueError(kind)
 
 
-def run_specs(specs: list, jobs: int) -> list:
-    """Run ``specs`` in ``jobs`` processes, MuJoCo runs first; results in the given order."""
+def run_specs(specs: list, jobs: int, log=None) -> list:
+    """Run ``specs`` in ``jobs`` processes, MuJoCo runs first; results in the given order.
+    ``log(line)``, if given, hears of every finished run (the whole takes minutes)."""
     order = sorted(range(len(specs)), key=lambda i: 0 if specs[i][0] == "mujoco" else 1)
     outputs: list = [None] * len(specs)
+    start = time.perf_counter()
+
+    def done(n: int, i: int) -> None:
+        if log is not None:
+            label = specs[i][1] if isinstance(specs[i][1], str) else specs[i][0]
+            log(f"crosscheck: {n}/{len(specs)} runs done ({specs[i][0]} {label}), "
+                f"{time.perf_counter() - start:.0f} s")
     if jobs > 1 and len(specs) > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for i, out in zip(order, pool.map(_job, [specs[i] for i in order])):
+            for n, (i, out) in enumerate(zip(order, pool.map(_job, [specs[i] for i in order])), 1):
                 outputs[i] = out
+                done(n, i)
     else:
-        for i in order:
+        for n, i in enumerate(order, 1):
             outputs[i] = _job(specs[i])
+            done(n, i)
     return outputs

@@ -1,3 +1,5 @@
+"""``python -m vibro_ros.explore``: the same as ``vibro-explore``."""
+
 import sys
 
 from vibro_ros.explore.cli import main

@@ -161,9 +161,10 @@ class CampaignResult:
 
 def campaign(params: Params, runs: int = 1000, seed: int = 2026, duration: float = 20.0,
              period: float = 1e-3, max_force: float = 1000.0, box: ExcitationBox = ExcitationBox(),
-             jobs: int | None = None, first: int = 0) -> CampaignResult:
+             jobs: int | None = None, first: int = 0, log=None) -> CampaignResult:
     """Runs ``first`` .. ``first + runs - 1`` of campaign ``seed`` in ``jobs`` processes
-    (default: up to 2) -> :class:`CampaignResult`."""
+    (default: up to 2) -> :class:`CampaignResult`; ``log(line)``: a progress line after
+    every tenth of the runs."""
     if not (isinstance(runs, int) and runs >= 1):
         raise ValueError(f"runs must be a positive integer, got {runs!r}")
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0.0):
@@ -173,11 +174,24 @@ def campaign(params: Params, runs: int = 1000, seed: int = 2026, duration: float
     jobs = jobs or min(2, os.cpu_count() or 1)
     start = time.perf_counter()
     tasks = [(params, seed, i, duration, period, max_force, box) for i in range(first, first + runs)]
+    every = max(1, runs // 10)
+
+    def told(done: list) -> None:
+        if log is not None and (len(done) % every == 0 or len(done) == runs):
+            log(f"robustness: {len(done)}/{runs} runs done, "
+                f"{sum(x.failure is not None for x in done)} failed, "
+                f"{time.perf_counter() - start:.0f} s")
+    out: list = []
     if jobs > 1 and runs > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            records = tuple(pool.map(_job, tasks, chunksize=max(1, runs // (8 * jobs))))
+            for record in pool.map(_job, tasks, chunksize=max(1, runs // (8 * jobs))):
+                out.append(record)
+                told(out)
     else:
-        records = tuple(_job(t) for t in tasks)
+        for t in tasks:
+            out.append(_job(t))
+            told(out)
+    records = tuple(out)
     return CampaignResult(params, records, seed, float(duration), float(period), float(max_force),
                           box, time.perf_counter() - start, jobs)
 

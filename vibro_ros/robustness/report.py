@@ -36,7 +36,7 @@ def format_section(result: CampaignResult, soak=None, command: str = "") -> str:
            f"amplitude {box.amplitude[0]:g}..{box.amplitude[1]:g} N, omega {box.omega[0]:g}..{box.omega[1]:g} "
            f"rad/s, offset {box.offset[0]:g}..{box.offset[1]:g} N and any phase (the declared ranges "
            "are open, so this box is the campaign's choice). Reproduce one run with "
-           "`python -m vibro_ros.robustness --first N --runs 1 --no-write`.", "",
+           "`python -m vibro_ros.robustness --first N --runs 1`.", "",
            "| check | limit | worst | runs missing it | verdict |", "|---|---|---|---|---|"]
     for c in checks:
         out.append(f"| {c.name} | {c.limit} | {c.worst} | {len(c.bad)} | {'meets' if c.meets else 'misses'} |")

@@ -23,13 +23,13 @@ bits as a local run.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 
-from vibro_ros.cli import (add_scenario_argument, check_writable, fail, physics_period,
-                           positive_seconds, scenario_or_exit)
+from vibro_ros.cli import (add_output, add_scenario_argument, check_writable, fail,
+                           physics_period, positive_seconds, scenario_or_exit, tool_main,
+                           tool_parser)
 from vibro_ros.exceptions import VibroError
 from vibro_ros.sweep.axes import check_axes, parse_axis
 from vibro_ros.sweep.names import known_names, targets
@@ -39,9 +39,9 @@ from vibro_ros.sweep.runner import CHUNK, check_run, connect, sweep
 from vibro_ros.sweep.table import write_csv
 
 
+@tool_main
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="vibro-sweep", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = tool_parser("vibro-sweep", __doc__, raw=True)
     add_scenario_argument(parser)
     parser.add_argument("-p", "--param", action="append", default=[], metavar="NAME=SPEC",
                         help="a swept parameter (repeat for a grid)")
@@ -50,14 +50,13 @@ def main(argv: list[str] | None = None) -> int:
                         help="time before the figures are measured [s] (1)")
     parser.add_argument("--period", type=float, default=None,
                         help="physics period [s] (default: 1/physics_rate of the scenario)")
-    parser.add_argument("--csv", default="sweep.csv", help="results file (sweep.csv)")
+    add_output(parser, "results file, CSV (sweep.csv)", default="sweep.csv", old=("--csv",))
     parser.add_argument("--plot", default=None, help="PNG path (default: the CSV's name, .png)")
     parser.add_argument("--no-plot", action="store_true", help="write no PNG")
     parser.add_argument("--chunk", type=int, default=CHUNK, help=f"lanes per batch / Dask task ({CHUNK})")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on this Dask scheduler")
     parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
                         help="seconds to wait for the Dask scheduler (10)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--list", action="store_true", help="list the parameter names and exit")
     if "--list" in (sys.argv[1:] if argv is None else argv):   # needs no scenario
         for name in known_names():
@@ -71,9 +70,9 @@ def main(argv: list[str] | None = None) -> int:
         check_axes(axes)
         period = physics_period(args.period, scenario)
         check_run(args.duration, args.transient, period, args.chunk)
-        check_writable(args.csv, "--csv")
+        check_writable(args.output, "--output")
         plot_path = None if args.no_plot or len(axes) > 2 else (
-            args.plot or args.csv.rsplit(".", 1)[0] + ".png")
+            args.plot or args.output.rsplit(".", 1)[0] + ".png")
         if plot_path:
             check_writable(plot_path, "--plot")
         if args.scheduler:
@@ -88,12 +87,12 @@ def main(argv: list[str] | None = None) -> int:
             client.close()
     problems = []
     try:
-        write_csv(result, args.csv)
+        write_csv(result, args.output)
     except OSError as exc:
-        problems.append(f"cannot write --csv {args.csv!r}: {exc.strerror or exc}")
+        problems.append(f"cannot write --output {args.output!r}: {exc.strerror or exc}")
     valid = result["valid"].astype(bool)
     print(f"{len(valid)} lanes ({int((~valid).sum())} invalid)"
-          + ("" if problems else f" -> {args.csv}"))
+          + ("" if problems else f" -> {args.output}"))
     if valid.any():
         speed = np.where(valid, result["mean_speed"], -np.inf)
         best = int(np.argmax(speed))
