@@ -4,11 +4,13 @@ takes a minimum period (item 10)."""
 
 from __future__ import annotations
 
+import argparse
 import os
 import shutil
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -20,10 +22,13 @@ from nav_msgs.msg import Odometry
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from std_msgs.msg import UInt8
 
 from test_recording_recorder import run
 from vibro_ros.recording.lock import LOCK_FILE, RECOVERING, BagLock
 from vibro_ros.recording.metadata import read_metadata
+from vibro_ros.recording.play import MIN_LOOP_PERIOD, Player
+from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.recorder import Recorder
 from vibro_ros.recording.recover import recover
 from vibro_ros.recording.writer import BagOptions
@@ -171,3 +176,34 @@ def test_two_concurrent_recovers_leave_one_whole_bag(tmp_path, ros_env):
     assert all("Traceback" not in err for _, _, err in results)
     assert not (bag / LOCK_FILE).exists() and not list(bag.glob("*.recovering"))
     assert read_metadata(bag).message_count == 4 * 120
+
+
+def test_a_loop_of_a_bag_spanning_no_time_takes_the_minimum_period(tmp_path, ros_context,
+                                                                   monkeypatch):
+    """Issue 22 item 10: every message at one instant; --loop published 38,000 a second.
+    Each pass now waits until MIN_LOOP_PERIOD after its start (the waits are recorded: no
+    wall-time assertion)."""
+    with Recorder(tmp_path / "bag", background=False, derive_tf=False) as recorder:
+        for i in range(3):
+            recorder.record("/same_instant", UInt8(data=i), 1_000_000)
+    waits: list[float] = []
+    with BagReader(tmp_path / "bag") as bag:
+        player = Player(bag, argparse.Namespace(rate=1.0, loop=True, start_offset=0.0,
+                                                clock=0.0, topics=None, wait_for_subscribers=0.0),
+                        context=ros_context)
+        starts = []
+        real_monotonic = time.monotonic
+
+        def wait(due, ok):
+            waits.append(due - starts[-1])
+            return True
+        monkeypatch.setattr(player, "_wait", wait)
+        monkeypatch.setattr(time, "monotonic", lambda: starts.append(real_monotonic()) or starts[-1])
+        try:
+            player.play(lambda: player.published < 12)
+        finally:
+            monkeypatch.undo()
+            player.destroy_node()
+    assert player.published == 12                 # four passes of three
+    loop_waits = [w for w in waits if w > 0.0]
+    assert len(loop_waits) == 4 and all(w == pytest.approx(MIN_LOOP_PERIOD) for w in loop_waits)

@@ -32,6 +32,10 @@ from vibro_ros.recording.record_node import HelpFormatter, check_number, import_
 CLOCK_TOPIC = "/clock"
 MAX_CLOCK_RATE = 1000.0  # [Hz] --clock above this would take the replay's whole time
 NODE_NAME = "vibro_play"
+# [s] wall: a pass of --loop lasts at least this long, so that a bag whose messages span no
+# time (they used to go out at 38,000 a second) is replayed at most 1/MIN_LOOP_PERIOD times a
+# second.
+MIN_LOOP_PERIOD = 0.1
 
 
 class Player(Node):
@@ -97,6 +101,8 @@ class Player(Node):
                 self.published += 1
             if not self.options.loop:
                 break
+            if not self._wait(wall0 + MIN_LOOP_PERIOD, ok):
+                return self.published
         if ok():
             self._wait_acked()
         return self.published
@@ -135,7 +141,8 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                                      formatter_class=HelpFormatter)
     parser.add_argument("bag", help="bag directory (or one .mcap file)")
     parser.add_argument("-r", "--rate", type=float, default=1.0, help="replay speed factor")
-    parser.add_argument("-l", "--loop", action="store_true", help="repeat until stopped")
+    parser.add_argument("-l", "--loop", action="store_true",
+                        help=f"repeat until stopped (a pass takes at least {MIN_LOOP_PERIOD:g} s)")
     parser.add_argument("--start-offset", type=float, default=0.0, help="seconds into the bag to start")
     parser.add_argument("--clock", type=float, default=0.0,
                         help=f"publish /clock from the log times at this rate [Hz] (0 = off, "

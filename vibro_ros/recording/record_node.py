@@ -50,6 +50,10 @@ SIM_TOPICS = ("/tf", "robot_description", "wrench", "odom", "contact", "friction
 NODE_NAME = "vibro_record"
 TAKE_LIMIT = 0.25  # [s] at most this long after the stop signal taking already delivered messages
 LOG_THROTTLE = 2.0  # [s] between two warnings about malformed messages
+# Smallest file splits: below them a split a second (or hundreds: --split-size 1 wrote 170
+# files a second, each rewriting metadata.yaml) is the work, not the recording.
+MIN_SPLIT_SIZE = 1024 * 1024       # [bytes] (the default chunk size)
+MIN_SPLIT_DURATION = 1.0           # [s] of log time
 
 
 def import_message(type_name: str) -> type:
@@ -220,9 +224,11 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                         help="record TOPIC as TYPE without waiting for the graph")
     parser.add_argument("--compression", choices=sorted(COMPRESSIONS), default="zstd")
     parser.add_argument("--chunk-size", type=int, default=1024 * 1024, help="bytes per chunk")
-    parser.add_argument("--split-size", type=int, default=0, help="bytes per file (0 = one file)")
+    parser.add_argument("--split-size", type=int, default=0,
+                        help=f"bytes per file (0 = one file; at least {MIN_SPLIT_SIZE})")
     parser.add_argument("--split-duration", type=float, default=0.0,
-                        help="seconds of log time per file (0 = one file)")
+                        help=f"seconds of log time per file (0 = one file; at least "
+                             f"{MIN_SPLIT_DURATION:g})")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     parser.add_argument("--no-tf", action="store_true", help="do not derive /tf from odom")
     parser.add_argument("--queue-depth", type=int, default=1000, help="subscription queue depth")
@@ -242,6 +248,12 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     check_number(parser, "--chunk-size", options.chunk_size, 1)
     check_number(parser, "--split-size", options.split_size, 0)
     check_number(parser, "--split-duration", options.split_duration, 0, high=1e9)
+    if 0 < options.split_size < MIN_SPLIT_SIZE:
+        parser.error(f"--split-size must be 0 (one file) or at least {MIN_SPLIT_SIZE} bytes, "
+                     f"got {options.split_size}")
+    if 0 < options.split_duration < MIN_SPLIT_DURATION:
+        parser.error(f"--split-duration must be 0 (one file) or at least "
+                     f"{MIN_SPLIT_DURATION:g} s, got {options.split_duration:g}")
     check_number(parser, "--queue-depth", options.queue_depth, 1)
     check_number(parser, "--flush-interval", options.flush_interval, 0, high=3600)
     check_number(parser, "--poll", options.poll, 0, strict=True, high=3600)
