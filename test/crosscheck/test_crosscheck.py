@@ -262,7 +262,7 @@ def quick_results(massless_params):
 def test_quick_crosscheck_agrees(quick_results):
     from vibro_ros.crosscheck.verdicts import ENGINE_TOLERANCE, SPEED_TOLERANCE, verdicts
     vs = verdicts(quick_results)
-    assert [v.name for v in vs] == ["default", "omega25", "k1_2e4"]
+    assert [v.name for v in vs] == ["default", "omega25", "k1_2e4", "rotor30"]
     for res, v in zip(quick_results.scenarios, vs):
         assert not v.failures, (v.name, v.failures)
         assert v.tight, v.name
@@ -389,3 +389,57 @@ def test_feet_touch_down_plastically_like_the_model(default_params, vx):
     d.qvel[robots.v_fx], d.qvel[robots.v_fz] = vx, -1.5
     robots.gate()                                  # still down: no second impact
     assert (d.qvel[robots.v_fx][0], d.qvel[robots.v_fz][0]) == (vx, -1.5)
+
+
+def _kinetic_only(p):
+    """The model with one coefficient, as MuJoCo has (mu_s = mu_k, in the zones too)."""
+    from vibro_ros.model.ground import FrictionZone, Ground
+    zones = tuple(FrictionZone(z.x_min, z.x_max, z.mu_k, z.mu_k) for z in p.ground.zones)
+    return p.replace(mu_s=p.mu_k, foot_mass=DEFAULT_SETTINGS.foot_mass(p),
+                     ground=Ground(p.ground.incline, zones))
+
+
+# (ground, tolerance on the relative difference of the 4 s travel: 3x the measured one, 0.11 %,
+# 0.10 %, 0.14 %; the zone changes the travel by 3.1 %).
+GROUNDS = {
+    "incline 5 deg": (dict(incline=math.radians(5.0)), 0.004),
+    "decline 3 deg": (dict(incline=math.radians(-3.0)), 0.004),
+    "slippery zone": (dict(zones=((0.1, 0.5, 0.3, 0.3),)), 0.005),
+}
+
+
+@needs_mujoco
+@pytest.mark.parametrize("case", GROUNDS)
+def test_twin_walks_like_the_model_on_inclines_and_zones(massless_params, case):
+    """The twin's tilted gravity and per-step zone friction against the model's incline and
+    zone edges (events): the same travel over 4 s; the zone's effect is far larger."""
+    from vibro_ros.crosscheck.mujoco_run import run_mujoco
+    from vibro_ros.model.ground import FrictionZone, Ground
+    from vibro_ros.model.stepper import Stepper
+    changes, tolerance = GROUNDS[case]
+    zones = tuple(FrictionZone(*z) for z in changes.get("zones", ()))
+    p = massless_params.replace(ground=Ground(changes.get("incline", 0.0), zones))
+    twin = run_mujoco(p, 4.0, DEFAULT_SETTINGS.replace(mu=p.mu_k))
+    model = Stepper(_kinetic_only(p)).advance(4000)
+    assert model.outcome.ok
+    assert abs(twin.x[-1] / model["x"][-1] - 1.0) < tolerance
+    plain = Stepper(_kinetic_only(massless_params)).advance(4000)
+    if zones:
+        assert abs(model["x"][-1] / plain["x"][-1] - 1.0) > 4 * tolerance
+
+
+def test_twin_rotors_give_m_e_omega_squared_at_steady_speed():
+    """The twin's own rotor integration: at a steady speed one rotor's force has the
+    magnitude m*e*w^2 (RK4 on the motor law converges to the command)."""
+    from vibro_ros.crosscheck.rotors import TwinRotors
+    from vibro_ros.crosscheck.scenarios import rotors
+    from vibro_ros.model.params import Params
+    from vibro_ros.model.exciter import Excitation, Unbalanced
+    p = Params().replace(excitation=Excitation(model="unbalanced",
+                                               unbalanced=Unbalanced(rotors=1, speed=30.0)))
+    twin = TwinRotors(p)
+    for _ in range(20000):
+        force = twin.step(2e-4)
+    assert twin.speed[0] == pytest.approx(30.0, rel=1e-9)
+    assert math.hypot(*force) == pytest.approx(0.0786 * 900.0, rel=1e-9)
+    assert rotors(p, 25.0).excitation.unbalanced.speed == 25.0

@@ -18,7 +18,9 @@ The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the
   (bias term only, no control input). Tendon and actuator force are positive when they
   lengthen the leg, i.e. compression positive, as in the model.
 * ground: the plane, friction coefficient ``mu`` (MuJoCo has one coefficient, no separate
-  static/kinetic friction), elliptic cone, soft contact (``solref``/``solimp``), ``impratio``.
+  static/kinetic friction), elliptic cone, soft contact (``solref``/``solimp``), ``impratio``;
+  the ground's incline tilts gravity in the model's (the ground's) axes; friction zones set
+  the feet's coefficient per step from the zone under them (:mod:`.rotors`).
 * leg end stops (``stop_stiffness`` > 0): per leg two actuators on its tendon, a unilateral
   spring-damper past ``stop_min_ratio*L_i0`` and ``stop_max_ratio*L_i0`` (:func:`stops_xml`).
 * the floor under the body (:func:`floor_xml`): the model's compliant contact law, an actuator
@@ -34,7 +36,8 @@ The generated model (MuJoCo z up = paper y up, x forward, the plane z = 0 is the
   on and where the feet touch down: :meth:`MujocoRobots.gate
   <vibro_ros.crosscheck.mujoco_model.MujocoRobots.gate>`.
 * excitation F1 = ``params.excitation`` (plus an optional constant force) enters each step
-  through ``qfrc_applied`` on the body's slide joints, evaluated at the step's midpoint.
+  through ``qfrc_applied`` on the body's slide joints, evaluated at the step's midpoint; the
+  unbalanced exciter's rotors are integrated by the twin itself (:class:`.rotors.TwinRotors`).
 
 Several robots (each with its own Params, or ``n_robots`` copies of one) can share one model
 for throughput benchmarks; they do not touch each other (contype/conaffinity).
@@ -43,6 +46,7 @@ for throughput benchmarks; they do not touch each other (contype/conaffinity).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -132,9 +136,11 @@ def xml_float(value: float) -> str:
     return repr(float(value))
 
 
-def option_xml(settings: MujocoSettings, g: float) -> str:
-    """The ``<option>`` element: step, gravity ``g`` [m/s^2] along -z, integrator, solver."""
-    return f"""<option timestep="{xml_float(settings.timestep)}" gravity="0 0 {xml_float(-g)}"
+def option_xml(settings: MujocoSettings, g: float, incline: float = 0.0) -> str:
+    """The ``<option>`` element: step, gravity ``g`` [m/s^2] along -z (the ground's normal),
+    tilted by the ground's ``incline`` [rad] (a forward component -g*sin), integrator, solver."""
+    gx, gz = (-g * math.sin(incline), -g * math.cos(incline)) if incline else (0.0, -g)
+    return f"""<option timestep="{xml_float(settings.timestep)}" gravity="{xml_float(gx)} 0 {xml_float(gz)}"
           integrator="{settings.integrator}" cone="{settings.cone}" impratio="{xml_float(settings.impratio)}"
           noslip_iterations="{int(settings.noslip_iterations)}"
           noslip_tolerance="{xml_float(settings.noslip_tolerance)}"
@@ -194,8 +200,9 @@ def as_list(params: Params | Sequence[Params], n_robots: int) -> list[Params]:
     plist = list(params)
     if not plist or not all(isinstance(p, Params) for p in plist):
         raise ValueError("params must be a Params or a non-empty sequence of Params")
-    if len({p.g for p in plist}) != 1:
-        raise ValueError("robots sharing one MuJoCo model must share the gravity g")
+    if len({(p.g, p.ground.incline) for p in plist}) != 1:
+        raise ValueError("robots sharing one MuJoCo model must share the gravity g and the "
+                         "ground's incline")
     return plist
 
 
@@ -215,13 +222,16 @@ def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEF
         mu = settings.friction(p)
         light = 1e-6 * p.m1  # rotational inertia: irrelevant (no rotation) but must be > 0
         yoff = 0.5 * n
+        # With friction zones the feet's coefficient is set per step (the zone under them):
+        # their geom's priority makes it the contact's.
+        priority = ' priority="1"' if p.ground.zones else ""
         bodies.append(f"""
     <body name="feet{n}" pos="0 {xml_float(yoff)} {xml_float(r)}">
       <joint name="feet{n}_x" type="slide" axis="1 0 0"/>
       <joint name="feet{n}_z" type="slide" axis="0 0 1"/>
       <inertial pos="0 0 0" mass="{xml_float(mf)}" diaginertia="{xml_float(light)} {xml_float(light)} {xml_float(light)}"/>
       <geom name="foot{n}" type="sphere" size="{xml_float(r)}" contype="1" conaffinity="0"
-            friction="{xml_float(mu)} 0 0" condim="3" rgba=".3 .3 .8 1"/>
+            friction="{xml_float(mu)} 0 0" condim="3" rgba=".3 .3 .8 1"{priority}/>
       <site name="A{n}" pos="{xml_float(-geo.a0x)} 0 0" size="0.005"/>
       <site name="B{n}" pos="{xml_float(-geo.b0x)} 0 0" size="0.005"/>
     </body>
@@ -253,7 +263,7 @@ def build_mjcf(params: Params | Sequence[Params], settings: MujocoSettings = DEF
              biastype="affine" biasprm="{xml_float(pre)} 0 0" ctrllimited="false"/>""")
     return f"""<mujoco model="vibro_ros_suspension">
   <compiler angle="radian" autolimits="true"/>
-  {option_xml(settings, plist[0].g)}
+  {option_xml(settings, plist[0].g, plist[0].ground.incline)}
   <default>
     <geom {softness_xml(settings)}/>
   </default>

@@ -16,6 +16,7 @@ from vibro_ros.crosscheck.mjcf import (DEFAULT_SETTINGS, FLIGHT, SLIP_BACKWARD, 
                                        STICK, MujocoSettings, as_list, build_mjcf,
                                        excitation_row, import_mujoco, mujoco_available)
 from vibro_ros.crosscheck.gates import Gates
+from vibro_ros.crosscheck.rotors import TwinRotors
 from vibro_ros.model.params import Excitation, Params
 
 
@@ -54,6 +55,8 @@ class MujocoRobots:
         self._robot_of_geom[foot_geoms] = np.arange(self.n)
         self.pyramidal = model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
         self._ex = np.array([excitation_row(p.excitation) for p in params]).T
+        self._rotors = [TwinRotors(p) for p in params]
+        self._spun = [k for k, r in enumerate(self._rotors) if r.active]
         self._gates = Gates(model, params, settings, (self.q_bx, self.q_bz, self.q_fx, self.q_fz,
                                                       self.v_bx, self.v_bz, self.v_fx, self.v_fz))
         self.z0 = data.qpos[self.q_bz].copy()
@@ -155,6 +158,8 @@ class MujocoRobots:
             self.gate()
             if excite:
                 fx, fy = self.excitation_forces(self.t + 0.5 * dt)
+                for k in self._spun:   # unbalanced rotors instead of the generator
+                    fx[k], fy[k] = self._rotors[k].step(dt)
                 d.qfrc_applied[self.v_bx] = fx + fx0
                 d.qfrc_applied[self.v_bz] = fy + fy0
             else:
@@ -181,6 +186,8 @@ class MujocoRobots:
         d.qfrc_applied[:] = 0.0
         d.time = 0.0
         self.t = 0.0
+        for r in self._rotors:
+            r.reset()
         self.z0 = d.qpos[self.q_bz].copy()
         self.x0 = d.qpos[self.q_bx].copy()
         mujoco.mj_forward(m, d)

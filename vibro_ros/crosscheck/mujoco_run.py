@@ -16,6 +16,7 @@ import numpy as np
 from vibro_ros.crosscheck.mjcf import (DEFAULT_SETTINGS, FLIGHT, SLIP_BACKWARD, SLIP_FORWARD,
                                        STICK, MujocoSettings, import_mujoco)
 from vibro_ros.crosscheck.mujoco_model import build_model
+from vibro_ros.crosscheck.rotors import TwinRotors, zone_friction
 from vibro_ros.model.motion_check import leg_stop_lengths
 from vibro_ros.model.params import Params
 
@@ -88,6 +89,10 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
     pyramidal = robots.pyramidal
     qfrc, qpos, qvel, efc = d.qfrc_applied, d.qpos, d.qvel, d.efc_force
     gate = robots.gate
+    rotors = TwinRotors(params)
+    zones = bool(params.ground.zones)
+    kinetic = settings.mu is None or settings.mu == params.mu_k
+    geom_friction, gates = m.geom_friction, robots._gates
 
     def normal_now() -> float:
         # One robot: at most one contact of its foot sphere (the others are the body's bottom).
@@ -134,12 +139,20 @@ def run_mujoco(params: Params, duration: float, settings: MujocoSettings = DEFAU
                 if key != held_key:
                     held_key, held = key, command.force(key * command_period)
                 fx0, fy0 = float(external_force[0]) + held[0], float(external_force[1]) + held[1]
-            if excite:
+            if excite and rotors.active:
+                rx, ry = rotors.step(dt)
+                qfrc[vbx] = rx + fx0
+                qfrc[vbz] = ry + fy0
+            elif excite:
                 qfrc[vbx] = ax * math.sin(wx * tm + px) + ox + fx0
                 qfrc[vbz] = ay * math.sin(wy * tm + py) + oy + fy0
             else:
                 qfrc[vbx] = fx0
                 qfrc[vbz] = fy0
+            if zones:   # the coefficient of the ground under the feet, at the step's start
+                mu = zone_friction(params, qpos[qfx] - x0, kinetic)
+                geom_friction[foot, 0] = mu
+                gates.mu[0] = mu
             gate()
             mujoco.mj_step(m, d)
             step += 1

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from vibro_ros.model.exciter import Excitation, Unbalanced
 from vibro_ros.model.params import Params
 
 
@@ -48,7 +49,19 @@ def scenarios(base: Params) -> list[CrossScenario]:
         CrossScenario("mu04_03", "mu_s 0.4, mu_k 0.3", base.replace(mu_s=0.4, mu_k=0.3)),
         CrossScenario("mu08_05", "mu_s 0.8, mu_k 0.5", base.replace(mu_s=0.8)),
         CrossScenario("omega20", "excitation 20 rad/s (hops)", base.with_excitation(x_omega=20.0, y_omega=20.0)),
+        *(CrossScenario(f"rotor{w:g}", f"unbalanced rotors at {w:g} rad/s", rotors(base, w))
+          for w in ROTOR_SPEEDS),
     ]
+
+
+ROTOR_SPEEDS = (25.0, 30.0, 40.0)   # [rad/s] of the rotor scenarios
+
+
+def rotors(base: Params, speed: float) -> Params:
+    """``base`` driven by config/unbalanced.yaml's pair of rotors at ``speed`` [rad/s] (from
+    rest: they spin up within the transient)."""
+    ex = base.excitation
+    return base.replace(excitation=Excitation(ex.x, ex.y, "unbalanced", Unbalanced(speed=speed)))
 
 
 REGIME_NAMES = ("hop", "landing", "jumps", "stops", "floor")
@@ -75,7 +88,7 @@ def regimes(base: Params) -> list[CrossScenario]:
     ]
 
 
-QUICK_SCENARIOS = ("default", "omega25", "k1_2e4")
+QUICK_SCENARIOS = ("default", "omega25", "k1_2e4", "rotor30")
 
 
 @dataclass(frozen=True)
@@ -92,6 +105,8 @@ def window_for(params: Params, transient: float, length: float,
     the ``command``'s pulses where the excitation is off (both amplitudes 0)."""
     ex = params.excitation
     omega = max(ex.x.omega, ex.y.omega)
+    if ex.model == "unbalanced":
+        omega = abs(ex.unbalanced.speed)
     if command is not None and ex.x.amplitude == 0.0 and ex.y.amplitude == 0.0:
         period = command.every
     elif omega <= 0.0:
