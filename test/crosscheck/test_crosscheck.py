@@ -343,7 +343,7 @@ def test_twin_impacts_equal_the_model(default_params, case):
     """The twin's plastic impacts (a leg reaching a stop, feet in flight or on the ground,
     at rest or sliding; the body landing on the floor) give the model's velocity jumps."""
     from vibro_ros.crosscheck.impacts import landing, stop_impulse
-    from vibro_ros.model import events, layout
+    from vibro_ros.model import events, impacts, layout, physics
     from vibro_ros.model.lanes import lane_parameters
     p = default_params.replace(mu_s=default_params.mu_k)
     P = lane_parameters(p, 1e-3)
@@ -357,12 +357,14 @@ def test_twin_impacts_equal_the_model(default_params, case):
         s[6] = 0.0 if M[layout.FEET] == layout.STICK else abs(s[6])
     ex, ey = math.cos(0.3 + case), math.sin(0.3 + case)
     rate = ex * (s[2] - s[6]) + ey * (s[3] - s[7])
-    j, vxf, leaves = events._stop_impulse(s, M, P, ex, ey, rate)
+    A = np.zeros(layout.NA)
+    physics.start_ground(s, M, P, A)   # the friction under the feet and the body
+    j, vxf, leaves = impacts.stop_impulse(s, M, P, A, ex, ey, rate)
     tj, tvxf, tleaves = stop_impulse(s[6], ex, ey, rate, p.m1, p.foot_mass, p.mu_k,
                                      M[layout.FEET] != layout.FLIGHT)
     assert (tj, tvxf, tleaves) == pytest.approx((j, vxf, leaves), rel=1e-12, abs=1e-12)
     body = s.copy()
-    events._body_landing(body, M, P, np.zeros(layout.NA))
+    events._body_landing(body, M, P, A)
     assert landing(s[2], s[3], p.mu_k) == pytest.approx((body[2], body[3]) if s[3] < 0 else (s[2], s[3]))
 
 
