@@ -198,9 +198,10 @@ def _body_landing(s, M, P, A):
 @jit
 def _axis_impact(t, s, M, P, A, fx, fy, ex, ey, short):
     """A stop of feet of mass engages along the axis (ex, ey) from the feet to the body: a
-    plastic impact (see :func:`~vibro_ros.model.impacts.stop_impulse`), so that a fast approach does not overrun
-    the stop by its speed over the stop's frequency; the kinetic energy lost is booked as
-    an impact loss. ``short``: the stop holds the axis from shortening."""
+    plastic impact (see :func:`~vibro_ros.model.impacts.stop_impulse`), so that a fast
+    approach does not overrun the stop by its speed over the stop's frequency; the kinetic
+    energy lost is booked as an impact loss. ``short``: the stop holds the axis from
+    shortening."""
     rate = ex * (s[2] - s[6]) + ey * (s[3] - s[7])
     if (rate >= 0.0) if short else (rate <= 0.0):
         return   # grazing: no approach speed into the stop
