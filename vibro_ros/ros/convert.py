@@ -20,6 +20,7 @@ from std_msgs.msg import UInt8
 from visualization_msgs.msg import Marker, MarkerArray
 
 from vibro_ros.model.geometry import RestGeometry
+from vibro_ros.model.ground import Ground
 from vibro_ros.model.state import State
 from vibro_ros.ros import inbound
 
@@ -42,8 +43,10 @@ NON_PLANAR_TOLERANCE = 1e-6
 # Kinds of refused commands; a refusal reason starts with its kind and a colon.
 REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR = "non-finite", "too large", "non-planar"
 REJECT_OVERSIZE, REJECT_MALFORMED = inbound.OVERSIZE, inbound.MALFORMED
+# Rotor speed commands (ros/rotor_input.py): a count that fits no rotor layout, no rotors.
+REJECT_COUNT, REJECT_NO_ROTORS = "wrong count", "no rotors"
 REJECT_KINDS = (REJECT_NON_FINITE, REJECT_TOO_LARGE, REJECT_NON_PLANAR, REJECT_OVERSIZE,
-                REJECT_MALFORMED)
+                REJECT_MALFORMED, REJECT_COUNT, REJECT_NO_ROTORS)
 # Largest serialized wrench command taken [bytes of CDR]: 64 B of numbers and stamp plus a
 # frame id of up to ~950 characters. Longer ones (a flood of 64 kB frame ids) are refused
 # from their size alone, before anything is built from them in Python.
@@ -185,7 +188,7 @@ def markers(state: State, stamp_ns: int, geometry: RestGeometry,
     ground. Positions follow the model exactly; the sizes are only for drawing."""
     if out is None:
         out = _new_markers(geometry)
-    body, leg1, leg2, feet, ground = out.markers
+    body, leg1, leg2, feet, ground = out.markers[:5]   # (then the ground's, if any: static)
     d_x, d_z = state.x, geometry.h + state.y
     a_x, b_x = state.feet_x - geometry.a0x, state.feet_x - geometry.b0x
     foot_z = state.feet_z
@@ -200,6 +203,32 @@ def markers(state: State, stamp_ns: int, geometry: RestGeometry,
     for m in out.markers:
         m.header.frame_id = frame_id
         to_stamp(stamp_ns, m.header.stamp)
+    return out
+
+
+GROUND_MARKERS_ID = 100    # the ground's zones, then its gravity arrow
+
+
+def ground_markers(ground: Ground) -> list[Marker]:
+    """The ground's friction zones (flat boxes on it, bluer the lower their mu_k) and, on an
+    incline, gravity as an arrow in the ground's frame (leaning back uphill) with the slope's
+    angle; none on level ground without zones. Frame and stamp are set with the robot's."""
+    out = []
+    for i, z in enumerate(ground.zones):
+        grip = min(z.mu_k, 1.0)
+        m = _marker(GROUND_MARKERS_ID + i, Marker.CUBE, (1.0 - grip, 0.3, grip, 0.7))
+        m.scale.x, m.scale.y, m.scale.z = z.x_max - z.x_min, 1.0, 0.002
+        m.pose.position.x, m.pose.position.z = 0.5 * (z.x_min + z.x_max), 0.001
+        m.text = f"mu_s {z.mu_s:g}, mu_k {z.mu_k:g}"
+        out.append(m)
+    if ground.incline:
+        arrow = _marker(GROUND_MARKERS_ID + len(ground.zones), Marker.ARROW, (0.9, 0.9, 0.9, 1.0))
+        arrow.scale.x, arrow.scale.y, arrow.scale.z = 0.01, 0.02, 0.03
+        top = Point(x=0.0, z=0.5)
+        arrow.points = [top, Point(x=-0.2 * math.sin(ground.incline),
+                                   z=0.5 - 0.2 * math.cos(ground.incline))]
+        arrow.text = f"gravity: incline {math.degrees(ground.incline):.3g} deg"
+        out.append(arrow)
     return out
 
 

@@ -20,6 +20,7 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from vibro_ros.exceptions import RecordingError
+from vibro_ros.model.ground import Ground
 from vibro_ros.model.state import State
 from vibro_ros.recording.cdr import CdrEncoders
 from vibro_ros.ros import convert, robot_model
@@ -36,11 +37,12 @@ class SimOutputs:
 
     Topics: odom, contact, friction_state, contact_mode, robot_markers, joint_states (relative
     names), /clock when ``publish_clock``, /tf (odom -> body and the links of ``model``), and
-    robot_description (latched) with the URDF of ``model`` in ``frames``.
+    robot_description (latched) with the URDF of ``model`` in ``frames``; ``ground``'s zones
+    and incline in robot_markers.
     """
 
     def __init__(self, node: Node, model: RobotModel, frames: Frames, state: State, *,
-                 publish_clock: bool, record: str = "") -> None:
+                 publish_clock: bool, record: str = "", ground: Ground = Ground()) -> None:
         self.node = node
         self.model = model
         self.geometry = model.geometry
@@ -55,6 +57,8 @@ class SimOutputs:
             topic: node.create_publisher(cls, topic, TF_QOS if topic == "/tf" else QOS)
             for topic, cls in types.items()}
         self.messages = self._fill(state, 0, {})
+        self.messages["robot_markers"].markers.extend(convert.ground_markers(ground))
+        convert.markers(state, 0, self.geometry, self.messages["robot_markers"], self.odom_frame)
         self.encoders = self._new_encoders()
         self.description = String(data=robot_model.urdf(model, frames))
         self.description_publisher = node.create_publisher(String, "robot_description", LATCHED_QOS)
@@ -86,17 +90,20 @@ class SimOutputs:
 
     def _joint_states(self, state: State, positions, stamp: int, out: JointState | None
                       ) -> JointState:
-        """sensor_msgs/JointState of the URDF's joints: position [rad, m]; effort = the legs'
-        axial forces on the springs [N] (compression positive, pushing along the extension),
-        0 on the frictionless hinges."""
+        """sensor_msgs/JointState of the URDF's joints: position [rad, m], velocity [rad/s,
+        m/s]; effort = the legs' axial forces on the springs [N] (compression positive,
+        pushing along the extension), 0 on the frictionless hinges and the rotors."""
         if out is None:
-            n = len(robot_model.JOINT_NAMES)
-            out = JointState(name=list(robot_model.JOINT_NAMES), position=[0.0] * n,
+            names = self.model.joint_names
+            n = len(names)
+            out = JointState(name=list(names), position=[0.0] * n, velocity=[0.0] * n,
                              effort=[0.0] * n)
         convert.to_stamp(stamp, out.header.stamp)
-        position = out.position
+        position, velocity = out.position, out.velocity
         for i, q in enumerate(positions):
             position[i] = q
+        for i, v in enumerate(robot_model.joint_velocities(self.model, state)):
+            velocity[i] = v
         out.effort[1], out.effort[4] = state.leg_forces
         return out
 

@@ -16,6 +16,12 @@ angle about the y axis [rad], a spring's the leg's extension beyond its rest len
 as the model has them. ``transforms`` composes the same origins and axes as the URDF text, so
 robot_state_publisher fed with ``joint_states`` and this URDF gives the same tree as the sim.
 Axes are ROS's (x forward, z up); the model's paper y is ROS z.
+
+With the unbalanced exciter the body also carries its rotors: continuous joints
+``exciter_rotor1`` (and ``exciter_rotor2``) -> links ``rotor1`` (``rotor2``), at hinge D, each
+turning in its own sense (rotor 1 from +x towards +z: axis -y; rotor 2 the other way), its
+position the rotor's angle (State.rotor_angle), drawn with its eccentric mass, which points
+along the exciter's ``direction`` at angle 0.
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ from vibro_ros.model.state import State
 ROBOT_NAME = "vibro_robot"
 BASE_LINK = "base_link"
 JOINT_NAMES = ("leg1_hinge", "leg1_spring", "feet_hinge", "leg2_hinge", "leg2_spring")
+ROTOR_JOINTS = ("exciter_rotor1", "exciter_rotor2")   # the unbalanced exciter's, in order
+ROTOR_RADIUS = 0.03        # drawing: the rotor disc and its mass's eccentricity [m]
 # Drawing sizes [m]: the model has no body or foot dimensions (as the markers' in convert).
 BODY_HEIGHT = 0.04
 BODY_WIDTH = 0.08
@@ -41,14 +49,16 @@ TUBE_FRACTION = 0.6        # each leg's tube and rod are this fraction of its re
 JOINT_EFFORT = 1.0e6       # URDF wants effort/velocity limits; the model sets none [N, N*m]
 JOINT_VELOCITY = 1.0e3     # [m/s, rad/s]
 COLORS = {"body": (0.2, 0.4, 0.8, 0.9), "leg1": (0.9, 0.5, 0.1, 1.0),
-          "leg2": (0.9, 0.8, 0.1, 1.0), "feet": (0.3, 0.3, 0.3, 1.0)}
+          "leg2": (0.9, 0.8, 0.1, 1.0), "feet": (0.3, 0.3, 0.3, 1.0),
+          "rotor": (0.6, 0.1, 0.1, 1.0)}
 
 
 @dataclass(frozen=True)
 class Joint:
     """One URDF joint. ``origin`` (x, z) [m] and ``pitch`` [rad] place the child frame in the
-    parent's at position 0; ``kind`` 'revolute' turns about +y, 'prismatic' moves along ``axis``
-    (a unit vector of the child frame at position 0)."""
+    parent's at position 0; ``kind`` 'revolute' turns about +y, 'continuous' about ``axis``
+    (+y or -y), 'prismatic' moves along ``axis`` (a unit vector of the child frame at
+    position 0)."""
 
     name: str
     kind: str
@@ -73,7 +83,12 @@ class RobotModel:
     body_length: float
     feet_length: float
     feet_offset: float          # x of the feet plate's centre in the feet frame (origin at A) [m]
+    rotor_direction: float = 0.0   # the rotors' masses point this way at angle 0 [rad]
 
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The joints' names, in ``joints`` order (JOINT_NAMES, then the rotors')."""
+        return tuple(j.name for j in self.joints)
 
 @dataclass(frozen=True)
 class Frames:
@@ -120,9 +135,15 @@ def robot_model(params: Params) -> RobotModel:
         Joint("leg2_spring", "prismatic", "leg2_link", "leg2_end", (0.0, -g.l20), 0.0, (0, 0, -1),
               (-g.l20, g.l20)),
     )
+    ex = params.excitation
+    if ex.model == "unbalanced":
+        joints += tuple(Joint(ROTOR_JOINTS[i], "continuous", BASE_LINK, f"rotor{i + 1}", (0.0, 0.0),
+                              0.0, (0, -1 if i == 0 else 1, 0), (-math.inf, math.inf))
+                        for i in range(ex.unbalanced.rotors))
     return RobotModel(joints=joints, geometry=g, mass=params.m1, feet_mass=params.foot_mass,
                       body_length=max(span, 0.05) + 0.04, feet_length=span + 0.02,
-                      feet_offset=0.5 * (g.a0x - g.b0x))
+                      feet_offset=0.5 * (g.a0x - g.b0x),
+                      rotor_direction=ex.unbalanced.direction)
 
 
 def total_mass(model: RobotModel) -> float:
@@ -131,14 +152,30 @@ def total_mass(model: RobotModel) -> float:
 
 
 def joint_positions(model: RobotModel, state: State) -> tuple[float, ...]:
-    """Joint positions (JOINT_NAMES order) of ``state`` [rad, m]."""
+    """Joint positions (``model.joint_names`` order) of ``state`` [rad, m]."""
     g = model.geometry
     u = state.x - state.feet_x           # D relative to the feet, forward and up [m]
     y = state.y - state.feet_z
     (ax, az), (bx, bz) = (g.a0x + u, g.h + y), (g.b0x + u, g.h + y)
     turn1 = _leg_pitch(ax, az) - model.joints[0].pitch
     turn2 = _leg_pitch(bx, bz) - model.joints[3].pitch
-    return (turn1, math.hypot(ax, az) - g.l10, -turn1, turn2, math.hypot(bx, bz) - g.l20)
+    legs = (turn1, math.hypot(ax, az) - g.l10, -turn1, turn2, math.hypot(bx, bz) - g.l20)
+    return legs + tuple(state.rotor_angle[:len(model.joints) - len(legs)])
+
+
+def joint_velocities(model: RobotModel, state: State) -> tuple[float, ...]:
+    """Joint velocities (``model.joint_names`` order) of ``state`` [rad/s, m/s]: the legs'
+    hinge and spring rates from the body's motion over the feet, the rotors' speeds."""
+    g = model.geometry
+    u, y = state.x - state.feet_x, state.y - state.feet_z
+    du, dy = state.vx - state.feet_vx, state.vy - state.feet_vz
+    rates = []
+    for rx, rz in ((g.a0x + u, g.h + y), (g.b0x + u, g.h + y)):
+        sq = rx * rx + rz * rz
+        rates.append(((rz * du - rx * dy) / sq, (rx * du + rz * dy) / math.sqrt(sq)))
+    (turn1, ext1), (turn2, ext2) = rates
+    legs = (turn1, ext1, -turn1, turn2, ext2)
+    return legs + tuple(state.rotor_speed[:len(model.joints) - len(legs)])
 
 
 def transforms(model: RobotModel, positions: tuple[float, ...]
@@ -151,6 +188,8 @@ def transforms(model: RobotModel, positions: tuple[float, ...]
         pitch = joint.pitch
         if joint.kind == "revolute":
             pitch += q
+        elif joint.kind == "continuous":
+            pitch += joint.axis[1] * q
         else:  # the axis is in the child frame at position 0, i.e. rotated by the origin's pitch
             ax, _, az = joint.axis
             c, s = math.cos(joint.pitch), math.sin(joint.pitch)
@@ -211,6 +250,15 @@ def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
     }
     links[BASE_LINK] += _inertial(model.mass, (0.0, 0.0, 0.0),
                                   (model.body_length, BODY_WIDTH, BODY_HEIGHT))
+    beta = model.rotor_direction
+    for j in model.joints[len(JOINT_NAMES):]:
+        # The disc in the x-z plane (a cylinder along y) and its mass at angle `direction`.
+        mass_at = (ROTOR_RADIUS * math.cos(beta), 0.0, ROTOR_RADIUS * math.sin(beta))
+        links[j.child] = (
+            f'    <visual><origin xyz="0 0 0" rpy="{math.pi / 2!r} 0 0"/><geometry><cylinder '
+            f'radius="{1.3 * ROTOR_RADIUS!r}" length="0.005"/></geometry><material name="rotor"/>'
+            '</visual>\n'
+            + _visual(f'<sphere radius="{0.3 * ROTOR_RADIUS!r}"/>', mass_at, "rotor"))
     if model.feet_mass > 0.0:
         links["feet"] += _inertial(model.feet_mass, (model.feet_offset, 0.0, -0.5 * FOOT_THICKNESS),
                                    (model.feet_length, FOOT_WIDTH, FOOT_THICKNESS))
@@ -227,7 +275,8 @@ def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
             f'<parent link={quoteattr(frames.link(j.parent))}/><child link={quoteattr(frames.link(j.child))}/>'
             f'<origin xyz="{x!r} 0 {z!r}" rpy="0 {j.pitch!r} 0"/>'
             f'<axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
-            f'<limit lower="{lower!r}" upper="{upper!r}" effort="{JOINT_EFFORT!r}" '
-            f'velocity="{JOINT_VELOCITY!r}"/></joint>\n')
+            + ("" if j.kind == "continuous" else
+               f'<limit lower="{lower!r}" upper="{upper!r}" effort="{JOINT_EFFORT!r}" '
+               f'velocity="{JOINT_VELOCITY!r}"/>') + '</joint>\n')
     parts.append("</robot>\n")
     return "".join(parts)

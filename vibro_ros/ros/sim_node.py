@@ -43,6 +43,7 @@ from vibro_ros.ros.robot_model import Frames, robot_model
 from vibro_ros.ros.sim_control import SimControl
 from vibro_ros.ros.standard import SERVICE_QOS
 from vibro_ros.ros.parameter_sets import ParameterSets
+from vibro_ros.ros.rotor_input import RotorCommands
 from vibro_ros.ros.stepping import Stepping, fault_text, warm_up
 
 SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tick_period)
@@ -92,9 +93,11 @@ class VibroSim(ParameterSets, Node):
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS)
         frames = Frames(settings.frame_prefix, settings.odom_frame_id, settings.base_frame_id)
         self.outputs = SimOutputs(self, robot_model(scenario.params), frames, self.stepper.state,
-                                  publish_clock=settings.publish_clock, record=settings.record)
+                                  publish_clock=settings.publish_clock, record=settings.record,
+                                  ground=scenario.params.ground)
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS, raw=True)
+        self.rotors = RotorCommands(self)   # `commands`: rotor speeds (unbalanced exciter)
         self.create_service(Trigger, "~/reset", self.reset_callback, qos_profile=SERVICE_QOS)
         self.create_service(SetBool, "~/pause", self.pause_callback, qos_profile=SERVICE_QOS)
         self.control = SimControl(self, in_fleet)

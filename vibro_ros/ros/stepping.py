@@ -81,6 +81,7 @@ class Stepping:
         self.last_state = stepper.state      # the last finite state (published while faulted)
         self.command: tuple[float, float] | None = None   # held external force (paper axes)
         self.command_expiry = 0              # step count at which the watchdog drops it
+        self.rotor_expiry: int | None = None   # ... stops the rotors commanded (unbalanced)
         self.publish_index = 1               # publish instants: k/publish_rate, k >= 1
         self.next_publish = self.publish_step(1)
         self.stop_step: int | None = None
@@ -131,13 +132,29 @@ class Stepping:
         self.command = external_force
         self.command_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
 
+    def hold_rotors(self, speeds: tuple[float, ...], timeout: float) -> None:
+        """Command the rotor speeds [rad/s] until ``timeout`` [s] of sim time passes."""
+        self.stepper.set_rotor_speed(speeds)
+        self.rotor_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
+
+    def _expire_rotors(self) -> None:
+        self.rotor_expiry = None
+        self.stepper.set_rotor_speed(0.0)
+        self.stats.watchdog_timeouts += 1
+        self._log("info", "no rotor speed command for the command timeout of sim time: "
+                          "rotors commanded to 0")
+
     def reset(self) -> Outcome | None:
-        """The model back to rest, the command dropped; returns the fault it cleared."""
+        """The model back to rest, the command dropped (rotors: the configured speed); returns
+        the fault it cleared."""
         self.stats.distance += self.last_state.x
         self.stepper.reset()
         self.last_state = self.stepper.state
         self.offset = self.origin
         self.command = None
+        if self.rotor_expiry is not None:
+            self.rotor_expiry = None
+            self.stepper.set_excitation(self.stepper.params.excitation)
         cleared, self.fault = self.fault, None
         return cleared
 
@@ -166,6 +183,11 @@ class Stepping:
                 else:
                     end = min(end, self.command_expiry)
             force = force or (0.0, 0.0)
+            if self.rotor_expiry is not None:
+                if stats.steps >= self.rotor_expiry:
+                    self._expire_rotors()
+                else:
+                    end = min(end, self.rotor_expiry)
             start = stepper.time
             try:
                 for _ in range(end - stats.steps - 1):
