@@ -216,7 +216,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--output", type=Path, default=ROOT / "docs" / "performance.md")
     parser.add_argument("--no-write", action="store_true", help="print, do not write the doc")
+    parser.add_argument("--compare", metavar="REV", default="",
+                        help="also time the bare kernel against git revision REV, alternately "
+                             "(bench/kernel_ab.py)")
     args = parser.parse_args(argv)
+    against = None
+    if args.compare:
+        from kernel_ab import compare  # noqa: PLC0415  (bench/kernel_ab.py)
+        against = compare(args.compare)
     params = load_scenario(ROOT / "config" / "default.yaml").params
     rtf, us, step_cpu = stepper_speed(params, args.seconds, args.repeats, record=True)
     rtf_bare, us_bare, _ = stepper_speed(params, args.seconds, args.repeats, record=False)
@@ -261,6 +268,14 @@ def main(argv: list[str] | None = None) -> int:
         f"| `advance()` in chunks of 1000 periods | {chunk1k:,.0f} periods/s | >= "
         f"{CHUNK_TARGET:,.0f}: {verdict(chunk1k >= CHUNK_TARGET)} |",
         f"| the bare kernel (one BatchStepper lane, nothing recorded) | {bare:,.0f} periods/s | |",
+        *([] if against is None else [
+            f"| the bare kernel per period against `{against['rev']}` (each tree in a fresh "
+            f"interpreter, alternately, {against['rounds']} rounds, best of {against['runs']} x "
+            f"{against['periods']:,} periods each; median of the paired ratios, their range) | "
+            f"{statistics.median(against['here']):.0f} ns vs "
+            f"{statistics.median(against['there']):.0f} ns: ratio {against['ratio']:.3f} "
+            f"({against['low']:.3f} to {against['high']:.3f}) | <= 1.10: "
+            f"{verdict(against['ratio'] <= 1.10)} |"]),
         f"| one `step()` from Python, returning a State | {us:.2f} us ({rtf:,.0f}x real time) "
         f"| <= {STEP_TARGET:g} us: {verdict(us <= STEP_TARGET)}; >= {RTF_TARGET:g}x real time: "
         f"{verdict(rtf >= RTF_TARGET)} |",

@@ -32,7 +32,7 @@ def _excitation(F, I, n):
     S, M, A, P, W, GS, FB, CV, Ms, As, row, d = lane_views(F, I)
     acc = 0.0
     for i in range(n):
-        ex, ey = excitation(P, i * 1e-6, 0.0, 0.0)
+        ex, ey = excitation(P, A, i * 1e-6, 0.0, 0.0)
         acc += ex + ey
     return acc
 
@@ -64,7 +64,7 @@ def _switching(F, I, n):
     acc = 0.0
     for i in range(n):
         FB[0, 0] += 1e-12
-        switching(S, M, P, FB[0], GS[1])
+        switching(S, M, P, A, FB[0], GS[1])
         acc += GS[1, 0]
     return acc
 
