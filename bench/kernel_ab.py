@@ -43,7 +43,7 @@ def _time(tree: Path, script: Path, periods: int, runs: int) -> float:
     return float(out.stdout.split()[-1])
 
 
-def compare(rev: str, rounds: int = 8, periods: int = 100_000, runs: int = 3) -> dict:
+def compare(rev: str, rounds: int = 16, periods: int = 100_000, runs: int = 3) -> dict:
     """ns per period of this tree and of ``rev`` in ``rounds`` alternating rounds: the per-round
     figures and the median, min and max of the paired ratios (this / rev)."""
     with tempfile.TemporaryDirectory(prefix="vibro_kernel_ab_") as tmp:

@@ -266,5 +266,5 @@ def advance_rotors(P, A, t_end):
 
 TWO_PI = 2.0 * math.pi
 
-__all__ = ["advance_rotors", "rotors_force", "AxisExcitation", "Excitation", "EXCITER_MODELS", "UNBALANCED_RANGES", "Unbalanced", "rotor_force", "rotor_motion",
-           "validate_unbalanced"]
+__all__ = ["AxisExcitation", "EXCITER_MODELS", "Excitation", "UNBALANCED_RANGES", "Unbalanced",
+           "advance_rotors", "rotor_force", "rotor_motion", "rotors_force", "validate_unbalanced"]
