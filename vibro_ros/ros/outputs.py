@@ -90,20 +90,23 @@ class SimOutputs:
 
     def _joint_states(self, state: State, positions, stamp: int, out: JointState | None
                       ) -> JointState:
-        """sensor_msgs/JointState of the URDF's joints: position [rad, m], velocity [rad/s,
-        m/s]; effort = the legs' axial forces on the springs [N] (compression positive,
-        pushing along the extension), 0 on the frictionless hinges and the rotors."""
+        """sensor_msgs/JointState of the URDF's joints: position [rad, m]; effort = the legs'
+        axial forces on the springs [N] (compression positive, pushing along the extension),
+        0 on the frictionless hinges and the rotors; with the unbalanced exciter's rotors also
+        every joint's velocity [rad/s, m/s] (the rotors' speeds)."""
         if out is None:
             names = self.model.joint_names
             n = len(names)
-            out = JointState(name=list(names), position=[0.0] * n, velocity=[0.0] * n,
-                             effort=[0.0] * n)
+            rotors = n > len(robot_model.JOINT_NAMES)
+            out = JointState(name=list(names), position=[0.0] * n,
+                             velocity=[0.0] * n if rotors else [], effort=[0.0] * n)
         convert.to_stamp(stamp, out.header.stamp)
         position, velocity = out.position, out.velocity
         for i, q in enumerate(positions):
             position[i] = q
-        for i, v in enumerate(robot_model.joint_velocities(self.model, state)):
-            velocity[i] = v
+        if velocity:
+            for i, v in enumerate(robot_model.joint_velocities(self.model, state)):
+                velocity[i] = v
         out.effort[1], out.effort[4] = state.leg_forces
         return out
 

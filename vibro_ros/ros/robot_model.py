@@ -264,6 +264,8 @@ def urdf(model: RobotModel, frames: Frames = Frames()) -> str:
                                    (model.feet_length, FOOT_WIDTH, FOOT_THICKNESS))
     parts = [f'<?xml version="1.0"?>\n<robot name={quoteattr(ROBOT_NAME)}>\n']
     for name, (r, gr, b, a) in COLORS.items():
+        if name == "rotor" and len(model.joints) == len(JOINT_NAMES):
+            continue   # no rotors, no rotor material (the URDF as without the exciter)
         parts.append(f'  <material name="{name}"><color rgba="{r} {gr} {b} {a}"/></material>\n')
     for name, body in links.items():
         parts.append(f'  <link name={quoteattr(frames.link(name))}>\n{body}  </link>\n')
