@@ -11,6 +11,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
+from vibro_ros.ros import convert
 from vibro_ros.ros.convert import REJECT_COUNT, REJECT_NON_FINITE, REJECT_TOO_LARGE
 
 UNBALANCED = {"excitation__model": "unbalanced", "excitation__unbalanced__speed": 0.0}
@@ -39,8 +40,13 @@ def test_rotor_speed_commands_drive_the_rotors(make_sim, probe, executor, spin_u
     sim.advance(3.0)
     assert sim.stepper.state.rotor_speed == pytest.approx((30.0, 30.0), rel=1e-6)
     assert sim.stepper.state.x > 0.1                        # it walks on its rotors
-    assert spin_until(executor, lambda: len(probe.received["joint_states"]) == 300)
-    js = probe.received["joint_states"][-1]
+    # The sim's own joint_states (the encoder, when on, publishes its readings there too).
+    def last_truth():
+        mine = [m for m in probe.received["joint_states"] if "exciter_rotor1" in m.name]
+        return mine[-1] if mine and convert.stamp_to_ns(mine[-1].header.stamp) == 3_000_000_000 \
+            else None
+    assert spin_until(executor, lambda: last_truth() is not None)
+    js = last_truth()
     rotors = [n for n in js.name if "rotor" in n]
     assert rotors == ["exciter_rotor1", "exciter_rotor2"]
     i = js.name.index("exciter_rotor1")
