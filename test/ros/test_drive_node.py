@@ -79,3 +79,27 @@ def test_an_omega_or_phase_beyond_the_sims_range_is_one_line_and_exit_2(ros_env,
     assert done.returncode == 2, done.stdout + done.stderr
     assert "Traceback" not in done.stderr and override.split(":=")[0] in done.stderr
     assert len([line for line in done.stderr.splitlines() if line.strip()]) == 1, done.stderr
+
+
+@pytest.mark.parametrize("override, message", [
+    ("x.amplitude:=.nan", "must be finite numbers: x.amplitude = nan"),
+    ("y.offset:=1.0e308", "exceeds max_force 1000 N"),
+    ("x.amplitude:=995.0", "exceeds max_force 1000 N"),   # with y's 100 N: 1000.01 N
+])
+def test_a_force_the_sim_would_refuse_is_one_line_and_exit_2(ros_env, override, message):
+    """Issue 22 item 13: drive took x.amplitude:=.nan and 1e308 and published 665 NaN wrenches
+    in 8 s without a warning (the sim refused every one)."""
+    done = subprocess.run([sys.executable, "-m", "vibro_ros.ros.drive_node", "--duration", "0.3",
+                           "--ros-args", "-p", override], env=ros_env, text=True,
+                          capture_output=True, timeout=60)
+    assert done.returncode == 2, done.stdout + done.stderr
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in done.stderr
+
+
+def test_a_force_the_sim_would_refuse_is_refused_at_run_time(drive):
+    for name, value in (("x.offset", math.inf), ("x.amplitude", 1e308), ("y.offset", 995.0)):
+        result = drive.set_parameters([Parameter(name, value=value)])[0]
+        assert not result.successful and name in result.reason or "max_force" in result.reason
+    assert drive.force(0.0) == (0.0, 0.0)          # the defaults stay
+    assert drive.set_parameters([Parameter("x.amplitude", value=600.0)])[0].successful

@@ -22,6 +22,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
+from vibro_ros.config import SimSettings
+from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import EXCITATION_RANGES, EXCITATION_UNITS
 from vibro_ros.process import parse_arguments, run_node
 from vibro_ros.ros import convert
@@ -50,9 +52,16 @@ class Drive(Node):
             description="publishing rate [Hz] (node clock: sim time with use_sim_time)",
             read_only=True,
             floating_point_range=[FloatingPointRange(from_value=1.0, to_value=10000.0)]))
+        self.declare_parameter("max_force", SimSettings.max_force, ParameterDescriptor(
+            description="largest planar force to publish [N] (the sim's max_force)",
+            read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)]))
         self.add_pre_set_parameters_callback(self.coerce_callback)
         self.add_on_set_parameters_callback(self.parameters_callback)
         self._values = {name: self.get_parameter(name).value for name in DRIVE_DEFAULTS}
+        reason = self.check(self._values)   # the start-up values as any later set
+        if reason:
+            raise ConfigError(f"drive parameters: {reason}")
         self._msg = WrenchStamped()
         self._start_ns: int | None = None
         self.published = 0
@@ -90,15 +99,30 @@ class Drive(Node):
 
     def parameters_callback(self, changes: list[Parameter]) -> SetParametersResult:
         updated = dict(self._values)
-        for p in changes:
-            if p.name in updated:
-                value = p.value
-                if not isinstance(value, float) or not math.isfinite(value):
-                    reason = f"{p.name} must be a finite number, got {p.value!r}"
-                    return SetParametersResult(successful=False, reason=reason)
-                updated[p.name] = value
+        updated.update({p.name: p.value for p in changes if p.name in updated})
+        reason = self.check(updated)
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
         self._values = updated
         return SetParametersResult(successful=True)
+
+    def check(self, values: dict) -> str:
+        """Why the forces ``values`` cannot be published ('' = they can), as the sim would
+        judge the wrenches: every value a finite number, and the largest planar force,
+        hypot(|x.amplitude| + |x.offset|, |y.amplitude| + |y.offset|), at most ``max_force``
+        [N] (the sim's default: it refuses every wrench above its own)."""
+        bad = [f"{k} = {v!r}" for k, v in values.items()
+               if not isinstance(v, float) or not math.isfinite(v)]
+        if bad:
+            return f"must be finite numbers: {', '.join(bad)}"
+        peak = math.hypot(*(abs(values[f"{a}.amplitude"]) + abs(values[f"{a}.offset"])
+                            for a in ("x", "y")))
+        limit = self.get_parameter("max_force").value
+        if peak > limit:
+            return (f"the peak force hypot(|x.amplitude| + |x.offset|, |y.amplitude| + "
+                    f"|y.offset|) = {peak:.6g} N exceeds max_force {limit:g} N (the sim refuses "
+                    "every wrench above its max_force)")
+        return ""
 
     def parameters_applied_callback(self, changes: list[Parameter]) -> None:
         if any(p.name in self._values for p in changes):
@@ -121,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Publish a periodic wrench command F = amplitude*sin(omega*t + phase) + offset "
                     "per axis (x forward, y up = ROS z, as the sim's excitation) on 'wrench'.",
         epilog="Parameters: " + ", ".join(f"{k} (default {v:g})" for k, v in DRIVE_DEFAULTS.items())
-               + ", rate (default 100 Hz). Example: drive --ros-args -p use_sim_time:=true "
+               + f", rate (default 100 Hz), max_force (default {SimSettings.max_force:g} N). Example: drive --ros-args -p use_sim_time:=true "
                "-p x.amplitude:=80.0")
     parser.add_argument("--duration", type=float, default=None, metavar="SEC",
                         help="stop after this many seconds of node time (default: until Ctrl-C; inf: "
