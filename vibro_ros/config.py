@@ -73,6 +73,9 @@ SETTING_INFO: dict[str, tuple[str, Range | None]] = {
                         Range(0.0, 86400.0, lower_inclusive=False)),
     "max_force": ("wrench commands with a larger planar force are rejected [N]",
                   Range(0.0, 1e9, lower_inclusive=False)),
+    "excitation_lease": ("a set of the excitation holds this long (sim time) unless renewed, "
+                         "then the generator goes off; 0 = no lease (ros/lease.py) [s]",
+                         Range(0.0, 86400.0)),
     "status_period": (f"wall seconds between one-line status logs; 0 = never, else >= "
                       f"{MIN_STATUS_PERIOD:g} [s]", Range(0.0, 86400.0)),
     "diagnostics_rate": ("diagnostics rate in wall time [Hz]", Range(0.01, 1000.0)),
@@ -128,6 +131,8 @@ class SimSettings:
     publish_clock: publish /clock so a stack can use_sim_time.
     command_timeout [s]: a wrench command older than this (sim time) is dropped.
     max_force [N]: wrench commands with a larger force magnitude are rejected.
+    excitation_lease [s]: an excitation set holds this long (sim time) unless renewed (0: no
+        lease; the speed controller holds one).
     status_period [s]: wall seconds between one-line status logs (0 = never).
     diagnostics_rate [Hz]: diagnostics publishing rate (wall time).
     record: path of an MCAP bag directory to record in-process ('' = off).
@@ -146,6 +151,7 @@ class SimSettings:
     publish_clock: bool = True
     command_timeout: float = 0.5
     max_force: float = 1000.0
+    excitation_lease: float = 0.0
     status_period: float = 5.0
     diagnostics_rate: float = 1.0
     record: str = ""

@@ -85,9 +85,14 @@ class ParameterSets:
         changes = [p for p in changes if p.name in self._flat]
         if not changes:
             return
+        changed = []   # (a commander renewing its lease sets the same values again: not logged)
         for p in changes:
             is_float = isinstance(self._flat[p.name], float)
-            self._flat[p.name] = float(p.value) if is_float else p.value
+            value = float(p.value) if is_float else p.value
+            if value != self._flat[p.name]:
+                changed.append(p)
+            self._flat[p.name] = value
         self.apply_parameters(parameters.check(self._flat), changes)
-        self.get_logger().info("parameters changed: "
-                               + ", ".join(f"{p.name}={p.value!r}" for p in changes))
+        if changed:
+            self.get_logger().info("parameters changed: "
+                                   + ", ".join(f"{p.name}={p.value!r}" for p in changed))

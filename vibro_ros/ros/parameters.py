@@ -37,7 +37,7 @@ from vibro_ros.sensors.params import sensors_to_flat
 
 # Node settings that may change while the sim runs (the others fix rates, topics or files).
 RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period",
-                              "auto_reset", "step_periods"})
+                              "auto_reset", "step_periods", "excitation_lease"})
 
 
 def default_scenario_path() -> Path:

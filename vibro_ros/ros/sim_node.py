@@ -36,6 +36,7 @@ from vibro_ros.model.stepper import Stepper
 from vibro_ros.process import RosProcess, parse_arguments
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
+from vibro_ros.ros.lease import LEASE_SETTING, SAFE_GAIT, ExcitationLease, grants
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, Throttle, tick_period
 from vibro_ros.ros.live_view import LiveView
@@ -89,6 +90,7 @@ class VibroSim(ParameterSets, Node):
         self.loop = Stepping(self.stepper, self.stats, settings.physics_rate, settings.publish_rate,
                              self._publish, self._log)
         self.loop.auto_reset = settings.auto_reset
+        self.lease, self._expiring = ExcitationLease(settings.physics_rate), False
 
         # (diagnostics first: the recorder takes each channel's QoS from the node's publishers)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS)
@@ -233,6 +235,8 @@ class VibroSim(ParameterSets, Node):
             stats.overruns += 1
 
     def _publish(self, state, stamp_ns: int) -> None:
+        if self.lease.due(self.stats.steps):
+            self._lease_expired()
         self.outputs.publish(state, stamp_ns)
         if self._tick_timer is not None and self._pacer is not None:
             late = time.monotonic() - self._pacer.due(self.stats.steps)
@@ -306,9 +310,24 @@ class VibroSim(ParameterSets, Node):
                             + ("" if was != self.paused else " (unchanged)"))
         return response
 
+    def _lease_expired(self) -> None:
+        """No commander renewed the excitation lease (ros/lease.py): the safe gait."""
+        self.lease.expire(self.stats.steps)
+        self._expiring = True
+        try:
+            self.set_parameters_atomically([Parameter(name, value=value) for name, value in
+                                            {**SAFE_GAIT, LEASE_SETTING: 0.0}.items()])
+        finally:
+            self._expiring = False
+        self.get_logger().warning(f"excitation lease ran out at sim time {self.sim_time:.3f} s "
+                                  "(its commander stopped renewing it): generator off")
+
     def apply_parameters(self, scenario: Scenario, changes: list[Parameter]) -> None:
-        """An accepted run-time change (ParameterSets): excitation now, settings from now on."""
+        """An accepted run-time change (ParameterSets): excitation now, settings from now on;
+        a commander's set grants or renews the excitation lease."""
         old, self.settings = self.settings, scenario.settings
+        if not self._expiring and grants({p.name for p in changes}):
+            self.lease.granted(self.settings.excitation_lease, self.stats.steps)
         if any(p.name.startswith("sensors.") for p in changes):   # a set re-arms its fault
             self.sensors.set_sensors(scenario.sensors, self.stats.steps, [p.name for p in changes])
         if scenario.params.excitation != self.sensors.commanded_excitation:
@@ -324,7 +343,8 @@ class VibroSim(ParameterSets, Node):
         return reports.Condition(sim_time=self.sim_time, distance=self.distance, paused=self.paused,
                                  fault=fault_text(fault) if fault else None,
                                  command_active=self.loop.command is not None,
-                                 recording=self.outputs.recording_state())
+                                 recording=self.outputs.recording_state(),
+                                 lease=self.lease.state(self.stats.steps))
 
     def diagnostics_callback(self) -> None:
         """/diagnostics (wall time): achieved factor, overruns, late publishes, commands, modes."""

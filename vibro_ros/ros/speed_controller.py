@@ -59,6 +59,8 @@ MAP_POLL = 0.05                      # [s] wall between looks at the map's worke
 # [m] |position.x| beyond this is no travel but a broken odometry: ignored (1e308 would
 # overflow the loop's speed estimate)
 ODOM_LIMIT = 1e9
+LEASE_SETTING = "excitation_lease"   # the sim's (vibro_ros.ros.lease)
+DEFAULT_LEASE = 2.0                  # [s] sim time
 CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered this long is dropped
 GAINS = {   # SpeedLoop's keyword arguments: (default, description)
     "kp": (KP, "proportional gain of the speed loop [-]"),
@@ -111,6 +113,10 @@ class SpeedController(Node):
         self.declare_parameter("command_timeout", 0.5, _described(
             "stop the excitation this long after the last accepted cmd_vel [s, node clock]",
             read_only=False, low=1e-3))
+        self.declare_parameter(LEASE_SETTING, DEFAULT_LEASE, _described(
+            "the sim's excitation lease this node holds and renews every quarter of it: "
+            "killed, the sim turns its generator off this long after the last renewal [s, "
+            "sim time]; 0 = none", low=0.0, high=86400.0))
         self.declare_parameter("diagnostics_rate", 1.0, _described(
             "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
         for name, (default, text) in GAINS.items():
@@ -129,6 +135,8 @@ class SpeedController(Node):
         self._applied = None                   # what the sim accepted last
         self._refused = None                   # a gait the sim refused (not sent again)
         self._in_flight: tuple[object, object, float] | None = None   # (gait, future, wall)
+        self._lease = self.get_parameter(LEASE_SETTING).value   # [s] 0: none held
+        self._lease_sent_ns = -(1 << 62)      # node clock of the last set sent with the lease
         self.speed_map: SpeedMap | None = None
         self.planner: Planner | None = None
         self.loop: SpeedLoop | None = None
@@ -294,17 +302,27 @@ class SpeedController(Node):
             self.get_logger().warning(f"waiting for {self.sim_service}",
                                       throttle_duration_sec=LOG_THROTTLE)
             return
-        if self._wanted in (self._applied, self._refused):
+        now = self.get_clock().now().nanoseconds
+        # the lease (ros/lease.py): the applied gait again, with the lease, every quarter of it
+        renew = (self._lease > 0.0 and self._wanted == self._applied
+                 and now - self._lease_sent_ns >= self._lease / 4.0 * 1e9)
+        if self._wanted in (self._applied, self._refused) and not renew:
             return
         values = self._wanted.parameters()
+        if self._lease > 0.0:
+            values[LEASE_SETTING] = self._lease
         request = SetParametersAtomically.Request(
             parameters=[Parameter(name, value=float(v)).to_parameter_msg()
                         for name, v in values.items()])
         future = self._client.call_async(request)
         gait = self._wanted
         self._in_flight = (gait, future, time.monotonic())
+        self._lease_sent_ns = now
         future.add_done_callback(lambda done: self._answered(gait, done))
-        self.counters.parameter_sets += 1
+        if renew:
+            self.counters.lease_renewals += 1
+        else:
+            self.counters.parameter_sets += 1
 
     def _answered(self, gait, future) -> None:
         if future.cancelled():      # dropped by _send; another call may be in flight
@@ -313,6 +331,10 @@ class SpeedController(Node):
         result = future.result().result
         if result.successful:
             self._applied = gait
+        elif LEASE_SETTING in result.reason and self._lease > 0.0:
+            self._lease = 0.0      # a sim without the lease: drive it without one
+            self.get_logger().warning(f"{self.sim_service} holds no {LEASE_SETTING} "
+                                      f"({result.reason}): driving it without a lease")
         else:
             self._refused = gait
             self.counters.parameter_sets_refused += 1

@@ -25,6 +25,7 @@ class Counters:
     odom_refused: int = 0             # of those, ignored (position not finite)
     parameter_sets: int = 0           # SetParametersAtomically calls sent to the sim
     parameter_sets_refused: int = 0   # of those, refused by the sim
+    lease_renewals: int = 0           # the applied gait sent again to renew the sim's lease
 
 
 @dataclass(frozen=True)
@@ -104,6 +105,7 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
         "commands_refused": c.commands_refused, "command_timeouts": c.command_timeouts,
         "odom_received": c.odom, "odom_refused": c.odom_refused, "sim_ready": s.sim_ready,
         "parameter_sets": c.parameter_sets, "parameter_sets_refused": c.parameter_sets_refused,
+        "lease_renewals": c.lease_renewals,
     }
     message = "; ".join(problems) or ("tracking" if s.target else "stopped")
     return DiagnosticStatus(level=level, name=name, hardware_id=hardware_id, message=message,
