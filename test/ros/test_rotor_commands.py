@@ -34,13 +34,14 @@ def send(executor, spin_until, sim, pub, *speeds):
 
 
 def test_rotor_speed_commands_drive_the_rotors(make_sim, probe, executor, spin_until, wait_matched):
-    sim = make_sim(command_timeout=5.0, **UNBALANCED)
+    """With the rotor's encoder off the sim's joint_states carry the rotors' true angle and
+    speed (with it on, the encoder's readings take their place there)."""
+    sim = make_sim(command_timeout=5.0, sensors__encoder__enabled=False, **UNBALANCED)
     pub = commander(executor, wait_matched, probe, ("joint_states", JointState))
     send(executor, spin_until, sim, pub, [30.0])           # one element: every rotor
     sim.advance(3.0)
     assert sim.stepper.state.rotor_speed == pytest.approx((30.0, 30.0), rel=1e-6)
     assert sim.stepper.state.x > 0.1                        # it walks on its rotors
-    # The sim's own joint_states (the encoder, when on, publishes its readings there too).
     def last_truth():
         mine = [m for m in probe.received["joint_states"] if "exciter_rotor1" in m.name]
         return mine[-1] if mine and convert.stamp_to_ns(mine[-1].header.stamp) == 3_000_000_000 \
@@ -56,6 +57,18 @@ def test_rotor_speed_commands_drive_the_rotors(make_sim, probe, executor, spin_u
     sim.advance(3.0)
     assert sim.stepper.state.rotor_speed == pytest.approx((20.0, -10.0), rel=1e-6)
     assert 'name="exciter_rotor2" type="continuous"' in sim.outputs.description.data
+
+
+def test_with_the_encoder_on_its_readings_are_the_rotor_joints(make_sim, probe, executor,
+                                                               spin_until, wait_matched):
+    sim = make_sim(**UNBALANCED)
+    sub = probe.listen("joint_states", JointState)
+    assert wait_matched(executor, sub)
+    sim.advance(0.5)
+    got = probe.received["joint_states"]
+    assert spin_until(executor, lambda: any("exciter_rotor1" in m.name for m in got)
+                      and sum("leg1_hinge" in m.name for m in got) == 50)
+    assert all("exciter_rotor1" not in m.name for m in got if "leg1_hinge" in m.name)
 
 
 def test_bad_rotor_commands_are_refused_and_counted(make_sim, probe, executor, spin_until,

@@ -39,12 +39,16 @@ class SimOutputs:
     Topics: odom, contact, friction_state, contact_mode, robot_markers, joint_states (relative
     names), /clock when ``publish_clock``, /tf (odom -> body and the links of ``model``), and
     robot_description (latched) with the URDF of ``model`` in ``frames``; ``ground``'s zones
-    and incline in robot_markers.
+    and incline in robot_markers; the rotors' joints in joint_states if ``rotor_states``.
     """
 
     def __init__(self, node: Node, model: RobotModel, frames: Frames, state: State, *,
-                 publish_clock: bool, record: str = "", ground: Ground = Ground()) -> None:
+                 publish_clock: bool, record: str = "", ground: Ground = Ground(),
+                 rotor_states: bool = True) -> None:
         self.node = node
+        # The rotors in joint_states: the sim's truth, unless the rotor's encoder publishes
+        # them there (what a robot's driver would); /tf has their links either way.
+        self.rotor_states = rotor_states
         self.model = model
         self.geometry = model.geometry
         self.frames = frames
@@ -99,13 +103,15 @@ class SimOutputs:
         every joint's velocity [rad/s, m/s] (the rotors' speeds)."""
         if out is None:
             names = self.model.joint_names
+            if not self.rotor_states:
+                names = names[:len(robot_model.JOINT_NAMES)]
             n = len(names)
             rotors = n > len(robot_model.JOINT_NAMES)
             out = JointState(name=list(names), position=[0.0] * n,
                              velocity=[0.0] * n if rotors else [], effort=[0.0] * n)
         convert.to_stamp(stamp, out.header.stamp)
         position, velocity = out.position, out.velocity
-        for i, q in enumerate(positions):
+        for i, q in enumerate(positions[:len(position)]):
             position[i] = q
         if velocity:
             for i, v in enumerate(robot_model.joint_velocities(self.model, state)):

@@ -98,7 +98,8 @@ class VibroSim(ParameterSets, Node):
         self.loop.sensors = self.sensors
         self.outputs = SimOutputs(self, robot_model(scenario.params), frames, self.stepper.state,
                                   publish_clock=settings.publish_clock, record=settings.record,
-                                  ground=scenario.params.ground)
+                                  ground=scenario.params.ground,
+                                  rotor_states=not scenario.sensors.encoder.enabled)
         self.sensors.outputs = self.outputs
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS, raw=True)
