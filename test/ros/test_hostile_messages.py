@@ -109,3 +109,33 @@ def test_a_foxglove_client_cannot_pass_malformed_bytes_on(make_sim, executor, sp
     # (the sim's own subscription may miss a first sample while DDS matches it)
     assert sim.stats.rejected == {"malformed": 3} and 4 <= sim.stats.commands <= 6
     assert sim.loop.command == (7.0, 0.0)
+
+
+def test_a_client_advertising_20000_channels_is_bounded(make_sim, executor, spin_until, ros_env,
+                                                        monkeypatch):
+    """Issue 22 item 4: 20,000 channels in one advertise message kept the SDK's thread for
+    over a minute (/proc/net/tcp re-read per channel, a status per channel from inside the
+    SDK's callback: 2,575 'Already mutably borrowed'). Now: one look at /proc per client, at
+    most MAX_CLIENT_CHANNELS kept, one status; the wrench channel still works."""
+    pytest.importorskip("foxglove")
+    pytest.importorskip("websockets")
+    from vibro_ros.ros import live_view
+    looks = []
+    real = live_view.set_nodelay
+    monkeypatch.setattr(live_view, "set_nodelay", lambda port: looks.append(port) or real(port))
+    port = free_port()
+    sim = make_sim(foxglove_port=port)
+    done = []
+
+    def client() -> None:
+        done.append(foxglove_client(ros_env, port, "/wrench", "--channels", "20000",
+                                    "--send", FOUR_BYTES.hex(), "--linger", "0.5"))
+    import threading
+    thread = threading.Thread(target=client)
+    thread.start()
+    assert spin_until(executor, lambda: not thread.is_alive(), timeout=120)
+    thread.join()
+    assert done[0].returncode == 0, done[0].stderr
+    assert sim.live.channels_refused == 19_999 and len(sim.live._client_channels) == 1
+    assert len(looks) == 1
+    assert spin_until(executor, lambda: sim.live.take_rejected() == {"malformed": 1})

@@ -40,6 +40,9 @@ from vibro_ros.ros.pacing import Throttle
 BACKLOG = 8192           # messages per client: seconds of every topic at 100 Hz
 SET_TIMEOUT = 2.0        # [s] wall a parameter set from a client waits for the executor
 LOG_THROTTLE = 2.0       # [s] wall between two warnings about refused client messages
+# Client channels kept per client: a client publishes on the one wrench topic; more (20,000 in
+# one advertise message) is a flood, ignored at the cost of a dict look-up each.
+MAX_CLIENT_CHANNELS = 16
 TCP_ESTABLISHED = "01"   # state column of /proc/net/tcp
 
 
@@ -111,7 +114,12 @@ class LiveView:
         self._description = serialize_message(outputs.description)
         self.wrench_topic = node.resolve_topic_name("wrench")
         self._wrench = node.create_publisher(WrenchStamped, "wrench", QOS)
-        self._client_channels: dict[tuple[int, int], bool] = {}
+        self._client_channels: dict[tuple[int, int], bool] = {}   # the wrench channels kept
+        self._advertised: dict[int, int] = {}   # client id -> channels kept
+        self._clients_seen: set[int] = set()
+        self._told: set[int] = set()            # clients told about refused channels
+        self.channels_refused = 0               # client channels ignored (wrong topic, too many)
+        self._notices: queue.Queue = queue.Queue()
         # Refused client messages by kind; the SDK's thread adds, the executor's takes.
         self._rejected: dict[str, int] = {}
         self._rejected_lock = threading.Lock()
@@ -146,8 +154,15 @@ class LiveView:
             self.server = None
 
     # ------------------------------------------------------------------ ServerListener
+    def _new_client(self, client) -> None:
+        """TCP_NODELAY for a client's socket, once per client (it re-read /proc/net/tcp for
+        every channel a client advertised: 20,000 of them kept the SDK's thread for a minute)."""
+        if client.id not in self._clients_seen:
+            self._clients_seen.add(client.id)
+            set_nodelay(self.port)
+
     def on_subscribe(self, client, channel) -> None:
-        set_nodelay(self.port)
+        self._new_client(client)
         if channel.topic == self.channels["robot_description"].topic():
             self.channels["robot_description"].log(self._description)   # latched, as on DDS
 
@@ -155,16 +170,31 @@ class LiveView:
         return None
 
     def on_client_advertise(self, client, channel) -> None:
-        set_nodelay(self.port)
+        """A client channel: kept when it is the sim's wrench topic (cdr), at most
+        MAX_CLIENT_CHANNELS per client; every other one is ignored, counted, and the client
+        told once (from the executor's thread: the SDK refuses calls from inside its own)."""
+        self._new_client(client)
         ok = channel.topic == self.wrench_topic and channel.encoding == "cdr"
-        self._client_channels[(client.id, channel.id)] = ok
-        if not ok:
-            self.server.publish_status(
-                f"only {self.wrench_topic} (cdr) can be published to this sim; not "
-                f"{channel.topic} ({channel.encoding})", self.foxglove.StatusLevel.Warning)
+        count = self._advertised.get(client.id, 0)
+        if count >= MAX_CLIENT_CHANNELS or not ok:
+            self.channels_refused += 1
+            if client.id not in self._told:
+                self._told.add(client.id)
+                self._notice(f"only {self.wrench_topic} (cdr) can be published to this sim, on "
+                             f"at most {MAX_CLIENT_CHANNELS} channels per client; not "
+                             f"{channel.topic[:100]} ({channel.encoding[:20]}), nor any more")
+            return
+        self._advertised[client.id] = count + 1
+        self._client_channels[(client.id, channel.id)] = True
+
+    def _notice(self, text: str) -> None:
+        """A warning status for the clients, sent from the executor's thread."""
+        self._notices.put(text)
+        self._guard.trigger()
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
-        self._client_channels.pop((client.id, client_channel_id), None)
+        if self._client_channels.pop((client.id, client_channel_id), None) is not None:
+            self._advertised[client.id] = max(0, self._advertised.get(client.id, 1) - 1)
 
     def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
         if not self._client_channels.get((client.id, client_channel_id)):
@@ -222,6 +252,12 @@ class LiveView:
     def _apply_sets(self) -> None:
         """In the executor's thread: apply the queued client sets (refused ones are counted
         and logged by the node as any refused set) and tell every client the values."""
+        while self.server is not None:
+            try:
+                text = self._notices.get_nowait()
+            except queue.Empty:
+                break
+            self.server.publish_status(text, self.foxglove.StatusLevel.Warning)
         while True:
             try:
                 changes, done = self._sets.get_nowait()
