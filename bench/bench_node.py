@@ -402,37 +402,43 @@ def report(rt: dict, rt_events: dict, rt_fifo: dict | None, fast_runs: dict, bd:
     ])
 
 
-def sensors_report(runs: dict, load: float, seconds: float) -> str:
+def sensors_report(all_runs: dict, load: float, seconds: float) -> str:
     """The ``node_sensors`` section: CPU at real time with all sensors on, the default set and
-    none, each a run of ``seconds`` of the sim alone (default executor)."""
+    none, each in runs of ``seconds`` of the sim alone (default executor), interleaved; the
+    table gives each one's runs and the verdict takes the worst."""
+    runs = {name: max(rs, key=lambda r: r["cpu"]) for name, rs in all_runs.items()}
+    cpus = {name: " / ".join(f"{r['cpu']:.1f}" for r in rs) for name, rs in all_runs.items()}
     on, default, off = runs["all on"], runs["default"], runs["off"]
     ok = on["cpu"] < SENSOR_CPU
     lines = [
         "## Sim node with its sensors (bench/bench_node.py --sensors-only)", "",
-        f"Machine: {machine_info()}; load average {load:.1f} at the start (a machine shared "
-        f"with other work: CPU shares under load read high); {versions()}.", "",
+        f"Machine: {machine_info()}; load average {load:.1f} at the start (other work ran on "
+        f"the machine meanwhile); {versions()}.", "",
         f"Workload: `vibro-sim` at real-time factor 1 on the default scenario for {seconds:g} s "
         "of wall time after a warm-up (CPU from the node's own diagnostics: process_time of all "
         "its threads over wall time), with: all sensors on (IMU 200 Hz, encoder 200 Hz, "
         "tracked pose 100 Hz); config/default.yaml's (IMU and encoder); none.", "",
-        "| sensors | CPU [% of a core] | real-time factor | step overruns | target | met |",
+        f"| sensors | CPU [% of a core], each run | real-time factor (worst run) | step overruns "
+        "| target | met |",
         "|---|---:|---:|---:|---|---|",
-        f"| all on | {on['cpu']:.1f} | {on['rtf']:.4f} | {on['overruns']:.0f} | < {SENSOR_CPU:g} % "
-        f"| {mark(ok)} |",
-        f"| default (IMU, encoder) | {default['cpu']:.1f} | {default['rtf']:.4f} | "
+        f"| all on | {cpus['all on']} | {on['rtf']:.4f} | {on['overruns']:.0f} | "
+        f"< {SENSOR_CPU:g} % | {mark(ok)} |",
+        f"| default (IMU, encoder) | {cpus['default']} | {default['rtf']:.4f} | "
         f"{default['overruns']:.0f} | | |",
-        f"| off | {off['cpu']:.1f} | {off['rtf']:.4f} | {off['overruns']:.0f} | | |", "",
-        f"All sensors on cost {on['cpu'] - off['cpu']:+.1f} % of a core against none "
-        f"(500 more messages per second of sim time).", ""]
+        f"| off | {cpus['off']} | {off['rtf']:.4f} | {off['overruns']:.0f} | | |", "",
+        f"All sensors on (worst run) against none (worst run): {on['cpu'] - off['cpu']:+.1f} % "
+        "of a core for 500 more messages per second of sim time.", ""]
     return "\n".join(lines)
 
 
-def sensor_runs(seconds: float, warmup: float) -> dict:
-    runs = {}
-    for name, extra in (("all on", SENSORS["all on"]), ("default", []), ("off", SENSORS["off"])):
-        runs[name] = real_time(seconds, warmup, extra=extra)
-        print(f"  sensors {name}: cpu {runs[name]['cpu']:.1f} %, rtf {runs[name]['rtf']:.4f}",
-              flush=True)
+def sensor_runs(seconds: float, warmup: float, repeats: int) -> dict:
+    runs: dict[str, list] = {"all on": [], "default": [], "off": []}
+    for _ in range(repeats):   # interleaved: a burst of other load hits every set alike
+        for name, extra in (("all on", SENSORS["all on"]), ("default", []),
+                            ("off", SENSORS["off"])):
+            run = real_time(seconds, warmup, extra=extra)
+            runs[name].append(run)
+            print(f"  sensors {name}: cpu {run['cpu']:.1f} %, rtf {run['rtf']:.4f}", flush=True)
     return runs
 
 
@@ -452,17 +458,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-write", action="store_true", help="print only")
     parser.add_argument("--sensors-seconds", type=float, default=30.0,
                         help="each real-time run with the sensors all on, default, off [s]")
+    parser.add_argument("--sensors-repeats", type=int, default=2,
+                        help="runs of each sensor set (interleaved)")
     parser.add_argument("--sensors-only", action="store_true",
                         help="only the sensor runs (the node_sensors section)")
     args = parser.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    sensors = sensor_runs(args.sensors_seconds, args.warmup)
+    sensors = sensor_runs(args.sensors_seconds, args.warmup, max(1, args.sensors_repeats))
     sensors_body = sensors_report(sensors, load, args.sensors_seconds)
     print(sensors_body)
     if not args.no_write:
         write_section(args.output, "node_sensors", sensors_body)
     if args.sensors_only:
-        return 0 if sensors["all on"]["cpu"] < SENSOR_CPU else 1
+        return 0 if max(r["cpu"] for r in sensors["all on"]) < SENSOR_CPU else 1
     print(f"bench_node: load {load:.2f}; control, then real time for {args.seconds:g} s ...",
           flush=True)
     controls = [wakeup_control(10.0)]

@@ -15,6 +15,8 @@ are all a test needs. The same parts work without pytest::
   in lockstep in sim time (deterministic, faster than real time).
 - :class:`SimProcess`: the sim as a subprocess, with the same helpers, paced by its clock.
 - :class:`Odom`, :class:`Contact`: the latest odom and contact as values.
+- :func:`read_sensors`, :func:`inject_fault` (:mod:`vibro_ros.testing.sensors`): the robot's
+  IMU, encoder and tracked pose as a stack reads them, and hardware faults on demand.
 - :func:`add_speed_controller`, :class:`SpeedMaps`: the speed controller in the loop, for
   nodes that drive the robot with cmd_vel (the map computed once per robot).
 
@@ -34,6 +36,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
     from vibro_ros.testing.isolation import HarnessError, RosIsolation
     from vibro_ros.testing.observe import Contact, Odom
     from vibro_ros.testing.remote import SimProcess
+    from vibro_ros.testing.sensors import SensorReader, inject_fault, read_sensors
     from vibro_ros.testing.sim import DEFAULT_WALL_TIMEOUT, SimHarness
     from vibro_ros.testing.speed import SpeedMaps, add_speed_controller
 
@@ -41,7 +44,9 @@ _HOMES = {"Mode": "vibro_ros.model.state", "HarnessError": "vibro_ros.testing.is
           "RosIsolation": "vibro_ros.testing.isolation", "Contact": "vibro_ros.testing.observe",
           "Odom": "vibro_ros.testing.observe", "SimProcess": "vibro_ros.testing.remote",
           "DEFAULT_WALL_TIMEOUT": "vibro_ros.testing.sim", "SimHarness": "vibro_ros.testing.sim",
-          "SpeedMaps": "vibro_ros.testing.speed", "add_speed_controller": "vibro_ros.testing.speed"}
+          "SpeedMaps": "vibro_ros.testing.speed", "add_speed_controller": "vibro_ros.testing.speed",
+          "read_sensors": "vibro_ros.testing.sensors", "inject_fault": "vibro_ros.testing.sensors",
+          "SensorReader": "vibro_ros.testing.sensors"}
 __all__ = sorted(_HOMES)
 
 
