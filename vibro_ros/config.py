@@ -232,10 +232,6 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
         sensors = sensors_from_flat({k: v for k, v in flat.items() if k in SENSOR_KEYS})
     except (ConfigError, TypeError) as exc:
         raise ConfigError(f"{source}: {exc}") from exc
-    if sensors.stuck_rotor.duration > 0.0 and params.excitation.model == "unbalanced":
-        raise ConfigError(f"{source}: 'sensors.faults.stuck_rotor' jams the `force` model's "
-                          "generator only; with excitation.model 'unbalanced' it is not "
-                          "available yet (docs/model.md, Sensors)")
     limit = force_limit(params)
     if settings.max_force > limit:
         raise ConfigError(f"{source}: setting 'max_force' = {settings.max_force!r} N exceeds "

@@ -182,6 +182,15 @@ def test_the_unbalanced_exciters_rotors_have_an_encoder_each(vibro_sim_factory, 
     assert last.names == ("exciter_rotor1", "exciter_rotor2")
     state = sim.node.loop.last_state
     assert last.speeds == pytest.approx(state.rotor_speed, abs=0.5)
-    # the stuck rotor is the `force` model's only: refused here, with the reason
-    result = sim.node.set_parameters([Parameter("sensors.faults.stuck_rotor.duration", value=1.0)])
-    assert not result[0].successful and "unbalanced" in result[0].reason
+    # a stuck rotor: the rotors stop at once, where they stand, and a command meanwhile waits
+    inject_fault(sim, "stuck_rotor", duration=0.5)
+    sim.advance(0.01)
+    assert sim.node.loop.last_state.rotor_speed == (0.0, 0.0)
+    angles = sim.node.loop.last_state.rotor_angle
+    sim.node.loop.hold_rotors((40.0,), 10.0)          # as a `commands` message does
+    sim.advance(0.3)
+    state = sim.node.loop.last_state
+    assert state.rotor_speed == (0.0, 0.0) and state.rotor_angle == angles
+    assert max(abs(e.speeds[0]) for e in sensors.encoder if e.t > 2.03) < 1.0
+    sim.advance(0.5)          # free from 2.5 s: the motor spins them up towards the held 40
+    assert 25.0 < sim.node.loop.last_state.rotor_speed[0] < 40.0

@@ -59,11 +59,3 @@ def test_unknown_sensor_names_are_refused():
     with pytest.raises(ConfigError, match="sensors.imu.nosie_density"):
         scenario_from_flat({"sensors.imu.nosie_density": 1.0})
 
-
-def test_a_stuck_rotor_is_refused_with_the_unbalanced_exciter(config_dir):
-    from vibro_ros.params_file import node_parameters
-    flat = node_parameters(config_dir / "unbalanced.yaml", "/vibro_sim")
-    flat["sensors.faults.stuck_rotor.duration"] = 1.0
-    with pytest.raises(ConfigError, match="stuck_rotor.*unbalanced") as info:
-        scenario_from_flat(flat)
-    assert "\n" not in str(info.value)

@@ -230,6 +230,19 @@ class Stepper:
         self._F[LF_CV] = 0.0   # the carried forces hold the old command's acceleration
 
     @property
+    def rotor_command(self) -> tuple[float, ...]:
+        """The unbalanced exciter's rotor speed commands [rad/s], one per rotor (() without)."""
+        n = self.params.excitation.unbalanced.rotors if self.params.excitation.model == "unbalanced" else 0
+        return tuple(float(w) for w in self._P[L.WC1:L.WC1 + n])
+
+    def stop_rotors(self) -> None:
+        """A jammed rotor: the unbalanced exciter's rotors stop where they stand, speeds and
+        commands 0 from the next step on (their angles stay; the sensors' stuck_rotor fault)."""
+        self._A[L.ROT_W1] = self._A[L.ROT_W2] = 0.0
+        self._P[L.WC1:L.WC2 + 1] = 0.0
+        self._F[LF_CV] = 0.0   # the carried forces hold the spinning rotors'
+
+    @property
     def state(self) -> State:
         """State: the state after the last step (or the reset)."""
         if self._state is None:

@@ -57,6 +57,8 @@ class SensorOutputs:
         self._diagnostics = diagnostics_publisher
         self.commanded_excitation = params.excitation
         self._jammed = False
+        self._unbalanced = params.excitation.model == "unbalanced"
+        self._held_rotors: tuple[float, ...] | float = ()
         self._active: dict[str, str] = {}
         self.publishers = {name: node.create_publisher(cls, topic, QOS)
                            for name, (topic, cls) in TOPICS.items() if name in self.suite.devices}
@@ -140,17 +142,46 @@ class SensorOutputs:
         self._faults_changed(step)
 
     def command_excitation(self, excitation: Excitation) -> None:
-        """The generator the parameters command (applied unless the rotor is stuck)."""
+        """The exciter the parameters command (applied unless the rotor is stuck)."""
         self.commanded_excitation = excitation
         self.suite.set_excitation(excitation)
-        self.stepper.set_excitation(jammed_excitation(excitation) if self._jammed else excitation)
+        if self._unbalanced:
+            self.stepper.set_excitation(excitation)
+            if self._jammed:
+                self._stop_rotors()
+        else:
+            self.stepper.set_excitation(jammed_excitation(excitation) if self._jammed
+                                        else excitation)
+
+    @property
+    def rotors_stuck(self) -> bool:
+        """Whether the unbalanced exciter's rotors are jammed now."""
+        return self._jammed and self._unbalanced
+
+    def hold_rotor_command(self, speeds) -> None:
+        """A rotor speed command that came while the rotors are stuck: applied when they free."""
+        self._held_rotors = speeds
+
+    def after_reset(self) -> None:
+        """The model was reset: rotors that are stuck stay stuck (at the reset's angle)."""
+        if self.rotors_stuck:
+            self._stop_rotors()
+
+    def _stop_rotors(self) -> None:
+        self._held_rotors = self.stepper.rotor_command
+        self.stepper.stop_rotors()
 
     def _faults_changed(self, step: int) -> None:
         jammed = self.suite.jammed(step)
         if jammed != self._jammed:
             self._jammed = jammed
             excitation = self.commanded_excitation
-            self.stepper.set_excitation(jammed_excitation(excitation) if jammed else excitation)
+            if not self._unbalanced:
+                self.stepper.set_excitation(jammed_excitation(excitation) if jammed else excitation)
+            elif jammed:
+                self._stop_rotors()
+            else:   # freed: the motor spins them up again to the last command
+                self.stepper.set_rotor_speed(self._held_rotors or 0.0)
         active = self.suite.active(step)
         if active != self._active:
             started = [text for kind, text in active.items() if kind not in self._active]

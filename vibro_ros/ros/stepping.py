@@ -147,12 +147,19 @@ class Stepping:
 
     def hold_rotors(self, speeds: tuple[float, ...], timeout: float) -> None:
         """Command the rotor speeds [rad/s] until ``timeout`` [s] of sim time passes."""
-        self.stepper.set_rotor_speed(speeds)
+        self._command_rotors(speeds)
         self.rotor_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
+
+    def _command_rotors(self, speeds) -> None:
+        """To the rotors, unless they are stuck (the sensors' fault keeps it for later)."""
+        if self.sensors is not None and self.sensors.rotors_stuck:
+            self.sensors.hold_rotor_command(speeds)
+        else:
+            self.stepper.set_rotor_speed(speeds)
 
     def _expire_rotors(self) -> None:
         self.rotor_expiry = None
-        self.stepper.set_rotor_speed(0.0)
+        self._command_rotors(0.0)
         self.stats.watchdog_timeouts += 1
         self._log("info", "no rotor speed command for the command timeout of sim time: "
                           "rotors commanded to 0")
@@ -168,6 +175,8 @@ class Stepping:
         if self.rotor_expiry is not None:
             self.rotor_expiry = None
             self.stepper.set_excitation(self.stepper.params.excitation)
+        if self.sensors is not None:
+            self.sensors.after_reset()      # a stuck rotor stays stuck
         cleared, self.fault = self.fault, None
         return cleared
 
