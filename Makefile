@@ -1,7 +1,8 @@
 # Set-up and everyday commands. Every target bootstraps .venv first (quick when nothing
 # changed), so on a fresh machine `make sim` and `make test` are all the set-up there is.
 #
-#   make sim        run the sim node on config/default.yaml (Ctrl-C to stop)
+#   make sim        run the sim node on config/default.yaml (Ctrl-C to stop); ARGS: the
+#                   program's options (--duration 2), ROS_ARGS: after --ros-args (-p k:=v)
 #   make test       run the whole test suite (pytest test/ and the examples' tests)
 #   make validate   regenerate docs/validation.md (python -m vibro_ros.validate --write)
 #   make bench      the benchmark scripts in bench/
@@ -11,6 +12,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 CONFIG ?= config/default.yaml
 ARGS   ?=
+ROS_ARGS ?=
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -30,7 +32,7 @@ bootstrap:
 	@scripts/bootstrap.sh
 
 sim: bootstrap
-	$(VENV)/bin/vibro-sim --ros-args --params-file $(CONFIG) $(ARGS)
+	$(VENV)/bin/vibro-sim $(ARGS) --ros-args --params-file $(CONFIG) $(ROS_ARGS)
 
 test: bootstrap
 	$(PY) -m pytest test examples/vibro_examples/test $(ARGS)

@@ -253,7 +253,7 @@ def report(results: dict, verdicts: dict, speed_map, window: float, stop_window:
              "of the feet).", "",
              f"![speed steps over ROS]({image})", "",
              "| sim friction / map's | limit [s] | target [m/s] | in the band after [s] | "
-             "worst after the limit [mm/s] | mean from the limit [m/s] | amplitude [N] | "
+             "worst after the limit [mm/s] | mean from the limit [m/s] | excitation.x.amplitude [N] | "
              "verdict |", "|---|---:|---:|---:|---:|---:|---:|---|"]
     for (label, factor, settle), res in zip(CASES, results.values()):
         for row, v in zip(res["rows"], verdicts[label]):

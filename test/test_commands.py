@@ -76,3 +76,48 @@ def test_validate_writes_the_report_and_keeps_foreign_sections(tmp_path):
     for link in re.findall(r"\]\((img/[^)]+\.png)\)", text):
         assert (tmp_path / link).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", link
     assert len(re.findall(r"\]\((img/[^)]+\.png)\)", text)) == 2
+
+
+def doc_block(path: Path, after: str, lang: str) -> str:
+    """The first ```lang code block after the text ``after`` in a doc."""
+    text = path.read_text()
+    rest = text[text.index(after):]
+    return rest.split(f"```{lang}\n", 1)[1].split("```", 1)[0]
+
+
+@pytest.mark.vibro_sim(params={"excitation.x.amplitude": 0.0, "excitation.y.amplitude": 0.0})
+def test_the_minimal_driver_of_ros_interface_md_walks_the_robot(vibro_sim):
+    """docs/ros_interface.md's driver, as written, with the sim's generator off."""
+    code = doc_block(ROOT / "docs" / "ros_interface.md", "A minimal driver", "python")
+    space: dict = {}
+    exec(compile(code, "ros_interface.md", "exec"), space)
+    vibro_sim.add_node(space["Push"](**vibro_sim.node_options()))
+    vibro_sim.advance(4.0)
+    assert vibro_sim.never_failed and vibro_sim.distance > 0.2
+
+
+def readme_commands() -> list[str]:
+    """The README's headless-tool commands (one per line of its block)."""
+    block = doc_block(ROOT / "README.md", "## Headless tools", "bash")
+    return [line.split("  #")[0].strip() for line in block.splitlines()
+            if line.startswith(".venv/bin/")]
+
+
+# The README's quick commands (seconds each) and the exit status they are documented with.
+QUICK = {"vibro-analyze config/default.yaml": 0, "vibro-analyze config/paper.yaml": 1,
+         "vibro-run config/default.yaml": 0, "vibro-speed-map config/default.yaml": 0}
+
+
+@pytest.mark.parametrize("command", [c for c in readme_commands()
+                                     if any(c.startswith(f".venv/bin/{q}") for q in QUICK)])
+def test_the_readmes_quick_commands_work_as_written(tmp_path, command):
+    """Run in a scratch folder (the commands write run.csv, map.csv) that sees config/."""
+    (tmp_path / "config").symlink_to(ROOT / "config")
+    (tmp_path / ".venv").mkdir()
+    (tmp_path / ".venv" / "bin").symlink_to(Path(sys.executable).parent)
+    done = subprocess.run(command, shell=True, cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
+    want = next(code for q, code in QUICK.items() if command.startswith(f".venv/bin/{q}"))
+    assert done.returncode == want, f"{command}\n{done.stdout}\n{done.stderr}"
+    assert "Traceback" not in done.stderr
+    assert set(readme_commands()) >= {c for c in readme_commands() if "vibro-run" in c}

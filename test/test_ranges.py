@@ -36,7 +36,7 @@ def probes(name, allowed):
 
 CASES = [(name, value, inside) for name, allowed in RANGES.items()
          for value, inside in probes(name, allowed)]
-# What issue 22 found inside the old, open ranges: an overflowing omega*t, a timer period of
+# What a hostile campaign found inside the old, open ranges: an overflowing omega*t, a timer period of
 # 1e300 s, a ~/step that never ends.
 HOSTILE = [("excitation.x.omega", 1e308), ("excitation.y.phase", 1e300),
            ("publish_rate", 1e-300), ("diagnostics_rate", 1e-300), ("command_timeout", 1e308),

@@ -36,11 +36,11 @@ from vibro_ros.reporting import keep_sections
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = 4.0  # [s] the paper's plotting window
-POSITION_REQUIREMENT = 1e-4   # [m] stepper position error after WINDOW at 1 ms (MODEL.md)
+POSITION_REQUIREMENT = 1e-4   # [m] stepper position error after WINDOW at 1 ms (docs/model.md, "Numerics")
 SPEED_REQUIREMENT = 0.005     # relative average-speed error of the same run
 UNSTABLE_RUN = 2.0            # [s] how long the paper's exact set is tried with allow_unstable
 
-# The paper's reported figures (MODEL.md, last section): (quantity, value, unit, source).
+# The paper's reported figures (docs/model.md, "Departures from the paper"): (quantity, value, unit, source).
 PAPER_FIGURES = (
     ("max vertical displacement", 3e-3, "m", "Mathematica, MapleSim, SolidWorks"),
     ("max horizontal displacement per period", 26e-3, "m", "Mathematica"),
@@ -210,7 +210,8 @@ def report(img: Path, root: Path = ROOT) -> str:
         "average speed":
             f"the default scenario differs from the paper's set ({differences(default, paper)}; the "
             "paper's set has no rest state, see below) and vibro_ros uses the exact normal force "
-            "N = F_v instead of eq. 12 and relative leg geometry (MODEL.md items 2, 4)",
+            "N = F_v instead of eq. 12 and relative leg geometry (docs/model.md, \"Departures "
+            "from the paper\")",
         "vertical acceleration amplitude":
             f"the linear dynamic y amplitude times omega^2 is {lin['dynamic_y'] * w * w:.3g} m/s^2; "
             f"the body's downward acceleration reaches {accel_over_g:.2f} g while the smallest "
@@ -272,7 +273,8 @@ def report(img: Path, root: Path = ROOT) -> str:
         "",
         ("The paper's figures are for its exact parameter set, which has no stable rest state "
          "(below)" if not paper_verdict.ok else "The paper's figures are for its exact parameter set")
-        + ", computed with its approximate equations (MODEL.md lists seven inconsistencies). They "
+        + ", computed with its approximate equations (docs/model.md, \"Departures from the "
+        "paper\", says where they are inconsistent). They "
         "are a comparison, not a target: vibro_ros keeps the physics exact and reports the "
         "differences. " + agreement,
         "",

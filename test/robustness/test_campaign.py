@@ -81,7 +81,7 @@ def small_campaign(default_params):
 
 
 HOLDS = ("model failures", "non-finite values", "feet below the ground", "energy residual (relative)")
-# The contacts' limits (issue 10): held since landings on the floor and the stops are impacts.
+# The contacts' limits: held since landings on the floor and the stops are impacts.
 CONTACTS = ("body into the floor", "leg past its end stop")
 
 

@@ -14,7 +14,7 @@ from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import Stepper
 
-# The acceptance of issue 14: target steps 0 -> 0.10 -> 0.20 -> 0.05 -> 0 m/s.
+# The acceptance run (docs/speed_control.md): target steps 0 -> 0.10 -> 0.20 -> 0.05 -> 0 m/s.
 PROGRAM_SPEEDS = (0.0, 0.10, 0.20, 0.05, 0.0)
 TOLERANCE = 0.10        # relative band around each target [-]
 SETTLE = 3.0            # [s] after a step by which the speed is in the band (map's friction)

@@ -11,7 +11,7 @@ says what happened, in the terms the model uses for it:
 * ``collapses``: the body's bottom reached the floor (``y <= -body_clearance``);
 * ``sinks``: over the last excitation period the body sits, on average, lower than
   ``SINK_FRACTION * body_clearance`` below its rest height (it settles far from rest);
-* ``ok``: none of these; the figures (travel speed, height range, time in flight and on the
+* ``ok``: none of these; the figures (average speed, height range, time in flight and on the
   leg end stops) are still reported.
 """
 
@@ -158,7 +158,7 @@ def large_motion_check(params: Params, duration: float = DEFAULT_DURATION,
                            f"{SINK_FRACTION:.0%} of its {1000 * -floor:.1f} mm clearance)",
                            n * period - last * period, **figures)
     return MotionCheck("ok", f"stays up for {t:g} s from rest: height {1000 * y_min:+.1f} to "
-                       f"{1000 * y_max:+.1f} mm, travel {figures['average_speed']:+.3f} m/s, "
+                       f"{1000 * y_max:+.1f} mm, average speed {figures['average_speed']:+.3f} m/s, "
                        f"{figures['flight_share']:.0%} of the time in flight, "
                        f"{figures['stop_share']:.0%} on a leg end stop", math.nan, **figures)
 

@@ -1,6 +1,6 @@
 """Parameters of the suspension model: a frozen, validated record (SI units).
 
-Names follow the paper (../shared/paper): body 1 of mass ``m1`` on leg 1 (``k1``, ``c1``,
+Names follow the paper (docs/model.md, "Mechanism and coordinates"): body 1 of mass ``m1`` on leg 1 (``k1``, ``c1``,
 hinge A) and leg 2 (``k2``, ``c2``, hinge B), both hinged at D on the body.
 Angles in radians, lengths in metres, forces in newtons.
 """
@@ -28,7 +28,7 @@ PAPER_EXCITATION = Excitation(
 class Params:
     """The model's parameter set (frozen, validated on construction).
 
-    Defaults are the ``default`` scenario, the device (MODEL.md, config/default.yaml). The
+    Defaults are the ``default`` scenario, the device (docs/model.md, config/default.yaml). The
     field names are the scenario-file keys and the sim's ROS parameter names (``excitation``
     as ``excitation.x.omega`` etc.).
 

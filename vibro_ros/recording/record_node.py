@@ -1,6 +1,6 @@
 """``ros2 run vibro_ros record``: record topics from the ROS graph into an MCAP bag.
 
-By default it records the sim's topics (docs/CONTRACT.md) under ``--namespace``; or the
+By default it records the sim's topics (docs/ros_interface.md, "Topics") under ``--namespace``; or the
 topics given. A topic's type comes from the graph once a publisher appears (checked every
 ``--poll`` seconds), or from ``--type TOPIC=pkg/msg/Type``. Subscriptions are raw, so the
 exact CDR payload is stored; they ask for the reliability and durability every publisher

@@ -136,7 +136,9 @@ class VibroSim(ParameterSets, Node):
                  f"real-time factor {settings.real_time_factor:g}"
                  f"{' (as fast as possible)' if settings.real_time_factor == 0 else ''}, frames "
                  f"{self.odom_frame} -> {self.base_frame}"
-                 + (f", recording to {settings.record}" if settings.record else ""))
+                 + (f", recording to {settings.record}" if settings.record else "")
+                 + (f", Foxglove on ws://{settings.foxglove_host}:{settings.foxglove_port}"
+                    if settings.foxglove_port else ""))
 
     # ------------------------------------------------------------------ public API
     @property
@@ -155,7 +157,8 @@ class VibroSim(ParameterSets, Node):
 
     @property
     def distance(self) -> float:
-        """Travel [m] since the node started (all runs between resets)."""
+        """Signed displacement along x [m] since the node started, summed over the runs
+        between resets (negative for a robot that walked backward)."""
         return self.stats.distance + self.loop.last_state.x
 
     def advance(self, seconds: float) -> None:

@@ -261,7 +261,7 @@ class SpeedController(Node):
                 self.counters.command_timeouts += 1
                 if self.target != 0.0:
                     self.get_logger().warning(
-                        f"no cmd_vel for {age:.2f} s: stopping (timeout "
+                        f"no cmd_vel for {age:.2f} s: stopping (command timeout number "
                         f"{self.counters.command_timeouts})", throttle_duration_sec=LOG_THROTTLE)
                 self.target = 0.0
                 if self.loop is not None:

@@ -1,4 +1,4 @@
-"""Record the Stepper's trajectories as regression data for the physics kernel (issue 11).
+"""Record the Stepper's trajectories as regression data for the physics kernel.
 
 Run from the repository root: ``python test/model/data/make_regression.py COMMIT``.
 Writes ``test/model/data/regression.npz``: per scenario, every 20th period of 2 s of the
