@@ -37,6 +37,7 @@ TOOLS = {
     "vibro-speed-map": "vibro_ros.control.cli:main",
     "vibro-crosscheck": "vibro_ros.crosscheck:main",
     "vibro-robustness": "vibro_ros.robustness.cli:main",
+    "vibro-fit": "vibro_ros.fit.cli:main",
 }
 PATH_NAME = {name: "vibro-" + name.replace("_", "-") for name in ROS_EXECUTABLES}
 ROS_NAME = {path: name for name, path in PATH_NAME.items()}

@@ -1,0 +1,246 @@
+"""The fit: weighted least squares of the whole fitted part, multi-start, then the statistics.
+
+Method (the reasons are in docs/fitting.md):
+
+1. Simulation error, not one-step prediction: every candidate runs from rest at t = 0 over the
+   whole fitted part (:mod:`.objective`). Odometry measures the body only; the feet's position
+   and velocity and the legs' deflection are hidden, and a restart from the measured body state
+   with guessed feet leaves a transient that does not die out within seconds (measured in
+   docs/fitting.md), which would bias every estimate. The forced gait is phase-locked to the
+   excitation, so the residual stays a smooth function of the parameters over a long horizon.
+2. ``scipy.optimize.least_squares`` (trust-region reflective, bounds from the parameters'
+   ranges) with a finite-difference Jacobian whose columns are lanes run side by side.
+3. Multi-start: the scenario's values and ``starts - 1`` random points around them; the best
+   is kept. The starts run here one after another (their lanes on both cores) or as tasks on
+   a Dask scheduler.
+4. Two reweighting rounds: each channel's scale becomes its residual RMS at the optimum.
+5. Statistics at the optimum (:mod:`.stats`): intervals, correlation, identifiability; the
+   parameters the log cannot identify are put back to the scenario's value and the others
+   refitted.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from vibro_ros.exceptions import ConfigError, VibroError
+from vibro_ros.fit.log import CHANNELS, MotionLog
+from vibro_ros.fit.names import FreeParameter, candidate, value_of
+from vibro_ros.fit.objective import Lanes, Residual, initial_sigma, rms_sigma
+from vibro_ros.model import Params
+
+FD_STEP = 1e-4          # finite-difference step in the optimizer's coordinates (relative for logs)
+START_SPREAD = math.log(1.5)   # random starts: within a factor 1.5 of the scenario's value
+MIN_PERIODS = 4         # the fitted part must span this many excitation periods
+MIN_SAMPLES_PER_PARAMETER = 20
+
+
+@dataclass
+class StartResult:
+    """One start's outcome: start and end point (optimizer coordinates), cost, status."""
+
+    theta0: np.ndarray
+    theta: np.ndarray
+    cost: float
+    status: int
+    message: str
+    nfev: int
+
+    @property
+    def converged(self) -> bool:
+        return self.status > 0 and math.isfinite(self.cost)
+
+
+class Problem:
+    """A fit's objective in the optimizer's coordinates, with the Jacobian's columns as lanes.
+
+    Parameters
+    ----------
+    log : MotionLog
+        The log.
+    base : Params
+        The scenario (the values of everything not fitted).
+    free : sequence of FreeParameter
+        The fitted parameters.
+    residual : Residual
+        Samples compared and channel scales.
+    lanes : Lanes
+        Runs candidates (simulating up to the end of the fitted part).
+    progress : callable, optional
+        ``progress(text)`` after each evaluation.
+    """
+
+    def __init__(self, log: MotionLog, base: Params, free: Sequence[FreeParameter],
+                 residual: Residual, lanes: Lanes, progress: Callable[[str], None] | None = None) -> None:
+        self.log, self.base, self.free, self.residual, self.lanes = log, base, list(free), residual, lanes
+        self.progress = progress
+        self._cache: dict[bytes, np.ndarray] = {}
+        self.best = math.inf
+
+    def _params(self, theta: np.ndarray) -> Params | None:
+        try:
+            return candidate(self.base, self.free, theta)
+        except VibroError:
+            return None
+
+    def evaluate(self, thetas: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """Weighted residuals of many points at once (cached)."""
+        keys = [np.asarray(th, dtype=float).tobytes() for th in thetas]
+        todo = [(k, th) for k, th in zip(keys, thetas) if k not in self._cache]
+        fresh = {k: th for k, th in todo}
+        runnable = [(k, p) for k, p in ((k, self._params(th)) for k, th in fresh.items()) if p is not None]
+        motions = self.lanes([p for _, p in runnable]) if runnable else []
+        n = len(CHANNELS) * int(self.residual.mask.sum())
+        for k in fresh:
+            self._cache[k] = np.full(n, 1e3)
+        for (k, _), m in zip(runnable, motions):
+            self._cache[k] = self.residual(self.log, m)
+        out = [self._cache[k] for k in keys]
+        for r in out:
+            self.best = min(self.best, 0.5 * float(r @ r))
+        if self.progress:
+            self.progress(f"{self.lanes.runs} runs, best cost {self.best:.6g}")
+        if len(self._cache) > 512:
+            self._cache.clear()
+        return out
+
+    def fun(self, theta: np.ndarray) -> np.ndarray:
+        return self.evaluate([theta])[0]
+
+    def steps(self, theta: np.ndarray, bounds: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """Finite-difference steps: forward, backward where the forward point leaves the bounds."""
+        h = FD_STEP * np.maximum(1.0, np.abs(theta) * np.array([0.0 if f.log else 1.0 for f in self.free]))
+        h = np.where(theta + h > bounds[1], -h, h)
+        return h
+
+    def jac(self, theta: np.ndarray, bounds) -> np.ndarray:
+        """Forward-difference Jacobian; all columns (and the centre) in one call of the lanes."""
+        h = self.steps(theta, bounds)
+        points = [theta] + [theta + h[j] * np.eye(len(theta))[j] for j in range(len(theta))]
+        r = self.evaluate(points)
+        return np.column_stack([(r[j + 1] - r[0]) / h[j] for j in range(len(theta))])
+
+
+def bounds_of(free: Sequence[FreeParameter]) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = zip(*(f.theta_bounds() for f in free))
+    return np.array(lo), np.array(hi)
+
+
+def theta_of(base: Params, free: Sequence[FreeParameter]) -> np.ndarray:
+    return np.array([f.to_theta(value_of(base, f.name)) for f in free])
+
+
+def start_points(base: Params, free: Sequence[FreeParameter], starts: int, seed: int) -> list[np.ndarray]:
+    """The scenario's point and ``starts - 1`` random ones around it (a factor 1.5 for
+    logarithmic coordinates, 10 % of the value or of the range otherwise), inside the bounds."""
+    theta0 = theta_of(base, free)
+    lo, hi = bounds_of(free)
+    rng = np.random.default_rng(seed)
+    out = [theta0]
+    for _ in range(max(0, starts - 1)):
+        th = theta0.copy()
+        for j, f in enumerate(free):
+            if f.log:
+                th[j] += rng.uniform(-START_SPREAD, START_SPREAD)
+            else:
+                span = (f.high - f.low) if math.isfinite(f.high - f.low) else max(abs(theta0[j]), 1.0)
+                th[j] += rng.uniform(-0.1, 0.1) * min(span, max(abs(theta0[j]), 1e-3) if theta0[j] else span)
+        out.append(np.clip(th, lo, hi))
+    return out
+
+
+def run_start(problem: Problem, theta0: np.ndarray, max_nfev: int = 60) -> StartResult:
+    """One least-squares run from ``theta0``."""
+    from scipy.optimize import least_squares
+    bounds = bounds_of(problem.free)
+    theta0 = np.clip(theta0, *bounds)
+    res = least_squares(problem.fun, theta0, jac=lambda th: problem.jac(th, bounds), bounds=bounds,
+                        method="trf", x_scale=1.0, xtol=1e-8, ftol=1e-10, gtol=1e-10,
+                        max_nfev=max_nfev)
+    return StartResult(theta0, res.x, float(res.cost), int(res.status), str(res.message), int(res.nfev))
+
+
+def remote_start(log: MotionLog, base: Params, free, residual: Residual, period: float,
+                 t_end: float, theta0: np.ndarray, jobs: int = 1) -> StartResult:
+    """One start as a Dask task (its own lanes on the worker)."""
+    lanes = Lanes(log, period, jobs, t_end)
+    try:
+        return run_start(Problem(log, base, free, residual, lanes), theta0)
+    finally:
+        lanes.close()
+
+
+def check_log(log: MotionLog, base: Params, free: Sequence[FreeParameter], t_split: float) -> np.ndarray:
+    """The mask of the fitted samples; ConfigError if the log is too short to fit ``free``."""
+    mask = log.t <= t_split + 1e-12
+    omega = max(base.excitation.x.omega, base.excitation.y.omega)
+    span = MIN_PERIODS * 2 * math.pi / omega if omega > 0 else 1.0
+    need = MIN_SAMPLES_PER_PARAMETER * (len(free) + 1)
+    if t_split < span or mask.sum() < need:
+        raise ConfigError(f"the log is too short to fit {len(free)} parameter(s): its fitted part "
+                          f"has {int(mask.sum())} samples over {t_split:.3g} s; at least {need} samples "
+                          f"over {span:.3g} s ({MIN_PERIODS} excitation periods) are needed")
+    return mask
+
+
+@dataclass
+class Solution:
+    """The optimum before the statistics: point, residual, scales, starts and the effort."""
+
+    theta: np.ndarray
+    free: list
+    residual: Residual
+    problem: Problem
+    starts: list = field(default_factory=list)
+    status: int = 0
+    message: str = ""
+    wall: float = 0.0
+
+    @property
+    def converged(self) -> bool:
+        return self.status > 0
+
+
+def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.ndarray, *,
+          t_end: float, period: float = 1e-3, jobs: int = 2, starts: int = 4, seed: int = 0,
+          client=None, progress: Callable[[str], None] | None = None, rounds: int = 2,
+          points: Sequence[np.ndarray] | None = None) -> Solution:
+    """Multi-start weighted least squares with ``rounds`` reweighting rounds (``points``:
+    the starts, default :func:`start_points`).
+
+    Returns
+    -------
+    Solution
+        The best point (``status`` > 0: converged; scipy's status and message otherwise).
+    """
+    start_time = time.monotonic()
+    sigma0 = initial_sigma(log, mask)
+    residual = Residual(mask, sigma0)
+    lanes = Lanes(log, period, jobs, t_end)
+    problem = Problem(log, base, free, residual, lanes, progress)
+    points = list(points) if points is not None else start_points(base, free, starts, seed)
+    if client is not None:
+        futures = [client.submit(remote_start, log, base, list(free), residual, period, t_end, th, 1,
+                                 pure=False) for th in points]
+        results = client.gather(futures)
+    else:
+        results = []
+        for k, th in enumerate(points):
+            if progress:
+                progress(f"start {k + 1}/{len(points)}")
+            results.append(run_start(problem, th))
+    best = min(results, key=lambda r: r.cost if math.isfinite(r.cost) else math.inf)
+    theta, status, message = best.theta, best.status, best.message
+    for _ in range(rounds):
+        raw = residual.raw(log, lanes([candidate(base, free, theta)])[0])
+        residual = Residual(mask, rms_sigma(raw, sigma0))
+        problem = Problem(log, base, free, residual, lanes, progress)
+        again = run_start(problem, theta)
+        theta, status, message = again.theta, again.status, again.message
+    return Solution(theta, list(free), residual, problem, results, status, message,
+                    time.monotonic() - start_time)

@@ -1,0 +1,145 @@
+"""Statistics at the optimum: intervals, correlation and what the log cannot identify.
+
+Intervals come from the Jacobian J of the weighted residual at the optimum (optimizer
+coordinates) and the residual variance s^2 = SSR / (n - p): cov = s^2 (J^T J)^-1, times an
+inflation for correlated residuals. White measurement noise gives uncorrelated residuals; a
+model that cannot reproduce the log exactly leaves a residual that is correlated from sample
+to sample, and then n samples carry far less than n independent pieces of information. With
+rho the largest lag-1 autocorrelation of a channel's residual, the variance is multiplied by
+(1 + rho) / (1 - rho) (the long-run variance of an AR(1) error; 1 for white residuals). A
+logarithmic coordinate gives the interval exp(theta +- 1.96 sd), asymmetric in the value.
+
+A parameter is reported as *not identifiable* when (any of):
+
+* its Jacobian column is below ``NULL_COLUMN`` of the largest (the log does not depend on it:
+  e.g. the floor's stiffness in a log that never touches the floor);
+* it takes part (weight > 0.5) in a singular direction whose singular value is below
+  ``SINGULAR`` of the largest (it trades off exactly against others);
+* its interval is wider than its range, or for a logarithmic coordinate spans more than a
+  factor ``WIDE_FACTOR`` (the log bounds it only loosely).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+NULL_COLUMN = 1e-6
+SINGULAR = 1e-6
+WIDE_FACTOR = 10.0
+Z95 = 1.959963984540054
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One parameter's estimate (SI units of the parameter).
+
+    Attributes
+    ----------
+    name : str
+    value : float
+        Fitted value (the scenario's value when not identifiable).
+    low, high : float
+        95 % interval (NaN when not identifiable).
+    start : float
+        The scenario's value.
+    identifiable : bool
+    reason : str
+        Why not identifiable ('' otherwise).
+    """
+
+    name: str
+    value: float
+    low: float
+    high: float
+    start: float
+    identifiable: bool
+    reason: str = ""
+
+
+def lag1(r: np.ndarray) -> float:
+    """Lag-1 autocorrelation of a residual series (0 for fewer than 3 samples)."""
+    if len(r) < 3:
+        return 0.0
+    r = r - r.mean()
+    den = float(r @ r)
+    return float(r[1:] @ r[:-1]) / den if den > 0 else 0.0
+
+
+def inflation(residual: np.ndarray, channels: int) -> tuple[float, float]:
+    """(variance factor, largest lag-1 autocorrelation) of a weighted residual made of
+    ``channels`` equal blocks."""
+    blocks = np.split(residual, channels)
+    rho = max(0.0, max(lag1(b) for b in blocks))
+    rho = min(rho, 0.999)
+    return (1 + rho) / (1 - rho), rho
+
+
+def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, channels: int):
+    """Covariance and identifiability at the optimum.
+
+    Parameters
+    ----------
+    J : ndarray, shape (n, p)
+        Jacobian of the weighted residual (optimizer coordinates).
+    residual : ndarray, shape (n,)
+        Weighted residual at the optimum.
+    free : sequence of FreeParameter
+    theta : ndarray, shape (p,)
+    channels : int
+        Channels the residual is made of (equal blocks).
+
+    Returns
+    -------
+    dict
+        ``cov`` (p, p) in optimizer coordinates (NaN rows for unidentifiable ones),
+        ``correlation`` (p, p), ``unidentifiable`` {index: reason}, ``s2``, ``factor``,
+        ``rho``, ``singular`` (singular values, largest first), ``column_norms``.
+    """
+    n, p = J.shape
+    norms = np.linalg.norm(J, axis=0)
+    bad: dict[int, str] = {}
+    top = norms.max() if p else 0.0
+    for j in range(p):
+        if not np.isfinite(norms[j]) or norms[j] <= NULL_COLUMN * max(top, 1e-300):
+            bad[j] = "the log does not depend on it (its Jacobian column is zero)"
+    ok = [j for j in range(p) if j not in bad]
+    s2 = float(residual @ residual) / max(n - len(ok), 1)
+    factor, rho = inflation(residual, channels)
+    singular = np.zeros(0)
+    cov = np.full((p, p), np.nan)
+    if ok:
+        Jo = J[:, ok]
+        scale = np.linalg.norm(Jo, axis=0)
+        U, s, Vt = np.linalg.svd(Jo / scale, full_matrices=False)
+        singular = s
+        for k in np.flatnonzero(s < SINGULAR * s[0]):
+            for i in np.flatnonzero(np.abs(Vt[k]) > 0.5):
+                bad.setdefault(ok[i], "it trades off against others: the log fixes only a "
+                                      "combination of them (a singular value "
+                                      f"{s[k] / s[0]:.1e} of the largest)")
+        good = [j for j in ok if j not in bad]
+        if good:
+            Jg = J[:, good]
+            sc = np.linalg.norm(Jg, axis=0)
+            inv = np.linalg.pinv((Jg / sc).T @ (Jg / sc)) / np.outer(sc, sc)
+            cov[np.ix_(good, good)] = s2 * factor * inv
+    for j, f in enumerate(free):
+        if j in bad or not np.isfinite(cov[j, j]):
+            continue
+        sd = math.sqrt(max(cov[j, j], 0.0))
+        lo, hi = f.to_value(theta[j] - Z95 * sd), f.to_value(theta[j] + Z95 * sd)
+        if f.log and hi / lo > WIDE_FACTOR ** 2:
+            bad[j] = (f"the log bounds it only loosely (95 % interval {lo:.3g} .. {hi:.3g}, more "
+                      f"than a factor {WIDE_FACTOR:g} either way)")
+        elif not f.log and math.isfinite(f.high - f.low) and hi - lo > f.high - f.low:
+            bad[j] = f"its 95 % interval ({lo:.3g} .. {hi:.3g}) is wider than its range"
+    sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    for j in bad:
+        corr[j, :] = corr[:, j] = np.nan
+    return {"cov": cov, "correlation": corr, "unidentifiable": bad, "s2": s2, "factor": factor,
+            "rho": rho, "singular": singular, "column_norms": norms}
