@@ -83,6 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "left out of the fit and predicted (0.2)")
     parser.add_argument("--starts", type=int, default=4, help="multi-start: starting points (4)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random starts (0)")
+    parser.add_argument("--max-evaluations", type=int, default=60, help="objective evaluations per "
+                        "least-squares run (60); a run stopped there has not converged")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="threads for the model runs (all cores)")
     parser.add_argument("--period", type=float, default=None, help="physics period [s] (the scenario's)")
     parser.add_argument("--namespace", default="", help="namespace of the topics (e.g. /robot1)")
@@ -117,15 +119,16 @@ def main(argv: list[str] | None = None) -> int:
         from vibro_ros.model.geometry import rest_geometry
         free = parse_free(args.fit, scenario.params)
         period = physics_period(args.period, scenario)
-        if args.starts < 1 or args.jobs < 1:
-            raise ConfigError(f"--starts and --jobs must be >= 1, got {args.starts}, {args.jobs}")
+        if min(args.starts, args.jobs, args.max_evaluations) < 1:
+            raise ConfigError(f"--starts, --jobs and --max-evaluations must be >= 1, got "
+                              f"{args.starts}, {args.jobs}, {args.max_evaluations}")
         for path, option in ((out, "--out"), (json_path, "--out (.json)"), (png_path, "--out (.png)")):
             check_writable(path, option)
         log = read_log(args.bag, rest_height=rest_geometry(scenario.params).h, namespace=args.namespace,
                        odom=args.odom, wrench=args.wrench,
                        command_timeout=scenario.settings.command_timeout, origin=args.origin)
         options = FitOptions(holdout=args.holdout, period=period, jobs=args.jobs, starts=args.starts,
-                             seed=args.seed)
+                             seed=args.seed, max_evaluations=args.max_evaluations)
         from vibro_ros.fit.solve import check_log
         check_log(log, scenario.params, free, log.split_time(args.holdout))
         if args.scheduler:

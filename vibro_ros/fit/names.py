@@ -35,6 +35,9 @@ _EXCITATION_RANGE = {"amplitude": (-math.inf, math.inf), "offset": (-math.inf, m
                      "phase": (-2 * math.pi, 4 * math.pi)}
 
 
+SEARCH_FACTOR = 10.0   # a logarithmic coordinate is searched within this factor of its start
+
+
 @dataclass(frozen=True)
 class FreeParameter:
     """One fitted parameter.
@@ -47,29 +50,34 @@ class FreeParameter:
         Its range (SI units of the parameter).
     log : bool
         Fitted as ln(value) (positive ranges) instead of the value.
+    box : tuple of float
+        The search box in the optimizer's coordinate: the range, and for a logarithmic
+        coordinate within a factor SEARCH_FACTOR of the start (a real robot's parameter a
+        factor of ten off the scenario's is a different robot; a step that far also takes the
+        model where it needs thousands of sub-steps per period).
+    ratio_of : str
+        For ``mu_k`` fitted together with ``mu_s``: the coordinate is ln(mu_k / mu_s) <= 0, so
+        that every candidate keeps mu_k <= mu_s as the model requires ('' otherwise).
     """
 
     name: str
     low: float
     high: float
     log: bool
+    box: tuple = (-math.inf, math.inf)
+    ratio_of: str = ""
 
     def to_theta(self, value: float) -> float:
-        """The optimizer's coordinate of a value."""
+        """The coordinate of a value (of the ratio for ``ratio_of``)."""
         return math.log(value) if self.log else value
 
     def to_value(self, theta: float) -> float:
-        """The value of an optimizer coordinate."""
+        """The value of a coordinate (of the ratio for ``ratio_of``)."""
         return math.exp(theta) if self.log else theta
 
     def theta_bounds(self) -> tuple[float, float]:
-        """Bounds in the optimizer's coordinate (open ends nudged inside)."""
-        if self.log:
-            return (-math.inf, math.log(self.high) if math.isfinite(self.high) else math.inf)
-        span = self.high - self.low if math.isfinite(self.high - self.low) else 1.0
-        eps = 1e-9 * span
-        return (self.low + eps if math.isfinite(self.low) else self.low,
-                self.high - eps if math.isfinite(self.high) else self.high)
+        """The search box in the optimizer's coordinate."""
+        return self.box
 
 
 def value_of(p: Params, name: str) -> float:
@@ -78,6 +86,15 @@ def value_of(p: Params, name: str) -> float:
         return float(getattr(p, name))
     key = EXCITATION_NAMES[name][0]
     return float(params_to_flat(p)[key])
+
+
+def _box(low: float, high: float, log: bool, start: float) -> tuple[float, float]:
+    if log:
+        c, w = math.log(start), math.log(SEARCH_FACTOR)
+        return (c - w, min(c + w, math.log(high)) if math.isfinite(high) else c + w)
+    span = high - low if math.isfinite(high - low) else 1.0
+    eps = 1e-9 * span
+    return (low + eps if math.isfinite(low) else low, high - eps if math.isfinite(high) else high)
 
 
 def parse_free(spec: str | Sequence[str], base: Params) -> tuple[FreeParameter, ...]:
@@ -104,24 +121,52 @@ def parse_free(spec: str | Sequence[str], base: Params) -> tuple[FreeParameter, 
             low, high, _inclusive, _what = SCALAR_RANGES[name]
         else:
             low, high = _EXCITATION_RANGE[name.rsplit("_", 1)[-1]]
-        log = low == 0.0 and high == math.inf and value_of(base, name) > 0.0
-        out.append(FreeParameter(name, low, high, log))
+        start = value_of(base, name)
+        log = low == 0.0 and high == math.inf and start > 0.0
+        if name == "mu_k" and "mu_s" in names:
+            ratio = start / base.mu_s
+            c, w = math.log(ratio), math.log(SEARCH_FACTOR)
+            out.append(FreeParameter(name, low, high, True, (c - w, 0.0), "mu_s"))
+            continue
+        out.append(FreeParameter(name, low, high, log, _box(low, high, log, start)))
     return tuple(out)
+
+
+def transform(free: Sequence[FreeParameter]) -> np.ndarray:
+    """A with phi = A @ theta, phi_j the coordinate of parameter j's *value* (ln mu_k =
+    ln mu_s + ln(mu_k/mu_s) for a ratio coordinate; identity otherwise)."""
+    A = np.eye(len(free))
+    names = [f.name for f in free]
+    for j, f in enumerate(free):
+        if f.ratio_of:
+            A[j, names.index(f.ratio_of)] = 1.0
+    return A
+
+
+def theta_of(base: Params, free: Sequence[FreeParameter]) -> np.ndarray:
+    """The optimizer's coordinates of ``base``'s values."""
+    phi = np.array([f.to_theta(value_of(base, f.name)) for f in free])
+    return np.linalg.solve(transform(free), phi)
+
+
+def values_of(free: Sequence[FreeParameter], theta: np.ndarray) -> list[float]:
+    """The parameters' values at ``theta``."""
+    phi = transform(free) @ np.asarray(theta, dtype=float)
+    return [f.to_value(float(v)) for f, v in zip(free, phi)]
 
 
 def candidate(base: Params, free: Sequence[FreeParameter], theta: np.ndarray) -> Params:
     """``base`` with the free parameters at ``theta`` (optimizer coordinates).
 
-    mu_k is held at or below mu_s (the model requires it): a candidate with mu_k > mu_s takes
-    mu_k = mu_s. Raises ConfigError for a candidate the model refuses otherwise.
+    Raises ConfigError for a candidate the model refuses.
     """
     scalars: dict[str, float] = {}
     excitation: dict[str, float] = {}
-    for f, th in zip(free, theta):
-        v = f.to_value(float(th))
+    for f, v in zip(free, values_of(free, theta)):
         (scalars if f.name in SCALAR_RANGES else excitation)[f.name] = v
-    if "mu_k" in scalars or "mu_s" in scalars:
-        mu_s = scalars.get("mu_s", base.mu_s)
-        scalars["mu_k"] = min(scalars.get("mu_k", base.mu_k), mu_s)
+    if "mu_s" in scalars and "mu_k" not in scalars:
+        scalars["mu_k"] = min(base.mu_k, scalars["mu_s"])   # mu_s fitted alone pulls mu_k down
+    if "mu_k" in scalars and "mu_s" not in scalars:
+        scalars["mu_k"] = min(scalars["mu_k"], base.mu_s)
     p = params_from_flat(scalars, base) if scalars else base
     return p.with_excitation(**excitation) if excitation else p

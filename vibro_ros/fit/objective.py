@@ -29,6 +29,9 @@ from vibro_ros.fit.log import CHANNELS, MotionLog
 from vibro_ros.model import Params, Stepper
 
 FAILED = 1.0e3   # weighted residual of a candidate the model cannot run (per sample)
+# A candidate needing more RK4 sub-steps per period is not run (counted as failed): far
+# from any robot the log came from, and it would take that many times a lane's time.
+MAX_SUBSTEPS = 16
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,9 @@ def simulate(params: Params, log: MotionLog, period: float, t_end: float | None 
     nan = np.full(len(log), np.nan)
     try:
         st = Stepper(params, period)
+        if st.substeps > MAX_SUBSTEPS:
+            return Motion(nan, nan, nan, nan, f"needs {st.substeps} sub-steps per period "
+                          f"(more than {MAX_SUBSTEPS}): too stiff a candidate")
         chunk = st.advance(n, log.commands.forces(period, n))
     except VibroError as exc:
         return Motion(nan, nan, nan, nan, f"{type(exc).__name__}: {exc}")

@@ -11,31 +11,56 @@ from typing import Callable, Sequence
 import numpy as np
 
 from vibro_ros.fit.log import CHANNELS, MotionLog
-from vibro_ros.fit.names import FreeParameter, candidate, value_of
-from vibro_ros.fit.objective import Lanes, simulate
+from vibro_ros.fit.names import FreeParameter, candidate, parse_free, theta_of, transform, value_of, values_of
+from vibro_ros.fit.objective import simulate
 from vibro_ros.fit.report import FitReport, HeldOut
 from vibro_ros.fit.solve import check_log, solve
-from vibro_ros.fit.stats import Estimate, analyse
+from vibro_ros.fit.stats import Z95, Estimate, analyse
 from vibro_ros.model import Params
 
 
 @dataclass(frozen=True)
 class FitOptions:
-    """How to fit: held-out fraction, physics period [s], threads, starts, seed."""
+    """How to fit: held-out fraction, physics period [s], threads, starts, seed, and the most
+    objective evaluations per least-squares run (a run stopped there has not converged)."""
 
     holdout: float = 0.2
     period: float = 1e-3
     jobs: int = 2
     starts: int = 4
     seed: int = 0
+    max_evaluations: int = 60
 
 
-def _stats(solution, log: MotionLog, base: Params, free: Sequence[FreeParameter]):
+MAX_REFITS = 2
+
+
+def null_columns(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.ndarray,
+                 t_end: float, period: float, jobs: int) -> dict:
+    """{index: reason} of the parameters whose Jacobian column is zero at the start."""
+    from vibro_ros.fit.objective import Lanes, Residual, initial_sigma
+    from vibro_ros.fit.solve import Problem, bounds_of
+    from vibro_ros.fit.stats import NULL_COLUMN
+    lanes = Lanes(log, period, jobs, t_end)
+    try:
+        problem = Problem(log, base, free, Residual(mask, initial_sigma(log, mask)), lanes)
+        J = problem.jac(theta_of(base, free), bounds_of(free)) @ np.linalg.inv(transform(free))
+    finally:
+        lanes.close()
+    norms = np.linalg.norm(J, axis=0)
+    top = max(float(norms.max()), 1e-300)
+    return {j: "the log does not depend on it (its Jacobian column is zero)"
+            for j in range(len(free)) if not np.isfinite(norms[j]) or norms[j] <= NULL_COLUMN * top}
+
+
+def _stats(solution, free: Sequence[FreeParameter]):
+    """Statistics in the parameters' own coordinates phi = A theta (names.transform)."""
     problem = solution.problem
     bounds = (np.array([f.theta_bounds()[0] for f in free]), np.array([f.theta_bounds()[1] for f in free]))
-    J = problem.jac(solution.theta, bounds)
+    A = transform(free)
+    J = problem.jac(solution.theta, bounds) @ np.linalg.inv(A)
     r = problem.fun(solution.theta)
-    return analyse(J, r, free, solution.theta, len(CHANNELS)), r
+    return analyse(J, r, free, A @ solution.theta, len(CHANNELS)), r
 
 
 def held_out(log: MotionLog, fitted: Params, t_split: float, period: float) -> HeldOut:
@@ -61,6 +86,11 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
         *, client=None, progress: Callable[[str], None] | None = None) -> FitReport:
     """Fit ``free`` to ``log`` starting from ``base`` (the scenario).
 
+    The parameters whose Jacobian column is zero at the start are set aside first (the log
+    does not depend on them); after each fit the statistics may find more that the log cannot
+    identify, which go back to the scenario's value while the others are refitted from where
+    they are (at most MAX_REFITS times).
+
     Raises
     ------
     vibro_ros.exceptions.ConfigError
@@ -68,61 +98,94 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
     """
     start = time.monotonic()
     free = list(free)
+    names = [f.name for f in free]
     t_split = log.split_time(options.holdout)
     mask = check_log(log, base, free, t_split)
     kw = dict(t_end=t_split, period=options.period, jobs=options.jobs, seed=options.seed,
-              client=client, progress=progress)
-    solution = solve(log, base, free, mask, starts=options.starts, **kw)
-    st, r = _stats(solution, log, base, free)
-    dropped = dict(st["unidentifiable"])
-    runs = solution.problem.lanes.runs
-    first = solution
-    if dropped and len(dropped) < len(free):
-        # Refit without them, from where the others are, the dropped ones at the scenario's value.
-        keep = [j for j in range(len(free)) if j not in dropped]
-        free2 = [free[j] for j in keep]
-        solution.problem.lanes.close()
-        solution = solve(log, base, free2, mask, starts=1, points=[solution.theta[keep]], **kw)
-        st2, r = _stats(solution, log, base, free2)
+              client=client, progress=progress, max_evaluations=options.max_evaluations)
+    dropped = {names[j]: reason for j, reason in null_columns(log, base, free, mask, t_split,
+                                                              options.period, options.jobs).items()}
+    current, runs, first, solution, st, r, active = base, len(free) + 1, None, None, None, None, []
+    for attempt in range(MAX_REFITS + 1):
+        active = [n for n in names if n not in dropped]
+        if not active:
+            break
+        fa = list(parse_free(active, current))
+        if first is None:
+            solution = solve(log, current, fa, mask, starts=options.starts, **kw)
+            first = solution
+        else:
+            solution = solve(log, current, fa, mask, starts=1, points=[theta_of(current, fa)], **kw)
+        st, r = _stats(solution, fa)
         runs += solution.problem.lanes.runs
-        for j2, reason in st2["unidentifiable"].items():
-            dropped.setdefault(keep[j2], reason)
-        p = len(free)
-        cov, corr = np.full((p, p), np.nan), np.full((p, p), np.nan)
-        cov[np.ix_(keep, keep)], corr[np.ix_(keep, keep)] = st2["cov"], st2["correlation"]
-        theta = first.theta.copy()
-        theta[keep] = solution.theta
-        st = {**st2, "cov": cov, "correlation": corr, "column_norms": st["column_norms"]}
-    else:
-        theta = solution.theta
-        runs = solution.problem.lanes.runs
-    solution.problem.lanes.close()
+        solution.problem.lanes.close()
+        current = candidate(current, fa, solution.theta)
+        newly = {active[j]: reason for j, reason in st["unidentifiable"].items()}
+        if not newly or attempt == MAX_REFITS:
+            dropped.update(newly)
+            break
+        dropped.update(newly)
+        current = _with_values(current, {n: value_of(base, n) for n in newly}, base)
     # Unidentifiable parameters keep the scenario's value: no made-up number.
-    values = [value_of(base, f.name) if j in dropped else f.to_value(theta[j]) for j, f in enumerate(free)]
-    fitted = candidate(base, free, np.array([f.to_theta(v) for f, v in zip(free, values)]))
+    fitted = _with_values(current, {n: value_of(base, n) for n in dropped}, base)
+    p = len(free)
+    corr = np.full((p, p), np.nan)
     estimates = []
+    fa = list(parse_free(active, current)) if active else []
     for j, f in enumerate(free):
-        if j in dropped:
-            estimates.append(Estimate(f.name, values[j], math.nan, math.nan, value_of(base, f.name),
-                                      False, dropped[j]))
+        start_value = value_of(base, f.name)
+        if f.name in dropped:
+            estimates.append(Estimate(f.name, start_value, math.nan, math.nan, start_value, False,
+                                      dropped[f.name]))
             continue
-        sd = math.sqrt(max(st["cov"][j, j], 0.0))
-        estimates.append(Estimate(f.name, value_of(fitted, f.name), f.to_value(theta[j] - 1.959963984540054 * sd),
-                                  f.to_value(theta[j] + 1.959963984540054 * sd), value_of(base, f.name), True))
-    raw = solution.residual.raw(log, simulate(fitted, log, options.period, t_split))
-    rms = {c: float(np.sqrt(np.mean(v ** 2))) for c, v in raw.items()}
-    at_bound = [f.name for j, f in enumerate(free) if j not in dropped and
-                not (f.theta_bounds()[0] + 1e-9 < theta[j] < f.theta_bounds()[1] - 1e-9)]
-    converged = solution.converged and not at_bound
-    message = solution.message if solution.converged else f"not converged: {solution.message}"
+        k = active.index(f.name)
+        sd = math.sqrt(max(st["cov"][k, k], 0.0))
+        g = fa[k]
+        phi = g.to_theta(value_of(fitted, f.name))
+        estimates.append(Estimate(f.name, value_of(fitted, f.name), g.to_value(phi - Z95 * sd),
+                                  g.to_value(phi + Z95 * sd), start_value, True))
+        for i, n in enumerate(active):
+            if n not in dropped:
+                corr[j, names.index(n)] = st["correlation"][k, i]
+    raw = (solution.residual if solution else None)
+    sim = simulate(fitted, log, options.period, t_split)
+    if raw is None:   # nothing was fitted: score the scenario itself
+        from vibro_ros.fit.objective import Residual, initial_sigma
+        raw = Residual(mask, initial_sigma(log, mask))
+    rms = {c: float(np.sqrt(np.mean(v ** 2))) for c, v in raw.raw(log, sim).items()}
+    at_bound = []
+    if solution is not None and active:
+        at_bound = [g.name for g, t in zip(fa, theta_of(current, fa))
+                    if not (g.theta_bounds()[0] + 1e-6 < t < g.theta_bounds()[1] - 1e-6)
+                    and g.name not in dropped]
+    converged = bool(solution is not None and solution.converged and not at_bound)
+    message = "" if solution is None else (solution.message if solution.converged
+                                           else f"not converged: {solution.message}")
     if at_bound:
-        message = f"not converged: {', '.join(at_bound)} at the end of its range"
+        message = (f"not converged: {', '.join(at_bound)} at the edge of the search box "
+                   "(its range, or a factor 10 from the scenario's value)")
+    if len(dropped) == len(free):
+        converged, message = False, "not converged: the log identifies none of the fitted parameters"
+    cost = float(0.5 * r @ r) if r is not None else math.nan
     return FitReport(
-        source=log.source, notes=log.notes, free=[f.name for f in free], estimates=estimates,
-        correlation=st["correlation"], cost=float(0.5 * r @ r), rms=rms, sigma=dict(solution.residual.sigma),
-        samples=int(mask.sum()), inflation=float(st["factor"]), rho=float(st["rho"]),
-        singular=[float(s) for s in st["singular"]], converged=bool(converged), message=message,
-        starts=[{"start": [f.to_value(t) for f, t in zip(free, s.theta0)], "cost": s.cost,
-                 "converged": s.converged} for s in first.starts],
+        source=log.source, notes=log.notes, free=names, estimates=estimates, correlation=corr,
+        cost=cost, rms=rms, sigma=dict(raw.sigma), samples=int(mask.sum()),
+        inflation=float(st["factor"]) if st else math.nan, rho=float(st["rho"]) if st else math.nan,
+        singular=[float(s) for s in st["singular"]] if st else [], converged=converged, message=message,
+        starts=[] if first is None else [
+            {"start": dict(zip([g.name for g in first.free], values_of(first.free, s.theta0))),
+             "end": dict(zip([g.name for g in first.free], values_of(first.free, s.theta))),
+             "cost": s.cost, "converged": s.converged} for s in first.starts],
         held_out=held_out(log, fitted, t_split, options.period), params=fitted, base=base,
         runs=runs, wall=time.monotonic() - start, period=options.period)
+
+
+def _with_values(p: Params, values: dict, base: Params) -> Params:
+    """``p`` with some fittable names set to exactly these values (mu_k kept <= mu_s)."""
+    from vibro_ros.model.params import SCALAR_RANGES
+    scalars = {k: v for k, v in values.items() if k in SCALAR_RANGES}
+    excitation = {k: v for k, v in values.items() if k not in SCALAR_RANGES}
+    if "mu_s" in scalars or "mu_k" in scalars:
+        scalars["mu_k"] = min(scalars.get("mu_k", p.mu_k), scalars.get("mu_s", p.mu_s))
+    q = p.replace(**scalars) if scalars else p
+    return q.with_excitation(**excitation) if excitation else q

@@ -30,7 +30,7 @@ import numpy as np
 
 from vibro_ros.exceptions import ConfigError, VibroError
 from vibro_ros.fit.log import CHANNELS, MotionLog
-from vibro_ros.fit.names import FreeParameter, candidate, value_of
+from vibro_ros.fit.names import FreeParameter, candidate, theta_of
 from vibro_ros.fit.objective import Lanes, Residual, initial_sigma, rms_sigma
 from vibro_ros.model import Params
 
@@ -38,6 +38,9 @@ FD_STEP = 1e-4          # finite-difference step in the optimizer's coordinates 
 START_SPREAD = math.log(1.5)   # random starts: within a factor 1.5 of the scenario's value
 MIN_PERIODS = 4         # the fitted part must span this many excitation periods
 MIN_SAMPLES_PER_PARAMETER = 20
+# Convergence: a step below 1e-6 of the coordinates (relative, for logarithms: far inside any
+# interval a log of seconds gives) or a cost change below 1e-8 of the cost.
+XTOL, FTOL = 1e-6, 1e-8
 
 
 @dataclass
@@ -131,10 +134,6 @@ def bounds_of(free: Sequence[FreeParameter]) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lo), np.array(hi)
 
 
-def theta_of(base: Params, free: Sequence[FreeParameter]) -> np.ndarray:
-    return np.array([f.to_theta(value_of(base, f.name)) for f in free])
-
-
 def start_points(base: Params, free: Sequence[FreeParameter], starts: int, seed: int) -> list[np.ndarray]:
     """The scenario's point and ``starts - 1`` random ones around it (a factor 1.5 for
     logarithmic coordinates, 10 % of the value or of the range otherwise), inside the bounds."""
@@ -160,17 +159,17 @@ def run_start(problem: Problem, theta0: np.ndarray, max_nfev: int = 60) -> Start
     bounds = bounds_of(problem.free)
     theta0 = np.clip(theta0, *bounds)
     res = least_squares(problem.fun, theta0, jac=lambda th: problem.jac(th, bounds), bounds=bounds,
-                        method="trf", x_scale=1.0, xtol=1e-8, ftol=1e-10, gtol=1e-10,
+                        method="trf", x_scale=1.0, xtol=XTOL, ftol=FTOL, gtol=1e-10,
                         max_nfev=max_nfev)
     return StartResult(theta0, res.x, float(res.cost), int(res.status), str(res.message), int(res.nfev))
 
 
 def remote_start(log: MotionLog, base: Params, free, residual: Residual, period: float,
-                 t_end: float, theta0: np.ndarray, jobs: int = 1) -> StartResult:
+                 t_end: float, theta0: np.ndarray, jobs: int = 1, max_nfev: int = 60) -> StartResult:
     """One start as a Dask task (its own lanes on the worker)."""
     lanes = Lanes(log, period, jobs, t_end)
     try:
-        return run_start(Problem(log, base, free, residual, lanes), theta0)
+        return run_start(Problem(log, base, free, residual, lanes), theta0, max_nfev)
     finally:
         lanes.close()
 
@@ -208,8 +207,8 @@ class Solution:
 
 def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.ndarray, *,
           t_end: float, period: float = 1e-3, jobs: int = 2, starts: int = 4, seed: int = 0,
-          client=None, progress: Callable[[str], None] | None = None, rounds: int = 2,
-          points: Sequence[np.ndarray] | None = None) -> Solution:
+          client=None, progress: Callable[[str], None] | None = None, rounds: int = 1,
+          points: Sequence[np.ndarray] | None = None, max_evaluations: int = 60) -> Solution:
     """Multi-start weighted least squares with ``rounds`` reweighting rounds (``points``:
     the starts, default :func:`start_points`).
 
@@ -226,21 +225,21 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.
     points = list(points) if points is not None else start_points(base, free, starts, seed)
     if client is not None:
         futures = [client.submit(remote_start, log, base, list(free), residual, period, t_end, th, 1,
-                                 pure=False) for th in points]
+                                 max_evaluations, pure=False) for th in points]
         results = client.gather(futures)
     else:
         results = []
         for k, th in enumerate(points):
             if progress:
                 progress(f"start {k + 1}/{len(points)}")
-            results.append(run_start(problem, th))
+            results.append(run_start(problem, th, max_evaluations))
     best = min(results, key=lambda r: r.cost if math.isfinite(r.cost) else math.inf)
     theta, status, message = best.theta, best.status, best.message
     for _ in range(rounds):
         raw = residual.raw(log, lanes([candidate(base, free, theta)])[0])
         residual = Residual(mask, rms_sigma(raw, sigma0))
         problem = Problem(log, base, free, residual, lanes, progress)
-        again = run_start(problem, theta)
+        again = run_start(problem, theta, max_evaluations)
         theta, status, message = again.theta, again.status, again.message
     return Solution(theta, list(free), residual, problem, results, status, message,
                     time.monotonic() - start_time)

@@ -1,0 +1,64 @@
+"""Fits of synthetic logs made by the model with measurement noise: the quick subset of the
+campaign (``python -m vibro_ros.fit.campaign`` runs the full 10 + 3, docs/fitting.md).
+
+Each asserts what a user relies on: the true values inside the 95 % intervals, the floor's
+stiffness reported as not identifiable from a gait that never touches the floor (instead of
+a made-up value), the held-out average speed predicted within 2 %."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vibro_ros.fit.campaign import SPEED_LIMIT, Case, cases, run_case
+from vibro_ros.fit.names import parse_free
+from vibro_ros.fit.pipeline import FitOptions, fit
+from vibro_ros.fit.synth import NO_NOISE, model_log
+from vibro_ros.model import Params
+
+QUICK = FitOptions(starts=1)
+
+
+def test_a_random_set_is_recovered_within_its_intervals():
+    case = cases(1, 0, seed=2026)[0]
+    row = run_case(case, 8.0, options=QUICK)
+    assert row["converged"]
+    assert row["inside"] and all(row["inside"].values()), row["values"]
+    assert row["unidentifiable"] == ["ground_stiffness"]
+    assert abs(row["speed_error"]) <= SPEED_LIMIT
+
+
+def test_a_parameter_the_log_cannot_see_gets_no_value():
+    log = model_log(Params().replace(k2=2.8e4), 6.0, seed=5)
+    base = Params()
+    rep = fit(log, base, parse_free("k2,ground_damping", base), QUICK)
+    ground = next(e for e in rep.estimates if e.name == "ground_damping")
+    assert not ground.identifiable and "does not depend on it" in ground.reason
+    assert ground.value == base.ground_damping and math.isnan(ground.low)
+    assert rep.params.ground_damping == base.ground_damping
+    assert np.isnan(rep.correlation[1]).all()
+    k2 = next(e for e in rep.estimates if e.name == "k2")
+    assert k2.identifiable and k2.low <= 2.8e4 <= k2.high and rep.converged
+
+
+def test_nothing_identifiable_is_not_converged():
+    log = model_log(Params(), 4.0, seed=1)
+    rep = fit(log, Params(), parse_free("ground_stiffness", Params()), QUICK)
+    assert not rep.converged and "identifies none" in rep.message
+
+
+def test_noise_free_logs_give_the_exact_values():
+    truth = Params().replace(c2=55.0, mu_k=0.45)
+    rep = fit(model_log(truth, 5.0, noise=NO_NOISE), Params(), parse_free("c2,mu_k", Params()), QUICK)
+    assert rep.converged
+    assert [e.value for e in rep.estimates] == pytest.approx([55.0, 0.45], rel=1e-6)
+    assert rep.rms["vx"] < 1e-7
+
+
+def test_a_model_error_still_predicts_the_held_out_speed():
+    # Feet 2 % heavier than the fit knows (held at the scenario's 1 kg).
+    p = cases(0, 1, seed=2026)[0]
+    row = run_case(Case("error", p.truth, p.generator, "model error"), 8.0, options=QUICK)
+    assert row["converged"] and abs(row["speed_error"]) <= SPEED_LIMIT
