@@ -153,14 +153,20 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
         from vibro_ros.fit.objective import Residual, initial_sigma
         raw = Residual(mask, initial_sigma(log, mask))
     rms = {c: float(np.sqrt(np.mean(v ** 2))) for c, v in raw.raw(log, sim).items()}
-    at_bound = []
+    at_bound, at_limit = [], []
     if solution is not None and active:
-        at_bound = [g.name for g, t in zip(fa, theta_of(current, fa))
-                    if not (g.theta_bounds()[0] + 1e-6 < t < g.theta_bounds()[1] - 1e-6)
-                    and g.name not in dropped]
+        for g, t in zip(fa, theta_of(current, fa)):
+            lo, hi = g.theta_bounds()
+            if g.ratio_of and t >= hi - 1e-6:
+                at_limit.append(g.name)   # mu_k = mu_s: the model's own limit, a valid answer
+            elif not lo + 1e-6 < t < hi - 1e-6:
+                at_bound.append(g.name)
     converged = bool(solution is not None and solution.converged and not at_bound)
     message = "" if solution is None else (solution.message if solution.converged
                                            else f"not converged: {solution.message}")
+    if at_limit:
+        message += ("; mu_k reached its limit mu_s (the log shows no difference between static "
+                    "and kinetic friction; its interval is one-sided there)")
     if at_bound:
         message = (f"not converged: {', '.join(at_bound)} at the edge of the search box "
                    "(its range, or a factor 10 from the scenario's value)")
