@@ -1,5 +1,6 @@
 """vibro-optimize: bounds input, the vectorized objective, constraints, saved scenario."""
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -14,7 +15,8 @@ from hypothesis import strategies as st
 from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.batch import BatchStepper
-from vibro_ros.model.params import AxisExcitation, Excitation, Params, force_limit
+from vibro_ros.model.params import (EXCITATION_RANGES, SCALAR_RANGES, AxisExcitation, Excitation,
+                                    Params, force_limit)
 from vibro_ros.optimize import (DETACHED, INVALID, Bound, Objective, base_value, main, optimize,
                                 parse_bound, scenario_document)
 
@@ -75,7 +77,7 @@ def test_optimize_beats_the_base_within_the_budget():
 def test_cli_saves_a_loadable_scenario(tmp_path, capsys):
     out = tmp_path / "best.yaml"
     rc = main([CONFIG, "-b", "omega=20:35", "--duration", "1.2", "--transient", "0.4",
-               "--popsize", "3", "--maxiter", "2", "--budget", "200", "--out", str(out), "--quiet"])
+               "--popsize", "3", "--maxiter", "2", "--budget", "200", "--output", str(out), "--quiet"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "optimum: omega = " in text and "gain" in text and "base scenario" in text
@@ -97,25 +99,33 @@ def positive(high: float):
     return floats(1e-300, high)
 
 
+def below(name: str) -> float:
+    """The largest value SCALAR_RANGES allows for ``name`` (its upper bound is excluded)."""
+    return math.nextafter(SCALAR_RANGES[name][1], 0.0)
+
+
 @st.composite
 def parameter_sets(draw) -> Params:
-    """Any valid Params, values spread over many decades (what the file must carry exactly)."""
-    m1, g = draw(positive(1e6)), draw(positive(1e3))
+    """Any valid Params, values spread over many decades up to the ranges' bounds (what the
+    file must carry exactly)."""
+    m1, g = draw(positive(below("m1"))), draw(positive(below("g")))
     phi10, phi20 = draw(floats(1e-3, 3.14)), draw(floats(1e-3, 3.14))
-    mu_s, l_db0 = draw(positive(10.0)), draw(positive(1e3))
+    mu_s, l_db0 = draw(positive(below("mu_s"))), draw(positive(below("l_db0")))
     half = force_limit(Params(m1=m1, g=g, excitation=Excitation())) / 2
 
     def axis():
-        return AxisExcitation(draw(floats(-half, half)), draw(floats(0.0, 1e4)),
-                              draw(floats(-1e3, 1e3)), draw(floats(-half, half)))
+        return AxisExcitation(draw(floats(-half, half)), draw(floats(*EXCITATION_RANGES["omega"])),
+                              draw(floats(*EXCITATION_RANGES["phase"])), draw(floats(-half, half)))
     values = dict(m1=m1, g=g, phi10=phi10, phi20=phi20, mu_s=mu_s,
                   mu_k=mu_s * draw(floats(1e-3, 1.0)), l_db0=l_db0,
                   body_clearance=l_db0 * math.sin(phi10) * draw(floats(1e-3, 0.999)),
-                  stop_min_ratio=draw(floats(1e-3, 0.999)), stop_max_ratio=draw(floats(1.001, 1e3)),
+                  stop_min_ratio=draw(floats(1e-3, 0.999)),
+                  stop_max_ratio=draw(floats(1.001, below("stop_max_ratio"))),
                   excitation=Excitation(axis(), axis()), allow_unstable=draw(st.booleans()),
-                  **{name: draw(floats(0.0, 1e9)) for name in ("k1", "k2", "c1", "c2",
-                     "stop_stiffness", "stop_damping", "ground_damping", "foot_mass")},
-                  ground_stiffness=draw(positive(1e12)))
+                  **{name: draw(floats(0.0, below(name))) for name in (
+                      "k1", "k2", "c1", "c2", "stop_stiffness", "stop_damping", "ground_damping",
+                      "foot_mass")},
+                  ground_stiffness=draw(positive(below("ground_stiffness"))))
     try:
         return Params(**values)
     except ConfigError:              # parallel legs, massless feet without a horizontal damper
@@ -128,6 +138,10 @@ def test_a_saved_scenario_loads_back_bit_for_bit(tmp_path_factory, params):
     """Property (seeded examples): whatever parameter set vibro-optimize saves, the scenario
     file reads back (as the sim node reads it) as exactly the same set, every float to the bit."""
     scenario = load_scenario(ROOT / CONFIG)
+    # max_force may not exceed the force limit of the body's weight (the sim refuses it).
+    limit = min(scenario.settings.max_force, force_limit(params))
+    scenario = dataclasses.replace(
+        scenario, settings=dataclasses.replace(scenario.settings, max_force=limit))
     path = tmp_path_factory.mktemp("saved") / "best.yaml"
     path.write_text(scenario_document(params, scenario, "property test"))
     loaded = load_scenario(path)
@@ -142,14 +156,14 @@ def test_a_saved_scenario_loads_back_bit_for_bit(tmp_path_factory, params):
 ])
 def test_cli_bad_input(tmp_path, capsys, args, match):
     with pytest.raises(SystemExit) as exc:
-        main([CONFIG, "--out", str(tmp_path / "o.yaml"), "--quiet", *args])
+        main([CONFIG, "--output", str(tmp_path / "o.yaml"), "--quiet", *args])
     assert exc.value.code == 2 and match in capsys.readouterr().err
 
 
 def optimize_process(tmp_path, *args):
     return subprocess.run([sys.executable, "-m", "vibro_ros.optimize", str(ROOT / CONFIG),
                            "--duration", "0.6", "--transient", "0.2", "--popsize", "2",
-                           "--maxiter", "1", "--quiet", "--out", "o.yaml", *args],
+                           "--maxiter", "1", "--quiet", "--output", "o.yaml", *args],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
 
 
@@ -193,7 +207,7 @@ def test_saved_scenario_applies_to_a_sim_in_a_namespace(tmp_path):
     (["-b", "omega=20:35", "--period", "0"], "--period must be a finite number"),
     (["-b", "omega=20:35", "--period", "nan"], "--period must be a finite number"),
     (["-b", "omega=20:35", "--popsize", "0"], "--popsize and --maxiter must be >= 1"),
-    (["-b", "omega=20:35", "--out", "missing/o.yaml"], "the directory 'missing' does not exist"),
+    (["-b", "omega=20:35", "--output", "missing/o.yaml"], "the directory 'missing' does not exist"),
     (["-b", "omega=" + "9" * 400 + ":1"], "too long for a number"),
 ])
 def test_bad_options_exit_2_before_the_search(tmp_path, args, match):

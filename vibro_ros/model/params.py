@@ -13,74 +13,9 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from vibro_ros.exceptions import ConfigError
-
-
-@dataclass(frozen=True)
-class AxisExcitation:
-    """One axis of the built-in periodic force: ``amplitude*sin(omega*t + phase) + offset``.
-
-    Attributes
-    ----------
-    amplitude : float
-        Amplitude [N].
-    omega : float
-        Angular frequency [rad/s], >= 0.
-    phase : float
-        Phase at t = 0 [rad].
-    offset : float
-        Constant part [N].
-    """
-
-    amplitude: float = 0.0
-    omega: float = 0.0
-    phase: float = 0.0
-    offset: float = 0.0
-
-    def force(self, t: float) -> float:
-        """The force at a time.
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-
-        Returns
-        -------
-        float
-            amplitude*sin(omega*t + phase) + offset [N].
-        """
-        return self.amplitude * math.sin(self.omega * t + self.phase) + self.offset
-
-
-@dataclass(frozen=True)
-class Excitation:
-    """The built-in generator F1 = (F1x, F1y) acting on the body (paper axes).
-
-    Attributes
-    ----------
-    x : AxisExcitation
-        The forward component F1x.
-    y : AxisExcitation
-        The upward component F1y.
-    """
-
-    x: AxisExcitation = field(default_factory=AxisExcitation)
-    y: AxisExcitation = field(default_factory=AxisExcitation)
-
-    def force(self, t: float) -> tuple[float, float]:
-        """The generator's force at a time.
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-
-        Returns
-        -------
-        tuple of float, shape (2,)
-            (F1x, F1y) [N], paper axes.
-        """
-        return self.x.force(t), self.y.force(t)
+from vibro_ros.model.exciter import (EXCITER_MODELS, AxisExcitation, Excitation, Unbalanced,
+                                     validate_unbalanced)
+from vibro_ros.model.ground import Ground, validate_ground, zones_from_flat
 
 
 PAPER_EXCITATION = Excitation(
@@ -128,7 +63,9 @@ class Params:
         The floor's compliant, unilateral contact with the body's bottom [N/m], [N*s/m]
         (Coulomb friction mu_s/mu_k, exact stick/slip).
     excitation : Excitation
-        The built-in periodic force on the body (the generator).
+        The built-in exciter on the body (the ideal generator or the unbalanced rotors).
+    ground : Ground
+        The ground's incline and friction zones (:mod:`vibro_ros.model.ground`).
     allow_unstable : bool
         Run even if the rest state is not stable (explicit override).
 
@@ -160,6 +97,7 @@ class Params:
     ground_stiffness: float = 1.0e7
     ground_damping: float = 5000.0
     excitation: Excitation = PAPER_EXCITATION
+    ground: Ground = field(default_factory=Ground)
     allow_unstable: bool = False
 
     def __post_init__(self) -> None:
@@ -219,28 +157,34 @@ class Params:
 
 
 # Allowed ranges, used by the validator and as ROS parameter descriptors.
-# (name, lower, upper, lower_inclusive, description)
+# name: (lower, upper, lower_inclusive, description); the upper bound is excluded. Every bound
+# is finite: far beyond any device, but where the model still integrates (a stiffness of 1e300
+# N/m or a mass of 1e300 kg would turn the state into inf/NaN).
 SCALAR_RANGES: dict[str, tuple[float, float, bool, str]] = {
-    "m1": (0.0, math.inf, False, "body mass [kg]"),
-    "foot_mass": (0.0, math.inf, True, "feet mass [kg], 0 = massless feet"),
-    "k1": (0.0, math.inf, True, "stiffness of leg 1 (A-D) [N/m]"),
-    "k2": (0.0, math.inf, True, "stiffness of leg 2 (B-D) [N/m]"),
-    "c1": (0.0, math.inf, True, "damping of leg 1 [N*s/m]"),
-    "c2": (0.0, math.inf, True, "damping of leg 2 [N*s/m]"),
-    "mu_s": (0.0, math.inf, False, "static friction coefficient [-]"),
-    "mu_k": (0.0, math.inf, False, "kinetic friction coefficient [-]"),
-    "l_db0": (0.0, math.inf, False, "rest length of leg 2 (D-B) [m]"),
+    "m1": (0.0, 1e5, False, "body mass [kg]"),
+    "foot_mass": (0.0, 1e5, True, "feet mass [kg], 0 = massless feet"),
+    "k1": (0.0, 1e10, True, "stiffness of leg 1 (A-D) [N/m]"),
+    "k2": (0.0, 1e10, True, "stiffness of leg 2 (B-D) [N/m]"),
+    "c1": (0.0, 1e8, True, "damping of leg 1 [N*s/m]"),
+    "c2": (0.0, 1e8, True, "damping of leg 2 [N*s/m]"),
+    "mu_s": (0.0, 100.0, False, "static friction coefficient [-]"),
+    "mu_k": (0.0, 100.0, False, "kinetic friction coefficient [-]"),
+    "l_db0": (0.0, 100.0, False, "rest length of leg 2 (D-B) [m]"),
     "phi10": (0.0, math.pi, False, "rest angle of leg 2 to the ground [rad]"),
     "phi20": (0.0, math.pi, False, "rest angle of leg 1 to the ground [rad]"),
-    "g": (0.0, math.inf, False, "gravity [m/s^2]"),
+    "g": (0.0, 1000.0, False, "gravity [m/s^2]"),
     "stop_min_ratio": (0.0, 1.0, False, "shortest leg length / rest length (end stop) [-]"),
-    "stop_max_ratio": (1.0, math.inf, False, "longest leg length / rest length (end stop) [-]"),
-    "stop_stiffness": (0.0, math.inf, True, "end-stop stiffness [N/m], 0 = no end stops"),
-    "stop_damping": (0.0, math.inf, True, "end-stop damping [N*s/m]"),
-    "body_clearance": (0.0, math.inf, False, "gap body bottom - floor at rest [m], < hinge height"),
-    "ground_stiffness": (0.0, math.inf, False, "floor contact stiffness under the body [N/m]"),
-    "ground_damping": (0.0, math.inf, True, "floor contact damping under the body [N*s/m]"),
+    "stop_max_ratio": (1.0, 100.0, False, "longest leg length / rest length (end stop) [-]"),
+    "stop_stiffness": (0.0, 1e12, True, "end-stop stiffness [N/m], 0 = no end stops"),
+    "stop_damping": (0.0, 1e10, True, "end-stop damping [N*s/m]"),
+    "body_clearance": (0.0, 100.0, False, "gap body bottom - floor at rest [m], < hinge height"),
+    "ground_stiffness": (0.0, 1e12, False, "floor contact stiffness under the body [N/m]"),
+    "ground_damping": (0.0, 1e10, True, "floor contact damping under the body [N*s/m]"),
 }
+# The generator's frequency and phase, [lower, upper] both included (amplitude and offset are
+# bounded by force_limit instead): omega*t + phase must stay an exact angle over any run; at
+# 1e308 rad/s omega*t overflows to inf within two seconds and every force after is NaN.
+EXCITATION_RANGES: dict[str, tuple[float, float]] = {"omega": (0.0, 1e4), "phase": (-100.0, 100.0)}
 EXCITATION_FIELDS = ("amplitude", "omega", "phase", "offset")
 # The one naming scheme of excitation entries in code (Params.with_excitation, the sweep and
 # optimiser names): "<axis>_<field>" for one axis (x_omega), "<field>" for both (omega). Files
@@ -304,14 +248,29 @@ def _validate(p: Params) -> None:
         ax = getattr(p.excitation, axis)
         for fname in EXCITATION_FIELDS:
             _check_number(f"excitation.{axis}.{fname}", getattr(ax, fname))
-        if ax.omega < 0.0:
-            raise ConfigError(f"parameter 'excitation.{axis}.omega' = {ax.omega!r} must be >= 0 "
-                              "(use the phase to flip the sign)")
+        for fname, (lower, upper) in EXCITATION_RANGES.items():
+            value = getattr(ax, fname)
+            if not lower <= value <= upper:
+                hint = " (use the phase to flip the sign)" if fname == "omega" and value < 0 else ""
+                raise ConfigError(f"parameter 'excitation.{axis}.{fname}' = {value!r} "
+                                  f"[{EXCITATION_UNITS[fname]}] is outside the allowed range "
+                                  f"[{lower:g}, {upper:g}]{hint}")
         peak, limit = abs(ax.amplitude) + abs(ax.offset), force_limit(p)
         if peak > limit:
             raise ConfigError(f"excitation.{axis}: |amplitude| + |offset| = {peak!r} N exceeds "
                               f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight "
                               "m1*g), more than the model can integrate")
+    if p.excitation.model not in EXCITER_MODELS:
+        raise ConfigError(f"parameter 'excitation.model' must be one of {', '.join(EXCITER_MODELS)}, "
+                          f"got {p.excitation.model!r}")
+    if not isinstance(p.excitation.unbalanced, Unbalanced):
+        raise ConfigError(f"parameter 'excitation.unbalanced' must be an Unbalanced, got "
+                          f"{p.excitation.unbalanced!r}")
+    validate_unbalanced(p.excitation.unbalanced,
+                        force_limit(p) if p.excitation.model == "unbalanced" else None)
+    if not isinstance(p.ground, Ground):
+        raise ConfigError(f"parameter 'ground' must be a Ground, got {p.ground!r}")
+    validate_ground(p.ground)
     hinge_height = p.l_db0 * math.sin(p.leg2_rest_angle)
     if p.body_clearance >= hinge_height:
         raise ConfigError(f"parameter 'body_clearance' = {p.body_clearance!r} m must be below the "
@@ -349,10 +308,16 @@ def params_to_flat(p: Params) -> dict[str, Any]:
     for axis in ("x", "y"):
         for fname in EXCITATION_FIELDS:
             flat[f"excitation.{axis}.{fname}"] = getattr(getattr(p.excitation, axis), fname)
+    flat["excitation.model"] = p.excitation.model
+    for fname in UNBALANCED_FIELDS:
+        flat[f"excitation.unbalanced.{fname}"] = getattr(p.excitation.unbalanced, fname)
+    flat["ground.incline"] = p.ground.incline
+    flat["ground.zones"] = p.ground.flat_zones()
     flat["allow_unstable"] = p.allow_unstable
     return flat
 
 
+UNBALANCED_FIELDS = tuple(f.name for f in dataclasses.fields(Unbalanced))
 MODEL_KEYS = frozenset(params_to_flat(Params()))
 
 
@@ -387,5 +352,7 @@ def params_from_flat(values: Mapping[str, Any], base: Params | None = None) -> P
                                                          flat[f"excitation.{axis}.{f}"])
                                       for f in EXCITATION_FIELDS})
     scalars = {name: flat[name] for name in SCALAR_RANGES}
-    return Params(excitation=Excitation(axes["x"], axes["y"]),
-                  allow_unstable=flat["allow_unstable"], **scalars)
+    rotors = Unbalanced(**{f: flat[f"excitation.unbalanced.{f}"] for f in UNBALANCED_FIELDS})
+    ground = Ground(incline=flat["ground.incline"], zones=zones_from_flat(flat["ground.zones"]))
+    return Params(excitation=Excitation(axes["x"], axes["y"], flat["excitation.model"], rotors),
+                  ground=ground, allow_unstable=flat["allow_unstable"], **scalars)

@@ -40,8 +40,11 @@ from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, Throttle, tick_period
 from vibro_ros.ros.live_view import LiveView
 from vibro_ros.ros.robot_model import Frames, robot_model
+from vibro_ros.ros.sensors_out import SensorOutputs
 from vibro_ros.ros.sim_control import SimControl
+from vibro_ros.ros.standard import SERVICE_QOS
 from vibro_ros.ros.parameter_sets import ParameterSets
+from vibro_ros.ros.rotor_input import RotorCommands
 from vibro_ros.ros.stepping import Stepping, fault_text, warm_up
 
 SHORTEST_TICK = 0.001     # [s] wall: pacing timer period limits (see pacing.tick_period)
@@ -57,10 +60,12 @@ class VibroSim(ParameterSets, Node):
     ROS parameter overrides win. With ``run_timer=False`` nothing steps by itself: call
     :meth:`advance` (in-process tests). ``ros_argv`` (the command line) tells overrides given
     for this node alone from shared wildcard sections (see parameters.override_sources).
-    Other keyword arguments go to :class:`Node`."""
+    ``in_fleet``: a robot of a fleet (vibro_ros.ros.fleet: the fleet steps it and serves the
+    standard services). Other keyword arguments go to :class:`Node`."""
 
     def __init__(self, *, scenario: Scenario | None = None, run_timer: bool = True,
-                 ros_argv: list[str] | None = None, **node_kwargs) -> None:
+                 ros_argv: list[str] | None = None, in_fleet: bool = False,
+                 **node_kwargs) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
         scenario = scenario or load_scenario(parameters.default_scenario_path())
         defaults_source = scenario.source
@@ -88,13 +93,20 @@ class VibroSim(ParameterSets, Node):
         # (diagnostics first: the recorder takes each channel's QoS from the node's publishers)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS)
         frames = Frames(settings.frame_prefix, settings.odom_frame_id, settings.base_frame_id)
+        self.sensors = SensorOutputs(self, scenario.sensors, scenario.params, settings.physics_rate,
+                                     frames, self.stepper, self._diagnostics_pub)
+        self.loop.sensors = self.sensors
         self.outputs = SimOutputs(self, robot_model(scenario.params), frames, self.stepper.state,
-                                  publish_clock=settings.publish_clock, record=settings.record)
+                                  publish_clock=settings.publish_clock, record=settings.record,
+                                  ground=scenario.params.ground,
+                                  rotor_states=not scenario.sensors.encoder.enabled)
+        self.sensors.outputs = self.outputs
         self.odom_frame, self.base_frame = self.outputs.odom_frame, self.outputs.base_frame
         self.create_subscription(WrenchStamped, "wrench", self.wrench_callback, QOS, raw=True)
-        self.create_service(Trigger, "~/reset", self.reset_callback)
-        self.create_service(SetBool, "~/pause", self.pause_callback)
-        self.control = SimControl(self)
+        self.rotors = RotorCommands(self)   # `commands`: rotor speeds (unbalanced exciter)
+        self.create_service(Trigger, "~/reset", self.reset_callback, qos_profile=SERVICE_QOS)
+        self.create_service(SetBool, "~/pause", self.pause_callback, qos_profile=SERVICE_QOS)
+        self.control = SimControl(self, in_fleet)
         self.live = (LiveView(self, self.outputs, port=settings.foxglove_port,
                               host=settings.foxglove_host) if settings.foxglove_port else None)
         self._register_parameter_callbacks()
@@ -286,6 +298,7 @@ class VibroSim(ParameterSets, Node):
         """~/pause: true stops stepping (sim time and /clock stand still), false resumes."""
         was = self.paused
         self.paused = bool(request.data)
+        self.control.world.pause_changed(self.paused)
         if was and not self.paused:
             self._retime()  # re-anchor the pacing on the wall clock
         response.success = True
@@ -297,8 +310,10 @@ class VibroSim(ParameterSets, Node):
     def apply_parameters(self, scenario: Scenario, changes: list[Parameter]) -> None:
         """An accepted run-time change (ParameterSets): excitation now, settings from now on."""
         old, self.settings = self.settings, scenario.settings
-        if scenario.params.excitation != self.stepper.params.excitation:
-            self.stepper.set_excitation(scenario.params.excitation)
+        if any(p.name.startswith("sensors.") for p in changes):   # a set re-arms its fault
+            self.sensors.set_sensors(scenario.sensors, self.stats.steps, [p.name for p in changes])
+        if scenario.params.excitation != self.sensors.commanded_excitation:
+            self.sensors.command_excitation(scenario.params.excitation)  # unless the rotor is stuck
         self.loop.auto_reset = self.settings.auto_reset
         if (old.real_time_factor, old.status_period) != (self.settings.real_time_factor,
                                                          self.settings.status_period):
@@ -309,16 +324,22 @@ class VibroSim(ParameterSets, Node):
         fault = self.loop.fault
         return reports.Condition(sim_time=self.sim_time, distance=self.distance, paused=self.paused,
                                  fault=fault_text(fault) if fault else None,
-                                 command_active=self.loop.command is not None)
+                                 command_active=self.loop.command is not None,
+                                 recording=self.outputs.recording_state())
 
     def diagnostics_callback(self) -> None:
         """/diagnostics (wall time): achieved factor, overruns, late publishes, commands, modes."""
+        if self.live is not None:   # wrenches the live view refused count as any refused one
+            for kind, count in self.live.take_rejected().items():
+                self.stats.commands += count
+                for _ in range(count):
+                    self.stats.reject(kind)
         now = self.stats.window(self.distance)
         status = reports.diagnostic_status(
             self.stats, self._diag_window, now, self.settings, self.condition(),
             name=f"{self.get_fully_qualified_name()}: simulation",
             hardware_id=f"vibro_ros sim {self.get_namespace()}")
-        msg = DiagnosticArray(status=[status])
+        msg = DiagnosticArray(status=[status, self.sensors.status(self.stats.steps)])
         convert.to_stamp(self.sim_time_ns, msg.header.stamp)
         self._diagnostics_pub.publish(msg)
         self.outputs.record(DIAGNOSTICS_TOPIC, msg, self.sim_time_ns)
@@ -373,6 +394,7 @@ def main(argv: list[str] | None = None) -> int:
         with RosProcess("sim", argv) as process:
             try:
                 node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
+                node.control.on_quit(process.request_stop)
                 executor = EXECUTORS[args.executor]()
                 executor.add_node(node)
                 done = node.stop_after(args.duration) if args.duration is not None else None
@@ -380,6 +402,7 @@ def main(argv: list[str] | None = None) -> int:
                 process.spin(executor, until=lambda: check.done() or (
                     done is not None and done.done()))
                 if check.conflict is not None:
+                    node.outputs.discard_recording()   # a refused start leaves no bag
                     print(f"sim: {check.conflict}", file=sys.stderr)
                     return 2
                 if node.fault is not None and done is not None:

@@ -10,6 +10,10 @@ running and publishes the last good state at every publish instant, so /clock an
 topics never stop; the failure is kept as the model's typed outcome record
 (:class:`~vibro_ros.model.Outcome`, with the node's sim time) until :meth:`Stepping.reset`,
 or reset at once when ``auto_reset`` is on.
+
+Where a robot is, along the ground, is the model's x plus ``offset`` [m]: a move
+(simulation_interfaces' SetEntityState) or a spawn pose shifts the whole robot (body and feet)
+without touching the model, whose dynamics on the flat, uniform ground do not depend on x.
 """
 
 from __future__ import annotations
@@ -26,6 +30,16 @@ from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros.pacing import RunStats
 
 CHUNK_STEPS = 100          # physics steps between two looks at the wall-clock deadline
+
+
+def publish_step(index: int, physics_rate: float, publish_rate: float) -> int:
+    """Step count of publish instant ``index``: first step at or after index/publish_rate."""
+    return math.ceil(index * physics_rate / publish_rate - 1e-9)
+
+
+def stamp_ns(steps: int, ns_per_step: float) -> int:
+    """Sim time [ns] of step count ``steps``."""
+    return round(steps * ns_per_step)
 
 
 def fault_text(fault: Outcome) -> str:
@@ -77,10 +91,16 @@ class Stepping:
         self.last_state = stepper.state      # the last finite state (published while faulted)
         self.command: tuple[float, float] | None = None   # held external force (paper axes)
         self.command_expiry = 0              # step count at which the watchdog drops it
+        self.rotor_expiry: int | None = None   # ... stops the rotors commanded (unbalanced)
         self.publish_index = 1               # publish instants: k/publish_rate, k >= 1
         self.next_publish = self.publish_step(1)
         self.stop_step: int | None = None
         self.on_stop: Callable[[], None] | None = None
+        # The robot's sensors (ros/sensors_out.SensorOutputs): ``at(step, state)`` whenever
+        # the step count reaches their ``next_step``, before that instant's publish.
+        self.sensors = None
+        self.origin = 0.0                    # [m] where a reset puts the robot (its spawn pose)
+        self.offset = 0.0                    # [m] added to the model's x (and the feet's)
 
     # ------------------------------------------------------------------ time
     @property
@@ -88,11 +108,35 @@ class Stepping:
         return self.stats.steps / self.physics_rate
 
     def stamp_ns(self) -> int:
-        return round(self.stats.steps * self.ns_per_step)
+        return stamp_ns(self.stats.steps, self.ns_per_step)
 
     def publish_step(self, index: int) -> int:
         """Step count of publish instant ``index``: first step at or after index/publish_rate."""
-        return math.ceil(index * self.physics_rate / self.publish_rate - 1e-9)
+        return publish_step(index, self.physics_rate, self.publish_rate)
+
+    def join(self, steps: int) -> None:
+        """Start at step count ``steps`` (a robot spawned into a running fleet takes the fleet's
+        time); its first publish instant is the fleet's next one."""
+        self.stats.steps = steps
+        index = max(1, math.floor(steps * self.publish_rate / self.physics_rate))
+        while self.publish_step(index) <= steps:
+            index += 1
+        self.publish_index = index
+        self.next_publish = self.publish_step(index)
+
+    # ------------------------------------------------------------------ place
+    def placed(self, state: State) -> State:
+        """``state`` shifted by ``offset`` along the ground (itself when the offset is 0)."""
+        if self.offset == 0.0:
+            return state
+        moved = object.__new__(State)    # as stepper.state_from_row: no frozen __init__
+        moved.__dict__.update(state.__dict__, x=state.x + self.offset,
+                              feet_x=state.feet_x + self.offset)
+        return moved
+
+    def move_to(self, x: float) -> None:
+        """Put the robot at ``x`` [m] along the ground from now on (its motion unchanged)."""
+        self.offset = x - self.last_state.x
 
     # ------------------------------------------------------------------ commands
     def hold(self, external_force: tuple[float, float], timeout: float) -> None:
@@ -101,12 +145,29 @@ class Stepping:
         self.command = external_force
         self.command_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
 
+    def hold_rotors(self, speeds: tuple[float, ...], timeout: float) -> None:
+        """Command the rotor speeds [rad/s] until ``timeout`` [s] of sim time passes."""
+        self.stepper.set_rotor_speed(speeds)
+        self.rotor_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
+
+    def _expire_rotors(self) -> None:
+        self.rotor_expiry = None
+        self.stepper.set_rotor_speed(0.0)
+        self.stats.watchdog_timeouts += 1
+        self._log("info", "no rotor speed command for the command timeout of sim time: "
+                          "rotors commanded to 0")
+
     def reset(self) -> Outcome | None:
-        """The model back to rest, the command dropped; returns the fault it cleared."""
+        """The model back to rest, the command dropped (rotors: the configured speed); returns
+        the fault it cleared."""
         self.stats.distance += self.last_state.x
         self.stepper.reset()
         self.last_state = self.stepper.state
+        self.offset = self.origin
         self.command = None
+        if self.rotor_expiry is not None:
+            self.rotor_expiry = None
+            self.stepper.set_excitation(self.stepper.params.excitation)
         cleared, self.fault = self.fault, None
         return cleared
 
@@ -119,10 +180,13 @@ class Stepping:
             target = min(target, self.stop_step)
         counts = stats.mode_steps
         step = stepper.step
+        sensors = self.sensors
         while stats.steps < target:
             if deadline is not None and time.monotonic() > deadline:
                 break
             end = min(target, self.next_publish, stats.steps + CHUNK_STEPS)
+            if sensors is not None and sensors.next_step < end:
+                end = sensors.next_step
             if self.fault is not None:   # frozen: time runs on, the last state is published
                 stats.steps = end
                 self._published_at(end, self.last_state)
@@ -135,6 +199,11 @@ class Stepping:
                 else:
                     end = min(end, self.command_expiry)
             force = force or (0.0, 0.0)
+            if self.rotor_expiry is not None:
+                if stats.steps >= self.rotor_expiry:
+                    self._expire_rotors()
+                else:
+                    end = min(end, self.rotor_expiry)
             start = stepper.time
             try:
                 for _ in range(end - stats.steps - 1):
@@ -159,15 +228,20 @@ class Stepping:
         """Let sim time run to step count ``target`` without stepping the model, publishing
         the last state at each publish instant: a paused robot of a fleet keeps the fleet's
         time (vibro_ros.ros.fleet)."""
-        stats = self.stats
+        stats, sensors = self.stats, self.sensors
         while stats.steps < target:
             end = min(target, self.next_publish)
+            if sensors is not None and sensors.next_step < end:
+                end = sensors.next_step
             stats.steps = end
             self._published_at(end, self.last_state)
 
     def _published_at(self, end: int, state: State) -> None:
+        sensors = self.sensors
+        if sensors is not None and end == sensors.next_step:
+            sensors.at(end, self.placed(state))
         if end == self.next_publish:
-            self._publish(state, self.stamp_ns())
+            self._publish(self.placed(state), self.stamp_ns())
             self.publish_index += 1
             self.next_publish = self.publish_step(self.publish_index)
 
