@@ -122,7 +122,8 @@ def parse_free(spec: str | Sequence[str], base: Params) -> tuple[FreeParameter, 
         else:
             low, high = _EXCITATION_RANGE[name.rsplit("_", 1)[-1]]
         start = value_of(base, name)
-        log = low == 0.0 and high == math.inf and start > 0.0
+        # A positive range reaching far above the start (1e10 N/m for a stiffness): logarithms.
+        log = low == 0.0 and start > 0.0 and high >= 100.0 * start
         if name == "mu_k" and "mu_s" in names:
             ratio = start / base.mu_s
             c, w = math.log(ratio), math.log(SEARCH_FACTOR)

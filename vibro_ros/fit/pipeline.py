@@ -117,7 +117,7 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
         else:
             solution = solve(log, current, fa, mask, starts=1, points=[theta_of(current, fa)], **kw)
         st, r = _stats(solution, fa)
-        runs += solution.problem.lanes.runs
+        runs += solution.runs
         solution.problem.lanes.close()
         current = candidate(current, fa, solution.theta)
         newly = {active[j]: reason for j, reason in st["unidentifiable"].items()}

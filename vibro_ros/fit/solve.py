@@ -30,12 +30,14 @@ import numpy as np
 
 from vibro_ros.exceptions import ConfigError, VibroError
 from vibro_ros.fit.log import CHANNELS, MotionLog
-from vibro_ros.fit.names import FreeParameter, candidate, theta_of
+from vibro_ros.fit.names import FreeParameter, candidate, theta_of, transform
 from vibro_ros.fit.objective import Lanes, Residual, initial_sigma, rms_sigma
 from vibro_ros.model import Params
 
 FD_STEP = 1e-4          # finite-difference step in the optimizer's coordinates (relative for logs)
 START_SPREAD = math.log(1.5)   # random starts: within a factor 1.5 of the scenario's value
+SCREEN_PER_START = 8    # random points screened per extra start
+FIRST_HORIZON = 4.0     # [s] the starts are fitted on the log's first seconds, then doubled
 MIN_PERIODS = 4         # the fitted part must span this many excitation periods
 MIN_SAMPLES_PER_PARAMETER = 20
 # Convergence: a step below 1e-6 of the coordinates (relative, for logarithms: far inside any
@@ -153,6 +155,20 @@ def start_points(base: Params, free: Sequence[FreeParameter], starts: int, seed:
     return out
 
 
+def screened_starts(problem: Problem, base: Params, free: Sequence[FreeParameter], starts: int,
+                    seed: int) -> list[np.ndarray]:
+    """The scenario's point and the ``starts - 1`` best of SCREEN_PER_START * (starts - 1)
+    random points (:func:`start_points`), all evaluated at once: stick-slip thresholds (mu_s)
+    give the cost several basins a few hundredths apart, so a start is worth its run only
+    where the cost is already low."""
+    if starts <= 1:
+        return [theta_of(base, free)]
+    pool = start_points(base, free, 1 + SCREEN_PER_START * (starts - 1), seed)
+    costs = [float(r @ r) for r in problem.evaluate(pool[1:])]
+    best = np.argsort(costs)[:starts - 1]
+    return [pool[0]] + [pool[1 + int(k)] for k in best]
+
+
 def run_start(problem: Problem, theta0: np.ndarray, max_nfev: int = 60) -> StartResult:
     """One least-squares run from ``theta0``."""
     from scipy.optimize import least_squares
@@ -199,18 +215,41 @@ class Solution:
     status: int = 0
     message: str = ""
     wall: float = 0.0
+    earlier_runs: int = 0     # model runs of the shorter horizons (their lanes are closed)
+
+    @property
+    def runs(self) -> int:
+        """Model runs of the whole solve."""
+        return self.earlier_runs + self.problem.lanes.runs
 
     @property
     def converged(self) -> bool:
         return self.status > 0
 
 
+def horizons(t_end: float, first: float = FIRST_HORIZON) -> list[float]:
+    """The continuation's horizons [s]: ``first``, doubled until the whole fitted part."""
+    out = []
+    h = first
+    while h < t_end * 0.75:
+        out.append(h)
+        h *= 2
+    return out + [t_end]
+
+
 def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.ndarray, *,
           t_end: float, period: float = 1e-3, jobs: int = 2, starts: int = 4, seed: int = 0,
           client=None, progress: Callable[[str], None] | None = None, rounds: int = 1,
-          points: Sequence[np.ndarray] | None = None, max_evaluations: int = 60) -> Solution:
-    """Multi-start weighted least squares with ``rounds`` reweighting rounds (``points``:
-    the starts, default :func:`start_points`).
+          points: Sequence[np.ndarray] | None = None, max_evaluations: int = 60,
+          continuation: bool = True) -> Solution:
+    """Multi-start weighted least squares, continued over growing horizons, then ``rounds``
+    reweighting rounds (``points``: the starts, default :func:`screened_starts`).
+
+    Continuation: a small error in a parameter shifts every later stick-slip event a little,
+    and over a long log those shifts add up into a cost with several basins (measured in
+    docs/fitting.md); over the first few seconds the cost has one wide basin. So the starts
+    are fitted on the first FIRST_HORIZON seconds, and the best is refitted on twice the
+    horizon, and so on up to the whole fitted part.
 
     Returns
     -------
@@ -219,22 +258,38 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.
     """
     start_time = time.monotonic()
     sigma0 = initial_sigma(log, mask)
-    residual = Residual(mask, sigma0)
-    lanes = Lanes(log, period, jobs, t_end)
-    problem = Problem(log, base, free, residual, lanes, progress)
-    points = list(points) if points is not None else start_points(base, free, starts, seed)
-    if client is not None:
-        futures = [client.submit(remote_start, log, base, list(free), residual, period, t_end, th, 1,
-                                 max_evaluations, pure=False) for th in points]
-        results = client.gather(futures)
-    else:
-        results = []
-        for k, th in enumerate(points):
+    steps = horizons(t_end) if continuation else [t_end]
+    results: list[StartResult] = []
+    theta = None
+    status, message, problem, residual, lanes = 0, "", None, None, None
+    runs = 0
+    for k, h in enumerate(steps):
+        if lanes is not None:
+            runs += lanes.runs
+            lanes.close()
+        m = mask & (log.t <= h + 1e-12)
+        residual = Residual(m, sigma0)
+        lanes = Lanes(log, period, jobs, h)
+        problem = Problem(log, base, free, residual, lanes, progress)
+        if k == 0:
+            if points is None:
+                points = screened_starts(problem, base, free, starts, seed)
+            if client is not None:
+                futures = [client.submit(remote_start, log, base, list(free), residual, period, h, th, 1,
+                                         max_evaluations, pure=False) for th in points]
+                results = client.gather(futures)
+            else:
+                for j, th in enumerate(points):
+                    if progress:
+                        progress(f"start {j + 1}/{len(points)} over {h:g} s")
+                    results.append(run_start(problem, th, max_evaluations))
+            best = min(results, key=lambda r: r.cost if math.isfinite(r.cost) else math.inf)
+            theta, status, message = best.theta, best.status, best.message
+        else:
             if progress:
-                progress(f"start {k + 1}/{len(points)}")
-            results.append(run_start(problem, th, max_evaluations))
-    best = min(results, key=lambda r: r.cost if math.isfinite(r.cost) else math.inf)
-    theta, status, message = best.theta, best.status, best.message
+                progress(f"horizon {h:g} s")
+            again = run_start(problem, theta, max_evaluations)
+            theta, status, message = again.theta, again.status, again.message
     for _ in range(rounds):
         raw = residual.raw(log, lanes([candidate(base, free, theta)])[0])
         residual = Residual(mask, rms_sigma(raw, sigma0))
@@ -242,4 +297,4 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.
         again = run_start(problem, theta, max_evaluations)
         theta, status, message = again.theta, again.status, again.message
     return Solution(theta, list(free), residual, problem, results, status, message,
-                    time.monotonic() - start_time)
+                    time.monotonic() - start_time, runs)
