@@ -247,9 +247,9 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.
 
     Continuation: a small error in a parameter shifts every later stick-slip event a little,
     and over a long log those shifts add up into a cost with several basins (measured in
-    docs/fitting.md); over the first few seconds the cost has one wide basin. So the starts
-    are fitted on the first FIRST_HORIZON seconds, and the best is refitted on twice the
-    horizon, and so on up to the whole fitted part.
+    docs/fitting.md); over the first few seconds the basins are wide. So the starts are
+    fitted on the first FIRST_HORIZON seconds, each distinct end point is refitted on twice
+    the horizon, and so on up to the whole fitted part, where the lowest cost wins.
 
     Returns
     -------
@@ -260,36 +260,52 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.
     sigma0 = initial_sigma(log, mask)
     steps = horizons(t_end) if continuation else [t_end]
     results: list[StartResult] = []
-    theta = None
-    status, message, problem, residual, lanes = 0, "", None, None, None
     runs = 0
-    for k, h in enumerate(steps):
-        if lanes is not None:
-            runs += lanes.runs
-            lanes.close()
+    stages: list[tuple] = []
+    for h in steps:
         m = mask & (log.t <= h + 1e-12)
         residual = Residual(m, sigma0)
         lanes = Lanes(log, period, jobs, h)
-        problem = Problem(log, base, free, residual, lanes, progress)
-        if k == 0:
-            if points is None:
-                points = screened_starts(problem, base, free, starts, seed)
-            if client is not None:
-                futures = [client.submit(remote_start, log, base, list(free), residual, period, h, th, 1,
-                                         max_evaluations, pure=False) for th in points]
-                results = client.gather(futures)
-            else:
-                for j, th in enumerate(points):
-                    if progress:
-                        progress(f"start {j + 1}/{len(points)} over {h:g} s")
-                    results.append(run_start(problem, th, max_evaluations))
-            best = min(results, key=lambda r: r.cost if math.isfinite(r.cost) else math.inf)
-            theta, status, message = best.theta, best.status, best.message
-        else:
+        stages.append((h, residual, lanes, Problem(log, base, free, residual, lanes, progress)))
+    h0, residual0, _, problem0 = stages[0]
+    if points is None:
+        points = screened_starts(problem0, base, free, starts, seed)
+    if client is not None:
+        futures = [client.submit(remote_start, log, base, list(free), residual0, period, h0, th, 1,
+                                 max_evaluations, pure=False) for th in points]
+        results = client.gather(futures)
+    else:
+        for j, th in enumerate(points):
+            if progress:
+                progress(f"start {j + 1}/{len(points)} over {h0:g} s")
+            results.append(run_start(problem0, th, max_evaluations))
+    # Every distinct end point is continued to the whole part: the first horizon's best need
+    # not be the whole log's (a basin can split as the horizon grows).
+    ends: list[StartResult] = []
+    for r in sorted(results, key=lambda r: r.cost if math.isfinite(r.cost) else math.inf):
+        if math.isfinite(r.cost) and not any(np.max(np.abs(r.theta - e.theta)) < 1e-3 for e in ends):
+            ends.append(r)
+    finals = []
+    for e in ends or results[:1]:
+        theta, status, message, cost = e.theta, e.status, e.message, e.cost
+        for h, _, _, problem in stages[1:]:
             if progress:
                 progress(f"horizon {h:g} s")
             again = run_start(problem, theta, max_evaluations)
-            theta, status, message = again.theta, again.status, again.message
+            theta, status, message, cost = again.theta, again.status, again.message, again.cost
+        finals.append((cost, theta, status, message))
+    if len(stages) > 1:
+        # And the first start fitted on the whole part directly: where the short horizon's
+        # basins mislead, the long one's may not (both happen in the campaign).
+        if progress:
+            progress(f"direct fit over {stages[-1][0]:g} s")
+        d = run_start(stages[-1][3], points[0], max_evaluations)
+        finals.append((d.cost, d.theta, d.status, d.message))
+    cost, theta, status, message = min(finals, key=lambda f: f[0] if math.isfinite(f[0]) else math.inf)
+    h, residual, lanes, problem = stages[-1]
+    runs = sum(st[2].runs for st in stages[:-1])
+    for st in stages[:-1]:
+        st[2].close()
     for _ in range(rounds):
         raw = residual.raw(log, lanes([candidate(base, free, theta)])[0])
         residual = Residual(mask, rms_sigma(raw, sigma0))
