@@ -15,6 +15,7 @@ section of the repository's docs does it only when asked with ``--write``.
 from __future__ import annotations
 
 import argparse
+import errno
 import functools
 import json
 import math
@@ -139,6 +140,14 @@ def check_writable(path: str | os.PathLike, option: str) -> None:
         raise ConfigError(f"{option} {str(path)!r}: the directory {str(parent)!r} does not exist")
     if p.exists() and not os.access(p, os.W_OK):
         raise ConfigError(f"{option} {str(path)!r} is not writable")
+    if p.is_fifo():   # opening it would wait for a reader for ever
+        try:
+            os.close(os.open(p, os.O_WRONLY | os.O_NONBLOCK))
+        except OSError as exc:
+            if exc.errno == errno.ENXIO:
+                raise ConfigError(f"{option} {str(path)!r} is a FIFO with no reader: start "
+                                  "the reader first") from None
+            raise ConfigError(f"{option} {str(path)!r}: {exc.strerror or exc}") from None
     if not p.exists() and not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(f"{option} {str(path)!r}: the directory {str(parent)!r} is not writable")
 

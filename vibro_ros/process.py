@@ -27,16 +27,18 @@ package and the ROS node both use it without importing each other.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import re
 import signal
 import sys
 import threading
+import warnings
 from pathlib import Path
 from typing import Callable, Sequence
 
 import rclpy
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -222,6 +224,36 @@ class RosProcess:
             executor.spin_once(timeout_sec=timeout)
 
 
+def node_refused(exc: BaseException) -> ConfigError | None:
+    """A node that rclpy or rcl would not create (``-r __node:=`` or ``__ns:=`` of 300
+    characters, a namespace with a '-') as one line, or None for any other error."""
+    text = str(exc)
+    if isinstance(exc, NameValidationException) or (
+            isinstance(exc, RuntimeError) and "error creating node" in text):
+        first = clean_rcl_error(text.splitlines()[0] if text else type(exc).__name__)
+        first = re.sub(r",? at \S+\.cpp:\d+", "", first).replace("error creating node: ", "")
+        return ConfigError(f"the node cannot be created: {first.rstrip(':')[:200]} (check "
+                           "the node name and namespace, -r __node:= and -r __ns:=, at most "
+                           "255 characters together)")
+    return None
+
+
+@contextlib.contextmanager
+def creating_node():
+    """Around a node's construction: a node rclpy or rcl refuses becomes one ConfigError
+    line (:func:`node_refused`), without the RuntimeWarning rclpy prints while it cleans up
+    the half-made node."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Failed to fini", category=RuntimeWarning)
+        try:
+            yield
+        except (RuntimeError, NameValidationException) as exc:
+            refused = node_refused(exc)
+            if refused is None:
+                raise
+            raise refused from None
+
+
 def run_node(prog: str, argv: Sequence[str], make_node: Callable[[], Node],
              until: Callable[[Node], Callable[[], bool] | None] | None = None) -> int:
     """The main of a one-node executable: start rclpy in a :class:`RosProcess`, build the
@@ -250,7 +282,8 @@ def run_node(prog: str, argv: Sequence[str], make_node: Callable[[], Node],
         with RosProcess(prog, argv) as process:
             try:
                 try:
-                    node = make_node()
+                    with creating_node():
+                        node = make_node()
                 except ParameterException as exc:
                     raise ConfigError(" ".join(str(exc).split())) from None
                 executor = SingleThreadedExecutor()

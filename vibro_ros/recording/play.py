@@ -24,7 +24,7 @@ from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
 from vibro_ros.exceptions import ConfigError, RecordingError
-from vibro_ros.process import RosProcess
+from vibro_ros.process import RosProcess, creating_node
 from vibro_ros.recording.qos import playback_profile
 from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.record_node import HelpFormatter, check_number, import_message
@@ -168,7 +168,8 @@ def main(args: Sequence[str] | None = None) -> int:
         return 2
     try:
         with RosProcess("play", argv) as process:
-            node = Player(bag, options)
+            with creating_node():   # a bad or too long node name: one line
+                node = Player(bag, options)
             node.get_logger().info(f"playing {options.bag}: {len(node.publishers_by_topic)} topics, "
                                    f"rate {options.rate:g}" + (", looping" if options.loop else ""))
             try:

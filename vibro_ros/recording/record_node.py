@@ -35,7 +35,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 
 from vibro_ros.exceptions import ConfigError, RecordingError
-from vibro_ros.process import RosProcess
+from vibro_ros.process import RosProcess, creating_node
 from vibro_ros.recording.derive import MalformedMessage, stamp_reader
 from vibro_ros.recording.qos import QosProfile
 from vibro_ros.recording.recorder import Recorder, resolve_topic
@@ -278,7 +278,8 @@ def record(argv: list[str]) -> int:
     try:
         with RosProcess("record", argv) as process:
             try:
-                node = RecordNode(options)
+                with creating_node():   # a bad or too long node name: one line
+                    node = RecordNode(options)
             except BagExistsError as err:
                 print(f"record: {err}; choose another name or pass --overwrite", file=sys.stderr)
                 return 2

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import time
 
@@ -243,6 +244,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--robots must be 1..{MAX_ROBOTS}, got {args.robots}")
     if args.duration is not None and not args.duration >= 0:
         parser.error(f"--duration must be >= 0, got {args.duration}")
+    reason = prefix_error(args.prefix, args.robots)
+    if reason:
+        parser.error(reason)
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
@@ -272,6 +276,23 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fleet: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+PREFIX_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+MAX_PREFIX = 100           # [characters] (a namespace token stays far below rcl's limits)
+
+
+def prefix_error(prefix: str, robots: int) -> str:
+    """Why ``--prefix`` cannot name the robots' namespaces /<prefix>1 .. ('' = it can): a ROS
+    name token, a letter or '_' then letters, digits or '_' ('robot-', '', '1robot' and '/abs'
+    are not), at most MAX_PREFIX characters."""
+    shown = prefix if len(prefix) <= 40 else prefix[:40] + "..."
+    if len(prefix) > MAX_PREFIX:
+        return f"--prefix is {len(prefix)} characters long, at most {MAX_PREFIX}"
+    if not PREFIX_PATTERN.match(prefix):
+        return (f"--prefix {shown!r} cannot start a namespace (/{shown}1 ... /{shown}{robots}): "
+                "use a letter or '_' followed by letters, digits or '_'")
+    return ""
 
 
 def close_all(fleet: Fleet | None, robots: list[VibroSim]) -> None:

@@ -33,7 +33,7 @@ from vibro_ros.exceptions import VibroError
 from vibro_ros.model import Outcome
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.process import RosProcess, parse_arguments
+from vibro_ros.process import RosProcess, creating_node, parse_arguments
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
 from vibro_ros.ros.lease import LEASE_SETTING, SAFE_GAIT, ExcitationLease, grants
@@ -416,7 +416,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with RosProcess("sim", argv) as process:
             try:
-                node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
+                with creating_node():   # a bad or too long node name: one line
+                    node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
                 node.control.on_quit(process.request_stop)
                 executor = EXECUTORS[args.executor]()
                 executor.add_node(node)
