@@ -100,6 +100,7 @@ class LiveView:
         defs = MessageDefinitions()
         self.channels = {}
         types = {topic: type(msg) for topic, msg in outputs.messages.items()}
+        types.update(getattr(outputs, "sensor_types", {}))   # imu, tracked_pose (sensors_out)
         types["robot_description"] = type(outputs.description)
         for topic, cls in types.items():
             name = normalize_type_name(cls)

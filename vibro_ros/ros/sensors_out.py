@@ -53,7 +53,7 @@ class SensorOutputs:
         self.stepper = stepper
         self.ns_per_step = 1e9 / physics_rate
         self.suite = SensorSuite(sensors, params, physics_rate)
-        self.outputs = None
+        self._outputs = None
         self._diagnostics = diagnostics_publisher
         self.commanded_excitation = params.excitation
         self._jammed = False
@@ -90,6 +90,17 @@ class SensorOutputs:
         for i in range(6):
             msg.pose.covariance[7 * i] = position if i < 3 else orientation
         return msg
+
+    @property
+    def outputs(self):
+        """The sim's SimOutputs: its recorder records the samples, its ``tap`` (the live
+        view) gets them too; it learns their topics' types (``sensor_types``)."""
+        return self._outputs
+
+    @outputs.setter
+    def outputs(self, outputs) -> None:
+        self._outputs = outputs
+        outputs.sensor_types = {TOPICS[name][0]: TOPICS[name][1] for name in self.publishers}
 
     # ------------------------------------------------------------------ stepping
     @property
@@ -132,6 +143,9 @@ class SensorOutputs:
         else:
             data = self.encoders[name](msg)
         self.publishers[name].publish(data)
+        tap = self.outputs.tap if self.outputs is not None else None
+        if tap is not None:
+            tap(round(step * self.ns_per_step), {topic: data})
 
     # ------------------------------------------------------------------ faults
     def set_sensors(self, sensors: SensorParams, step: int, names) -> None:
