@@ -63,6 +63,25 @@ def session_domain():
         lock.close()
 
 
+# Skips that CI's run with the upstream overlay must not have (VIBRO_REQUIRE_ROS=1, .ci/run):
+# a test skipped because a real upstream ROS package or the ros2 command is missing fails there,
+# whichever helper or importorskip skipped it. Outside that run they skip, naming the package.
+UPSTREAM = ("launch", "ros2", "simulation_interfaces", "rosidl_runtime_py",
+            "composition_interfaces", "ament index", "upstream")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    if (os.environ.get("VIBRO_REQUIRE_ROS") == "1" and report.skipped
+            and not hasattr(report, "wasxfail")):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        if any(name in reason for name in UPSTREAM):
+            report.outcome = "failed"
+            report.longrepr = f"VIBRO_REQUIRE_ROS=1: this test must not skip here: {reason}"
+
+
 def pytest_configure(config):
     """Hypothesis keeps its caches (constants, unicode data) in a temp dir removed at the end,
     not in ./.hypothesis of the work tree; the property tests use no example database."""

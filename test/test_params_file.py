@@ -20,7 +20,7 @@ from rclpy.node import Node
 
 from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.params_file import matches, node_parameters, scalar_value
+from vibro_ros.params_file import LISTED, matches, node_parameters, read_sections, scalar_value
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,6 +111,33 @@ def test_sections_match_like_rclpy(tmp_path, namespace):
     assert node_parameters(path, fqn) == rclpy_parameters(path, "vibro_sim", namespace)
 
 
+@pytest.mark.parametrize("text", [
+    "/vibro_sim:\n  ros__parameters: {}\n",
+    "/other:\n  ros__parameters: {}\n/**/vibro_sim:\n  ros__parameters: {k1: 2e4}\n",
+    "robot1:\n  vibro_sim:\n    ros__parameters: {}\n/**:\n  ros__parameters: {m1: 2.0}\n",
+    "", "# nothing\n", "3\n",
+])
+def test_files_with_empty_sections_read_as_rclpy_reads_them(tmp_path, text):
+    """What rcl accepts (launch_ros's ``parameters=[{}]``, a stack file's empty sections, an
+    empty file) the reader accepts, with the same parameters."""
+    path = write(tmp_path, text)
+    merged: dict = {}
+    for name, params in read_sections(path):
+        if matches(name, "/vibro_sim"):
+            merged.update(params)
+    assert merged == rclpy_parameters(path, "vibro_sim", "/")
+
+
+def test_an_error_line_caps_the_names_it_lists(tmp_path):
+    path = write(tmp_path, "vibro_sim:\n  ros__parameters:\n" + "".join(
+        f"    unknown_{i}: 1.0\n" for i in range(5000)))
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    message = str(err.value)
+    assert "'unknown_0'" in message and f"and {5000 - LISTED} more" in message
+    assert len(message) < 2000 and "\n" not in message
+
+
 def test_matching_rule():
     assert matches("/**/vibro_sim", "/vibro_sim") and matches("/**/vibro_sim", "/r1/vibro_sim")
     assert matches("/**", "/a/b/c") and matches("/*", "/vibro_sim")
@@ -137,7 +164,7 @@ def test_scalar_rules():
     ("vibro_sim:\n  ros__parameters: {k1: [1, 2.0]}\n", "one type"),
     ("vibro_sim:\n  ros__parameters: {k1: }\n", "line 2: no value"),
     ("vibro_sim: [\n", "not valid YAML"),
-    ("", "empty file"),
+    ("", "configures nothing for the node '/vibro_sim': no section matches it .sections: none"),
     ("[" * 5000 + "]" * 5000, "nested too deeply"),
 ])
 def test_bad_files_name_the_problem(tmp_path, text, match):
@@ -150,8 +177,10 @@ def test_binary_and_missing_files(tmp_path):
     binary.write_bytes(bytes(range(256)))
     with pytest.raises(ConfigError, match="not a text"):
         load_scenario(binary)
-    with pytest.raises(ConfigError, match="cannot read scenario file"):
+    with pytest.raises(ConfigError, match="missing.yaml': it does not exist"):
         load_scenario(tmp_path / "missing.yaml")
+    with pytest.raises(ConfigError, match="'/dev/zero' is not a regular file"):
+        load_scenario("/dev/zero")
 
 
 def test_scenario_from_a_namespaced_section(tmp_path):
@@ -180,4 +209,14 @@ def test_tools_refuse_a_file_that_configures_nothing(tmp_path, tool):
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert "configures nothing for the node '/vibro_sim'" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("tool", ["vibro_ros.run", "vibro_ros.analyze"])
+def test_tools_refuse_a_device_in_one_line(tmp_path, tool):
+    """``vibro-run /dev/zero`` ended in a MemoryError traceback: refused before reading."""
+    out = subprocess.run([sys.executable, "-m", tool, "/dev/zero"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
+    assert "'/dev/zero' is not a regular file" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1

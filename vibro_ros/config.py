@@ -23,7 +23,7 @@ from typing import Any, Mapping
 
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import MODEL_KEYS, Params, params_from_flat
-from vibro_ros.params_file import node_parameters
+from vibro_ros.params_file import listing, node_parameters
 
 NODE_NAME = "vibro_sim"
 
@@ -136,8 +136,9 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
     """Split flat parameter names into model parameters and node settings."""
     unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - ROS_STANDARD_KEYS)
     if unknown:
-        raise ConfigError(f"{source}: unknown parameter(s) {unknown}; model parameters are "
-                          f"{sorted(MODEL_KEYS)}, node settings {sorted(SETTINGS_KEYS)}")
+        raise ConfigError(f"{source}: unknown parameter(s) [{listing(unknown)}]; model "
+                          f"parameters are {listing(sorted(MODEL_KEYS), len(MODEL_KEYS))}, node "
+                          f"settings {listing(sorted(SETTINGS_KEYS), len(SETTINGS_KEYS))}")
     try:
         params = params_from_flat({k: v for k, v in flat.items() if k in MODEL_KEYS})
         settings = SimSettings(**{k: v for k, v in flat.items() if k in SETTINGS_KEYS})

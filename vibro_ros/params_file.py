@@ -14,14 +14,24 @@ Every tool reads scenario files through :func:`node_parameters`, so a file means
   every node, ``/**/vibro_sim`` the sim in any namespace). Every matching section applies,
   in file order, later values overriding earlier ones.
 
-A file in which no section matches the node configures nothing: that is an error here (the
-sim would silently run on defaults).
+A file in which no section matches the node configures nothing: that is an error for the
+tools (:func:`node_parameters`; the sim would silently run on defaults). :func:`read_sections`
+itself accepts what rcl accepts: an empty file, empty ``ros__parameters: {}`` sections (what
+launch_ros writes for ``parameters=[{}]``), sections for other nodes.
+
+This is the one reader of params files: the tools (:func:`node_parameters`), the sim's
+check of its command line (vibro_ros.process) and its split of overrides into its own and
+shared ones (vibro_ros.ros.parameters) all read through :func:`read_sections` and
+:func:`matches`. A file larger than :data:`MAX_FILE_BYTES` or that is no regular file is
+refused before anything parses it (rcl's parser is quadratic in the number of keys; a device
+such as /dev/zero never ends).
 """
 
 from __future__ import annotations
 
 import math
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +52,8 @@ _HEX = re.compile(_WS + r"[+-]?0[xX](?:[0-9a-fA-F]+\.?[0-9a-fA-F]*|\.[0-9a-fA-F]
                   r"(?:[pP][+-]?[0-9]+)?\Z")
 _NAMED = re.compile(_WS + r"[+-]?(?:inf|infinity|nan(?:\([0-9A-Za-z_]*\))?)\Z", re.IGNORECASE)
 INT64 = (-2 ** 63, 2 ** 63 - 1)
+MAX_FILE_BYTES = 1 << 20      # [bytes] a params file larger than 1 MiB is refused unread
+LISTED = 10                   # names an error line lists before "... and N more"
 SMALLEST_NORMAL = 2.2250738585072014e-308
 
 
@@ -166,19 +178,61 @@ def _sections(node: yaml.Node, source: str, path: tuple[str, ...],
             _sections(value, source, path + (name,), out)
 
 
-def read_sections(path: str | Path) -> list[tuple[str, dict[str, Any]]]:
-    """All node sections of a params file, in file order: (node name as written with a
-    leading ``/``, flat parameters); ConfigError naming the file and line of a problem."""
+def listing(names: list[str], limit: int = LISTED) -> str:
+    """``names`` for an error line: at most ``limit`` of them, then how many more."""
+    shown = ", ".join(repr(name) for name in names[:limit])
+    more = len(names) - limit
+    return f"{shown}, ... and {more} more" if more > 0 else shown
+
+
+def check_file(path: str | Path, what: str = "params file",
+               limit: int = MAX_FILE_BYTES) -> None:
+    """ConfigError (one line naming ``what`` and the path) unless ``path`` is a regular file of
+    at most ``limit`` bytes: checked before anything reads it, so that a device (/dev/zero), a
+    FIFO (whose open() blocks) or a huge file never reaches a parser."""
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        info = path.stat()
+    except FileNotFoundError:
+        raise ConfigError(f"cannot read {what} {str(path)!r}: it does not exist") from None
     except OSError as exc:
-        raise ConfigError(f"cannot read scenario file {str(path)!r}: {exc.strerror}") from exc
+        raise ConfigError(f"cannot read {what} {str(path)!r}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+        raise ConfigError(f"{what} {str(path)!r} is {kind}")
+    if info.st_size > limit:
+        raise ConfigError(f"{what} {str(path)!r} has {info.st_size} bytes, more than the "
+                          f"{limit} a {what} may have")
+
+
+def read_text(path: str | Path) -> str:
+    """The text of the params file ``path``; ConfigError (one line) if it does not exist,
+    cannot be read, is no regular file, is larger than :data:`MAX_FILE_BYTES` (1 MiB) or is
+    not UTF-8. Reads at most ``MAX_FILE_BYTES + 1`` bytes, so no file can exhaust memory."""
+    path = Path(path)
+    check_file(path)
     try:
-        text = raw.decode("utf-8")
+        with path.open("rb") as stream:
+            raw = stream.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f"cannot read params file {str(path)!r}: "
+                          f"{exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:     # it grew since the check
+        raise ConfigError(f"params file {str(path)!r} has more than the {MAX_FILE_BYTES} "
+                          "bytes a params file may have")
+    try:
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not a text (UTF-8) file: byte {exc.start} is "
-                          f"{raw[exc.start]:#04x}") from None
+        raise ConfigError(f"params file {str(path)!r} is not a text (UTF-8) file: byte "
+                          f"{exc.start} is {raw[exc.start]:#04x}") from None
+
+
+def read_sections(path: str | Path) -> list[tuple[str, dict[str, Any]]]:
+    """All node sections of a params file, in file order: (node name as written with a
+    leading ``/``, flat parameters); ConfigError naming the file and line of a problem.
+    An empty file (or one holding a bare scalar, which rcl ignores too) has no sections."""
+    path = Path(path)
+    text = read_text(path)
     source = str(path)
     try:
         root = yaml.compose(text, Loader=_Loader)
@@ -188,8 +242,8 @@ def read_sections(path: str | Path) -> list[tuple[str, dict[str, Any]]]:
         raise ConfigError(f"{path}: {exc}") from None
     except RecursionError:
         raise ConfigError(f"{path}: nested too deeply to be a params file") from None
-    if root is None:
-        raise ConfigError(f"{path}: empty file; expected 'NODE_NAME: {PARAMS_KEY}: ...'")
+    if root is None or (isinstance(root, yaml.ScalarNode) and root.value != ""):
+        return []
     sections: list[tuple[str, dict[str, Any]]] = []
     try:
         _sections(root, source, (), sections)
@@ -214,7 +268,7 @@ def node_parameters(path: str | Path, node_fqn: str) -> dict[str, Any]:
     sections = read_sections(path)
     found = [params for name, params in sections if matches(name, node_fqn)]
     if not found:
-        names = ", ".join(repr(name) for name, _ in sections) or "none"
+        names = listing([name for name, _ in sections]) or "none"
         raise ConfigError(f"{path}: configures nothing for the node {node_fqn!r}: no section "
                           f"matches it (sections: {names}); use '{node_fqn.rsplit('/', 1)[-1]}:', "
                           f"'/**/{node_fqn.rsplit('/', 1)[-1]}:' or '/**:'")

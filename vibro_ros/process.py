@@ -1,6 +1,6 @@
-"""Start, spin and stop a ROS process cleanly: the life cycle every executable shares (sim,
-drive, record, play, speed_controller); :func:`run_node` is the whole main of a one-node
-executable.
+"""Start, spin and stop a ROS process cleanly: the one life cycle every executable shares
+(sim, drive, speed_controller, record, play, fleet): :func:`run_process` is the whole ROS part
+of their main.
 
 rclpy's own signal handlers shut the context down the moment SIGINT arrives, whatever the
 process is doing, so a publish or a wait in flight then fails with ``RCLError`` ("publisher's
@@ -9,19 +9,25 @@ traceback. :class:`RosProcess` instead initialises rclpy without signal handlers
 its own for SIGINT and SIGTERM that only set a flag. The spin loop checks that flag between
 callbacks (at most ``SPIN_TIMEOUT`` later), the program then finishes its work with a valid
 context (closes its bag, logs its summary, lets reliable subscribers take the last messages),
-destroys its nodes, and the context is shut down last. A second signal raises
-``KeyboardInterrupt`` at once, for a user who does not want to wait for that.
+destroys its nodes, and the context is shut down last.
+
+Repeated signals: a Ctrl-C in a terminal sends SIGINT to the whole process group, so a node
+under ``ros2 launch`` gets two (the terminal's and the one launch forwards), and launch sends
+SIGTERM 5 s later if the process still runs. None of these may interrupt the finishing work
+(a ``KeyboardInterrupt`` inside ``destroy_node`` or a bag's close leaves a traceback and an
+unfinished bag): while the process finishes, and within ``GRACE`` of the first signal, further
+signals are only counted. A signal later than that while the work still runs (a callback that
+does not return) raises ``KeyboardInterrupt`` there, for a user who does not want to wait; the
+finishing work then still runs. After a stop signal the handlers stay in place until the
+process ends, so that a late copy never meets Python's default handler during the exit.
 
 Usage::
 
-    options = parser.parse_args(program_arguments(argv))  # ConfigError: bad ROS arguments
-    with RosProcess("sim", argv) as process:     # ConfigError for bad ROS arguments
-        node = ...; executor.add_node(node)
-        process.spin(executor, until=lambda: done.done())
-        node.close(); node.destroy_node()
+    return run_process("sim", argv, build=lambda process: [VibroSim(...)],
+                       executor=EventsExecutor, until=..., finish=..., exit_status=...)
 
-This module imports no other part of vibro_ros except its exceptions, so the recording
-package and the ROS node both use it without importing each other.
+This module imports no other part of vibro_ros except its exceptions and the params-file
+reader, so the recording package and the ROS node both use it without importing each other.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ import re
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -40,71 +47,65 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-import yaml
 
 from vibro_ros.exceptions import ConfigError, VibroError
+from vibro_ros.params_file import read_sections, read_text
 
 SPIN_TIMEOUT = 0.1      # [s] longest wait of one spin_once: how late a signal is noticed
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
+GRACE = 2.0             # [s] wall: repeated signals this soon after the first are its copies
 
 
-def ros_argument_error(argv: Sequence[str]) -> str | None:
-    """Why the params files among ``argv``'s ROS arguments cannot work, checked before rcl
-    parses them (rcl's own error is a second log line with C source locations and, for an
-    empty ``ros__parameters:``, misleading), or None when they look fine."""
+def params_files(argv: Sequence[str]) -> list[str | None]:
+    """The ``--params-file`` arguments among ``argv``'s ROS arguments, in order (None for a
+    ``--params-file`` without a file name)."""
     args = list(argv)
+    files: list[str | None] = []
     in_ros = False
     for i, arg in enumerate(args):
         if arg in ("--ros-args", "--"):
             in_ros = arg == "--ros-args"
         elif in_ros and arg == "--params-file":
-            if i + 1 >= len(args):
-                return "--params-file needs a file name"
-            reason = params_file_error(Path(args[i + 1]))
-            if reason is not None:
-                return reason
+            files.append(args[i + 1] if i + 1 < len(args) else None)
+    return files
+
+
+def ros_argument_error(argv: Sequence[str]) -> str | None:
+    """Why a params file among ``argv``'s ROS arguments must not reach rcl, checked before rcl
+    reads it: missing, unreadable, not a regular file (a FIFO or a device such as /dev/zero),
+    larger than the reader's limit (rcl's parser is quadratic in the keys), not UTF-8. None
+    when rcl may read them all; whether rcl accepts their content is rcl's decision
+    (:func:`rcl_refusal` explains a refusal)."""
+    for name in params_files(argv):
+        if name is None:
+            return "--params-file needs a file name"
+        try:
+            read_text(name)
+        except ConfigError as exc:
+            return str(exc)
     return None
 
 
-def params_file_error(path: Path) -> str | None:
-    """Why ``path`` is no usable ROS 2 params file (missing, unreadable, not YAML, not a
-    ``node: {ros__parameters: {...}}`` mapping), or None."""
+def params_file_error(path: Path | str) -> str | None:
+    """Why the reader (vibro_ros.params_file, rcl's rules) refuses the params file ``path``,
+    or None when it reads. Empty files and empty ``ros__parameters: {}`` sections read, as
+    in rcl."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        return f"params file {str(path)!r} does not exist"
-    except UnicodeDecodeError:
-        return f"params file {str(path)!r} is not a YAML text file (not UTF-8)"
-    except OSError as exc:
-        return f"params file {str(path)!r} cannot be read: {exc.strerror or exc}"
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or type(exc).__name__
-        return f"params file {str(path)!r} is not valid YAML{where}: {problem}"
-    if not isinstance(document, dict) or not document:
-        return f"params file {str(path)!r} is not a mapping of node names to ros__parameters"
-    return _section_error(path, document, "")
+        read_sections(path)
+    except ConfigError as exc:
+        return str(exc)
+    return None
 
 
-def _section_error(path: Path, sections: dict, prefix: str) -> str | None:
-    """The first node section (possibly nested under namespace keys) without parameters."""
-    for key, section in sections.items():
-        name = f"{prefix}/{key}" if prefix else str(key)
-        if isinstance(section, dict) and "ros__parameters" not in section and section:
-            reason = _section_error(path, section, name)   # a namespace level
-        elif not (isinstance(section, dict)
-                  and isinstance(section.get("ros__parameters"), dict)
-                  and section["ros__parameters"]):
-            reason = (f"params file {str(path)!r}: {name!r} needs a non-empty "
-                      "'ros__parameters:' mapping")
-        else:
-            reason = None
+def rcl_refusal(argv: Sequence[str], error: Exception) -> str:
+    """One line saying why rcl refused ``argv``'s ROS arguments (``error``: its exception):
+    the reader's own reason when one of the params files is the cause (it names the file
+    and the line), else rcl's message without its C source locations."""
+    for name in params_files(argv):
+        reason = None if name is None else params_file_error(name)
         if reason is not None:
             return reason
-    return None
+    return clean_rcl_error(str(error))
 
 
 def program_arguments(argv: Sequence[str]) -> list[str]:
@@ -115,8 +116,8 @@ def program_arguments(argv: Sequence[str]) -> list[str]:
         raise ConfigError(f"invalid ROS arguments: {reason}")
     try:
         return rclpy.utilities.remove_ros_args(list(argv))[1:]
-    except RuntimeError as exc:  # RCLInvalidROSArgsError
-        raise ConfigError(f"invalid ROS arguments: {clean_rcl_error(exc)}") from None
+    except RuntimeError as exc:  # RCLInvalidROSArgsError, RCLError: rcl refused them
+        raise ConfigError(f"invalid ROS arguments: {rcl_refusal(argv, exc)}") from None
 
 
 def parse_arguments(parser: argparse.ArgumentParser, argv: Sequence[str]) -> argparse.Namespace:
@@ -136,7 +137,8 @@ def parse_arguments(parser: argparse.ArgumentParser, argv: Sequence[str]) -> arg
 
 
 def clean_rcl_error(message: str) -> str:
-    """rcl's error text on one line without its C source locations."""
+    """rcl's error text on one line without its C source locations (for display only: no
+    decision depends on the wording)."""
     message = re.sub(r",? at [^,]*\.c:\d+", "", str(message))
     message = message.replace("Error: error not set", "")
     for prefix in ("failed to initialize rcl: ", "Failed to parse ROS arguments: "):
@@ -159,6 +161,9 @@ class RosProcess:
         self.prog = prog
         self.argv = list(argv)
         self.signal: int | None = None         # the first stop signal received, if any
+        self.repeated = 0                      # stop signals after the first one
+        self._first = 0.0                      # [s] monotonic time of the first signal
+        self._finishing = False
         self._stop = threading.Event()
         self._previous: dict[int, object] = {}
 
@@ -173,14 +178,18 @@ class RosProcess:
             rclpy.init(args=self.argv, signal_handler_options=SignalHandlerOptions.NO)
         except RuntimeError as exc:  # RCLError: unparseable -p, params file rcl refuses
             self._restore()
-            raise ConfigError(f"invalid ROS arguments: {clean_rcl_error(exc)}") from None
+            raise ConfigError(f"invalid ROS arguments: {rcl_refusal(self.argv, exc)}") from None
         return self
 
     def __exit__(self, *exc_info) -> None:
+        self._finishing = True
         try:
             rclpy.try_shutdown()
         finally:
-            self._restore()
+            if self.signal is None:
+                self._restore()
+            # else: the process is ending; a late copy of the stop signal stays counted
+            # instead of meeting Python's default handler (a traceback at exit).
 
     def _restore(self) -> None:
         for signum, handler in self._previous.items():
@@ -188,10 +197,14 @@ class RosProcess:
         self._previous.clear()
 
     def _on_signal(self, signum: int, frame) -> None:
-        if self._stop.is_set():
-            raise KeyboardInterrupt(f"signal {signum} again: stopping at once")
-        self.signal = signum
-        self._stop.set()
+        now = time.monotonic()
+        if not self._stop.is_set() or self.signal is None:
+            self.signal, self._first = signum, now
+            self._stop.set()
+            return
+        self.repeated += 1
+        if not self._finishing and now - self._first > GRACE:
+            raise KeyboardInterrupt(f"signal {signum} again: stopping the work at once")
 
     # ------------------------------------------------------------------ while running
     @property
@@ -202,6 +215,11 @@ class RosProcess:
     def request_stop(self) -> None:
         """Stop the spin loop as a signal would (e.g. from a callback)."""
         self._stop.set()
+
+    def finishing(self) -> None:
+        """The work is over: from now on stop signals are only counted, never raised, so that
+        closing bags and destroying nodes always completes."""
+        self._finishing = True
 
     def ok(self) -> bool:
         """Neither a stop request nor a shut-down context: go on working."""
@@ -222,47 +240,93 @@ class RosProcess:
             executor.spin_once(timeout_sec=timeout)
 
 
-def run_node(prog: str, argv: Sequence[str], make_node: Callable[[], Node],
-             until: Callable[[Node], Callable[[], bool] | None] | None = None) -> int:
-    """The main of a one-node executable: start rclpy in a :class:`RosProcess`, build the
-    node, spin it on a single-threaded executor until a stop signal (or ``until(node)()``
-    turns true), log the node's ``summary()`` and destroy it.
+Nodes = Sequence[Node]
+
+
+def run_process(prog: str, argv: Sequence[str], build: Callable[[RosProcess], Node | Nodes], *,
+                executor: Callable[[], Executor] = SingleThreadedExecutor,
+                until: Callable[[Nodes], Callable[[], bool] | None] | None = None,
+                work: Callable[[RosProcess, Executor, Nodes], None] | None = None,
+                finish: Callable[[Node], int | None] | None = None,
+                exit_status: Callable[[Nodes], int] | None = None) -> int:
+    """The ROS life cycle of an executable: start rclpy in a :class:`RosProcess`, build the
+    nodes, serve them until a stop signal (or ``until``), finish and destroy them, shut down.
 
     Parameters
     ----------
     prog : str
-        The program's name (log and error prefix).
+        The program's name (error prefix).
     argv : sequence of str
         The full command line, ROS arguments included.
-    make_node : callable
-        Builds the node (after ``rclpy.init``); a ``ParameterException`` (a value out of range
-        or of a wrong type) is a bad-argument error.
+    build : callable
+        ``build(process)`` makes the node or nodes (after ``rclpy.init``). A ConfigError (or
+        any VibroError) or a ``ParameterException`` (a value out of range or of a wrong type)
+        is a bad-argument error: one line, exit status 2.
+    executor : callable
+        The executor factory (SingleThreadedExecutor by default); every node is added to it.
     until : callable, optional
-        ``until(node)`` returns the spin's stop condition, or None to spin until a signal.
+        ``until(nodes)`` returns the spin's stop condition, or None to spin until a signal.
+    work : callable, optional
+        ``work(process, executor, nodes)`` replaces the spin (e.g. a player publishing from
+        the main thread); it returns when done or when ``process.ok()`` turns false.
+    finish : callable, optional
+        ``finish(node)`` for each node before it is destroyed (close a bag, log a summary),
+        while stop signals are only counted; it may return an exit status (e.g. 1 when the
+        bag could not be finished), the highest one wins.
+    exit_status : callable, optional
+        ``exit_status(nodes)`` after the work: the exit status (0 by default); a VibroError
+        raised there is reported as a bad-argument error (exit status 2).
 
     Returns
     -------
     int
-        The exit status: 0, or 2 after one line on stderr for bad arguments or parameters.
+        0; the status ``exit_status`` or ``finish`` gave; 2 after one line on stderr for bad
+        arguments, parameters or a refused start.
     """
-    node = None
+    nodes: list[Node] = []
+    status = 0
     try:
         with RosProcess(prog, argv) as process:
             try:
                 try:
-                    node = make_node()
+                    built = build(process)
                 except ParameterException as exc:
                     raise ConfigError(" ".join(str(exc).split())) from None
-                executor = SingleThreadedExecutor()
-                executor.add_node(node)
-                process.spin(executor, until=None if until is None else until(node))
+                nodes.extend(built if isinstance(built, (list, tuple)) else [built])
+                served = executor()
+                for node in nodes:
+                    served.add_node(node)
+                if work is not None:
+                    work(process, served, nodes)
+                else:
+                    process.spin(served, until=None if until is None else until(nodes))
+                process.finishing()
+                if exit_status is not None:
+                    status = exit_status(nodes)
             except (KeyboardInterrupt, ExternalShutdownException):
                 pass
             finally:
-                if node is not None:
-                    rclpy.logging.get_logger(node.get_logger().name).info(node.summary())
-                    node.destroy_node()
+                process.finishing()
+                status = max(status, _finish(nodes, finish))
     except VibroError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
-    return 0
+    return status
+
+
+def _finish(nodes: Sequence[Node], finish: Callable[[Node], int | None] | None) -> int:
+    """Finish and destroy every node, each even if another's finish failed; the highest
+    status a finish returned."""
+    status = 0
+    for node in nodes:
+        try:
+            if finish is not None:
+                status = max(status, finish(node) or 0)
+        finally:
+            node.destroy_node()
+    return status
+
+
+def log_summary(node: Node) -> None:
+    """A ``finish`` for nodes with a ``summary()``: log it under the node's logger."""
+    rclpy.logging.get_logger(node.get_logger().name).info(node.summary())

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 from simcheck import PROCESS_TIMEOUT, REPO_ROOT, Probe, sim_command, sim_overrides
+from upstream import ros_workspace  # noqa: F401  (session: this package built with colcon)
 
 from vibro_ros.ros.sim_node import VibroSim
 

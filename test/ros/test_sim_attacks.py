@@ -67,8 +67,8 @@ def test_a_params_file_for_another_node_says_it_sets_nothing(executor, probe, sp
 
 @pytest.mark.parametrize("args, message", [
     (["-p", "record:="], "Couldn't parse parameter override rule: '-p record:='"),
-    (["--params-file", "EMPTY"], "needs a non-empty 'ros__parameters:' mapping"),
-    (["--params-file", "MALFORMED"], "is not valid YAML at line"),
+    (["--params-file", "EMPTY"], "'ros__parameters' must be a mapping"),
+    (["--params-file", "MALFORMED"], "not valid YAML"),
     (["--params-file", "/no/such/file.yaml"], "does not exist"),
     (["-p", "excitation.y.offset:=1e200"], "more than the model can integrate"),
     (["-p", "max_force:=1e308"], "more than the model can integrate"),

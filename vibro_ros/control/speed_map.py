@@ -15,6 +15,7 @@ import numpy as np
 from vibro_ros.control.gait import Gait
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import Params
+from vibro_ros.params_file import check_file
 from vibro_ros.sweep.names import ALIASES, DERIVED, DIRECT, apply
 from vibro_ros.sweep.runner import natural_frequencies, run_lanes
 from vibro_ros.sweep.table import read_csv
@@ -31,6 +32,7 @@ PHASE_SHIFTS = (0.0, math.pi / 2, -math.pi / 2)
 FORCES = 25          # force amplitudes per family, from 0 to the family's cap
 DURATION = 3.0       # [s] per lane
 TRANSIENT = 1.0      # [s] left out of the mean speed
+MAX_SPEED_MAP_BYTES = 64 << 20   # [bytes] a larger speed map CSV is refused unread
 # Columns of a vibro-sweep CSV that may vary between the lanes of a speed map: excitation only.
 _EXCITATION_AXES = frozenset(n for n, (targets, _) in ALIASES.items()
                              if all(t.startswith("excitation.") for t in targets)) | \
@@ -158,6 +160,7 @@ class SpeedMap:
         parameters of ``params`` (the scenario the sweep ran on: it supplies every entry the
         CSV does not sweep). ConfigError naming what is wrong."""
         path = Path(path)
+        check_file(path, "speed map", MAX_SPEED_MAP_BYTES)   # never /dev/zero into the parser
         try:
             cols = read_csv(str(path))
         except (OSError, ValueError, csv.Error) as exc:

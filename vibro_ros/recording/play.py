@@ -21,10 +21,9 @@ from typing import Any, Callable, Sequence
 
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.utilities import remove_ros_args
 
 from vibro_ros.exceptions import ConfigError, RecordingError
-from vibro_ros.process import RosProcess
+from vibro_ros.process import RosProcess, program_arguments, run_process
 from vibro_ros.recording.qos import playback_profile
 from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.record_node import HelpFormatter, check_number, import_message
@@ -153,32 +152,36 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
 
 def main(args: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if args is None else args)
-    options = parse_args(remove_ros_args(argv)[1:])
+    try:
+        own = program_arguments(argv)
+    except ConfigError as err:   # bad ROS arguments
+        print(f"play: {err}", file=sys.stderr)
+        return 2
+    options = parse_args(own)
     try:
         bag = BagReader(options.bag)
     except RecordingError as err:
         print(f"play: {err}", file=sys.stderr)
         return 2
+
+    def build(process: RosProcess) -> Player:
+        node = Player(bag, options)
+        node.get_logger().info(f"playing {options.bag}: {len(node.publishers_by_topic)} topics, "
+                               f"rate {options.rate:g}" + (", looping" if options.loop else ""))
+        return node
+
+    def work(process: RosProcess, executor, nodes) -> None:
+        node = nodes[0]
+        waited = (not options.wait_for_subscribers
+                  or node.wait_for_subscribers(options.wait_for_subscribers, process.sleep))
+        count = node.play(process.ok) if waited else 0
+        stopped = " (stopped)" if process.stopping else ""
+        node.get_logger().info(f"published {count} messages from {options.bag}{stopped}")
+
     try:
-        with RosProcess("play", argv) as process:
-            node = Player(bag, options)
-            node.get_logger().info(f"playing {options.bag}: {len(node.publishers_by_topic)} topics, "
-                                   f"rate {options.rate:g}" + (", looping" if options.loop else ""))
-            try:
-                waited = (not options.wait_for_subscribers
-                          or node.wait_for_subscribers(options.wait_for_subscribers, process.sleep))
-                count = node.play(process.ok) if waited else 0
-                stopped = " (stopped)" if process.stopping else ""
-                node.get_logger().info(f"published {count} messages from {options.bag}{stopped}")
-            finally:
-                node.destroy_node()
-    except (RecordingError, ConfigError) as err:
-        print(f"play: {err}", file=sys.stderr)
-        return 2
+        return run_process("play", argv, build, work=work)   # 2: bad bag or option
     finally:
         bag.close()
-    return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

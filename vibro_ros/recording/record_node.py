@@ -29,13 +29,12 @@ from functools import partial
 from typing import Any, Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 
 from vibro_ros.exceptions import ConfigError, RecordingError
-from vibro_ros.process import RosProcess
+from vibro_ros.process import RosProcess, program_arguments, run_process
 from vibro_ros.recording.derive import stamp_reader
 from vibro_ros.recording.qos import QosProfile
 from vibro_ros.recording.recorder import Recorder, resolve_topic
@@ -244,38 +243,32 @@ def main(args: Sequence[str] | None = None) -> int:
 
 def record(argv: list[str]) -> int:
     """Record until SIGINT/SIGTERM; the exit status (0, 1 for a failed write, 2 for bad input)."""
-    options = parse_args(remove_ros_args(argv)[1:])
     try:
-        with RosProcess("record", argv) as process:
-            try:
-                node = RecordNode(options)
-            except BagExistsError as err:
-                print(f"record: {err}; choose another name or pass --overwrite", file=sys.stderr)
-                return 2
-            except RecordingError as err:
-                print(f"record: {err}", file=sys.stderr)
-                return 2
-            executor = SingleThreadedExecutor()
-            executor.add_node(node)
-            try:
-                process.spin(executor)  # until SIGINT/SIGTERM
-                node.take_delivered(executor)
-            except ExternalShutdownException:
-                pass
-            finally:
-                executor.remove_node(node)
-                try:
-                    node.close()
-                except RecordingError as err:
-                    print(f"record: {err}", file=sys.stderr)
-                    return 1
-                finally:
-                    node.destroy_node()
-    except ConfigError as err:
+        options = parse_args(program_arguments(argv))
+    except ConfigError as err:   # bad ROS arguments
         print(f"record: {err}", file=sys.stderr)
         return 2
-    return 0
 
+    def build(process: RosProcess) -> RecordNode:
+        try:
+            return RecordNode(options)
+        except BagExistsError as err:
+            raise ConfigError(f"{err}; choose another name or pass --overwrite") from None
+
+    def work(process: RosProcess, executor, nodes) -> None:
+        process.spin(executor)  # until SIGINT/SIGTERM
+        process.finishing()
+        nodes[0].take_delivered(executor)
+
+    def finish(node: RecordNode) -> int:
+        try:
+            node.close()
+        except RecordingError as err:
+            print(f"record: {err}", file=sys.stderr)
+            return 1
+        return 0
+
+    return run_process("record", argv, build, work=work, finish=finish)
 
 if __name__ == "__main__":
     sys.exit(main())

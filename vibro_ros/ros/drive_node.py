@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from vibro_ros.model.params import EXCITATION_UNITS
-from vibro_ros.process import parse_arguments, run_node
+from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros import convert
 
 DRIVE_DEFAULTS = {
@@ -127,12 +127,13 @@ def main(argv: list[str] | None = None) -> int:
                              "the same)")
     args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
 
-    def until(node: Drive):
+    def until(nodes):
+        node = nodes[0]
         if args.duration is None:
             return None
         end = node.get_clock().now().nanoseconds + round(args.duration * 1e9)
         return lambda: node.get_clock().now().nanoseconds >= end
-    return run_node("drive", argv, Drive, until)
+    return run_process("drive", argv, lambda process: Drive(), until=until, finish=log_summary)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -19,14 +19,12 @@ import math
 import sys
 import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from vibro_ros.exceptions import ConfigError, VibroError
-from vibro_ros.process import RosProcess
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.process import parse_arguments, run_process
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, tick_period
 from vibro_ros.ros.sim_node import LOG_THROTTLE, LONGEST_TICK, SHORTEST_TICK, TICK_BUDGET, VibroSim
 from vibro_ros.ros.stepping import CHUNK_STEPS
@@ -143,43 +141,28 @@ def main(argv: list[str] | None = None) -> int:
                         help="stop after this much sim time (default: run until Ctrl-C)")
     parser.add_argument("--real-time-factor", type=float, default=None, metavar="F",
                         help="pace the fleet at this factor (0 = as fast as possible)")
-    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
     if args.robots < 1:
         parser.error(f"--robots must be >= 1, got {args.robots}")
-    if args.duration is not None and not args.duration >= 0:
-        parser.error(f"--duration must be >= 0, got {args.duration}")
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
-    nodes = []
-    try:
-        with RosProcess("fleet", argv) as process:
-            try:
-                robots = make_robots(args.robots, args.prefix, overrides, ros_argv=argv)
-                nodes.extend(robots)
-                fleet = Fleet(robots)
-                nodes.append(fleet)
-                executor = SingleThreadedExecutor()
-                for node in nodes:
-                    executor.add_node(node)
-                stop = None
-                if args.duration is not None and math.isfinite(args.duration):
-                    stop = round(args.duration * fleet.rate)
-                    for robot in robots:
-                        robot.loop.stop_step = stop
-                process.spin(executor, until=None if stop is None else lambda: fleet.steps >= stop)
-            except (KeyboardInterrupt, ExternalShutdownException):
-                pass
-            finally:
-                for node in nodes:
-                    if isinstance(node, VibroSim):
-                        node.close()
-                    node.destroy_node()
-    except VibroError as exc:
-        print(f"fleet: {exc}", file=sys.stderr)
-        return 2
-    return 0
 
+    def build(process):
+        robots = make_robots(args.robots, args.prefix, overrides, ros_argv=argv)
+        return [*robots, Fleet(robots)]
+
+    def until(nodes):
+        fleet = nodes[-1]
+        if args.duration is None:
+            return None
+        stop = round(args.duration * fleet.rate)
+        for robot in fleet.robots:
+            robot.loop.stop_step = stop
+        return lambda: fleet.steps >= stop
+
+    return run_process("fleet", argv, build, until=until,
+                       finish=lambda node: node.close() if isinstance(node, VibroSim) else None)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -13,18 +13,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import yaml
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, flatten, scenario_from_flat
+from vibro_ros.config import ROS_STANDARD_KEYS, Scenario, scenario_from_flat
 from vibro_ros.exceptions import ConfigError
+from vibro_ros.params_file import listing, matches, read_sections
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_UNITS, SCALAR_RANGES,
                                     FORCE_LIMIT_WEIGHTS, force_limit, params_to_flat)
 
@@ -151,7 +150,8 @@ def declare(node: Node, defaults: Mapping[str, Any],
                      if not name.startswith("qos_overrides."))
     refused = [name for name in unknown if own is None or name in own]
     if refused:
-        raise ConfigError(f"unknown parameter(s) {refused} for the sim; known: {sorted(descs)}")
+        raise ConfigError(f"unknown parameter(s) [{listing(refused)}] for the sim; known: "
+                          f"[{listing(sorted(descs), len(descs))}]")
     for name, value in defaults.items():
         override = overrides.get(name)
         if (override is not None and isinstance(value, float)
@@ -169,21 +169,13 @@ def declare(node: Node, defaults: Mapping[str, Any],
     return unknown
 
 
-def _section_pattern(key: str) -> re.Pattern:
-    """The node names a params-file section key applies to (rcl's rules: ``/**`` any number
-    of namespace tokens, ``*`` one token, a relative key is absolute)."""
-    parts = [p for p in str(key).split("/") if p]
-    regex = "".join("(/[^/]+)*" if p == "**" else "/[^/]+" if p == "*" else "/" + re.escape(p)
-                    for p in parts)
-    return re.compile(regex or "/")
-
-
 def override_sources(argv: list[str], node_fqn: str) -> tuple[set[str], list[str]]:
     """Which overrides on the command line ``argv`` are for the node ``node_fqn`` alone.
 
     Returns (names from ``-p`` and from sections whose key names the node, e.g.
     ``vibro_sim`` or ``/**/vibro_sim``; notes to log, e.g. a params file with no section for
-    the node). Sections ending in a wildcard (``/**``) are shared with other nodes.
+    the node). Sections ending in a wildcard (``/**``) are shared with other nodes. The
+    files are read by the one params-file reader (vibro_ros.params_file: rcl's rules).
     """
     own: set[str] = set()
     notes: list[str] = []
@@ -197,21 +189,17 @@ def override_sources(argv: list[str], node_fqn: str) -> tuple[set[str], list[str
             own.add(rule.rpartition(":")[2])
         elif in_ros and arg == "--params-file" and i + 1 < len(argv):
             try:
-                document = yaml.safe_load(Path(argv[i + 1]).read_text(encoding="utf-8"))
-            except (OSError, UnicodeDecodeError, yaml.YAMLError):
-                continue  # process.params_file_error reported it before rcl started
-            matched = False
-            for key, section in (document or {}).items():
-                if not _section_pattern(key).fullmatch(node_fqn):
-                    continue
-                matched = True
-                if str(key).rstrip("/").rsplit("/", 1)[-1] == node_name and isinstance(
-                        section, Mapping):
-                    own.update(flatten(section.get("ros__parameters") or {}))
+                sections = read_sections(argv[i + 1])
+            except ConfigError:
+                continue  # rcl accepted it (the node exists): nothing to add from it
+            matched = [(name, params) for name, params in sections if matches(name, node_fqn)]
+            for name, params in matched:
+                if name.rstrip("/").rsplit("/", 1)[-1] == node_name:
+                    own.update(params)
             if not matched:
                 notes.append(f"params file {argv[i + 1]!r} has no section for {node_fqn} "
-                             f"(sections: {sorted(map(str, document or {}))}): it sets nothing "
-                             "here")
+                             f"(sections: {listing(sorted({n for n, _ in sections}))}): it "
+                             "sets nothing here")
     return own, notes
 
 

@@ -17,23 +17,24 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from typing import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 from std_srvs.srv import SetBool, Trigger
 
 from vibro_ros.config import NODE_NAME, Scenario, load_scenario
-from vibro_ros.exceptions import VibroError
+from vibro_ros.exceptions import ConfigError
 from vibro_ros.model import Outcome
 from vibro_ros.model.geometry import rest_geometry
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.process import RosProcess, parse_arguments
+from vibro_ros.process import parse_arguments, run_process
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
 from vibro_ros.ros.outputs import QOS, SimOutputs
@@ -368,33 +369,33 @@ def main(argv: list[str] | None = None) -> int:
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
-    node = None
-    try:
-        with RosProcess("sim", argv) as process:
-            try:
-                node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
-                executor = EXECUTORS[args.executor]()
-                executor.add_node(node)
-                done = node.stop_after(args.duration) if args.duration is not None else None
-                check = StartupCheck(node)
-                process.spin(executor, until=lambda: check.done() or (
-                    done is not None and done.done()))
-                if check.conflict is not None:
-                    print(f"sim: {check.conflict}", file=sys.stderr)
-                    return 2
-                if node.fault is not None and done is not None:
-                    return 1
-            except (KeyboardInterrupt, ExternalShutdownException):
-                pass
-            finally:
-                if node is not None:
-                    node.close()
-                    node.destroy_node()
-    except VibroError as exc:  # bad ROS arguments, parameter or scenario, unusable record path
-        print(f"sim: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    run = SimRun(args.duration)
+    return run_process("sim", argv, lambda process: VibroSim(parameter_overrides=overrides,
+                                                             ros_argv=argv),
+                       executor=EXECUTORS[args.executor], until=run.until,
+                       finish=lambda node: node.close(), exit_status=run.exit_status)
 
+
+class SimRun:
+    """The sim executable's stop condition and exit status (for process.run_process): the
+    start-up check for a name conflict, then --duration ``duration`` [s] of sim time."""
+
+    def __init__(self, duration: float | None) -> None:
+        self.duration = duration
+        self.check: StartupCheck | None = None
+        self.done: Future | None = None
+
+    def until(self, nodes) -> Callable[[], bool]:
+        node = nodes[0]
+        self.done = node.stop_after(self.duration) if self.duration is not None else None
+        self.check = StartupCheck(node)
+        return lambda: self.check.done() or (self.done is not None and self.done.done())
+
+    def exit_status(self, nodes) -> int:
+        """2 (a ConfigError) for a name conflict, 1 for a model failure in a --duration run."""
+        if self.check is not None and self.check.conflict is not None:
+            raise ConfigError(self.check.conflict)
+        return 1 if nodes[0].fault is not None and self.done is not None else 0
 
 if __name__ == "__main__":
     sys.exit(main())

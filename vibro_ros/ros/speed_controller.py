@@ -40,7 +40,7 @@ from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.control import ControlRanges, Plan, Planner, SpeedLoop, SpeedMap
 from vibro_ros.control.loop import KI, KP
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.process import parse_arguments, run_node
+from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros.parameters import default_scenario_path
 from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
                                         diagnostic_status)
@@ -277,7 +277,8 @@ def main(argv: list[str] | None = None) -> int:
                "(0.5 s), diagnostics_rate (1 Hz). Example: speed_controller --ros-args "
                "-p use_sim_time:=true -r __ns:=/robot1")
     parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
-    return run_node(NODE_NAME, argv, SpeedController)  # 2: bad parameter or speed map
+    return run_process(NODE_NAME, argv, lambda process: SpeedController(),  # 2: bad parameter
+                       finish=log_summary)                              # or speed map
 
 if __name__ == "__main__":
     sys.exit(main())

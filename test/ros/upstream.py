@@ -1,0 +1,107 @@
+"""The real upstream ROS 2 packages for the tests that drive the package as a ROS user does
+(``ros2 launch``, ``ros2 run``, ``ros2 param``, ``ros2 service call``, ``ros2 action``).
+
+PyPI's Jazzy wheels lack ros2cli, launch, launch_ros and simulation_interfaces, so these
+tests need either a sourced ROS 2 Jazzy or the project's upstream overlay (built from
+../shared/ros-upstream over the venv). Where neither is there they skip with a reason that
+names both; where ``VIBRO_REQUIRE_ROS=1`` (CI's second run, .ci/run) they fail instead, so
+that CI can never pass with them skipped.
+
+``ros_workspace`` builds this package with colcon into a temporary workspace once per session
+(what ``make build`` does), and :func:`user_command` runs a shell command after sourcing its
+``install/setup.bash``, as a user's terminal would.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+VENV_BIN = Path(sys.executable).parent
+HOW = ("a sourced ROS 2 Jazzy (source /opt/ros/jazzy/setup.bash) or the project's upstream "
+       "overlay (P=$(../shared/ros-upstream/install.sh --venv .venv | tail -1); "
+       "source $P/setup.sh)")
+NOT_SOURCE = ("build", "install", "log", "bags", "__pycache__", "*.egg-info", ".*")
+BUILD_TIMEOUT = 300.0   # [s] wall: colcon build of this package on a loaded 2-core box
+
+
+def required() -> bool:
+    """Whether a missing upstream package fails the test (CI's overlay run) or skips it."""
+    return os.environ.get("VIBRO_REQUIRE_ROS") == "1"
+
+
+def need(*modules: str, ros2: bool = False) -> None:
+    """Skip (fail where :func:`required`) unless the Python ``modules`` import and, with
+    ``ros2``, the ``ros2`` command is on PATH."""
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    if ros2 and shutil.which("ros2") is None:
+        missing.append("the ros2 command")
+    if missing:
+        reason = f"needs {', '.join(missing)}: {HOW}"
+        if required():
+            pytest.fail(f"VIBRO_REQUIRE_ROS=1 but this test {reason}", pytrace=False)
+        pytest.skip(reason)
+
+
+@pytest.fixture(scope="session")
+def ros_workspace(tmp_path_factory) -> Path:
+    """A colcon workspace with this source tree built into ``install/`` (``make build``)."""
+    need("launch", "launch_ros", "ros2cli", ros2=True)
+    ws = tmp_path_factory.mktemp("ros_ws")
+    shutil.copytree(REPO_ROOT, ws / "src" / "vibro_ros", ignore=shutil.ignore_patterns(*NOT_SOURCE))
+    # the example package would be built too; only vibro_ros is needed here
+    shutil.rmtree(ws / "src" / "vibro_ros" / "examples", ignore_errors=True)
+    cmd = [str(VENV_BIN / "colcon"), "--log-base", str(ws / "log"), "build",
+           "--base-paths", str(ws / "src"), "--build-base", str(ws / "build"),
+           "--install-base", str(ws / "install")]
+    env = dict(os.environ, PATH=os.pathsep.join([str(VENV_BIN), os.environ.get("PATH", "")]))
+    done = subprocess.run(cmd, cwd=ws, env=env, stdin=subprocess.DEVNULL, capture_output=True,
+                          text=True, timeout=BUILD_TIMEOUT)
+    assert done.returncode == 0, f"colcon build failed:\n{done.stdout}\n{done.stderr}"
+    return ws
+
+
+def user_script(ws: Path, command: str) -> list[str]:
+    """``bash -c`` running ``command`` after ``source install/setup.bash`` of ``ws``."""
+    return ["bash", "-c", f'source "{ws}/install/setup.bash" && {command}']
+
+
+def user_command(ws: Path, command: str, env: dict[str, str], timeout: float = 120.0,
+                 cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """Run ``command`` in a shell with the workspace sourced; its output as text."""
+    return subprocess.run(user_script(ws, command), cwd=cwd or ws, env=env,
+                          stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def start_user_command(ws: Path, command: str, env: dict[str, str],
+                       cwd: Path | None = None) -> subprocess.Popen:
+    """Start ``command`` (workspace sourced) in its own session: a process group of its own,
+    as a terminal gives a foreground job; its output (both streams) in ``stdout``."""
+    return subprocess.Popen(user_script(ws, f"exec {command}"), cwd=cwd or ws, env=env,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+
+def interrupt_group(proc: subprocess.Popen, timeout: float) -> tuple[int, str]:
+    """Ctrl-C as a terminal sends it (SIGINT to the whole process group); the exit status
+    and the output. Kills the group if it has not ended after ``timeout`` [s]."""
+    try:
+        os.killpg(proc.pid, signal.SIGINT)
+    except ProcessLookupError:
+        pass
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, _ = proc.communicate()
+        raise AssertionError(f"still running {timeout:g} s after SIGINT:\n{out}") from None
+    return proc.returncode, out
