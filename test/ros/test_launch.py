@@ -16,6 +16,7 @@ from upstream import interrupt_group, need, start_user_command, user_command
 
 from vibro_ros.recording.reader import BagReader
 
+pytestmark = pytest.mark.upstream
 START_TIMEOUT = 90.0  # [s] wall: launch and three processes start, import and discover
 STOP_TIMEOUT = 30.0   # [s] wall: launch escalates to SIGTERM 5 s after SIGINT, SIGKILL later
 FAILED_NODE = ("process has died", "Traceback", "KeyboardInterrupt")

@@ -17,6 +17,7 @@ from upstream import interrupt_group, need, start_user_command, user_command
 
 from vibro_ros.config import load_scenario
 
+pytestmark = pytest.mark.upstream
 START_TIMEOUT = 90.0   # [s] wall: ros2 run, the sim's imports and discovery on a busy box
 CLI_TIMEOUT = 60.0     # [s] wall: one ros2 command (its own Python start and discovery)
 STOP_TIMEOUT = 30.0    # [s] wall

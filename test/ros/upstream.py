@@ -1,11 +1,15 @@
-"""The real upstream ROS 2 packages for the tests that drive the package as a ROS user does
-(``ros2 launch``, ``ros2 run``, ``ros2 param``, ``ros2 service call``, ``ros2 action``).
+"""The real upstream ROS 2 packages in tests (launch, launch_ros, ros2cli,
+simulation_interfaces, ...): where they come from, skipping where they are missing, and
+driving the package as a ROS user does (``ros2 launch``, ``ros2 run``, ``ros2 param``,
+``ros2 service call``, ``ros2 action``).
 
-PyPI's Jazzy wheels lack ros2cli, launch, launch_ros and simulation_interfaces, so these
-tests need either a sourced ROS 2 Jazzy or the project's upstream overlay (built from
-../shared/ros-upstream over the venv). Where neither is there they skip with a reason that
-names both; where ``VIBRO_REQUIRE_ROS=1`` (CI's second run, .ci/run) they fail instead, so
-that CI can never pass with them skipped.
+PyPI's Jazzy wheels lack these packages, so such tests need either a sourced ROS 2 Jazzy or the
+project's upstream overlay (built from ../shared/ros-upstream over the venv). Where neither is
+there they skip with a reason that names both (:func:`missing`, :func:`need`). Where
+``VIBRO_REQUIRE_ROS=1`` they fail instead: CI's run with the overlay sourced (.ci/run, part 3)
+sets it, so that run cannot pass with them skipped; the README's plain ``make test`` (CI's
+part 1, CI=true too) is the machine of a user without ROS, where skipping is right.
+Tests that need them are marked ``upstream`` (``pytest -m upstream`` selects them).
 
 ``ros_workspace`` builds this package with colcon into a temporary workspace once per session
 (what ``make build`` does), and :func:`user_command` runs a shell command after sourcing its
@@ -14,6 +18,7 @@ that CI can never pass with them skipped.
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import os
 import shutil
@@ -38,17 +43,49 @@ def required() -> bool:
     return os.environ.get("VIBRO_REQUIRE_ROS") == "1"
 
 
+def missing(what: str) -> None:
+    """Skip (fail where :func:`required`) because ``what`` is not installed."""
+    text = f"{what} is not installed: it needs {HOW}"
+    if required():
+        pytest.fail(f"VIBRO_REQUIRE_ROS=1: {text}", pytrace=False)
+    pytest.skip(text)
+
+
 def need(*modules: str, ros2: bool = False) -> None:
     """Skip (fail where :func:`required`) unless the Python ``modules`` import and, with
     ``ros2``, the ``ros2`` command is on PATH."""
-    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    absent = [m for m in modules if importlib.util.find_spec(m) is None]
     if ros2 and shutil.which("ros2") is None:
-        missing.append("the ros2 command")
-    if missing:
-        reason = f"needs {', '.join(missing)}: {HOW}"
-        if required():
-            pytest.fail(f"VIBRO_REQUIRE_ROS=1 but this test {reason}", pytrace=False)
-        pytest.skip(reason)
+        absent.append("the ros2 command (ros2cli)")
+    if absent:
+        missing(", ".join(absent))
+
+
+def own_build_prefix() -> Path:
+    """Where scripts/bootstrap.sh builds the project's own simulation_interfaces (in the venv)."""
+    return Path(sys.prefix) / "opt" / "vibro_simulation_interfaces"
+
+
+def upstream_package(name: str):
+    """The module ``name`` from a real install (a sourced ROS or the overlay), not the venv's
+    own build of it; skips (fails where :func:`required`) where there is none."""
+    try:
+        module = importlib.import_module(name)
+    except ImportError:
+        missing(f"the upstream package {name}")
+    location = Path(module.__file__).resolve()
+    if own_build_prefix() in location.parents:
+        missing(f"the upstream package {name} (only the venv's own build, {location.parent}, is)")
+    return module
+
+
+def ros2() -> str:
+    """The path of the ``ros2`` command (ros2cli); skips (fails where :func:`required`) where
+    there is none."""
+    path = shutil.which("ros2")
+    if path is None:
+        missing("ros2cli (the ros2 command)")
+    return path
 
 
 @pytest.fixture(scope="session")
