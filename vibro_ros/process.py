@@ -248,6 +248,7 @@ def run_process(prog: str, argv: Sequence[str], build: Callable[[RosProcess], No
                 until: Callable[[Nodes], Callable[[], bool] | None] | None = None,
                 work: Callable[[RosProcess, Executor, Nodes], None] | None = None,
                 finish: Callable[[Node], int | None] | None = None,
+                close: Callable[[Nodes], int | None] | None = None,
                 exit_status: Callable[[Nodes], int] | None = None) -> int:
     """The ROS life cycle of an executable: start rclpy in a :class:`RosProcess`, build the
     nodes, serve them until a stop signal (or ``until``), finish and destroy them, shut down.
@@ -273,6 +274,10 @@ def run_process(prog: str, argv: Sequence[str], build: Callable[[RosProcess], No
         ``finish(node)`` for each node before it is destroyed (close a bag, log a summary),
         while stop signals are only counted; it may return an exit status (e.g. 1 when the
         bag could not be finished), the highest one wins.
+    close : callable, optional
+        ``close(nodes)`` instead of ``finish`` and ``destroy_node`` for each: finishes and
+        destroys every node itself (a fleet whose robots changed while it ran); it may
+        return an exit status.
     exit_status : callable, optional
         ``exit_status(nodes)`` after the work: the exit status (0 by default); a VibroError
         raised there is reported as a bad-argument error (exit status 2).
@@ -307,7 +312,8 @@ def run_process(prog: str, argv: Sequence[str], build: Callable[[RosProcess], No
                 pass
             finally:
                 process.finishing()
-                status = max(status, _finish(nodes, finish))
+                closed = _finish(nodes, finish) if close is None else close(nodes)
+                status = max(status, closed or 0)
     except VibroError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
