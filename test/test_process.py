@@ -46,8 +46,8 @@ def test_a_signal_only_requests_the_stop_and_the_context_stays_valid(monkeypatch
             process.sleep(0.01)
             assert process.repeated == 3
         assert not rclpy.ok()
-        # after a stop signal the process is ending: a late copy is still only counted
-        assert signal.getsignal(signal.SIGINT) == process._on_signal
+        # after a stop signal the process is ending: late copies are ignored
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)

@@ -18,7 +18,7 @@ SIGTERM 5 s later if the process still runs. None of these may interrupt the fin
 unfinished bag): while the process finishes, and within ``GRACE`` of the first signal, further
 signals are only counted. A signal later than that while the work still runs (a callback that
 does not return) raises ``KeyboardInterrupt`` there, for a user who does not want to wait; the
-finishing work then still runs. After a stop signal the handlers stay in place until the
+finishing work then still runs. After a stop signal the stop signals stay ignored until the
 process ends, so that a late copy never meets Python's default handler during the exit.
 
 Usage::
@@ -188,8 +188,14 @@ class RosProcess:
         finally:
             if self.signal is None:
                 self._restore()
-            # else: the process is ending; a late copy of the stop signal stays counted
-            # instead of meeting Python's default handler (a traceback at exit).
+            else:
+                # The process is ending: late copies of the stop signal are ignored. Python's
+                # finalization resets every handler but SIG_IGN to SIG_DFL, and its teardown
+                # (the DDS participant, numba) takes some 0.5 s: a copy arriving then would
+                # kill the process (exit -15) or raise at exit.
+                for signum in SIGNALS:
+                    signal.signal(signum, signal.SIG_IGN)
+                self._previous.clear()
 
     def _restore(self) -> None:
         for signum, handler in self._previous.items():
