@@ -17,7 +17,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import UInt8
 
-from vibro_ros.exceptions import RecordingError
+from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.scan import Salvage
@@ -160,14 +160,14 @@ def test_recorder_errors_are_clear(tmp_path):
         recorder.record("odom", UInt8(), 1)
     with pytest.raises(RecordingError, match="has no type"):
         recorder.record_raw("/raw", b"\x00\x01\x00\x00\x01", 2)
-    with pytest.raises(RecordingError, match="invalid topic name '~/x'"):
+    with pytest.raises(ConfigError, match="invalid topic name '~/x'"):
         recorder.record("~/x", UInt8(), 3)
     recorder.close()
     with pytest.raises(RecordingError, match="closed"):
         recorder.record("odom", odometry(1), 4)
     with pytest.raises(RecordingError, match="bag already exists"):
         Recorder(tmp_path / "bag").open()
-    with pytest.raises(RecordingError, match="namespace must be absolute"):
+    with pytest.raises(ConfigError, match="namespace must be absolute"):
         Recorder(tmp_path / "x", namespace="robot")
 
 

@@ -19,7 +19,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt8
 from visualization_msgs.msg import MarkerArray
 
-from vibro_ros.exceptions import RecordingError
+from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.recording.cdr import CdrEncoders
 from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.metadata import read_metadata
@@ -230,9 +230,10 @@ def test_bad_paths_are_refused_at_open(tmp_path):
         BagWriter(tmp_path / "file", BagOptions(overwrite=True)).open()
     with pytest.raises(RecordingError, match="not enough free space.*bytes free"):
         BagWriter(tmp_path / "full", BagOptions(min_free_bytes=2**62)).open()
-    with pytest.raises(RecordingError, match="compression must be one of"):
+    # bad option values are ConfigErrors (a ValueError), not RecordingErrors (an OSError)
+    with pytest.raises(ConfigError, match="compression must be one of"):
         BagWriter(tmp_path / "c", BagOptions(compression="gzip"))
-    with pytest.raises(RecordingError, match="split_size"):
+    with pytest.raises(ConfigError, match="split_size"):
         BagWriter(tmp_path / "c", BagOptions(split_size=-1))
 
 

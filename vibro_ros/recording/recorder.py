@@ -32,7 +32,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Any, Callable, NamedTuple
 
-from vibro_ros.exceptions import RecordingError
+from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.recording.cdr import CdrEncoders
 from vibro_ros.recording.derive import (ODOMETRY, TF_MESSAGE, TF_QOS, TF_TOPIC, MalformedMessage,
                                        tf_from_odometry)
@@ -92,7 +92,7 @@ class _Entry:
 def resolve_topic(topic: str, namespace: str) -> str:
     """Absolute topic name of ``topic`` in ``namespace`` (relative names get the namespace)."""
     if not isinstance(topic, str) or not topic or topic.startswith("~") or "//" in topic:
-        raise RecordingError(f"invalid topic name {topic!r}")
+        raise ConfigError(f"invalid topic name {topic!r}")
     if topic.startswith("/"):
         return topic
     return f"{namespace.rstrip('/')}/{topic}"
@@ -121,9 +121,9 @@ class Recorder:
                  max_pending: int = MAX_PENDING,
                  definitions: MessageDefinitions | None = None) -> None:
         if not namespace.startswith("/"):
-            raise RecordingError(f"namespace must be absolute, got {namespace!r}")
+            raise ConfigError(f"namespace must be absolute, got {namespace!r}")
         if not (0 <= flush_interval <= MAX_FLUSH_INTERVAL) or max_pending < 1:
-            raise RecordingError(f"flush_interval must be in 0..{MAX_FLUSH_INTERVAL} s and "
+            raise ConfigError(f"flush_interval must be in 0..{MAX_FLUSH_INTERVAL} s and "
                                  f"max_pending >= 1, got {flush_interval!r}, {max_pending!r}")
         self.namespace = namespace
         self.definitions = definitions or MessageDefinitions()

@@ -29,7 +29,7 @@ from typing import Any, Iterable, Mapping
 from mcap.writer import CompressionType
 
 from vibro_ros import __version__
-from vibro_ros.exceptions import RecordingError
+from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.recording.bagfiles import Sink, prepare_directory
 from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.lock import BagLock
@@ -75,12 +75,12 @@ class BagOptions:
 
     def __post_init__(self) -> None:
         if self.compression not in COMPRESSIONS:
-            raise RecordingError(f"compression must be one of {sorted(COMPRESSIONS)}, "
+            raise ConfigError(f"compression must be one of {sorted(COMPRESSIONS)}, "
                                  f"got {self.compression!r}")
         for name in ("chunk_size", "split_size", "split_duration", "min_free_bytes"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise RecordingError(f"{name} must be an integer >= 0, got {value!r}")
+                raise ConfigError(f"{name} must be an integer >= 0, got {value!r}")
 
 
 class BagWriter:
