@@ -25,6 +25,7 @@ from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import (FORCE_LIMIT_WEIGHTS, MODEL_KEYS, Params, force_limit,
                                     params_from_flat)
 from vibro_ros.params_file import listing, node_parameters
+from vibro_ros.sensors.params import DEFAULT_SENSORS, SENSOR_KEYS, SensorParams, sensors_from_flat
 
 NODE_NAME = "vibro_sim"
 # Most physics steps one stepping request may ask for (~/step's step_periods, StepSimulation,
@@ -191,11 +192,13 @@ ROS_STANDARD_KEYS = frozenset({"use_sim_time", "start_type_description_service"}
 
 @dataclass(frozen=True)
 class Scenario:
-    """A loaded scenario file: model parameters, node settings and where it came from."""
+    """A loaded scenario file: model parameters, node settings, where it came from and the
+    robot's sensors (``sensors.*``, vibro_ros.sensors)."""
 
     params: Params
     settings: SimSettings
     source: str
+    sensors: SensorParams = DEFAULT_SENSORS
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -212,22 +215,28 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scenario:
     """Split flat parameter names into model parameters and node settings."""
-    unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - ROS_STANDARD_KEYS)
+    unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - SENSOR_KEYS - ROS_STANDARD_KEYS)
     if unknown:
         raise ConfigError(f"{source}: unknown parameter(s) [{listing(unknown)}]; model "
                           f"parameters are {listing(sorted(MODEL_KEYS), len(MODEL_KEYS))}, node "
-                          f"settings {listing(sorted(SETTINGS_KEYS), len(SETTINGS_KEYS))}")
+                          f"settings {listing(sorted(SETTINGS_KEYS), len(SETTINGS_KEYS))}, "
+                          "sensor parameters sensors.* (docs/ros_interface.md)")
     try:
         params = params_from_flat({k: v for k, v in flat.items() if k in MODEL_KEYS})
         settings = SimSettings(**{k: v for k, v in flat.items() if k in SETTINGS_KEYS})
+        sensors = sensors_from_flat({k: v for k, v in flat.items() if k in SENSOR_KEYS})
     except (ConfigError, TypeError) as exc:
         raise ConfigError(f"{source}: {exc}") from exc
+    if sensors.stuck_rotor.duration > 0.0 and params.excitation.model == "unbalanced":
+        raise ConfigError(f"{source}: 'sensors.faults.stuck_rotor' jams the `force` model's "
+                          "generator only; with excitation.model 'unbalanced' it is not "
+                          "available yet (docs/model.md, Sensors)")
     limit = force_limit(params)
     if settings.max_force > limit:
         raise ConfigError(f"{source}: setting 'max_force' = {settings.max_force!r} N exceeds "
                           f"{limit:.6g} N ({FORCE_LIMIT_WEIGHTS:g} times the body's weight m1*g), "
                           "more than the model can integrate")
-    return Scenario(params=params, settings=settings, source=source)
+    return Scenario(params=params, settings=settings, source=source, sensors=sensors)
 
 
 def load_scenario(path: str | Path, node_name: str = NODE_NAME, namespace: str = "") -> Scenario:

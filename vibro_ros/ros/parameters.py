@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -29,6 +30,9 @@ from vibro_ros.model.ground import MAX_INCLINE, MAX_ZONES
 from vibro_ros.params_file import listing, matches, read_sections
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_RANGES, EXCITATION_UNITS,
                                     SCALAR_RANGES, params_to_flat)
+from vibro_ros.sensors.params import RUNTIME_KEYS as SENSOR_RUNTIME_KEYS
+from vibro_ros.sensors.params import SPECS as SENSOR_SPECS
+from vibro_ros.sensors.params import sensors_to_flat
 
 # Node settings that may change while the sim runs (the others fix rates, topics or files).
 RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period",
@@ -36,23 +40,39 @@ RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force"
 
 
 def default_scenario_path() -> Path:
-    """config/default.yaml from the package's share directory, else from the source tree."""
+    """config/default.yaml of vibro_ros: from its share directory in the ament index
+    (AMENT_PREFIX_PATH), else from the install it was imported from (a colcon or pip prefix's
+    share/vibro_ros, the interpreter's prefix) or its source tree, so that plain ``pytest``
+    in a user's package finds it without a sourced workspace. ConfigError (one line: what to
+    set) where none is there."""
     try:
         from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
         try:
             shared = Path(get_package_share_directory("vibro_ros")) / "config" / "default.yaml"
             if shared.is_file():
                 return shared
-        except PackageNotFoundError:
+        except (PackageNotFoundError, OSError):   # OSError: AMENT_PREFIX_PATH is not set
             pass
     except ImportError:  # pragma: no cover
         pass
-    return Path(__file__).resolve().parents[2] / "config" / "default.yaml"
+    here = Path(__file__).resolve()
+    tree = here.parents[2]   # the source tree (an editable install)
+    candidates = [tree / "config" / "default.yaml"] if (tree / "package.xml").is_file() else []
+    # <prefix>/lib/pythonX.Y/site-packages/vibro_ros/ros/parameters.py -> <prefix>/share
+    candidates += [parent / "share" / "vibro_ros" / "config" / "default.yaml"
+                   for parent in here.parents]
+    candidates.append(Path(sys.prefix) / "share" / "vibro_ros" / "config" / "default.yaml")
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ConfigError("vibro_ros's config/default.yaml is in none of its install's share "
+                      "directories: set AMENT_PREFIX_PATH to the prefix that holds "
+                      "share/vibro_ros (source install/setup.bash), or pass a scenario file")
 
 
 def is_runtime(name: str) -> bool:
     """Whether parameter ``name`` may change while the node runs."""
-    return name.startswith("excitation.") or name in RUNTIME_SETTINGS
+    return name.startswith("excitation.") or name in RUNTIME_SETTINGS or name in SENSOR_RUNTIME_KEYS
 
 
 def _descriptor(name: str, description: str, allowed: Range | None = None) -> ParameterDescriptor:
@@ -107,6 +127,10 @@ def parameter_ranges() -> dict[str, tuple[str, Range | None]]:
                            f"{MAX_ZONES}", None)
     out["allow_unstable"] = ("run even if the rest state is not stable (explicit override)", None)
     out.update(SETTING_INFO)
+    for name, spec in SENSOR_SPECS.items():   # the robot's sensors (vibro_ros.sensors.params)
+        out[name] = (spec.what, Range(spec.lower, spec.upper, spec.inclusive,
+                                      integer=type(spec.default) is int)
+                     if spec.bounded else None)
     return out
 
 
@@ -120,6 +144,7 @@ def scenario_defaults(scenario: Scenario) -> dict[str, Any]:
     """Flat name -> value of a scenario (model parameters and node settings)."""
     flat = params_to_flat(scenario.params)
     flat.update(dataclasses.asdict(scenario.settings))
+    flat.update(sensors_to_flat(scenario.sensors))
     return flat
 
 
