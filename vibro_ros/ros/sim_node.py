@@ -37,6 +37,7 @@ from vibro_ros.model.stepper import Stepper
 from vibro_ros.process import parse_arguments, run_process
 from vibro_ros.ros import convert, parameters, reports
 from vibro_ros.ros.graph import StartupCheck
+from vibro_ros.ros.lease import LEASE_SETTING, SAFE_GAIT, ExcitationLease, grants
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, RunStats, Throttle, tick_period
 from vibro_ros.ros.live_view import LiveView
@@ -90,6 +91,7 @@ class VibroSim(ParameterSets, Node):
         self.loop = Stepping(self.stepper, self.stats, settings.physics_rate, settings.publish_rate,
                              self._publish, self._log)
         self.loop.auto_reset = settings.auto_reset
+        self.lease, self._expiring = ExcitationLease(settings.physics_rate), False
 
         # (diagnostics first: the recorder takes each channel's QoS from the node's publishers)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, QOS)
@@ -138,7 +140,9 @@ class VibroSim(ParameterSets, Node):
                  f"real-time factor {settings.real_time_factor:g}"
                  f"{' (as fast as possible)' if settings.real_time_factor == 0 else ''}, frames "
                  f"{self.odom_frame} -> {self.base_frame}"
-                 + (f", recording to {settings.record}" if settings.record else ""))
+                 + (f", recording to {settings.record}" if settings.record else "")
+                 + (f", Foxglove on ws://{settings.foxglove_host}:{settings.foxglove_port}"
+                    if settings.foxglove_port else ""))
 
     # ------------------------------------------------------------------ public API
     @property
@@ -157,7 +161,8 @@ class VibroSim(ParameterSets, Node):
 
     @property
     def distance(self) -> float:
-        """Travel [m] since the node started (all runs between resets)."""
+        """Signed displacement along x [m] since the node started, summed over the runs
+        between resets (negative for a robot that walked backward)."""
         return self.stats.distance + self.loop.last_state.x
 
     def advance(self, seconds: float) -> None:
@@ -235,6 +240,8 @@ class VibroSim(ParameterSets, Node):
             stats.overruns += 1
 
     def _publish(self, state, stamp_ns: int) -> None:
+        if self.lease.due(self.stats.steps):
+            self._lease_expired()
         self.outputs.publish(state, stamp_ns)
         if self._tick_timer is not None and self._pacer is not None:
             late = time.monotonic() - self._pacer.due(self.stats.steps)
@@ -308,9 +315,24 @@ class VibroSim(ParameterSets, Node):
                             + ("" if was != self.paused else " (unchanged)"))
         return response
 
+    def _lease_expired(self) -> None:
+        """No commander renewed the excitation lease (ros/lease.py): the safe gait."""
+        self.lease.expire(self.stats.steps)
+        self._expiring = True
+        try:
+            self.set_parameters_atomically([Parameter(name, value=value) for name, value in
+                                            {**SAFE_GAIT, LEASE_SETTING: 0.0}.items()])
+        finally:
+            self._expiring = False
+        self.get_logger().warning(f"excitation lease ran out at sim time {self.sim_time:.3f} s "
+                                  "(its commander stopped renewing it): generator off")
+
     def apply_parameters(self, scenario: Scenario, changes: list[Parameter]) -> None:
-        """An accepted run-time change (ParameterSets): excitation now, settings from now on."""
+        """An accepted run-time change (ParameterSets): excitation now, settings from now on;
+        a commander's set grants or renews the excitation lease."""
         old, self.settings = self.settings, scenario.settings
+        if not self._expiring and grants({p.name for p in changes}):
+            self.lease.granted(self.settings.excitation_lease, self.stats.steps)
         if any(p.name.startswith("sensors.") for p in changes):   # a set re-arms its fault
             self.sensors.set_sensors(scenario.sensors, self.stats.steps, [p.name for p in changes])
         if scenario.params.excitation != self.sensors.commanded_excitation:
@@ -326,7 +348,8 @@ class VibroSim(ParameterSets, Node):
         return reports.Condition(sim_time=self.sim_time, distance=self.distance, paused=self.paused,
                                  fault=fault_text(fault) if fault else None,
                                  command_active=self.loop.command is not None,
-                                 recording=self.outputs.recording_state())
+                                 recording=self.outputs.recording_state(),
+                                 lease=self.lease.state(self.stats.steps))
 
     def diagnostics_callback(self) -> None:
         """/diagnostics (wall time): achieved factor, overruns, late publishes, commands, modes."""
