@@ -16,7 +16,7 @@ from rosbags.rosbag2 import Reader as RosbagsReader
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.ros.sim_node import VibroSim
 from vibro_ros.sensors.params import DEFAULT_SENSORS
-from vibro_ros.testing.sensors import inject_fault, read_sensors
+from vibro_ros.testing.sensors import fault_parameters, inject_fault, read_sensors
 
 ALL_ON = {"sensors.tracked_pose.enabled": True}
 EXECUTOR = "single"      # rclpy's SingleThreadedExecutor (the harness runs both in the same order)
@@ -194,3 +194,17 @@ def test_the_unbalanced_exciters_rotors_have_an_encoder_each(vibro_sim_factory, 
     assert max(abs(e.speeds[0]) for e in sensors.encoder if e.t > 2.03) < 1.0
     sim.advance(0.5)          # free from 2.5 s: the motor spins them up towards the held 40
     assert 25.0 < sim.node.loop.last_state.rotor_speed[0] < 40.0
+
+
+@pytest.mark.vibro_sim(params=fault_parameters("dropout", sensor="imu", start=1.0, duration=0.5),
+                       bag=False)
+def test_the_sensors_of_a_sim_process(vibro_sim_process):
+    """The sim in its own process (as a user runs it): the IMU read over DDS, a dropout
+    scheduled in sim time from the params."""
+    sensors = read_sensors(vibro_sim_process)
+    vibro_sim_process.advance(2.0)
+    stamps = np.array([s.t for s in sensors.imu])
+    # on the 200 Hz grid of sim time (a subscriber in another process may miss a sample under
+    # load: the sim's topics are keep-last 10)
+    assert len(stamps) > 100 and np.allclose(stamps * 200, np.round(stamps * 200), atol=1e-6)
+    assert not [t for t in stamps if 1.0 < t < 1.5] and stamps.max() > 1.6
