@@ -19,7 +19,6 @@ fitted N and B are within 10 % of the configured ones on every axis.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import sys
 import time
