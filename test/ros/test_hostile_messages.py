@@ -138,4 +138,7 @@ def test_a_client_advertising_20000_channels_is_bounded(make_sim, executor, spin
     assert done[0].returncode == 0, done[0].stderr
     assert sim.live.channels_refused == 19_999 and len(sim.live._client_channels) == 1
     assert len(looks) == 1
-    assert spin_until(executor, lambda: sim.live.take_rejected() == {"malformed": 1})
+    def taken() -> bool:      # (the diagnostics timer takes the live view's refusals too)
+        sim.diagnostics_callback()
+        return sim.stats.rejected == {"malformed": 1}
+    assert spin_until(executor, taken)

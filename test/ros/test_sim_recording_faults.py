@@ -4,7 +4,7 @@ bag behind (item 16).
 
 The full disk is a real one where the machine allows it: a 20 MB tmpfs mounted in a mount
 namespace of the sim's own (``unshare -Urm``: nothing is mounted for anyone else), filled by
-``dd`` while the sim records. Where user namespaces are not allowed, that test is skipped and
+``dd`` once the sim records. Where user namespaces are not allowed, that test is skipped and
 the stand-in test (a writer that fails with the error a full disk gives) still runs.
 """
 
@@ -74,7 +74,8 @@ def test_a_full_disk_shows_in_the_diagnostics_at_error(can_mount, tmp_path, ros_
     mount = tmp_path / "disk"
     mount.mkdir()
     script = (f"mount -t tmpfs -o size=20m tmpfs {mount} && "
-              f"(sleep 3; dd if=/dev/zero of={mount}/fill bs=1M count=64 2>/dev/null) & "
+              f"(until [ -e {mount}/bag/bag_0.mcap ]; do sleep 0.2; done; sleep 1; "
+              f"dd if=/dev/zero of={mount}/fill bs=1M count=64 2>/dev/null) & "
               f"exec {' '.join(sim_command())} --ros-args -p record:={mount}/bag "
               "-p status_period:=0.0")
     proc = subprocess.Popen(["unshare", "-Urm", "sh", "-c", script], env=ros_env, text=True,
