@@ -123,7 +123,8 @@ def start_times() -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         shutil.copytree(ROOT / "vibro_ros", Path(tmp) / "vibro_ros",
                         ignore=shutil.ignore_patterns("__pycache__"))
-        for name, env in (("cold", {}), ("warm", {}), ("interpreted", {"NUMBA_DISABLE_JIT": "1"})):
+        cache = {"NUMBA_CACHE_DIR": str(Path(tmp) / "cache")}   # not the user's shared cache
+        for name, env in (("cold", cache), ("warm", cache), ("interpreted", {"NUMBA_DISABLE_JIT": "1"})):
             done = subprocess.run([sys.executable, "-c", START_SCRIPT, tmp], capture_output=True,
                                   text=True, check=True, env={**os.environ, **env}, cwd=tmp)
             out[name] = float(done.stdout.split()[-1])

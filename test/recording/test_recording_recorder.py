@@ -150,6 +150,50 @@ def test_nothing_stays_out_of_the_file_longer_than_the_flush_interval(tmp_path, 
         assert max(at_risk) > 0.2 and max(backlog) > 0.2
 
 
+
+def test_back_pressure_waits_on_the_writer_not_in_sleeps(tmp_path, monkeypatch):
+    """A writer slower than the caller and a short queue: the caller waits for the writer
+    thread's signal (no sleep loop in the caller's thread), and nothing is lost."""
+    recorder = Recorder(tmp_path / "bag", max_pending=8, flush_interval=0.0).open()
+    writer = recorder._writer
+    write_many = writer.write_many
+
+    def slow(items):
+        items = list(items)
+        time.sleep(0.002)   # (the writer thread's, not the caller's)
+        write_many(items)
+
+    caller = recorder_module.threading.get_ident()
+    real_sleep = time.sleep
+
+    def no_sleep_in_the_caller(seconds):
+        assert recorder_module.threading.get_ident() != caller, "the caller slept"
+        real_sleep(seconds)
+    monkeypatch.setattr(writer, "write_many", slow)
+    monkeypatch.setattr(recorder_module.time, "sleep", no_sleep_in_the_caller)
+    waits = []
+    condition_wait = recorder._progress.wait
+    monkeypatch.setattr(recorder._progress, "wait",
+                        lambda timeout=None: (waits.append(timeout), condition_wait(timeout))[1])
+    for i in range(200):
+        recorder.record("contact_mode", UInt8(data=i % 4), i * 1_000_000)
+    recorder.close()
+    assert recorder.written() == {"/contact_mode": 200}
+    assert waits, "the queue limit never made the caller wait"
+
+
+def test_close_is_explicit(tmp_path, monkeypatch):
+    """Nothing is left to atexit: the owner closes (or a with block does)."""
+    import atexit
+
+    def registered(*args, **kwargs):
+        raise AssertionError("the recorder registered with atexit")
+    monkeypatch.setattr(atexit, "register", registered)
+    with Recorder(tmp_path / "bag") as recorder:
+        recorder.record("odom", odometry(0), 0)
+    assert recorder.written() == {"/odom": 1, "/tf": 1}
+    assert read_metadata(tmp_path / "bag").message_count == 2
+
 def test_recorder_errors_are_clear(tmp_path):
     recorder = Recorder(tmp_path / "bag")
     with pytest.raises(RecordingError, match="new, not open"):

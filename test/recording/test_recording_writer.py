@@ -21,6 +21,7 @@ from visualization_msgs.msg import MarkerArray
 
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.recording import fastmcap
 from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.qos import QosProfile, load_profiles
@@ -157,19 +158,26 @@ def _mcap_bytes(cls, instants, way: str, compression) -> bytes:
             for c, data in items:
                 writer.add_message(channels[c], log_time, data, publish_time)
     writer.finish()
-    assert way == "stock" or writer.fast  # FastWriter found mcap's private state
+    assert way in ("stock", "fallback") or writer.fast  # FastWriter found mcap's private state
+    assert way != "fallback" or not writer.fast
     return out.getvalue()
 
 
-@pytest.mark.parametrize("compression", [CompressionType.NONE, CompressionType.ZSTD])
-def test_fast_writer_writes_what_the_stock_writer_writes(monkeypatch, compression):
-    """Byte for byte, for add_message and add_messages (publish instants of 1..8 messages,
-    chunks ending inside a batch), with the stock method failing: the fast path ran."""
+def _instants():
     rng = random.Random(3)
     instants = []
     for i in range(400):
         items = [(rng.randrange(3), bytes([i % 256]) * rng.randrange(60)) for _ in range(rng.randint(1, 8))]
         instants.append(((i * 7919) % 1000, i, items))
+    return instants
+
+
+@pytest.mark.skipif(bool(fastmcap.FALLBACK), reason=f"stock writer: {fastmcap.FALLBACK}")
+@pytest.mark.parametrize("compression", [CompressionType.NONE, CompressionType.ZSTD])
+def test_fast_writer_writes_what_the_stock_writer_writes(monkeypatch, compression):
+    """Byte for byte, for add_message and add_messages (publish instants of 1..8 messages,
+    chunks ending inside a batch), with the stock method failing: the fast path ran."""
+    instants = _instants()
     stock = _mcap_bytes(Writer, instants, "stock", compression)
 
     def no_stock(*args, **kwargs):
@@ -178,6 +186,26 @@ def test_fast_writer_writes_what_the_stock_writer_writes(monkeypatch, compressio
     assert _mcap_bytes(FastWriter, instants, "single", compression) == stock
     assert _mcap_bytes(FastWriter, instants, "batch", compression) == stock
     assert len(make_reader(io.BytesIO(stock)).get_summary().chunk_indexes) > 10  # many boundaries
+
+
+@pytest.mark.parametrize("compression", [CompressionType.NONE, CompressionType.ZSTD])
+def test_an_untested_mcap_gets_the_stock_writer_and_the_same_bytes(monkeypatch, compression):
+    """The guard of mcap's private state: another version (or VIBRO_ROS_STOCK_MCAP=1) writes
+    through the stock add_message, single and batched, byte for byte the same file."""
+    monkeypatch.delenv(fastmcap.STOCK_ENV, raising=False)
+    assert "mcap 1.7.0 is not a tested version" in fastmcap._fallback_reason("1.7.0")
+    assert fastmcap._fallback_reason("%d.%d.2" % fastmcap.TESTED_MCAP[-1]) == ""
+    monkeypatch.setenv(fastmcap.STOCK_ENV, "1")
+    assert fastmcap._fallback_reason("1.6.0") == f"{fastmcap.STOCK_ENV}=1"
+    instants = _instants()
+    stock = _mcap_bytes(Writer, instants, "stock", compression)
+    monkeypatch.setattr(fastmcap, "FALLBACK", "mcap 9.0.0 is not a tested version (1.6)")
+    assert _mcap_bytes(FastWriter, instants, "fallback", compression) == stock
+    calls = []
+    real = Writer.add_message
+    monkeypatch.setattr(Writer, "add_message", lambda self, *a, **k: (calls.append(a), real(self, *a, **k)))
+    assert _mcap_bytes(FastWriter, instants, "fallback", compression) == stock
+    assert len(calls) == sum(len(items) for _, _, items in instants)   # every message: stock
 
 
 def test_split_by_size_and_duration(tmp_path):

@@ -7,14 +7,21 @@ calls it 7000 times a second. :class:`FastWriter` appends the same record bytes 
 byte for byte what the stock writer makes; ``add_messages`` writes one publish instant
 (messages sharing their times) with one buffer write, the same bytes as one
 ``add_message`` each. ``test_recording_writer`` checks both against the stock writer, with
-the stock method made to fail so that the fast path must have been taken. It relies on the
-writer's private state of mcap 1.6 (``fast`` is False, and the stock method used, where that
-state is not found; the test fails then, so an mcap upgrade cannot slip through).
+the stock method made to fail so that the fast path must have been taken.
+
+It relies on the writer's private (name-mangled) state, so it is used only with an mcap
+version it was tested with (``TESTED_MCAP``) whose writer has that state; any other version,
+or ``VIBRO_ROS_STOCK_MCAP=1``, gets the stock ``add_message`` for every message (``fast``
+False, :data:`FALLBACK` says why): the same bytes, at the stock writer's cost
+(docs/performance.md). The upstream proposal that would retire this copy is in
+docs/recording.md ("A batched add_message upstream").
 """
 
 from __future__ import annotations
 
+import os
 import struct
+from importlib import metadata
 from typing import Any
 
 from mcap.records import MessageIndex
@@ -22,7 +29,32 @@ from mcap.writer import Writer
 
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log, publish
 _MESSAGE_OPCODE = 0x05
-_PRIVATE = ("_Writer__statistics", "_Writer__chunk_builder", "_Writer__chunk_size")
+_PRIVATE = ("_Writer__statistics", "_Writer__chunk_builder", "_Writer__chunk_size",
+            "_Writer__finalize_chunk")
+TESTED_MCAP = ((1, 6),)        # mcap versions (major, minor) whose Writer state is used
+STOCK_ENV = "VIBRO_ROS_STOCK_MCAP"   # "1": the stock add_message whatever the version
+
+
+def _fallback_reason(version: str | None = None) -> str:
+    """Why the stock add_message is used ('' when the fast path may be)."""
+    if os.environ.get(STOCK_ENV, "") == "1":
+        return f"{STOCK_ENV}=1"
+    if version is None:
+        try:
+            version = metadata.version("mcap")
+        except metadata.PackageNotFoundError:
+            return "mcap's version is unknown (no package metadata)"
+    try:
+        tested = tuple(int(part) for part in version.split(".")[:2]) in TESTED_MCAP
+    except ValueError:
+        tested = False
+    if not tested:
+        names = ", ".join(f"{a}.{b}" for a, b in TESTED_MCAP)
+        return f"mcap {version} is not a tested version ({names})"
+    return ""
+
+
+FALLBACK = _fallback_reason()
 
 
 class FastWriter(Writer):
@@ -31,7 +63,9 @@ class FastWriter(Writer):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         builder = getattr(self, "_Writer__chunk_builder", None)
-        self.fast = (all(hasattr(self, name) for name in _PRIVATE) and builder is not None
+        # the private state, checked at every writer: a chunk-less writer has none
+        self.fast = (not FALLBACK and all(hasattr(self, name) for name in _PRIVATE)
+                     and builder is not None
                      and hasattr(getattr(builder, "record_writer", None), "_buffer"))
 
     @property

@@ -17,6 +17,12 @@ the sim time it was published at) and becomes the MCAP ``publish_time``; ``log_t
 defaults to the same sim time, which is the recorder's clock in-process (pass
 ``log_time_ns`` to log another clock).
 
+The caller's wait is on a condition the writer thread signals after each batch it wrote and
+each chunk it ended (no polling). The owner closes the recorder (``close()`` or a ``with``
+block; the sim node and ``vibro-record`` do at shutdown): nothing is registered with atexit,
+so a process that exits without closing leaves the bag unfinished, as a killed one does
+(``vibro-recover`` completes it).
+
 Every nav_msgs/Odometry recorded on a topic named ``odom`` also yields a /tf message
 (odom -> base_link, from the pose) unless ``derive_tf=False``, or the caller records /tf
 itself.
@@ -24,7 +30,6 @@ itself.
 
 from __future__ import annotations
 
-import atexit
 import os
 import threading
 import time
@@ -142,7 +147,8 @@ class Recorder:
         self._pending: deque[Any] = deque()
         self._received: dict[str, int] = {}
         self._malformed: dict[str, int] = {}   # recorded as they came; nothing derived
-        self._wake = threading.Event()
+        self._wake = threading.Event()            # the caller -> the writer thread: work
+        self._progress = threading.Condition()    # the writer thread -> a waiting caller
         self._stop = False
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
@@ -162,7 +168,6 @@ class Recorder:
         if self.background:
             self._thread = threading.Thread(target=self._run, name="vibro_ros-recorder", daemon=True)
             self._thread.start()
-        atexit.register(self.close)
         return self
 
     def __enter__(self) -> "Recorder":
@@ -176,7 +181,6 @@ class Recorder:
         if self._state != "open":
             return
         self._state = "closing"
-        atexit.unregister(self.close)
         if self._thread is not None:
             self._stop = True
             self._wake.set()
@@ -356,8 +360,11 @@ class Recorder:
         lagging = queued is not None and time.monotonic() - queued > self.max_lag
         if lagging or len(pending) >= self.max_pending:
             self._wake.set()
-            while self._error is None and self._behind():
-                time.sleep(0.001)
+            with self._progress:
+                # woken by the writer after each batch and chunk end; the timeout only
+                # re-reads the clock (the age limit may pass without anything written)
+                while self._error is None and self._behind():
+                    self._progress.wait(WAKE_PERIOD)
             self._check()
 
     def _behind(self) -> bool:
@@ -381,6 +388,7 @@ class Recorder:
                 batch.append(item)
                 continue
             if batch:
+                self._signal()   # the queue is shorter already: a waiting caller may go on
                 writer.write_many(m[:4] for m in batch)
                 batch = []
             if kind is QueuedInstant:
@@ -391,12 +399,19 @@ class Recorder:
                 self._end_chunk()
                 item.done.set()
         if batch:
+            self._signal()
             writer.write_many(m[:4] for m in batch)
 
     def _end_chunk(self) -> None:
         """Everything written so far into the file (the open chunk finished)."""
         self._writer.flush()
         self._unflushed = None
+        self._signal()
+
+    def _signal(self) -> None:
+        """Wake a caller waiting for the writer (back-pressure)."""
+        with self._progress:
+            self._progress.notify_all()
 
     def _run(self) -> None:
         try:
@@ -411,5 +426,7 @@ class Recorder:
                 if self.flush_age and since is not None and (
                         time.monotonic() - since >= self.flush_age):
                     self._end_chunk()
+                self._signal()
         except BaseException as err:  # noqa: BLE001 - reported to the caller by record()/close()
             self._error = err
+            self._signal()
