@@ -3,8 +3,9 @@
 
 Writes the ``fallbacks`` section of docs/performance.md. Run: ``python bench/bench_fallbacks.py``
 (``--no-write`` prints only). The kernel figures are bench_model.py's (start of a fresh
-interpreter, ``step()``, ``advance()`` in chunks of 1000, the bare kernel), each in a
-subprocess with the kernel's cache and borrowing and one with ``VIBRO_ROS_PLAIN_NJIT=1``. The
+interpreter, ``step()``, ``advance()`` in chunks of 1000, the bare kernel), in subprocesses
+with the kernel's cache and borrowing and with ``VIBRO_ROS_PLAIN_NJIT=1``, alternating, best
+of every run (the machine this runs on is shared: the best is the least disturbed). The
 writer figure is the cost of one message written into a zstd-chunked MCAP file (the
 recorder's default) for the sim's publish instants of 7 messages, by FastWriter's batched
 path, its single-message path and the stock path it falls back to.
@@ -17,7 +18,6 @@ import io
 import json
 import os
 import random
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -42,29 +42,36 @@ start = time.perf_counter() - t0
 from bench_model import chunked_speed, kernel_speed, stepper_speed
 p = Params()
 seconds, repeats = float(sys.argv[2]), int(sys.argv[3])
-_, step_us, _ = stepper_speed(p, seconds, repeats, True)
-chunked, _ = chunked_speed(p, seconds, repeats, 1000)
-bare = kernel_speed(p, seconds, repeats)
+step_us = min(stepper_speed(p, seconds, 1, True)[1] for _ in range(repeats))
+chunked = max(chunked_speed(p, seconds, 1, 1000)[0] for _ in range(repeats))
+bare = max(kernel_speed(p, seconds, 1) for _ in range(repeats))
 print(json.dumps({"fallback": jit.FALLBACK, "start": start, "step_us": step_us,
                   "chunked": chunked, "bare": bare}))
 """
 INSTANT_SIZES = (732, 64, 56, 60, 292, 188, 420)   # [B] seven messages of one publish instant
 
 
-def kernel_figures(seconds: float, repeats: int) -> dict[str, dict]:
-    """bench_model's figures with the kernel's cache and borrow (warm cache) and on the
+def kernel_figures(seconds: float, repeats: int, rounds: int) -> dict[str, dict]:
+    """bench_model's figures, best of ``repeats`` runs in each process and of ``rounds``
+    rounds that alternate the modes (so that a change of the machine's load hits both): with
+    the kernel's cache and borrow (warm cache; ``cold`` is its first start) and on the
     plain-njit fallback (which compiles at every start)."""
-    out = {}
+    best: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as tmp:
         base = {k: v for k, v in os.environ.items() if k != "VIBRO_ROS_PLAIN_NJIT"}
         base["NUMBA_CACHE_DIR"] = str(Path(tmp) / "cache")
         cmd = [sys.executable, "-c", KERNEL_SCRIPT, str(BENCH), str(seconds), str(repeats)]
-        for name, env in (("cold", base), ("cached", base),
-                          ("fallback", {**base, "VIBRO_ROS_PLAIN_NJIT": "1"})):
+        runs = [("cold", base)] + [("cached", base), ("fallback", {**base, "VIBRO_ROS_PLAIN_NJIT": "1"})] * rounds
+        for name, env in runs:
             done = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env,
                                   cwd=ROOT)
-            out[name] = json.loads(done.stdout.splitlines()[-1])
-    return out
+            got = json.loads(done.stdout.splitlines()[-1])
+            old = best.get(name)
+            best[name] = got if old is None else {
+                "fallback": got["fallback"], "start": min(old["start"], got["start"]),
+                "step_us": min(old["step_us"], got["step_us"]),
+                "chunked": max(old["chunked"], got["chunked"]), "bare": max(old["bare"], got["bare"])}
+    return best
 
 
 def _instants(count: int) -> list[tuple[int, list[bytes]]]:
@@ -102,11 +109,15 @@ def _write(instants, way: str) -> float:
 
 
 def writer_figures(count: int, repeats: int) -> dict[str, float]:
-    """Median wall time per message [us] of each way of writing."""
+    """Best wall time per message [us] of each way of writing, the ways alternating."""
     instants = _instants(count)
     messages = count * len(INSTANT_SIZES)
-    return {way: statistics.median(_write(instants, way) for _ in range(repeats)) / messages * 1e6
-            for way in ("batched", "single", "stock")}
+    ways = ("batched", "single", "stock")
+    times = {way: [] for way in ways}
+    for _ in range(repeats):
+        for way in ways:
+            times[way].append(_write(instants, way))
+    return {way: min(times[way]) / messages * 1e6 for way in ways}
 
 
 def report(kernel: dict, writer: dict, machine: str, seconds: float, count: int) -> str:
@@ -130,8 +141,8 @@ def report(kernel: dict, writer: dict, machine: str, seconds: float, count: int)
         "version of either (or `VIBRO_ROS_PLAIN_NJIT=1`, `VIBRO_ROS_STOCK_MCAP=1`) falls back "
         "to the public path, with the same results bit for bit and byte for byte "
         "(test/model/test_jit.py, test/recording/test_recording_writer.py). What that costs, "
-        f"measured here (kernel: medians of bench_model.py's runs of {seconds:g} simulated "
-        "seconds, default scenario, one core):",
+        f"measured here (kernel: bench_model.py's runs of {seconds:g} simulated seconds, "
+        "default scenario, one core, the best of every run; the modes alternate):",
         "",
         "| figure | kernel cache + borrow | plain njit (fallback) |",
         "|---|---:|---:|",
@@ -144,7 +155,7 @@ def report(kernel: dict, writer: dict, machine: str, seconds: float, count: int)
         "and adds the compile to every start.",
         "",
         f"MCAP writing, {count:,} publish instants of {len(INSTANT_SIZES)} messages "
-        f"({sum(INSTANT_SIZES)} B), zstd chunks, median wall time per message:",
+        f"({sum(INSTANT_SIZES)} B), zstd chunks, best wall time per message:",
         "",
         "| path | per message |",
         "|---|---:|",
@@ -163,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per kernel run")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--rounds", type=int, default=2, help="alternating rounds of the kernel modes")
     parser.add_argument("--instants", type=int, default=20000)
     parser.add_argument("--no-write", action="store_true", help="print, do not write the doc")
     args = parser.parse_args(argv)
@@ -171,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     machine = (machine_info(("numpy", "numba", "mcap", "zstandard"))
                + f"; load average {load:.1f} at the start (a shared machine: figures vary)")
-    kernel = kernel_figures(args.seconds, args.repeats)
+    kernel = kernel_figures(args.seconds, args.repeats, args.rounds)
     writer = writer_figures(args.instants, args.repeats)
     text = report(kernel, writer, machine, args.seconds, args.instants)
     print(text)

@@ -26,6 +26,7 @@ from std_msgs.msg import UInt8
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.play import Player
+from vibro_ros.recording.qos import QosProfile as QosProfile_
 from vibro_ros.recording.play import main as play_main
 from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.scan import Salvage
@@ -200,7 +201,7 @@ def test_record_node_skips_types_that_are_not_importable(tmp_path, ros_context):
     recorder = RecordNode(parse_args(["-o", str(tmp_path / "bag"), "/thing"]), context=ros_context)
     try:
         with pytest.raises(RecordingError, match="nosuch_msgs/msg/Thing is not importable"):
-            recorder.subscribe("/thing", "nosuch_msgs/msg/Thing")
+            recorder.subscribe("/thing", "nosuch_msgs/msg/Thing", [QosProfile_()])
     finally:
         recorder.close()
         recorder.destroy_node()

@@ -1,10 +1,14 @@
 """``ros2 run vibro_ros record``: record topics from the ROS graph into an MCAP bag.
 
 By default it records the sim's topics (docs/CONTRACT.md) under ``--namespace``; or the
-topics given. A topic's type comes from the graph once a publisher appears (checked every
-``--poll`` seconds), or from ``--type TOPIC=pkg/msg/Type``. Subscriptions are raw, so the
-exact CDR payload is stored; they ask for the reliability and durability every publisher
-offers, with a deep queue so that nothing is dropped. ``log_time`` is the receive time (the node's
+topics given. A topic is subscribed once a publisher of it appears (checked every ``--poll``
+seconds), with the publisher's type (or ``--type TOPIC=pkg/msg/Type``), as rosbag2's recorder
+does: an endpoint of a subscriber alone (a latched topic's listener started first) gives the
+type but no QoS to ask for. Subscriptions are raw, so the exact CDR payload is stored; they ask
+for the reliability and durability every publisher offers (a transient-local publisher's
+latched message is delivered), with a deep queue so that nothing is dropped, and are made
+again with the weaker policy when a publisher appears that offers less (never stronger: a
+latched message would come twice). ``log_time`` is the receive time (the node's
 clock under use_sim_time), ``publish_time`` the message's header stamp where it has one,
 else the time the publisher sent it.
 
@@ -72,6 +76,13 @@ def subscription_qos(offers: Sequence[QosProfile], depth: int) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def _policies(qos: QoSProfile) -> str:
+    reliability = "reliable" if qos.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
+    durability = ("transient_local" if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                  else "volatile")
+    return f"{reliability}, {durability}"
+
+
 class RecordNode(Node):
     """Subscribes to the topics to record and hands every payload to a :class:`Recorder`."""
 
@@ -93,6 +104,7 @@ class RecordNode(Node):
             self.recorder.definitions.schema_text(type_name)
         self.recorder.open()
         self.subscriptions_by_topic: dict[str, Any] = {}
+        self.requested: dict[str, tuple] = {}   # topic -> (class, type, callback, asked QoS)
         self.skipped: set[str] = set()
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.receiving: set[str] = set()
@@ -102,31 +114,71 @@ class RecordNode(Node):
         self.get_logger().info(f"recording to {options.output}: {', '.join(self.wanted)}")
 
     def discover_callback(self) -> None:
-        """Subscribe to every wanted topic that now has a type (from --type or the graph)."""
-        graph = dict(self.get_topic_names_and_types())
+        """Subscribe to every wanted topic that now has a publisher (its type from --type or
+        the publisher), and adapt the subscriptions to publishers that came since."""
         for topic in self.wanted:
-            if topic in self.subscriptions_by_topic or topic in self.skipped:
+            if topic in self.skipped:
                 continue
-            type_name = self.forced.get(topic) or (graph.get(topic) or [None])[0]
+            infos = self.get_publishers_info_by_topic(topic)
+            if topic in self.subscriptions_by_topic:
+                self.adapt(topic, infos)
+                continue
+            type_name = self.forced.get(topic) or (infos[0].topic_type if infos else None)
             if type_name is None:
-                continue
+                continue     # no publisher yet: its offered QoS decides the subscription
             try:
-                self.subscribe(topic, normalize_type_name(type_name))
+                type_name = normalize_type_name(type_name)
+                offers = self.offers(infos, type_name)
+                if offers:
+                    self.subscribe(topic, type_name, offers)
             except RecordingError as err:
                 self.skipped.add(topic)
                 self.get_logger().error(f"not recording {topic}: {err}")
 
-    def subscribe(self, topic: str, type_name: str) -> None:
+    @staticmethod
+    def offers(infos: Sequence[Any], type_name: str) -> list[QosProfile]:
+        """The QoS offered by the publishers (endpoint infos) of ``type_name``."""
+        return [QosProfile.from_rclpy(i.qos_profile) for i in infos
+                if normalize_type_name(i.topic_type) == type_name]
+
+    def subscribe(self, topic: str, type_name: str, offers: Sequence[QosProfile]) -> None:
+        """Subscribe to ``topic`` with what every publisher offers (``offers``, not empty)."""
         cls = import_message(type_name)
-        infos = self.get_publishers_info_by_topic(topic)
-        offers = [QosProfile.from_rclpy(i.qos_profile) for i in infos
-                  if normalize_type_name(i.topic_type) == type_name]
-        self.recorder.add_topic(topic, type_name, offers or None)
+        self.recorder.add_topic(topic, type_name, list(offers))
         stamp = stamp_reader(self.recorder.definitions, type_name)
         callback = partial(self.message_callback, topic, stamp, self.clock_ns())
+        qos = subscription_qos(offers, self.options.queue_depth)
         self.subscriptions_by_topic[topic] = self.create_subscription(
-            cls, topic, callback, subscription_qos(offers, self.options.queue_depth), raw=True)
-        self.get_logger().info(f"subscribed to {topic} [{type_name}]")
+            cls, topic, callback, qos, raw=True)
+        self.requested[topic] = (cls, type_name, callback, qos)
+        self.get_logger().info(f"subscribed to {topic} [{type_name}] "
+                               f"({_policies(qos)}, as offered)")
+
+    def adapt(self, topic: str, infos: Sequence[Any]) -> None:
+        """Subscribe ``topic`` again, weaker, when a publisher offers less than it asks for
+        (a reliable or transient-local request matches no best-effort or volatile writer)."""
+        cls, type_name, callback, asked = self.requested[topic]
+        offers = self.offers(infos, type_name)
+        if not offers:
+            return
+        wanted = subscription_qos(offers, self.options.queue_depth)
+        weaker = ((asked.reliability == ReliabilityPolicy.RELIABLE
+                   and wanted.reliability != ReliabilityPolicy.RELIABLE)
+                  or (asked.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                      and wanted.durability != DurabilityPolicy.TRANSIENT_LOCAL))
+        if not weaker:
+            return
+        qos = QoSProfile(depth=asked.depth,
+                         reliability=(asked.reliability if wanted.reliability == asked.reliability
+                                      else ReliabilityPolicy.BEST_EFFORT),
+                         durability=(asked.durability if wanted.durability == asked.durability
+                                     else DurabilityPolicy.VOLATILE))
+        self.destroy_subscription(self.subscriptions_by_topic.pop(topic))
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            cls, topic, callback, qos, raw=True)
+        self.requested[topic] = (cls, type_name, callback, qos)
+        self.get_logger().warning(f"{topic}: a publisher offers less than {_policies(asked)}; "
+                                  f"subscribed again with {_policies(qos)}")
 
     def clock_ns(self) -> Callable[[], int]:
         """Receive time: when the node takes the message, on its ROS clock (sim time under
