@@ -91,10 +91,14 @@ class Stepping:
         self.last_state = stepper.state      # the last finite state (published while faulted)
         self.command: tuple[float, float] | None = None   # held external force (paper axes)
         self.command_expiry = 0              # step count at which the watchdog drops it
+        self.rotor_expiry: int | None = None   # ... stops the rotors commanded (unbalanced)
         self.publish_index = 1               # publish instants: k/publish_rate, k >= 1
         self.next_publish = self.publish_step(1)
         self.stop_step: int | None = None
         self.on_stop: Callable[[], None] | None = None
+        # The robot's sensors (ros/sensors_out.SensorOutputs): ``at(step, state)`` whenever
+        # the step count reaches their ``next_step``, before that instant's publish.
+        self.sensors = None
         self.origin = 0.0                    # [m] where a reset puts the robot (its spawn pose)
         self.offset = 0.0                    # [m] added to the model's x (and the feet's)
 
@@ -141,13 +145,29 @@ class Stepping:
         self.command = external_force
         self.command_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
 
+    def hold_rotors(self, speeds: tuple[float, ...], timeout: float) -> None:
+        """Command the rotor speeds [rad/s] until ``timeout`` [s] of sim time passes."""
+        self.stepper.set_rotor_speed(speeds)
+        self.rotor_expiry = self.stats.steps + max(1, round(timeout * self.physics_rate))
+
+    def _expire_rotors(self) -> None:
+        self.rotor_expiry = None
+        self.stepper.set_rotor_speed(0.0)
+        self.stats.watchdog_timeouts += 1
+        self._log("info", "no rotor speed command for the command timeout of sim time: "
+                          "rotors commanded to 0")
+
     def reset(self) -> Outcome | None:
-        """The model back to rest, the command dropped; returns the fault it cleared."""
+        """The model back to rest, the command dropped (rotors: the configured speed); returns
+        the fault it cleared."""
         self.stats.distance += self.last_state.x
         self.stepper.reset()
         self.last_state = self.stepper.state
         self.offset = self.origin
         self.command = None
+        if self.rotor_expiry is not None:
+            self.rotor_expiry = None
+            self.stepper.set_excitation(self.stepper.params.excitation)
         cleared, self.fault = self.fault, None
         return cleared
 
@@ -160,10 +180,13 @@ class Stepping:
             target = min(target, self.stop_step)
         counts = stats.mode_steps
         step = stepper.step
+        sensors = self.sensors
         while stats.steps < target:
             if deadline is not None and time.monotonic() > deadline:
                 break
             end = min(target, self.next_publish, stats.steps + CHUNK_STEPS)
+            if sensors is not None and sensors.next_step < end:
+                end = sensors.next_step
             if self.fault is not None:   # frozen: time runs on, the last state is published
                 stats.steps = end
                 self._published_at(end, self.last_state)
@@ -176,6 +199,11 @@ class Stepping:
                 else:
                     end = min(end, self.command_expiry)
             force = force or (0.0, 0.0)
+            if self.rotor_expiry is not None:
+                if stats.steps >= self.rotor_expiry:
+                    self._expire_rotors()
+                else:
+                    end = min(end, self.rotor_expiry)
             start = stepper.time
             try:
                 for _ in range(end - stats.steps - 1):
@@ -200,13 +228,18 @@ class Stepping:
         """Let sim time run to step count ``target`` without stepping the model, publishing
         the last state at each publish instant: a paused robot of a fleet keeps the fleet's
         time (vibro_ros.ros.fleet)."""
-        stats = self.stats
+        stats, sensors = self.stats, self.sensors
         while stats.steps < target:
             end = min(target, self.next_publish)
+            if sensors is not None and sensors.next_step < end:
+                end = sensors.next_step
             stats.steps = end
             self._published_at(end, self.last_state)
 
     def _published_at(self, end: int, state: State) -> None:
+        sensors = self.sensors
+        if sensors is not None and end == sensors.next_step:
+            sensors.at(end, self.placed(state))
         if end == self.next_publish:
             self._publish(self.placed(state), self.stamp_ns())
             self.publish_index += 1
