@@ -6,7 +6,7 @@ Writes the ``fallbacks`` section of docs/performance.md. Run: ``python bench/ben
 interpreter, ``step()``, ``advance()`` in chunks of 1000, the bare kernel), in subprocesses
 with the kernel's cache and borrowing and with ``VIBRO_ROS_PLAIN_NJIT=1``, alternating, best
 of every run (the machine this runs on is shared: the best is the least disturbed). The
-writer figure is the cost of one message written into a zstd-chunked MCAP file (the
+writer figure is the CPU time of one message written into a zstd-chunked MCAP file (the
 recorder's default) for the sim's publish instants of 7 messages, by FastWriter's batched
 path, its single-message path and the stock path it falls back to.
 """
@@ -39,12 +39,22 @@ st = Stepper(Params())
 st.step((1.0, 0.0))
 st.advance(10)
 start = time.perf_counter() - t0
-from bench_model import chunked_speed, kernel_speed, stepper_speed
+from bench_model import chunked_speed, stepper_speed
+from vibro_ros.model.batch import BatchStepper
 p = Params()
 seconds, repeats = float(sys.argv[2]), int(sys.argv[3])
-step_us = min(stepper_speed(p, seconds, 1, True)[1] for _ in range(repeats))
-chunked = max(chunked_speed(p, seconds, 1, 1000)[0] for _ in range(repeats))
-bare = max(kernel_speed(p, seconds, 1) for _ in range(repeats))
+# CPU time, not wall: on a shared machine the wall time mostly waits for a core
+step_us = min(stepper_speed(p, seconds, 1, True)[2] for _ in range(repeats)) / 1e3
+chunked = min(chunked_speed(p, seconds, 1, 1000)[1] for _ in range(repeats))
+n = int(round(seconds / 1e-3))
+bare = []
+for _ in range(repeats):
+    b = BatchStepper([p])
+    b.step(10)
+    cpu = time.process_time()
+    b.step(n)
+    bare.append((time.process_time() - cpu) / n * 1e9)
+bare = min(bare)
 print(json.dumps({"fallback": jit.FALLBACK, "start": start, "step_us": step_us,
                   "chunked": chunked, "bare": bare}))
 """
@@ -70,7 +80,7 @@ def kernel_figures(seconds: float, repeats: int, rounds: int) -> dict[str, dict]
             best[name] = got if old is None else {
                 "fallback": got["fallback"], "start": min(old["start"], got["start"]),
                 "step_us": min(old["step_us"], got["step_us"]),
-                "chunked": max(old["chunked"], got["chunked"]), "bare": max(old["bare"], got["bare"])}
+                "chunked": min(old["chunked"], got["chunked"]), "bare": min(old["bare"], got["bare"])}
     return best
 
 
@@ -81,7 +91,8 @@ def _instants(count: int) -> list[tuple[int, list[bytes]]]:
 
 
 def _write(instants, way: str) -> float:
-    """Seconds to write ``instants`` into an in-memory zstd-chunked MCAP file ``way``."""
+    """CPU seconds (this thread's) to write ``instants`` into an in-memory zstd-chunked MCAP
+    file ``way``."""
     from mcap.writer import CompressionType
 
     from vibro_ros.recording import fastmcap
@@ -95,7 +106,7 @@ def _write(instants, way: str) -> float:
         schema = writer.register_schema("std_msgs/msg/ByteMultiArray", "ros2msg", b"uint8[] data\n")
         channels = [writer.register_channel(f"/t{i}", "cdr", schema)
                     for i in range(len(INSTANT_SIZES))]
-        start = time.perf_counter()
+        start = time.thread_time()
         for t, datas in instants:
             if way == "batched":
                 writer.add_messages(t, t, list(zip(channels, datas)))
@@ -103,13 +114,13 @@ def _write(instants, way: str) -> float:
                 for c, data in zip(channels, datas):
                     writer.add_message(c, t, data, t)
         writer.finish()
-        return time.perf_counter() - start
+        return time.thread_time() - start
     finally:
         fastmcap.FALLBACK = saved
 
 
 def writer_figures(count: int, repeats: int) -> dict[str, float]:
-    """Best wall time per message [us] of each way of writing, the ways alternating."""
+    """Best CPU time per message [us] of each way of writing, the ways alternating."""
     instants = _instants(count)
     messages = count * len(INSTANT_SIZES)
     ways = ("batched", "single", "stock")
@@ -126,11 +137,12 @@ def report(kernel: dict, writer: dict, machine: str, seconds: float, count: int)
         ("start: fresh interpreter to the first steps",
          f"{cached['start']:.2f} s (cached; {cold['start']:.1f} s the first time)",
          f"{fallback['start']:.1f} s (compiles at every start)"),
-        ("one `step()` from Python", f"{cached['step_us']:.2f} us", f"{fallback['step_us']:.2f} us"),
-        ("`advance()` in chunks of 1000 periods", f"{cached['chunked']:,.0f} periods/s",
-         f"{fallback['chunked']:,.0f} periods/s"),
-        ("the bare kernel (one BatchStepper lane)", f"{cached['bare']:,.0f} periods/s",
-         f"{fallback['bare']:,.0f} periods/s"),
+        ("one `step()` from Python, CPU time", f"{cached['step_us']:.2f} us",
+         f"{fallback['step_us']:.2f} us"),
+        ("`advance()` in chunks of 1000 periods, CPU time per period",
+         f"{cached['chunked']:.0f} ns", f"{fallback['chunked']:.0f} ns"),
+        ("the bare kernel (one BatchStepper lane), CPU time per period",
+         f"{cached['bare']:.0f} ns", f"{fallback['bare']:.0f} ns"),
     ]
     lines = [
         "## Fallbacks of the private-internals paths (bench/bench_fallbacks.py)",
@@ -142,20 +154,21 @@ def report(kernel: dict, writer: dict, machine: str, seconds: float, count: int)
         "to the public path, with the same results bit for bit and byte for byte "
         "(test/model/test_jit.py, test/recording/test_recording_writer.py). What that costs, "
         f"measured here (kernel: bench_model.py's runs of {seconds:g} simulated seconds, "
-        "default scenario, one core, the best of every run; the modes alternate):",
+        "default scenario, one core, CPU time (the start: wall time), the best of every run; "
+        "the modes alternate):",
         "",
         "| figure | kernel cache + borrow | plain njit (fallback) |",
         "|---|---:|---:|",
     ]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
-    ratio = cached["chunked"] / fallback["chunked"]
+    ratio = fallback["chunked"] / cached["chunked"]
     lines += [
         "",
-        f"So the fallback runs the chunked stepper {ratio:.2f}x slower than the default path "
-        "and adds the compile to every start.",
+        f"So the chunked stepper costs {ratio:.2f}x the CPU time per period on the fallback, "
+        "and every start compiles the kernel.",
         "",
         f"MCAP writing, {count:,} publish instants of {len(INSTANT_SIZES)} messages "
-        f"({sum(INSTANT_SIZES)} B), zstd chunks, best wall time per message:",
+        f"({sum(INSTANT_SIZES)} B), zstd chunks, best CPU time per message:",
         "",
         "| path | per message |",
         "|---|---:|",

@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -26,14 +27,18 @@ FEEDBACK_PERIOD = 0.1      # [s] wall between two feedbacks of a long SimulateSt
 
 class Turns:
     """``await turns.next()`` in a coroutine callback lets the executor serve everything that
-    is ready, then resumes it: a guard condition wakes the executor's wait, and its callback
-    completes the future awaited."""
+    is ready, then resumes it: a zero-period wall-clock timer, cancelled while nobody waits,
+    wakes the executor's wait, and its callback completes the future awaited. (Not a guard
+    condition: rclpy's EventsExecutor, the test harness's default, refuses nodes with one.)"""
 
     def __init__(self, node: Node) -> None:
         self._waiting: list[Future] = []
-        self._guard = node.create_guard_condition(self._release)
+        self._timer = node.create_timer(0.0, self._release,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._timer.cancel()
 
     def _release(self) -> None:
+        self._timer.cancel()
         waiting, self._waiting = self._waiting, []
         for future in waiting:
             future.set_result(None)
@@ -41,7 +46,7 @@ class Turns:
     def next(self) -> Future:
         future = Future()
         self._waiting.append(future)
-        self._guard.trigger()
+        self._timer.reset()
         return future
 
 
