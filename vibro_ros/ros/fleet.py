@@ -20,19 +20,16 @@ deleting them. A fleet holds at most MAX_ROBOTS robots.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from vibro_ros.exceptions import ConfigError, VibroError
-from vibro_ros.process import RosProcess
+from vibro_ros.exceptions import ConfigError
+from vibro_ros.process import parse_arguments, run_process
 from vibro_ros.ros import convert
 from vibro_ros.ros.outputs import QOS
 from vibro_ros.ros.pacing import MAX_CATCH_UP, Pacer, tick_period
@@ -238,40 +235,34 @@ def main(argv: list[str] | None = None) -> int:
                         help="stop after this much sim time (default: run until Ctrl-C)")
     parser.add_argument("--real-time-factor", type=float, default=None, metavar="F",
                         help="pace the fleet at this factor (0 = as fast as possible)")
-    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
     if not 1 <= args.robots <= MAX_ROBOTS:
         parser.error(f"--robots must be 1..{MAX_ROBOTS}, got {args.robots}")
-    if args.duration is not None and not args.duration >= 0:
-        parser.error(f"--duration must be >= 0, got {args.duration}")
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
-    nodes: list[Node] = []
-    fleet = None
-    try:
-        with RosProcess("fleet", argv) as process:
-            try:
-                from vibro_ros.ros.fleet_world import serve
-                robots = make_robots(args.robots, args.prefix, overrides,
-                                     stopping=lambda: process.stopping, ros_argv=argv)
-                nodes.extend(robots)
-                fleet = Fleet(robots)
-                serve(fleet, on_quit=process.request_stop)
-                executor = SingleThreadedExecutor()
-                for node in (*robots, fleet):
-                    executor.add_node(node)
-                if args.duration is not None and math.isfinite(args.duration):
-                    fleet.stop_step = round(args.duration * fleet.rate)
-                process.spin(executor, until=None if fleet.stop_step is None else
-                             lambda: fleet.steps >= fleet.stop_step)
-            except (KeyboardInterrupt, ExternalShutdownException, Stopped):
-                pass
-            finally:
-                close_all(fleet, nodes)
-    except VibroError as exc:
-        print(f"fleet: {exc}", file=sys.stderr)
-        return 2
-    return 0
+
+    def build(process):
+        from vibro_ros.ros.fleet_world import serve
+        try:
+            robots = make_robots(args.robots, args.prefix, overrides,
+                                 stopping=lambda: process.stopping, ros_argv=argv)
+        except Stopped:
+            return []
+        fleet = Fleet(robots)
+        serve(fleet, on_quit=process.request_stop)
+        return [*robots, fleet]
+
+    def until(nodes):
+        if not nodes or args.duration is None:
+            return None
+        fleet = nodes[-1]
+        fleet.stop_step = round(args.duration * fleet.rate)
+        return lambda: fleet.steps >= fleet.stop_step
+
+    # the robots to finish are the fleet's at the end (spawned ones in, deleted ones out)
+    return run_process("fleet", argv, build, until=until,
+                       close=lambda nodes: close_all(nodes[-1] if nodes else None, []))
 
 
 def close_all(fleet: Fleet | None, robots: list[VibroSim]) -> None:
