@@ -1,9 +1,9 @@
 """``ros2 run vibro_ros record``: record topics from the ROS graph into an MCAP bag.
 
 By default it records the sim's topics (docs/ros_interface.md, "Topics") under
-``--namespace``; or the topics given. A topic is subscribed once a publisher of it appears (checked every ``--poll``
-seconds), with the publisher's type (or ``--type TOPIC=pkg/msg/Type``), as rosbag2's recorder
-does: an endpoint of a subscriber alone (a latched topic's listener started first) gives the
+``--namespace``; or the topics given. A topic is subscribed once a publisher of it appears
+(checked every ``--poll`` seconds), with the publisher's type (or ``--type
+TOPIC=pkg/msg/Type``), as rosbag2's recorder does: an endpoint of a subscriber alone (a latched topic's listener started first) gives the
 type but no QoS to ask for. Subscriptions are raw, so the exact CDR payload is stored; they ask
 for the reliability and durability every publisher offers (a transient-local publisher's
 latched message is delivered), with a deep queue so that nothing is dropped, and are made
