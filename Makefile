@@ -4,7 +4,7 @@
 #   make sim        run the sim node on config/default.yaml (Ctrl-C to stop); ARGS: the
 #                   program's options (--duration 2), ROS_ARGS: after --ros-args (-p k:=v)
 #   make test       run the whole test suite (pytest test/ and the examples' tests)
-#   make validate   regenerate docs/validation.md (python -m vibro_ros.validate --write)
+#   make validate   regenerate docs/validation.md (python -m tools.validate --write)
 #   make bench      the benchmark scripts in bench/
 #   make build      colcon build of this package into build/ install/ (ROS-native workflow)
 
@@ -38,7 +38,7 @@ test: bootstrap
 	$(PY) -m pytest test examples/vibro_examples/test $(ARGS)
 
 validate: bootstrap
-	$(PY) -m vibro_ros.validate --write $(ARGS)
+	$(PY) -m tools.validate --write $(ARGS)
 
 bench: bootstrap
 	@shopt -s nullglob; scripts=(bench/*.py); \

@@ -83,13 +83,21 @@ TOOLS = {
     "vibro-speed-map": ("vibro_ros.control.cli", ["config/default.yaml"]),
     "vibro-crosscheck": ("vibro_ros.crosscheck.cli", []),
     "vibro-robustness": ("vibro_ros.robustness.cli", []),
-    "python -m vibro_ros.control": ("vibro_ros.control.report", []),
+    # the repository's doc writers (tools/, not installed) follow the same contract
+    "python -m tools.validate": ("tools.validate", []),
+    "python -m tools.explore": ("tools.explore.__main__", []),
+    "python -m tools.crosscheck": ("tools.crosscheck.__main__", []),
+    "python -m tools.robustness": ("tools.robustness.__main__", []),
+    "python -m tools.control": ("tools.control.report", []),
 }
-WRITERS = set(TOOLS) - {"vibro-analyze"}      # every tool but analyze can write a file
+DOC_WRITERS = {name for name in TOOLS if name.startswith("python -m tools.")}
+# every tool but these can write a file
+WRITERS = set(TOOLS) - {"vibro-analyze", "vibro-crosscheck", "vibro-robustness"}
 # The tools whose config is positional but optional: they take another file in its place.
 CONFIG_FIRST = {"vibro-analyze", "vibro-run", "vibro-sweep", "vibro-optimize", "vibro-explore",
                 "vibro-speed-map", "vibro-crosscheck", "vibro-robustness",
-                "python -m vibro_ros.control"}
+                "python -m tools.explore", "python -m tools.crosscheck",
+                "python -m tools.robustness", "python -m tools.control"}
 
 
 def tool(name):
@@ -149,22 +157,19 @@ def test_every_tool_speaks_the_one_vocabulary(capsys, name):
     assert "--json FILE" not in text and "--json JSON" not in text
     for old in ("--csv", "--out ", "--doc", "--no-write", "--config"):
         assert old not in text, (name, old)
+    # only the repository's doc writers write the repository's docs, and only when asked
+    assert ("--write" in text) == (name in DOC_WRITERS), name
 
 
 def test_the_doc_writers_leave_the_docs_alone_by_default(capsys, monkeypatch):
-    """The tools that can regenerate a doc section have --write and, without it, print."""
-    from vibro_ros.control import report
+    """Without --write a doc writer prints; with it, it writes its section of the docs."""
+    from tools.control import report
     writes = []
     monkeypatch.setattr(report, "write", lambda path, text: writes.append(path))
     monkeypatch.setattr(report, "section", lambda config, figure: "SECTION\n")
     assert report.main([]) == 0
     assert capsys.readouterr().out == "SECTION\n" and writes == []
     assert report.main(["--write", "--quiet"]) == 0 and writes == [report.DOC]
-    for name in ("vibro-validate", "vibro-explore", "vibro-crosscheck", "vibro-robustness"):
-        main, _ = tool(name)
-        with pytest.raises(SystemExit):
-            main(["--help"])
-        assert "--write" in capsys.readouterr().out, name
 
 
 def test_a_closed_pipe_ends_a_tool_quietly():

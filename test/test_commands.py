@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from tools import validate as validate_doc
 from vibro_ros import validate
 from vibro_ros.config import load_scenario
 from vibro_ros.model.simulate import COLUMNS, simulate, summarize
@@ -62,7 +63,7 @@ def test_validate_writes_the_report_and_keeps_foreign_sections(tmp_path):
     target = tmp_path / "validation.md"
     target.write_text("old\n<!-- crosscheck:begin -->\nMUJOCO TABLE\n<!-- crosscheck:end -->\n"
                       "<!-- robustness:begin -->\nCAMPAIGN TABLE\n<!-- robustness:end -->\n")
-    validate.main(["--output", str(target)])
+    assert validate_doc.main(["--quiet", "--output", str(target)]) == 0
     text = target.read_text()
     assert "MUJOCO TABLE" in text and "CAMPAIGN TABLE" in text and "Not generated yet" not in text
     # The paper's figure beside the one the massless scenario gives over the same window.

@@ -69,21 +69,21 @@ def test_the_parameter_table():
 def test_the_validation_report(tmp_path):
     from vibro_ros import validate
     same(without_sections((DOCS / "validation.md").read_text()),
-         without_sections(validate.report(tmp_path / "img")), "make validate")
+         without_sections(validate.report(tmp_path / "img")), "make validate (python -m tools.validate --write)")
 
 
 def test_the_speed_control_section(tmp_path, monkeypatch):
-    from vibro_ros.control import report
+    from tools.control import report
     monkeypatch.chdir(ROOT)
     same(section_of((DOCS / "speed_control.md").read_text(), "control"),
          report.section("config/default.yaml", tmp_path / report.FIGURE),
-         "python -m vibro_ros.control --write")
+         "python -m tools.control --write")
 
 
 def test_the_exploration_report(tmp_path):
     """The whole of docs/exploration.md (the maps take 15-30 s)."""
-    from vibro_ros.explore import cli
+    from tools.explore.__main__ import main
     out = tmp_path / "exploration.md"
-    assert cli.main(["--quiet", "-o", str(out)]) == 0
+    assert main(["--quiet", "-o", str(out)]) == 0
     text = out.read_text().replace(str(tmp_path), "docs")
-    same((DOCS / "exploration.md").read_text(), text, "vibro-explore --write")
+    same((DOCS / "exploration.md").read_text(), text, "python -m tools.explore --write")

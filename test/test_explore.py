@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 
 from vibro_ros.config import load_scenario
-from vibro_ros.explore.figures import figures
-from vibro_ros.explore.findings import Findings
+from tools.explore.figures import figures
+from tools.explore.findings import Findings
+from tools.explore.text import report
 from vibro_ros.explore.maps import run_maps, run_optimum, specs
-from vibro_ros.explore.text import report
 from vibro_ros.model.analysis import analyze
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "default.yaml"
@@ -46,9 +46,8 @@ def test_each_finding_is_stated_only_where_the_data_has_it(quick):
     """The sentences that state a finding follow the findings, not a fixed text."""
     base, f, _, text = quick
     k = f.stiffness
-    follows = k.corr >= 0.9 and k.ratio[1] <= 1.25 * k.ratio[0]
-    assert ("the optimum follows ω2" in text) == follows
-    assert ("the optimum does not follow ω2 closely" in text) == (not follows)
+    assert ("the optimum follows ω2" in text) == k.follows_w2
+    assert ("the optimum does not follow ω2 closely" in text) == (not k.follows_w2)
     assert ("The feet never leave the ground along this line." in text) == (not f.resonance.detached_w)
     assert ("Nowhere along this line does the robot walk backward" in text) == (not f.resonance.reverse_w)
     assert ("No lane walks backward in this map." in text) == (f.phase.reverse == 0)
@@ -60,7 +59,24 @@ def test_each_finding_is_stated_only_where_the_data_has_it(quick):
     assert f"k1 = {base.k1:g} N/m, k2 = {base.k2:g} N/m, {feet}" in text
 
 
-def test_vibro_explore_is_a_console_script():
+def test_following_w2_means_a_close_correlation_and_a_narrow_ratio(quick):
+    """The finding's own rule, on clear cases either side (not a copy of its thresholds)."""
+    import dataclasses
+    k = quick[1].stiffness
+    assert dataclasses.replace(k, corr=0.99, ratio=(0.70, 0.72)).follows_w2
+    assert not dataclasses.replace(k, corr=0.30, ratio=(0.70, 0.72)).follows_w2
+    assert not dataclasses.replace(k, corr=0.99, ratio=(0.30, 0.80)).follows_w2
+
+
+def test_vibro_explore_prints_each_maps_fastest_lane(quick, tmp_path):
+    """The installed tool's summary: the fastest lane is the fastest valid lane of its map."""
+    from vibro_ros.explore.cli import summary
+    base = quick[0]
+    maps = run_maps(base, quick=True, progress=False)
+    s = summary(maps, run_optimum(base, quick=True, progress=False))
+    for name, r in maps.items():
+        speeds = [v for v, ok in zip(r["mean_speed"], r["valid"]) if ok]
+        assert s[name]["fastest"]["mean_speed"] == max(speeds) and s[name]["lanes"] == len(r["lane"])
     out = subprocess.run([str(Path(sys.executable).parent / "vibro-explore"), "--help"],
                          capture_output=True, text=True, timeout=60)
-    assert out.returncode == 0 and "--out" in out.stdout and "--quick" in out.stdout
+    assert out.returncode == 0 and "--output" in out.stdout and "--quick" in out.stdout

@@ -21,7 +21,6 @@ the CSV could not be written while running (the summary of the whole run is stil
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 import shutil

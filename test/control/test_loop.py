@@ -90,7 +90,7 @@ def test_the_loop_is_deterministic():
 def test_control_imports_no_ros():
     import subprocess
     import sys
-    code = ("import sys, vibro_ros.control, vibro_ros.control.report; "
+    code = ("import sys, vibro_ros.control; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -286,8 +286,8 @@ def test_quick_crosscheck_agrees(quick_results):
 @needs_mujoco
 def test_section_is_generated_between_markers(quick_results, tmp_path):
     """The script writes only its own section and keeps the rest of validation.md."""
-    from vibro_ros.crosscheck.cli import SECTION
-    from vibro_ros.crosscheck.report import format_section, plot
+    from tools.crosscheck.__main__ import SECTION
+    from tools.crosscheck.report import format_section, plot
     from vibro_ros.reporting import write_section
     doc = tmp_path / "validation.md"
     doc.write_text("# Validation\n\nlead's text\n\n<!-- crosscheck:begin -->\nold\n<!-- crosscheck:end -->\n\ntail\n")
@@ -302,13 +302,17 @@ def test_section_is_generated_between_markers(quick_results, tmp_path):
 
 @needs_mujoco
 def test_command_line_runs(tmp_path, capsys):
+    """vibro-crosscheck prints; tools.crosscheck writes the section where told."""
+    from tools.crosscheck.__main__ import main as write_doc
     from vibro_ros.crosscheck import main
-    doc = tmp_path / "v.md"
-    assert main(["--quick", "--scenario", "default", "--jobs", "1", "-o", str(doc)]) == 0
+    assert main(["--quick", "--scenario", "default", "--jobs", "1"]) == 0
     captured = capsys.readouterr()
     assert "default" in captured.out and "wall time" in captured.out
-    assert "<!-- crosscheck:begin -->" in doc.read_text()
     assert "crosscheck: 1/" in captured.err and "runs done" in captured.err   # progress lines
+    doc = tmp_path / "v.md"
+    assert write_doc(["--quick", "--scenario", "default", "--jobs", "1", "--quiet",
+                      "-o", str(doc)]) == 0
+    assert "<!-- crosscheck:begin -->" in doc.read_text()
     with pytest.raises(SystemExit) as exc:
         main(["--scenario", "nonsense"])
     assert exc.value.code == 2 and "unknown scenario" in capsys.readouterr().err

@@ -11,7 +11,7 @@ import pytest
 from vibro_ros.config import load_scenario
 from vibro_ros.robustness.campaign import campaign, criteria, run_one
 from vibro_ros.robustness.programs import KINDS, Component, random_program
-from vibro_ros.robustness.report import format_section
+from tools.robustness.report import format_section
 
 SMALL_RUNS = 12          # the suite's campaign: 12 seeded runs of 5 s (the full one: 1000 x 20 s)
 SMALL_DURATION = 5.0

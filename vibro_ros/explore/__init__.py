@@ -1,12 +1,9 @@
-"""``vibro-explore`` (``python -m vibro_ros.explore``): the exploration report.
+"""``vibro-explore`` (``python -m vibro_ros.explore``): the speed maps of docs/exploration.md.
 
-Runs the speed maps of docs/exploration.md with the batch stepper (vibro_ros.sweep) and
-prints the report; ``-o FILE`` writes it with img/explore_*.png beside it, ``--write``
-regenerates the repository's docs/exploration.md. Every number and every finding in the
-document is computed from these runs. ``--quick`` runs coarse grids (a smoke test).
-
-Modules: maps (the runs), findings (the figures, one record per map), figures (the PNGs),
-text (the Markdown sections), cli (main).
+Runs four speed maps with the batch stepper (vibro_ros.sweep) and the optimum under the base's
+force budget, and prints what they show (:func:`~vibro_ros.explore.cli.summary`); the report,
+its findings and figures are written from the same runs by the repository's
+``python -m tools.explore``. Modules: maps (the runs), cli (main).
 """
 
 from vibro_ros.explore.cli import main

@@ -204,6 +204,17 @@ class Stiffness:
     reverse: int
     reverse_k1: float
     reverse_w: tuple[float, float] | None
+
+    # "The optimum follows w2": the best frequency correlates with w2 at least this well and
+    # its ratio to w2 spans at most this factor over the k1 grid.
+    FOLLOWS_CORRELATION = 0.9
+    FOLLOWS_SPREAD = 1.25
+
+    @property
+    def follows_w2(self) -> bool:
+        """Whether the best frequency follows w2(k1) (the two thresholds above)."""
+        return (self.corr >= self.FOLLOWS_CORRELATION
+                and self.ratio[1] <= self.FOLLOWS_SPREAD * self.ratio[0])
     min: tuple[float, float, float] | None   # (k1, w, v) of the fastest backward lane
     best: tuple[float, float, float]         # (k1, w, v) of the fastest lane
     invalid_reasons: dict

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from vibro_ros.explore.findings import Findings
+from tools.explore.findings import Findings
 from vibro_ros.sweep import plot
 
 

@@ -1,0 +1,1 @@
+"""docs/speed_control.md's model-side section (``python -m tools.control --write``)."""

@@ -1,0 +1,1 @@
+"""docs/validation.md's robustness section (``python -m tools.robustness --write``)."""
