@@ -24,7 +24,7 @@ from typing import Any, Mapping
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import (FORCE_LIMIT_WEIGHTS, MODEL_KEYS, Params, force_limit,
                                     params_from_flat)
-from vibro_ros.params_file import node_parameters
+from vibro_ros.params_file import listing, node_parameters
 from vibro_ros.sensors.params import DEFAULT_SENSORS, SENSOR_KEYS, SensorParams, sensors_from_flat
 
 NODE_NAME = "vibro_sim"
@@ -223,8 +223,9 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
     """Split flat parameter names into model parameters and node settings."""
     unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - SENSOR_KEYS - ROS_STANDARD_KEYS)
     if unknown:
-        raise ConfigError(f"{source}: unknown parameter(s) {unknown}; model parameters are "
-                          f"{sorted(MODEL_KEYS)}, node settings {sorted(SETTINGS_KEYS)}, "
+        raise ConfigError(f"{source}: unknown parameter(s) [{listing(unknown)}]; model "
+                          f"parameters are {listing(sorted(MODEL_KEYS), len(MODEL_KEYS))}, node "
+                          f"settings {listing(sorted(SETTINGS_KEYS), len(SETTINGS_KEYS))}, "
                           "sensor parameters sensors.* (docs/ros_interface.md)")
     try:
         params = params_from_flat({k: v for k, v in flat.items() if k in MODEL_KEYS})
@@ -232,10 +233,6 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
         sensors = sensors_from_flat({k: v for k, v in flat.items() if k in SENSOR_KEYS})
     except (ConfigError, TypeError) as exc:
         raise ConfigError(f"{source}: {exc}") from exc
-    if sensors.stuck_rotor.duration > 0.0 and params.excitation.model == "unbalanced":
-        raise ConfigError(f"{source}: 'sensors.faults.stuck_rotor' jams the `force` model's "
-                          "generator only; with excitation.model 'unbalanced' it is not "
-                          "available yet (docs/model.md, Sensors)")
     limit = force_limit(params)
     if settings.max_force > limit:
         raise ConfigError(f"{source}: setting 'max_force' = {settings.max_force!r} N exceeds "
