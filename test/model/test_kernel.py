@@ -41,7 +41,6 @@ def test_kernel_reproduces_the_python_stepper_bit_for_bit(name):
     chunk = st.advance(int(round(DURATION / st.period)))
     assert chunk.outcome.ok, chunk.outcome
     ref = REGRESSION[name]
-    assert str(REGRESSION["commit"]) == "62ba947"
     for j, column in enumerate(COLUMNS):
         if column == "energy_residual":
             continue

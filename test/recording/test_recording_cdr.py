@@ -58,19 +58,25 @@ def test_encoding_is_exact_cdr(type_name):
         assert decoded == plain(msg)
 
 
-def test_rclpy_bytes_can_be_longer_than_the_cdr_data():
-    """Why the recorder does not store serialize_message output: rosbags rejects it."""
+def test_the_recorders_bytes_are_exact_cdr_that_rosbags_reads():
+    """What the recorder stores: exact CDR, no trailing bytes, read back by rosbags."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import UInt8
-    theirs, ours = serialize_message(UInt8(data=7)), ENCODERS.encode(UInt8(data=7))
-    assert ours == b"\x00\x01\x00\x00\x07"
-    assert len(theirs) > len(ours)
+    assert ENCODERS.encode(UInt8(data=7)) == b"\x00\x01\x00\x00\x07"
     joints = JointState(name=["a"], position=[1.0])
-    theirs, ours = serialize_message(joints), ENCODERS.encode(joints)
-    assert len(theirs) > len(ours)
-    with pytest.raises(Exception, match="(?i)size mismatch"):
-        STORE.deserialize_cdr(theirs, "sensor_msgs/msg/JointState")
+    ours = ENCODERS.encode(joints)
     assert plain(STORE.deserialize_cdr(ours, "sensor_msgs/msg/JointState")) == plain(joints)
+
+
+@pytest.mark.xfail(strict=True, reason="canary: rclpy's serialize_message (Jazzy) returns "
+                   "trailing bytes beyond the CDR data, which rosbags rejects ('size "
+                   "mismatch'); the recorder encodes itself for that reason. When this passes "
+                   "(rclpy fixed), the recorder may store serialize_message output instead.")
+def test_canary_rclpy_serializes_exact_cdr():
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import UInt8
+    for msg in (UInt8(data=7), JointState(name=["a"], position=[1.0])):
+        assert serialize_message(msg) == ENCODERS.encode(msg)
 
 
 def test_plain_objects_encode_like_rclpy_messages():

@@ -330,7 +330,8 @@ class BatchStepper:
                 if progress is not None:
                     progress(k, n_total)
         out = self.output()
-        return BatchResult.build(self, stats[:, 0], stats[:, 1], w, stats[:, 2], stats[:, 3],
+        return BatchResult.build(self.period, self.valid, self.status, self.liftoffs,
+                                 stats[:, 0], stats[:, 1], w, stats[:, 2], stats[:, 3],
                                  stats[:, 4], stats[:, 5], stats[:, 6:].T / (n_total - n_tr),
                                  out, duration, transient)
 

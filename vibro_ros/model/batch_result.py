@@ -9,12 +9,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from vibro_ros.model.batch import BatchStepper
 
 
 def window_steps(wx, wy, ax, ay, available: int, period: float) -> np.ndarray:
@@ -109,22 +105,24 @@ class BatchResult:
         return len(self.valid)
 
     @classmethod
-    def build(cls, st: "BatchStepper", x_a, x_b, w, y_lo, y_hi, vx_hi, vy_abs, share, out,
-              duration, transient) -> "BatchResult":
-        bad = ~st.valid
+    def build(cls, period: float, valid: np.ndarray, status, liftoffs: np.ndarray, x_a, x_b, w,
+              y_lo, y_hi, vx_hi, vy_abs, share, out, duration, transient) -> "BatchResult":
+        # (the stepper's period, lane validity, status texts and lift-off counts are passed,
+        # not the stepper: this module does not import the one that imports it)
+        bad = ~valid
 
         def clean(a, fill=np.nan):
             a = np.asarray(a, dtype=float).copy()
             a[bad] = fill
             return a
-        window = w * st.period
+        window = w * period
         share = share.T.copy()
         share[bad] = np.nan
-        return cls(duration, transient, st.period, st.valid.copy(), tuple(st.status),
+        return cls(duration, transient, period, valid.copy(), tuple(status),
                    clean((x_b - x_a) / window), window, clean(0.5 * (y_hi - y_lo)),
                    clean(np.maximum(np.abs(y_hi), np.abs(y_lo))), clean(vx_hi), clean(vy_abs),
-                   share, (st.liftoffs > 0) | (np.nan_to_num(share[:, 3]) > 0),
-                   st.liftoffs.copy(), clean(out["relative_residual"]),
+                   share, (liftoffs > 0) | (np.nan_to_num(share[:, 3]) > 0),
+                   liftoffs.copy(), clean(out["relative_residual"]),
                    clean(out["x"]))
 
     def row(self, j: int) -> dict:
