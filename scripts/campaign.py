@@ -1,12 +1,14 @@
-"""The hostile-input campaign of issue 15, rerunnable: every attack against the installed
-executables, from other processes, over DDS on loopback only; prints a table and, with
-``--write``, puts it into docs/reliability.md.
+"""The hostile-input campaigns of issues 15 and 22, rerunnable: every attack against the
+installed executables, from other processes, over DDS on loopback only; prints a table and,
+with ``--write``, puts it into docs/reliability.md.
 
-    .venv/bin/python scripts/campaign.py [--only 3,5] [--write docs/reliability.md]
+    .venv/bin/python scripts/campaign.py [--only 3,5,22.1] [--write docs/reliability.md]
 
-Each attack is a function in scripts/campaign_sim.py (the sim and drive) or
-scripts/campaign_tools.py (bags and headless tools) returning an :class:`Outcome`; the
-verdict is computed from what was observed. The run is bounded (a few minutes on 2 cores):
+Each attack is a function returning :class:`Outcome` rows: issue 15's in
+scripts/campaign_sim.py (the sim and drive) and scripts/campaign_tools.py (bags and headless
+tools), issue 22's in scripts/campaign_messages.py (bytes from outside, actuators) and
+scripts/campaign_bounds.py (requests from outside, tools); the verdict is computed from
+what was observed. The run is bounded (a few minutes on 2 cores):
 every process has a timeout and is killed at the end. DDS: ROS_AUTOMATIC_DISCOVERY_RANGE=
 LOCALHOST and a ROS_DOMAIN_ID of the campaign's own; nothing is sent beyond loopback.
 """
@@ -49,6 +51,11 @@ class Outcome:
     expected: str
     observed: str
     held: bool
+    issue: int = 15
+
+    @property
+    def label(self) -> str:
+        return f"{self.issue}.{self.item}"
 
 
 class Procs:
@@ -62,6 +69,8 @@ class Procs:
               ) -> subprocess.Popen:
         # The attacks name the ROS names (sim, speed_controller); on PATH: vibro-sim, ...
         exe = program if program.startswith("vibro-") else "vibro-" + program.replace("_", "-")
+        if not (BIN / exe).is_file():
+            exe = program                 # (python: the campaign's own helper scripts)
         proc = subprocess.Popen([str(BIN / exe), *args], cwd=self.workdir, text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 env={**os.environ, **(env or {})})
@@ -106,8 +115,8 @@ def one_line_refusal(rc: int | None, out: str) -> tuple[bool, str]:
 
 def markdown(outcomes: list[Outcome], seconds: float) -> str:
     held = sum(o.held for o in outcomes)
-    missed = sorted({o.item for o in outcomes if not o.held})
-    rows = "\n".join(f"| {o.item} | {o.attack} | {o.expected} | {o.observed.replace('|', '/')} "
+    missed = sorted({o.label for o in outcomes if not o.held})
+    rows = "\n".join(f"| {o.label} | {o.attack} | {o.expected} | {o.observed.replace('|', '/')} "
                      f"| {'holds' if o.held else 'FAILS'} |" for o in outcomes)
     verdict = (f"All {len(outcomes)} attacks hold." if not missed else
                f"{held} of {len(outcomes)} attacks hold; items {missed} fail.")
@@ -129,17 +138,23 @@ def write_section(path: Path, text: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--only", default="", help="comma-separated issue items to run")
+    parser.add_argument("--only", default="",
+                        help="comma-separated items to run: 3 (issue 15's), 22.1 (issue 22's)")
     parser.add_argument("--write", type=Path, help="markdown file to put the table into")
     parser.add_argument("--seed", type=int, default=15, help="seed of the random moments")
     args = parser.parse_args(argv)
     faulthandler.enable()    # a crash of the campaign itself says where
     sys.path.insert(0, str(Path(__file__).parent))
+    import campaign_bounds
+    import campaign_messages
     import campaign_sim
     import campaign_tools
 
-    attacks = sorted(campaign_sim.ATTACKS + campaign_tools.ATTACKS, key=lambda a: a[0])
-    only = {int(i) for i in args.only.split(",") if i.strip()}
+    attacks = ([(f"15.{item}", attack) for item, attack in
+                sorted(campaign_sim.ATTACKS + campaign_tools.ATTACKS, key=lambda a: a[0])]
+               + [(f"22.{item}", attack) for item, attack in
+                  sorted(campaign_messages.ATTACKS + campaign_bounds.ATTACKS, key=lambda a: a[0])])
+    only = {i.strip() if "." in i else f"15.{i.strip()}" for i in args.only.split(",") if i.strip()}
     done = set()
     rng = random.Random(args.seed)
     outcomes: list[Outcome] = []
@@ -154,11 +169,12 @@ def main(argv: list[str] | None = None) -> int:
                 try:
                     got = attack(procs, rng)
                 except Exception as exc:  # an attack that breaks is itself a finding
-                    got = [Outcome(item, "(campaign step)", "runs", f"{type(exc).__name__}: "
-                                   f"{exc}"[:150], False)]
+                    issue, number = (int(x) for x in item.split("."))
+                    got = [Outcome(number, f"(campaign step {attack.__name__})", "runs",
+                                   f"{type(exc).__name__}: {exc}"[:150], False, issue)]
                 for outcome in got:
                     outcomes.append(outcome)
-                    print(f"{outcome.item:>2} {'holds' if outcome.held else 'FAILS':5} "
+                    print(f"{outcome.label:>5} {'holds' if outcome.held else 'FAILS':5} "
                           f"{outcome.attack}: {outcome.observed}", flush=True)
         finally:
             procs.close()

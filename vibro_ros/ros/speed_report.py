@@ -73,6 +73,12 @@ def command_error(msg: Twist) -> str:
     return ""
 
 
+def speed_value(speed: float) -> str:
+    """A speed [m/s] for diagnostics: six decimals, or six digits where that would print
+    hundreds (a cmd_vel of 1e308 is finite and taken, then saturated)."""
+    return f"{speed:.6f}" if abs(speed) < 1e6 else f"{speed:.6g}"
+
+
 def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> DiagnosticStatus:
     """The controller's DiagnosticStatus: OK; WARN while the sim's service is missing, the
     target is saturated or refused, or the sim refused the excitation."""
@@ -94,7 +100,7 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
              DiagnosticStatus.WARN if problems else DiagnosticStatus.OK)
     c = s.counters
     values = {
-        "target_speed": f"{s.target:.6f}", "request_speed": f"{s.request:.6f}",
+        "target_speed": speed_value(s.target), "request_speed": speed_value(s.request),
         "measured_speed": "" if s.measured is None else f"{s.measured:.6f}",
         **{name: f"{value:.6g}" for name, value in s.gait.items()},
         "excitation_applied": s.applied, "saturated": s.saturated, "reason": s.reason,
