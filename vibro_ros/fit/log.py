@@ -16,8 +16,37 @@ import numpy as np
 
 from vibro_ros.exceptions import ConfigError
 
-# Odometry channels the objective compares (paper axes): travel x, height offset y, rates.
+# Odometry channels (paper axes): travel x, height offset y, their rates.
 CHANNELS = ("x", "y", "vx", "vy")
+# Every channel a log may hold, and the model's record column it is compared with: odometry,
+# the tracked pose (positions only), the IMU (the body's acceleration: specific force plus
+# gravity, so that the model's ax, ay compare directly).
+MODEL_COLUMN = {"x": "x", "y": "y", "vx": "vx", "vy": "vy", "pose_x": "x", "pose_y": "y",
+                "imu_ax": "ax", "imu_ay": "ay"}
+UNITS = {"x": "m", "y": "m", "vx": "m/s", "vy": "m/s", "pose_x": "m", "pose_y": "m",
+         "imu_ax": "m/s^2", "imu_ay": "m/s^2"}
+# Channels compared up to a constant: an accelerometer's bias is not the model's (the
+# sensors' constant bias and its slow drift), so its mean residual is taken out.
+BIAS_FREE = frozenset({"imu_ax", "imu_ay"})
+
+
+@dataclass(frozen=True)
+class Series:
+    """One measured channel: sample times [s] (model time, increasing) and values (SI)."""
+
+    t: np.ndarray
+    v: np.ndarray
+
+    def __post_init__(self) -> None:
+        t, v = np.asarray(self.t, dtype=float), np.asarray(self.v, dtype=float)
+        if t.shape != v.shape or t.ndim != 1:
+            raise ConfigError(f"a channel's times {t.shape} and values {v.shape} differ in shape")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise ConfigError("a channel holds non-finite times or values")
+        if len(t) and (np.any(np.diff(t) <= 0) or t[0] <= 0):
+            raise ConfigError("a channel's sample times must be increasing and after the start (t > 0)")
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "v", v)
 
 
 @dataclass(frozen=True)
@@ -39,6 +68,26 @@ class Commands:
     fx: np.ndarray = field(default_factory=lambda: np.zeros(0))
     fy: np.ndarray = field(default_factory=lambda: np.zeros(0))
     timeout: float = 0.5
+    rotor_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rotor_speeds: tuple = ()
+
+    def rotor_schedule(self, period: float, n: int) -> list[tuple[int, tuple | None]]:
+        """The unbalanced exciter's speed commands as the sim applies them: (first period,
+        speeds [rad/s]) in order; None = the scenario's configured speed (before any command).
+        A command received at step s holds from period s until a newer one or until
+        ``timeout`` passes, when the rotors are commanded to 0 (the sim's watchdog)."""
+        out: list[tuple[int, tuple | None]] = [(0, None)]
+        hold = max(1, round(self.timeout / period))
+        starts = np.round(np.asarray(self.rotor_t) / period).astype(np.int64)
+        for j, s in enumerate(starts):
+            s = max(int(s), 0)
+            if s >= n:
+                break
+            out.append((s, tuple(self.rotor_speeds[j])))
+            nxt = int(starts[j + 1]) if j + 1 < len(starts) else n
+            if s + hold < min(nxt, n):
+                out.append((s + hold, (0.0,)))
+        return out
 
     def forces(self, period: float, n: int) -> np.ndarray:
         """The force held over each of ``n`` periods from t = 0, as the sim holds commands.
@@ -72,8 +121,9 @@ class Commands:
 
     def window(self, t1: float) -> "Commands":
         """The commands received before ``t1`` [s]."""
-        keep = self.t < t1
-        return Commands(self.t[keep], self.fx[keep], self.fy[keep], self.timeout)
+        keep, rk = self.t < t1, np.asarray(self.rotor_t) < t1
+        return Commands(self.t[keep], self.fx[keep], self.fy[keep], self.timeout,
+                        np.asarray(self.rotor_t)[rk], tuple(s for s, k in zip(self.rotor_speeds, rk) if k))
 
 
 @dataclass(frozen=True)
@@ -106,8 +156,13 @@ class MotionLog:
     commands: Commands = field(default_factory=Commands)
     source: str = "<memory>"
     notes: tuple[str, ...] = ()
+    extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        unknown = sorted(set(self.extra) - set(MODEL_COLUMN) | (set(self.extra) & set(CHANNELS)))
+        if unknown:
+            raise ConfigError(f"unknown extra log channel(s) {unknown}; known: "
+                              f"{sorted(set(MODEL_COLUMN) - set(CHANNELS))}")
         n = len(self.t)
         for name in CHANNELS:
             values = np.asarray(getattr(self, name), dtype=float)
@@ -124,23 +179,38 @@ class MotionLog:
     def __len__(self) -> int:
         return len(self.t)
 
+    def channels(self) -> dict:
+        """Every measured channel by name (MODEL_COLUMN's names): odometry's four when the
+        log has odometry, then the extra ones."""
+        out = {c: Series(self.t, getattr(self, c)) for c in CHANNELS} if len(self.t) else {}
+        out.update(self.extra)
+        return out
+
     @property
     def duration(self) -> float:
-        """Time [s] from the model's start to the last sample."""
-        return float(self.t[-1]) if len(self.t) else 0.0
+        """Time [s] from the model's start to the last sample of any channel."""
+        return max((float(s.t[-1]) for s in self.channels().values() if len(s.t)), default=0.0)
 
     def channel(self, name: str) -> np.ndarray:
-        """One of CHANNELS by name."""
-        return getattr(self, name)
+        """A channel's values by name."""
+        return self.channels()[name].v
+
+    def travel(self) -> Series | None:
+        """The measured travel: odometry x, else the tracked pose's x (None without either)."""
+        ch = self.channels()
+        return ch.get("x") or ch.get("pose_x")
 
     def average_speed(self, t0: float = 0.0, t1: float = math.inf) -> float:
         """Average speed [m/s] over the samples in [t0, t1]: travel between the first and the
         last of them divided by their time apart (docs/model.md's ``average_speed`` of a part)."""
-        idx = np.flatnonzero((self.t >= t0 - 1e-12) & (self.t <= t1 + 1e-12))
+        tr = self.travel()
+        if tr is None:
+            return math.nan
+        idx = np.flatnonzero((tr.t >= t0 - 1e-12) & (tr.t <= t1 + 1e-12))
         if len(idx) < 2:
             return math.nan
         i, j = idx[0], idx[-1]
-        return float((self.x[j] - self.x[i]) / (self.t[j] - self.t[i]))
+        return float((tr.v[j] - tr.v[i]) / (tr.t[j] - tr.t[i]))
 
     def split_time(self, holdout: float) -> float:
         """The time [s] after which the last ``holdout`` fraction (0..1) of the log lies."""

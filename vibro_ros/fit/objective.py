@@ -9,8 +9,9 @@ multi-start) run side by side on both cores. (:class:`~vibro_ros.model.BatchStep
 same kernel, but it holds one force per lane per call, so a log's time-varying commands and
 its sample instants would cost a parallel call per sample.)
 
-Residual: for each channel c of ``x, y, vx, vy`` (travel, height, their rates) and each sample
-in the fitted part, (model - measured) / sigma_c. The channel scales sigma_c are each
+Residual: for each channel c the log holds (odometry's travel, height and rates; the tracked
+pose's travel and height; the IMU's accelerations, their mean taken out for the sensor's
+bias) and each of its samples in the fitted part, (model - measured) / sigma_c. The channel scales sigma_c are each
 channel's residual RMS at the previous solution (feasible weighted least squares), so that
 the weighted residual has unit variance per channel and no channel's units dominate.
 """
@@ -25,7 +26,7 @@ from typing import Sequence
 import numpy as np
 
 from vibro_ros.exceptions import VibroError
-from vibro_ros.fit.log import CHANNELS, MotionLog
+from vibro_ros.fit.log import BIAS_FREE, MODEL_COLUMN, MotionLog
 from vibro_ros.model import Params, Stepper
 
 FAILED = 1.0e3   # weighted residual of a candidate the model cannot run (per sample)
@@ -40,20 +41,52 @@ class Motion:
 
     Attributes
     ----------
-    x, y, vx, vy : ndarray, shape (n,)
-        Travel, height offset [m], rates [m/s] at the samples; NaN after a failure.
+    values : dict of str to ndarray
+        Per channel of the log (MODEL_COLUMN's names): the model's column at that channel's
+        sample times (SI); NaN after a failure.
     error : str
         Why the run failed ('' if it did not).
     """
 
-    x: np.ndarray
-    y: np.ndarray
-    vx: np.ndarray
-    vy: np.ndarray
+    values: dict
     error: str = ""
 
     def channel(self, name: str) -> np.ndarray:
-        return getattr(self, name)
+        return self.values[name]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        values = self.__dict__.get("values", {})
+        if name in values:
+            return values[name]
+        raise AttributeError(name)
+
+
+def _run(params: Params, log: MotionLog, period: float, n: int):
+    """The Stepper's record over n periods under the log's wrench and rotor commands."""
+    st = Stepper(params, period)
+    if st.substeps > MAX_SUBSTEPS:
+        raise _TooStiff(f"needs {st.substeps} sub-steps per period (more than {MAX_SUBSTEPS}): "
+                        "too stiff a candidate")
+    forces = log.commands.forces(period, n)
+    schedule = log.commands.rotor_schedule(period, n)
+    if len(schedule) == 1:
+        return st.advance(n, forces)
+    parts, outcome = [], None
+    for j, (k0, speeds) in enumerate(schedule):
+        k1 = schedule[j + 1][0] if j + 1 < len(schedule) else n
+        if speeds is not None:
+            st.set_rotor_speed(speeds if len(speeds) > 1 else speeds[0])
+        chunk = st.advance(k1 - k0, forces[k0:k1])
+        parts.append(chunk.data)
+        outcome = chunk.outcome
+        if not outcome.ok:
+            break
+    from vibro_ros.model.stepper import Chunk
+    return Chunk(np.concatenate(parts) if parts else np.zeros((0, 0)), outcome)
+
+
+class _TooStiff(VibroError):
+    pass
 
 
 def simulate(params: Params, log: MotionLog, period: float, t_end: float | None = None) -> Motion:
@@ -64,7 +97,7 @@ def simulate(params: Params, log: MotionLog, period: float, t_end: float | None 
     params : Params
         The candidate.
     log : MotionLog
-        The log (its sample times and commands).
+        The log (its channels' sample times and its commands).
     period : float
         Physics period [s].
     t_end : float, optional
@@ -77,24 +110,22 @@ def simulate(params: Params, log: MotionLog, period: float, t_end: float | None 
     """
     t_end = log.duration if t_end is None else t_end
     n = int(math.ceil(t_end / period - 1e-9))
-    nan = np.full(len(log), np.nan)
+    channels = log.channels()
     try:
-        st = Stepper(params, period)
-        if st.substeps > MAX_SUBSTEPS:
-            return Motion(nan, nan, nan, nan, f"needs {st.substeps} sub-steps per period "
-                          f"(more than {MAX_SUBSTEPS}): too stiff a candidate")
-        chunk = st.advance(n, log.commands.forces(period, n))
+        chunk = _run(params, log, period, n)
     except VibroError as exc:
-        return Motion(nan, nan, nan, nan, f"{type(exc).__name__}: {exc}")
+        return Motion({c: np.full(len(s.t), np.nan) for c, s in channels.items()},
+                      exc.args[0] if isinstance(exc, _TooStiff) else f"{type(exc).__name__}: {exc}")
     tt = np.concatenate(([0.0], chunk["t"]))
-    cols = {}
-    for name in CHANNELS:
-        col = np.concatenate(([0.0], chunk[name]))
-        cols[name] = np.interp(log.t, tt, col, right=np.nan)
+    values = {}
     error = "" if chunk.outcome.ok else chunk.outcome.message
-    if not np.all(np.isfinite(np.concatenate([cols[c][log.t <= t_end] for c in CHANNELS]))) and not error:
-        error = "the model's state is not finite"
-    return Motion(cols["x"], cols["y"], cols["vx"], cols["vy"], error)
+    for c, s in channels.items():
+        col = MODEL_COLUMN[c]
+        # At t = 0 the model is at rest: zero offsets and rates; the IMU reads no acceleration.
+        values[c] = np.interp(s.t, tt, np.concatenate(([0.0], chunk[col])), right=np.nan)
+        if not error and not np.all(np.isfinite(values[c][s.t <= t_end])):
+            error = "the model's state is not finite"
+    return Motion(values, error)
 
 
 class Lanes:
@@ -131,40 +162,51 @@ class Lanes:
 
 @dataclass(frozen=True)
 class Residual:
-    """How a motion is compared with the log on a set of samples.
+    """How a motion is compared with the log: every channel's samples up to ``until``.
 
     Attributes
     ----------
-    mask : ndarray of bool, shape (n,)
-        The samples compared (the fitted part).
+    until : float
+        The fitted part ends here [s].
     sigma : dict of str to float
-        Channel scales [m or m/s] (residual RMS of the previous solution).
+        Channel scales (residual RMS of the previous solution; units of the channel).
     """
 
-    mask: np.ndarray
+    until: float
     sigma: dict
 
-    def __call__(self, log: MotionLog, motion: Motion) -> np.ndarray:
-        """Weighted residual, shape (len(CHANNELS) * mask.sum(),); FAILED where the run failed."""
-        parts = []
-        for c in CHANNELS:
-            r = (motion.channel(c)[self.mask] - log.channel(c)[self.mask]) / self.sigma[c]
-            parts.append(np.where(np.isfinite(r), r, FAILED))
-        return np.concatenate(parts)
+    def masks(self, log: MotionLog) -> dict:
+        return {c: s.t <= self.until + 1e-12 for c, s in log.channels().items()}
+
+    def sizes(self, log: MotionLog) -> list[int]:
+        """Samples per channel (the residual's blocks, in order)."""
+        return [int(m.sum()) for m in self.masks(log).values()]
 
     def raw(self, log: MotionLog, motion: Motion) -> dict:
-        """Unweighted residual per channel (model - measured) on the mask [m, m/s]."""
-        return {c: motion.channel(c)[self.mask] - log.channel(c)[self.mask] for c in CHANNELS}
+        """Unweighted residual per channel (model - measured) on the fitted part; a bias-free
+        channel's mean taken out."""
+        out = {}
+        for c, m in self.masks(log).items():
+            r = motion.channel(c)[m] - log.channels()[c].v[m]
+            if c in BIAS_FREE and len(r) and np.all(np.isfinite(r)):
+                r = r - r.mean()
+            out[c] = r
+        return out
+
+    def __call__(self, log: MotionLog, motion: Motion) -> np.ndarray:
+        """Weighted residual, the channels' blocks one after another; FAILED where the run failed."""
+        parts = [r / self.sigma[c] for c, r in self.raw(log, motion).items()]
+        return np.concatenate([np.where(np.isfinite(r), r, FAILED) for r in parts])
 
 
-def initial_sigma(log: MotionLog, mask: np.ndarray) -> dict:
+def initial_sigma(log: MotionLog, until: float) -> dict:
     """Starting channel scales: each channel's spread over the fitted part (travel detrended),
     floored so that a flat channel cannot divide by zero."""
     out = {}
-    t = log.t[mask]
-    for c in CHANNELS:
-        v = log.channel(c)[mask]
-        if c == "x" and len(v) > 2:
+    for c, s in log.channels().items():
+        m = s.t <= until + 1e-12
+        v, t = s.v[m], s.t[m]
+        if c in ("x", "pose_x") and len(v) > 2:
             v = v - np.polyval(np.polyfit(t, v, 1), t)
         out[c] = max(float(np.std(v)), 1e-6)
     return out

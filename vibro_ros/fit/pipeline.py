@@ -10,7 +10,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from vibro_ros.fit.log import CHANNELS, MotionLog
+from vibro_ros.fit.log import BIAS_FREE, MotionLog
 from vibro_ros.fit.names import FreeParameter, candidate, parse_free, theta_of, transform, value_of, values_of
 from vibro_ros.fit.objective import simulate
 from vibro_ros.fit.report import FitReport, HeldOut
@@ -35,7 +35,7 @@ class FitOptions:
 MAX_REFITS = 2
 
 
-def null_columns(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.ndarray,
+def null_columns(log: MotionLog, base: Params, free: Sequence[FreeParameter], until: float,
                  t_end: float, period: float, jobs: int) -> dict:
     """{index: reason} of the parameters whose Jacobian column is zero at the start."""
     from vibro_ros.fit.objective import Lanes, Residual, initial_sigma
@@ -43,7 +43,7 @@ def null_columns(log: MotionLog, base: Params, free: Sequence[FreeParameter], ma
     from vibro_ros.fit.stats import NULL_COLUMN
     lanes = Lanes(log, period, jobs, t_end)
     try:
-        problem = Problem(log, base, free, Residual(mask, initial_sigma(log, mask)), lanes)
+        problem = Problem(log, base, free, Residual(until, initial_sigma(log, until)), lanes)
         J = problem.jac(theta_of(base, free), bounds_of(free)) @ np.linalg.inv(transform(free))
     finally:
         lanes.close()
@@ -60,25 +60,33 @@ def _stats(solution, free: Sequence[FreeParameter]):
     A = transform(free)
     J = problem.jac(solution.theta, bounds) @ np.linalg.inv(A)
     r = problem.fun(solution.theta)
-    return analyse(J, r, free, A @ solution.theta, len(CHANNELS)), r
+    return analyse(J, r, free, A @ solution.theta, solution.residual.sizes(solution.problem.log)), r
 
 
 def held_out(log: MotionLog, fitted: Params, t_split: float, period: float) -> HeldOut:
     """The fitted model over the whole log, scored on the part after ``t_split`` [s]."""
     m = simulate(fitted, log, period)
-    after = log.t > t_split + 1e-12
+    channels = log.channels()
+    tr_name = "x" if "x" in channels else "pose_x"
+    tr = channels[tr_name]
+    after = tr.t > t_split + 1e-12
     if after.sum() < 2 or m.error:
         return HeldOut(t_split, int(after.sum()), math.nan, math.nan, math.nan,
-                       {c: math.nan for c in CHANNELS}, m.error or "no held-out samples")
+                       {c: math.nan for c in channels}, m.error or "no held-out samples")
     idx = np.flatnonzero(after)
     # The held-out part's average speed: travel from the last fitted sample to the end.
-    i0 = max(idx[0] - 1, 0)
-    i1 = idx[-1]
-    dt = log.t[i1] - log.t[i0]
-    measured = (log.x[i1] - log.x[i0]) / dt
-    predicted = (m.x[i1] - m.x[i0]) / dt
+    i0, i1 = max(idx[0] - 1, 0), idx[-1]
+    dt = tr.t[i1] - tr.t[i0]
+    measured = (tr.v[i1] - tr.v[i0]) / dt
+    predicted = (m.channel(tr_name)[i1] - m.channel(tr_name)[i0]) / dt
     rel = (predicted - measured) / abs(measured) if measured != 0 else math.nan
-    rms = {c: float(np.sqrt(np.mean((m.channel(c)[after] - log.channel(c)[after]) ** 2))) for c in CHANNELS}
+    rms = {}
+    for c, s in channels.items():
+        a = s.t > t_split + 1e-12
+        r = m.channel(c)[a] - s.v[a]
+        if c in BIAS_FREE and len(r):
+            r = r - r.mean()
+        rms[c] = float(np.sqrt(np.mean(r ** 2))) if len(r) else math.nan
     return HeldOut(t_split, int(after.sum()), float(measured), float(predicted), float(rel), rms, "")
 
 
@@ -100,10 +108,10 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
     free = list(free)
     names = [f.name for f in free]
     t_split = log.split_time(options.holdout)
-    mask = check_log(log, base, free, t_split)
+    until = check_log(log, base, free, t_split)
     kw = dict(t_end=t_split, period=options.period, jobs=options.jobs, seed=options.seed,
               client=client, progress=progress, max_evaluations=options.max_evaluations)
-    dropped = {names[j]: reason for j, reason in null_columns(log, base, free, mask, t_split,
+    dropped = {names[j]: reason for j, reason in null_columns(log, base, free, until, t_split,
                                                               options.period, options.jobs).items()}
     current, runs, first, solution, st, r, active = base, len(free) + 1, None, None, None, None, []
     for attempt in range(MAX_REFITS + 1):
@@ -112,10 +120,10 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
             break
         fa = list(parse_free(active, current))
         if first is None:
-            solution = solve(log, current, fa, mask, starts=options.starts, **kw)
+            solution = solve(log, current, fa, until, starts=options.starts, **kw)
             first = solution
         else:
-            solution = solve(log, current, fa, mask, starts=1, points=[theta_of(current, fa)], **kw)
+            solution = solve(log, current, fa, until, starts=1, points=[theta_of(current, fa)], **kw)
         st, r = _stats(solution, fa)
         runs += solution.runs
         solution.problem.lanes.close()
@@ -151,7 +159,7 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
     sim = simulate(fitted, log, options.period, t_split)
     if raw is None:   # nothing was fitted: score the scenario itself
         from vibro_ros.fit.objective import Residual, initial_sigma
-        raw = Residual(mask, initial_sigma(log, mask))
+        raw = Residual(until, initial_sigma(log, until))
     rms = {c: float(np.sqrt(np.mean(v ** 2))) for c, v in raw.raw(log, sim).items()}
     at_bound, at_limit = [], []
     if solution is not None and active:
@@ -175,7 +183,7 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
     cost = float(0.5 * r @ r) if r is not None else math.nan
     return FitReport(
         source=log.source, notes=log.notes, free=names, estimates=estimates, correlation=corr,
-        cost=cost, rms=rms, sigma=dict(raw.sigma), samples=int(mask.sum()),
+        cost=cost, rms=rms, sigma=dict(raw.sigma), samples=sum(raw.sizes(log)),
         inflation=float(st["factor"]) if st else math.nan, rho=float(st["rho"]) if st else math.nan,
         singular=[float(s) for s in st["singular"]] if st else [], converged=converged, message=message,
         starts=[] if first is None else [

@@ -10,7 +10,7 @@ import numpy as np
 from vibro_ros.model import Params
 from vibro_ros.model.params import params_to_flat
 
-UNITS = {"x": "m", "y": "m", "vx": "m/s", "vy": "m/s"}
+from vibro_ros.fit.log import UNITS
 
 
 @dataclass(frozen=True)
@@ -125,25 +125,36 @@ class FitReport:
         return "\n".join(lines)
 
 
+LABELS = {"x": "odom x [m]", "y": "odom height y [m]", "vx": "odom vx [m/s]", "vy": "odom vy [m/s]",
+          "pose_x": "tracked x [m]", "pose_y": "tracked height [m]", "imu_ax": "IMU ax [m/s^2]",
+          "imu_ay": "IMU ay [m/s^2]"}
+
+
 def plot(report: FitReport, log, motion, path: str) -> None:
-    """PNG of the measured and the fitted motion (travel, height, rates), the held-out part shaded."""
+    """PNG of the measured and the fitted motion (every channel of the log), the held-out part
+    shaded; the travel over the whole log, the other channels over the last second of the fit
+    and the held-out part."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
-    labels = {"x": "travel x [m]", "y": "height y [m]", "vx": "vx [m/s]", "vy": "vy [m/s]"}
-    t = log.t
-    zoom = t >= max(0.0, report.held_out.t_split - 1.0) if len(t) else t
-    for ax, c in zip(axes, ("x", "y", "vx", "vy")):
-        sel = slice(None) if c == "x" else zoom
-        ax.plot(t[sel], log.channel(c)[sel], ".", ms=2, color="0.3", label="measured")
-        ax.plot(t[sel], motion.channel(c)[sel], "-", lw=1, color="C3", label="fitted model")
-        ax.axvspan(report.held_out.t_split, t[-1], color="C0", alpha=0.08, lw=0)
-        ax.set_ylabel(labels[c])
-    axes[0].legend(loc="upper left")
-    axes[0].set_title("measured vs fitted motion (shaded: held-out part; y, vx, vy: the last second "
-                      "of the fit and the held-out part)", fontsize=9)
-    axes[-1].set_xlabel("time [s]")
+    from vibro_ros.fit.log import BIAS_FREE
+    channels = log.channels()
+    fig, axes = plt.subplots(len(channels), 1, figsize=(10, 2.2 * len(channels) + 0.6), sharex=False,
+                             squeeze=False)
+    split = report.held_out.t_split
+    for ax, (c, s) in zip(axes[:, 0], channels.items()):
+        sel = slice(None) if c in ("x", "pose_x") else s.t >= max(0.0, split - 1.0)
+        model = motion.channel(c)
+        if c in BIAS_FREE:   # compared up to the sensor's bias: shown with the mean offset taken out
+            ok = np.isfinite(model)
+            model = model + np.mean(s.v[ok] - model[ok])
+        ax.plot(s.t[sel], s.v[sel], ".", ms=2, color="0.3", label="measured")
+        ax.plot(s.t[sel], model[sel], "-", lw=1, color="C3", label="fitted model")
+        ax.axvspan(split, s.t[-1], color="C0", alpha=0.08, lw=0)
+        ax.set_ylabel(LABELS[c], fontsize=8)
+    axes[0, 0].legend(loc="upper left")
+    axes[0, 0].set_title("measured vs fitted motion (shaded: the held-out part)", fontsize=9)
+    axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)

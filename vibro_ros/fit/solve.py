@@ -29,7 +29,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from vibro_ros.exceptions import ConfigError, VibroError
-from vibro_ros.fit.log import CHANNELS, MotionLog
+from vibro_ros.fit.log import MotionLog
 from vibro_ros.fit.names import FreeParameter, candidate, theta_of, transform
 from vibro_ros.fit.objective import Lanes, Residual, initial_sigma, rms_sigma
 from vibro_ros.model import Params
@@ -100,7 +100,7 @@ class Problem:
         fresh = {k: th for k, th in todo}
         runnable = [(k, p) for k, p in ((k, self._params(th)) for k, th in fresh.items()) if p is not None]
         motions = self.lanes([p for _, p in runnable]) if runnable else []
-        n = len(CHANNELS) * int(self.residual.mask.sum())
+        n = sum(self.residual.sizes(self.log))
         for k in fresh:
             self._cache[k] = np.full(n, 1e3)
         for (k, _), m in zip(runnable, motions):
@@ -190,17 +190,21 @@ def remote_start(log: MotionLog, base: Params, free, residual: Residual, period:
         lanes.close()
 
 
-def check_log(log: MotionLog, base: Params, free: Sequence[FreeParameter], t_split: float) -> np.ndarray:
-    """The mask of the fitted samples; ConfigError if the log is too short to fit ``free``."""
-    mask = log.t <= t_split + 1e-12
+def check_log(log: MotionLog, base: Params, free: Sequence[FreeParameter], t_split: float) -> float:
+    """``t_split`` [s], the end of the fitted part; ConfigError if the log is too short to
+    fit ``free`` or has no channel that measures the travel."""
+    if log.travel() is None:
+        raise ConfigError(f"{log.source}: no measured travel (odometry or a tracked pose): the "
+                          "fit needs one of them")
+    count = sum(int((s.t <= t_split + 1e-12).sum()) for s in log.channels().values())
     omega = max(base.excitation.x.omega, base.excitation.y.omega)
     span = MIN_PERIODS * 2 * math.pi / omega if omega > 0 else 1.0
     need = MIN_SAMPLES_PER_PARAMETER * (len(free) + 1)
-    if t_split < span or mask.sum() < need:
+    if t_split < span or count < need:
         raise ConfigError(f"the log is too short to fit {len(free)} parameter(s): its fitted part "
-                          f"has {int(mask.sum())} samples over {t_split:.3g} s; at least {need} samples "
+                          f"has {count} samples over {t_split:.3g} s; at least {need} samples "
                           f"over {span:.3g} s ({MIN_PERIODS} excitation periods) are needed")
-    return mask
+    return t_split
 
 
 @dataclass
@@ -237,7 +241,7 @@ def horizons(t_end: float, first: float = FIRST_HORIZON) -> list[float]:
     return out + [t_end]
 
 
-def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.ndarray, *,
+def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], until: float, *,
           t_end: float, period: float = 1e-3, jobs: int = 2, starts: int = 4, seed: int = 0,
           client=None, progress: Callable[[str], None] | None = None, rounds: int = 1,
           points: Sequence[np.ndarray] | None = None, max_evaluations: int = 60,
@@ -257,14 +261,13 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.
         The best point (``status`` > 0: converged; scipy's status and message otherwise).
     """
     start_time = time.monotonic()
-    sigma0 = initial_sigma(log, mask)
+    sigma0 = initial_sigma(log, until)
     steps = horizons(t_end) if continuation else [t_end]
     results: list[StartResult] = []
     runs = 0
     stages: list[tuple] = []
     for h in steps:
-        m = mask & (log.t <= h + 1e-12)
-        residual = Residual(m, sigma0)
+        residual = Residual(min(h, until), sigma0)
         lanes = Lanes(log, period, jobs, h)
         stages.append((h, residual, lanes, Problem(log, base, free, residual, lanes, progress)))
     h0, residual0, _, problem0 = stages[0]
@@ -308,7 +311,7 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], mask: np.
         st[2].close()
     for _ in range(rounds):
         raw = residual.raw(log, lanes([candidate(base, free, theta)])[0])
-        residual = Residual(mask, rms_sigma(raw, sigma0))
+        residual = Residual(until, rms_sigma(raw, sigma0))
         problem = Problem(log, base, free, residual, lanes, progress)
         again = run_start(problem, theta, max_evaluations)
         theta, status, message = again.theta, again.status, again.message

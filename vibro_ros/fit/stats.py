@@ -68,16 +68,16 @@ def lag1(r: np.ndarray) -> float:
     return float(r[1:] @ r[:-1]) / den if den > 0 else 0.0
 
 
-def inflation(residual: np.ndarray, channels: int) -> tuple[float, float]:
+def inflation(residual: np.ndarray, sizes) -> tuple[float, float]:
     """(variance factor, largest lag-1 autocorrelation) of a weighted residual made of
-    ``channels`` equal blocks."""
-    blocks = np.split(residual, channels)
+    channel blocks of ``sizes`` samples."""
+    blocks = np.split(residual, np.cumsum(sizes)[:-1])
     rho = max(0.0, max(lag1(b) for b in blocks))
     rho = min(rho, 0.999)
     return (1 + rho) / (1 - rho), rho
 
 
-def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, channels: int):
+def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes):
     """Covariance and identifiability at the optimum.
 
     Parameters
@@ -88,8 +88,8 @@ def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, channe
         Weighted residual at the optimum.
     free : sequence of FreeParameter
     theta : ndarray, shape (p,)
-    channels : int
-        Channels the residual is made of (equal blocks).
+    sizes : sequence of int
+        Samples of each channel block of the residual, in order.
 
     Returns
     -------
@@ -107,7 +107,7 @@ def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, channe
             bad[j] = "the log does not depend on it (its Jacobian column is zero)"
     ok = [j for j in range(p) if j not in bad]
     s2 = float(residual @ residual) / max(n - len(ok), 1)
-    factor, rho = inflation(residual, channels)
+    factor, rho = inflation(residual, sizes)
     singular = np.zeros(0)
     cov = np.full((p, p), np.nan)
     if ok:
