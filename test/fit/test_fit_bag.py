@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SAMPLE
+from conftest import REPO_ROOT, SAMPLE
 
 from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.fit.bag import read_log
@@ -46,7 +46,7 @@ def test_a_bag_without_odometry_names_what_it_holds(tmp_path):
     from vibro_ros.recording.recorder import Recorder
     with Recorder(tmp_path / "cmds", background=False) as rec:
         rec.record("wrench", WrenchStamped(), 1000)
-    with pytest.raises(ConfigError, match=r"no odometry topic /odom .*it holds /wrench"):
+    with pytest.raises(ConfigError, match=r"has no /odom .*or /tracked_pose .*it holds /wrench"):
         read_log(tmp_path / "cmds", rest_height=H)
 
 
@@ -75,3 +75,31 @@ def test_a_namespaced_robot_and_a_wall_clock_origin(tmp_path):
         read_log(tmp_path / "robot", rest_height=H, namespace="/robot1")
     late = read_log(tmp_path / "robot", rest_height=H, origin=1.7e9 + 0.2)
     assert late.t[0] == pytest.approx(0.01, abs=1e-6) and len(late) == 30
+
+
+def test_the_robots_own_sensors_without_ground_truth(sim_bag):
+    # The sim's tracked pose and IMU (their noise on), no odometry: a real robot's view.
+    bag = sim_bag(3.0, overrides=[("sensors.tracked_pose.enabled", True)])
+    from vibro_ros.model.geometry import gravity_components
+    log = read_log(bag, rest_height=H, use=("pose", "imu"), gravity=gravity_components(Params()))
+    assert len(log) == 0 and set(log.channels()) == {"pose_x", "pose_y", "imu_ax", "imu_ay"}
+    m = simulate(Params(), log, 1e-3)
+    # The model matches its own sensors to their noise (tracked pose 0.5 mm; the IMU's white
+    # noise and quantization, its bias taken out).
+    assert np.std(m.pose_x - log.channel("pose_x")) < 1e-3
+    r = m.imu_ax - log.channel("imu_ax")
+    assert np.std(r - r.mean()) < 0.1
+    with pytest.raises(ConfigError, match="unknown measured-motion source"):
+        read_log(bag, rest_height=H, use=("gps",))
+
+
+def test_rotor_speed_commands_drive_the_unbalanced_exciter_as_in_the_sim(sim_bag):
+    from vibro_ros.config import load_scenario
+    scenario = load_scenario(REPO_ROOT / "config" / "unbalanced.yaml")
+    # Speed changes, one command left to expire (the watchdog stops the rotors after 0.5 s).
+    bag = sim_bag(3.6, rotor=[(0.3, 40.0), (1.0, 60.0), (2.5, -50.0)], scenario=scenario)
+    log = read_log(bag, rest_height=rest_geometry(scenario.params).h,
+                   command_timeout=scenario.settings.command_timeout)
+    assert len(log.commands.rotor_t) == 3
+    m = simulate(scenario.params, log, 1e-3)
+    assert np.max(np.abs(m.x - log.x)) < 1e-9

@@ -78,7 +78,7 @@ def test_json_on_stdout(tmp_path, capsys):
     (["--fit", "k3"], "unknown parameter 'k3'"),
     (["--fit", "g"], "'g' is read-only"),
     (["--fit", "k1", "--holdout", "1.5"], "--holdout"),
-    (["--fit", "k1", "--odom", "pose"], "no odometry topic /pose"),
+    (["--fit", "k1", "--odom", "pose"], "has no /pose (nav_msgs/msg/Odometry)"),
     (["--fit", "k1", "--starts", "0"], "--starts"),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, message):

@@ -1,8 +1,9 @@
 """``vibro-fit BAG --config SCENARIO --fit k1,c2,mu_s,mu_k``: the model's parameters from a
 recorded run.
 
-Reads the bag's odometry (and wrench commands), fits the named parameters so that the model,
-run from rest under the recorded commands, reproduces the recorded motion (weighted least
+Reads the bag's measured motion (odometry, the tracked pose, the IMU: ``--use``) and commands
+(wrench, rotor speeds), fits the named parameters so that the model, run from rest under the
+recorded commands, reproduces the recorded motion (weighted least
 squares, multi-start; docs/fitting.md), and reports each value with its 95 % interval, the
 correlations, the parameters the log cannot identify (kept at the scenario's value), the
 residual and the held-out part (by default the last 20 %) as the fitted model predicts it.
@@ -90,6 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--namespace", default="", help="namespace of the topics (e.g. /robot1)")
     parser.add_argument("--odom", default="odom", help="odometry topic (odom)")
     parser.add_argument("--wrench", default="wrench", help="wrench command topic (wrench)")
+    parser.add_argument("--pose", default="tracked_pose", help="tracked pose topic (tracked_pose)")
+    parser.add_argument("--imu", default="imu", help="IMU topic (imu)")
+    parser.add_argument("--rotor-commands", default="commands", help="rotor speed command topic (commands)")
+    parser.add_argument("--use", default="odom,pose,imu", help="measured motion to fit: any of odom "
+                        "(the sim's ground truth), pose, imu, comma-separated (all present)")
     parser.add_argument("--origin", type=float, default=None, help="stamp [s] at which the model "
                         "starts from rest (default: 0 for sim-time stamps, else one sample before the first)")
     parser.add_argument("--out", default="fitted.yaml", help="fitted scenario file (fitted.yaml); "
@@ -124,9 +130,16 @@ def main(argv: list[str] | None = None) -> int:
                               f"{args.starts}, {args.jobs}, {args.max_evaluations}")
         for path, option in ((out, "--out"), (json_path, "--out (.json)"), (png_path, "--out (.png)")):
             check_writable(path, option)
+        from vibro_ros.model.geometry import gravity_components
         log = read_log(args.bag, rest_height=rest_geometry(scenario.params).h, namespace=args.namespace,
-                       odom=args.odom, wrench=args.wrench,
+                       odom=args.odom, wrench=args.wrench, pose=args.pose, imu=args.imu,
+                       rotor=args.rotor_commands, use=tuple(u.strip() for u in args.use.split(",") if u.strip()),
+                       gravity=gravity_components(scenario.params),
                        command_timeout=scenario.settings.command_timeout, origin=args.origin)
+        if len(log.commands.rotor_t) and scenario.params.excitation.model != "unbalanced":
+            raise ConfigError(f"the bag holds rotor speed commands ({args.rotor_commands}) but the "
+                              f"scenario's excitation.model is {scenario.params.excitation.model!r}: "
+                              "give the scenario the robot ran (excitation.model: unbalanced)")
         options = FitOptions(holdout=args.holdout, period=period, jobs=args.jobs, starts=args.starts,
                              seed=args.seed, max_evaluations=args.max_evaluations)
         from vibro_ros.fit.solve import check_log
