@@ -23,7 +23,7 @@ QUICK = FitOptions(starts=1)
 
 def test_a_random_set_is_recovered_within_its_intervals():
     case = cases(1, 0, seed=2026)[0]
-    row = run_case(case, 8.0, options=QUICK)
+    row = run_case(case, 8.0, options=QUICK, source="odom")
     assert row["converged"]
     assert row["inside"] and all(row["inside"].values()), row["values"]
     assert row["unidentifiable"] == ["ground_stiffness"]
@@ -60,5 +60,5 @@ def test_noise_free_logs_give_the_exact_values():
 def test_a_model_error_still_predicts_the_held_out_speed():
     # Feet 2 % heavier than the fit knows (held at the scenario's 1 kg).
     p = cases(0, 1, seed=2026)[0]
-    row = run_case(Case("error", p.truth, p.generator, "model error"), 8.0, options=QUICK)
+    row = run_case(Case("error", p.truth, p.generator, "model error"), 8.0, options=QUICK, source="sensors")
     assert row["converged"] and abs(row["speed_error"]) <= SPEED_LIMIT

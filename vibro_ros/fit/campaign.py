@@ -1,9 +1,10 @@
 """The fit's acceptance campaign on synthetic logs (``python -m vibro_ros.fit.campaign``).
 
 For ``sets`` random parameter sets (seeded, inside the box :data:`BOX`, itself inside each
-parameter's allowed range) the model makes a log from rest, measurement noise is added
-(:mod:`.synth`), and :func:`vibro_ros.fit.fit` fits :data:`FREE` starting from the default
-scenario. Another ``error_sets`` logs are made with a model error the fit does not know
+parameter's allowed range) the model makes a log from rest as the robot's own sensors see it
+(``--source sensors``, the default: the tracked pose and the IMU with the sim's sensor noise
+models, no odometry; ``--source odom``: the sim's odometry with white noise added), and
+:func:`vibro_ros.fit.fit` fits :data:`FREE` starting from the default scenario. Another ``error_sets`` logs are made with a model error the fit does not know
 about: the feet 2 % heavier than the scenario's, held fixed in the fit. Each case reports
 whether every true value lies inside its 95 % interval, which parameters were reported as not
 identifiable, and the held-out average speed's error. ``--write-docs`` puts the table into
@@ -24,7 +25,7 @@ import numpy as np
 from vibro_ros.exceptions import VibroError
 from vibro_ros.fit.names import parse_free
 from vibro_ros.fit.pipeline import FitOptions, fit
-from vibro_ros.fit.synth import Noise, model_log
+from vibro_ros.fit.synth import Noise, model_log, sensor_log
 from vibro_ros.model import Params
 
 # The sampling box of the random sets: within each parameter's allowed range, around the
@@ -73,10 +74,14 @@ def cases(sets: int, error_sets: int, seed: int) -> list[Case]:
 
 
 def run_case(case: Case, duration: float, free=FREE, noise: Noise = Noise(), seed: int = 0,
-             options: FitOptions = FitOptions()) -> dict:
-    """Make the case's log, fit it from the default scenario, score it."""
+             options: FitOptions = FitOptions(), source: str = "sensors") -> dict:
+    """Make the case's log (``source``: "sensors" or "odom"), fit it from the default
+    scenario, score it."""
     base = Params()
-    log = model_log(case.generator, duration, noise=noise, seed=seed, source=f"synthetic {case.label}")
+    if source == "sensors":
+        log = sensor_log(case.generator, duration, seed=seed, source=f"synthetic {case.label}")
+    else:
+        log = model_log(case.generator, duration, noise=noise, seed=seed, source=f"synthetic {case.label}")
     rep = fit(log, base, parse_free(",".join(free), base), options)
     inside, values = {}, {}
     for e in rep.estimates:
@@ -106,12 +111,16 @@ def summary(rows: list[dict]) -> dict:
     return out
 
 
-def markdown(rows: list[dict], duration: float, noise: Noise, command: str, wall: float) -> str:
+def markdown(rows: list[dict], duration: float, noise: Noise, command: str, wall: float,
+             source: str = "sensors") -> str:
     s = summary(rows)
-    lines = [f"`{command}` ({wall:.0f} s wall on the shared 2-core machine). Logs of {duration:g} s at "
-             f"100 Hz, made by the model from rest (the default excitation), with white measurement "
-             f"noise added ({noise.position:g} m on x, y; {noise.velocity:g} m/s on vx, vy: the sensors "
-             "issue's sensor noise is not in the model yet); fitted "
+    what = ("the robot's own sensors as the sim models them: the tracked pose (100 Hz, 0.5 mm "
+            "white noise) and the IMU (200 Hz: white noise, bias instability, random walk, constant "
+            "bias, quantization), no odometry" if source == "sensors" else
+            f"the sim's odometry at 100 Hz with white noise added ({noise.position:g} m on x, y; "
+            f"{noise.velocity:g} m/s on vx, vy)")
+    lines = [f"`{command}` ({wall:.0f} s wall on the shared 2-core machine). Logs of {duration:g} s "
+             f"made by the model from rest (the default excitation), measured by {what}; fitted "
              f"{', '.join(FREE)} from config/default.yaml's values, the last 20 % held out.", "",
              "| case | true / fitted [95 % interval] | all inside | not identifiable | held-out speed (error) |",
              "|---|---|---|---|---|"]
@@ -152,24 +161,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=20.0, help="log length [s] (20)")
     parser.add_argument("--seed", type=int, default=2026, help="seed of the sets (2026)")
     parser.add_argument("--starts", type=int, default=2, help="multi-start points per fit (2)")
+    parser.add_argument("--source", choices=("sensors", "odom"), default="sensors",
+                        help="what measures the motion (sensors: tracked pose and IMU)")
     parser.add_argument("--write-docs", action="store_true", help="update docs/fitting.md")
     args = parser.parse_args(argv)
     start = time.monotonic()
     rows = []
     noise = Noise()
     for k, case in enumerate(cases(args.sets, args.error_sets, args.seed)):
-        row = run_case(case, args.duration, seed=k, noise=noise, options=FitOptions(starts=args.starts))
+        row = run_case(case, args.duration, seed=k, noise=noise, options=FitOptions(starts=args.starts),
+                       source=args.source)
         rows.append(row)
         print(f"{case.label}: converged {row['converged']}, inside {row['inside']}, not identifiable "
               f"{row['unidentifiable']}, held-out speed {100 * row['speed_error']:+.2f} %, "
               f"{row['wall']:.1f} s", flush=True)
     command = "python -m vibro_ros.fit.campaign" + "".join(
         f" {a}" for a in (argv if argv is not None else sys.argv[1:]) if a != "--write-docs")
-    text = markdown(rows, args.duration, noise, command, time.monotonic() - start)
+    text = markdown(rows, args.duration, noise, command, time.monotonic() - start, args.source)
     print(text)
     if args.write_docs:
         from vibro_ros.reporting import write_section
-        write_section(Path(__file__).resolve().parents[2] / "docs" / "fitting.md", SECTION, text,
+        write_section(Path(__file__).resolve().parents[2] / "docs" / "fitting.md",
+                      f"{SECTION}_{args.source}", text,
                       title="# Fitting the model to a recorded run")
     return 0
 

@@ -33,6 +33,7 @@ class FitOptions:
 
 
 MAX_REFITS = 2
+LAG_FLOOR = 8
 
 
 def null_columns(log: MotionLog, base: Params, free: Sequence[FreeParameter], until: float,
@@ -60,7 +61,23 @@ def _stats(solution, free: Sequence[FreeParameter]):
     A = transform(free)
     J = problem.jac(solution.theta, bounds) @ np.linalg.inv(A)
     r = problem.fun(solution.theta)
-    return analyse(J, r, free, A @ solution.theta, solution.residual.sizes(solution.problem.log)), r
+    log = solution.problem.log
+    return analyse(J, r, free, A @ solution.theta, solution.residual.sizes(log),
+                   lags(log, solution.problem.base)), r
+
+
+def lags(log: MotionLog, base: Params) -> list[int]:
+    """Each channel's Bartlett window [samples]: two excitation periods (a misfit of the gait
+    repeats with it), at least LAG_FLOOR."""
+    omega = max(base.excitation.x.omega, base.excitation.y.omega)
+    if base.excitation.model == "unbalanced":
+        omega = max(omega, abs(base.excitation.unbalanced.speed))
+    span = 2 * (2 * math.pi / omega if omega > 0 else 1.0)
+    out = []
+    for s in log.channels().values():
+        dt = float(np.median(np.diff(s.t))) if len(s.t) > 1 else 1.0
+        out.append(max(LAG_FLOOR, int(math.ceil(span / dt))))
+    return out
 
 
 def held_out(log: MotionLog, fitted: Params, t_split: float, period: float) -> HeldOut:

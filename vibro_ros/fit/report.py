@@ -112,7 +112,8 @@ class FitReport:
                 for i, a in enumerate(ok) for b in ok[i + 1:]))
         lines.append("residual RMS (fitted part, " + f"{self.samples} samples): " + ", ".join(
             f"{c} {v:.3g} {UNITS[c]}" for c, v in self.rms.items())
-            + f"; lag-1 autocorrelation {self.rho:.2f} (interval variance x{self.inflation:.2f})")
+            + f"; lag-1 autocorrelation {self.rho:.2f}, intervals from the correlation-robust "
+            f"covariance (variance x{self.inflation:.2f} the white-noise one)")
         h = self.held_out
         if h.error:
             lines.append(f"held-out part from {h.t_split:.3g} s: no prediction ({h.error})")

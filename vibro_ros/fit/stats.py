@@ -1,13 +1,16 @@
 """Statistics at the optimum: intervals, correlation and what the log cannot identify.
 
-Intervals come from the Jacobian J of the weighted residual at the optimum (optimizer
-coordinates) and the residual variance s^2 = SSR / (n - p): cov = s^2 (J^T J)^-1, times an
-inflation for correlated residuals. White measurement noise gives uncorrelated residuals; a
-model that cannot reproduce the log exactly leaves a residual that is correlated from sample
-to sample, and then n samples carry far less than n independent pieces of information. With
-rho the largest lag-1 autocorrelation of a channel's residual, the variance is multiplied by
-(1 + rho) / (1 - rho) (the long-run variance of an AR(1) error; 1 for white residuals). A
-logarithmic coordinate gives the interval exp(theta +- 1.96 sd), asymmetric in the value.
+Intervals come from the Jacobian J of the weighted residual r at the optimum (the parameters'
+own coordinates) as a sandwich: cov = H^-1 S H^-1 with H = J^T J and S the long-run covariance
+of the scores g_i = J_i r_i (Newey-West, Bartlett weights over ``lags`` samples, within each
+channel). White measurement noise gives S = s^2 H and so the classical s^2 (J^T J)^-1; a model
+that cannot reproduce the log exactly, or a sensor whose error drifts (an IMU's bias), leaves
+a residual correlated from sample to sample (for a misfit of the gait, over its period), and
+then n samples carry far less than n independent pieces of information: S grows with the
+correlation and the interval widens with it, instead of claiming a precision the log does not
+have. ``factor`` reports the median ratio of the sandwich's variance to the classical one
+(1 for white residuals). A logarithmic coordinate gives the interval exp(phi +- 1.96 sd),
+asymmetric in the value.
 
 A parameter is reported as *not identifiable* when (any of):
 
@@ -68,16 +71,28 @@ def lag1(r: np.ndarray) -> float:
     return float(r[1:] @ r[:-1]) / den if den > 0 else 0.0
 
 
-def inflation(residual: np.ndarray, sizes) -> tuple[float, float]:
-    """(variance factor, largest lag-1 autocorrelation) of a weighted residual made of
-    channel blocks of ``sizes`` samples."""
+def largest_lag1(residual: np.ndarray, sizes) -> float:
+    """The largest lag-1 autocorrelation (>= 0) among the channel blocks of ``sizes`` samples."""
     blocks = np.split(residual, np.cumsum(sizes)[:-1])
-    rho = max(0.0, max(lag1(b) for b in blocks))
-    rho = min(rho, 0.999)
-    return (1 + rho) / (1 - rho), rho
+    return max(0.0, max(lag1(b) for b in blocks))
 
 
-def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes):
+def long_run(J: np.ndarray, residual: np.ndarray, sizes, lags) -> np.ndarray:
+    """Newey-West long-run covariance of the scores J_i * r_i, summed over channel blocks."""
+    p = J.shape[1]
+    S = np.zeros((p, p))
+    start = 0
+    for n, L in zip(sizes, lags):
+        g = J[start:start + n] * residual[start:start + n, None]
+        start += n
+        S += g.T @ g
+        for lag in range(1, min(int(L), n - 1) + 1):
+            c = g[lag:].T @ g[:-lag]
+            S += (1.0 - lag / (L + 1.0)) * (c + c.T)
+    return S
+
+
+def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes, lags=None):
     """Covariance and identifiability at the optimum.
 
     Parameters
@@ -90,6 +105,8 @@ def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes)
     theta : ndarray, shape (p,)
     sizes : sequence of int
         Samples of each channel block of the residual, in order.
+    lags : sequence of int, optional
+        Bartlett window of each block [samples] (default: 8).
 
     Returns
     -------
@@ -107,7 +124,7 @@ def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes)
             bad[j] = "the log does not depend on it (its Jacobian column is zero)"
     ok = [j for j in range(p) if j not in bad]
     s2 = float(residual @ residual) / max(n - len(ok), 1)
-    factor, rho = inflation(residual, sizes)
+    factor, rho = 1.0, largest_lag1(residual, sizes)
     singular = np.zeros(0)
     cov = np.full((p, p), np.nan)
     if ok:
@@ -125,7 +142,12 @@ def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes)
             Jg = J[:, good]
             sc = np.linalg.norm(Jg, axis=0)
             inv = np.linalg.pinv((Jg / sc).T @ (Jg / sc)) / np.outer(sc, sc)
-            cov[np.ix_(good, good)] = s2 * factor * inv
+            S = long_run(Jg, residual, sizes, lags if lags is not None else [8] * len(sizes))
+            sandwich = inv @ S @ inv
+            classical = s2 * inv
+            factor = float(np.median(np.diag(sandwich) / np.diag(classical)))
+            # Never narrower than the classical interval (a finite-sample sandwich can dip below).
+            cov[np.ix_(good, good)] = sandwich / min(max(factor, 1e-12), 1.0)
     for j, f in enumerate(free):
         if j in bad or not np.isfinite(cov[j, j]):
             continue

@@ -1,9 +1,12 @@
 """Synthetic logs for tests, the bench and the docs: the model itself (or the MuJoCo twin) run
-from rest and sampled like the sim's odometry, with measurement noise added.
+from rest and sampled like the sim's sensors.
 
-The sensors issue's sensor noise is not in the model yet, so the noise is added here: white
-Gaussian noise of ``noise.position`` [m] on x and y and ``noise.velocity`` [m/s] on vx and vy,
-from a seeded generator (the same seed gives the same log).
+* :func:`sensor_log`: what a real robot has, the tracked pose and the IMU, made by the sim's
+  own sensor models (:mod:`vibro_ros.sensors.devices`: the pose tracker's white noise, the
+  IMU's white noise, bias instability, random walk, constant bias and quantization), seeded;
+* :func:`model_log`: the sim's odometry (its ground truth) with white Gaussian noise of
+  ``noise.position`` [m] on x and y and ``noise.velocity`` [m/s] on vx and vy added here
+  (odometry has no sensor model: it is the truth), seeded.
 """
 
 from __future__ import annotations
@@ -78,3 +81,54 @@ def mujoco_log(params: Params, duration: float, *, rate: float = 100.0, noise: N
                     source=f"synthetic: the MuJoCo twin, {duration:g} s at {rate:g} Hz",
                     notes=("velocities: central differences of MuJoCo's 1 ms positions",))
     return noisy(log, noise, seed) if noise.position or noise.velocity else log
+
+
+def sensor_log(params: Params, duration: float, *, seed: int = 0, period: float = 1e-3,
+               sensors=None, commands: Commands | None = None, source: str = "") -> MotionLog:
+    """A log of the robot's own sensors: the tracked pose at its rate and the IMU at its rate
+    (``sensors``: a SensorParams, default the sim's defaults with the tracked pose on), from
+    the model's run; no odometry. Sample k of a sensor is taken at period ceil(k*physics_rate/rate)."""
+    from vibro_ros.exceptions import SimulationError
+    from vibro_ros.fit.log import Series
+    from vibro_ros.model import Stepper
+    from vibro_ros.model.geometry import gravity_components, rest_geometry
+    from vibro_ros.sensors.devices import Imu, PoseTracker
+    from vibro_ros.sensors.params import DEFAULT_SENSORS
+    sensors = sensors or DEFAULT_SENSORS
+    n = int(round(duration / period))
+    st = Stepper(params, period)
+    chunk = st.advance(n, (commands or Commands()).forces(period, n))
+    if len(chunk) < n:
+        raise SimulationError(f"the synthetic log's run failed: {chunk.outcome.message}")
+
+    def at(rate: float) -> np.ndarray:
+        k = np.arange(1, int(duration * rate + 1e-9) + 1)
+        return np.ceil(k * (1.0 / period) / rate - 1e-9).astype(int) - 1   # record rows
+
+    pose_rows, imu_rows = at(sensors.tracked_pose.rate), at(sensors.imu.rate)
+    tracker = PoseTracker(sensors.tracked_pose, seed, rest_geometry(params).h)
+    pose = np.array([tracker.sample(_Row(chunk["x"][i], chunk["y"][i]))[:3] for i in pose_rows])
+    imu = Imu(sensors.imu, seed, gravity_components(params))
+    force, _rate = imu.sample_many(chunk["ax"][imu_rows], chunk["ay"][imu_rows])
+    forward, normal = gravity_components(params)
+    h = rest_geometry(params).h
+    extra = {"pose_x": Series(chunk["t"][pose_rows], pose[:, 0]),
+             "pose_y": Series(chunk["t"][pose_rows], pose[:, 2] - h),
+             "imu_ax": Series(chunk["t"][imu_rows], force[:, 0] + forward),
+             "imu_ay": Series(chunk["t"][imu_rows], force[:, 2] - normal)}
+    z = np.zeros(0)
+    return MotionLog(z, z, z, z, z, commands or Commands(), extra=extra,
+                     source=source or f"synthetic: the model's tracked pose and IMU, {duration:g} s",
+                     notes=(f"sensor noise: the sim's sensor models (tracked pose "
+                            f"{sensors.tracked_pose.position_noise:g} m at {sensors.tracked_pose.rate:g} Hz; "
+                            f"IMU at {sensors.imu.rate:g} Hz with its white noise, bias and "
+                            f"quantization), seed {seed}",))
+
+
+class _Row:
+    """The two State fields a pose tracker reads (x, y [m])."""
+
+    __slots__ = ("x", "y")
+
+    def __init__(self, x: float, y: float) -> None:
+        self.x, self.y = float(x), float(y)
