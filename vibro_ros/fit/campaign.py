@@ -83,13 +83,15 @@ def run_case(case: Case, duration: float, free=FREE, noise: Noise = Noise(), see
     else:
         log = model_log(case.generator, duration, noise=noise, seed=seed, source=f"synthetic {case.label}")
     rep = fit(log, base, parse_free(",".join(free), base), options)
-    inside, values = {}, {}
+    inside, joint, values = {}, {}, {}
     for e in rep.estimates:
         true = float(getattr(case.truth, e.name))
         values[e.name] = (true, e.value, e.low, e.high, e.identifiable)
         if e.identifiable:
             inside[e.name] = bool(e.low <= true <= e.high)
+            joint[e.name] = bool(e.joint_low <= true <= e.joint_high)
     return {"label": case.label, "kind": case.kind, "converged": rep.converged, "inside": inside,
+            "joint_inside": bool(joint) and all(joint.values()),
             "values": values, "unidentifiable": rep.unidentifiable,
             "speed_error": rep.held_out.speed_error, "measured_speed": rep.held_out.measured_speed,
             "wall": rep.wall, "runs": rep.runs, "rho": rep.rho}
@@ -103,6 +105,7 @@ def summary(rows: list[dict]) -> dict:
         intervals = [v for r in part for v in r["inside"].values()]
         out[kind] = {"cases": len(part),
                      "all_inside": sum(all(r["inside"].values()) and r["converged"] for r in part),
+                     "joint_inside": sum(r["joint_inside"] and r["converged"] for r in part),
                      "intervals": len(intervals), "inside": sum(intervals),
                      "per_parameter": {n: sum(r["inside"].get(n, False) for r in part) for n in FREE},
                      "speed_within": sum(abs(r["speed_error"]) <= SPEED_LIMIT for r in part
@@ -122,8 +125,8 @@ def markdown(rows: list[dict], duration: float, noise: Noise, command: str, wall
     lines = [f"`{command}` ({wall:.0f} s wall on the shared 2-core machine). Logs of {duration:g} s "
              f"made by the model from rest (the default excitation), measured by {what}; fitted "
              f"{', '.join(FREE)} from config/default.yaml's values, the last 20 % held out.", "",
-             "| case | true / fitted [95 % interval] | all inside | not identifiable | held-out speed (error) |",
-             "|---|---|---|---|---|"]
+             "| case | true / fitted [95 % interval] | all inside | all inside the simultaneous 95 % | not identifiable | held-out speed (error) |",
+             "|---|---|---|---|---|---|"]
     for r in rows:
         cells = []
         for name, (true, value, lo, hi, ident) in r["values"].items():
@@ -132,12 +135,16 @@ def markdown(rows: list[dict], duration: float, noise: Noise, command: str, wall
                 cells.append(f"{name} {true:.4g} / {value:.4g} [{lo:.4g}, {hi:.4g}]{mark}")
         lines.append(f"| {r['label']} ({r['kind']}) | {'; '.join(cells)} | "
                      f"{'yes' if all(r['inside'].values()) else 'no'}{'' if r['converged'] else ' (not converged)'} | "
+                     f"{'yes' if r['joint_inside'] else 'no'} | "
                      f"{', '.join(r['unidentifiable']) or 'none'} | "
                      f"{r['measured_speed']:.4f} m/s ({100 * r['speed_error']:+.2f} %) |")
     n, e = s["noise"], s["model error"]
     lines += ["",
-              f"- Noise cases: every true value inside its interval in **{n['all_inside']} of {n['cases']}** "
-              f"sets; {n['inside']} of {n['intervals']} intervals hold their true value "
+              f"- Noise cases: every true value inside its simultaneous 95 % interval in **{n['joint_inside']} "
+              f"of {n['cases']}** sets; inside every marginal 95 % interval in {n['all_inside']} of "
+              f"{n['cases']} (for {len(FREE) - 1} parameters a calibrated marginal interval holds all of "
+              f"them at once with probability 0.95^{len(FREE) - 1} = {0.95 ** (len(FREE) - 1):.2f}); "
+              f"{n['inside']} of {n['intervals']} marginal intervals hold their true value "
               f"({100 * n['inside'] / max(n['intervals'], 1):.0f} %); per parameter: "
               + ", ".join(f"{k} {v}/{n['cases']}" for k, v in n["per_parameter"].items()
                           if k not in ("ground_stiffness",)) + ".",
@@ -145,8 +152,10 @@ def markdown(rows: list[dict], duration: float, noise: Noise, command: str, wall
               f"noise cases (worst {100 * n['worst_speed']:.2f} %), {e['speed_within']} of {e['cases']} "
               f"model-error cases (worst {100 * e['worst_speed']:.2f} %).",
               f"- Model-error cases (feet {100 * FOOT_MASS_ERROR:g} % heavier, unknown to the fit): every "
-              f"true value inside in {e['all_inside']} of {e['cases']}; {e['inside']} of {e['intervals']} "
-              "intervals hold their true value.",
+              f"true value inside the simultaneous intervals in {e['joint_inside']} of {e['cases']}, the "
+              f"marginal ones in {e['all_inside']}; {e['inside']} of {e['intervals']} "
+              "marginal intervals hold their true value: the parameters absorb the error the fit "
+              "does not know about, while the held-out speed stays predicted.",
               "- ground_stiffness (the floor under the body) was reported not identifiable in "
               f"{sum('ground_stiffness' in r['unidentifiable'] for r in rows)} of {len(rows)} cases: these "
               "gaits never touch the floor."]

@@ -15,7 +15,7 @@ from vibro_ros.fit.names import FreeParameter, candidate, parse_free, theta_of, 
 from vibro_ros.fit.objective import simulate
 from vibro_ros.fit.report import FitReport, HeldOut
 from vibro_ros.fit.solve import check_log, solve
-from vibro_ros.fit.stats import Z95, Estimate, analyse
+from vibro_ros.fit.stats import Z95, Estimate, analyse, z_joint
 from vibro_ros.model import Params
 
 
@@ -157,6 +157,7 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
     corr = np.full((p, p), np.nan)
     estimates = []
     fa = list(parse_free(active, current)) if active else []
+    zj = z_joint(len([n for n in names if n not in dropped]))
     for j, f in enumerate(free):
         start_value = value_of(base, f.name)
         if f.name in dropped:
@@ -168,7 +169,8 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
         g = fa[k]
         phi = g.to_theta(value_of(fitted, f.name))
         estimates.append(Estimate(f.name, value_of(fitted, f.name), g.to_value(phi - Z95 * sd),
-                                  g.to_value(phi + Z95 * sd), start_value, True))
+                                  g.to_value(phi + Z95 * sd), start_value, True, "",
+                                  g.to_value(phi - zj * sd), g.to_value(phi + zj * sd)))
         for i, n in enumerate(active):
             if n not in dropped:
                 corr[j, names.index(n)] = st["correlation"][k, i]

@@ -79,7 +79,8 @@ class FitReport:
         return {
             "source": self.source, "notes": list(self.notes), "converged": self.converged,
             "message": self.message,
-            "parameters": {e.name: {"value": e.value, "ci95": [e.low, e.high], "start": e.start,
+            "parameters": {e.name: {"value": e.value, "ci95": [e.low, e.high],
+                                    "ci95_simultaneous": [e.joint_low, e.joint_high], "start": e.start,
                                     "identifiable": e.identifiable, "reason": e.reason}
                            for e in self.estimates},
             "unidentifiable": self.unidentifiable,
@@ -106,6 +107,10 @@ class FitReport:
                 lines.append(f"{e.name:<18} {'--':>12} {'not identifiable':>27} {e.start:>12.6g}"
                              f"  kept at the scenario's value: {e.reason}")
         ok = [j for j, e in enumerate(self.estimates) if e.identifiable]
+        if len(ok) > 1:
+            lines.append("simultaneous 95 % intervals (all at once): " + "; ".join(
+                f"{self.estimates[j].name} [{self.estimates[j].joint_low:.6g}, {self.estimates[j].joint_high:.6g}]"
+                for j in ok))
         if len(ok) > 1:
             lines.append("correlation: " + "  ".join(
                 f"{self.free[a]}/{self.free[b]} {self.correlation[a, b]:+.2f}"

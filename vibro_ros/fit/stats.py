@@ -51,6 +51,10 @@ class Estimate:
     identifiable : bool
     reason : str
         Why not identifiable ('' otherwise).
+    joint_low, joint_high : float
+        Simultaneous 95 % interval: all identifiable parameters inside theirs at once with
+        95 % probability (Bonferroni: each at 1 - 0.05/m for m of them); NaN when not
+        identifiable.
     """
 
     name: str
@@ -60,6 +64,14 @@ class Estimate:
     start: float
     identifiable: bool
     reason: str = ""
+    joint_low: float = float("nan")
+    joint_high: float = float("nan")
+
+
+def z_joint(m: int) -> float:
+    """The normal quantile of simultaneous 95 % intervals for m parameters (Bonferroni)."""
+    from scipy.stats import norm
+    return float(norm.ppf(1.0 - 0.05 / (2 * max(m, 1))))
 
 
 def lag1(r: np.ndarray) -> float:

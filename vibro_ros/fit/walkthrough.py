@@ -75,6 +75,30 @@ def robot_log(noise: bool, seed: int = 3):
     return noisy(log, Noise(), seed) if noise else log
 
 
+RESTARTS = (3.0, 3.05, 3.1, 5.0)   # [s] restart instants of restart_errors()
+
+
+def restart_errors(params: Params = Params()) -> list[tuple[float, float, float]]:
+    """Why the fit does not restart windows from the measured state: the default scenario run
+    10 s from rest, and at each RESTARTS instant a second run started from the body's true
+    position offset and velocity with the feet at rest under it (what odometry or a tracked
+    pose and an IMU can tell), the generator's phase carried on. Returns (t0 [s], largest
+    |vx| difference 2-4 s after the restart [m/s], the gait's vx amplitude [m/s])."""
+    from vibro_ros.model import Stepper
+    ref = Stepper(params).advance(10000)
+    out = []
+    for t0 in RESTARTS:
+        i = int(round(t0 * 1e3)) - 1
+        ex = params.excitation
+        q = params.with_excitation(x_phase=ex.x.phase + ex.x.omega * t0, y_phase=ex.y.phase + ex.y.omega * t0)
+        st = Stepper(q)
+        st.reset(x=0.0, y=float(ref["y"][i]), vx=float(ref["vx"][i]), vy=float(ref["vy"][i]))
+        c = st.advance(4000)
+        err = np.abs(c["vx"][2000:] - ref["vx"][i + 2001:i + 4001])
+        out.append((t0, float(err.max()), float(0.5 * np.ptp(ref["vx"][i + 2001:i + 4001]))))
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m vibro_ros.fit.walkthrough", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -124,6 +148,11 @@ def main(argv=None) -> int:
         _plot(clean, runs, figure)
     lines = _section(command, code, text.getvalue(), report, rows, exact, clean, fit_wall,
                      time.monotonic() - start)
+    lines += ["", "**Restarts** (why the fit runs from rest, docs above): the default scenario "
+              "restarted from the body's true offset and velocity with the feet at rest under it, "
+              "the largest |vx| difference from the uninterrupted run 2 to 4 s after the restart: "
+              + "; ".join(f"at {t0:g} s: {e:.3f} m/s (vx amplitude {a:.3f} m/s)"
+                          for t0, e, a in restart_errors()) + "."]
     body = "\n".join(lines)
     print(body)
     if args.write_docs:
