@@ -36,7 +36,7 @@ def robot_bag(tmp_path_factory):
 
 def test_fit_writes_a_scenario_the_sim_loads_and_a_report(tmp_path, robot_bag, capsys, ros_context):
     out = tmp_path / "fitted.yaml"
-    assert main([str(robot_bag), "--config", CONFIG, "--fit", "k2,c2,ground_stiffness", "--out", str(out),
+    assert main([str(robot_bag), "--config", CONFIG, "--fit", "k2,c2,ground_stiffness", "--output", str(out),
                  "--starts", "1", "--quiet"]) == 0
     text = capsys.readouterr().out
     assert "converged" in text and "ground_stiffness" in text and "not identifiable" in text
@@ -67,7 +67,7 @@ def test_fit_writes_a_scenario_the_sim_loads_and_a_report(tmp_path, robot_bag, c
 
 def test_json_on_stdout(tmp_path, capsys):
     out = tmp_path / "f.yaml"
-    assert main([str(SAMPLE), "--config", CONFIG, "--fit", "c2", "--out", str(out), "--json",
+    assert main([str(SAMPLE), "--config", CONFIG, "--fit", "c2", "--output", str(out), "--json",
                  "--starts", "1", "--quiet"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["parameters"]["c2"]["value"] == pytest.approx(50.0, rel=1e-6)
@@ -82,7 +82,7 @@ def test_json_on_stdout(tmp_path, capsys):
     (["--fit", "k1", "--starts", "0"], "--starts"),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args, message):
-    code, cap = run(capsys, SAMPLE, "--config", CONFIG, "--out", tmp_path / "f.yaml", *args)
+    code, cap = run(capsys, SAMPLE, "--config", CONFIG, "--output", tmp_path / "f.yaml", *args)
     assert code == 2
     lines = cap.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and message in lines[0], cap.err
@@ -92,19 +92,19 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, capsys, args,
 def test_a_log_too_short_and_a_path_that_is_not_a_bag(tmp_path, capsys):
     short = tmp_path / "short"
     write_bag(model_log(Params(), 0.5, seed=1), short, rest_height=H)
-    code, cap = run(capsys, short, "--config", CONFIG, "--fit", "k1,k2,c2", "--out", tmp_path / "o" / "f.yaml")
+    code, cap = run(capsys, short, "--config", CONFIG, "--fit", "k1,k2,c2", "--output", tmp_path / "o" / "f.yaml")
     assert code == 2 and "directory" in cap.err   # the output folder is checked first
     (tmp_path / "o").mkdir()
-    code, cap = run(capsys, short, "--config", CONFIG, "--fit", "k1,k2,c2", "--out", tmp_path / "o" / "f.yaml")
+    code, cap = run(capsys, short, "--config", CONFIG, "--fit", "k1,k2,c2", "--output", tmp_path / "o" / "f.yaml")
     assert code == 2 and "too short to fit 3 parameter(s)" in cap.err
-    code, cap = run(capsys, tmp_path / "nothing", "--config", CONFIG, "--fit", "k1", "--out", tmp_path / "o" / "f.yaml")
+    code, cap = run(capsys, tmp_path / "nothing", "--config", CONFIG, "--fit", "k1", "--output", tmp_path / "o" / "f.yaml")
     assert code == 2 and "not a bag" in cap.err
     assert list((tmp_path / "o").iterdir()) == []
 
 
 def test_a_fit_that_does_not_converge_says_so_exit_1_and_writes_no_scenario(tmp_path, robot_bag, capsys):
     out = tmp_path / "f.yaml"
-    code = main([str(robot_bag), "--config", CONFIG, "--fit", "k2,c2", "--out", str(out), "--starts", "1",
+    code = main([str(robot_bag), "--config", CONFIG, "--fit", "k2,c2", "--output", str(out), "--starts", "1",
                  "--max-evaluations", "1", "--quiet"])
     cap = capsys.readouterr()
     assert code == 1 and "NOT CONVERGED" in cap.out

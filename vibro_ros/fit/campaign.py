@@ -7,7 +7,7 @@ models, no odometry; ``--source odom``: the sim's odometry with white noise adde
 :func:`vibro_ros.fit.fit` fits :data:`FREE` starting from the default scenario. Another ``error_sets`` logs are made with a model error the fit does not know
 about: the feet 2 % heavier than the scenario's, held fixed in the fit. Each case reports
 whether every true value lies inside its 95 % interval, which parameters were reported as not
-identifiable, and the held-out average speed's error. ``--write-docs`` puts the table into
+identifiable, and the held-out average speed's error. ``--write`` puts the table into
 its section of docs/fitting.md.
 """
 
@@ -172,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--starts", type=int, default=2, help="multi-start points per fit (2)")
     parser.add_argument("--source", choices=("sensors", "odom"), default="sensors",
                         help="what measures the motion (sensors: tracked pose and IMU)")
-    parser.add_argument("--write-docs", action="store_true", help="update docs/fitting.md")
+    parser.add_argument("--write", action="store_true", help="update docs/fitting.md")
     args = parser.parse_args(argv)
     start = time.monotonic()
     rows = []
@@ -185,10 +185,10 @@ def main(argv: list[str] | None = None) -> int:
               f"{row['unidentifiable']}, held-out speed {100 * row['speed_error']:+.2f} %, "
               f"{row['wall']:.1f} s", flush=True)
     command = "python -m vibro_ros.fit.campaign" + "".join(
-        f" {a}" for a in (argv if argv is not None else sys.argv[1:]) if a != "--write-docs")
+        f" {a}" for a in (argv if argv is not None else sys.argv[1:]) if a != "--write")
     text = markdown(rows, args.duration, noise, command, time.monotonic() - start, args.source)
     print(text)
-    if args.write_docs:
+    if args.write:
         from vibro_ros.reporting import write_section
         write_section(Path(__file__).resolve().parents[2] / "docs" / "fitting.md",
                       f"{SECTION}_{args.source}", text,

@@ -8,7 +8,7 @@ squares, multi-start; docs/fitting.md), and reports each value with its 95 % int
 correlations, the parameters the log cannot identify (kept at the scenario's value), the
 residual and the held-out part (by default the last 20 %) as the fitted model predicts it.
 
-Writes, all or nothing (temporary files renamed into place at the end): ``--out`` the fitted
+Writes, all or nothing (temporary files renamed into place at the end): ``-o`` the fitted
 scenario (a ROS 2 params file that ``vibro-sim --ros-args --params-file`` and every vibro_ros
 tool load), and next to it the JSON report (``.json``) and the figure of measured against
 fitted motion (``.png``). Exit status: 0 fitted; 1 not converged (the report and figure are
@@ -98,8 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(the sim's ground truth), pose, imu, comma-separated (all present)")
     parser.add_argument("--origin", type=float, default=None, help="stamp [s] at which the model "
                         "starts from rest (default: 0 for sim-time stamps, else one sample before the first)")
-    parser.add_argument("--out", default="fitted.yaml", help="fitted scenario file (fitted.yaml); "
-                        "the report and figure go next to it (.json, .png)")
+    parser.add_argument("-o", "--output", default="fitted.yaml", metavar="FILE",
+                        help="fitted scenario file (fitted.yaml); the report and figure go next "
+                        "to it (.json, .png)")
     parser.add_argument("--json", action="store_true", help="print the report as one JSON object")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="run the starts on this Dask scheduler")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
@@ -114,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     ns = argparse.Namespace(config=args.config, allow_unstable=args.allow_unstable)
     scenario = scenario_or_exit(ns)
-    out = Path(args.out)
+    out = Path(args.output)
     stem = out.with_suffix("")
     json_path, png_path = Path(f"{stem}.json"), Path(f"{stem}.png")
     client = None
@@ -128,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         if min(args.starts, args.jobs, args.max_evaluations) < 1:
             raise ConfigError(f"--starts, --jobs and --max-evaluations must be >= 1, got "
                               f"{args.starts}, {args.jobs}, {args.max_evaluations}")
-        for path, option in ((out, "--out"), (json_path, "--out (.json)"), (png_path, "--out (.png)")):
+        for path, option in ((out, "--output"), (json_path, "--output (.json)"), (png_path, "--output (.png)")):
             check_writable(path, option)
         from vibro_ros.model.geometry import gravity_components
         log = read_log(args.bag, rest_height=rest_geometry(scenario.params).h, namespace=args.namespace,
