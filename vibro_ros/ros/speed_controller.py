@@ -46,7 +46,7 @@ from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.control import ControlRanges, Gait, Plan, Planner, SpeedLoop, SpeedMap
 from vibro_ros.control.loop import KI, KP
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.process import parse_arguments, run_node
+from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros.parameters import default_scenario_path
 from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
                                         diagnostic_status)
@@ -269,7 +269,7 @@ class SpeedController(Node):
                 self.counters.command_timeouts += 1
                 if self.target != 0.0:
                     self.get_logger().warning(
-                        f"no cmd_vel for {age:.2f} s: stopping (timeout "
+                        f"no cmd_vel for {age:.2f} s: stopping (command timeout number "
                         f"{self.counters.command_timeouts})", throttle_duration_sec=LOG_THROTTLE)
                 self.target = 0.0
                 if self.loop is not None:
@@ -390,18 +390,17 @@ def main(argv: list[str] | None = None) -> int:
                "(0.5 s), diagnostics_rate (1 Hz). Example: speed_controller --ros-args "
                "-p use_sim_time:=true -r __ns:=/robot1")
     parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
-    nodes: list[SpeedController] = []
 
-    def make() -> SpeedController:
-        nodes.append(SpeedController())
-        return nodes[-1]
+    def exit_status(built) -> int:
+        # a computed map that cannot drive stops the spin: one line, exit 2
+        if built[0].failure:
+            raise ConfigError(built[0].failure)
+        return 0
 
-    # 2: bad parameter or speed map (a computed map that cannot drive stops the spin)
-    status = run_node(NODE_NAME, argv, make, until=lambda node: lambda: node.failure is not None)
-    if status == 0 and nodes and nodes[0].failure:
-        print(f"{NODE_NAME}: {nodes[0].failure}", file=sys.stderr)
-        return 2
-    return status
+    # 2: bad parameter or speed map
+    return run_process(NODE_NAME, argv, lambda process: SpeedController(), finish=log_summary,
+                       exit_status=exit_status,
+                       until=lambda built: lambda: built[0].failure is not None)
 
 
 if __name__ == "__main__":
