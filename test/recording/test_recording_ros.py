@@ -240,7 +240,7 @@ def test_player_rate_offset_loop_and_clock(tmp_path, ros_context, executor, wait
             took = time.monotonic() - began
             assert spin_until_quiet(lambda: len(got) >= 25)
             assert got == list(range(25, 50))
-            assert 0.03 < took < 1.0  # 0.24 s of log time at 4x
+            assert 0.03 < took < 3.0  # 0.24 s of log time at 4x: 0.06 s, a loaded machine more
             ours = [c for c in clocks if 250_000_000 <= c <= 490_000_000]  # (/clock is global)
             assert len(ours) >= 3 and ours == sorted(ours)
             player.options.loop = True

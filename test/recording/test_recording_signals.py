@@ -22,7 +22,9 @@ VENV_BIN = Path(sys.executable).parent  # the console scripts of the editable in
 TIMEOUT = 60.0  # [s] wall: interpreter start and imports on a busy 2-core box
 NS = f"/sig_test_{os.getpid()}"
 SAMPLE = REPO_ROOT / "bags" / "default_10s"
-STOP_LIMIT = 1.0  # [s] signal to process exit with busy topics (measured 0.1-0.2 s on 2 cores)
+# [s] wall, signal to process exit with busy topics: measured 0.1-0.2 s on 2 cores; the limit
+# allows a loaded CI machine 15x that and still fails the old wait for quiet (up to 5 s).
+STOP_LIMIT = 3.0
 
 
 def popen(program: str, ros_env, *args: str) -> subprocess.Popen:

@@ -4,8 +4,8 @@ ERROR with its reason, ~/reset or auto_reset brings the robot back."""
 
 from __future__ import annotations
 
+import math
 import signal
-import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -43,19 +43,22 @@ def failed(probe) -> bool:
 
 
 def push(executor, spin_until, probe, force, seconds: float, rate: float = 20.0, until=None):
-    """Publish the wrench ``force`` (forward, up) [N] at ``rate`` Hz for ``seconds`` of sim
-    time (or until ``until()``), as ``ros2 topic pub -r 20 /wrench ...`` does; ``force`` may
+    """Publish the wrench ``force`` (forward, up) [N] at ``rate`` Hz of sim time for
+    ``seconds`` of sim time (or until ``until()``), as ``ros2 topic pub -r 20 /wrench ...``
+    does on a node with use_sim_time (sim time: a loaded machine that slows the sim slows
+    the commands with it, so the watchdog never sees a gap the test made); ``force`` may
     also be a function of the sim time [s] since the push began (a command program)."""
     pub = probe.create_publisher(WrenchStamped, "wrench", 10)
     assert spin_until(executor, lambda: pub.get_subscription_count() > 0)
     begin = clock_now(probe)
     end = begin + seconds
     program = force if callable(force) else (lambda _t: force)
-    last = 0.0
+    last = -math.inf
     while clock_now(probe) < end and not (until is not None and until()):
-        if time.monotonic() - last >= 1.0 / rate:
-            pub.publish(convert.force_to_wrench(program(clock_now(probe) - begin), 0))
-            last = time.monotonic()
+        now = clock_now(probe)
+        if now - last >= 1.0 / rate:
+            pub.publish(convert.force_to_wrench(program(now - begin), 0))
+            last = now
         executor.spin_once(timeout_sec=0.01)
 
 

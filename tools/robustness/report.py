@@ -8,6 +8,7 @@ from collections import Counter
 
 import numpy as np
 
+from vibro_ros.model.params import EXCITATION_RANGES
 from vibro_ros.robustness.campaign import CampaignResult, criteria
 from vibro_ros.robustness.programs import KINDS, MAX_COMPONENTS, SINUSOID_OMEGA
 
@@ -34,8 +35,9 @@ def format_section(result: CampaignResult, soak=None, command: str = "") -> str:
            f"at {SINUSOID_OMEGA[0]:g}..{SINUSOID_OMEGA[1]:g} rad/s), applied at the start of each "
            "period as the node applies a wrench command, and a built-in excitation per axis with "
            f"amplitude {box.amplitude[0]:g}..{box.amplitude[1]:g} N, omega {box.omega[0]:g}..{box.omega[1]:g} "
-           f"rad/s, offset {box.offset[0]:g}..{box.offset[1]:g} N and any phase (the declared ranges "
-           "are open, so this box is the campaign's choice). Reproduce one run with "
+           f"rad/s, offset {box.offset[0]:g}..{box.offset[1]:g} N and any phase (a box inside the "
+           f"declared ranges, omega up to {EXCITATION_RANGES['omega'][1]:g} rad/s: the device's "
+           "working region). Reproduce one run with "
            "`python -m vibro_ros.robustness --first N --runs 1`.", "",
            "| check | limit | worst | runs missing it | verdict |", "|---|---|---|---|---|"]
     for c in checks:
