@@ -13,8 +13,7 @@ import tempfile
 from pathlib import Path
 
 from vibro_ros import validate
-from vibro_ros.cli import add_output, check_writable, fail, progress, tool_main, tool_parser
-from vibro_ros.exceptions import VibroError
+from vibro_ros.cli import add_output, add_write, checked_output, progress, tool_main, tool_parser
 from vibro_ros.reporting import keep_sections
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,17 +24,9 @@ DOC = ROOT / "docs" / "validation.md"
 def main(argv: list[str] | None = None) -> int:
     parser = tool_parser("python -m tools.validate", __doc__.split("\n\n")[0])
     add_output(parser, "write the report to FILE (its plots go into img/ beside it)")
-    parser.add_argument("--write", action="store_true",
-                        help="regenerate the repository's docs/validation.md (and docs/img/)")
+    add_write(parser, "docs/validation.md (and docs/img/)")
     args = parser.parse_args(argv)
-    if args.write and args.output:
-        parser.error("give --write or --output, not both")
-    out = DOC if args.write else Path(args.output) if args.output else None
-    try:
-        if out is not None:
-            check_writable(out, "--output")
-    except VibroError as exc:
-        fail(exc)
+    out = checked_output(parser, args, DOC)
     with tempfile.TemporaryDirectory() as scratch:   # print only: the plots go nowhere
         text = validate.report((out.parent if out is not None else Path(scratch)) / "img")
     if out is None:

@@ -54,6 +54,28 @@ def add_output(parser: argparse.ArgumentParser, what: str, default: str | None =
         parser.add_argument(name, dest="output", help=argparse.SUPPRESS)
 
 
+def add_write(parser: argparse.ArgumentParser, doc: str) -> None:
+    """``--write``: a doc writer regenerates its section of the repository's ``doc``."""
+    parser.add_argument("--write", action="store_true",
+                        help=f"regenerate the repository's {doc} (its section of it)")
+
+
+def checked_output(parser: argparse.ArgumentParser, args: argparse.Namespace,
+                   doc: Path | None = None) -> Path | None:
+    """The file the tool writes: ``doc`` with ``--write``, else ``-o FILE``, else None (it
+    prints); one that cannot be written is refused now, before any work (exit 2)."""
+    write = getattr(args, "write", False)
+    if write and args.output:
+        parser.error("give --write or --output, not both")
+    out = doc if write else Path(args.output) if args.output else None
+    if out is not None:
+        try:
+            check_writable(out, "--output")
+        except VibroError as exc:
+            fail(exc)
+    return out
+
+
 def progress(args: argparse.Namespace) -> Callable[[str], None]:
     """A function printing one progress line on stderr, silent with ``--quiet``."""
     if getattr(args, "quiet", False):

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from vibro_ros.cli import add_output, check_writable, fail, progress, tool_main, tool_parser
+from vibro_ros.cli import add_output, checked_output, progress, tool_main, tool_parser
 from vibro_ros.config import load_scenario
-from vibro_ros.exceptions import SimulationError, VibroError
+from vibro_ros.exceptions import SimulationError
 from vibro_ros.model.analysis import analyze, format_analysis
 from vibro_ros.model.params import params_to_flat
 from vibro_ros.model.reference import solve_reference
@@ -348,12 +348,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = tool_parser("vibro-validate", __doc__.splitlines()[0])
     add_output(parser, "write the report to FILE (its plots go into img/ beside it)")
     args = parser.parse_args(argv)
-    out = Path(args.output) if args.output else None
-    try:
-        if out is not None:
-            check_writable(out, "--output")
-    except VibroError as exc:
-        fail(exc)
+    out = checked_output(parser, args)
     with tempfile.TemporaryDirectory() as scratch:   # print only: the plots go nowhere
         text = report((out.parent if out is not None else Path(scratch)) / "img")
     if out is None:

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vibro_ros.cli import (add_output, add_scenario_argument, check_writable, fail, progress,
-                           tool_main, tool_parser)
+from vibro_ros.cli import (add_output, add_scenario_argument, add_write, checked_output, fail,
+                           progress, tool_main, tool_parser)
 from vibro_ros.config import load_scenario
 from vibro_ros.control.loop import SpeedLoop
 from vibro_ros.control.planner import HEADROOM, Planner, families
@@ -179,15 +179,10 @@ def main(argv=None) -> int:
     add_scenario_argument(ap, default="config/default.yaml")
     add_output(ap, "Markdown file whose control section is written (its figure beside it)",
                old=("--out",))
-    ap.add_argument("--write", action="store_true",
-                    help="regenerate the control section of the repository's docs/speed_control.md")
+    add_write(ap, "docs/speed_control.md")
     args = ap.parse_args(argv)
-    if args.write and args.output:
-        ap.error("give --write or --output, not both")
-    out = DOC if args.write else Path(args.output) if args.output else None
+    out = checked_output(ap, args, DOC)
     try:
-        if out is not None:
-            check_writable(out, "--output")
         load_scenario(args.config)
     except VibroError as exc:
         fail(exc)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from tools.crosscheck.report import format_section, plot
 from vibro_ros.reporting import write_section
-from vibro_ros.cli import add_output, check_writable, progress, tool_main
+from vibro_ros.cli import add_output, add_write, checked_output, progress, tool_main
 from vibro_ros.crosscheck import cli
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -26,13 +26,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = cli.parser("python -m tools.crosscheck")
     add_output(parser, "Markdown file whose crosscheck section is written (its figure in img/ "
                        "beside it)")
-    parser.add_argument("--write", action="store_true",
-                        help="regenerate the crosscheck section of docs/validation.md")
+    add_write(parser, "docs/validation.md")
     args = parser.parse_args(argv)
-    if args.write and args.output:
-        parser.error("give --write or --output, not both")
-    doc = DOC if args.write else Path(args.output) if args.output else None
-    results = cli.run(args, check=lambda: doc is not None and check_writable(doc, "--output"))
+    doc = checked_output(parser, args, DOC)
+    results = cli.run(args)
     if doc is not None:
         img = doc.parent / "img" / IMAGE
         name = plot(results, img)

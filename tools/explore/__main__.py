@@ -11,9 +11,8 @@ from tools.explore.figures import figures
 from tools.explore.findings import Findings
 from tools.explore.text import report
 from vibro_ros.reporting import machine_info
-from vibro_ros.cli import (add_output, add_scenario_argument, check_writable, fail, progress,
-                           scenario_or_exit, tool_main, tool_parser)
-from vibro_ros.exceptions import VibroError
+from vibro_ros.cli import (add_output, add_scenario_argument, add_write, checked_output,
+                           progress, scenario_or_exit, tool_main, tool_parser)
 from vibro_ros.explore.maps import run_maps, run_optimum, specs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -25,18 +24,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = tool_parser("python -m tools.explore", __doc__)
     add_scenario_argument(parser, default=str(ROOT / "config" / "default.yaml"))
     add_output(parser, "write the Markdown report to FILE (its images go to img/ beside it)")
-    parser.add_argument("--write", action="store_true",
-                        help="regenerate the repository's docs/exploration.md (and docs/img/)")
+    add_write(parser, "docs/exploration.md (and docs/img/)")
     parser.add_argument("--quick", action="store_true", help="coarse grids (smoke test)")
     args = parser.parse_args(argv)
-    if args.write and args.output:
-        parser.error("give --write or --output, not both")
-    out = DOC if args.write else Path(args.output) if args.output else None
-    if out is not None:
-        try:
-            check_writable(out, "--output")
-        except VibroError as exc:
-            fail(exc)
+    out = checked_output(parser, args, DOC)
     base = scenario_or_exit(args).params
     start = time.monotonic()
     maps = run_maps(base, args.quick, not args.quiet)

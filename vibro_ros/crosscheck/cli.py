@@ -39,14 +39,11 @@ def parser(prog: str = "vibro-crosscheck") -> argparse.ArgumentParser:
     return p
 
 
-def run(args: argparse.Namespace, check=None) -> Results:
-    """Compute and print (``check()``: refusals of the caller's own options, before the work);
-    exit 2 with one line for bad input or a missing mujoco."""
+def run(args: argparse.Namespace) -> Results:
+    """Compute and print; exit 2 with one line for bad input or a missing mujoco."""
     if args.jobs is not None and args.jobs < 1:
         fail(f"--jobs must be >= 1, got {args.jobs}")
     try:
-        if check is not None:
-            check()
         base = load_scenario(args.config).params
         device = load_scenario(args.device).params
         results = compute(base, quick=args.quick, names=tuple(args.scenario) if args.scenario else None,

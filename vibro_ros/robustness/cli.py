@@ -35,16 +35,13 @@ def parser(prog: str = "vibro-robustness") -> argparse.ArgumentParser:
     return p
 
 
-def run(args: argparse.Namespace, check=None):
-    """Run and print (``check()``: the caller's own refusals, before the work) -> (campaign
-    result, soak result or None, exit status)."""
+def run(args: argparse.Namespace):
+    """Run and print -> (campaign result, soak result or None, exit status)."""
     try:
         if args.runs < 1 or args.first < 0 or args.soak < 0.0 or (args.jobs is not None
                                                                   and args.jobs < 1):
             raise ValueError(f"--runs and --jobs must be >= 1, --first and --soak >= 0 (got "
                              f"{args.runs}, {args.jobs}, {args.first}, {args.soak})")
-        if check is not None:
-            check()
         scenario = load_scenario(args.config)
         params = scenario.params.replace(allow_unstable=True) if args.allow_unstable \
             else scenario.params
