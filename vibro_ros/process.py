@@ -33,17 +33,19 @@ reader, so the recording package and the ROS node both use it without importing 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import re
 import signal
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 from typing import Callable, Sequence
 
 import rclpy
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -246,6 +248,36 @@ class RosProcess:
             executor.spin_once(timeout_sec=timeout)
 
 
+def node_refused(exc: BaseException) -> ConfigError | None:
+    """A node that rclpy or rcl would not create (``-r __node:=`` or ``__ns:=`` of 300
+    characters, a namespace with a '-') as one line, or None for any other error."""
+    text = str(exc)
+    if isinstance(exc, NameValidationException) or (
+            isinstance(exc, RuntimeError) and "error creating node" in text):
+        first = clean_rcl_error(text.splitlines()[0] if text else type(exc).__name__)
+        first = re.sub(r",? at \S+\.cpp:\d+", "", first).replace("error creating node: ", "")
+        return ConfigError(f"the node cannot be created: {first.rstrip(':')[:200]} (check "
+                           "the node name and namespace, -r __node:= and -r __ns:=, at most "
+                           "255 characters together)")
+    return None
+
+
+@contextlib.contextmanager
+def creating_node():
+    """Around a node's construction: a node rclpy or rcl refuses becomes one ConfigError
+    line (:func:`node_refused`), without the RuntimeWarning rclpy prints while it cleans up
+    the half-made node."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Failed to fini", category=RuntimeWarning)
+        try:
+            yield
+        except (RuntimeError, NameValidationException) as exc:
+            refused = node_refused(exc)
+            if refused is None:
+                raise
+            raise refused from None
+
+
 Nodes = Sequence[Node]
 
 
@@ -300,7 +332,8 @@ def run_process(prog: str, argv: Sequence[str], build: Callable[[RosProcess], No
         with RosProcess(prog, argv) as process:
             try:
                 try:
-                    built = build(process)
+                    with creating_node():   # a bad or too long node name: one line
+                        built = build(process)
                 except ParameterException as exc:
                     raise ConfigError(" ".join(str(exc).split())) from None
                 nodes.extend(built if isinstance(built, (list, tuple)) else [built])
