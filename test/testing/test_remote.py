@@ -20,6 +20,9 @@ def test_the_sim_process_answers_the_helpers_and_leaves_its_bag(vibro_isolation,
         assert sim.advance(1.0) >= start + 1.0
         assert sim.run_until(lambda: pusher.pushes > 10, timeout_sim=5.0)
         assert sim.never_failed and sim.odom.x == sim.distance
+        assert pusher.get_namespace() == "/robot1"          # node_options() carries it
+        robot = sim.scenario.params                         # the robot the process runs
+        assert robot.excitation.x.amplitude == 0.0 and robot.excitation.y.amplitude == 0.0
     assert sim.returncode == 0                  # stopped by SIGINT: a clean exit
     assert (bag / "metadata.yaml").is_file() and (tmp_path / "bag.log").is_file()
     with BagReader(bag) as reader:

@@ -43,8 +43,9 @@ def test_a_users_package_runs_with_plain_pytest(user_package):
     result = user_pytest(user_package, "-rs")
     out = result.stdout + result.stderr
     assert result.returncode == 0, out
-    # the namespace test, the two cmd_vel tests (one map), the one that fails on purpose skipped
-    assert "3 passed, 1 skipped" in result.stdout, out
+    # the namespace test, the two cmd_vel tests (one map), the sim process; the one that fails
+    # on purpose skipped
+    assert "4 passed, 1 skipped" in result.stdout, out
     assert "AMENT_PREFIX_PATH" not in out
 
 

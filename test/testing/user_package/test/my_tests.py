@@ -33,3 +33,11 @@ def test_cruise_over_cmd_vel(vibro_sim, vibro_speed_controller, speed):
 def test_fails_on_purpose(vibro_sim):
     vibro_sim.advance(0.5)
     assert vibro_sim.distance < 0.0
+
+
+@pytest.mark.vibro_sim(namespace="/robot3", params=GENERATOR_OFF, real_time_factor=0.0)
+def test_pusher_against_the_sim_in_its_own_process(vibro_sim_process):
+    node = vibro_sim_process.add_node(Pusher(**vibro_sim_process.node_options()))
+    assert node.pub.topic_name == "/robot3/wrench"
+    vibro_sim_process.advance(1.0)
+    assert vibro_sim_process.distance > 0.0
