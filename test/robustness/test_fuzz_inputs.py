@@ -172,3 +172,60 @@ def test_a_nan_odometry_is_ignored_and_counted(ros_context, small_map):
 def controller_status(controller):
     from vibro_ros.ros.speed_report import diagnostic_status
     return diagnostic_status(controller.snapshot(), name="x", hardware_id="y")
+
+
+FUZZER = REPO / "scripts" / "campaign_fuzz.py"
+DDS_CASES = 300          # per topic over DDS: 4 topics, 1,200 payloads
+START_TIMEOUT = 60.0     # [s] wall
+
+
+def installed(name: str, module: str) -> list[str]:
+    script = Path(sys.executable).parent / name
+    return [str(script)] if script.is_file() else [sys.executable, "-m", module]
+
+
+def test_fuzz_over_dds_from_another_process(tmp_path, ros_env, small_map):
+    """The same kinds of payloads, published raw by another process on the sim's wrench, the
+    controller's cmd_vel and odom, and two topics a recorder records: every executable runs
+    on and stops cleanly on SIGINT (exit 0, no traceback)."""
+    import signal
+    map_csv = tmp_path / "map.csv"
+    small_map.save(map_csv)
+    bag = tmp_path / "bag"
+    procs = {
+        "sim": subprocess.Popen([*installed("vibro-sim", "vibro_ros.ros.sim_node"),
+                                 "--ros-args", "-p", "status_period:=0.0"], env=ros_env,
+                                text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT),
+        "controller": subprocess.Popen(
+            [*installed("vibro-speed-controller", "vibro_ros.ros.speed_controller"),
+             "--ros-args", "-p", f"speed_map:={map_csv}", "-r", "odom:=/fuzz/odom"],
+            env=ros_env, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT),
+        "record": subprocess.Popen(
+            [*installed("vibro-record", "vibro_ros.recording.record_node"), "-o", str(bag),
+             "/fuzz/odom", "/wrench"], env=ros_env, text=True, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT)}
+    try:
+        fuzzer = subprocess.run(
+            [sys.executable, str(FUZZER), "--seed", str(SEED), "--cases", str(DDS_CASES),
+             "--wait", str(START_TIMEOUT), "/wrench=geometry_msgs/msg/WrenchStamped",
+             "/cmd_vel=geometry_msgs/msg/Twist", "/fuzz/odom=nav_msgs/msg/Odometry"],
+            env=ros_env, capture_output=True, text=True, timeout=300)
+        assert fuzzer.returncode == 0, fuzzer.stderr
+        sent = int(fuzzer.stdout.split("sent ")[1].split()[0])
+        assert sent > 3 * DDS_CASES * 0.8, fuzzer.stdout   # (rmw refuses some, empty ones)
+        running = {name: p.poll() is None for name, p in procs.items()}
+        assert all(running.values()), running
+    finally:
+        outs = {}
+        for name, proc in procs.items():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+            try:
+                outs[name] = proc.communicate(timeout=START_TIMEOUT)[0]
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                outs[name] = proc.communicate()[0]
+    for name, proc in procs.items():
+        assert proc.returncode == 0 and "Traceback" not in outs[name], (name, outs[name][-2000:])
+    assert "malformed, recorded as they came" in outs["record"]
+    assert "rejected wrench command" in outs["sim"]

@@ -211,6 +211,14 @@ class LiveView:
             return
         self._wrench.publish(msg)     # the sim's own subscription takes it from DDS
 
+    def count_rejected(self, stats) -> None:
+        """Add the client messages refused since the last call to the sim's ``stats``
+        (RunStats: commands received, rejected by kind), in the executor's thread."""
+        for kind, count in self.take_rejected().items():
+            stats.commands += count
+            for _ in range(count):
+                stats.reject(kind)
+
     def take_rejected(self) -> dict[str, int]:
         """Client messages refused since the last call, by kind (REJECT_MALFORMED, ...)."""
         with self._rejected_lock:

@@ -354,10 +354,7 @@ class VibroSim(ParameterSets, Node):
     def diagnostics_callback(self) -> None:
         """/diagnostics (wall time): achieved factor, overruns, late publishes, commands, modes."""
         if self.live is not None:   # wrenches the live view refused count as any refused one
-            for kind, count in self.live.take_rejected().items():
-                self.stats.commands += count
-                for _ in range(count):
-                    self.stats.reject(kind)
+            self.live.count_rejected(self.stats)
         now = self.stats.window(self.distance)
         status = reports.diagnostic_status(
             self.stats, self._diag_window, now, self.settings, self.condition(),
