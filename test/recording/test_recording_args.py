@@ -14,7 +14,7 @@ from vibro_ros.recording import play, record_node
     (["--flush-interval", "inf"], "--flush-interval must be a finite number"),
     (["--poll", "-1"], "--poll must be a finite number > 0"),
     (["--chunk-size", "0"], "--chunk-size must be a finite number >= 1"),
-    # issue 22 item 9: these wrote 170 files a second and then hung after SIGINT
+    # these wrote 170 files a second and then hung after SIGINT
     (["--split-size", "1"], "--split-size must be 0 (one file) or at least 1048576 bytes"),
     (["--split-duration", "1e-9"], "--split-duration must be 0 (one file) or at least 1 s"),
 ])

@@ -1,6 +1,6 @@
-"""Hostile input and bounds of the recording tools (issue 22): a malformed message does not end
-``record`` (item 2), split sizes and durations have minimums (item 9), a loop of ``play``
-takes a minimum period (item 10)."""
+"""Hostile input and bounds of the recording tools: a malformed message does not end
+``record``, split sizes and durations have minimums, a loop of ``play`` takes a minimum
+period, ``recover`` survives full and read-only disks and a second run."""
 
 from __future__ import annotations
 
@@ -180,7 +180,7 @@ def test_two_concurrent_recovers_leave_one_whole_bag(tmp_path, ros_env):
 
 def test_a_loop_of_a_bag_spanning_no_time_takes_the_minimum_period(tmp_path, ros_context,
                                                                    monkeypatch):
-    """Issue 22 item 10: every message at one instant; --loop published 38,000 a second.
+    """Every message at one instant; --loop published 38,000 a second.
     Each pass now waits until MIN_LOOP_PERIOD after its start (the waits are recorded: no
     wall-time assertion)."""
     with Recorder(tmp_path / "bag", background=False, derive_tf=False) as recorder:

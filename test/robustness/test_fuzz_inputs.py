@@ -1,4 +1,4 @@
-"""Seeded fuzzing of every executable's message inputs (issue 22): random bytes, mutated
+"""Seeded fuzzing of every executable's message inputs: random bytes, mutated
 serializations and extreme values (vibro_ros.testing.fuzz) into the sim's ``wrench``, the
 live view's client messages, ``record``'s raw subscriptions and the speed controller's
 ``odom`` and ``cmd_vel``: no input raises, each is taken or refused and counted. In-process
@@ -154,7 +154,7 @@ def test_fuzzed_odom_and_cmd_vel_never_end_the_speed_controller(ros_context, sma
 
 
 def test_a_nan_odometry_is_ignored_and_counted(ros_context, small_map):
-    """Issue 22 item 3: one odom with a NaN position ended the controller (ValueError)."""
+    """One odom with a NaN position ended the controller (ValueError)."""
     controller = SpeedController(speed_map=small_map, context=ros_context)
     try:
         msg = Odometry()

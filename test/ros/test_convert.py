@@ -163,7 +163,7 @@ def test_force_to_wrench_round_trip():
 @pytest.mark.parametrize("data", [b"\x00\x01\x00\x00", b"", b"\x00", b"\x00\x01\x00\x00" + b"\xff" * 60,
                                   b"\x7fELF" + bytes(80), "not bytes"])
 def test_a_malformed_wrench_is_refused_never_raised(data):
-    """Issue 22 item 1: the four bytes 00 01 00 00 made deserialize_message raise RMWError,
+    """The four bytes 00 01 00 00 made deserialize_message raise RMWError,
     which ended the sim; every malformed input is now a refusal of kind malformed."""
     got, reason = convert.wrench_from_cdr(data)
     assert got is None and reason.partition(":")[0] == convert.REJECT_MALFORMED

@@ -87,7 +87,7 @@ def test_an_omega_or_phase_beyond_the_sims_range_is_one_line_and_exit_2(ros_env,
     ("x.amplitude:=995.0", "exceeds max_force 1000 N"),   # with y's 100 N: 1000.01 N
 ])
 def test_a_force_the_sim_would_refuse_is_one_line_and_exit_2(ros_env, override, message):
-    """Issue 22 item 13: drive took x.amplitude:=.nan and 1e308 and published 665 NaN wrenches
+    """drive took x.amplitude:=.nan and 1e308 and published 665 NaN wrenches
     in 8 s without a warning (the sim refused every one)."""
     done = subprocess.run([sys.executable, "-m", "vibro_ros.ros.drive_node", "--duration", "0.3",
                            "--ros-args", "-p", override], env=ros_env, text=True,

@@ -1,4 +1,4 @@
-"""The excitation lease (issue 22 item 12): a commander that drives the sim's generator over
+"""The excitation lease: a commander that drives the sim's generator over
 parameters holds a lease it must renew; when it is gone the sim turns the generator off after
 ``excitation_lease`` of sim time, and says so in its diagnostics. In-process in sim time, and
 with a speed controller process killed while the robot walks."""

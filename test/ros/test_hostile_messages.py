@@ -1,4 +1,4 @@
-"""Malformed bytes from outside (issue 22 item 1): the four raw CDR bytes ``00 01 00 00`` as a
+"""Malformed bytes from outside: the four raw CDR bytes ``00 01 00 00`` as a
 WrenchStamped on ``wrench`` used to end the sim (exit 1), error the pytest harness, and pass
 through the live view unchecked. Now they are refused, counted (``rejected_malformed``) and
 logged throttled, over DDS from another process, in the harness and from a Foxglove client."""
@@ -113,7 +113,7 @@ def test_a_foxglove_client_cannot_pass_malformed_bytes_on(make_sim, executor, sp
 
 def test_a_client_advertising_20000_channels_is_bounded(make_sim, executor, spin_until, ros_env,
                                                         monkeypatch):
-    """Issue 22 item 4: 20,000 channels in one advertise message kept the SDK's thread for
+    """20,000 channels in one advertise message kept the SDK's thread for
     over a minute (/proc/net/tcp re-read per channel, a status per channel from inside the
     SDK's callback: 2,575 'Already mutably borrowed'). Now: one look at /proc per client, at
     most MAX_CLIENT_CHANNELS kept, one status; the wrench channel still works."""

@@ -1,6 +1,6 @@
-"""The sim's own recording when things go wrong (issue 22): a full disk shows in /diagnostics
-at ERROR with what was recorded (item 14), and a start refused for a name conflict leaves no
-bag behind (item 16).
+"""The sim's own recording when things go wrong: a full disk shows in /diagnostics
+at ERROR with what was recorded, and a start refused for a name conflict leaves no
+bag behind.
 
 The full disk is a real one where the machine allows it: a 20 MB tmpfs mounted in a mount
 namespace of the sim's own (``unshare -Urm``: nothing is mounted for anyone else), filled by
