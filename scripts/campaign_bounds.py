@@ -109,14 +109,16 @@ def item10(procs, rng):
 
 def item11(procs, rng, calls: int = 100):
     proc, probe = with_sim(procs, "--ros-args", *QUIET)
-    client = probe.node.create_client(SetBool, "/vibro_sim/pause")
+    # (a caller's own response queue must hold its burst too: rclpy's default keeps 10)
+    client = probe.node.create_client(SetBool, "/vibro_sim/pause",
+                                      qos_profile=QoSProfile(depth=calls))
     probe.spin_until(client.service_is_ready)
     futures = [client.call_async(SetBool.Request(data=False)) for _ in range(calls)]
     probe.spin_until(lambda: all(f.done() for f in futures), 30.0)
     answered = sum(f.done() for f in futures)
     rc, _ = procs.finish(proc)
     probe.close()
-    return [row(11, f"a burst of {calls} ~/pause calls from one client",
+    return [row(11, f"a burst of {calls} ~/pause calls from one client (response depth {calls})",
                 "every call answered", f"{answered} of {calls} answered; exit {rc}",
                 answered == calls and rc == 0)]
 
