@@ -61,6 +61,18 @@ def test_two_installs_of_the_same_sources_share_one_compile(tmp_path):
     assert list((tmp_path / "cache" / "vibro_ros").glob("kernel-*/user_kernel.twice-*.nbi"))
 
 
+def test_only_the_newest_kernel_caches_are_kept(tmp_path):
+    for i in range(jit.KEEP_CACHES + 3):
+        folder = tmp_path / f"kernel-0.68.1-{i:016x}"
+        folder.mkdir()
+        os.utime(folder, (1000.0 + i, 1000.0 + i))
+    (tmp_path / "foxglove-client-1").mkdir()          # not a kernel cache: kept
+    jit._prune(tmp_path)
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert left == ["foxglove-client-1"] + [f"kernel-0.68.1-{i:016x}"
+                                            for i in range(3, jit.KEEP_CACHES + 3)]
+
+
 def test_an_untested_numba_gets_the_fallback(monkeypatch):
     monkeypatch.delenv(jit.PLAIN_ENV, raising=False)
     monkeypatch.setattr(numba, "__version__", "99.1.0")

@@ -4,8 +4,8 @@ Compiled machine code is cached in a user-wide directory keyed on the kernel's s
 where they are installed: ``$NUMBA_CACHE_DIR/vibro_ros`` when that is set, else
 ``$XDG_CACHE_HOME/vibro_ros`` (``~/.cache/vibro_ros``), one folder per source hash. So the
 venv's install, a colcon ``install/`` and a copy elsewhere of the same sources share one
-compile; where that directory is not writable the cache goes next to the sources
-(``__pycache__``), then to numba's own user cache. The first compile prints one line on
+compile (the ``KEEP_CACHES`` newest folders are kept); where that directory is not writable
+the cache goes next to the sources (``__pycache__``), then to numba's own user cache. The first compile prints one line on
 stderr (it takes tens of seconds; later starts load it in about a second). With
 ``NUMBA_DISABLE_JIT=1`` the very same functions run as plain Python (tests use this to step
 through the kernel's source).
@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -95,6 +96,20 @@ def cache_root() -> Path:
     return Path(base) / "vibro_ros"
 
 
+KEEP_CACHES = 8   # kernel cache folders kept (each a few MB): one per source hash seen
+
+
+def _prune(root: Path, keep: int = KEEP_CACHES) -> None:
+    """Remove all but the ``keep`` most recently made kernel caches under ``root`` (every
+    edit of the model's sources makes a new one; an install whose cache goes compiles again)."""
+    try:
+        folders = sorted(root.glob("kernel-*"), key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return
+    for old in folders[keep:]:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 class _Announce:
     """Says once per process that the kernel is being compiled (a cache miss)."""
 
@@ -135,6 +150,12 @@ else:
 
         def get_cache_path(self):
             return self._cache_path
+
+        def ensure_cache_path(self):
+            fresh = not os.path.isdir(self._cache_path)
+            super().ensure_cache_path()
+            if fresh:
+                _prune(Path(self._cache_path).parent)
 
     class _InTree(_KernelStamp, caching.InTreeCacheLocator):
         pass
