@@ -103,3 +103,20 @@ def test_rotor_speed_commands_drive_the_unbalanced_exciter_as_in_the_sim(sim_bag
     assert len(log.commands.rotor_t) == 3
     m = simulate(scenario.params, log, 1e-3)
     assert np.max(np.abs(m.x - log.x)) < 1e-9
+
+
+def test_the_exciters_unbalance_is_fitted_from_its_rotor_commands(sim_bag):
+    from vibro_ros.config import load_scenario
+    from vibro_ros.fit.names import parse_free
+    from vibro_ros.fit.pipeline import FitOptions, fit
+    from vibro_ros.model.params import params_from_flat
+    scenario = load_scenario(REPO_ROOT / "config" / "unbalanced.yaml")
+    bag = sim_bag(4.0, rotor=[(0.2, 35.0), (1.5, 45.0)], scenario=scenario)
+    log = read_log(bag, rest_height=rest_geometry(scenario.params).h, use=("odom",),
+                   command_timeout=scenario.settings.command_timeout)   # the sim's exact odometry
+    true = scenario.params.excitation.unbalanced.unbalance
+    guess = params_from_flat({"excitation.unbalanced.unbalance": 0.8 * true}, scenario.params)
+    rep = fit(log, guess, parse_free("unbalance,c2", guess), FitOptions(starts=1, holdout=0.25))
+    assert rep.converged, rep.text()
+    assert rep.params.excitation.unbalanced.unbalance == pytest.approx(true, rel=1e-6)
+    assert rep.params.c2 == pytest.approx(scenario.params.c2, rel=1e-6)

@@ -63,3 +63,16 @@ def test_positive_parameters_move_in_logarithms_and_mu_k_stays_below_mu_s():
     q = candidate(p, free, np.array([math.log(2e4), 5.0, 0.7, math.log(0.9)]))
     assert q.k2 == pytest.approx(2e4) and q.c1 == 5.0 and q.phi10 == 0.7
     assert q.mu_k == q.mu_s == 0.6   # mu_k asked above mu_s is held at mu_s
+
+
+def test_the_progress_line_is_throttled_and_silent_when_quiet():
+    import io
+    from vibro_ros.fit.cli import ProgressLine
+    out = io.StringIO()
+    line = ProgressLine(every=0.0, stream=out)
+    line("12 runs, best cost 3.5")
+    line("24 runs, best cost 1.2")
+    assert out.getvalue().splitlines()[-1].startswith("vibro-fit: 24 runs, best cost 1.2, ")
+    quiet = io.StringIO()
+    ProgressLine(enabled=False, every=0.0, stream=quiet)("x")
+    assert quiet.getvalue() == ""

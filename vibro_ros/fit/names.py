@@ -27,8 +27,14 @@ READ_ONLY = {"g": "gravity is a constant of nature, not a property of the robot"
              "allow_unstable": "it is a switch, not a physical parameter",
              **{n: "the excitation frequency is the command, known rather than estimated"
                 for n in EXCITATION_NAMES if n.endswith("omega")}}
+# The unbalanced exciter's device data a fit may estimate (code name -> flat key): the
+# rotors' unbalance m*e, the line of their force, the motor's time constant. Its speed limits
+# and start command are settings, not properties to estimate.
+UNBALANCED = {"unbalance": "excitation.unbalanced.unbalance",
+              "direction": "excitation.unbalanced.direction",
+              "time_constant": "excitation.unbalanced.time_constant"}
 FITTABLE = tuple([n for n in SCALAR_RANGES if n not in READ_ONLY]
-                 + [n for n in EXCITATION_NAMES if n not in READ_ONLY])
+                 + [n for n in EXCITATION_NAMES if n not in READ_ONLY] + list(UNBALANCED))
 # Excitation entries have no range of their own: amplitudes and offsets are bounded by the
 # model's force limit when the candidate is built; phases are periodic.
 _EXCITATION_RANGE = {"amplitude": (-math.inf, math.inf), "offset": (-math.inf, math.inf),
@@ -84,7 +90,7 @@ def value_of(p: Params, name: str) -> float:
     """The current value of a fittable name in ``p``."""
     if name in SCALAR_RANGES:
         return float(getattr(p, name))
-    key = EXCITATION_NAMES[name][0]
+    key = UNBALANCED.get(name) or EXCITATION_NAMES[name][0]
     return float(params_to_flat(p)[key])
 
 
@@ -119,6 +125,9 @@ def parse_free(spec: str | Sequence[str], base: Params) -> tuple[FreeParameter, 
             raise ConfigError(f"parameter {name!r} is given twice in --fit")
         if name in SCALAR_RANGES:
             low, high, _inclusive, _what = SCALAR_RANGES[name]
+        elif name in UNBALANCED:
+            from vibro_ros.model.exciter import UNBALANCED_RANGES
+            low, high, _inclusive, _what = UNBALANCED_RANGES[name]
         else:
             low, high = _EXCITATION_RANGE[name.rsplit("_", 1)[-1]]
         start = value_of(base, name)
@@ -164,7 +173,10 @@ def candidate(base: Params, free: Sequence[FreeParameter], theta: np.ndarray) ->
     scalars: dict[str, float] = {}
     excitation: dict[str, float] = {}
     for f, v in zip(free, values_of(free, theta)):
-        (scalars if f.name in SCALAR_RANGES else excitation)[f.name] = v
+        if f.name in UNBALANCED:
+            scalars[UNBALANCED[f.name]] = v   # a flat key, as params_from_flat takes it
+        else:
+            (scalars if f.name in SCALAR_RANGES else excitation)[f.name] = v
     if "mu_s" in scalars and "mu_k" not in scalars:
         scalars["mu_k"] = min(base.mu_k, scalars["mu_s"])   # mu_s fitted alone pulls mu_k down
     if "mu_k" in scalars and "mu_s" not in scalars:

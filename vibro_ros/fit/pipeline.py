@@ -215,10 +215,13 @@ def fit(log: MotionLog, base: Params, free: Sequence[FreeParameter], options: Fi
 
 def _with_values(p: Params, values: dict, base: Params) -> Params:
     """``p`` with some fittable names set to exactly these values (mu_k kept <= mu_s)."""
-    from vibro_ros.model.params import SCALAR_RANGES
+    from vibro_ros.fit.names import UNBALANCED
+    from vibro_ros.model.params import SCALAR_RANGES, params_from_flat
     scalars = {k: v for k, v in values.items() if k in SCALAR_RANGES}
-    excitation = {k: v for k, v in values.items() if k not in SCALAR_RANGES}
+    rotors = {UNBALANCED[k]: v for k, v in values.items() if k in UNBALANCED}
+    excitation = {k: v for k, v in values.items() if k not in SCALAR_RANGES and k not in UNBALANCED}
     if "mu_s" in scalars or "mu_k" in scalars:
         scalars["mu_k"] = min(scalars.get("mu_k", p.mu_k), scalars.get("mu_s", p.mu_s))
     q = p.replace(**scalars) if scalars else p
+    q = params_from_flat(rotors, q) if rotors else q
     return q.with_excitation(**excitation) if excitation else q
