@@ -84,6 +84,22 @@ def test_ament_index_resolves_the_installed_package(workspace, ros_env):
     assert Path(module).is_relative_to(install), module
 
 
+def test_the_install_finds_its_config_without_a_sourced_workspace(workspace, ros_env):
+    """A user's plain ``pytest`` with the colcon install on the path but nothing sourced:
+    the default scenario comes from the install's share/, not from the source tree."""
+    (site,) = (workspace / "install" / "vibro_ros").rglob("site-packages")
+    probe = ("from vibro_ros.ros.parameters import default_scenario_path as d; "
+             "import vibro_ros; print(d()); print(vibro_ros.__file__)")
+    env = {k: v for k, v in ros_env.items() if k not in ("AMENT_PREFIX_PATH", "PYTHONPATH")}
+    done = subprocess.run([sys.executable, "-c", probe], env={**env, "PYTHONPATH": str(site)},
+                          cwd=workspace, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    config, module = done.stdout.split()
+    install = workspace / "install" / "vibro_ros"
+    assert Path(module).is_relative_to(install), module
+    assert Path(config) == install / "share" / "vibro_ros" / "config" / "default.yaml"
+
+
 def test_sim_help(workspace, ros_env):
     prefix = workspace / "install" / "vibro_ros"
     done = in_workspace(workspace, f'"{prefix}/lib/vibro_ros/sim" --help', ros_env)
