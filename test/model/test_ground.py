@@ -147,3 +147,11 @@ def test_dissipation_totals_never_decrease():
     for column in ("ground_loss", "stop_loss", "damper_loss", "friction_loss"):
         assert np.diff(chunk[column]).min() >= 0.0, column
     assert chunk["ground_loss"][-1] > 0.0
+
+
+def test_the_analysis_holding_margin_takes_the_incline():
+    """vibro-analyze's static holding margin on a slope: mu_s*m1*g*cos(a) - m1*g*sin(a)."""
+    from vibro_ros.model.analysis import analyze
+    p = Params(ground=Ground(incline=0.2)).with_excitation(x_offset=0.0)
+    margin = analyze(p).static_margin
+    assert margin == pytest.approx(p.m1 * p.g * (p.mu_s * math.cos(0.2) - math.sin(0.2)), rel=1e-12)

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vibro_ros.exceptions import SimulationError
-from vibro_ros.model.geometry import RestGeometry, free_configuration, free_lengths, rest_geometry
+from vibro_ros.model.geometry import (RestGeometry, free_configuration, free_lengths,
+                                      gravity_components, rest_geometry)
 from vibro_ros.model.params import Params
 
 # Relative eigenvalue of K (to its largest) under which a direction counts as having no stiffness.
@@ -291,13 +292,27 @@ def analyze(p: Params) -> Analysis:
     except SimulationError:
         lengths, touchdown = None, None
     ex = p.excitation
-    weight = p.m1 * p.g
-    # Static equilibrium under the constant parts: the feet carry T = -F_off_x, N = m1 g - F_off_y.
-    normal = weight - ex.y.offset
-    margin = p.mu_s * normal - abs(ex.x.offset)
-    t = np.linspace(0.0, 2 * math.pi / max(ex.x.omega, ex.y.omega, 1e-3), 2001)
-    fx = ex.x.amplitude * np.sin(ex.x.omega * t + ex.x.phase) + ex.x.offset
-    fy = ex.y.amplitude * np.sin(ex.y.omega * t + ex.y.phase) + ex.y.offset
+    gt, gn = gravity_components(p)
+    weight = p.m1 * gn
+    # Static equilibrium under the constant parts: the feet carry T = -(F_off_x + m1*gt),
+    # N = m1*gn - F_off_y (on an incline gravity's forward part gt too).
+    offset_x = (ex.x.offset if ex.model == "force" else 0.0) + p.m1 * gt
+    normal = weight - (ex.y.offset if ex.model == "force" else 0.0)
+    margin = p.mu_s * normal - abs(offset_x)
+    if ex.model == "force":
+        t = np.linspace(0.0, 2 * math.pi / max(ex.x.omega, ex.y.omega, 1e-3), 2001)
+        fx = ex.x.amplitude * np.sin(ex.x.omega * t + ex.x.phase) + ex.x.offset
+        fy = ex.y.amplitude * np.sin(ex.y.omega * t + ex.y.phase) + ex.y.offset
+    else:   # the rotors turning steadily at their start command, masses aligned
+        u = ex.unbalanced
+        turn = np.linspace(0.0, 2 * math.pi, 2001)
+        w2 = u.unbalance * u.speed * u.speed
+        if u.rotors == 2:
+            fx = 2 * w2 * np.cos(turn) * math.cos(u.direction)
+            fy = 2 * w2 * np.cos(turn) * math.sin(u.direction)
+        else:
+            fx, fy = w2 * np.cos(u.direction + turn), w2 * np.sin(u.direction + turn)
+    fx = fx + p.m1 * gt
     support = p.mu_s * (weight - fy)
     peak = float(np.max(np.where(support > 0, np.abs(fx) / np.maximum(support, 1e-300), np.inf)))
     e1x, e1y = geo.e1
