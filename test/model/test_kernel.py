@@ -18,6 +18,8 @@ import pytest
 
 from vibro_ros.model import layout as L
 from vibro_ros.model.batch import BatchStepper
+from vibro_ros.model.exciter import Excitation, Unbalanced
+from vibro_ros.model.ground import FrictionZone, Ground
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import EnergyLedger, State
 from vibro_ros.model.stepper import Stepper, state_from_row
@@ -70,6 +72,30 @@ def test_interpreted_kernel_runs_the_same_code(tmp_path):
     np.testing.assert_array_equal(np.load(out), compiled)
 
 
+def test_interpreted_kernel_runs_the_same_code_with_rotors_incline_and_zones(tmp_path):
+    """The exciter's closed form, the incline and a zone edge, interpreted and compiled: the
+    same bits (the feet cross the edge at 1 mm within the 300 periods)."""
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import sys, numpy as np\n"
+        "from vibro_ros.model.exciter import Excitation, Unbalanced\n"
+        "from vibro_ros.model.ground import FrictionZone, Ground\n"
+        "from vibro_ros.model.params import Params\n"
+        "from vibro_ros.model.stepper import Stepper\n"
+        "p = Params(ground=Ground(incline=0.05, zones=(FrictionZone(0.001, 0.5, 0.3, 0.25),)),\n"
+        "           excitation=Excitation(model='unbalanced', unbalanced=Unbalanced(speed=40.0)))\n"
+        "st = Stepper(p)\n"
+        "np.save(sys.argv[1], st.advance(300).data)\n")
+    out = tmp_path / "plain.npy"
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    subprocess.run([sys.executable, str(script), str(out)], env=env, check=True, timeout=300)
+    p = Params(ground=Ground(incline=0.05, zones=(FrictionZone(0.001, 0.5, 0.3, 0.25),)),
+               excitation=Excitation(model="unbalanced", unbalanced=Unbalanced(speed=40.0)))
+    compiled = Stepper(p).advance(300).data
+    assert compiled[-1, L.R["feet_x"]] > 0.001   # the edge was crossed
+    np.testing.assert_array_equal(np.load(out), compiled)
+
+
 def test_step_and_advance_are_the_same_call():
     p = Params().with_excitation(y_amplitude=400.0, y_phase=math.pi)
     a, b = Stepper(p), Stepper(p)
@@ -88,6 +114,10 @@ MANY = {
                                       y_omega=15.0),
     "hopping": Params().with_excitation(y_amplitude=400.0, y_phase=math.pi),
     "default": Params(),
+    # The unbalanced rotors on an incline with a zone edge the feet cross (its switching
+    # functions in the event path too).
+    "device": Params(ground=Ground(incline=0.05, zones=(FrictionZone(0.004, 0.5, 0.3, 0.25),)),
+                     excitation=Excitation(model="unbalanced", unbalanced=Unbalanced(speed=30.0))),
 }
 
 
