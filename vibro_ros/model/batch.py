@@ -312,7 +312,11 @@ class BatchStepper:
         if n_total <= n_tr:
             raise ValueError(f"duration {duration!r} s leaves no period after the transient")
         self.count_liftoffs_from = n_tr * self.period
-        w = window_steps(self.P[:, L.XW], self.P[:, L.YW], self.P[:, L.XA], self.P[:, L.YA],
+        P = self.P
+        rotors = P[:, L.EXM] != 0.0   # the unbalanced exciter: periodic at its rotors' speeds
+        w = window_steps(np.where(rotors, np.abs(P[:, L.WC1]), P[:, L.XW]),
+                         np.where(rotors, np.abs(P[:, L.WC2]), P[:, L.YW]),
+                         np.where(rotors, 1.0, P[:, L.XA]), np.where(rotors, 1.0, P[:, L.YA]),
                          n_total - n_tr, self.period)
         end_at = (n_tr + w).astype(np.int64)
         stats = np.empty((self.n, 10))
