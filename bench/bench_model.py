@@ -269,9 +269,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{CHUNK_TARGET:,.0f}: {verdict(chunk1k >= CHUNK_TARGET)} |",
         f"| the bare kernel (one BatchStepper lane, nothing recorded) | {bare:,.0f} periods/s | |",
         *([] if against is None else [
-            f"| the bare kernel per period against `{against['rev']}` (each tree in a fresh "
-            f"interpreter, alternately, {against['rounds']} rounds, best of {against['runs']} x "
-            f"{against['periods']:,} periods each; median of the paired ratios, their range) | "
+            f"| the bare kernel's CPU time per period against `{against['rev']}` (each tree in a "
+            f"fresh interpreter, alternately, {against['rounds']} rounds, best of "
+            f"{against['runs']} x {against['periods']:,} periods each; median of the paired "
+            f"ratios, their range) | "
             f"{statistics.median(against['here']):.0f} ns vs "
             f"{statistics.median(against['there']):.0f} ns: ratio {against['ratio']:.3f} "
             f"({against['low']:.3f} to {against['high']:.3f}) | <= 1.10: "

@@ -2,10 +2,11 @@
 
 ``compare(rev)`` checks ``rev`` out into a temporary git worktree, then runs the same timing
 script (:data:`TIMING`: one BatchStepper lane of that tree's config/default.yaml, nothing
-recorded, best of a few runs of ``periods`` periods) in a fresh interpreter of each tree,
-alternating A, B, A, B ... so that both see the same machine load, and pairs each round's
-two figures. On a machine other people load, single figures wander by tens of percent; the
-median of the paired ratios is what is robust. Used by ``bench/bench_model.py --compare``.
+recorded, best of a few runs of ``periods`` periods, in CPU time of the process: waiting for
+a core is not counted) in a fresh interpreter of each tree, alternating A, B, A, B ... so that
+both see the same machine load, and pairs each round's two figures. On a machine other people
+load, wall-clock figures wander by a factor of two and more; CPU time wanders much less, and
+the median of the paired ratios is what is robust. Used by ``bench/bench_model.py --compare``.
 """
 
 from __future__ import annotations
@@ -29,9 +30,9 @@ n, best = int(sys.argv[2]), float("inf")
 for _ in range(int(sys.argv[3])):
     b = BatchStepper([params])
     b.step(10)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     b.step(n)
-    best = min(best, (time.perf_counter() - t0) / n)
+    best = min(best, (time.process_time() - t0) / n)
 print(best * 1e9)
 """
 

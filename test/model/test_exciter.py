@@ -128,3 +128,16 @@ def test_bad_exciter_values_are_refused_in_one_line(entry, value, words):
         params_from_flat({"excitation.model": "unbalanced", entry: value} if entry != "excitation.model"
                          else {entry: value})
     assert "\n" not in str(info.value)
+
+
+def test_batch_speed_window_is_whole_rotor_periods():
+    """vibro-sweep's mean speed with the rotors: the feet's travel over the largest whole
+    number of rotor periods (2*pi/speed) after the transient, as the single stepper gives."""
+    from vibro_ros.model.batch import BatchStepper
+    speed = 37.0
+    p = unbalanced(speed=speed)
+    result = BatchStepper([p]).run(3.0, 1.5)
+    steps = round(math.floor(1.5 / (2 * math.pi / speed)) * (2 * math.pi / speed) / 1e-3)
+    feet = Stepper(p).advance(1500 + steps)["feet_x"]
+    assert result.mean_speed[0] == pytest.approx((feet[-1] - feet[1499]) / (steps * 1e-3),
+                                                  rel=1e-12)
