@@ -46,7 +46,8 @@ def test_steady_force_amplitude_is_m_e_omega_squared(rotors):
         across = -fx * math.sin(u.direction) + fy * math.cos(u.direction)
         cos_a = np.cos(chunk["rotor1_angle"])
         np.testing.assert_allclose(chunk["rotor2_angle"], chunk["rotor1_angle"], rtol=1e-12)
-        np.testing.assert_allclose(along, u.amplitude(w) * cos_a, rtol=0, atol=1e-9 * u.amplitude(w))
+        np.testing.assert_allclose(along, u.amplitude(w) * cos_a, rtol=0,
+                                   atol=1e-9 * u.amplitude(w))
         assert np.abs(across).max() < 1e-9 * u.amplitude(w)
         assert np.abs(along).max() > 0.999 * u.amplitude(w)   # the samples reach the peak
 
@@ -60,7 +61,8 @@ def test_speed_step_response_has_the_configured_time_constant():
     t, speed = chunk["t"], chunk["rotor1_speed"]
     measured = -t / np.log1p(-speed / w)
     np.testing.assert_allclose(measured, tau, rtol=1e-9)
-    assert speed[int(round(tau / st.period)) - 1] == pytest.approx(w * (1 - math.exp(-1)), rel=1e-12)
+    at_tau = speed[int(round(tau / st.period)) - 1]
+    assert at_tau == pytest.approx(w * (1 - math.exp(-1)), rel=1e-12)
 
 
 def test_acceleration_limit_ramps_the_speed_then_the_exponential_takes_over():
@@ -125,8 +127,8 @@ def test_the_ideal_generator_is_the_default_and_carries_no_rotors():
 ])
 def test_bad_exciter_values_are_refused_in_one_line(entry, value, words):
     with pytest.raises(ConfigError, match=words) as info:
-        params_from_flat({"excitation.model": "unbalanced", entry: value} if entry != "excitation.model"
-                         else {entry: value})
+        unbalanced_model = {} if entry == "excitation.model" else {"excitation.model": "unbalanced"}
+        params_from_flat({**unbalanced_model, entry: value})
     assert "\n" not in str(info.value)
 
 

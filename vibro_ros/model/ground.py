@@ -91,7 +91,8 @@ def validate_ground(g: Ground) -> None:
     object.__setattr__(g, "incline", float(a))
     zones = g.zones
     if not isinstance(zones, tuple) or not all(isinstance(z, FrictionZone) for z in zones):
-        raise ConfigError(f"parameter 'ground.zones' must be a tuple of FrictionZone, got {zones!r}")
+        raise ConfigError(f"parameter 'ground.zones' must be a tuple of FrictionZone, got "
+                          f"{zones!r}")
     if len(zones) > MAX_ZONES:
         raise ConfigError(f"parameter 'ground.zones' holds {len(zones)} zones; at most {MAX_ZONES}")
     for i, z in enumerate(zones):
