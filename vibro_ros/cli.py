@@ -15,6 +15,7 @@ section of the repository's docs does it only when asked with ``--write``.
 from __future__ import annotations
 
 import argparse
+import errno
 import functools
 import json
 import math
@@ -52,6 +53,28 @@ def add_output(parser: argparse.ArgumentParser, what: str, default: str | None =
     parser.add_argument("-o", "--output", metavar="FILE", default=default, help=what, **kwargs)
     for name in old:
         parser.add_argument(name, dest="output", help=argparse.SUPPRESS)
+
+
+def add_write(parser: argparse.ArgumentParser, doc: str) -> None:
+    """``--write``: a doc writer regenerates its section of the repository's ``doc``."""
+    parser.add_argument("--write", action="store_true",
+                        help=f"regenerate the repository's {doc} (its section of it)")
+
+
+def checked_output(parser: argparse.ArgumentParser, args: argparse.Namespace,
+                   doc: Path | None = None) -> Path | None:
+    """The file the tool writes: ``doc`` with ``--write``, else ``-o FILE``, else None (it
+    prints); one that cannot be written is refused now, before any work (exit 2)."""
+    write = getattr(args, "write", False)
+    if write and args.output:
+        parser.error("give --write or --output, not both")
+    out = doc if write else Path(args.output) if args.output else None
+    if out is not None:
+        try:
+            check_writable(out, "--output")
+        except VibroError as exc:
+            fail(exc)
+    return out
 
 
 def progress(args: argparse.Namespace) -> Callable[[str], None]:
@@ -139,6 +162,14 @@ def check_writable(path: str | os.PathLike, option: str) -> None:
         raise ConfigError(f"{option} {str(path)!r}: the directory {str(parent)!r} does not exist")
     if p.exists() and not os.access(p, os.W_OK):
         raise ConfigError(f"{option} {str(path)!r} is not writable")
+    if p.is_fifo():   # opening it would wait for a reader for ever
+        try:
+            os.close(os.open(p, os.O_WRONLY | os.O_NONBLOCK))
+        except OSError as exc:
+            if exc.errno == errno.ENXIO:
+                raise ConfigError(f"{option} {str(path)!r} is a FIFO with no reader: start "
+                                  "the reader first") from None
+            raise ConfigError(f"{option} {str(path)!r}: {exc.strerror or exc}") from None
     if not p.exists() and not os.access(parent, os.W_OK | os.X_OK):
         raise ConfigError(f"{option} {str(path)!r}: the directory {str(parent)!r} is not writable")
 

@@ -24,7 +24,7 @@ from typing import Any, Mapping
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import (FORCE_LIMIT_WEIGHTS, MODEL_KEYS, Params, force_limit,
                                     params_from_flat)
-from vibro_ros.params_file import node_parameters
+from vibro_ros.params_file import listing, node_parameters
 from vibro_ros.sensors.params import DEFAULT_SENSORS, SENSOR_KEYS, SensorParams, sensors_from_flat
 
 NODE_NAME = "vibro_sim"
@@ -73,6 +73,9 @@ SETTING_INFO: dict[str, tuple[str, Range | None]] = {
                         Range(0.0, 86400.0, lower_inclusive=False)),
     "max_force": ("wrench commands with a larger planar force are rejected [N]",
                   Range(0.0, 1e9, lower_inclusive=False)),
+    "excitation_lease": ("a set of the excitation holds this long (sim time) unless renewed, "
+                         "then the generator goes off; 0 = no lease (ros/lease.py) [s]",
+                         Range(0.0, 86400.0)),
     "status_period": (f"wall seconds between one-line status logs; 0 = never, else >= "
                       f"{MIN_STATUS_PERIOD:g} [s]", Range(0.0, 86400.0)),
     "diagnostics_rate": ("diagnostics rate in wall time [Hz]", Range(0.01, 1000.0)),
@@ -128,6 +131,8 @@ class SimSettings:
     publish_clock: publish /clock so a stack can use_sim_time.
     command_timeout [s]: a wrench command older than this (sim time) is dropped.
     max_force [N]: wrench commands with a larger force magnitude are rejected.
+    excitation_lease [s]: an excitation set holds this long (sim time) unless renewed (0: no
+        lease; the speed controller holds one).
     status_period [s]: wall seconds between one-line status logs (0 = never).
     diagnostics_rate [Hz]: diagnostics publishing rate (wall time).
     record: path of an MCAP bag directory to record in-process ('' = off).
@@ -146,6 +151,7 @@ class SimSettings:
     publish_clock: bool = True
     command_timeout: float = 0.5
     max_force: float = 1000.0
+    excitation_lease: float = 0.0
     status_period: float = 5.0
     diagnostics_rate: float = 1.0
     record: str = ""
@@ -217,8 +223,9 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
     """Split flat parameter names into model parameters and node settings."""
     unknown = sorted(set(flat) - MODEL_KEYS - SETTINGS_KEYS - SENSOR_KEYS - ROS_STANDARD_KEYS)
     if unknown:
-        raise ConfigError(f"{source}: unknown parameter(s) {unknown}; model parameters are "
-                          f"{sorted(MODEL_KEYS)}, node settings {sorted(SETTINGS_KEYS)}, "
+        raise ConfigError(f"{source}: unknown parameter(s) [{listing(unknown)}]; model "
+                          f"parameters are {listing(sorted(MODEL_KEYS), len(MODEL_KEYS))}, node "
+                          f"settings {listing(sorted(SETTINGS_KEYS), len(SETTINGS_KEYS))}, "
                           "sensor parameters sensors.* (docs/ros_interface.md)")
     try:
         params = params_from_flat({k: v for k, v in flat.items() if k in MODEL_KEYS})
@@ -226,10 +233,6 @@ def scenario_from_flat(flat: Mapping[str, Any], source: str = "<dict>") -> Scena
         sensors = sensors_from_flat({k: v for k, v in flat.items() if k in SENSOR_KEYS})
     except (ConfigError, TypeError) as exc:
         raise ConfigError(f"{source}: {exc}") from exc
-    if sensors.stuck_rotor.duration > 0.0 and params.excitation.model == "unbalanced":
-        raise ConfigError(f"{source}: 'sensors.faults.stuck_rotor' jams the `force` model's "
-                          "generator only; with excitation.model 'unbalanced' it is not "
-                          "available yet (docs/model.md, Sensors)")
     limit = force_limit(params)
     if settings.max_force > limit:
         raise ConfigError(f"{source}: setting 'max_force' = {settings.max_force!r} N exceeds "
