@@ -150,6 +150,7 @@ class Recorder:
         self._malformed: dict[str, int] = {}   # recorded as they came; nothing derived
         self._wake = threading.Event()            # the caller -> the writer thread: work
         self._progress = threading.Condition()    # the writer thread -> a waiting caller
+        self._waiters = 0                         # callers waiting on it (under its lock)
         self._stop = False
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
@@ -380,10 +381,14 @@ class Recorder:
         if lagging or len(pending) >= self.max_pending:
             self._wake.set()
             with self._progress:
-                # woken by the writer after each batch and chunk end; the timeout only
+                # woken by the writer as it takes items and ends chunks; the timeout only
                 # re-reads the clock (the age limit may pass without anything written)
-                while self._error is None and self._behind():
-                    self._progress.wait(WAKE_PERIOD)
+                self._waiters += 1
+                try:
+                    while self._error is None and self._behind():
+                        self._progress.wait(WAKE_PERIOD)
+                finally:
+                    self._waiters -= 1
             self._check()
 
     def _behind(self) -> bool:
@@ -402,12 +407,13 @@ class Recorder:
             if self._unflushed is None:   # (before the pop: backlog() never misses it)
                 self._unflushed = getattr(item, "queued", None)
             pending.popleft()
+            if self._waiters:   # the queue is shorter: a waiting caller may go on
+                self._signal()
             kind = type(item)
             if kind is QueuedMessage:
                 batch.append(item)
                 continue
             if batch:
-                self._signal()   # the queue is shorter already: a waiting caller may go on
                 writer.write_many(m[:4] for m in batch)
                 batch = []
             if kind is QueuedInstant:
@@ -418,7 +424,6 @@ class Recorder:
                 self._end_chunk()
                 item.done.set()
         if batch:
-            self._signal()
             writer.write_many(m[:4] for m in batch)
 
     def _end_chunk(self) -> None:
