@@ -179,12 +179,17 @@ DDS_CASES = 300          # per topic over DDS: 4 topics, 1,200 payloads
 START_TIMEOUT = 60.0     # [s] wall
 
 
+def rclpy_node(name: str, context):
+    from rclpy.node import Node
+    return Node(name, context=context)
+
+
 def installed(name: str, module: str) -> list[str]:
     script = Path(sys.executable).parent / name
     return [str(script)] if script.is_file() else [sys.executable, "-m", module]
 
 
-def test_fuzz_over_dds_from_another_process(tmp_path, ros_env, small_map):
+def test_fuzz_over_dds_from_another_process(tmp_path, ros_env, small_map, ros_context):
     """The same kinds of payloads, published raw by another process on the sim's wrench, the
     controller's cmd_vel and odom, and two topics a recorder records: every executable runs
     on and stops cleanly on SIGINT (exit 0, no traceback)."""
@@ -205,6 +210,19 @@ def test_fuzz_over_dds_from_another_process(tmp_path, ros_env, small_map):
              "/fuzz/odom", "/wrench"], env=ros_env, text=True, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT)}
     try:
+        # the sim is up (its diagnostics come) before the hostile payloads go out
+        from rclpy.executors import SingleThreadedExecutor
+        from diagnostic_msgs.msg import DiagnosticArray
+        from vibro_ros.testing.lockstep import spin_until
+        probe = rclpy_node("fuzz_probe", ros_context)
+        seen = []
+        probe.create_subscription(DiagnosticArray, "/diagnostics", seen.append, 10)
+        executor = SingleThreadedExecutor(context=ros_context)
+        executor.add_node(probe)
+        assert spin_until(executor, lambda: any(
+            m.status[0].name.endswith("vibro_sim: simulation") for m in seen), START_TIMEOUT)
+        executor.remove_node(probe)
+        probe.destroy_node()
         fuzzer = subprocess.run(
             [sys.executable, str(FUZZER), "--seed", str(SEED), "--cases", str(DDS_CASES),
              "--wait", str(START_TIMEOUT), "/wrench=geometry_msgs/msg/WrenchStamped",

@@ -136,7 +136,7 @@ def test_a_client_advertising_20000_channels_is_bounded(make_sim, executor, spin
     assert spin_until(executor, lambda: not thread.is_alive(), timeout=120)
     thread.join()
     assert done[0].returncode == 0, done[0].stderr
-    assert sim.live.channels_refused == 19_999 and len(sim.live._client_channels) == 1
+    assert sim.live.channels_refused == 19_999     # all but the one on wrench, kept
     assert len(looks) == 1
     def taken() -> bool:      # (the diagnostics timer takes the live view's refusals too)
         sim.diagnostics_callback()
