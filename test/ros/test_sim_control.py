@@ -6,16 +6,20 @@ in test_entities.py, the fleet's in test_fleet_spawn.py."""
 
 from __future__ import annotations
 
+import re
+import signal
+
 import pytest
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+from simcheck import finish
 from std_srvs.srv import SetBool, Trigger
 
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros import convert
 from vibro_ros.config import MAX_STEPS
-from vibro_ros.ros.standard import simulation_interfaces
+from vibro_ros.ros.standard import SERVICE_QOS, simulation_interfaces
 
 
 def pause(call_service, probe, paused: bool) -> None:
@@ -211,3 +215,80 @@ def test_simulate_steps_gives_feedback_serves_others_and_cancels(make_sim, probe
         assert refused.result().result.result.result == si.msg.Result.RESULT_OPERATION_FAILED
     finally:
         client.destroy()
+
+
+def test_a_stop_signal_ends_the_sim_in_the_middle_of_a_long_step(sim_process, probe, executor,
+                                                                 spin_until, wait_matched,
+                                                                 call_service):
+    # ~/step of the most periods a request may ask for (1000 s of sim time) takes many
+    # seconds; the node serves while it steps, so the first SIGINT ends it at once, mid-step.
+    proc = sim_process("--ros-args", "-p", "status_period:=0.0",
+                       "-p", f"step_periods:={MAX_STEPS}")
+    sub = probe.listen("/clock", Clock)
+    assert wait_matched(executor, sub, timeout=60.0)
+    pauser = probe.create_client(SetBool, "/vibro_sim/pause")
+    assert spin_until(executor, pauser.service_is_ready, timeout=60.0)
+    for _ in range(3):   # a response can be lost while a fresh process's discovery completes
+        paused = pauser.call_async(SetBool.Request(data=True))
+        if spin_until(executor, paused.done, timeout=20.0):
+            break
+    assert paused.done() and paused.result().success
+    client = probe.create_client(Trigger, "/vibro_sim/step")
+    assert spin_until(executor, client.service_is_ready)
+    client.call_async(Trigger.Request())
+    clock = probe.received["/clock"]
+    paused_at = convert.stamp_to_ns(clock[-1].clock)
+    assert spin_until(executor, lambda: convert.stamp_to_ns(clock[-1].clock) > paused_at + 10**9,
+                      timeout=60.0)                          # stepping: time moves on
+    rc, out = finish(proc, signal.SIGINT)
+    assert rc == 0 and "Traceback" not in out, out
+    stopped = float(re.search(r"stopped at sim time ([0-9.]+) s", out).group(1))
+    assert stopped < MAX_STEPS / 1000.0                      # it did not finish the step first
+
+
+@pytest.mark.parametrize("clients, calls", [(1, 100), (4, 500)])
+def test_a_burst_of_service_calls_is_answered_in_full(make_sim, probe, executor, spin_until,
+                                                      clients, calls):
+    si = interfaces()
+    make_sim()
+    made = [probe.create_client(si.srv.GetSimulationState, "/vibro_sim/get_simulation_state",
+                                qos_profile=SERVICE_QOS) for _ in range(clients)]
+    try:
+        for client in made:
+            assert spin_until(executor, client.service_is_ready)
+        futures = [client.call_async(si.srv.GetSimulationState.Request())
+                   for client in made for _ in range(calls)]
+        assert spin_until(executor, lambda: all(f.done() for f in futures), timeout=60.0), \
+            f"{sum(f.done() for f in futures)} of {len(futures)} answered"
+        assert {f.result().state.state for f in futures} == {
+            si.msg.SimulationState.STATE_PLAYING}
+    finally:
+        for client in made:
+            probe.destroy_client(client)
+
+
+def test_a_long_step_simulation_leaves_services_and_parameters_answered(make_sim, probe, executor,
+                                                                      spin_until, call_service):
+    si = interfaces()
+    from rcl_interfaces.srv import GetParameters
+    sim = make_sim()
+    pause(call_service, probe, True)
+    steps = 200_000
+    client = probe.create_client(si.srv.StepSimulation, "/vibro_sim/step_simulation")
+    try:
+        assert spin_until(executor, client.service_is_ready)
+        stepping = client.call_async(si.srv.StepSimulation.Request(steps=steps))
+        assert spin_until(executor, lambda: sim.stats.steps > 0)
+        state = call_service(probe, si.srv.GetSimulationState, "/vibro_sim/get_simulation_state",
+                             si.srv.GetSimulationState.Request())
+        params = call_service(probe, GetParameters, "/vibro_sim/get_parameters",
+                              GetParameters.Request(names=["step_periods"]))
+        # Both answered while the step was still on its way.
+        assert not stepping.done() and sim.stats.steps < steps
+        assert state.state.state == si.msg.SimulationState.STATE_PAUSED
+        assert params.values[0].integer_value == 1
+        assert spin_until(executor, stepping.done, timeout=120.0)
+        assert stepping.result().result.result == si.msg.Result.RESULT_OK
+        assert sim.stats.steps == steps and sim.paused
+    finally:
+        probe.destroy_client(client)

@@ -40,7 +40,8 @@ class SimControl:
         self.world = SimWorld(node)
         self.in_fleet = in_fleet
         self.turns = stepjob.Turns(node)
-        node.create_service(Trigger, "~/step", self.step_callback, qos_profile=SERVICE_QOS)
+        node.create_service(Trigger, "~/step", self.step_callback, qos_profile=SERVICE_QOS,
+                            callback_group=self.turns.group)
         period = max(1.0 / node.settings.publish_rate, PAUSED_CLOCK_PERIOD)
         node.create_timer(period, self.paused_clock_callback,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))

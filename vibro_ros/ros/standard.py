@@ -76,9 +76,13 @@ class StandardServices:
                          ("delete_entity", srv.DeleteEntity, self.delete_entity),
                          ("get_spawnables", srv.GetSpawnables, self.get_spawnables)]
         for name, srv_type, callback in services:
-            node.create_service(srv_type, f"~/{name}", callback, qos_profile=SERVICE_QOS)
+            # (stepping suspends its callback: see stepjob.Turns for its callback group)
+            group = self.turns.group if callback == self.step_simulation else None
+            node.create_service(srv_type, f"~/{name}", callback, qos_profile=SERVICE_QOS,
+                                callback_group=group)
         self.action = ActionServer(node, action.SimulateSteps, "~/simulate_steps",
-                                   self.simulate_steps, goal_callback=lambda goal: GoalResponse.ACCEPT,
+                                   self.simulate_steps, callback_group=self.turns.group,
+                                   goal_callback=lambda goal: GoalResponse.ACCEPT,
                                    cancel_callback=lambda goal: CancelResponse.ACCEPT)
 
     def _result(self, response, code: int, message: str = ""):

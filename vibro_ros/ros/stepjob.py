@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -27,11 +28,17 @@ FEEDBACK_PERIOD = 0.1      # [s] wall between two feedbacks of a long SimulateSt
 class Turns:
     """``await turns.next()`` in a coroutine callback lets the executor serve everything that
     is ready, then resumes it: a guard condition wakes the executor's wait, and its callback
-    completes the future awaited."""
+    completes the future awaited.
+
+    A stepping callback must be in ``turns.group`` (reentrant, as the guard's): rclpy runs no
+    other callback of a mutually exclusive group (the node's default) while one of its
+    callbacks is suspended, so a stepping service in the default group would hold back the
+    parameter services, the other services and the guard that resumes it."""
 
     def __init__(self, node: Node) -> None:
         self._waiting: list[Future] = []
-        self._guard = node.create_guard_condition(self._release)
+        self.group = ReentrantCallbackGroup()
+        self._guard = node.create_guard_condition(self._release, callback_group=self.group)
 
     def _release(self) -> None:
         waiting, self._waiting = self._waiting, []
