@@ -31,6 +31,9 @@ from vibro_ros.model.exciter import EXCITER_MODELS, UNBALANCED_RANGES
 from vibro_ros.model.ground import MAX_INCLINE, MAX_ZONES
 from vibro_ros.model.params import (EXCITATION_FIELDS, EXCITATION_RANGES, EXCITATION_UNITS,
                                     SCALAR_RANGES, params_to_flat)
+from vibro_ros.sensors.params import RUNTIME_KEYS as SENSOR_RUNTIME_KEYS
+from vibro_ros.sensors.params import SPECS as SENSOR_SPECS
+from vibro_ros.sensors.params import sensors_to_flat
 
 # Node settings that may change while the sim runs (the others fix rates, topics or files).
 RUNTIME_SETTINGS = frozenset({"real_time_factor", "command_timeout", "max_force", "status_period",
@@ -70,7 +73,7 @@ def default_scenario_path() -> Path:
 
 def is_runtime(name: str) -> bool:
     """Whether parameter ``name`` may change while the node runs."""
-    return name.startswith("excitation.") or name in RUNTIME_SETTINGS
+    return name.startswith("excitation.") or name in RUNTIME_SETTINGS or name in SENSOR_RUNTIME_KEYS
 
 
 def _descriptor(name: str, description: str, allowed: Range | None = None) -> ParameterDescriptor:
@@ -125,6 +128,10 @@ def parameter_ranges() -> dict[str, tuple[str, Range | None]]:
                            f"{MAX_ZONES}", None)
     out["allow_unstable"] = ("run even if the rest state is not stable (explicit override)", None)
     out.update(SETTING_INFO)
+    for name, spec in SENSOR_SPECS.items():   # the robot's sensors (vibro_ros.sensors.params)
+        out[name] = (spec.what, Range(spec.lower, spec.upper, spec.inclusive,
+                                      integer=type(spec.default) is int)
+                     if spec.bounded else None)
     return out
 
 
@@ -138,6 +145,7 @@ def scenario_defaults(scenario: Scenario) -> dict[str, Any]:
     """Flat name -> value of a scenario (model parameters and node settings)."""
     flat = params_to_flat(scenario.params)
     flat.update(dataclasses.asdict(scenario.settings))
+    flat.update(sensors_to_flat(scenario.sensors))
     return flat
 
 
