@@ -292,3 +292,58 @@ def test_a_long_step_simulation_leaves_services_and_parameters_answered(make_sim
         assert sim.stats.steps == steps and sim.paused
     finally:
         probe.destroy_client(client)
+
+
+def test_stepping_under_the_events_executor(ros_context):
+    # rclpy's EventsExecutor runs no coroutine service callbacks (a ~/step crashed it with
+    # TypeError): with control.synchronous() (main's --executor events) the stepping services
+    # work to their end, and the SimulateSteps action still steps a slice at a time.
+    si = interfaces()
+    import time
+    from action_msgs.msg import GoalStatus
+    from rclpy.action import ActionClient
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from simcheck import sim_overrides
+    from vibro_ros.ros.sim_node import VibroSim
+    sim = VibroSim(context=ros_context, run_timer=False,
+                   parameter_overrides=sim_overrides(status_period=0.0, step_periods=2000))
+    sim.control.synchronous()
+    client_node = Node("events_client", context=ros_context)
+    executor = EventsExecutor(context=ros_context)
+    for node in (sim, client_node):
+        executor.add_node(node)
+
+    def spin(predicate, timeout=30.0) -> bool:
+        deadline = time.monotonic() + timeout
+        while not predicate() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    try:
+        sim.pause_callback(SetBool.Request(data=True), SetBool.Response())
+        step = client_node.create_client(Trigger, "/vibro_sim/step")
+        assert spin(step.service_is_ready)
+        done = step.call_async(Trigger.Request())
+        assert spin(done.done) and done.result().success and sim.stats.steps == 2000
+        stepping = client_node.create_client(si.srv.StepSimulation, "/vibro_sim/step_simulation")
+        assert spin(stepping.service_is_ready)
+        done = stepping.call_async(si.srv.StepSimulation.Request(steps=500))
+        assert spin(done.done) and done.result().result.result == si.msg.Result.RESULT_OK
+        assert sim.stats.steps == 2500
+        action = ActionClient(client_node, si.action.SimulateSteps, "/vibro_sim/simulate_steps")
+        assert spin(action.server_is_ready)
+        feedback = []
+        goal = action.send_goal_async(si.action.SimulateSteps.Goal(steps=MAX_STEPS),
+                                      feedback_callback=lambda m: feedback.append(m))
+        assert spin(goal.done) and spin(lambda: feedback)
+        cancel = goal.result().cancel_goal_async()
+        assert spin(cancel.done)
+        result = goal.result().get_result_async()
+        assert spin(result.done) and result.result().status == GoalStatus.STATUS_CANCELED
+        assert 2500 < sim.stats.steps < 2500 + MAX_STEPS
+    finally:
+        executor.shutdown()
+        sim.close()
+        sim.destroy_node()
+        client_node.destroy_node()

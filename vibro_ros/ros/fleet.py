@@ -89,6 +89,7 @@ class Fleet(Node):
         self._clock_pub = (self.create_publisher(ClockMsg, "/clock", QOS)
                            if publish_clock else None)
         self._pacer = None
+        self.standard = None                 # the standard services (fleet_world.serve)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if run_timer:
             if self.real_time_factor > 0.0:
@@ -100,6 +101,11 @@ class Fleet(Node):
             self.create_timer(period, self.tick_callback, clock=steady)
         self.create_timer(max(1.0 / self.publish_rate, PAUSED_CLOCK_PERIOD),
                           self.paused_clock_callback, clock=steady)
+
+    def destroy_node(self) -> None:
+        if self.standard is not None:
+            self.standard.close()   # its action server (rclpy's destroy_node leaves waitables)
+        super().destroy_node()
 
     # ------------------------------------------------------------------ robots
     def add(self, name: str, robot: VibroSim, spawned_from: str = "") -> None:

@@ -250,4 +250,5 @@ def serve(fleet: Fleet, on_quit=None) -> StandardServices | None:
     interfaces = simulation_interfaces()
     if interfaces is None:
         return None
-    return StandardServices(fleet, FleetWorld(fleet), interfaces, on_quit=on_quit)
+    fleet.standard = StandardServices(fleet, FleetWorld(fleet), interfaces, on_quit=on_quit)
+    return fleet.standard

@@ -40,14 +40,28 @@ class SimControl:
         self.world = SimWorld(node)
         self.in_fleet = in_fleet
         self.turns = stepjob.Turns(node)
-        node.create_service(Trigger, "~/step", self.step_callback, qos_profile=SERVICE_QOS,
-                            callback_group=self.turns.group)
+        self._step_service = node.create_service(Trigger, "~/step", self.step_callback,
+                                                 qos_profile=SERVICE_QOS,
+                                                 callback_group=self.turns.group)
         period = max(1.0 / node.settings.publish_rate, PAUSED_CLOCK_PERIOD)
         node.create_timer(period, self.paused_clock_callback,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.interfaces = None if in_fleet else simulation_interfaces()
         self.standard = (StandardServices(node, self.world, self.interfaces)
                          if self.interfaces is not None else None)
+
+    def synchronous(self) -> None:
+        """Stepping requests work to their end before the node serves anything else (rclpy's
+        EventsExecutor runs no coroutine service callbacks; the SimulateSteps action still
+        steps a slice at a time)."""
+        stepjob.synchronous(self._step_service, self.step_callback)
+        if self.standard is not None:
+            stepjob.synchronous(self.standard.step_service, self.standard.step_simulation)
+
+    def close(self) -> None:
+        """Destroy what the node's destroy_node leaves (the action server)."""
+        if self.standard is not None:
+            self.standard.close()
 
     def on_quit(self, callback) -> None:
         """Let STATE_QUITTING end the process through ``callback`` (the process's stop)."""
@@ -71,12 +85,12 @@ class SimControl:
             self.world.step(periods, None)
         return refused
 
-    async def step_callback(self, request: Trigger.Request,
-                            response: Trigger.Response) -> Trigger.Response:
+    async def step_callback(self, request: Trigger.Request, response: Trigger.Response,
+                            turns=None) -> Trigger.Response:
         periods = self.node.settings.step_periods
         refused = self.refusal(periods)
         if not refused:
-            stepped = await stepjob.step(self.world, periods, self.turns)
+            stepped = await stepjob.step(self.world, periods, turns or self.turns)
             refused = stepped.stopped
         response.success = not refused
         response.message = refused or (f"stepped {periods} physics period(s) to sim time "

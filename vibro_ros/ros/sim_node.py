@@ -179,6 +179,10 @@ class VibroSim(ParameterSets, Node):
         if self._tick_timer is not None:
             self._tick_timer.cancel()  # nothing left to step (at factor 0 it would spin)
 
+    def destroy_node(self) -> None:
+        self.control.close()   # its action server (rclpy's destroy_node leaves waitables)
+        super().destroy_node()
+
     def close(self) -> None:
         """Finish the recording (if any) and log a summary. Safe to call twice."""
         if self._closed:
@@ -395,6 +399,8 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
                 node.control.on_quit(process.request_stop)
+                if args.executor == "events":
+                    node.control.synchronous()
                 executor = EXECUTORS[args.executor]()
                 executor.add_node(node)
                 done = node.stop_after(args.duration) if args.duration is not None else None

@@ -78,12 +78,21 @@ class StandardServices:
         for name, srv_type, callback in services:
             # (stepping suspends its callback: see stepjob.Turns for its callback group)
             group = self.turns.group if callback == self.step_simulation else None
-            node.create_service(srv_type, f"~/{name}", callback, qos_profile=SERVICE_QOS,
-                                callback_group=group)
+            service = node.create_service(srv_type, f"~/{name}", callback,
+                                          qos_profile=SERVICE_QOS, callback_group=group)
+            if callback == self.step_simulation:
+                self.step_service = service
         self.action = ActionServer(node, action.SimulateSteps, "~/simulate_steps",
                                    self.simulate_steps, callback_group=self.turns.group,
                                    goal_callback=lambda goal: GoalResponse.ACCEPT,
                                    cancel_callback=lambda goal: CancelResponse.ACCEPT)
+
+    def close(self) -> None:
+        """Destroy the action server: rclpy's Node.destroy_node leaves waitables, and the node
+        would stay in the graph (safe to call twice)."""
+        if self.action is not None:
+            self.action.destroy()
+            self.action = None
 
     def _result(self, response, code: int, message: str = ""):
         response.result.result = code
@@ -163,11 +172,11 @@ class StandardServices:
             return result.RESULT_FEATURE_UNSUPPORTED, refusal
         return result.RESULT_OK, ""
 
-    async def step_simulation(self, request, response):
+    async def step_simulation(self, request, response, turns=None):
         code, refusal = self._step_refusal(int(request.steps))
         if refusal:
             return self._result(response, code, refusal)
-        stepped = await stepjob.step(self.world, int(request.steps), self.turns)
+        stepped = await stepjob.step(self.world, int(request.steps), turns or self.turns)
         if stepped.stopped:
             return self._result(response, self.msg.Result.RESULT_OPERATION_FAILED, stepped.stopped)
         return self._result(response, self.msg.Result.RESULT_OK)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -27,20 +28,24 @@ FEEDBACK_PERIOD = 0.1      # [s] wall between two feedbacks of a long SimulateSt
 
 class Turns:
     """``await turns.next()`` in a coroutine callback lets the executor serve everything that
-    is ready, then resumes it: a guard condition wakes the executor's wait, and its callback
-    completes the future awaited.
+    is ready, then resumes it: a zero-period timer (off until a turn is asked for; timers work
+    with every rclpy executor, guard conditions not with the EventsExecutor) completes the
+    future awaited.
 
-    A stepping callback must be in ``turns.group`` (reentrant, as the guard's): rclpy runs no
+    A stepping callback must be in ``turns.group`` (reentrant, as the timer's): rclpy runs no
     other callback of a mutually exclusive group (the node's default) while one of its
     callbacks is suspended, so a stepping service in the default group would hold back the
-    parameter services, the other services and the guard that resumes it."""
+    parameter services, the other services and the timer that resumes it."""
 
     def __init__(self, node: Node) -> None:
         self._waiting: list[Future] = []
         self.group = ReentrantCallbackGroup()
-        self._guard = node.create_guard_condition(self._release, callback_group=self.group)
+        self._timer = node.create_timer(0.0, self._release, callback_group=self.group,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._timer.cancel()
 
     def _release(self) -> None:
+        self._timer.cancel()
         waiting, self._waiting = self._waiting, []
         for future in waiting:
             future.set_result(None)
@@ -48,8 +53,36 @@ class Turns:
     def next(self) -> Future:
         future = Future()
         self._waiting.append(future)
-        self._guard.trigger()
+        self._timer.reset()
         return future
+
+
+class Now:
+    """Turns that never give the executor a turn (``next()`` is done at once): a stepping
+    coroutine run with them works to its end in one go (:func:`run_to_end`)."""
+
+    group = None
+
+    def next(self) -> Future:
+        future = Future()
+        future.set_result(None)
+        return future
+
+
+def run_to_end(coroutine):
+    """The result of ``coroutine``, which must not suspend (it awaits only ``Now`` turns)."""
+    try:
+        coroutine.send(None)
+    except StopIteration as stop:
+        return stop.value
+    coroutine.close()
+    raise RuntimeError("a stepping coroutine run to its end was suspended")
+
+
+def synchronous(service, method) -> None:
+    """Let ``service`` call ``method(request, response, Now())`` and work to its end: for
+    rclpy's EventsExecutor, which runs no coroutine service callbacks."""
+    service.callback = lambda request, response: run_to_end(method(request, response, Now()))
 
 
 @dataclass(frozen=True)

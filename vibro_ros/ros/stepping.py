@@ -123,6 +123,8 @@ class Stepping:
             index += 1
         self.publish_index = index
         self.next_publish = self.publish_step(index)
+        if self.sensors is not None:       # their samples, too, start from there
+            self.sensors.suite.start_at(steps)
 
     # ------------------------------------------------------------------ place
     def placed(self, state: State) -> State:

@@ -110,6 +110,18 @@ class SensorSuite:
         steps += [s for w in (self._dropout, self._spike, self._jam) for s in w if s > self._now]
         return min(steps) if steps else math.inf
 
+    def start_at(self, step: int) -> None:
+        """Begin at step count ``step`` instead of 0 (a robot spawned into a running fleet
+        takes the fleet's time): each sensor's first sample is its first one after ``step``,
+        and the fault windows are armed from there."""
+        for name in self.devices:
+            k = max(1, math.floor(step * self._rates[name] / self.rate))
+            while self._sample_step(name, k) <= step:
+                k += 1
+            self._index[name], self._next[name] = k, self._sample_step(name, k)
+            self._last_due[name] = step
+        self.set_faults(self.params, step)
+
     def set_faults(self, sensors: SensorParams, now: int, kinds=FAULT_KINDS) -> None:
         """Take the fault windows of ``kinds`` from ``sensors`` (set at step ``now``: a start
         < 0 means now); the other faults' windows stay as they were armed."""
