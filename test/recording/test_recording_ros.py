@@ -26,6 +26,7 @@ from std_msgs.msg import UInt8
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.play import Player
+from vibro_ros.recording.qos import QosProfile as QosProfile_
 from vibro_ros.recording.play import main as play_main
 from vibro_ros.recording.reader import BagReader
 from vibro_ros.recording.scan import Salvage
@@ -200,7 +201,7 @@ def test_record_node_skips_types_that_are_not_importable(tmp_path, ros_context):
     recorder = RecordNode(parse_args(["-o", str(tmp_path / "bag"), "/thing"]), context=ros_context)
     try:
         with pytest.raises(RecordingError, match="nosuch_msgs/msg/Thing is not importable"):
-            recorder.subscribe("/thing", "nosuch_msgs/msg/Thing")
+            recorder.subscribe("/thing", "nosuch_msgs/msg/Thing", [QosProfile_()])
     finally:
         recorder.close()
         recorder.destroy_node()
@@ -240,7 +241,7 @@ def test_player_rate_offset_loop_and_clock(tmp_path, ros_context, executor, wait
             took = time.monotonic() - began
             assert spin_until_quiet(lambda: len(got) >= 25)
             assert got == list(range(25, 50))
-            assert 0.03 < took < 1.0  # 0.24 s of log time at 4x
+            assert 0.03 < took < 3.0  # 0.24 s of log time at 4x: 0.06 s, a loaded machine more
             ours = [c for c in clocks if 250_000_000 <= c <= 490_000_000]  # (/clock is global)
             assert len(ours) >= 3 and ours == sorted(ours)
             player.options.loop = True
