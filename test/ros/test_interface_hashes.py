@@ -3,7 +3,7 @@ scripts/bootstrap.sh) against the real package (a sourced ROS 2 Jazzy, or the ro
 overlay): every type hash the build generated (each message, service, its request, response and
 event, the action and its parts, and every type they refer to) is the real one, and every
 definition has the real constants and defaults (which the hashes do not cover). Marked
-``upstream``: in CI (CI=true) it must find both."""
+``upstream``: where VIBRO_REQUIRE_ROS=1 (CI's overlay run) it must find both."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 
 import pytest
-from upstream import in_ci, missing, own_build_prefix
+from upstream import missing, own_build_prefix, required
 
 
 pytestmark = pytest.mark.upstream
@@ -39,8 +39,8 @@ def own_share() -> Path:
     if not share.is_dir():
         text = (f"the venv has no own simulation_interfaces build ({share}): scripts/bootstrap.sh "
                 "builds none where one was installed when it ran")
-        if in_ci():
-            pytest.fail(f"CI=true: {text}")
+        if required():
+            pytest.fail(f"VIBRO_REQUIRE_ROS=1: {text}")
         pytest.skip(text)
     return share
 

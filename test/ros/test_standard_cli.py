@@ -1,7 +1,8 @@
 """The standard simulation services as a ROS user drives them: ``ros2 service call`` and
 ``ros2 action send_goal`` (the real ros2cli and simulation_interfaces: a sourced ROS 2 Jazzy or
 the ros-upstream overlay) against the installed ``vibro-sim`` and ``vibro-fleet`` processes.
-Marked ``upstream``: they skip without those packages, and fail in CI (CI=true)."""
+Marked ``upstream``: they skip without those packages, and fail where VIBRO_REQUIRE_ROS=1
+(CI's overlay run)."""
 
 from __future__ import annotations
 

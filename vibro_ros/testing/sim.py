@@ -86,6 +86,8 @@ class SimHarness(SimView):
         self.node = VibroSim(context=context, namespace=namespace, run_timer=False,
                              scenario=as_scenario(scenario),
                              parameter_overrides=sim_parameters(params, bag))
+        if executor == "events":
+            self.node.control.synchronous()   # the EventsExecutor runs no coroutine services
         self._own(self.node)
         self.lockstep = Lockstep(self.executor, wall_timeout)
         settings = self.node.settings
