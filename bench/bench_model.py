@@ -123,7 +123,8 @@ def start_times() -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         shutil.copytree(ROOT / "vibro_ros", Path(tmp) / "vibro_ros",
                         ignore=shutil.ignore_patterns("__pycache__"))
-        for name, env in (("cold", {}), ("warm", {}), ("interpreted", {"NUMBA_DISABLE_JIT": "1"})):
+        cache = {"NUMBA_CACHE_DIR": str(Path(tmp) / "cache")}   # not the user's shared cache
+        for name, env in (("cold", cache), ("warm", cache), ("interpreted", {"NUMBA_DISABLE_JIT": "1"})):
             done = subprocess.run([sys.executable, "-c", START_SCRIPT, tmp], capture_output=True,
                                   text=True, check=True, env={**os.environ, **env}, cwd=tmp)
             out[name] = float(done.stdout.split()[-1])
@@ -269,9 +270,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{CHUNK_TARGET:,.0f}: {verdict(chunk1k >= CHUNK_TARGET)} |",
         f"| the bare kernel (one BatchStepper lane, nothing recorded) | {bare:,.0f} periods/s | |",
         *([] if against is None else [
-            f"| the bare kernel per period against `{against['rev']}` (each tree in a fresh "
-            f"interpreter, alternately, {against['rounds']} rounds, best of {against['runs']} x "
-            f"{against['periods']:,} periods each; median of the paired ratios, their range) | "
+            f"| the bare kernel's CPU time per period against `{against['rev']}` (each tree in a "
+            f"fresh interpreter, alternately, {against['rounds']} rounds, best of "
+            f"{against['runs']} x {against['periods']:,} periods each; median of the paired "
+            f"ratios, their range) | "
             f"{statistics.median(against['here']):.0f} ns vs "
             f"{statistics.median(against['there']):.0f} ns: ratio {against['ratio']:.3f} "
             f"({against['low']:.3f} to {against['high']:.3f}) | <= 1.10: "

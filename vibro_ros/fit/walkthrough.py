@@ -10,7 +10,7 @@ written as a bag with the sim's topics and measurement noise on the odometry. Th
    compared with the robot (average speed, velocity error);
 3. the noise-free twin log is fitted too: its residual is the engines' remaining misfit.
 
-``--write-docs`` writes the ``fit_walkthrough`` section of docs/fitting.md and its figures
+``--write`` writes the ``fit_walkthrough`` section of docs/fitting.md and its figures
 (docs/img/fit_walkthrough.png, docs/img/fit_sim_vs_robot.png). Needs ``mujoco`` (a dev extra)
 and the ROS Python packages (the bag is written with the project's recorder).
 """
@@ -18,6 +18,7 @@ and the ROS Python packages (the bag is written with the project's recorder).
 from __future__ import annotations
 
 import argparse
+import math
 import io
 import json
 import shutil
@@ -75,10 +76,36 @@ def robot_log(noise: bool, seed: int = 3):
     return noisy(log, Noise(), seed) if noise else log
 
 
+RESTARTS = (3.0, 3.05, 3.1, 5.0)   # [s] restart instants of restart_errors()
+
+
+def restart_errors(params: Params = Params()) -> list[tuple[float, float, float]]:
+    """Why the fit does not restart windows from the measured state: the default scenario run
+    10 s from rest, and at each RESTARTS instant a second run started from the body's true
+    position offset and velocity with the feet at rest under it (what odometry or a tracked
+    pose and an IMU can tell), the generator's phase carried on. Returns (t0 [s], largest
+    |vx| difference 2-4 s after the restart [m/s], the gait's vx amplitude [m/s])."""
+    from vibro_ros.model import Stepper
+    ref = Stepper(params).advance(10000)
+    out = []
+    for t0 in RESTARTS:
+        i = int(round(t0 * 1e3)) - 1
+        ex = params.excitation
+        wrap = lambda a: math.remainder(a, 2 * math.pi)   # noqa: E731 (the phase range is bounded)
+        q = params.with_excitation(x_phase=wrap(ex.x.phase + ex.x.omega * t0),
+                                   y_phase=wrap(ex.y.phase + ex.y.omega * t0))
+        st = Stepper(q)
+        st.reset(x=0.0, y=float(ref["y"][i]), vx=float(ref["vx"][i]), vy=float(ref["vy"][i]))
+        c = st.advance(4000)
+        err = np.abs(c["vx"][2000:] - ref["vx"][i + 2001:i + 4001])
+        out.append((t0, float(err.max()), float(0.5 * np.ptp(ref["vx"][i + 2001:i + 4001]))))
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m vibro_ros.fit.walkthrough", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--write-docs", action="store_true", help="update docs/fitting.md and its figures")
+    parser.add_argument("--write", action="store_true", help="update docs/fitting.md and its figures")
     args = parser.parse_args(argv)
     from vibro_ros.fit.bagwrite import write_bag
     from vibro_ros.fit.cli import main as vibro_fit
@@ -92,17 +119,18 @@ def main(argv=None) -> int:
         write_bag(log, tmp / "prototype", rest_height=h)
         out = tmp / "fitted.yaml"
         command = ["vibro-fit", "runs/prototype", "--config", "config/default.yaml", "--fit", FREE,
-                   "--out", "fitted.yaml"]
+                   "--output", "fitted.yaml"]
         text = io.StringIO()
         t0 = time.monotonic()
         with redirect_stdout(text), redirect_stderr(io.StringIO()):
             code = vibro_fit([str(tmp / "prototype"), "--config", str(config), "--fit", FREE,
-                              "--out", str(out), "--quiet"])
+                              "--output", str(out), "--quiet"])
         fit_wall = time.monotonic() - t0
+        printed = text.getvalue().replace(str(tmp / "prototype"), "runs/prototype")
         report = json.loads((tmp / "fitted.json").read_text())
         from vibro_ros.config import load_scenario
         fitted = load_scenario(out).params if out.exists() else None
-        if args.write_docs:
+        if args.write:
             shutil.copy(tmp / "fitted.png", ROOT / "docs" / "img" / "fit_walkthrough.png")
     # The sim with the default and with the fitted scenario, against the robot (no noise).
     clean = robot_log(noise=False)
@@ -120,13 +148,18 @@ def main(argv=None) -> int:
     exact = fit(replace(clean, source="the prototype (MuJoCo twin), no noise"), base, parse_free(FREE, base),
                 FitOptions())
     figure = ROOT / "docs" / "img" / "fit_sim_vs_robot.png"
-    if args.write_docs:
+    if args.write:
         _plot(clean, runs, figure)
-    lines = _section(command, code, text.getvalue(), report, rows, exact, clean, fit_wall,
+    lines = _section(command, code, printed, report, rows, exact, clean, fit_wall,
                      time.monotonic() - start)
+    lines += ["", "**Restarts** (why the fit runs from rest, docs above): the default scenario "
+              "restarted from the body's true offset and velocity with the feet at rest under it, "
+              "the largest |vx| difference from the uninterrupted run 2 to 4 s after the restart: "
+              + "; ".join(f"at {t0:g} s: {e:.3f} m/s (vx amplitude {a:.3f} m/s)"
+                          for t0, e, a in restart_errors()) + "."]
     body = "\n".join(lines)
     print(body)
-    if args.write_docs:
+    if args.write:
         from vibro_ros.reporting import write_section
         write_section(ROOT / "docs" / "fitting.md", "fit_walkthrough", body,
                       title="# Fitting the model to a recorded run")
@@ -135,7 +168,7 @@ def main(argv=None) -> int:
 
 def _section(command, code, text, report, rows, exact, clean, fit_wall, wall) -> list[str]:
     robot_speed = clean.x[-1] / clean.t[-1]
-    lines = [f"Generated by `python -m vibro_ros.fit.walkthrough --write-docs` ({wall:.0f} s wall on the "
+    lines = [f"Generated by `python -m vibro_ros.fit.walkthrough --write` ({wall:.0f} s wall on the "
              "shared 2-core machine).", "",
              "**1. The recording.** The prototype's 20 s run (its legs and friction: "
              + ", ".join(f"{k} = {v:g}" for k, v in PROTOTYPE.items())

@@ -20,6 +20,7 @@ deleting them. A fleet holds at most MAX_ROBOTS robots.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 
@@ -238,6 +239,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
     if not 1 <= args.robots <= MAX_ROBOTS:
         parser.error(f"--robots must be 1..{MAX_ROBOTS}, got {args.robots}")
+    reason = prefix_error(args.prefix, args.robots)
+    if reason:
+        parser.error(reason)
     overrides = []
     if args.real_time_factor is not None:
         overrides.append(Parameter("real_time_factor", value=float(args.real_time_factor)))
@@ -263,6 +267,23 @@ def main(argv: list[str] | None = None) -> int:
     # the robots to finish are the fleet's at the end (spawned ones in, deleted ones out)
     return run_process("fleet", argv, build, until=until,
                        close=lambda nodes: close_all(nodes[-1] if nodes else None, []))
+
+
+PREFIX_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+MAX_PREFIX = 100           # [characters] (a namespace token stays far below rcl's limits)
+
+
+def prefix_error(prefix: str, robots: int) -> str:
+    """Why ``--prefix`` cannot name the robots' namespaces /<prefix>1 .. ('' = it can): a ROS
+    name token, a letter or '_' then letters, digits or '_' ('robot-', '', '1robot' and '/abs'
+    are not), at most MAX_PREFIX characters."""
+    shown = prefix if len(prefix) <= 40 else prefix[:40] + "..."
+    if len(prefix) > MAX_PREFIX:
+        return f"--prefix is {len(prefix)} characters long, at most {MAX_PREFIX}"
+    if not PREFIX_PATTERN.match(prefix):
+        return (f"--prefix {shown!r} cannot start a namespace (/{shown}1 ... /{shown}{robots}): "
+                "use a letter or '_' followed by letters, digits or '_'")
+    return ""
 
 
 def close_all(fleet: Fleet | None, robots: list[VibroSim]) -> None:
