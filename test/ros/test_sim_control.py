@@ -19,7 +19,7 @@ from std_srvs.srv import SetBool, Trigger
 from vibro_ros.model.stepper import Stepper
 from vibro_ros.ros import convert
 from vibro_ros.config import MAX_STEPS
-from vibro_ros.ros.standard import SERVICE_QOS, simulation_interfaces
+from vibro_ros.ros.standard import simulation_interfaces
 
 
 def pause(call_service, probe, paused: bool) -> None:
@@ -251,8 +251,10 @@ def test_a_burst_of_service_calls_is_answered_in_full(make_sim, probe, executor,
                                                       clients, calls):
     si = interfaces()
     make_sim()
-    made = [probe.create_client(si.srv.GetSimulationState, "/vibro_sim/get_simulation_state",
-                                qos_profile=SERVICE_QOS) for _ in range(clients)]
+    # Callers with rclpy's default client QoS; the service's depth (SERVICE_QOS) holds the
+    # burst (with rclpy's default service depth, 10, 10 of 100 and 10 of 2000 were answered).
+    made = [probe.create_client(si.srv.GetSimulationState, "/vibro_sim/get_simulation_state")
+            for _ in range(clients)]
     try:
         for client in made:
             assert spin_until(executor, client.service_is_ready)
