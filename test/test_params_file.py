@@ -7,6 +7,7 @@ the same parameters (names, Python types, values) as :func:`node_parameters` ret
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -220,3 +221,14 @@ def test_tools_refuse_a_device_in_one_line(tmp_path, tool):
     assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
     assert "'/dev/zero' is not a regular file" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_a_speed_map_that_is_no_regular_file_is_refused_unread(tmp_path):
+    """``speed_controller -p speed_map:=/dev/zero`` read forever and ignored SIGINT."""
+    from vibro_ros.control.speed_map import SpeedMap
+    params = load_scenario(ROOT / "config" / "default.yaml").params
+    fifo = tmp_path / "map.csv"
+    os.mkfifo(fifo)                      # open() would block: refused before opening
+    for path in ("/dev/zero", fifo):
+        with pytest.raises(ConfigError, match="is not a regular file"):
+            SpeedMap.load(path, params)
