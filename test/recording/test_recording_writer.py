@@ -25,7 +25,7 @@ from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.qos import QosProfile, load_profiles
 from vibro_ros.recording.schema import MessageDefinitions, UnknownTypeError
-from vibro_ros.recording.writer import BagOptions, BagWriter
+from vibro_ros.recording.writer import BagOptions, BagWriter, TopicNotAddedError
 
 ENCODE = CdrEncoders().encode
 TOPICS = {"/odom": Odometry, "/friction_state": JointState, "/contact_mode": UInt8,
@@ -204,10 +204,13 @@ def test_lifecycle_close_twice_and_write_after_close(tmp_path):
     with pytest.raises(RecordingError, match="was added as std_msgs/msg/UInt8"):
         bag.add_topic("/x", Odometry)
     bag.write("/x", ENCODE(UInt8(data=1)), 10)
-    with pytest.raises(RecordingError, match="'/y' was not added"):
+    with pytest.raises(TopicNotAddedError, match="'/y' was not added"):
         bag.write("/y", b"", 11)
+    with pytest.raises(TopicNotAddedError, match="'/y' was not added"):
+        bag.write_many([("/x", ENCODE(UInt8(data=2)), 11, 11), ("/y", b"", 11, 11)])
+    bag.write("/x", ENCODE(UInt8(data=3)), 12)      # the caller's mistake left the bag good
     first = bag.close()
-    assert bag.close() == first and first.message_count == 1
+    assert bag.close() == first and first.message_count == 3
     with pytest.raises(RecordingError, match="closed"):
         bag.write("/x", ENCODE(UInt8(data=1)), 12)
     with pytest.raises(RecordingError, match="already opened"):

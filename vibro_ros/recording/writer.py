@@ -83,6 +83,11 @@ class BagOptions:
                 raise ConfigError(f"{name} must be an integer >= 0, got {value!r}")
 
 
+class TopicNotAddedError(RecordingError):
+    """A message for a topic that was never added to the bag: the caller's mistake, which
+    leaves the bag writable (any other RecordingError while writing marks it failed)."""
+
+
 class BagWriter:
     """Writes one rosbag2 MCAP bag.
 
@@ -185,7 +190,7 @@ class BagWriter:
         mcap = self._mcap
         if entry is None or mcap is None:
             self._check_open()
-            raise RecordingError(f"topic {topic!r} was not added to bag {self.path}")
+            raise TopicNotAddedError(f"topic {topic!r} was not added to bag {self.path}")
         if self._splits and self._split_due(log_time):
             self._split()
             mcap = self._mcap
@@ -212,12 +217,13 @@ class BagWriter:
             for topic, data, log_time, publish_time in items:
                 entry = topics.get(topic)
                 if entry is None:
-                    raise RecordingError(f"topic {topic!r} was not added to bag {self.path}")
+                    raise TopicNotAddedError(f"topic {topic!r} was not added to bag {self.path}")
                 add(entry.channel, log_time, data, publish_time)
                 entry.info.message_count += 1
-        except RecordingError as err:
-            if "was not added" not in str(err):
-                self._fail()
+        except TopicNotAddedError:
+            raise                 # the caller's mistake: the bag itself is still good
+        except RecordingError:
+            self._fail()
             raise
 
     def write_instant(self, log_time: int, publish_time: int, pairs: list[tuple[str, bytes]]) -> None:
@@ -230,7 +236,7 @@ class BagWriter:
         entries = [topics.get(topic) for topic, _ in pairs]
         if None in entries:
             missing = [t for (t, _), e in zip(pairs, entries) if e is None]
-            raise RecordingError(f"topics {missing} were not added to bag {self.path}")
+            raise TopicNotAddedError(f"topics {missing} were not added to bag {self.path}")
         try:
             mcap.add_messages(log_time, publish_time, [(e.channel, d) for e, (_, d) in zip(entries, pairs)])
         except RecordingError:
