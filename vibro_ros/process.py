@@ -18,8 +18,10 @@ SIGTERM 5 s later if the process still runs. None of these may interrupt the fin
 unfinished bag): while the process finishes, and within ``GRACE`` of the first signal, further
 signals are only counted. A signal later than that while the work still runs (a callback that
 does not return) raises ``KeyboardInterrupt`` there, for a user who does not want to wait; the
-finishing work then still runs. After a stop signal the stop signals stay ignored until the
-process ends, so that a late copy never meets Python's default handler during the exit.
+finishing work then still runs. After a stop signal the stop signals stay ignored, and a
+program (``argv`` is its own command line) ends with ``os._exit`` once its work is finished,
+without the interpreter's teardown, so that a late copy never meets Python's default handler
+and no process lingers after launch has gone.
 
 Usage::
 
@@ -34,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import re
 import signal
 import sys
@@ -296,8 +299,9 @@ def run_process(prog: str, argv: Sequence[str], build: Callable[[RosProcess], No
     """
     nodes: list[Node] = []
     status = 0
+    process = RosProcess(prog, argv)
     try:
-        with RosProcess(prog, argv) as process:
+        with process:
             try:
                 try:
                     built = build(process)
@@ -323,6 +327,14 @@ def run_process(prog: str, argv: Sequence[str], build: Callable[[RosProcess], No
     except VibroError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
+    if process.signal is not None and list(argv) == sys.argv:
+        # The program itself (not a call in-process) was stopped by a signal and has
+        # finished its work: end now, without the interpreter's teardown (the DDS
+        # participant, every module: ~0.5 s), during which the stop signals' late copies
+        # could only be ignored, or the process lingered after launch had gone.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
     return status
 
 

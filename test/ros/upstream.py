@@ -25,6 +25,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -36,6 +37,7 @@ HOW = ("a sourced ROS 2 Jazzy (source /opt/ros/jazzy/setup.bash) or the project'
        "source $P/setup.sh)")
 NOT_SOURCE = ("build", "install", "log", "bags", "__pycache__", "*.egg-info", ".*")
 BUILD_TIMEOUT = 300.0   # [s] wall: colcon build of this package on a loaded 2-core box
+STOP_GRACE = 15.0       # [s] wall: launch's own SIGTERM (5 s) and SIGKILL (10 s) escalation
 
 
 def required() -> bool:
@@ -113,10 +115,35 @@ def user_script(ws: Path, command: str) -> list[str]:
 
 def user_command(ws: Path, command: str, env: dict[str, str], timeout: float = 120.0,
                  cwd: Path | None = None) -> subprocess.CompletedProcess:
-    """Run ``command`` in a shell with the workspace sourced; its output as text."""
-    return subprocess.run(user_script(ws, command), cwd=cwd or ws, env=env,
-                          stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                          timeout=timeout)
+    """Run ``command`` in a shell with the workspace sourced, in a process group of its own;
+    its output as text. AssertionError if a process of the group outlives the command (a
+    node left behind would publish into later tests' domains)."""
+    proc = subprocess.Popen(user_script(ws, command), cwd=cwd or ws, env=env,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate()
+        raise AssertionError(f"{command!r} still running after {timeout:g} s:\n{out}{err}") from None
+    assert_group_ended(proc.pid, f"{command!r}:\n{out}{err}")
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def assert_group_ended(pgid: int, what: str, grace: float = STOP_GRACE) -> None:
+    """AssertionError (after killing them) if processes of the group ``pgid`` still run
+    ``grace`` [s] after its leader ended."""
+    deadline = time.monotonic() + grace
+    while True:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return
+        if time.monotonic() > deadline:
+            os.killpg(pgid, signal.SIGKILL)
+            raise AssertionError(f"a process outlived {what}")
+        time.sleep(0.1)   # polling for exits of processes that are not our children
 
 
 def start_user_command(ws: Path, command: str, env: dict[str, str],
@@ -141,4 +168,5 @@ def interrupt_group(proc: subprocess.Popen, timeout: float) -> tuple[int, str]:
         os.killpg(proc.pid, signal.SIGKILL)
         out, _ = proc.communicate()
         raise AssertionError(f"still running {timeout:g} s after SIGINT:\n{out}") from None
+    assert_group_ended(proc.pid, f"the stopped command:\n{out}")
     return proc.returncode, out
