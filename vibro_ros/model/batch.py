@@ -312,7 +312,11 @@ class BatchStepper:
         if n_total <= n_tr:
             raise ValueError(f"duration {duration!r} s leaves no period after the transient")
         self.count_liftoffs_from = n_tr * self.period
-        w = window_steps(self.P[:, L.XW], self.P[:, L.YW], self.P[:, L.XA], self.P[:, L.YA],
+        P = self.P
+        rotors = P[:, L.EXM] != 0.0   # the unbalanced exciter: periodic at its rotors' speeds
+        w = window_steps(np.where(rotors, np.abs(P[:, L.WC1]), P[:, L.XW]),
+                         np.where(rotors, np.abs(P[:, L.WC2]), P[:, L.YW]),
+                         np.where(rotors, 1.0, P[:, L.XA]), np.where(rotors, 1.0, P[:, L.YA]),
                          n_total - n_tr, self.period)
         end_at = (n_tr + w).astype(np.int64)
         stats = np.empty((self.n, 10))
@@ -330,7 +334,8 @@ class BatchStepper:
                 if progress is not None:
                     progress(k, n_total)
         out = self.output()
-        return BatchResult.build(self, stats[:, 0], stats[:, 1], w, stats[:, 2], stats[:, 3],
+        return BatchResult.build(self.period, self.valid, self.status, self.liftoffs,
+                                 stats[:, 0], stats[:, 1], w, stats[:, 2], stats[:, 3],
                                  stats[:, 4], stats[:, 5], stats[:, 6:].T / (n_total - n_tr),
                                  out, duration, transient)
 
