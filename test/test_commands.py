@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -122,3 +123,15 @@ def test_the_readmes_quick_commands_work_as_written(tmp_path, command):
     assert done.returncode == want, f"{command}\n{done.stdout}\n{done.stderr}"
     assert "Traceback" not in done.stderr
     assert set(readme_commands()) >= {c for c in readme_commands() if "vibro-run" in c}
+
+
+def test_make_sim_takes_the_programs_and_the_ros_arguments_apart(ros_env):
+    """README: `make sim ARGS="--duration 2" ROS_ARGS="-p real_time_factor:=0.0"`."""
+    if not shutil.which("make"):
+        pytest.skip("no make")
+    done = subprocess.run(["make", "--no-print-directory", "sim", "ARGS=--duration 0.2",
+                           "ROS_ARGS=-p real_time_factor:=0.0 -p status_period:=0.0"],
+                          cwd=ROOT, env=ros_env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "real-time factor 0" in done.stdout + done.stderr
+    assert "stopped at sim time 0.200 s" in done.stdout + done.stderr
