@@ -202,7 +202,7 @@ def item12(procs, rng):
                         ("-p record:=", ["-p", "record:="])):
         rc, text, _ = procs.run("sim", "--duration", "1", "--ros-args", *args)
         held, seen = one_line_refusal(rc, text)
-        errors = [line for line in text.splitlines() if line.startswith("sim: ")]
+        errors = [line for line in text.splitlines() if line.startswith(("sim: ", "vibro-sim: "))]
         out.append(Outcome(12, label, "one line, exit 2", seen, held and len(errors) == 1))
     return out
 

@@ -178,3 +178,16 @@ def test_a_closed_pipe_ends_a_tool_quietly():
                           "--motion-check 0 | head -c 20", shell=True, cwd=ROOT,
                           capture_output=True, text=True, timeout=120)
     assert len(done.stdout) == 20 and done.stderr == "", done.stderr
+
+
+@pytest.mark.parametrize("program", ["vibro-sim", "vibro-drive", "vibro-fleet",
+                                     "vibro-speed-controller", "vibro-record", "vibro-play",
+                                     "vibro-recover"])
+def test_the_ros_executables_refuse_a_bad_option_in_one_line(ros_env, program):
+    """The same contract for the ROS executables: one line naming the program as called."""
+    bag = ["no_such_bag"] if program in ("vibro-play", "vibro-recover") else []
+    done = subprocess.run([str(Path(sys.executable).parent / program), *bag, "--no-such-option"],
+                          env=ros_env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.count("\n") == 1 and "usage:" not in done.stderr, done.stderr
+    assert done.stderr.startswith(f"{program}: error:") and "--no-such-option" in done.stderr

@@ -28,6 +28,14 @@ from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.exceptions import ConfigError, VibroError
 
 
+def program_name(ros_name: str) -> str:
+    """How the user called a ROS executable: ``vibro-sim`` from the venv's PATH, ``sim`` by
+    ``ros2 run vibro_ros sim`` (lib/vibro_ros) or ``python -m`` (its ROS name)."""
+    called = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    path_name = "vibro-" + ros_name.replace("_", "-")
+    return called if called in (ros_name, path_name) else ros_name
+
+
 class ToolParser(argparse.ArgumentParser):
     """argparse with the tools' contract: an error is one line and exit 2 (no usage dump)."""
 

@@ -86,7 +86,7 @@ def test_bad_ros_arguments_are_one_line_and_exit_2(sim_process, tmp_path, args, 
     files = {"EMPTY": str(tmp_path / "empty.yaml"), "MALFORMED": str(tmp_path / "malformed.yaml")}
     rc, out = finish(sim_process("--ros-args", *[files.get(a, a) for a in args]), None)
     assert rc == 2, out
-    errors = [line for line in out.splitlines() if line.startswith("sim: ")]
+    errors = [line for line in out.splitlines() if line.startswith(("sim: ", "vibro-sim: "))]
     assert len(errors) == 1 and message in errors[0], out
     assert "Traceback" not in out
 

@@ -22,6 +22,7 @@ from typing import Any, Callable, Sequence
 from rclpy.duration import Duration
 from rclpy.node import Node
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.process import RosProcess, program_arguments, run_process
 from vibro_ros.recording.qos import playback_profile
@@ -136,7 +137,7 @@ class Player(Node):
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="ros2 run vibro_ros play", description=__doc__.split("\n\n")[0],
+    parser = ToolParser(prog=program_name("play"), description=__doc__.split("\n\n")[0],
                                      formatter_class=HelpFormatter)
     parser.add_argument("bag", help="bag directory (or one .mcap file)")
     parser.add_argument("-r", "--rate", type=float, default=1.0, help="replay speed factor")

@@ -37,6 +37,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.exceptions import ConfigError, RecordingError
 from vibro_ros.process import RosProcess, program_arguments, run_process
 from vibro_ros.recording.derive import MalformedMessage, stamp_reader
@@ -264,8 +265,8 @@ def check_number(parser: argparse.ArgumentParser, name: str, value: float, low: 
 
 
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        prog="ros2 run vibro_ros record", description=__doc__.split("\n\n")[0],
+    parser = ToolParser(
+        prog=program_name("record"), description=__doc__.split("\n\n")[0],
         formatter_class=HelpFormatter)
     parser.add_argument("topics", nargs="*", help="topics to record (default: the sim's topics)")
     parser.add_argument("-o", "--output", default=datetime.now().strftime("vibro_%Y_%m_%d-%H_%M_%S"),

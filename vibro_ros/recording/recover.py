@@ -21,7 +21,6 @@ replaces the original. Exit status: 0 done (or nothing to do); 1 the bag could n
 
 from __future__ import annotations
 
-import argparse
 import errno
 import os
 import secrets
@@ -32,6 +31,7 @@ from typing import Sequence
 
 import yaml
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.lock import (FREE, LIVE, RECOVERING, STALE, BagBusyError, BagLock,
@@ -311,7 +311,7 @@ def _recover_locked(path: Path, lock: str, compression: str) -> Recovery:
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="ros2 run vibro_ros recover", description=__doc__.split("\n\n")[0])
+    parser = ToolParser(prog=program_name("recover"), description=__doc__.split("\n\n")[0])
     parser.add_argument("bag", help="bag directory")
     parser.add_argument("--compression", choices=sorted(COMPRESSIONS), default="zstd",
                         help="chunk compression of rewritten files")

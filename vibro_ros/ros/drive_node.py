@@ -12,7 +12,6 @@ reproduce the built-in generator of the default scenario (100 N at 30 rad/s on b
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
@@ -22,6 +21,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.config import SimSettings
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import EXCITATION_RANGES, EXCITATION_UNITS
@@ -140,8 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     """``drive [--duration SEC] [--ros-args ...]``: publish until Ctrl-C/SIGTERM or --duration
     (exit status 0); 2 for bad arguments."""
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(
-        prog="drive",
+    parser = ToolParser(
+        prog=program_name("drive"),
         description="Publish a periodic wrench command F = amplitude*sin(omega*t + phase) + offset "
                     "per axis (x forward, y up = ROS z, as the sim's excitation) on 'wrench'.",
         epilog="Parameters: " + ", ".join(f"{k} (default {v:g})" for k, v in DRIVE_DEFAULTS.items())

@@ -19,7 +19,6 @@ deleting them. A fleet holds at most MAX_ROBOTS robots.
 
 from __future__ import annotations
 
-import argparse
 import re
 import sys
 import time
@@ -29,6 +28,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import parse_arguments, run_process
 from vibro_ros.ros import convert
@@ -223,8 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     Exit status 0 when stopped by Ctrl-C/SIGTERM (at any moment, start-up included) or at
     --duration; 2 for bad arguments."""
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(
-        prog="fleet", description="several vibro_ros robots in one process on one clock: "
+    parser = ToolParser(
+        prog=program_name("fleet"), description="several vibro_ros robots in one process on one clock: "
                                   "namespaces /robot1 ... /robotN, /clock from /vibro_fleet, "
                                   "which serves simulation_interfaces (spawning included).",
         epilog="ROS arguments (a params file for all robots, -p overrides) follow --ros-args; "

@@ -14,7 +14,6 @@ run-time parameter sets in ros/parameter_sets.py. See docs/ros_interface.md.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from typing import Callable
@@ -29,6 +28,7 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from std_srvs.srv import SetBool, Trigger
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.config import NODE_NAME, Scenario, load_scenario
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model import Outcome
@@ -393,8 +393,8 @@ def main(argv: list[str] | None = None) -> int:
     during a --duration run (without auto_reset); 2 for bad ROS arguments, a bad parameter,
     scenario or record path, or another node of the same name in the graph at start."""
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(
-        prog="sim",
+    parser = ToolParser(
+        prog=program_name("sim"),
         description="vibro_ros virtual device: steps the suspension model in real time and "
                     "publishes odom, contact, friction_state, contact_mode, robot_markers, "
                     "diagnostics and /clock; subscribes wrench.",

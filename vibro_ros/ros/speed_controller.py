@@ -23,7 +23,6 @@ until the map is in; cmd_vel received meanwhile is kept and followed from then o
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import threading
@@ -42,6 +41,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.control import ControlRanges, Gait, Plan, Planner, SpeedLoop, SpeedMap
 from vibro_ros.control.loop import KI, KP
@@ -382,8 +382,8 @@ def main(argv: list[str] | None = None) -> int:
     """``speed_controller [--ros-args ...]``: run until Ctrl-C/SIGTERM (exit status 0); 2 for
     bad arguments, parameters or speed map."""
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(
-        prog="speed_controller",
+    parser = ToolParser(
+        prog=program_name("speed_controller"),
         description="Speed control of the vibro_ros robot: cmd_vel (linear.x) in, the sim's "
                     "excitation parameters out, closed on odom; reports on /diagnostics.",
         epilog="Parameters: sim (default vibro_sim), scenario, speed_map, command_timeout "
