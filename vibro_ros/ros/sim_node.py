@@ -185,6 +185,10 @@ class VibroSim(ParameterSets, Node):
         if self._tick_timer is not None:
             self._tick_timer.cancel()  # nothing left to step (at factor 0 it would spin)
 
+    def destroy_node(self) -> None:
+        self.control.close()   # its action server (rclpy's destroy_node leaves waitables)
+        super().destroy_node()
+
     def close(self) -> None:
         """Finish the recording (if any) and log a summary. Safe to call twice."""
         if self._closed:
@@ -418,6 +422,8 @@ def main(argv: list[str] | None = None) -> int:
     def build(process):
         node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
         node.control.on_quit(process.request_stop)   # SetSimulationState STATE_QUITTING
+        if args.executor == "events":
+            node.control.synchronous()   # the EventsExecutor runs no coroutine services
         return node
     return run_process("sim", argv, build, executor=EXECUTORS[args.executor], until=run.until,
                        finish=lambda node: node.close(), exit_status=run.exit_status)
