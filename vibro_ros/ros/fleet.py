@@ -19,7 +19,6 @@ deleting them. A fleet holds at most MAX_ROBOTS robots.
 
 from __future__ import annotations
 
-import argparse
 import re
 import sys
 import time
@@ -29,6 +28,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import parse_arguments, run_process
 from vibro_ros.ros import convert
@@ -87,6 +87,7 @@ class Fleet(Node):
         self._clock_pub = (self.create_publisher(ClockMsg, "/clock", QOS)
                            if publish_clock else None)
         self._pacer = None
+        self.standard = None                 # the standard services (fleet_world.serve)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if run_timer:
             if self.real_time_factor > 0.0:
@@ -98,6 +99,11 @@ class Fleet(Node):
             self.create_timer(period, self.tick_callback, clock=steady)
         self.create_timer(max(1.0 / self.publish_rate, PAUSED_CLOCK_PERIOD),
                           self.paused_clock_callback, clock=steady)
+
+    def destroy_node(self) -> None:
+        if self.standard is not None:
+            self.standard.close()   # its action server (rclpy's destroy_node leaves waitables)
+        super().destroy_node()
 
     # ------------------------------------------------------------------ robots
     def add(self, name: str, robot: VibroSim, spawned_from: str = "") -> None:
@@ -223,8 +229,8 @@ def main(argv: list[str] | None = None) -> int:
     Exit status 0 when stopped by Ctrl-C/SIGTERM (at any moment, start-up included) or at
     --duration; 2 for bad arguments."""
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(
-        prog="fleet", description="several vibro_ros robots in one process on one clock: "
+    parser = ToolParser(
+        prog=program_name("fleet"), description="several vibro_ros robots in one process on one clock: "
                                   "namespaces /robot1 ... /robotN, /clock from /vibro_fleet, "
                                   "which serves simulation_interfaces (spawning included).",
         epilog="ROS arguments (a params file for all robots, -p overrides) follow --ros-args; "

@@ -14,7 +14,6 @@ run-time parameter sets in ros/parameter_sets.py. See docs/ros_interface.md.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from typing import Callable
@@ -29,6 +28,7 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from std_srvs.srv import SetBool, Trigger
 
+from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.config import NODE_NAME, Scenario, load_scenario
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.model import Outcome
@@ -184,6 +184,10 @@ class VibroSim(ParameterSets, Node):
             self._finished.set_result(self.sim_time)
         if self._tick_timer is not None:
             self._tick_timer.cancel()  # nothing left to step (at factor 0 it would spin)
+
+    def destroy_node(self) -> None:
+        self.control.close()   # its action server (rclpy's destroy_node leaves waitables)
+        super().destroy_node()
 
     def close(self) -> None:
         """Finish the recording (if any) and log a summary. Safe to call twice."""
@@ -393,8 +397,8 @@ def main(argv: list[str] | None = None) -> int:
     during a --duration run (without auto_reset); 2 for bad ROS arguments, a bad parameter,
     scenario or record path, or another node of the same name in the graph at start."""
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(
-        prog="sim",
+    parser = ToolParser(
+        prog=program_name("sim"),
         description="vibro_ros virtual device: steps the suspension model in real time and "
                     "publishes odom, contact, friction_state, contact_mode, robot_markers, "
                     "diagnostics and /clock; subscribes wrench.",
@@ -418,6 +422,8 @@ def main(argv: list[str] | None = None) -> int:
     def build(process):
         node = VibroSim(parameter_overrides=overrides, ros_argv=argv)
         node.control.on_quit(process.request_stop)   # SetSimulationState STATE_QUITTING
+        if args.executor == "events":
+            node.control.synchronous()   # the EventsExecutor runs no coroutine services
         return node
     return run_process("sim", argv, build, executor=EXECUTORS[args.executor], until=run.until,
                        finish=lambda node: node.close(), exit_status=run.exit_status)
