@@ -82,8 +82,11 @@ class Probe:
         return {kv.key: kv.value for kv in msgs[-1].status[0].values} if msgs else {}
 
     def close(self) -> None:
-        self.executor.shutdown(timeout_sec=1.0)
+        # (the node out of the executor before either goes: destroying a node a shut-down
+        # executor still held crashed rclpy once, in destroy_node)
+        self.executor.remove_node(self.node)
         self.node.destroy_node()
+        self.executor.shutdown(timeout_sec=1.0)
         self.context.try_shutdown()
 
 
