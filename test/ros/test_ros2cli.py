@@ -21,6 +21,9 @@ pytestmark = pytest.mark.upstream
 START_TIMEOUT = 90.0   # [s] wall: ros2 run, the sim's imports and discovery on a busy box
 CLI_TIMEOUT = 60.0     # [s] wall: one ros2 command (its own Python start and discovery)
 STOP_TIMEOUT = 30.0    # [s] wall
+# [s] wall: how long a daemon-less ros2 param discovers the graph before it looks for the node
+# (ros2cli's --spin-time, 0.5 s by default: too short on a busy box, "Node not found")
+DISCOVERY = 5.0
 
 
 @pytest.fixture(autouse=True)
@@ -60,16 +63,18 @@ def test_ros2_run_the_sim_for_a_duration(ros_workspace, ros_env):
 def test_ros2_param_get_and_set(ros_workspace, ros_env, running_sim, config_dir):
     ws, env = ros_workspace, ros_env
     m1 = load_scenario(config_dir / "default.yaml").params.m1
-    code, out = ros2(ws, env, "param get --no-daemon /vibro_sim m1")
+    code, out = ros2(ws, env, f"param get --no-daemon --spin-time {DISCOVERY} /vibro_sim m1")
     assert code == 0 and f"Double value is: {m1}" in out, out
-    code, out = ros2(ws, env, "param set --no-daemon /vibro_sim excitation.x.amplitude 50.0")
+    code, out = ros2(ws, env, f"param set --no-daemon --spin-time {DISCOVERY} /vibro_sim "
+                     "excitation.x.amplitude 50.0")
     assert code == 0 and "Set parameter successful" in out, out
-    code, out = ros2(ws, env, "param get --no-daemon /vibro_sim excitation.x.amplitude")
+    code, out = ros2(ws, env, f"param get --no-daemon --spin-time {DISCOVERY} /vibro_sim "
+                     "excitation.x.amplitude")
     assert code == 0 and "Double value is: 50.0" in out, out
     # a structural parameter is read-only while the sim runs: refused with the reason
-    code, out = ros2(ws, env, "param set --no-daemon /vibro_sim m1 3.0")
+    code, out = ros2(ws, env, f"param set --no-daemon --spin-time {DISCOVERY} /vibro_sim m1 3.0")
     assert "Setting parameter failed" in out and "read-only" in out, out
-    code, out = ros2(ws, env, "param get --no-daemon /vibro_sim m1")
+    code, out = ros2(ws, env, f"param get --no-daemon --spin-time {DISCOVERY} /vibro_sim m1")
     assert f"Double value is: {m1}" in out, out
     code, out = interrupt_group(running_sim, STOP_TIMEOUT)
     assert code == 0 and "Traceback" not in out, out
