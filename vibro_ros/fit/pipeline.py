@@ -59,7 +59,7 @@ def _stats(solution, free: Sequence[FreeParameter]):
     problem = solution.problem
     bounds = (np.array([f.theta_bounds()[0] for f in free]), np.array([f.theta_bounds()[1] for f in free]))
     A = transform(free)
-    J = problem.jac(solution.theta, bounds) @ np.linalg.inv(A)
+    J = problem.jac(solution.theta, bounds, robust=True) @ np.linalg.inv(A)
     r = problem.fun(solution.theta)
     log = solution.problem.log
     return analyse(J, r, free, A @ solution.theta, solution.residual.sizes(log),

@@ -35,6 +35,9 @@ from vibro_ros.fit.objective import Lanes, Residual, initial_sigma, rms_sigma
 from vibro_ros.model import Params
 
 FD_STEP = 1e-4          # finite-difference step in the optimizer's coordinates (relative for logs)
+# One-sided differences of a column further apart than this (relative to the larger) mean a
+# probe crossed a cliff of the cost (Problem.jac); smooth columns agree to about 1 % here.
+CLIFF = 0.1
 START_SPREAD = math.log(1.5)   # random starts: within a factor 1.5 of the scenario's value
 SCREEN_PER_START = 8    # random points screened per extra start
 FIRST_HORIZON = 4.0     # [s] the starts are fitted on the log's first seconds, then doubled
@@ -123,12 +126,40 @@ class Problem:
         h = np.where(theta + h > bounds[1], -h, h)
         return h
 
-    def jac(self, theta: np.ndarray, bounds) -> np.ndarray:
-        """Forward-difference Jacobian; all columns (and the centre) in one call of the lanes."""
+    def jac(self, theta: np.ndarray, bounds, robust: bool = False) -> np.ndarray:
+        """Forward-difference Jacobian; all columns (and the centre) in one call of the lanes.
+
+        ``robust``: each column from both sides (twice the lanes). Where the two one-sided
+        differences agree (within CLIFF of the larger) their mean, the central difference;
+        where they do not, a probe crossed a cliff of the cost (a stick-slip event that
+        appears or vanishes, shifting all later motion) and the side that did not is taken.
+        A forward difference across such a cliff gives a column tens of times too large: the
+        optimizer then stalls beside the cliff, away from the minimum, and the intervals
+        shrink in that direction (docs/fitting.md, "Intervals")."""
         h = self.steps(theta, bounds)
-        points = [theta] + [theta + h[j] * np.eye(len(theta))[j] for j in range(len(theta))]
-        r = self.evaluate(points)
-        return np.column_stack([(r[j + 1] - r[0]) / h[j] for j in range(len(theta))])
+        eye = np.eye(len(theta))
+        if not robust:
+            r = self.evaluate([theta] + [theta + h[j] * eye[j] for j in range(len(theta))])
+            return np.column_stack([(r[j + 1] - r[0]) / h[j] for j in range(len(theta))])
+        lo, hi = bounds
+        back = [theta - h[j] * eye[j] for j in range(len(theta))]
+        inside = [bool(lo[j] <= b[j] <= hi[j]) for j, b in enumerate(back)]
+        r = self.evaluate([theta] + [theta + h[j] * eye[j] for j in range(len(theta))]
+                          + [b for b, ok in zip(back, inside) if ok])
+        p, k, cols = len(theta), 0, []
+        for j in range(p):
+            fwd = (r[1 + j] - r[0]) / h[j]
+            if not inside[j]:
+                cols.append(fwd)
+                continue
+            bwd = (r[0] - r[1 + p + k]) / h[j]
+            k += 1
+            nf, nb = np.linalg.norm(fwd), np.linalg.norm(bwd)
+            if np.linalg.norm(fwd - bwd) <= CLIFF * max(nf, nb):
+                cols.append(0.5 * (fwd + bwd))
+            else:
+                cols.append(fwd if nf <= nb else bwd)
+        return np.column_stack(cols)
 
 
 def bounds_of(free: Sequence[FreeParameter]) -> tuple[np.ndarray, np.ndarray]:
@@ -169,12 +200,14 @@ def screened_starts(problem: Problem, base: Params, free: Sequence[FreeParameter
     return [pool[0]] + [pool[1 + int(k)] for k in best]
 
 
-def run_start(problem: Problem, theta0: np.ndarray, max_nfev: int = 60) -> StartResult:
-    """One least-squares run from ``theta0``."""
+def run_start(problem: Problem, theta0: np.ndarray, max_nfev: int = 60,
+              robust: bool = False) -> StartResult:
+    """One least-squares run from ``theta0`` (``robust``: the two-sided Jacobian, Problem.jac)."""
     from scipy.optimize import least_squares
     bounds = bounds_of(problem.free)
     theta0 = np.clip(theta0, *bounds)
-    res = least_squares(problem.fun, theta0, jac=lambda th: problem.jac(th, bounds), bounds=bounds,
+    res = least_squares(problem.fun, theta0, jac=lambda th: problem.jac(th, bounds, robust),
+                        bounds=bounds,
                         method="trf", x_scale=1.0, xtol=XTOL, ftol=FTOL, gtol=1e-10,
                         max_nfev=max_nfev)
     return StartResult(theta0, res.x, float(res.cost), int(res.status), str(res.message), int(res.nfev))
@@ -314,6 +347,14 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], until: fl
         residual = Residual(until, rms_sigma(raw, sigma0))
         problem = Problem(log, base, free, residual, lanes, progress)
         again = run_start(problem, theta, max_evaluations)
+        theta, status, message = again.theta, again.status, again.message
+    # Polish with the two-sided Jacobian: a forward difference across a cliff of the cost
+    # stops the optimizer beside it (in the campaign, 5 units of cost above the minimum, 47
+    # standard deviations away in the stiffest direction); the two-sided one does not.
+    if progress:
+        progress("polishing with two-sided differences")
+    again = run_start(problem, theta, max_evaluations, robust=True)
+    if again.cost <= 0.5 * float(problem.fun(theta) @ problem.fun(theta)):
         theta, status, message = again.theta, again.status, again.message
     return Solution(theta, list(free), residual, problem, results, status, message,
                     time.monotonic() - start_time, runs)

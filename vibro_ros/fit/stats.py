@@ -157,9 +157,13 @@ def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes,
             S = long_run(Jg, residual, sizes, lags if lags is not None else [8] * len(sizes))
             sandwich = inv @ S @ inv
             classical = s2 * inv
-            factor = float(np.median(np.diag(sandwich) / np.diag(classical)))
-            # Never narrower than the classical interval (a finite-sample sandwich can dip below).
-            cov[np.ix_(good, good)] = sandwich / min(max(factor, 1e-12), 1.0)
+            ratio = np.diag(sandwich) / np.diag(classical)
+            factor = float(np.median(ratio))
+            # No interval narrower than the classical one (a finite-sample sandwich can dip
+            # below): each parameter's variance raised to at least s^2 (J^T J)^-1, the
+            # correlations kept.
+            up = np.sqrt(1.0 / np.clip(ratio, 1e-12, 1.0))
+            cov[np.ix_(good, good)] = sandwich * np.outer(up, up)
     for j, f in enumerate(free):
         if j in bad or not np.isfinite(cov[j, j]):
             continue
