@@ -62,3 +62,15 @@ def test_a_model_error_still_predicts_the_held_out_speed():
     p = cases(0, 1, seed=2026)[0]
     row = run_case(Case("error", p.truth, p.generator, "model error"), 8.0, options=QUICK, source="sensors")
     assert row["converged"] and abs(row["speed_error"]) <= SPEED_LIMIT
+
+
+def test_a_minimum_beside_a_cliff_of_the_cost_is_reached_and_covered():
+    # The campaign's set 10 with the robot's sensors: its minimum lies beside a cliff of the
+    # cost (a stick-slip event that vanishes under a tiny change of c2). With forward
+    # differences only, the fit stalled there 5 units of cost above the minimum and c2's
+    # interval missed the true value by 2.8 standard deviations.
+    case = cases(10, 0, seed=2026)[9]
+    row = run_case(case, 20.0, seed=9, options=FitOptions(starts=2), source="sensors")
+    assert row["converged"]
+    assert row["inside"] and all(row["inside"].values()), row["values"]
+    assert abs(row["speed_error"]) <= SPEED_LIMIT
