@@ -349,8 +349,9 @@ def solve(log: MotionLog, base: Params, free: Sequence[FreeParameter], until: fl
         again = run_start(problem, theta, max_evaluations)
         theta, status, message = again.theta, again.status, again.message
     # Polish with the two-sided Jacobian: a forward difference across a cliff of the cost
-    # stops the optimizer beside it (in the campaign, 5 units of cost above the minimum, 47
-    # standard deviations away in the stiffest direction); the two-sided one does not.
+    # stops the optimizer beside it, above the minimum and, in the stiffest direction, many
+    # standard deviations from it (the campaign's sensor logs, docs/fitting.md); the
+    # two-sided one does not.
     if progress:
         progress("polishing with two-sided differences")
     again = run_start(problem, theta, max_evaluations, robust=True)

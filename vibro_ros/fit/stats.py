@@ -9,7 +9,11 @@ a residual correlated from sample to sample (for a misfit of the gait, over its 
 then n samples carry far less than n independent pieces of information: S grows with the
 correlation and the interval widens with it, instead of claiming a precision the log does not
 have. ``factor`` reports the median ratio of the sandwich's variance to the classical one
-(1 for white residuals). A logarithmic coordinate gives the interval exp(phi +- 1.96 sd),
+(1 for white residuals); no parameter's variance is below its classical one (a finite-sample
+sandwich can dip below it). J must be the two-sided Jacobian of
+:meth:`~vibro_ros.fit.solve.Problem.jac`: beside a cliff of the cost (a stick-slip event that
+appears under a tiny change) a forward difference gives a column far too large, and an
+interval far too narrow, in that direction. A logarithmic coordinate gives the interval exp(phi +- 1.96 sd),
 asymmetric in the value.
 
 A parameter is reported as *not identifiable* when (any of):
