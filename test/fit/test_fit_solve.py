@@ -39,11 +39,12 @@ def test_the_robust_jacobian_takes_the_side_without_the_cliff():
         assert J[:, 0] == pytest.approx([1.0, -2.0, 0.5], rel=1e-9)
 
 
-def test_away_from_a_cliff_the_robust_jacobian_is_the_central_difference():
+def test_away_from_a_cliff_the_robust_jacobian_is_the_optimizers_own():
     class Curved(_Cliff):
         def evaluate(self, thetas):
             return [np.array([t[0] ** 2, np.sin(t[0])]) for t in thetas]
 
-    J = Curved(edge=np.inf).jac(np.array([0.3]), BOUNDS, robust=True)
-    # central differences are exact for the square and second-order for the sine
-    assert J[:, 0] == pytest.approx([0.6, np.cos(0.3)], rel=1e-8)
+    problem, theta = Curved(edge=np.inf), np.array([0.3])
+    J = problem.jac(theta, BOUNDS, robust=True)
+    assert np.array_equal(J, problem.jac(theta, BOUNDS))
+    assert J[:, 0] == pytest.approx([0.6, np.cos(0.3)], rel=1e-3)

@@ -129,10 +129,11 @@ class Problem:
     def jac(self, theta: np.ndarray, bounds, robust: bool = False) -> np.ndarray:
         """Forward-difference Jacobian; all columns (and the centre) in one call of the lanes.
 
-        ``robust``: each column from both sides (twice the lanes). Where the two one-sided
-        differences agree (within CLIFF of the larger) their mean, the central difference;
-        where they do not, a probe crossed a cliff of the cost (a stick-slip event that
-        appears or vanishes, shifting all later motion) and the side that did not is taken.
+        ``robust``: each column checked from the other side too (twice the lanes). Where the
+        two one-sided differences agree (within CLIFF of the larger) the forward one, as the
+        optimizer's own; where they do not, a probe crossed a cliff of the cost (a
+        stick-slip event that appears or vanishes, shifting all later motion) and the side
+        that did not (the smaller) is taken.
         A forward difference across such a cliff gives a column tens of times too large: the
         optimizer then stalls beside the cliff, away from the minimum, and the intervals
         shrink in that direction (docs/fitting.md, "Intervals")."""
@@ -156,7 +157,7 @@ class Problem:
             k += 1
             nf, nb = np.linalg.norm(fwd), np.linalg.norm(bwd)
             if np.linalg.norm(fwd - bwd) <= CLIFF * max(nf, nb):
-                cols.append(0.5 * (fwd + bwd))
+                cols.append(fwd)
             else:
                 cols.append(fwd if nf <= nb else bwd)
         return np.column_stack(cols)
