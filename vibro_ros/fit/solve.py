@@ -13,7 +13,9 @@ Method (the reasons are in docs/fitting.md):
 3. Multi-start: the scenario's values and ``starts - 1`` random points around them; the best
    is kept. The starts run here one after another (their lanes on both cores) or as tasks on
    a Dask scheduler.
-4. Two reweighting rounds: each channel's scale becomes its residual RMS at the optimum.
+4. Two reweighting rounds: each channel's scale becomes its residual RMS at the optimum;
+   then a polish with the two-sided Jacobian (:meth:`Problem.jac`, ``robust``), which does
+   not stall beside a cliff of the cost.
 5. Statistics at the optimum (:mod:`.stats`): intervals, correlation, identifiability; the
    parameters the log cannot identify are put back to the scenario's value and the others
    refitted.
