@@ -264,8 +264,8 @@ def main(argv: list[str] | None = None) -> int:
         return [*robots, fleet]
 
     def until(nodes):
-        if not nodes or args.duration is None:
-            return None
+        if not nodes or args.duration is None or not math.isfinite(args.duration):
+            return None   # until a stop signal (--duration inf: the same)
         fleet = nodes[-1]
         fleet.stop_step = round(args.duration * fleet.rate)
         return lambda: fleet.steps >= fleet.stop_step
