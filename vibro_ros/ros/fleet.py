@@ -19,6 +19,7 @@ deleting them. A fleet holds at most MAX_ROBOTS robots.
 
 from __future__ import annotations
 
+import math
 import re
 import sys
 import time
