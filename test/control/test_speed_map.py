@@ -62,7 +62,7 @@ def test_a_sweep_over_other_parameters_is_refused(default_params, tmp_path):
     (tmp_path / "bad.csv").write_text("lane,omega\n0,20\n")
     with pytest.raises(ConfigError, match="no column 'mean_speed'"):
         SpeedMap.load(tmp_path / "bad.csv", default_params)
-    with pytest.raises(ConfigError, match="cannot read it"):
+    with pytest.raises(ConfigError, match=r"cannot read speed map .*missing\.csv.*does not exist"):
         SpeedMap.load(tmp_path / "missing.csv", default_params)
 
 
