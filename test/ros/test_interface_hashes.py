@@ -85,3 +85,22 @@ def test_every_constant_and_default_is_the_real_packages():
                     (c.type, c.name, c.value) for c in theirs.constants], path.name
                 assert [(str(f.type), f.name, f.default_value) for f in mine.fields] == [
                     (str(f.type), f.name, f.default_value) for f in theirs.fields], path.name
+
+
+def test_a_sourced_package_takes_precedence_over_the_venvs_own(ros_context):
+    # Both installed: the real one imports (PYTHONPATH comes before the .pth), and none of the
+    # venv build's libraries is loaded, not even for the type support a service needs.
+    from upstream import upstream_package
+    upstream_package("simulation_interfaces")
+    from rclpy.node import Node
+    from simulation_interfaces.srv import GetSimulatorFeatures
+    node = Node("precedence_probe", context=ros_context)
+    try:
+        node.create_service(GetSimulatorFeatures, "~/features", lambda req, resp: resp)
+        node.create_client(GetSimulatorFeatures, "~/features")
+    finally:
+        node.destroy_node()
+    maps = Path("/proc/self/maps").read_text()
+    own = str(own_build_prefix())
+    assert "libsimulation_interfaces__" in maps
+    assert own not in maps
