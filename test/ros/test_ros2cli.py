@@ -31,6 +31,14 @@ def _upstream():
     need("ros2cli", "ros2param", "ros2service", "ros2action", "simulation_interfaces", ros2=True)
 
 
+@pytest.fixture(autouse=True)
+def _no_daemon_left(ros_workspace, ros_env):
+    """A ros2 daemon that a command started (it daemonizes, outside the test's process
+    group) is stopped after the test: it would outlive the run."""
+    yield
+    user_command(ros_workspace, "ros2 daemon stop", ros_env, timeout=CLI_TIMEOUT)
+
+
 @pytest.fixture
 def running_sim(ros_workspace, ros_env, executor, probe, spin_until):
     """``ros2 run vibro_ros sim`` in its own process group, publishing odometry."""
