@@ -150,7 +150,7 @@ def compute(base: Params, settings: MujocoSettings = DEFAULT_SETTINGS, *, quick:
                               settings.replace(mu=mu, solref=(tc, settings.solref[1]), timestep=dt),
                               False, res.scenario.command))
                 keys.append((res, tag, tc, dt))
-    for (res, tag, tc, dt), out in zip(keys, run_specs(specs, jobs)):
+    for (res, tag, tc, dt), out in zip(keys, run_specs(specs, jobs, log)):   # the ladder
         res.contact.setdefault(tag, []).append((tc, dt, out))
     for res in results:
         for tag in res.contact:
