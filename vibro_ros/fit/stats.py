@@ -9,7 +9,11 @@ a residual correlated from sample to sample (for a misfit of the gait, over its 
 then n samples carry far less than n independent pieces of information: S grows with the
 correlation and the interval widens with it, instead of claiming a precision the log does not
 have. ``factor`` reports the median ratio of the sandwich's variance to the classical one
-(1 for white residuals). A logarithmic coordinate gives the interval exp(phi +- 1.96 sd),
+(1 for white residuals); no parameter's variance is below its classical one (a finite-sample
+sandwich can dip below it). J must be the two-sided Jacobian of
+:meth:`~vibro_ros.fit.solve.Problem.jac`: beside a cliff of the cost (a stick-slip event that
+appears under a tiny change) a forward difference gives a column far too large, and an
+interval far too narrow, in that direction. A logarithmic coordinate gives the interval exp(phi +- 1.96 sd),
 asymmetric in the value.
 
 A parameter is reported as *not identifiable* when (any of):
@@ -157,9 +161,13 @@ def analyse(J: np.ndarray, residual: np.ndarray, free, theta: np.ndarray, sizes,
             S = long_run(Jg, residual, sizes, lags if lags is not None else [8] * len(sizes))
             sandwich = inv @ S @ inv
             classical = s2 * inv
-            factor = float(np.median(np.diag(sandwich) / np.diag(classical)))
-            # Never narrower than the classical interval (a finite-sample sandwich can dip below).
-            cov[np.ix_(good, good)] = sandwich / min(max(factor, 1e-12), 1.0)
+            ratio = np.diag(sandwich) / np.diag(classical)
+            factor = float(np.median(ratio))
+            # No interval narrower than the classical one (a finite-sample sandwich can dip
+            # below): each parameter's variance raised to at least s^2 (J^T J)^-1, the
+            # correlations kept.
+            up = np.sqrt(1.0 / np.clip(ratio, 1e-12, 1.0))
+            cov[np.ix_(good, good)] = sandwich * np.outer(up, up)
     for j, f in enumerate(free):
         if j in bad or not np.isfinite(cov[j, j]):
             continue
