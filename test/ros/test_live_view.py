@@ -75,8 +75,8 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_sim(sim_process, port: int, *params: str):
-    args = ["--ros-args", "-r", f"__ns:={NS}", "-p", f"foxglove_port:={port}",
+def start_sim(sim_process, port: int, *params: str, sim_executor: str = "single"):
+    args = ["--executor", sim_executor, "--ros-args", "-r", f"__ns:={NS}", "-p", f"foxglove_port:={port}",
             "-p", "status_period:=0.0"]
     for p in params:
         args += ["-p", p]
@@ -96,10 +96,14 @@ def wait_listening(proc, port: int) -> psutil._common.sconn:
     raise AssertionError(f"nothing listens on port {port}")
 
 
+# Both executors of vibro-sim: the EventsExecutor takes no guard condition, so the client's
+# parameter sets reach the executor's thread by a timer.
+@pytest.mark.parametrize("sim_executor", ["single", "events"])
 def test_foxglove_client_gets_the_dds_bytes_parameters_and_drives_the_sim(
-        foxglove_client, sim_process, executor, probe, spin_until, wait_matched, tmp_path):
+        foxglove_client, sim_process, executor, probe, spin_until, wait_matched, tmp_path,
+        sim_executor):
     port = free_port()
-    proc = start_sim(sim_process, port)
+    proc = start_sim(sim_process, port, sim_executor=sim_executor)
     listening = wait_listening(proc, port)
     assert listening.laddr.ip == "127.0.0.1"  # this machine only, by default
     raw: dict[int, bytes] = {}

@@ -16,7 +16,9 @@ Where the SDK falls short of live control it is helped: every client socket gets
 (without it small messages wait for ACKs, tens of ms), the per-client backlog is large enough
 for a burst of every topic (the default drops messages), and a taken port is a clear error.
 The SDK calls the listener from its own thread: parameter sets are handed to the executor's
-thread (a guard condition) and waited for; client messages only go to a publisher.
+thread (a zero-period timer on the steady clock, off until reset: timers work with every rclpy
+executor, guard conditions not with the EventsExecutor) and waited for; client messages only
+go to a publisher.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import socket
 import threading
 
 from geometry_msgs.msg import WrenchStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
@@ -126,7 +129,9 @@ class LiveView:
         self._rejected_lock = threading.Lock()
         self._throttle = Throttle(LOG_THROTTLE)
         self._sets: queue.Queue = queue.Queue()
-        self._guard = node.create_guard_condition(self._apply_sets)
+        self._wake = node.create_timer(0.0, self._apply_sets,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._wake.cancel()
         try:
             self.server = foxglove.start_server(
                 name=f"vibro_ros {node.get_fully_qualified_name()}", host=host, port=port,
@@ -191,7 +196,7 @@ class LiveView:
     def _notice(self, text: str) -> None:
         """A warning status for the clients, sent from the executor's thread."""
         self._notices.put(text)
-        self._guard.trigger()
+        self._wake.reset()
 
     def on_client_unadvertise(self, client, client_channel_id: int) -> None:
         if self._client_channels.pop((client.id, client_channel_id), None) is not None:
@@ -232,7 +237,7 @@ class LiveView:
         done = threading.Event()
         changes = [Parameter(p.name, value=p.get_value()) for p in parameters]
         self._sets.put((changes, done))
-        self._guard.trigger()
+        self._wake.reset()
         done.wait(SET_TIMEOUT)
         return self._parameters([p.name for p in parameters])
 
@@ -260,7 +265,11 @@ class LiveView:
 
     def _apply_sets(self) -> None:
         """In the executor's thread: apply the queued client sets (refused ones are counted
-        and logged by the node as any refused set) and tell every client the values."""
+        and logged by the node as any refused set) and tell every client the values.
+
+        The timer is cancelled before the queues are read: a set queued after that resets it
+        again, so none waits for a later one."""
+        self._wake.cancel()
         while self.server is not None:
             try:
                 text = self._notices.get_nowait()
