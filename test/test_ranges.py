@@ -67,13 +67,12 @@ def node_verdict(ros_context, name, value) -> str | None:
 
 def test_every_range_is_finite():
     for name, allowed in RANGES.items():
-        if name.startswith("excitation.unbalanced."):
-            continue       # model/exciter.py's UNBALANCED_RANGES: still open-ended
         assert math.isfinite(allowed.lower) and math.isfinite(allowed.upper), name
     # Every number of the node has a range (a bool or a string has none).
     unbounded = {n for n, (_, a) in parameters.parameter_ranges().items() if a is None}
     assert {n for n in unbounded if isinstance(DEFAULTS[n], (int, float))
-            and not isinstance(DEFAULTS[n], bool) and not n.startswith("excitation.unbalanced.")} == {
+            and not isinstance(DEFAULTS[n], bool)
+            and n != "excitation.unbalanced.rotors"} == {   # rotors: a choice, 1 or 2
         f"excitation.{axis}.{f}" for axis in "xy" for f in ("amplitude", "offset")}
 
 

@@ -123,7 +123,10 @@ def test_the_ideal_generator_is_the_default_and_carries_no_rotors():
     ("excitation.unbalanced.time_constant", 0.0, "time_constant"),
     ("excitation.unbalanced.max_speed", math.nan, "must be finite"),
     ("excitation.unbalanced.speed", 70.0, "exceeds max_speed"),
-    ("excitation.unbalanced.unbalance", 1e3, "more than the model can integrate"),
+    # inside [0, 100) kg*m, yet 2*50*|(60^2, 400)| = 3.6e5 N > 1000 body weights (2.9e5 N)
+    ("excitation.unbalanced.unbalance", 50.0, "more than the model can integrate"),
+    ("excitation.unbalanced.unbalance", 1e3, "outside the allowed range"),
+    ("excitation.unbalanced.max_speed", 1e6, "outside the allowed range"),
 ])
 def test_bad_exciter_values_are_refused_in_one_line(entry, value, words):
     with pytest.raises(ConfigError, match=words) as info:

@@ -35,16 +35,23 @@ from vibro_ros.model.layout import (AMAX, ME, RDIR, ROT_A1, ROT_A2, ROT_T0, ROT_
                                     TAU, WC1, WC2)
 
 EXCITER_MODELS = ("force", "unbalanced")
-# (lower, upper, lower inclusive, description) of the unbalanced exciter's fields.
+# (lower, upper, lower inclusive, description) of the unbalanced exciter's fields; the upper
+# bound is excluded (direction's pi included). Every bound is finite, far beyond any real
+# device yet inside what the model integrates exactly: rotor speeds as the generator's omega
+# (1e4 rad/s: the rotor angle w*t stays an exact angle over any run), an unbalance of 100 kg
+# at 1 m, a motor reaching 1e4 rad/s in 0.1 ms (1e8 rad/s^2) or a time constant of 1000 s.
+# The force they make is bounded again by force_limit (validate_unbalanced).
+MAX_ROTOR_SPEED = 1e4    # [rad/s], as EXCITATION_RANGES' omega
 UNBALANCED_RANGES: dict[str, tuple[float, float, bool, str]] = {
-    "unbalance": (0.0, math.inf, True, "unbalance m*e of each rotor [kg*m]"),
+    "unbalance": (0.0, 100.0, True, "unbalance m*e of each rotor [kg*m]"),
     "direction": (-math.pi, math.pi, True, "line of the rotors' force from the forward axis, "
                                            "upward positive [rad]"),
-    "time_constant": (0.0, math.inf, False, "the motor's speed time constant [s]"),
-    "max_speed": (0.0, math.inf, False, "largest rotor speed command |w| [rad/s]"),
-    "max_acceleration": (0.0, math.inf, False, "largest rotor acceleration |dw/dt| [rad/s^2]"),
-    "speed": (-math.inf, math.inf, False, "rotor speed command at the start [rad/s], "
-                                          "|speed| <= max_speed; the rotors start at rest"),
+    "time_constant": (0.0, 1e3, False, "the motor's speed time constant [s]"),
+    "max_speed": (0.0, MAX_ROTOR_SPEED, False, "largest rotor speed command |w| [rad/s]"),
+    "max_acceleration": (0.0, 1e8, False, "largest rotor acceleration |dw/dt| [rad/s^2]"),
+    "speed": (-MAX_ROTOR_SPEED, MAX_ROTOR_SPEED, False,
+              "rotor speed command at the start [rad/s], |speed| <= max_speed; the rotors "
+              "start at rest"),
 }
 ROTOR_COUNTS = (1, 2)
 

@@ -114,12 +114,10 @@ def parameter_ranges() -> dict[str, tuple[str, Range | None]]:
     out["excitation.unbalanced.rotors"] = ("unbalanced exciter: 1 rotor, or 2 counter-rotating",
                                            None)
     for field, (lower, upper, inclusive, what) in UNBALANCED_RANGES.items():
-        # (exciter.py: the upper bound excluded, but direction's [-pi, pi]; none if both infinite)
-        bounded = math.isfinite(lower) or math.isfinite(upper)
+        # (exciter.py: the upper bound excluded, but direction's [-pi, pi])
         out[f"excitation.unbalanced.{field}"] = (
             f"unbalanced exciter: {what}",
-            Range(lower, upper, inclusive, upper_inclusive=field == "direction") if bounded
-            else None)
+            Range(lower, upper, inclusive, upper_inclusive=field == "direction"))
     out["ground.incline"] = ("slope of the ground, rising forward [rad]",
                              Range(-MAX_INCLINE, MAX_INCLINE, False, upper_inclusive=False))
     out["ground.zones"] = (f"friction zones: [x_min, x_max, mu_s, mu_k, ...] along the ground from "
