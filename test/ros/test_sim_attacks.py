@@ -91,12 +91,29 @@ def test_bad_ros_arguments_are_one_line_and_exit_2(sim_process, tmp_path, args, 
     assert "Traceback" not in out
 
 
-def answers_promptly(executor, spin_until, probe, call_service) -> float:
-    """Wall seconds the sim takes to answer ~/pause (false: unchanged)."""
+def pause_client(executor, spin_until, probe):
+    """A client of the sim's ~/pause, matched (the wait for the sim to start and for discovery
+    stays out of any answer's timing)."""
+    client = probe.create_client(SetBool, "/vibro_sim/pause")
+    assert spin_until(executor, client.service_is_ready, timeout=START_TIMEOUT)
+    return client
+
+
+def ask_pause(executor, spin_until, client) -> tuple[float, float]:
+    """~/pause false (unchanged) asked once: (wall seconds to the answer, the sim time [s] the
+    answer reports)."""
     start = time.monotonic()
-    response = call_service(probe, SetBool, "/vibro_sim/pause", SetBool.Request(data=False))
-    assert response.success
-    return time.monotonic() - start
+    future = client.call_async(SetBool.Request(data=False))
+    assert spin_until(executor, future.done, timeout=START_TIMEOUT), "~/pause never answered"
+    wall = time.monotonic() - start
+    response = future.result()
+    assert response.success, response.message
+    return wall, float(response.message.split(" sim time ", 1)[1].split()[0])
+
+
+def answers_promptly(executor, spin_until, probe, call_service) -> float:
+    """Wall seconds the sim takes to answer ~/pause (false: unchanged), once it is matched."""
+    return ask_pause(executor, spin_until, pause_client(executor, spin_until, probe))[0]
 
 
 def test_a_huge_real_time_factor_keeps_the_node_responsive(executor, probe, spin_until,
@@ -117,12 +134,19 @@ def test_a_huge_real_time_factor_keeps_the_node_responsive(executor, probe, spin
 
 
 def test_a_tiny_publish_rate_as_fast_as_possible_keeps_services_answering(
-        executor, probe, spin_until, sim_process, call_service):
-    proc = sim_process("--ros-args", "-p", "publish_rate:=0.001", "-p", "real_time_factor:=0.0",
-                       "-p", "status_period:=0.0")
-    # (no /clock for 1000 s of sim time: call_service waits for the service instead)
-    for _ in range(3):
-        assert answers_promptly(executor, spin_until, probe, call_service) < RESPONSIVE
+        executor, spin_until, probe, sim_process):
+    # One publish period is 1000 s of sim time (10^6 physics steps); the sim steps it a slice
+    # at a time and serves its services in between. Measured in sim time, so load cannot fail
+    # it: a sim that answered only at publish instants would report multiples of 1000 s, each
+    # answer a whole period after the one before.
+    period = 1000.0
+    proc = sim_process("--ros-args", "-p", f"publish_rate:={1.0 / period}",
+                       "-p", "real_time_factor:=0.0", "-p", "status_period:=0.0")
+    client = pause_client(executor, spin_until, probe)   # (no /clock for 1000 s of sim time)
+    times = [ask_pause(executor, spin_until, client)[1] for _ in range(4)]
+    assert times == sorted(times), times
+    assert all(b - a < period for a, b in zip(times, times[1:])), times
+    assert any(t % period for t in times), times   # answered between publish instants
     rc, out = finish(proc, signal.SIGINT)
     assert rc == 0, out
 
