@@ -1,12 +1,12 @@
-"""The hostile-input campaigns of issues 15 and 22, rerunnable: every attack against the
+"""The two hostile-input campaigns, rerunnable: every attack against the
 installed executables, from other processes, over DDS on loopback only; prints a table and,
 with ``--write``, puts it into docs/reliability.md.
 
     .venv/bin/python scripts/campaign.py [--only 3,5,22.1] [--write docs/reliability.md]
 
-Each attack is a function returning :class:`Outcome` rows: issue 15's in
-scripts/campaign_sim.py (the sim and drive) and scripts/campaign_tools.py (bags and headless
-tools), issue 22's in scripts/campaign_messages.py (bytes from outside, actuators) and
+Each attack is a function returning :class:`Outcome` rows, with an id: the first campaign's
+(15.n) in scripts/campaign_sim.py (the sim and drive) and scripts/campaign_tools.py (bags and
+headless tools), the second's (22.n) in scripts/campaign_messages.py (bytes from outside, actuators) and
 scripts/campaign_bounds.py (requests from outside, tools); the verdict is computed from
 what was observed. The run is bounded (a few minutes on 2 cores):
 every process has a timeout and is killed at the end. DDS: ROS_AUTOMATIC_DISCOVERY_RANGE=
@@ -44,7 +44,7 @@ START_TIMEOUT = 30.0                        # [s] wall: a node up and publishing
 
 @dataclass(frozen=True)
 class Outcome:
-    """One attack: the issue item, what was done, what must happen, what happened, verdict."""
+    """One attack: its id (campaign.number), what was done, what must happen, what happened, verdict."""
 
     item: int
     attack: str
@@ -119,10 +119,10 @@ def markdown(outcomes: list[Outcome], seconds: float) -> str:
     rows = "\n".join(f"| {o.label} | {o.attack} | {o.expected} | {o.observed.replace('|', '/')} "
                      f"| {'holds' if o.held else 'FAILS'} |" for o in outcomes)
     verdict = (f"All {len(outcomes)} attacks hold." if not missed else
-               f"{held} of {len(outcomes)} attacks hold; items {missed} fail.")
+               f"{held} of {len(outcomes)} attacks hold; {', '.join(missed)} fail.")
     return (f"{verdict} Campaign run: {seconds:.0f} s wall, ROS domain {DOMAIN_ID}, loopback "
             "only (`scripts/campaign.py`).\n\n"
-            "| item | attack | must | observed | verdict |\n|---|---|---|---|---|\n" + rows + "\n")
+            "| id | attack | must | observed | verdict |\n|---|---|---|---|---|\n" + rows + "\n")
 
 
 def write_section(path: Path, text: str) -> None:
@@ -139,7 +139,7 @@ def write_section(path: Path, text: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", default="",
-                        help="comma-separated items to run: 3 (issue 15's), 22.1 (issue 22's)")
+                        help="comma-separated attack ids to run, as in the table: 15.3 (or 3), 22.1")
     parser.add_argument("--write", type=Path, help="markdown file to put the table into")
     parser.add_argument("--seed", type=int, default=15, help="seed of the random moments")
     args = parser.parse_args(argv)
@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             for item, attack in attacks:
                 if (only and item not in only) or attack in done:
-                    continue          # (one function may cover two items: 19 and 20)
+                    continue          # (one function may cover two ids: 15.19 and 15.20)
                 done.add(attack)
                 try:
                     got = attack(procs, rng)

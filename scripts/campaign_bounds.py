@@ -1,7 +1,7 @@
-"""Campaign attacks of issue 22 on requests whose size or duration comes from outside, and on
+"""Campaign attacks (ids 22.n) on requests whose size or duration comes from outside, and on
 the tools' faults: huge step requests, ranges, params files, fleets, splits, loops, service
-bursts, recover on a full or read-only disk and run twice at once, long names (items 5-11,
-15, 17); see scripts/campaign.py."""
+bursts, recover on a full or read-only disk and run twice at once, long names (22.5-22.11,
+22.15, 22.17); see scripts/campaign.py."""
 
 from __future__ import annotations
 

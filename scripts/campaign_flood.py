@@ -1,4 +1,4 @@
-"""One wrench flooder of the campaign's item 22, a process of its own: publishes
+"""One wrench flooder of the campaign's attack 15.22, a process of its own: publishes
 geometry_msgs/WrenchStamped on ``wrench`` as fast as it can, each with a frame id of random
 letters, of a random length in ``--min-size``..``--max-size`` characters, until ``--seconds`` of wall time pass.
 

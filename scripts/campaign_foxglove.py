@@ -1,4 +1,4 @@
-"""A hostile Foxglove WebSocket client of the campaign (issue 22 items 1 and 4), a process of
+"""A hostile Foxglove WebSocket client of the campaign (attacks 22.1 and 22.4), a process of
 its own: connects to the sim's live view, advertises ``--channels`` client channels in ONE
 advertise message (the first on ``--topic``, encoding cdr, the others on topics of their
 own), then sends each ``--send HEX`` payload ``--repeat`` times on the first channel.

@@ -1,7 +1,7 @@
-"""Campaign attacks of issue 22 on bytes from outside and on actuators without a commander:
+"""Campaign attacks (ids 22.n) on bytes from outside and on actuators without a commander:
 malformed messages into the sim, record and the speed controller, a hostile Foxglove client,
 a killed controller, a driver with NaN forces, a full disk under a recording sim, a refused
-start (items 1-4, 12-14, 16); see scripts/campaign.py."""
+start (22.1-22.4, 22.12-22.14, 22.16); see scripts/campaign.py."""
 
 from __future__ import annotations
 

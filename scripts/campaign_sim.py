@@ -1,4 +1,4 @@
-"""Campaign attacks on the sim and drive executables (issue 15 items 3-6, 11, 12, 18-22),
+"""Campaign attacks on the sim and drive executables (ids 15.3-15.6, 15.11, 15.12, 15.18-15.22),
 driven over DDS from this process (see scripts/campaign.py)."""
 
 from __future__ import annotations

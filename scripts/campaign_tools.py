@@ -1,4 +1,4 @@
-"""Campaign attacks on recording and the headless tools (issue 15 items 1, 2, 7-10, 13-18),
+"""Campaign attacks on recording and the headless tools (ids 15.1, 15.2, 15.7-15.10, 15.13-15.18),
 see scripts/campaign.py. Bags are read back with the independent ``mcap`` reader."""
 
 from __future__ import annotations

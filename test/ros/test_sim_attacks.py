@@ -19,7 +19,7 @@ from simcheck import REPO_ROOT, finish
 from std_srvs.srv import SetBool
 
 START_TIMEOUT = 30.0   # [s] wall: interpreter start, imports and DDS discovery on a busy box
-FLOODER = REPO_ROOT / "scripts" / "campaign_flood.py"   # a wrench flooder process (item 22)
+FLOODER = REPO_ROOT / "scripts" / "campaign_flood.py"   # a wrench flooder process (campaign attack 15.22)
 RESPONSIVE = 5.0       # [s] wall: a service answer takes milliseconds; this is the margin
 
 
@@ -153,7 +153,7 @@ def test_a_tiny_publish_rate_as_fast_as_possible_keeps_services_answering(
 
 def test_oversize_wrenches_from_two_flooders_are_refused_and_commands_still_held(
         executor, probe, spin_until, sim_process, wait_matched, ros_env):
-    # Issue 15.22 in small: two other processes flood 30-64 kB frame ids (reliable and
+    # Campaign attack 15.22 in small: two other processes flood 30-64 kB frame ids (reliable and
     # best-effort), then a normal command comes: it is held, the floods are counted as refused.
     proc = sim_process("--ros-args", "-p", "status_period:=0.0")
     running(executor, spin_until, probe, proc)
