@@ -40,7 +40,8 @@ from vibro_ros.config import load_scenario
 from vibro_ros.model.batch import BatchStepper
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.reporting import machine_info, write_section
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the repository root, for tools/
+from tools.reporting import machine_info, write_section  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from kernel_profile import profile  # noqa: E402  (bench/kernel_profile.py)

@@ -27,6 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = Path(__file__).resolve().parent
 sys.path.insert(0, str(BENCH))
+sys.path.insert(0, str(ROOT))   # the repository root, for tools/
 
 KERNEL_SCRIPT = """
 import json, sys, time
@@ -191,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--instants", type=int, default=20000)
     parser.add_argument("--no-write", action="store_true", help="print, do not write the doc")
     args = parser.parse_args(argv)
-    from vibro_ros.reporting import machine_info, write_section
+    from tools.reporting import machine_info, write_section
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     machine = (machine_info(("numpy", "numba", "mcap", "zstandard"))

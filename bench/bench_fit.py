@@ -28,7 +28,7 @@ from vibro_ros.fit.names import parse_free  # noqa: E402
 from vibro_ros.fit.pipeline import FitOptions, fit  # noqa: E402
 from vibro_ros.fit.synth import model_log  # noqa: E402
 from vibro_ros.model import Params  # noqa: E402
-from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+from tools.reporting import machine_info, write_section  # noqa: E402
 
 FREE = "k1,k2,c2,mu_s,mu_k,m1"
 TRUTH = dict(k1=1.25e4, k2=2.6e4, c2=60.0, mu_s=0.65, mu_k=0.47, m1=31.0)

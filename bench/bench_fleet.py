@@ -34,7 +34,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 
-from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+from tools.reporting import machine_info, write_section  # noqa: E402
 
 COUNTS = (1, 2, 10)
 RTF_TOLERANCE = 0.05     # "keeps real time": achieved factor within 5 % of 1

@@ -31,7 +31,8 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from vibro_examples.pusher import Pusher  # noqa: E402
 
-from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the repository root, for tools/
+from tools.reporting import machine_info, write_section  # noqa: E402
 from vibro_ros.testing import RosIsolation, SimHarness  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]

@@ -48,7 +48,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import QoSProfile  # noqa: E402
 
-from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+from tools.reporting import machine_info, write_section  # noqa: E402
 
 TARGETS = {"rtf": 0.01, "jitter_ms": 2.0, "overruns": 0, "cpu": 25.0, "fast": 10.0}
 START_TIMEOUT = 60.0  # [s] for the sim to finish after its run

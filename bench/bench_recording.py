@@ -32,7 +32,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from vibro_ros.reporting import machine_info
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # the repository root, for tools/
+from tools.reporting import machine_info  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PERFORMANCE = REPO / "docs" / "performance.md"
@@ -191,7 +192,7 @@ def bench_publish(repeats: int = 3000) -> list[tuple[str, float, float, float]]:
     import rclpy
     from rclpy.context import Context
 
-    from vibro_ros.recording.cdr import CdrEncoders
+    from vibro_ros.messages.cdr import CdrEncoders
     from vibro_ros.ros import convert
     from vibro_ros.ros.sim_node import VibroSim
     context = Context()

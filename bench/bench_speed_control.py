@@ -52,7 +52,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from vibro_ros.config import load_scenario  # noqa: E402
 from vibro_ros.control import Planner, SpeedLoop, judge  # noqa: E402
-from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+from tools.reporting import machine_info, write_section  # noqa: E402
 from vibro_ros.ros.speed_controller import compute_speed_map  # noqa: E402
 
 STEPS = (0.0, 0.10, 0.20, 0.05, 0.0)    # [m/s]

@@ -33,7 +33,7 @@ from vibro_ros.config import load_scenario  # noqa: E402
 from vibro_ros.model.geometry import gravity_components  # noqa: E402
 from vibro_ros.model.params import Excitation  # noqa: E402
 from vibro_ros.model.stepper import Stepper  # noqa: E402
-from vibro_ros.reporting import machine_info, write_section  # noqa: E402
+from tools.reporting import machine_info, write_section  # noqa: E402
 from vibro_ros.sensors.allan import allan_deviation, fit_noise  # noqa: E402
 from vibro_ros.sensors.devices import Imu  # noqa: E402
 from vibro_ros.sensors.noise import FLOOR, allan_variance_model  # noqa: E402

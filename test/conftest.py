@@ -150,6 +150,17 @@ def wait_matched_fixture():
     return wait_matched
 
 
+@pytest.fixture(scope="module")
+def can_mount():
+    """Skips unless unshare(1) can mount a tmpfs in a user namespace (full or read-only disks)."""
+    if shutil.which("unshare") is None:
+        pytest.skip("no unshare(1)")
+    trial = subprocess.run(["unshare", "-Urm", "sh", "-c", "mount -t tmpfs -o size=1m tmpfs /mnt"],
+                           capture_output=True, text=True, timeout=30)
+    if trial.returncode != 0:
+        pytest.skip(f"no mount namespace here: {trial.stderr.strip()}")
+
+
 @pytest.fixture(scope="session")
 def config_dir() -> Path:
     """The shipped scenario files."""

@@ -79,7 +79,7 @@ def table() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from vibro_ros.reporting import write_section
+    from tools.reporting import write_section
     parser = argparse.ArgumentParser(prog="python -m tools.parameters_table",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--write", action="store_true", help=f"replace the section in {DOC}")

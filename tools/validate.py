@@ -14,7 +14,7 @@ from pathlib import Path
 
 from vibro_ros import validate
 from vibro_ros.cli import add_output, add_write, checked_output, progress, tool_main, tool_parser
-from vibro_ros.reporting import keep_sections
+from tools.reporting import keep_sections
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "validation.md"

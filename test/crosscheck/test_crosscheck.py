@@ -288,7 +288,7 @@ def test_section_is_generated_between_markers(quick_results, tmp_path):
     """The script writes only its own section and keeps the rest of validation.md."""
     from tools.crosscheck.__main__ import SECTION
     from tools.crosscheck.report import format_section, plot
-    from vibro_ros.reporting import write_section
+    from tools.reporting import write_section
     doc = tmp_path / "validation.md"
     doc.write_text("# Validation\n\nlead's text\n\n<!-- crosscheck:begin -->\nold\n<!-- crosscheck:end -->\n\ntail\n")
     name = plot(quick_results, tmp_path / "img" / "crosscheck_default.png")

@@ -1,5 +1,5 @@
 """Fits of synthetic logs made by the model with measurement noise: the quick subset of the
-campaign (``python -m vibro_ros.fit.campaign`` runs the full 10 + 3, docs/fitting.md).
+campaign (``python -m tools.fit.campaign`` runs the full 10 + 3, docs/fitting.md).
 
 Each asserts what a user relies on: the true values inside the 95 % intervals, the floor's
 stiffness reported as not identifiable from a gait that never touches the floor (instead of
@@ -74,3 +74,14 @@ def test_a_minimum_beside_a_cliff_of_the_cost_is_reached_and_covered():
     assert row["converged"]
     assert row["inside"] and all(row["inside"].values()), row["values"]
     assert abs(row["speed_error"]) <= SPEED_LIMIT
+
+
+def test_the_campaign_section_names_its_command_and_has_a_row_per_case(capsys):
+    """tools/fit/campaign.py (the docs/fitting.md writer) prints, without --write, the command
+    that reproduces it and one table row for each case it ran."""
+    from tools.fit.campaign import main
+    args = ["--sets", "1", "--error-sets", "1", "--duration", "3", "--starts", "1"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert f"`python -m tools.fit.campaign {' '.join(args)}`" in out
+    assert out.count("| set 1 (noise) |") == 1 and out.count("| error 1 (model error) |") == 1

@@ -51,29 +51,10 @@ def test_kernel_reproduces_the_python_stepper_bit_for_bit(name):
 
 
 def test_interpreted_kernel_runs_the_same_code(tmp_path):
-    """With NUMBA_DISABLE_JIT=1 the kernel's source runs as plain Python and gives the
-    compiled results bit for bit (default device, with feet flying and the floor hit)."""
-    script = tmp_path / "run.py"
-    script.write_text(
-        "import sys, numpy as np\n"
-        "from vibro_ros.model.params import Params\n"
-        "from vibro_ros.model.stepper import Stepper\n"
-        "p = Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0)\n"
-        "st = Stepper(p)\n"
-        "st.advance(150)\n"
-        "np.save(sys.argv[1], st.advance(100, (-300.0, -200.0)).data)\n")
-    out = tmp_path / "plain.npy"
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    subprocess.run([sys.executable, str(script), str(out)], env=env, check=True, timeout=300)
-    st = Stepper(Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0))
-    st.advance(150)
-    compiled = st.advance(100, (-300.0, -200.0)).data
-    np.testing.assert_array_equal(np.load(out), compiled)
-
-
-def test_interpreted_kernel_runs_the_same_code_with_rotors_incline_and_zones(tmp_path):
-    """The exciter's closed form, the incline and a zone edge, interpreted and compiled: the
-    same bits (the feet cross the edge at 1 mm within the 300 periods)."""
+    """With NUMBA_DISABLE_JIT=1 the kernel's source runs as plain Python and gives the compiled
+    results bit for bit: the default device with feet flying, the floor hit and a held force;
+    the exciter's closed form, the incline and a zone edge (the feet cross it at 1 mm within
+    the 300 periods)."""
     script = tmp_path / "run.py"
     script.write_text(
         "import sys, numpy as np\n"
@@ -81,18 +62,23 @@ def test_interpreted_kernel_runs_the_same_code_with_rotors_incline_and_zones(tmp
         "from vibro_ros.model.ground import FrictionZone, Ground\n"
         "from vibro_ros.model.params import Params\n"
         "from vibro_ros.model.stepper import Stepper\n"
+        "st = Stepper(Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0))\n"
+        "st.advance(150)\n"
+        "np.save(sys.argv[1], st.advance(100, (-300.0, -200.0)).data)\n"
         "p = Params(ground=Ground(incline=0.05, zones=(FrictionZone(0.001, 0.5, 0.3, 0.25),)),\n"
         "           excitation=Excitation(model='unbalanced', unbalanced=Unbalanced(speed=40.0)))\n"
-        "st = Stepper(p)\n"
-        "np.save(sys.argv[1], st.advance(300).data)\n")
-    out = tmp_path / "plain.npy"
+        "np.save(sys.argv[2], Stepper(p).advance(300).data)\n")
+    plain = tmp_path / "flying.npy", tmp_path / "zones.npy"
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    subprocess.run([sys.executable, str(script), str(out)], env=env, check=True, timeout=300)
+    subprocess.run([sys.executable, str(script), *map(str, plain)], env=env, check=True, timeout=300)
+    st = Stepper(Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0))
+    st.advance(150)
+    np.testing.assert_array_equal(np.load(plain[0]), st.advance(100, (-300.0, -200.0)).data)
     p = Params(ground=Ground(incline=0.05, zones=(FrictionZone(0.001, 0.5, 0.3, 0.25),)),
                excitation=Excitation(model="unbalanced", unbalanced=Unbalanced(speed=40.0)))
     compiled = Stepper(p).advance(300).data
     assert compiled[-1, L.R["feet_x"]] > 0.001   # the edge was crossed
-    np.testing.assert_array_equal(np.load(out), compiled)
+    np.testing.assert_array_equal(np.load(plain[1]), compiled)
 
 
 def test_step_and_advance_are_the_same_call():

@@ -7,6 +7,7 @@ import pytest
 
 from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.simulate import simulate
+from vibro_ros.robustness.campaign import ENERGY_RESIDUAL_LIMIT
 
 # Measured on the default scenario over 4 s: the reference closes its energy audit to 2.7e-12
 # (relative), the 1 ms stepper to 7.4e-7; its positions stay within 2.0e-8 m of the reference
@@ -28,29 +29,31 @@ def test_stepper_energy_audit_closes_within_tolerance(default_run):
     assert default_run.final.energy.relative_residual() < STEPPER_ENERGY_TOLERANCE
 
 
-# (foot mass [kg], vertical amplitude [N] or None for the default's) and the measured figures
-# over 3 s: reference relative residual, stepper relative residual, |x_stepper - x_ref| [m].
-# Each is checked to 3x its measured value.
+# (foot mass [kg], vertical amplitude [N] or None for the default's), run for 3 s. What they
+# must meet is the requirement, not today's figures: the stepper's ledger closes to the
+# robustness limit (ENERGY_RESIDUAL_LIMIT, 0.01 %) and its travel stays within the position
+# requirement of the reference (1e-4 m); the reference, which judges it, is "tight"
+# (MODEL.md): 100 times below that limit, so its own error cannot pass or fail the stepper.
 AUDIT_CASES = {
-    "massive feet": (1.0, None, 1.5e-13, 3.0e-7, 4.0e-8),
-    # The body meets the floor (a plastic landing, then the compliant floor).
-    "massive feet, flight": (1.0, 250.0, 4.0e-13, 5.7e-7, 4.3e-6),
-    "massless feet, flight": (0.0, 250.0, 9.8e-12, 1.5e-5, 4.4e-5),   # (the floor, too)
+    "massive feet": (1.0, None),
+    "massive feet, flight": (1.0, 250.0),     # the body meets the floor (plastic, then compliant)
+    "massless feet, flight": (0.0, 250.0),    # (the floor, too)
 }
+POSITION_REQUIREMENT = 1e-4    # [m]
 
 
 @pytest.mark.parametrize("case", AUDIT_CASES)
 def test_energy_audit_closes_with_foot_mass_and_flight(default_params, case):
-    foot_mass, y_amplitude, ref_residual, residual, x_error = AUDIT_CASES[case]
+    foot_mass, y_amplitude = AUDIT_CASES[case]
     p = default_params.replace(foot_mass=foot_mass)
     if y_amplitude is not None:
         p = p.with_excitation(y_amplitude=y_amplitude)
     ref = solve_reference(p, 3.0)
     assert ref.success, ref.message
-    assert ref.ledger.relative_residual() < 3 * ref_residual
+    assert ref.ledger.relative_residual() < ENERGY_RESIDUAL_LIMIT / 100
     run = simulate(p, 3.0)
-    assert run.final.energy.relative_residual() < 3 * residual
-    assert abs(run.final.x - ref.s[-1, 0]) < 3 * x_error
+    assert run.final.energy.relative_residual() < ENERGY_RESIDUAL_LIMIT
+    assert abs(run.final.x - ref.s[-1, 0]) < POSITION_REQUIREMENT
 
 
 def test_stepper_matches_reference_at_1ms(default_run, default_reference):

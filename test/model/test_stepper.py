@@ -119,19 +119,15 @@ def test_default_scenario_walks_forward_in_contact(default_run):
     assert summary.mode_share["STICK"] > 0.3 and summary.mode_share["SLIP_FORWARD"] > 0.2
 
 
-def test_same_inputs_give_bit_identical_outputs(default_params):
-    a = simulate(default_params, 1.0, external_force=(3.0, -2.0))
-    b = simulate(default_params, 1.0, external_force=(3.0, -2.0))
-    assert a.data.tobytes() == b.data.tobytes()
-
-
 def test_reset_returns_to_rest_and_runs_identically(default_params):
+    """The same inputs give the same bits: after reset() and on a fresh Stepper alike."""
     stepper = Stepper(default_params)
-    first = [stepper.step() for _ in range(500)][-1]
+    first = stepper.advance(500, (3.0, -2.0)).data
     stepper.reset()
     assert stepper.state.x == 0.0 and stepper.time == 0.0
-    again = [stepper.step() for _ in range(500)][-1]
-    assert first == again
+    again = stepper.advance(500, (3.0, -2.0)).data
+    fresh = Stepper(default_params).advance(500, (3.0, -2.0)).data
+    assert first.tobytes() == again.tobytes() == fresh.tobytes()
 
 
 def test_hybrid_state_vector_is_the_state_and_read_only(default_params):

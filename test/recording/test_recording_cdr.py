@@ -1,4 +1,5 @@
-"""Exact CDR: the generated encoders against rclpy, rosbags and mcap_ros2."""
+"""Exact CDR (vibro_ros.messages.cdr): the generated encoders against rclpy and the bag readers
+(rosbags, mcap_ros2) the recordings are read with."""
 
 from __future__ import annotations
 
@@ -13,9 +14,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 
 from vibro_ros.exceptions import RecordingError
-from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.messages.cdr import CdrEncoders
+from vibro_ros.messages.schema import MessageDefinitions
 from vibro_ros.recording.derive import stamp_reader, tf_from_odometry
-from vibro_ros.recording.schema import MessageDefinitions
 
 TYPES = ["nav_msgs/msg/Odometry", "geometry_msgs/msg/WrenchStamped", "sensor_msgs/msg/JointState",
          "std_msgs/msg/UInt8", "visualization_msgs/msg/MarkerArray", "diagnostic_msgs/msg/DiagnosticArray",
@@ -140,7 +141,7 @@ def test_bad_values_name_the_type():
         ENCODERS.encode(bad, "geometry_msgs/msg/PoseWithCovariance")
     with pytest.raises(RecordingError, match="Odometry"):
         ENCODERS.encoder(Odometry, rclpy=True)(PoseWithCovariance())
-    from vibro_ros.recording.schema import EmbeddedType
+    from vibro_ros.messages.schema import EmbeddedType
     defs = MessageDefinitions(embedded={"test_msgs/msg/W": EmbeddedType("wstring w\n", "")})
     with pytest.raises(RecordingError, match="wstring.*test_msgs/msg/W.w"):
         CdrEncoders(defs).encoder("test_msgs/msg/W")

@@ -102,16 +102,6 @@ def files_of(bag: Path) -> dict[str, bytes]:
     return {p.name: b"" if p.name == LOCK_FILE else p.read_bytes() for p in sorted(bag.iterdir())}
 
 
-@pytest.fixture(scope="module")
-def can_mount():
-    if shutil.which("unshare") is None:
-        pytest.skip("no unshare(1)")
-    trial = subprocess.run(["unshare", "-Urm", "sh", "-c", "mount -t tmpfs -o size=1m tmpfs /mnt"],
-                           capture_output=True, text=True, timeout=30)
-    if trial.returncode != 0:
-        pytest.skip(f"no mount namespace here: {trial.stderr.strip()}")
-
-
 def recover_on_a_mount(tmp_path: Path, bag: Path, ros_env, then: str) -> tuple[subprocess.CompletedProcess, Path]:
     """``recover`` of a copy of ``bag`` on a 4 MB tmpfs of its own (a mount namespace,
     ``unshare -Urm``), after the shell commands ``then`` ($M: the mount); the copy is copied

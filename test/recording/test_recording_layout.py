@@ -11,7 +11,7 @@ import pytest
 from bagcheck import read_mcap_ros2
 
 from vibro_ros.recording.metadata import read_metadata
-from vibro_ros.recording.schema import MessageDefinitions
+from vibro_ros.messages.schema import MessageDefinitions
 
 LAYOUT = Path(__file__).resolve().parents[2] / "config" / "foxglove" / "vibro_ros.json"
 # The sim's topics in the root namespace (docs/CONTRACT.md).

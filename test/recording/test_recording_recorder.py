@@ -73,7 +73,7 @@ def test_recorder_records_everything_with_tf_from_odom(tmp_path, background):
 
 
 def test_recording_tf_itself_stops_deriving_it(tmp_path):
-    from vibro_ros.recording.cdr import CdrEncoders
+    from vibro_ros.messages.cdr import CdrEncoders
     with Recorder(tmp_path / "bag") as recorder:
         recorder.record_raw("/tf", CdrEncoders().encode(types.SimpleNamespace(transforms=[]),
                                                         "tf2_msgs/msg/TFMessage"),

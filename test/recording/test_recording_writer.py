@@ -20,12 +20,12 @@ from std_msgs.msg import UInt8
 from visualization_msgs.msg import MarkerArray
 
 from vibro_ros.exceptions import ConfigError, RecordingError
-from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.messages.cdr import CdrEncoders
 from vibro_ros.recording import fastmcap
 from vibro_ros.recording.fastmcap import FastWriter
 from vibro_ros.recording.metadata import read_metadata
 from vibro_ros.recording.qos import QosProfile, load_profiles
-from vibro_ros.recording.schema import MessageDefinitions, UnknownTypeError
+from vibro_ros.messages.schema import MessageDefinitions, UnknownTypeError
 from vibro_ros.recording.writer import BagOptions, BagWriter, TopicNotAddedError
 
 ENCODE = CdrEncoders().encode

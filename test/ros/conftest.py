@@ -16,6 +16,17 @@ from simcheck import PROCESS_TIMEOUT, REPO_ROOT, Probe, sim_command, sim_overrid
 from upstream import ros_workspace  # noqa: F401  (session: this package built with colcon)
 
 from vibro_ros.ros.sim_node import VibroSim
+from vibro_ros.ros.standard import simulation_interfaces
+
+
+@pytest.fixture
+def si():
+    """The simulation_interfaces message and service modules (skips where not installed)."""
+    modules = simulation_interfaces()
+    if modules is None:
+        pytest.skip("simulation_interfaces is not installed (scripts/bootstrap.sh builds it into "
+                    "the venv; a full ROS 2 install has it)")
+    return modules
 
 
 @pytest.fixture

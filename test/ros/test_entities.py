@@ -12,16 +12,6 @@ from nav_msgs.msg import Odometry
 from std_srvs.srv import Trigger
 
 from vibro_ros.ros import convert
-from vibro_ros.ros.standard import simulation_interfaces
-
-
-@pytest.fixture
-def si():
-    modules = simulation_interfaces()
-    if modules is None:
-        pytest.skip("simulation_interfaces is not installed (scripts/bootstrap.sh builds it into "
-                    "the venv; a full ROS 2 install has it)")
-    return modules
 
 
 def get_entities(si, call_service, probe, base: str, **filters):

@@ -17,19 +17,9 @@ from std_srvs.srv import Trigger
 from vibro_ros.ros import convert, parameters
 from vibro_ros.ros.fleet import Fleet, make_robots
 from vibro_ros.ros.fleet_world import serve
-from vibro_ros.ros.standard import simulation_interfaces
 
 TAG = f"s{os.getpid()}"
 FLEET = "/vibro_fleet"
-
-
-@pytest.fixture
-def si():
-    modules = simulation_interfaces()
-    if modules is None:
-        pytest.skip("simulation_interfaces is not installed (scripts/bootstrap.sh builds it into "
-                    "the venv; a full ROS 2 install has it)")
-    return modules
 
 
 @pytest.fixture

@@ -12,12 +12,10 @@ from __future__ import annotations
 
 import errno
 import os
-import shutil
 import signal
 import subprocess
 import time
 
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rosgraph_msgs.msg import Clock
 from simcheck import diagnostics_values, finish, sim_command
@@ -57,16 +55,6 @@ def test_a_failing_writer_turns_the_diagnostics_to_error(make_sim, tmp_path, mon
     assert "No space left on device" in values["recording_error"]
     assert after.message.startswith("recording stopped:")
     assert sim.fault is None                    # the sim itself runs on
-
-
-@pytest.fixture(scope="module")
-def can_mount():
-    if shutil.which("unshare") is None:
-        pytest.skip("no unshare(1)")
-    trial = subprocess.run(["unshare", "-Urm", "sh", "-c", "mount -t tmpfs -o size=1m tmpfs /mnt"],
-                           capture_output=True, text=True, timeout=30)
-    if trial.returncode != 0:
-        pytest.skip(f"no mount namespace here: {trial.stderr.strip()}")
 
 
 def test_a_full_disk_shows_in_the_diagnostics_at_error(can_mount, tmp_path, ros_env, executor,

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from tools.crosscheck.report import format_section, plot
-from vibro_ros.reporting import write_section
+from tools.reporting import write_section
 from vibro_ros.cli import add_output, add_write, checked_output, progress, tool_main
 from vibro_ros.crosscheck import cli
 

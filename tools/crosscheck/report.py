@@ -17,7 +17,7 @@ from vibro_ros.crosscheck.verdicts import (AMPLITUDE_AGREEMENT, AMPLITUDE_TOLERA
                                            ENGINE_TOLERANCE, ENGINE_TOLERANCE_IMPACT, NOISE_SIGMAS,
                                            SHARE_TOLERANCE, SPEED_TOLERANCE, TIGHT_BRACKET, rel,
                                            verdicts)
-from vibro_ros.reporting import machine_info
+from tools.reporting import machine_info
 # the table's cell formats, shared with the terminal output
 from vibro_ros.crosscheck.table import _mm, _pct, _rung, _shares, _v, explain  # noqa: F401
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from tools.explore.figures import figures
 from tools.explore.findings import Findings
 from tools.explore.text import report
-from vibro_ros.reporting import machine_info
+from tools.reporting import machine_info
 from vibro_ros.cli import (add_output, add_scenario_argument, add_write, checked_output,
                            progress, scenario_or_exit, tool_main, tool_parser)
 from vibro_ros.explore.maps import run_maps, run_optimum, specs

@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from vibro_ros.reporting import write_section
+from tools.reporting import write_section
 from tools.robustness.report import format_section
 from vibro_ros.cli import add_output, add_write, checked_output, progress, tool_main
 from vibro_ros.robustness import cli

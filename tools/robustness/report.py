@@ -20,7 +20,7 @@ def _share(values) -> str:
 
 def format_section(result: CampaignResult, soak=None, command: str = "") -> str:
     """Markdown for the ``robustness`` section. ``soak``: a SoakResult or None (not run)."""
-    from vibro_ros.reporting import machine_info   # noqa: PLC0415
+    from tools.reporting import machine_info   # noqa: PLC0415
     r = result.records
     p = result.params
     box = result.box

@@ -1,8 +1,8 @@
 """MCAP recording and replay in rosbag2's format (see docs/recording.md).
 
-Modules: ``schema`` (ros2msg schema texts from the installed .msg files), ``cdr`` (exact CDR
-encoders), ``qos`` and ``metadata`` (rosbag2 QoS profiles and metadata.yaml, version 9),
-and the ``rosbag2`` MCAP record), ``writer`` (the bag writer, ``BagOptions``) with
+Modules (message schemas and CDR encoders live in :mod:`vibro_ros.messages`): ``qos`` and
+``metadata`` (rosbag2 QoS profiles and metadata.yaml, version 9, and the ``rosbag2`` MCAP
+record), ``writer`` (the bag writer, ``BagOptions``) with
 ``fastmcap``, ``lock`` (the lock file of a bag being recorded), ``recorder`` (in-process
 recording for the sim), ``derive`` (/tf from odometry, message stamps), ``reader`` (the strict
 reader for play), ``scan`` (the checking, salvaging reader for recover); the commands

@@ -14,7 +14,7 @@ from typing import Callable
 
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.recording.qos import QosProfile
-from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+from vibro_ros.messages.schema import MessageDefinitions, normalize_type_name
 
 ODOMETRY = "nav_msgs/msg/Odometry"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"

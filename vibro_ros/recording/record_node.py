@@ -43,7 +43,7 @@ from vibro_ros.process import RosProcess, program_arguments, run_process
 from vibro_ros.recording.derive import MalformedMessage, stamp_reader
 from vibro_ros.recording.qos import QosProfile
 from vibro_ros.recording.recorder import Recorder, resolve_topic
-from vibro_ros.recording.schema import normalize_type_name
+from vibro_ros.messages.schema import normalize_type_name
 from vibro_ros.recording.bagfiles import BagExistsError
 from vibro_ros.recording.writer import COMPRESSIONS, BagOptions
 

@@ -39,10 +39,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, NamedTuple
 
 from vibro_ros.exceptions import ConfigError, RecordingError
-from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.messages.cdr import CdrEncoders
 from vibro_ros.recording.derive import (ODOMETRY, TF_MESSAGE, TF_QOS, TF_TOPIC, MalformedMessage,
                                        tf_from_odometry)
-from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+from vibro_ros.messages.schema import MessageDefinitions, normalize_type_name
 from vibro_ros.recording.writer import BagOptions, BagWriter
 
 WAKE_PERIOD = 0.02  # s between writer-thread wake-ups

@@ -36,7 +36,7 @@ from vibro_ros.recording.lock import BagLock
 from vibro_ros.recording.metadata import (BagInfo, FileInfo, TopicInfo, serialize_metadata,
                                           write_metadata)
 from vibro_ros.recording.qos import coerce_profile, dump_profiles
-from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+from vibro_ros.messages.schema import MessageDefinitions, normalize_type_name
 
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 DEFAULT_CHUNK_SIZE = 1024 * 1024  # bytes of uncompressed messages per chunk

@@ -3,7 +3,7 @@ CDR encoders that turn those into bytes, and the in-process recorder (``record``
 robot_description once at the start.
 
 Publishing a message's CDR bytes costs a fraction of rclpy's conversion of a message object
-(docs/performance.md); the encoders are the recorder's (vibro_ros.recording.cdr), so a
+(docs/performance.md); the encoders are the recorder's (vibro_ros.messages.cdr), so a
 recording sim encodes once, publishes the bytes and records the same bytes.
 """
 
@@ -22,7 +22,7 @@ from visualization_msgs.msg import MarkerArray
 from vibro_ros.exceptions import RecordingError
 from vibro_ros.model.ground import Ground
 from vibro_ros.model.state import State
-from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.messages.cdr import CdrEncoders
 from vibro_ros.ros import convert, robot_model
 from vibro_ros.ros.reports import RecordingState
 from vibro_ros.ros.robot_model import Frames, RobotModel

@@ -23,7 +23,7 @@ from vibro_ros.exceptions import RecordingError
 from vibro_ros.model.params import Excitation, Params
 from vibro_ros.model.state import State
 from vibro_ros.model.stepper import Stepper
-from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.messages.cdr import CdrEncoders
 from vibro_ros.ros import convert
 from vibro_ros.ros.outputs import QOS
 from vibro_ros.ros.robot_model import IMU_LINK, Frames

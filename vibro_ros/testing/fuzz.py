@@ -23,7 +23,7 @@ import random
 import struct
 from typing import Any, Iterator
 
-from vibro_ros.recording.cdr import CdrEncoders
+from vibro_ros.messages.cdr import CdrEncoders
 
 MAX_RANDOM = 300           # [bytes] longest random payload
 MAX_STRING = 2000          # [characters] longest string in an extreme message

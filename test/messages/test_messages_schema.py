@@ -12,7 +12,7 @@ import pytest
 from rosbags.typesys import get_types_from_msg
 
 from vibro_ros.exceptions import RecordingError
-from vibro_ros.recording.schema import (SEPARATOR, Field, MessageDefinitions, UnknownTypeError,
+from vibro_ros.messages.schema import (SEPARATOR, Field, MessageDefinitions, UnknownTypeError,
                                         normalize_type_name, parse_fields)
 
 SIM_TYPES = ["geometry_msgs/msg/WrenchStamped", "nav_msgs/msg/Odometry", "sensor_msgs/msg/JointState",
