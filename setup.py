@@ -64,7 +64,7 @@ class Develop(_RosNames, develop):
 setup(
     name=package_name,
     version="0.1.0",
-    packages=find_packages(exclude=["test", "test.*"]),
+    packages=find_packages(exclude=["test", "test.*", "tools", "tools.*"]),   # tools/: doc writers, run from the checkout
     # PEP 561: the package ships its inline type hints (type checkers read them from an
     # unzipped install, hence zip_safe=False).
     package_data={package_name: ["py.typed"]},
