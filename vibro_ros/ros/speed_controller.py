@@ -33,7 +33,6 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import NameValidationException
@@ -44,10 +43,10 @@ from rclpy.qos import QoSProfile
 from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.config import Scenario, load_scenario
 from vibro_ros.control import ControlRanges, Gait, Plan, Planner, SpeedLoop, SpeedMap
-from vibro_ros.control.loop import KI, KP
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros.parameters import default_scenario_path
+from vibro_ros.ros.speed_parameters import GAINS, LEASE_SETTING, declare_parameters
 from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
                                         diagnostic_status)
 
@@ -59,13 +58,7 @@ MAP_POLL = 0.05                      # [s] wall between looks at the map's worke
 # [m] |position.x| beyond this is no travel but a broken odometry: ignored (1e308 would
 # overflow the loop's speed estimate)
 ODOM_LIMIT = 1e9
-LEASE_SETTING = "excitation_lease"   # the sim's (vibro_ros.ros.lease)
-DEFAULT_LEASE = 2.0                  # [s] sim time
 CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered this long is dropped
-GAINS = {   # SpeedLoop's keyword arguments: (default, description)
-    "kp": (KP, "proportional gain of the speed loop [-]"),
-    "ki": (KI, "integral gain of the speed loop [1/s]"),
-}
 
 
 def compute_speed_map(scenario: Scenario) -> SpeedMap:
@@ -82,14 +75,6 @@ def _hold_gait(scenario: Scenario) -> Gait:
     return Gait(0.0, 0.0, x.omega if x.amplitude != 0.0 or y.amplitude == 0.0 else y.omega)
 
 
-def _described(description: str, *, read_only: bool = True, low: float | None = None,
-               high: float = math.inf) -> ParameterDescriptor:
-    desc = ParameterDescriptor(description=description, read_only=read_only)
-    if low is not None:
-        desc.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
-    return desc
-
-
 class SpeedController(Node):
     """The controller node (see the module docstring).
 
@@ -104,23 +89,7 @@ class SpeedController(Node):
 
     def __init__(self, *, speed_map: SpeedMap | None = None, **node_kwargs) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
-        self.declare_parameter("sim", "vibro_sim", _described(
-            "name of the sim node to drive, relative to this node's namespace"))
-        self.declare_parameter("scenario", "", _described(
-            "scenario file (params-file YAML) the speed map is computed for; '' = the default"))
-        self.declare_parameter("speed_map", "", _described(
-            "speed map CSV written by vibro-sweep; '' = compute it at start"))
-        self.declare_parameter("command_timeout", 0.5, _described(
-            "stop the excitation this long after the last accepted cmd_vel [s, node clock]",
-            read_only=False, low=1e-3))
-        self.declare_parameter(LEASE_SETTING, DEFAULT_LEASE, _described(
-            "the sim's excitation lease this node holds and renews every quarter of it: "
-            "killed, the sim turns its generator off this long after the last renewal [s, "
-            "sim time]; 0 = none", low=0.0, high=86400.0))
-        self.declare_parameter("diagnostics_rate", 1.0, _described(
-            "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
-        for name, (default, text) in GAINS.items():
-            self.declare_parameter(name, default, _described(text, low=0.0))
+        declare_parameters(self)
         sim = self.get_parameter("sim").value
         try:   # before the map: a bad name fails at once
             self._client = self.create_client(SetParametersAtomically,

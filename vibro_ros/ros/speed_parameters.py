@@ -1,0 +1,49 @@
+"""The parameters of the ``speed_controller`` node (vibro_ros.ros.speed_controller): names,
+defaults, descriptions with units, and the ranges rclpy checks on a run-time set. See
+docs/speed_control.md."""
+
+from __future__ import annotations
+
+import math
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.node import Node
+
+from vibro_ros.control.loop import KI, KP
+
+LEASE_SETTING = "excitation_lease"   # the sim's (vibro_ros.ros.lease)
+DEFAULT_LEASE = 2.0                  # [s] sim time
+
+GAINS = {   # SpeedLoop's keyword arguments: (default, description)
+    "kp": (KP, "proportional gain of the speed loop [-]"),
+    "ki": (KI, "integral gain of the speed loop [1/s]"),
+}
+
+
+def _described(description: str, *, read_only: bool = True, low: float | None = None,
+               high: float = math.inf) -> ParameterDescriptor:
+    desc = ParameterDescriptor(description=description, read_only=read_only)
+    if low is not None:
+        desc.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+    return desc
+
+
+def declare_parameters(node: Node) -> None:
+    """Declare every parameter of the controller on ``node``, with its descriptor."""
+    node.declare_parameter("sim", "vibro_sim", _described(
+        "name of the sim node to drive, relative to this node's namespace"))
+    node.declare_parameter("scenario", "", _described(
+        "scenario file (params-file YAML) the speed map is computed for; '' = the default"))
+    node.declare_parameter("speed_map", "", _described(
+        "speed map CSV written by vibro-sweep; '' = compute it at start"))
+    node.declare_parameter("command_timeout", 0.5, _described(
+        "stop the excitation this long after the last accepted cmd_vel [s, node clock]",
+        read_only=False, low=1e-3))
+    node.declare_parameter(LEASE_SETTING, DEFAULT_LEASE, _described(
+        "the sim's excitation lease this node holds and renews every quarter of it: "
+        "killed, the sim turns its generator off this long after the last renewal [s, "
+        "sim time]; 0 = none", low=0.0, high=86400.0))
+    node.declare_parameter("diagnostics_rate", 1.0, _described(
+        "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
+    for name, (default, text) in GAINS.items():
+        node.declare_parameter(name, default, _described(text, low=0.0))
