@@ -70,7 +70,8 @@ def test_interpreted_kernel_runs_the_same_code(tmp_path):
         "np.save(sys.argv[2], Stepper(p).advance(300).data)\n")
     plain = tmp_path / "flying.npy", tmp_path / "zones.npy"
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    subprocess.run([sys.executable, str(script), *map(str, plain)], env=env, check=True, timeout=300)
+    subprocess.run([sys.executable, str(script), *map(str, plain)], env=env, check=True,
+                   timeout=300)
     st = Stepper(Params().with_excitation(y_amplitude=700.0, x_omega=20.0, y_omega=20.0))
     st.advance(150)
     np.testing.assert_array_equal(np.load(plain[0]), st.advance(100, (-300.0, -200.0)).data)

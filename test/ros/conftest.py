@@ -1,5 +1,5 @@
-"""Fixtures for the sim-node tests: in-process sims, a probe node that collects messages,
-service calls, params files and a sim started as a subprocess.
+"""Fixtures for the sim-node tests: in-process sims and fleets, a probe node that collects
+messages, service calls, params files and a sim started as a subprocess.
 
 The isolation (own context, own ROS_DOMAIN_ID, loopback only) comes from test/conftest.py.
 """
@@ -12,9 +12,12 @@ from pathlib import Path
 
 import pytest
 import yaml
+from rclpy.parameter import Parameter
 from simcheck import PROCESS_TIMEOUT, REPO_ROOT, Probe, sim_command, sim_overrides
 from upstream import ros_workspace  # noqa: F401  (session: this package built with colcon)
 
+from vibro_ros.ros.fleet import Fleet, make_robots
+from vibro_ros.ros.fleet_world import serve
 from vibro_ros.ros.sim_node import VibroSim
 from vibro_ros.ros.standard import simulation_interfaces
 
@@ -27,6 +30,36 @@ def si():
         pytest.skip("simulation_interfaces is not installed (scripts/bootstrap.sh builds it into "
                     "the venv; a full ROS 2 install has it)")
     return modules
+
+
+@pytest.fixture
+def fleet(ros_context, executor):
+    """``fleet(count, prefix) -> Fleet`` with its standard services, stepped by the test;
+    ``fleet.destroy(f)`` ends one early."""
+    made = []
+
+    def destroy(node: Fleet) -> None:
+        made.remove(node)
+        for n in (*node.robots, node):
+            executor.remove_node(n)
+            if n is not node:
+                n.close()
+            n.destroy_node()
+
+    def build(count: int, prefix: str) -> Fleet:
+        robots = make_robots(count, prefix, overrides=[Parameter("status_period", value=0.0)],
+                             context=ros_context)
+        node = Fleet(robots, run_timer=False, context=ros_context)
+        serve(node)
+        for n in (*robots, node):
+            executor.add_node(n)
+        made.append(node)
+        return node
+
+    build.destroy = destroy
+    yield build
+    for node in list(made):
+        destroy(node)
 
 
 @pytest.fixture

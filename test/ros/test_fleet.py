@@ -11,14 +11,12 @@ from pathlib import Path
 
 import pytest
 from nav_msgs.msg import Odometry
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from simcheck import finish
 from std_srvs.srv import SetBool, Trigger
 
 from vibro_ros.ros import convert
-from vibro_ros.ros.fleet import MAX_ROBOTS, Fleet, make_robots
-from vibro_ros.ros.fleet_world import serve
+from vibro_ros.ros.fleet import MAX_ROBOTS
 from vibro_ros.ros.stepping import CHUNK_STEPS
 
 START_TIMEOUT = 30.0  # [s] wall: interpreter start, imports and DDS discovery on a busy box
@@ -26,34 +24,10 @@ START_TIMEOUT = 30.0  # [s] wall: interpreter start, imports and DDS discovery o
 PREFIX = f"fleet{os.getpid()}_r"
 
 
-@pytest.fixture
-def fleet(ros_context, executor):
-    """``fleet(count) -> Fleet`` of ``count`` robots in ``executor``, stepped by the test."""
-    made = []
-
-    def build(count: int) -> Fleet:
-        robots = make_robots(count, PREFIX, overrides=[Parameter("status_period", value=0.0)],
-                             context=ros_context)
-        node = Fleet(robots, run_timer=False, context=ros_context)
-        serve(node)
-        for n in (*robots, node):
-            executor.add_node(n)
-        made.append(node)
-        return node
-
-    yield build
-    for node in made:
-        for n in (*node.robots, node):
-            executor.remove_node(n)
-            if n is not node:
-                n.close()
-            n.destroy_node()
-
-
 @pytest.mark.parametrize("count", [2, 10])
 def test_fleet_robots_share_the_clock_and_pause_and_reset_alone(fleet, probe, executor, spin_until,
                                                               wait_matched, call_service, count):
-    f = fleet(count)
+    f = fleet(count, PREFIX)
     names = [r.get_namespace() for r in f.robots]
     assert names == [f"/{PREFIX}{i}" for i in range(1, count + 1)]
     subs = [probe.listen("/clock", Clock)] + [probe.listen(f"{ns}/odom", Odometry) for ns in names]
@@ -93,7 +67,7 @@ def test_a_fleet_tick_past_its_deadline_stops_with_the_robots_together(fleet):
     # A tick works at most TICK_BUDGET of wall time (a huge real-time factor must not keep
     # the executor from services): past the deadline, advance_to ends after one chunk (at
     # most CHUNK_STEPS, ending at the next publish instant, where /clock goes out).
-    f = fleet(3)
+    f = fleet(3, PREFIX)
     first = min(CHUNK_STEPS, 10)                       # 1 kHz physics, 100 Hz publishing
     f.advance_to(50 * CHUNK_STEPS, deadline=0.0)     # a deadline long past
     assert f.steps == first

@@ -8,48 +8,14 @@ from __future__ import annotations
 
 import os
 
-import pytest
 from nav_msgs.msg import Odometry
-from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from vibro_ros.ros import convert, parameters
-from vibro_ros.ros.fleet import Fleet, make_robots
-from vibro_ros.ros.fleet_world import serve
 
 TAG = f"s{os.getpid()}"
 FLEET = "/vibro_fleet"
-
-
-@pytest.fixture
-def fleet(ros_context, executor):
-    """``fleet(count, prefix) -> Fleet`` with its standard services, stepped by the test;
-    ``fleet.destroy(f)`` ends one early."""
-    made = []
-
-    def destroy(node: Fleet) -> None:
-        made.remove(node)
-        for n in (*node.robots, node):
-            executor.remove_node(n)
-            if n is not node:
-                n.close()
-            n.destroy_node()
-
-    def build(count: int, prefix: str) -> Fleet:
-        robots = make_robots(count, prefix, overrides=[Parameter("status_period", value=0.0)],
-                             context=ros_context)
-        node = Fleet(robots, run_timer=False, context=ros_context)
-        serve(node)
-        for n in (*robots, node):
-            executor.add_node(n)
-        made.append(node)
-        return node
-
-    build.destroy = destroy
-    yield build
-    for node in list(made):
-        destroy(node)
 
 
 def spawn(si, call_service, probe, name: str, uri: str = "default", x: float = 0.0, **fields):
