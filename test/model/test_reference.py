@@ -9,14 +9,15 @@ from vibro_ros.model.reference import solve_reference
 from vibro_ros.model.simulate import simulate
 from vibro_ros.robustness.campaign import ENERGY_RESIDUAL_LIMIT
 
-# Measured on the default scenario over 4 s: the reference closes its energy audit to 2.7e-12
-# (relative), the 1 ms stepper to 7.4e-7; its positions stay within 2.0e-8 m of the reference
-# and its mean speed within 2.2e-8 (relative). The bounds are 3x those (deterministic float
-# arithmetic; the margin is for other platforms' libm and for small changes of the model).
-REFERENCE_ENERGY_TOLERANCE = 1e-11
-STEPPER_ENERGY_TOLERANCE = 2.5e-6
-POSITION_TOLERANCE = 6e-8      # [m]; the requirement is 1e-4 m
-SPEED_TOLERANCE = 7e-8         # relative; the requirement is 0.5 %
+# The requirements, not today's figures (docs/validation.md has those, regenerated): the 1 ms
+# stepper's ledger closes to the robustness limit (ENERGY_RESIDUAL_LIMIT, 0.01 %), its path
+# stays within 1e-4 m of the reference and its average speed within 0.5 %; the reference, which
+# judges it, is "tight" (MODEL.md): 100 times below that limit, so that its own error cannot
+# pass or fail the stepper. test_convergence_is_fourth_order checks how the error shrinks.
+REFERENCE_ENERGY_TOLERANCE = ENERGY_RESIDUAL_LIMIT / 100
+STEPPER_ENERGY_TOLERANCE = ENERGY_RESIDUAL_LIMIT
+POSITION_TOLERANCE = 1e-4      # [m]
+SPEED_TOLERANCE = 0.005        # relative
 
 
 def test_reference_energy_audit_closes(default_reference):
@@ -29,17 +30,13 @@ def test_stepper_energy_audit_closes_within_tolerance(default_run):
     assert default_run.final.energy.relative_residual() < STEPPER_ENERGY_TOLERANCE
 
 
-# (foot mass [kg], vertical amplitude [N] or None for the default's), run for 3 s. What they
-# must meet is the requirement, not today's figures: the stepper's ledger closes to the
-# robustness limit (ENERGY_RESIDUAL_LIMIT, 0.01 %) and its travel stays within the position
-# requirement of the reference (1e-4 m); the reference, which judges it, is "tight"
-# (MODEL.md): 100 times below that limit, so its own error cannot pass or fail the stepper.
+# (foot mass [kg], vertical amplitude [N] or None for the default's), run for 3 s, held to the
+# same requirements.
 AUDIT_CASES = {
     "massive feet": (1.0, None),
     "massive feet, flight": (1.0, 250.0),     # the body meets the floor (plastic, then compliant)
     "massless feet, flight": (0.0, 250.0),    # (the floor, too)
 }
-POSITION_REQUIREMENT = 1e-4    # [m]
 
 
 @pytest.mark.parametrize("case", AUDIT_CASES)
@@ -50,10 +47,10 @@ def test_energy_audit_closes_with_foot_mass_and_flight(default_params, case):
         p = p.with_excitation(y_amplitude=y_amplitude)
     ref = solve_reference(p, 3.0)
     assert ref.success, ref.message
-    assert ref.ledger.relative_residual() < ENERGY_RESIDUAL_LIMIT / 100
+    assert ref.ledger.relative_residual() < REFERENCE_ENERGY_TOLERANCE
     run = simulate(p, 3.0)
-    assert run.final.energy.relative_residual() < ENERGY_RESIDUAL_LIMIT
-    assert abs(run.final.x - ref.s[-1, 0]) < POSITION_REQUIREMENT
+    assert run.final.energy.relative_residual() < STEPPER_ENERGY_TOLERANCE
+    assert abs(run.final.x - ref.s[-1, 0]) < POSITION_TOLERANCE
 
 
 def test_stepper_matches_reference_at_1ms(default_run, default_reference):
