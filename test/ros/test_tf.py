@@ -29,7 +29,13 @@ def test_sim_process_publishes_tf_with_the_jazzy_type_hash(executor, probe, spin
     assert spin_until(executor, lambda: len(probe.received["/tf"]) > 20
                       and probe.received[f"/{NS}/odom"], timeout=START_TIMEOUT), \
         "no /tf from the sim process"
-    (info,) = [i for i in probe.get_publishers_info_by_topic("/tf") if i.node_namespace == f"/{NS}"]
+    # The endpoint's node namespace comes with the participant's graph info, which DDS may
+    # deliver after the first samples: wait for it rather than read it once.
+    def ours_on_tf():
+        return [i for i in probe.get_publishers_info_by_topic("/tf") if i.node_namespace == f"/{NS}"]
+    assert spin_until(executor, lambda: len(ours_on_tf()) == 1, timeout=START_TIMEOUT), \
+        f"/tf publishers: {probe.get_publishers_info_by_topic('/tf')}"
+    (info,) = ours_on_tf()
     assert info.topic_type == "tf2_msgs/msg/TFMessage"
     assert str(info.topic_type_hash) == JAZZY_TF_MESSAGE_HASH
     rc, out = finish(proc, signal.SIGINT)
