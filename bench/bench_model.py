@@ -44,9 +44,9 @@ WINDOW = 4.0                                     # [s] simulated span of the acc
 PERIODS = (2e-3, 1e-3, 5e-4, 2.5e-4, 1.25e-4)     # [s] stepper settings tried
 RTOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)  # reference settings tried (atol = rtol/100)
 MAX_STEPS = (2e-3, np.inf)                       # [s] reference step limits tried
-RTF_TARGET = 40.0                                # real-time factor of step() (issue 10 item 8)
-STEP_TARGET = 5.0                                # [us] one step() call (issue 11)
-CHUNK_TARGET = 1e6                               # [periods/s] chunked advance (issue 11)
+RTF_TARGET = 40.0                                # real-time factor of step() (target)
+STEP_TARGET = 5.0                                # [us] one step() call (target)
+CHUNK_TARGET = 1e6                               # [periods/s] chunked advance (target)
 ERROR_TARGET = 1e-4                              # [m] stepper position error after 4 s
 RATIO_GOAL = 10.0                                # stepper faster than the reference, equal error
 

@@ -1,4 +1,4 @@
-"""Speed-control benchmark: issue 14's acceptance run over ROS at real-time factor 1.
+"""Speed-control benchmark: the speed controller's acceptance run over ROS at real-time factor 1.
 
 Writes docs/img/speed_control.png and the ``speed-control`` section of docs/speed_control.md
 (``--no-write``: print only). Run::

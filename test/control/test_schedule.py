@@ -1,4 +1,4 @@
-"""The closed loop on the Stepper meets issue 14's acceptance on a short program: in the band
+"""The closed loop on the Stepper meets the speed controller's acceptance on a short program: in the band
 within 3 s of each step with the map's friction, within 5 s with the friction 20 % off (the
 speed measured on the feet, as the map's mean_speed)."""
 

@@ -1,4 +1,4 @@
-"""The commands that used to stop the sim (issue 10), sent over DDS to a sim in another
+"""The commands that used to stop the sim, sent over DDS to a sim in another
 process: /clock, the state topics and diagnostics never stop; a model failure is reported as
 ERROR with its reason, ~/reset or auto_reset brings the robot back."""
 
@@ -117,7 +117,7 @@ def test_auto_reset_goes_on_by_itself_counted(executor, probe, spin_until, sim_p
 
 
 # The other commands that stopped the device. On the default device they must not fail at
-# all (issue 10); on whatever model runs, time and topics never stop and diagnostics tell the
+# all; on whatever model runs, time and topics never stop and diagnostics tell the
 # truth about it.
 GENERATOR_OFF = ["-p", "excitation.x.amplitude:=0.0", "-p", "excitation.y.amplitude:=0.0"]
 FORMER_FAILURES = {

@@ -1,4 +1,4 @@
-"""Hostile input against the installed ``sim`` from other processes (issue 15): a second sim
+"""Hostile input against the installed ``sim`` from other processes: a second sim
 of the same name, shared params files, bad ROS arguments, run-time settings that used to
 stall it, ``--duration inf``. Each test reproduces the attack as it came."""
 

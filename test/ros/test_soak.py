@@ -9,7 +9,7 @@ from vibro_ros.ros.soak import soak
 
 
 def test_default_sim_with_default_drive_runs_without_fault(ros_context):
-    """15 s of sim time: past the 12.9 s at which this pair used to stop (issue 10)."""
+    """15 s of sim time: past the 12.9 s at which this pair used to stop."""
     result = soak(15.0, context=ros_context)
     assert result.ok, result.fault
     assert result.sim_time == pytest.approx(15.0)

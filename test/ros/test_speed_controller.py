@@ -1,6 +1,6 @@
 """The speed controller node: cmd_vel in, the sim's excitation parameters out, closed on odom.
 
-The acceptance runs of issue 14 in the in-process harness (lockstep, as fast as possible, the
+The speed controller's acceptance runs in the in-process harness (lockstep, as fast as possible, the
 controller on sim time), the command line and a run of the executable against the sim in
 another process (real-time factor 2), in a namespace.
 """
@@ -30,7 +30,7 @@ from vibro_ros.ros.speed_controller import SpeedController, compute_speed_map
 from vibro_ros.ros.speed_report import command_error
 
 STEPS = (0.0, 0.10, 0.20, 0.05, 0.0)   # [m/s] the issue's target profile
-TOLERANCE = 0.10                       # +-10 % of the target (issue 14)
+TOLERANCE = 0.10                       # +-10 % of the target (the acceptance band)
 # For a target of 0 "+-10 %" is read as 10 % of the smallest non-zero target.
 ZERO_TOLERANCE = TOLERANCE * min(v for v in STEPS if v > 0)
 SETTLE = 3.0                           # [s] within this of a step the mean is on target
