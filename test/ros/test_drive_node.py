@@ -9,6 +9,7 @@ import sys
 
 import pytest
 from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 
 from vibro_ros.ros import convert
@@ -38,6 +39,22 @@ def test_bad_parameters_are_refused(drive):
     assert not drive.set_parameters([Parameter("x.amplitude", value=math.nan)])[0].successful
     assert not drive.set_parameters([Parameter("y.omega", value=-1.0)])[0].successful
     assert not drive.set_parameters([Parameter("rate", value=10.0)])[0].successful  # read-only
+    assert drive.force(0.1) == pytest.approx((100.0 * math.sin(3.0),) * 2)
+
+
+def test_a_set_refused_after_its_validation_leaves_the_forces_as_they_were(drive):
+    # rclpy asks every on-set callback; one refusing makes the whole set refused, so the
+    # drive may take new forces only once the set is accepted (post-set), never while
+    # validating it.
+    # (rclpy asks the newest callback first: the drive's own is made the newest, so it runs
+    # before the refusing one, as it would before any callback a user adds later to run last)
+    drive.remove_on_set_parameters_callback(drive.parameters_callback)
+    drive.add_on_set_parameters_callback(
+        lambda changes: SetParametersResult(successful=False, reason="refused by another callback"))
+    drive.add_on_set_parameters_callback(drive.parameters_callback)
+    result = drive.set_parameters([Parameter("x.amplitude", value=50.0)])[0]
+    assert not result.successful
+    assert drive.get_parameter("x.amplitude").value == 100.0
     assert drive.force(0.1) == pytest.approx((100.0 * math.sin(3.0),) * 2)
 
 

@@ -101,10 +101,9 @@ class Drive(Node):
         updated = dict(self._values)
         updated.update({p.name: p.value for p in changes if p.name in updated})
         reason = self.check(updated)
-        if reason:
-            return SetParametersResult(successful=False, reason=reason)
-        self._values = updated
-        return SetParametersResult(successful=True)
+        # Validation only: rclpy may still refuse the set after this callback (another
+        # callback, a descriptor), so the new forces are taken in the post-set callback.
+        return SetParametersResult(successful=not reason, reason=reason)
 
     def check(self, values: dict) -> str:
         """Why the forces ``values`` cannot be published ('' = they can), as the sim would
@@ -125,7 +124,10 @@ class Drive(Node):
         return ""
 
     def parameters_applied_callback(self, changes: list[Parameter]) -> None:
-        if any(p.name in self._values for p in changes):
+        """Take an accepted set: the forces published from the next tick on."""
+        ours = {p.name: p.value for p in changes if p.name in self._values}
+        if ours:
+            self._values = {**self._values, **ours}
             self.get_logger().info(f"now publishing {self.describe()}")
 
     def summary(self) -> str:
