@@ -4,7 +4,8 @@
     .venv/bin/python scripts/campaign_fuzz.py --seed 22 --cases 300 \\
         /wrench=geometry_msgs/msg/WrenchStamped /cmd_vel=geometry_msgs/msg/Twist
 
-For each TOPIC=TYPE it waits (at most ``--wait`` s) for a subscriber, then publishes the
+For each TOPIC=TYPE[@N] it waits (at most ``--wait`` s) for N subscribers (default 1: name
+every reader that must see the payloads, e.g. a recorder as well as the node), then publishes the
 cases as they are (``publisher.publish(bytes)``), ``--rate`` a second, and prints
 ``sent N (M the rmw would not send)`` at the end. DDS as the environment sets it (loopback only).
 """
@@ -29,7 +30,7 @@ def message_class(type_name: str) -> type:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("topics", nargs="+", metavar="TOPIC=TYPE")
+    parser.add_argument("topics", nargs="+", metavar="TOPIC=TYPE[@N]")
     parser.add_argument("--seed", type=int, default=22)
     parser.add_argument("--cases", type=int, default=300, help="payloads per topic")
     parser.add_argument("--rate", type=float, default=500.0, help="payloads per second")
@@ -40,16 +41,17 @@ def main(argv: list[str] | None = None) -> int:
     streams = []
     for item in args.topics:
         topic, _, type_name = item.partition("=")
+        type_name, _, readers = type_name.partition("@")
         cls = message_class(type_name)
         pub = node.create_publisher(cls, topic, QoSProfile(depth=1000))
-        streams.append((pub, list(fuzz.cases(cls, args.seed, args.cases))))
+        streams.append((pub, int(readers or 1), list(fuzz.cases(cls, args.seed, args.cases))))
     deadline = time.monotonic() + args.wait
-    while (any(p.get_subscription_count() == 0 for p, _ in streams)
+    while (any(p.get_subscription_count() < readers for p, readers, _ in streams)
            and time.monotonic() < deadline):
         time.sleep(0.01)
     sent = unsendable = 0
     for i in range(args.cases):
-        for pub, cases in streams:
+        for pub, _, cases in streams:
             try:
                 pub.publish(cases[i])
                 sent += 1

@@ -223,10 +223,12 @@ def test_fuzz_over_dds_from_another_process(tmp_path, ros_env, small_map, ros_co
             m.status[0].name.endswith("vibro_sim: simulation") for m in seen), START_TIMEOUT)
         executor.remove_node(probe)
         probe.destroy_node()
+        # (@2: the recorder subscribes once it sees the fuzzer's publisher, with its QoS, so
+        # the payloads must wait for it as well as for the sim and the controller)
         fuzzer = subprocess.run(
             [sys.executable, str(FUZZER), "--seed", str(SEED), "--cases", str(DDS_CASES),
-             "--wait", str(START_TIMEOUT), "/wrench=geometry_msgs/msg/WrenchStamped",
-             "/cmd_vel=geometry_msgs/msg/Twist", "/fuzz/odom=nav_msgs/msg/Odometry"],
+             "--wait", str(START_TIMEOUT), "/wrench=geometry_msgs/msg/WrenchStamped@2",
+             "/cmd_vel=geometry_msgs/msg/Twist", "/fuzz/odom=nav_msgs/msg/Odometry@2"],
             env=ros_env, capture_output=True, text=True, timeout=300)
         assert fuzzer.returncode == 0, fuzzer.stderr
         sent = int(fuzzer.stdout.split("sent ")[1].split()[0])
