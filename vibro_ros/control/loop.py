@@ -32,6 +32,13 @@ DEADBAND = 0.5
 # period: on the Stepper such a staircase settles the sway as a smooth ramp does, a step per
 # period does not; each change is a parameter call to the sim.
 RAMP_STEP = 0.25
+# A rotor loop's sensitivity F*dv/dF at a target v is the map's secant between these
+# fractions of v: the knee above stiction is too steep for a local slope to give a gain
+# that holds over the friction range the loop must correct.
+ROTOR_SECANT = (0.5, 1.5)
+# [s] a rotor loop's wait after a target change before it integrates (settle None): the
+# walking speed's own build-up at a new rotor speed, seconds near the knee above stiction.
+ROTOR_SETTLE = 2.0
 
 
 class SpeedEstimator:
@@ -127,6 +134,19 @@ class SpeedLoop:
       needed request in proportion to the speed); zero or a change of sign resets it.
     - Only the amplitude changes while the robot moves in one direction; when a plan changes
       omega, its phases are shifted so the x generator's argument is continuous.
+    - With the unbalanced exciter (a rotor map) the plan is a rotor speed command: the speed
+      window is whole periods of the commanded rotor speed (recomputed at each update), the
+      loop updates once per :attr:`Planner.period`, no deadband applies (rotor commands are
+      a steady stream, not one call per change) and no phase is shifted (the rotor's angle
+      runs on by itself; the motor's lag smooths a change further). The integral is a
+      relative force correction c [-] (force = the map's force for the target times 1 + c):
+      friction off the map, a zone or an incline move the knee of the speed over the rotor
+      speed (stiction's threshold) by a force in proportion to it, where a correction of the
+      request through the map's steep knee would see a loop gain far from one. Its rate is
+      ki*error divided by the map's sensitivity F*dv/dF at the target (a secant over
+      ROTOR_SECANT of the target), so the loop gain is near one at the operating point; the
+      correction carries over to a new target of the same sign; ``request`` is the map's
+      speed at the applied force.
 
     Parameters
     ----------
@@ -136,7 +156,8 @@ class SpeedLoop:
     ki : float
         Integral gain [1/s].
     settle : float or None
-        Extra wait after a target change before integrating [s]; None: one speed window.
+        Extra wait after a target change before integrating [s]; None: one speed window
+        (a rotor map: ROTOR_SETTLE).
     window : float or None
         Speed window [s], rounded to whole periods of the drive family's frequency; None or 0:
         the map's slow_period (the lower natural mode rings in the walking speed; a window
@@ -153,15 +174,20 @@ class SpeedLoop:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
         self.planner = planner
         self.kp, self.ki = float(kp), float(ki)
-        period = planner.stop().period
+        period = planner.period
         self.period = period
+        self.span = float(window)
         # moving: whole excitation periods; stopped: one period of the slow mode, the free
         # sway of the body on its stuck feet (no excitation period then)
         self.window = whole_periods(period, window)
         slow = planner.speed_map.slow_period
         self.stop_window = slow if math.isfinite(slow) else self.window
-        self.estimator = SpeedEstimator(max(self.window, self.stop_window))
-        self.settle = self.window if settle is None else float(settle)
+        # a rotor gait's window is whole periods of its own speed: up to 1.5 spans
+        longest = 1.5 * self.span if planner.rotors is not None else 0.0
+        self.estimator = SpeedEstimator(max(self.window, self.stop_window, longest))
+        if settle is None:
+            settle = ROTOR_SETTLE if planner.rotors is not None else self.window
+        self.settle = float(settle)
         self.shaper_delay = slow if math.isfinite(slow) else 0.0
         self.reset()
 
@@ -170,6 +196,7 @@ class SpeedLoop:
         self.estimator.clear()
         self._target = 0.0
         self._integral = 0.0
+        self._correction = 0.0    # a rotor loop's relative force correction [-]
         self._changed = -math.inf
         self._last_update = -math.inf
         self._plan = self.planner.plan(0.0)
@@ -193,12 +220,14 @@ class SpeedLoop:
         if t < self.estimator.last_time:
             self.reset()                                  # the clock went back
         self.estimator.add(t, x)
-        measured = self.estimator.speed(self.stop_window if self._plan.gait.is_stop
-                                        else self.window)
+        measured = self.estimator.speed(self._window_of(self._applied.gait
+                                                        if self._plan.gait.rotors is not None
+                                                        else self._plan.gait))
         if target != self._target:
             old = self._target
             same_way = old * target > 0.0
             self._integral = self._integral * target / old if same_way else 0.0
+            self._correction = self._correction if same_way else 0.0
             self._target = float(target)
             self._changed = t
             self._last_update = t
@@ -213,7 +242,9 @@ class SpeedLoop:
                 if t - self.window >= self._changed + self.settle:
                     push = error * (1.0 if target > 0 else -1.0)
                     blocked = self._plan.saturated and push > 0.0
-                    if not blocked:
+                    if not blocked and self.planner.rotors is not None:
+                        self._correction += self.ki * error * dt / self._sensitivity(target)
+                    elif not blocked:
                         self._integral += self.ki * error * dt
             self._replan(t, measured, error if measured is not None else 0.0)
         else:
@@ -222,6 +253,14 @@ class SpeedLoop:
         applied = self._shaped(t)
         self._state = dataclasses.replace(self._state, plan=applied)
         return applied
+
+    def _window_of(self, gait: Gait) -> float:
+        """The speed window [s] while ``gait`` runs (see the class docstring)."""
+        if gait.is_stop:
+            return self.stop_window
+        if gait.rotors is None:
+            return self.window
+        return min(whole_periods(gait.period, self.span), self.estimator.window)
 
     def _shaped(self, t: float) -> Plan:
         """The plan to apply at ``t``: the planned force shaped against the slow mode, a
@@ -238,9 +277,8 @@ class SpeedLoop:
         while len(self._history) > 1 and self._history[1][0] <= start:
             self._history.pop(0)
         raw = self._plan
-        key = (raw.gait.omega, raw.gait.x_phase, raw.gait.y_phase)
-        same = all((p.gait.omega, p.gait.x_phase, p.gait.y_phase) == key
-                   for _, p in self._history)
+        key = raw.gait.drive
+        same = all(p.gait.drive == key for _, p in self._history)
         if raw.gait.is_stop or len(self._history) == 1 or not same or self.shaper_delay <= 0.0:
             applied = raw
         else:
@@ -260,9 +298,9 @@ class SpeedLoop:
         cur = self._applied
         # a change of force within the family (not a stop, a start or a change of family)
         within = (not applied.gait.is_stop and not cur.gait.is_stop
-                  and (applied.gait.omega, applied.gait.x_phase, applied.gait.y_phase)
-                  == (cur.gait.omega, cur.gait.x_phase, cur.gait.y_phase))
-        small = (within and abs(applied.gait.force - cur.gait.force) < DEADBAND
+                  and applied.gait.drive == cur.gait.drive)
+        small = (within and applied.gait.rotors is None
+                 and abs(applied.gait.force - cur.gait.force) < DEADBAND
                  and applied.saturated == cur.saturated)
         ramping = within and t - self._applied_at < RAMP_STEP * self.period - 1e-9
         if applied != cur and not small and not ramping:
@@ -270,7 +308,48 @@ class SpeedLoop:
             self._applied_at = t
         return self._applied
 
+    def _sensitivity(self, target: float) -> float:
+        """F*dv/dF [m/s] of the map at ``target`` [m/s] (see the class docstring), > 0."""
+        fam = self.planner.family(target)
+        sign = 1 if target > 0 else -1
+        top = fam.top(sign)
+        lo, hi = (sign * min(k * abs(target), top) for k in ROTOR_SECANT)
+        f_lo, f_hi = fam.force_for(lo), fam.force_for(hi)
+        if f_hi <= f_lo:
+            return abs(target)        # no secant at the top: as a proportional map
+        return max(abs(hi - lo) * fam.force_for(target) / (f_hi - f_lo), 1e-3 * abs(target))
+
+    def _replan_rotors(self, measured: float | None) -> None:
+        """A rotor loop's plan: the map's force for the target times 1 + the correction."""
+        target = self._target
+        lo, hi = self.planner.reachable
+        fam = self.planner.family(target)
+        if target == 0.0 or fam is None or not lo <= target <= hi:
+            self._correction = 0.0
+            self._plan = self.planner.plan(target)
+            self._state = LoopState(target, measured, target, 0.0, self._plan)
+            return
+        base = fam.force_for(target)
+        top = float(fam.force[-1])
+        wanted = base * (1.0 + self._correction)
+        force = min(max(wanted, 0.0), top)
+        self._correction = force / base - 1.0 if base > 0.0 else 0.0
+        speed = fam.speed_at(force)
+        reason = ""
+        if wanted > top:
+            reason = (f"the loop's force correction {100 * (wanted / base - 1):+.1f} % is held "
+                      f"at the top of the map's monotone part (rotor speed "
+                      f"{fam.unit.scaled(top).omega:.2f} rad/s): {self.planner.range_text()}")
+        gait = fam.unit.scaled(force) if force > 0.0 else fam.unit.stopped()
+        plan = Plan(gait, speed, bool(reason), reason)
+        if plan != self._plan:
+            self._plan = plan
+        self._state = LoopState(target, measured, speed, speed - target, self._plan)
+
     def _replan(self, t: float, measured: float | None, error: float) -> None:
+        if self.planner.rotors is not None:
+            self._replan_rotors(measured)
+            return
         target = self._target
         lo, hi = self.planner.reachable
         clamped = ""
@@ -293,7 +372,7 @@ class SpeedLoop:
         if clamped and not plan.saturated:
             plan = Plan(plan.gait, plan.speed, True, clamped)
         gait = plan.gait
-        if gait.omega != self._raw_omega:
+        if gait.rotors is None and gait.omega != self._raw_omega:
             # a new frequency: shift its phases so that the x generator's argument
             # omega*t + phase runs on continuously from the gait applied so far
             prev = self._plan.gait
@@ -309,4 +388,4 @@ class SpeedLoop:
 
 
 __all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED",
-           "RAMP_STEP"]
+           "RAMP_STEP", "ROTOR_SECANT", "ROTOR_SETTLE"]

@@ -13,6 +13,13 @@ crossing). Why one family: changing omega at run time makes the generator's phas
 ``omega*t + phase`` jump unless the switch time is known exactly (over ROS it is not), and one
 family gives the feedback loop a single monotone plant (the request maps to the force
 continuously), so only the amplitude ever changes while the robot moves in one direction.
+
+A rotor map (the unbalanced exciter, :meth:`SpeedMap.compute_rotors`) has one family: the
+device's, its force rotors*m*e*w^2 growing with the rotor speed w, its direction fixed by the
+device. Its drive family is its lift-off-free part cut at its fastest lane (the monotone part
+the loop can climb: above it a faster command walks no faster, and the speed dips into
+lift-off), and a speed is reached by the smallest rotor speed that gives it. A direction the
+exciter does not walk at any rotor speed is refused, as for a force map.
 """
 
 from __future__ import annotations
@@ -89,6 +96,8 @@ class Family:
 
 def families(speed_map: SpeedMap) -> list[Family]:
     """The map's families with a lift-off-free start (a lane at force 0 that is valid)."""
+    if speed_map.rotors is not None:
+        return _rotor_family(speed_map)
     groups: dict[tuple, list[int]] = {}
     for j, g in enumerate(speed_map.gaits):
         f = g.force
@@ -114,6 +123,25 @@ def families(speed_map: SpeedMap) -> list[Family]:
         out.append(Family(unit, force[:first_bad], speed[:first_bad],
                           float(force[first_bad]) if first_bad < len(idx) else math.inf))
     return out
+
+
+def _rotor_family(speed_map: SpeedMap) -> list[Family]:
+    """A rotor map's one family (see the module docstring), [] without a usable start."""
+    idx = sorted(range(len(speed_map)), key=lambda j: speed_map.gaits[j].omega)
+    force = np.array([speed_map.gaits[j].force for j in idx])
+    speed = np.array([speed_map.mean_speed[j] for j in idx])
+    bad = ~np.asarray(speed_map.valid)[idx] | np.asarray(speed_map.lifts_off)[idx] | \
+        ~np.isfinite(speed)
+    first_bad = int(np.argmax(bad)) if bad.any() else len(idx)
+    if first_bad < 2 or force[0] != 0.0:
+        return []
+    lifts_off_at = float(force[first_bad]) if first_bad < len(idx) else math.inf
+    # the monotone part: up to the fastest lane of the lift-off-free part, either way
+    top = int(np.argmax(np.abs(speed[:first_bad])))
+    if top < 1:
+        return []
+    unit = speed_map.gaits[idx[top]].scaled(1.0)
+    return [Family(unit, force[:top + 1], speed[:top + 1], lifts_off_at)]
 
 
 @dataclass(frozen=True)
@@ -155,6 +183,23 @@ class Planner:
                              f"than {STALL} m/s) without lift-off: no speed can be planned")
 
     @property
+    def rotors(self):
+        """The unbalanced exciter the planner drives (a rotor map), else None."""
+        return self.speed_map.rotors
+
+    @property
+    def period(self) -> float:
+        """The drive's excitation period [s], the loop's update interval: the family's for
+        the ideal generator; for rotors the period of the rotor speed that walks at the
+        design speed (or the fastest reachable speed, if lower)."""
+        fam = self.forward or self.backward
+        if self.rotors is None:
+            return fam.unit.period
+        sign = 1 if fam is self.forward else -1
+        speed = sign * min(self.design_speed, fam.top(sign))
+        return fam.unit.scaled(fam.force_for(speed)).period
+
+    @property
     def reachable(self) -> tuple[float, float]:
         """(v_min, v_max) [m/s]: the slowest (most backward) and fastest speeds the drive
         families reach without lift-off; 0 where a direction has no gait."""
@@ -184,16 +229,22 @@ class Planner:
         fam = self.family(speed)
         if fam is None:
             way = "backward" if speed < 0 else "forward"
+            why = (f"the unbalanced exciter (force line at "
+                   f"{math.degrees(self.rotors.direction):.1f} deg) walks {way} at no rotor "
+                   "speed of the map without lift-off" if self.rotors is not None else
+                   f"the speed map has no {way} gait without lift-off")
             return Plan(self.stop(), 0.0, True,
-                        f"{way} speed {speed_text(speed)} m/s refused: the speed map has no "
-                        f"{way} gait without lift-off; {self.range_text()}")
+                        f"{way} speed {speed_text(speed)} m/s refused: {why}; "
+                        f"{self.range_text()}")
         sign = 1 if speed > 0 else -1
         force = fam.force_for(speed)
         gait = fam.unit.scaled(force)
         got = fam.speed_at(force)
         if abs(speed) > fam.top(sign):
+            at = (f"rotor speed {gait.omega:.2f} rad/s" if gait.rotors is not None
+                  else f"{force:.1f} N")
             return Plan(gait, got, True, f"speed {speed_text(speed)} m/s is out of reach: "
-                        f"{self.range_text()} (saturated at {got:.3f} m/s, {force:.1f} N)")
+                        f"{self.range_text()} (saturated at {got:.3f} m/s, {at})")
         return Plan(gait, got)
 
 

@@ -3,6 +3,7 @@ judged on any such run (this one, or the ROS bench's from odom)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -16,6 +17,12 @@ from vibro_ros.model.stepper import Stepper
 
 # The acceptance run (docs/speed_control.md): target steps 0 -> 0.10 -> 0.20 -> 0.05 -> 0 m/s.
 PROGRAM_SPEEDS = (0.0, 0.10, 0.20, 0.05, 0.0)
+# The same program for the unbalanced exciter of config/unbalanced.yaml: 0.20 m/s is beyond
+# what its rotors walk without lift-off (the rotor map's top, ~0.18 m/s), so the top step is
+# 0.15 m/s; the other steps are the program's (docs/speed_control.md).
+ROTOR_PROGRAM_SPEEDS = (0.0, 0.10, 0.15, 0.05, 0.0)
+ROTOR_HOLD = 8.0        # [s] per step of the rotor program: the motor's lag and the speed's
+                        # build-up at a rotor speed take seconds before the loop can correct
 TOLERANCE = 0.10        # relative band around each target [-]
 SETTLE = 3.0            # [s] after a step by which the speed is in the band (map's friction)
 SETTLE_OFF = 5.0        # [s] the same with the sim's friction off the map's
@@ -44,7 +51,9 @@ class ScheduleRun:
     whole periods, NaN before a whole window);  force, x_amplitude, y_amplitude : (m,) [N]
     of the gait applied;  saturated : (m,) bool;  request : (m,) [m/s] (what the loop asked
     the planner for);  steps : the program;  lifted_off : lift-offs of the feet during the
-    run;  failure : the model's failure message, "" if none."""
+    run;  failure : the model's failure message, "" if none;  rotor_speed : (m,) [rad/s] the
+    rotor speed command (the unbalanced exciter; NaN for the ideal generator);
+    rotor_actual : (m,) [rad/s] the first rotor's speed (the motor's lag; NaN likewise)."""
 
     t: np.ndarray
     target: np.ndarray
@@ -57,6 +66,8 @@ class ScheduleRun:
     steps: tuple[tuple[float, float], ...]
     lifted_off: int
     failure: str
+    rotor_speed: np.ndarray | None = None
+    rotor_actual: np.ndarray | None = None
 
 
 def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, float]],
@@ -66,7 +77,10 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
     (the "real" robot: its friction may differ from the map's), closing ``loop`` on
     ``position`` ("feet_x": the feet, as the map's mean_speed and the sim's friction_state;
     "x": the body, as odom) sampled at ``sample_rate`` [Hz]. The generator is the loop's gait; a gait change
-    takes effect at the next physics period, as a parameter change does in the sim."""
+    takes effect at the next physics period, as a parameter change does in the sim. With a
+    rotor map the robot's exciter is ``params``' unbalanced one (its device may differ from
+    the map's), its rotors at rest and commanded 0 at the start, then the loop's rotor speed
+    commands (the motor's lag is the model's)."""
     if position not in ("feet_x", "x"):
         raise ValueError(f"position must be 'feet_x' or 'x', got {position!r}")
     per_sample = int(round(1.0 / (sample_rate * period)))
@@ -74,10 +88,18 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
         raise ValueError(f"sample_rate {sample_rate!r} Hz is faster than the physics period")
     loop.reset()
     gait = loop.state.plan.gait
-    st = Stepper(params.replace(excitation=gait.excitation()), period)
+    if gait.rotors is not None:
+        if params.excitation.model != "unbalanced":
+            raise ValueError("a rotor map drives a robot with excitation.model 'unbalanced', "
+                             f"this one has {params.excitation.model!r}")
+        ex = params.excitation
+        start = dataclasses.replace(ex, unbalanced=dataclasses.replace(ex.unbalanced, speed=0.0))
+    else:
+        start = gait.excitation()
+    st = Stepper(params.replace(excitation=start), period)
     n = int(round(duration / (per_sample * period)))
     cols = {k: np.full(n, np.nan) for k in ("t", "target", "measured", "request", "force",
-                                            "ax", "ay")}
+                                            "ax", "ay", "rotor", "actual")}
     sat = np.zeros(n, bool)
     lifts, failure, was_flying = 0, "", False
     for i in range(n):
@@ -94,8 +116,14 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
         plan = loop.update(t, float(chunk[position][-1]), target)
         if plan.gait != gait:
             gait = plan.gait
-            st.set_excitation(gait.excitation())
+            if gait.rotors is not None:
+                st.set_rotor_speed(gait.omega)
+            else:
+                st.set_excitation(gait.excitation())
         s = loop.state
+        if gait.rotors is not None:
+            cols["rotor"][i] = gait.omega
+            cols["actual"][i] = st.state.rotor_speed[0]
         for k, v in (("t", t), ("target", target), ("request", s.request), ("force", gait.force),
                      ("ax", gait.x_amplitude), ("ay", gait.y_amplitude),
                      ("measured", np.nan if s.measured is None else s.measured)):
@@ -103,7 +131,8 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
         sat[i] = plan.saturated
     return ScheduleRun(cols["t"][:n], cols["target"][:n], cols["measured"][:n],
                        cols["request"][:n], cols["force"][:n], cols["ax"][:n], cols["ay"][:n],
-                       sat[:n], tuple(steps), lifts, failure)
+                       sat[:n], tuple(steps), lifts, failure, cols["rotor"][:n],
+                       cols["actual"][:n])
 
 
 @dataclass(frozen=True)
@@ -154,5 +183,5 @@ def judge(t: np.ndarray, measured: np.ndarray, steps: Sequence[tuple[float, floa
     return out
 
 
-__all__ = ["PROGRAM_SPEEDS", "TOLERANCE", "SETTLE", "SETTLE_OFF", "SAMPLE_RATE", "program",
+__all__ = ["PROGRAM_SPEEDS", "ROTOR_PROGRAM_SPEEDS", "ROTOR_HOLD", "TOLERANCE", "SETTLE", "SETTLE_OFF", "SAMPLE_RATE", "program",
            "target_at", "ScheduleRun", "run_schedule", "StepVerdict", "judge"]

@@ -1,9 +1,15 @@
 """The robot's speed map: the steady walking speed of each gait over the allowed excitation
-ranges of a scenario, computed with the batch stepper or read from a ``vibro-sweep`` CSV."""
+ranges of a scenario, computed with the batch stepper or read from a ``vibro-sweep`` CSV.
+
+With the ideal generator the map covers force families (:class:`ControlRanges`); with the
+unbalanced exciter it is a *rotor map*: the walking speed over rotor speed commands
+(:meth:`SpeedMap.compute_rotors`, or a sweep over ``excitation.unbalanced.speed``), each lane
+from rest with the motor's lag in it (the rotors spin up from 0 to the command)."""
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import math
 import time
@@ -32,6 +38,13 @@ PHASE_SHIFTS = (0.0, math.pi / 2, -math.pi / 2)
 FORCES = 25          # force amplitudes per family, from 0 to the family's cap
 DURATION = 3.0       # [s] per lane
 TRANSIENT = 1.0      # [s] left out of the mean speed
+ROTOR_SPEEDS = 121   # rotor speed commands of a rotor map, 0 to max_speed (0.5 rad/s apart
+                     # for the 60 rad/s device: the speed's knee above stiction is ~2 rad/s wide)
+# [s] per lane of a rotor map, and left out of its mean speed: near the knee above stiction
+# the walking speed at a fixed rotor speed builds up over seconds after the spin-up (~0.5 s)
+ROTOR_DURATION = 8.0
+ROTOR_TRANSIENT = 4.0
+ROTOR_SPEED_NAME = "excitation.unbalanced.speed"   # the sweep's name of the rotor command
 MAX_SPEED_MAP_BYTES = 64 << 20   # [bytes] a larger speed map CSV is refused unread
 # Columns of a vibro-sweep CSV that may vary between the lanes of a speed map: excitation only.
 _EXCITATION_AXES = frozenset(n for n, (targets, _) in ALIASES.items()
@@ -138,6 +151,38 @@ class SpeedMap:
     def __len__(self) -> int:
         return len(self.gaits)
 
+    @property
+    def rotors(self):
+        """The unbalanced exciter of a rotor map (every gait a rotor gait), else None."""
+        devices = {g.rotors for g in self.gaits}
+        return next(iter(devices)) if len(devices) == 1 else None
+
+    @classmethod
+    def compute_rotors(cls, params: Params, speeds=None, duration: float = ROTOR_DURATION,
+                       transient: float = ROTOR_TRANSIENT, *, period: float = 1e-3) -> "SpeedMap":
+        """The rotor map of ``params`` (its exciter must be ``unbalanced``): each rotor speed
+        command of ``speeds`` [rad/s] (default ROTOR_SPEEDS from 0 to max_speed) run with the
+        batch stepper from rest, the rotors spinning up under the motor model, for
+        ``duration`` [s], the speed taken over whole periods after ``transient`` [s]."""
+        ex = params.excitation
+        if ex.model != "unbalanced":
+            raise ConfigError(f"a rotor map needs excitation.model 'unbalanced', the scenario "
+                              f"has {ex.model!r}")
+        if speeds is None:
+            speeds = np.linspace(0.0, ex.unbalanced.max_speed, ROTOR_SPEEDS)
+        gaits = [Gait.of_rotors(ex.unbalanced, float(w)) for w in sorted(speeds)]
+        lanes = [params.replace(excitation=dataclasses.replace(ex, unbalanced=g.excitation()
+                                                               .unbalanced)) for g in gaits]
+        t0, c0 = time.perf_counter(), time.process_time()
+        rows = run_lanes(lanes, duration, transient, period=period)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return cls(tuple(gaits), np.array([r["mean_speed"] for r in rows], float),
+                   np.array([r["detached"] for r in rows], bool),
+                   np.array([r["valid"] for r in rows], bool),
+                   f"computed: {len(gaits)} rotor speeds x {duration:g} s", wall,
+                   float(duration), float(transient), tuple(r["status"] for r in rows),
+                   slow_period(params), cpu)
+
     @classmethod
     def compute(cls, params: Params, ranges: ControlRanges, duration: float = DURATION,
                 transient: float = TRANSIENT, *, period: float = 1e-3) -> "SpeedMap":
@@ -194,18 +239,22 @@ class SpeedMap:
 
     def save(self, path: str | Path) -> None:
         """Write the map as a vibro-sweep-style CSV (x_amplitude, y_amplitude, omega, x_phase, y_phase,
-        valid, status, mean_speed, detached), readable by :meth:`load`."""
+        valid, status, mean_speed, detached; a rotor map: excitation.unbalanced.speed instead
+        of the five generator columns), readable by :meth:`load`."""
+        rotor = self.rotors is not None
+        swept = [ROTOR_SPEED_NAME] if rotor else ["x_amplitude", "y_amplitude", "omega",
+                                                  "x_phase", "y_phase"]
         with open(path, "w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(["lane", "x_amplitude", "y_amplitude", "omega", "x_phase", "y_phase", "valid",
-                        "status", "mean_speed", "detached"])
+            w.writerow(["lane", *swept, "valid", "status", "mean_speed", "detached"])
             for j, g in enumerate(self.gaits):
                 status = self.status[j] if self.status else "ok"
-                w.writerow([j, repr(g.x_amplitude), repr(g.y_amplitude), repr(g.omega),
-                            repr(g.x_phase), repr(g.y_phase), str(bool(self.valid[j])).lower(),
+                values = [g.omega] if rotor else [g.x_amplitude, g.y_amplitude, g.omega,
+                                                  g.x_phase, g.y_phase]
+                w.writerow([j, *map(repr, values), str(bool(self.valid[j])).lower(),
                             status, repr(float(self.mean_speed[j])),
                             str(bool(self.lifts_off[j])).lower()])
 
 
-__all__ = ["ControlRanges", "SpeedMap", "slow_period", "OMEGA_FRACTIONS", "ANGLES", "PHASE_SHIFTS", "FORCES",
+__all__ = ["ControlRanges", "SpeedMap", "slow_period", "ROTOR_SPEEDS", "ROTOR_SPEED_NAME", "OMEGA_FRACTIONS", "ANGLES", "PHASE_SHIFTS", "FORCES",
            "DURATION", "TRANSIENT"]
