@@ -324,3 +324,91 @@ def test_a_computed_map_that_cannot_drive_keeps_the_robot_stopped(vibro_sim, mon
     vibro_sim.advance(0.5)
     assert vibro_sim.node.get_parameter("excitation.x.amplitude").value == 0.0
     assert controller.snapshot().failure == controller.failure
+
+
+# ---------------------------------------------------------------- the unbalanced exciter
+UNBALANCED = Path(__file__).resolve().parents[2] / "config" / "unbalanced.yaml"
+ROTOR_TARGET = 0.15      # [m/s] above the knee of the device's speed over rotor speed
+ROTOR_SETTLE = 5.0       # [s] the loop's settle limit off the map (control/schedule.SETTLE_OFF)
+
+
+@pytest.fixture(scope="session")
+def rotor_map():
+    return compute_speed_map(load_scenario(UNBALANCED))
+
+
+@pytest.mark.vibro_sim(scenario=UNBALANCED, namespace="/robot1")
+def test_drives_the_rotors_of_an_unbalanced_sim(vibro_sim, rotor_map):
+    # the sim's start command (30 rad/s in config/unbalanced.yaml) would walk the robot: the
+    # controller commands 0 from its start, before any cmd_vel
+    sim = vibro_sim
+    controller, teleop = controlled(sim, rotor_map)
+    assert controller.rotor_output is not None
+    assert controller.rotor_output.topic == "/robot1/commands"
+    sim.advance(3.0)
+    assert abs(sim.odom.x) < 0.01 and teleop.feet_stuck(window=1.0)
+    assert sim.node.stepper.rotor_command == (0.0, 0.0)
+    teleop.speed = ROTOR_TARGET
+    sim.advance(ROTOR_SETTLE + 3.0)
+    assert abs(sim.mean_speed(window=3.0) - ROTOR_TARGET) <= TOLERANCE * ROTOR_TARGET
+    assert 20.0 < sim.node.stepper.rotor_command[0] < rotor_map.rotors.max_speed
+    # a direction the exciter cannot walk: refused with the reason, rotors at 0
+    teleop.speed = -0.05
+    sim.advance(2.0)
+    assert controller.plan.saturated and "backward" in controller.plan.reason
+    assert sim.node.stepper.rotor_command == (0.0, 0.0)
+    assert sim.spin_until(lambda: teleop.values().get("target_speed") == "-0.050000")
+    values = teleop.values()
+    assert values["rotor_speed_command"] == "0" and int(values["rotor_commands"]) > 0
+    assert values["sim_ready"] == "True" and values["parameter_sets"] == "0"
+    assert sim.never_failed, sim.failures
+
+
+@pytest.mark.parametrize("factor", [0.8, 1.2])
+def test_drives_the_rotors_with_the_friction_20_percent_off_the_map(vibro_sim_factory, rotor_map,
+                                                                    factor):
+    base = load_scenario(UNBALANCED).params
+    sim = vibro_sim_factory(scenario=UNBALANCED, params={"mu_s": base.mu_s * factor,
+                                                         "mu_k": base.mu_k * factor})
+    _, teleop = controlled(sim, rotor_map)
+    teleop.speed = ROTOR_TARGET
+    sim.advance(ROTOR_SETTLE + 3.0)
+    assert abs(sim.mean_speed(window=3.0) - ROTOR_TARGET) <= TOLERANCE * ROTOR_TARGET
+    assert sim.never_failed, sim.failures
+
+
+@pytest.mark.vibro_sim(scenario=UNBALANCED, namespace="/robot1", real_time_factor=2.0,
+                       params={"sensors.tracked_pose.enabled": True})
+def test_drives_an_unbalanced_sim_process_on_the_tracked_pose(vibro_sim_process, ros_env):
+    # over DDS, as on hardware: the loop sees only the lab's tracked pose (noise, latency),
+    # and the rotors stop one command_timeout after the controller goes silent
+    sim = vibro_sim_process
+    process = subprocess.Popen(
+        controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
+                           "-p", f"scenario:={UNBALANCED}", "-p", "position_source:=tracked_pose",
+                           "-r", "__ns:=/robot1"),
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        teleop = sim.add_node(Teleop(**sim.node_options()))
+        assert sim.wait_matched(teleop.pub, timeout=60.0)
+        assert sim.spin_until(lambda: teleop.values().get("ready") == "True", 60.0)
+        assert teleop.values()["sim_ready"] == "True"
+        sim.advance(1.0)
+        assert teleop.feet_stuck(window=0.8), "held at rest before any cmd_vel"
+        teleop.speed = ROTOR_TARGET
+        sim.advance(ROTOR_SETTLE + 3.0)
+        assert abs(sim.mean_speed(window=3.0) - ROTOR_TARGET) <= TOLERANCE * ROTOR_TARGET
+        teleop.speed = None
+        sim.advance(3.0)
+        assert teleop.feet_stuck(window=1.0)
+        assert int(teleop.values()["command_timeouts"]) == 1
+    finally:
+        process.send_signal(signal.SIGINT)
+        try:
+            out, _ = process.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            out, _ = process.communicate()
+    assert process.returncode == 0, out
+    assert re.search(r"speed map computed: \d+ rotor speeds x [\d.]+ s in [\d.]+ s", out), out
+    assert "rotor speed commands" in out and "Traceback" not in out

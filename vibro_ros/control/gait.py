@@ -132,6 +132,17 @@ class Gait:
         return {EXCITATION_NAMES[name][0]: float(v) for name, v in values.items()}
 
     @classmethod
+    def held(cls, params: Params) -> "Gait":
+        """What a controller holds the robot of ``params`` with before it has a plan: the
+        stop gait (no force, no offset) at the generator's frequency, so the phase goes on
+        where the map's gait starts; the rotors at 0 with the unbalanced exciter."""
+        ex = params.excitation
+        if ex.model == "unbalanced":
+            return cls.of_rotors(ex.unbalanced, 0.0)
+        x, y = ex.x, ex.y
+        return cls(0.0, 0.0, x.omega if x.amplitude != 0.0 or y.amplitude == 0.0 else y.omega)
+
+    @classmethod
     def from_params(cls, params: Params) -> "Gait":
         """The gait of a parameter set's generator; ValueError if it is not one gait (two
         frequencies or an offset); the rotor gait of its start command with the unbalanced

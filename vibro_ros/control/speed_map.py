@@ -115,6 +115,16 @@ class ControlRanges:
         return out
 
 
+def scenario_map(scenario) -> "SpeedMap":
+    """The map the speed controller computes at start for a ``vibro_ros.config.Scenario``:
+    the default control ranges, force amplitudes up to its sim's ``max_force``; with the
+    unbalanced exciter its rotor map (:meth:`SpeedMap.compute_rotors`)."""
+    if scenario.params.excitation.model == "unbalanced":
+        return SpeedMap.compute_rotors(scenario.params)
+    ranges = ControlRanges.for_scenario(scenario.params, scenario.settings.max_force)
+    return SpeedMap.compute(scenario.params, ranges)
+
+
 def slow_period(params: Params) -> float:
     """Period 2*pi/omega1 [s] of the lower natural mode of the body on held feet (NaN where
     it is not stiff)."""
@@ -256,5 +266,5 @@ class SpeedMap:
                             str(bool(self.lifts_off[j])).lower()])
 
 
-__all__ = ["ControlRanges", "SpeedMap", "slow_period", "ROTOR_SPEEDS", "ROTOR_SPEED_NAME", "OMEGA_FRACTIONS", "ANGLES", "PHASE_SHIFTS", "FORCES",
+__all__ = ["ControlRanges", "SpeedMap", "scenario_map", "slow_period", "ROTOR_SPEEDS", "ROTOR_SPEED_NAME", "OMEGA_FRACTIONS", "ANGLES", "PHASE_SHIFTS", "FORCES",
            "DURATION", "TRANSIENT"]

@@ -11,7 +11,14 @@ inside the sim, in sim time at the physics rate, so it is exact at any real-time
 independent of DDS latency (a wrench stream over DDS would be sampled at the sender's rate and
 delayed by the transport). This node only translates between ROS and the pure control package.
 
-Names are relative (``cmd_vel``, ``odom``, ``<sim>/set_parameters_atomically``), so the node
+With the unbalanced exciter (the scenario's ``excitation.model: unbalanced``, or a given rotor
+map) the map is over the rotor speed command and the node drives the rotors instead: rotor
+speed commands on ``commands`` at ``rotor_command_rate`` (vibro_ros.ros.rotor_output), no
+parameter calls. ``position_source`` picks what the loop measures: ``odom`` (ground truth, a
+real robot has none) or ``tracked_pose`` (a lab's motion capture, with its noise and latency:
+what a hardware robot would have).
+
+Names are relative (``cmd_vel``, ``odom``, ``commands``, ``<sim>/set_parameters_atomically``), so the node
 works in the robot's namespace; its loop runs on the node clock (sim time with
 ``use_sim_time:=true``). Reference: docs/speed_control.md.
 
@@ -31,7 +38,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
@@ -42,10 +49,12 @@ from rclpy.qos import QoSProfile
 
 from vibro_ros.cli import ToolParser, program_name
 from vibro_ros.config import Scenario, load_scenario
-from vibro_ros.control import ControlRanges, Gait, Plan, Planner, SpeedLoop, SpeedMap
+from vibro_ros.control import Gait, Plan, Planner, SpeedLoop, SpeedMap
+from vibro_ros.control.speed_map import scenario_map as compute_speed_map  # tests replace it
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros.parameters import default_scenario_path
+from vibro_ros.ros.rotor_output import RotorOutput
 from vibro_ros.ros.speed_parameters import GAINS, LEASE_SETTING, declare_parameters
 from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
                                         diagnostic_status)
@@ -59,20 +68,9 @@ MAP_POLL = 0.05                      # [s] wall between looks at the map's worke
 # overflow the loop's speed estimate)
 ODOM_LIMIT = 1e9
 CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered this long is dropped
-
-
-def compute_speed_map(scenario: Scenario) -> SpeedMap:
-    """The map the node computes at start: the default control ranges of ``scenario``, force
-    amplitudes up to its sim's ``max_force``."""
-    ranges = ControlRanges.for_scenario(scenario.params, scenario.settings.max_force)
-    return SpeedMap.compute(scenario.params, ranges)
-
-
-def _hold_gait(scenario: Scenario) -> Gait:
-    """What the robot is held with until its map is in: the stop gait (no force, no offset)
-    at the scenario generator's frequency, so the phase goes on where the map's gait starts."""
-    x, y = scenario.params.excitation.x, scenario.params.excitation.y
-    return Gait(0.0, 0.0, x.omega if x.amplitude != 0.0 or y.amplitude == 0.0 else y.omega)
+# What the loop may measure the position with (the topic and its type): the sim's ground
+# truth, or the lab's tracked pose (its header stamp is the sampling time, before latency).
+POSITION_SOURCES = {"odom": Odometry, "tracked_pose": PoseWithCovarianceStamped}
 
 
 class SpeedController(Node):
@@ -117,14 +115,22 @@ class SpeedController(Node):
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                       QoSProfile(depth=10))
         ready, scenario = self._speed_map(speed_map)
+        rotors = (ready.rotors is not None if ready is not None
+                  else scenario.params.excitation.model == "unbalanced")
+        self.rotor_output = (RotorOutput(self, self.get_parameter("rotor_command_rate").value)
+                             if rotors else None)
         if ready is None:
             # hold the robot first: the stop gait of the scenario's generator (omega kept)
-            self.plan = Plan(_hold_gait(scenario), 0.0)
+            self.plan = Plan(Gait.held(scenario.params), 0.0)
         else:
             self._use_map(ready)
         self._wanted = self.plan.gait          # what the sim should run
         self.create_subscription(Twist, "cmd_vel", self.cmd_vel_callback, QoSProfile(depth=10))
-        self.create_subscription(Odometry, "odom", self.odom_callback,
+        source = self.get_parameter("position_source").value
+        if source not in POSITION_SOURCES:
+            raise ConfigError(f"parameter position_source: {source!r} is none of "
+                              f"{', '.join(POSITION_SOURCES)}")
+        self.create_subscription(POSITION_SOURCES[source], source, self.odom_callback,
                                  QoSProfile(depth=ODOM_DEPTH))
         timeout = self.get_parameter("command_timeout").value
         self.create_timer(min(0.05, timeout / 4.0), self.watchdog_callback)
@@ -214,16 +220,17 @@ class SpeedController(Node):
         self.target = float(msg.linear.x)      # taken by the loop at the next odom
         self._last_command_ns = self.get_clock().now().nanoseconds
 
-    def odom_callback(self, msg: Odometry) -> None:
-        """One measurement: the loop's next plan. An odometry whose position is not finite
-        (or beyond any travel, ODOM_LIMIT) is ignored and counted: it used to end the node."""
+    def odom_callback(self, msg: Odometry | PoseWithCovarianceStamped) -> None:
+        """One measurement (odom or the tracked pose: ``position_source``): the loop's next
+        plan. A position that is not finite (or beyond any travel, ODOM_LIMIT) is ignored and
+        counted: it used to end the node."""
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         self.counters.odom += 1
         x = msg.pose.pose.position.x
         if not (math.isfinite(x) and abs(x) <= ODOM_LIMIT):
             self.counters.odom_refused += 1
             self.get_logger().warning(
-                f"odom ignored ({self.counters.odom_refused} so far): position.x = {x!r} m is "
+                f"position ignored ({self.counters.odom_refused} so far): position.x = {x!r} m is "
                 f"not a finite travel within {ODOM_LIMIT:g} m", throttle_duration_sec=LOG_THROTTLE)
             return
         if self.loop is not None:     # else: held stopped until the map is in
@@ -258,7 +265,12 @@ class SpeedController(Node):
         self._send()
 
     def _send(self) -> None:
-        """Ask the sim for the wanted gait: one call at a time, never one it refused."""
+        """Ask the sim for the wanted gait: one call at a time, never one it refused (rotors:
+        the wanted speed on ``commands`` now, and re-sent at the steady rate)."""
+        if self.rotor_output is not None:
+            if self.rotor_output.wanted != self._wanted:
+                self.rotor_output.send(self._wanted)
+            return
         if self._in_flight is not None:
             gait, future, sent = self._in_flight
             if future.done() or time.monotonic() - sent < CALL_TIMEOUT:
@@ -331,20 +343,28 @@ class SpeedController(Node):
             request, measured, reachable = state.request, state.measured, self.planner.reachable
             source = self.speed_map.source
             gaits, seconds = len(self.speed_map), self.speed_map.wall_time
+        out = self.rotor_output
+        gait = ({"rotor_speed_command": 0.0 if self.plan.gait.is_stop else self.plan.gait.omega}
+                if out is not None else self.plan.gait.parameters())
+        applied = (out.wanted == self.plan.gait and out.matched if out is not None
+                   else self._applied == self.plan.gait)
         return Snapshot(
             target=self.target, request=request, measured=measured,
-            gait=self.plan.gait.parameters(), applied=self._applied == self.plan.gait,
+            gait=gait, applied=applied,
             saturated=self.plan.saturated, reason=self.plan.reason,
             reachable=reachable, map_source=source, map_gaits=gaits, map_seconds=seconds,
-            ready=self.ready, failure=self.failure or "",
+            ready=self.ready, failure=self.failure or "", rotors=out is not None,
             command_active=self._last_command_ns is not None,
-            sim_ready=self._client.service_is_ready(), counters=replace(self.counters))
+            sim_ready=out.matched if out is not None else self._client.service_is_ready(),
+            counters=replace(self.counters, rotor_commands=out.sent if out is not None else 0))
 
     def summary(self) -> str:
         c = self.counters
+        rotors = (f", {self.rotor_output.sent} rotor speed commands"
+                  if self.rotor_output is not None else "")
         return (f"{c.commands} cmd_vel ({c.commands_refused} refused), {c.command_timeouts} "
                 f"timeouts, {c.parameter_sets} excitation changes sent "
-                f"({c.parameter_sets_refused} refused)")
+                f"({c.parameter_sets_refused} refused){rotors}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -354,9 +374,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = ToolParser(
         prog=program_name("speed_controller"),
         description="Speed control of the vibro_ros robot: cmd_vel (linear.x) in, the sim's "
-                    "excitation parameters out, closed on odom; reports on /diagnostics.",
+                    "excitation parameters (or its rotor speed commands) out, closed on odom "
+                    "or the tracked pose; reports on /diagnostics.",
         epilog="Parameters: sim (default vibro_sim), scenario, speed_map, command_timeout "
-               "(0.5 s), diagnostics_rate (1 Hz). Example: speed_controller --ros-args "
+               "(0.5 s), diagnostics_rate (1 Hz), position_source (odom | tracked_pose), "
+               "rotor_command_rate (20 Hz). Example: speed_controller --ros-args "
                "-p use_sim_time:=true -r __ns:=/robot1")
     parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
 

@@ -13,6 +13,8 @@ from vibro_ros.control.loop import KI, KP
 
 LEASE_SETTING = "excitation_lease"   # the sim's (vibro_ros.ros.lease)
 DEFAULT_LEASE = 2.0                  # [s] sim time
+# [Hz] rotor speed commands: every 0.05 s, a tenth of the sim's default command_timeout
+ROTOR_COMMAND_RATE = 20.0
 
 GAINS = {   # SpeedLoop's keyword arguments: (default, description)
     "kp": (KP, "proportional gain of the speed loop [-]"),
@@ -43,6 +45,12 @@ def declare_parameters(node: Node) -> None:
         "the sim's excitation lease this node holds and renews every quarter of it: "
         "killed, the sim turns its generator off this long after the last renewal [s, "
         "sim time]; 0 = none", low=0.0, high=86400.0))
+    node.declare_parameter("position_source", "odom", _described(
+        "what the loop measures the position with: 'odom' (the sim's ground truth) or "
+        "'tracked_pose' (the lab's motion capture, noise and latency: what hardware has)"))
+    node.declare_parameter("rotor_command_rate", ROTOR_COMMAND_RATE, _described(
+        "rate of the rotor speed commands on 'commands' (unbalanced exciter) [Hz, node "
+        "clock]; well inside the sim's command_timeout", low=0.1, high=1000.0))
     node.declare_parameter("diagnostics_rate", 1.0, _described(
         "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
     for name, (default, text) in GAINS.items():

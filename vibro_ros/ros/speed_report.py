@@ -26,6 +26,7 @@ class Counters:
     parameter_sets: int = 0           # SetParametersAtomically calls sent to the sim
     parameter_sets_refused: int = 0   # of those, refused by the sim
     lease_renewals: int = 0           # the applied gait sent again to renew the sim's lease
+    rotor_commands: int = 0           # rotor speed commands published (unbalanced exciter)
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,7 @@ class Snapshot:
     counters: Counters
     ready: bool = True        # the map is in (before: the robot is held stopped)
     failure: str = ""         # why the computed map cannot drive (the node then stops)
+    rotors: bool = False      # drives the rotors on ``commands`` (sim_ready: a subscriber)
 
 
 def command_error(msg: Twist) -> str:
@@ -88,12 +90,13 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
     elif not s.ready:
         problems.append("not ready: computing the speed map (the robot is held stopped)")
     if not s.sim_ready:
-        problems.append("waiting for the sim's parameter service")
+        problems.append("waiting for the sim's rotor commands subscription" if s.rotors else
+                        "waiting for the sim's parameter service")
     if s.reason:
         problems.append(s.reason)
     elif s.saturated:
         problems.append("saturated")
-    if s.counters.parameter_sets_refused:
+    if s.counters.parameter_sets_refused:  # (rotor commands are never refused by a reply)
         problems.append(f"{s.counters.parameter_sets_refused} excitation changes refused by "
                         "the sim")
     level = (DiagnosticStatus.ERROR if s.failure else
@@ -111,7 +114,7 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
         "commands_refused": c.commands_refused, "command_timeouts": c.command_timeouts,
         "odom_received": c.odom, "odom_refused": c.odom_refused, "sim_ready": s.sim_ready,
         "parameter_sets": c.parameter_sets, "parameter_sets_refused": c.parameter_sets_refused,
-        "lease_renewals": c.lease_renewals,
+        "lease_renewals": c.lease_renewals, "rotor_commands": c.rotor_commands,
     }
     message = "; ".join(problems) or ("tracking" if s.target else "stopped")
     return DiagnosticStatus(level=level, name=name, hardware_id=hardware_id, message=message,

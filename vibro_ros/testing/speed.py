@@ -25,7 +25,7 @@ class SpeedMaps:
 
     The map depends on the robot (every parameter but the generator's excitation, which the
     map sweeps) and on the sim's ``max_force``; two scenarios that differ only in their
-    excitation share one map.
+    excitation share one map (with the unbalanced exciter: only in its start command).
     """
 
     def __init__(self) -> None:
@@ -37,8 +37,12 @@ class SpeedMaps:
     def get(self, scenario: Scenario) -> SpeedMap:
         """The map of ``scenario``'s robot: computed at the first call, then the same object."""
         params = scenario.params
+        ex = params.excitation
+        # a rotor map is the exciter's device's (its start command aside)
+        device = (dataclasses.replace(ex.unbalanced, speed=0.0) if ex.model == "unbalanced"
+                  else None)
         key = (tuple((f.name, getattr(params, f.name)) for f in dataclasses.fields(params)
-                     if f.name != "excitation"), scenario.settings.max_force)
+                     if f.name != "excitation"), scenario.settings.max_force, device)
         if key not in self._maps:
             self._maps[key] = compute_speed_map(scenario)
         return self._maps[key]
