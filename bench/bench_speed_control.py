@@ -5,6 +5,10 @@ Writes docs/img/speed_control.png and the ``speed-control`` section of docs/spee
 
     python bench/bench_speed_control.py                 # about 3 minutes
     python bench/bench_speed_control.py --segment 6 --no-write
+    python bench/bench_speed_control.py --exciter unbalanced    # about 8 minutes
+
+``--exciter unbalanced`` runs config/unbalanced.yaml's rotors instead (bench/speed_rotors.py:
+its own cases, section ``speed-control-unbalanced`` and figure).
 
 The default scenario's speed map is computed once here (the function the node calls at start,
 timed) and saved as CSV. Then, for the map's friction and for the sim's mu_s and mu_k 20 %
@@ -49,6 +53,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 import numpy as np  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from vibro_ros.config import load_scenario  # noqa: E402
 from vibro_ros.control import Planner, SpeedLoop, judge  # noqa: E402
@@ -81,6 +86,7 @@ class Bench(Node):
         self.odom: list[tuple[float, float]] = []
         self.feet: list[tuple[float, float]] = []       # (t, feet position [m])
         self.gaits: list[tuple[float, float, float]] = []   # (t, x_amplitude, omega)
+        self.rotor: list[tuple[float, float]] = []   # (t, rotor speed command [rad/s])
         self.controller: dict[str, str] = {}
         self.sim: dict[str, str] = {}
         self.speed: float | None = None
@@ -89,7 +95,11 @@ class Bench(Node):
         self.create_subscription(Odometry, "odom", self.odom_callback, 100)
         self.create_subscription(JointState, "friction_state", self.feet_callback, 100)
         self.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics_callback, 10)
+        self.create_subscription(Float64MultiArray, "commands", self.rotor_callback, 100)
         self.create_timer(COMMAND_PERIOD, self.tick)
+
+    def rotor_callback(self, msg: Float64MultiArray) -> None:
+        self.rotor.append((self.now(), float(msg.data[0])))
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -114,8 +124,9 @@ class Bench(Node):
             values = {kv.key: kv.value for kv in status.values}
             if status.name.endswith(": speed control"):
                 self.controller = values
-                self.gaits.append((self.now(), float(values["excitation.x.amplitude"]),
-                                   float(values["excitation.x.omega"])))
+                if "excitation.x.amplitude" in values:
+                        self.gaits.append((self.now(), float(values["excitation.x.amplitude"]),
+                                       float(values["excitation.x.omega"])))
             elif status.name.endswith(": simulation"):
                 self.sim = values
 
@@ -144,16 +155,25 @@ def spin_for(executor, node: Bench, seconds: float) -> None:
         executor.spin_once(timeout_sec=0.05)
 
 
-def run_case(scenario: Path, csv: Path, mu_factor: float, settle: float, segment: float,
-             log: Path) -> dict:
+def friction(scenario: Path, factor: float) -> dict[str, str]:
+    """The sim's parameter overrides for its friction ``factor`` times the scenario's."""
     params = load_scenario(scenario).params
+    return {"mu_s": repr(params.mu_s * factor), "mu_k": repr(params.mu_k * factor)}
+
+
+def run_case(scenario: Path, csv: Path, overrides: dict[str, str], settle: float,
+             segment: float, log: Path, steps=STEPS, controller_args: dict[str, str] = {}) -> dict:
+    """One case: the sim (``overrides``: its ROS parameters) and the controller
+    (``controller_args``: its parameters besides the map) as processes, the program ``steps``
+    (targets [m/s], ``segment`` [s] each), then the command timeout."""
     bin_dir = Path(sys.executable).parent
     ros = ["-r", f"__ns:={NAMESPACE}"]
     sim = [str(bin_dir / "vibro-sim"), "--ros-args", "--params-file", str(scenario),
-           "-p", f"mu_s:={params.mu_s * mu_factor!r}", "-p", f"mu_k:={params.mu_k * mu_factor!r}",
+           *(a for k, v in overrides.items() for a in ("-p", f"{k}:={v}")),
            "-p", "status_period:=0.0", "-p", "real_time_factor:=1.0", *ros]
     controller = [str(bin_dir / "vibro-speed-controller"), "--ros-args", "-p", "use_sim_time:=true",
-                  "-p", f"speed_map:={csv}", "-p", "diagnostics_rate:=10.0", *ros]
+                  "-p", f"speed_map:={csv}", "-p", "diagnostics_rate:=10.0",
+                  *(a for k, v in controller_args.items() for a in ("-p", f"{k}:={v}")), *ros]
     rclpy.init()
     node, procs = Bench(), []
     executor = SingleThreadedExecutor()
@@ -169,13 +189,14 @@ def run_case(scenario: Path, csv: Path, mu_factor: float, settle: float, segment
                 raise RuntimeError(f"sim and controller did not come up (see {log})")
             executor.spin_once(timeout_sec=0.1)
         start, rows = node.now(), []
-        for k, target in enumerate(STEPS):
+        for k, target in enumerate(steps):
             node.speed = target
             spin_for(executor, node, segment)
             t_step = start + k * segment
             mean = node.mean_speed(t_step + settle, t_step + segment, feet=target == 0.0)
             rows.append({"start": t_step, "target": target, "mean": mean,
-                         "amplitude": float(node.controller["excitation.x.amplitude"]),
+                         "amplitude": float(node.controller.get("excitation.x.amplitude", "nan")),
+                         "rotor": float(node.controller.get("rotor_speed_command", "nan")),
                          "saturated": node.controller["saturated"]})
         node.speed = 0.10
         spin_for(executor, node, TIMEOUT_RUN)
@@ -183,9 +204,9 @@ def run_case(scenario: Path, csv: Path, mu_factor: float, settle: float, segment
         spin_for(executor, node, SILENCE)
         stopped = node.mean_speed(silent + SILENCE / 2, silent + SILENCE, feet=True)
         spin_for(executor, node, 0.3)   # a last diagnostics report of both
-        return {"rows": rows, "stopped": stopped, "start": start, "end": start + len(STEPS) * segment,
-                "settle": settle, "odom": list(node.odom),
-                "gaits": list(node.gaits), "failures": int(node.sim.get("model_failures", -1)),
+        return {"rows": rows, "stopped": stopped, "start": start, "end": start + len(steps) * segment,
+                "settle": settle, "odom": list(node.odom), "feet": list(node.feet),
+                "gaits": list(node.gaits), "rotor": list(node.rotor), "failures": int(node.sim.get("model_failures", -1)),
                 "timeouts": int(node.controller["command_timeouts"]),
                 "refused": int(node.controller["parameter_sets_refused"]),
                 "gap": float(np.max(np.diff(node.sent))),
@@ -287,12 +308,20 @@ def report(results: dict, verdicts: dict, speed_map, window: float, stop_window:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--exciter", choices=("force", "unbalanced"), default="force",
+                        help="the ideal generator (config/default.yaml) or the unbalanced "
+                             "rotors (config/unbalanced.yaml, bench/speed_rotors.py)")
     parser.add_argument("--segment", type=float, default=8.0, help="sim seconds per step")
-    parser.add_argument("--scenario", type=Path, default=REPO / "config" / "default.yaml")
+    parser.add_argument("--scenario", type=Path, default=None)
     parser.add_argument("--output", type=Path, default=REPO / "docs" / "speed_control.md")
-    parser.add_argument("--image", type=Path, default=REPO / "docs" / "img" / "speed_control.png")
+    parser.add_argument("--image", type=Path, default=None)
     parser.add_argument("--no-write", action="store_true", help="print only")
     args = parser.parse_args(argv)
+    if args.exciter == "unbalanced":
+        from speed_rotors import main as rotors_main
+        return rotors_main(args, sys.modules[__name__])
+    args.scenario = args.scenario or REPO / "config" / "default.yaml"
+    args.image = args.image or REPO / "docs" / "img" / "speed_control.png"
     longest = max(settle for _, _, settle in CASES)
     if not args.segment > longest + 0.5:
         parser.error(f"--segment must exceed the longest limit {longest:g} s by 0.5 s, got "
@@ -307,7 +336,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"bench_speed_control: {label} ...", flush=True)
             log = Path(tmp) / "nodes.log"
             try:
-                results[label] = run_case(args.scenario, csv, factor, settle, args.segment, log)
+                results[label] = run_case(args.scenario, csv, friction(args.scenario, factor),
+                                          settle, args.segment, log)
             except RuntimeError:
                 print(log.read_text(), file=sys.stderr)
                 raise

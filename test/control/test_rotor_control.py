@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from vibro_ros.config import load_scenario
+from vibro_ros.exceptions import ConfigError
 from vibro_ros.control import Gait, Planner, SpeedLoop, SpeedMap, judge, program, run_schedule
 from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF
 from vibro_ros.model.ground import FrictionZone, Ground
@@ -115,3 +116,23 @@ def test_the_rotor_loop_is_deterministic(rotor_params, rotor_map):
     b = run_schedule(friction(rotor_params, 1.2), SpeedLoop(Planner(rotor_map)), steps, 12.0)
     assert np.array_equal(a.rotor_speed, b.rotor_speed)
     assert np.array_equal(a.measured, b.measured, equal_nan=True)
+
+
+def test_a_rotor_map_needs_the_unbalanced_scenario(rotor_map, default_params, tmp_path):
+    path = tmp_path / "rotor_map.csv"
+    rotor_map.save(path)
+    with pytest.raises(ConfigError, match="needs a scenario with excitation.model 'unbalanced'"):
+        SpeedMap.load(path, default_params)
+
+
+def test_a_vibro_sweep_over_the_rotor_speed_is_a_rotor_map(config_dir, rotor_params, tmp_path,
+                                                           capsys):
+    from vibro_ros.sweep.cli import main as sweep_main
+    path = tmp_path / "sweep.csv"
+    assert sweep_main([str(config_dir / "unbalanced.yaml"), "-p",
+                       "excitation.unbalanced.speed=0:40:41", "--duration", "8", "--transient",
+                       "4", "-o", str(path), "--no-plot", "--quiet"]) == 0
+    m = SpeedMap.load(path, rotor_params)
+    assert m.rotors is not None and len(m) == 41
+    lo, hi = Planner(m).reachable
+    assert lo == 0.0 and 0.15 < hi < 0.2

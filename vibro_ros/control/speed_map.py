@@ -234,6 +234,11 @@ class SpeedMap:
                               f"({', '.join(sorted(_EXCITATION_AXES))})")
         if not swept:
             raise ConfigError(f"speed map {str(path)!r}: no swept excitation column")
+        rotor_cols = [n for n in swept if n.startswith("excitation.unbalanced.")]
+        if rotor_cols and params.excitation.model != "unbalanced":
+            raise ConfigError(f"speed map {str(path)!r}: a rotor map (column {rotor_cols[0]!r}) "
+                              f"needs a scenario with excitation.model 'unbalanced', this one "
+                              f"has {params.excitation.model!r}")
         gaits = []
         for i in range(len(cols["mean_speed"])):
             values = {n: float(cols[n][i]) for n in swept}
