@@ -4,7 +4,7 @@ only actuator (rotor speed commands on ``commands``), over ROS at real-time fact
 
 The rotor map is computed once here (the node's computation, timed) and saved as CSV. Cases:
 the map's friction, friction -20 % and +20 %, a friction zone (+20 %) that the robot enters
-and leaves during the program, and a +5 deg incline (uphill). Each case runs twice: with the
+and leaves during the 0.15 m/s step (the exit after the limit), and a +5 deg incline (uphill). Each case runs twice: with the
 controller closing its loop on the tracked pose (a lab's motion capture: noise, 10 ms
 latency; what a real robot would have) and on odom (ground truth), the judge always measuring
 the true speed (odom). The program is ROTOR_PROGRAM_SPEEDS (0 -> 0.10 -> 0.15 -> 0.05 -> 0
@@ -37,20 +37,29 @@ STEPS = ROTOR_PROGRAM_SPEEDS
 # [s] the limit of every case: the rotors' spin-up and the speed's own build-up at a rotor
 # speed take longer than the 3 s of the ideal generator at the map's friction
 LIMIT = SETTLE_OFF
-ZONE = (1.2, 2.2)            # [m] along the ground from the feet's start: +20 % friction
-ZONE_FACTOR = 1.2
+ZONE_FACTOR = 1.2            # the zone's friction over the scenario's
 INCLINE = math.radians(5.0)
 SOURCES = ("tracked_pose", "odom")
 
 
-def cases(bench, scenario: Path) -> list[tuple[str, dict[str, str]]]:
+def zone(segment: float) -> tuple[float, float]:
+    """The zone [x_min, x_max) [m] from the feet's start: the program's travel puts its
+    entry a quarter into the 0.15 m/s step and its exit three quarters into it, after the
+    limit (the robot must hold its speed across both edges)."""
+    before = STEPS[1] * segment
+    return (round(before + STEPS[2] * segment / 4, 3),
+            round(before + STEPS[2] * segment * 3 / 4, 3))
+
+
+def cases(bench, scenario: Path, segment: float) -> list[tuple[str, dict[str, str]]]:
     """(label, the sim's parameter overrides) per case."""
     p = load_scenario(scenario).params
-    zone = [ZONE[0], ZONE[1], p.mu_s * ZONE_FACTOR, p.mu_k * ZONE_FACTOR]
+    lo, hi = zone(segment)
+    patch = [lo, hi, p.mu_s * ZONE_FACTOR, p.mu_k * ZONE_FACTOR]
     return [("map's friction", {}),
             ("friction -20 %", bench.friction(scenario, 0.8)),
             ("friction +20 %", bench.friction(scenario, 1.2)),
-            (f"zone +20 % at {ZONE[0]:g}-{ZONE[1]:g} m", {"ground.zones": repr(zone)}),
+            (f"zone +20 % at {lo:g}-{hi:g} m", {"ground.zones": repr(patch)}),
             ("incline +5 deg", {"ground.incline": repr(INCLINE)})]
 
 
@@ -79,7 +88,7 @@ def zone_crossings(res: dict) -> str:
     t, xf = np.array(res["feet"]).T
     xf = xf - xf[0]
     out = []
-    for edge, what in zip(ZONE, ("entered", "left")):
+    for edge, what in zip(zone(res["segment"]), ("entered", "left")):
         hit = np.nonzero(xf >= edge)[0]
         if len(hit):
             since = t[hit[0]] - res["start"]
@@ -182,7 +191,7 @@ def main(args, bench) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         csv = Path(tmp) / "rotor_map.csv"
         speed_map.save(csv)
-        for label, overrides in cases(bench, scenario):
+        for label, overrides in cases(bench, scenario, segment):
             for source in SOURCES:
                 print(f"bench_speed_control: {label}, loop on the {source} ...", flush=True)
                 log = Path(tmp) / "nodes.log"

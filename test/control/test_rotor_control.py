@@ -72,24 +72,31 @@ def test_a_rotor_map_survives_its_csv(rotor_map, rotor_params, tmp_path):
 CASES = {
     "friction -20 %": lambda p: friction(p, 0.8),
     "friction +20 %": lambda p: friction(p, 1.2),
-    # +20 % friction over 1.0 .. 2.5 m: the robot crosses it during the program
+    # +20 % friction from 1.0 m on: the robot enters it early in the 0.15 m/s step
     "zone": lambda p: p.replace(ground=Ground(0.0, (FrictionZone(1.0, 2.5, p.mu_s * 1.2,
                                                                  p.mu_k * 1.2),))),
     "incline +5 deg": lambda p: p.replace(ground=Ground(math.radians(5.0))),
 }
+# The knee steps (0.10, 0.05 m/s) settle in up to ~4.6 s here (the bench's limit is 5 s); the
+# test allows KNEE_LIMIT: near the knee a small change of the trajectory moves the settling by
+# a second or two. On the incline the 0.05 m/s step does not settle within a step (8 s):
+# docs/speed_control.md says so, and this test does not claim it.
+KNEE_LIMIT = 7.0
+NOT_CLAIMED = {("incline +5 deg", 0.05)}
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_the_rotor_loop_meets_the_top_step_and_stops_off_the_map(rotor_params, rotor_map,
-                                                                 case):
+def test_the_rotor_loop_meets_the_program_off_the_map(rotor_params, rotor_map, case):
     robot = CASES[case](rotor_params)
     steps = program(ROTOR_PROGRAM_SPEEDS, ROTOR_HOLD)
     end = len(steps) * ROTOR_HOLD
     run = run_schedule(robot, SpeedLoop(Planner(rotor_map)), steps, end, position="x")
     assert run.failure == "" and run.lifted_off == 0
-    verdicts = {v.target: v for v in judge(run.t, run.measured, steps, end, limit=SETTLE_OFF)}
-    assert verdicts[TOP].meets, verdicts[TOP]
-    assert verdicts[0.0].meets                     # the last step: stopped within the band
+    for v in judge(run.t, run.measured, steps, end, limit=SETTLE_OFF):
+        if (case, v.target) in NOT_CLAIMED:
+            continue
+        limit = SETTLE_OFF if v.target in (0.0, TOP) else KNEE_LIMIT
+        assert v.settled_after <= limit, v
     # the rotors stay at 0 until the first non-zero target, and stop again at the end
     assert (run.rotor_speed[run.t < ROTOR_HOLD] == 0.0).all()
     assert run.rotor_speed[-1] == 0.0 and run.rotor_actual[-1] < 1.0

@@ -391,8 +391,9 @@ def test_drives_an_unbalanced_sim_process_on_the_tracked_pose(vibro_sim_process,
     try:
         teleop = sim.add_node(Teleop(**sim.node_options()))
         assert sim.wait_matched(teleop.pub, timeout=60.0)
-        assert sim.spin_until(lambda: teleop.values().get("ready") == "True", 60.0)
-        assert teleop.values()["sim_ready"] == "True"
+        # ready: the map is in; sim_ready: the sim's subscription to commands is matched
+        assert sim.spin_until(lambda: teleop.values().get("ready") == "True"
+                              and teleop.values().get("sim_ready") == "True", 60.0)
         sim.advance(1.0)
         assert teleop.feet_stuck(window=0.8), "held at rest before any cmd_vel"
         teleop.speed = ROTOR_TARGET

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from vibro_ros.control.gait import Gait, wrap_angle as _wrap
-from vibro_ros.control.planner import Plan, Planner
+from vibro_ros.control.planner import STALL, Plan, Planner
 
 KI = 0.6            # integral gain [1/s]: request correction per second per m/s of error
 # Proportional gain [-]: 0 by default: the map's feed-forward is the proportional action, and
@@ -32,13 +32,15 @@ DEADBAND = 0.5
 # period: on the Stepper such a staircase settles the sway as a smooth ramp does, a step per
 # period does not; each change is a parameter call to the sim.
 RAMP_STEP = 0.25
-# A rotor loop's sensitivity F*dv/dF at a target v is the map's secant between these
-# fractions of v: the knee above stiction is too steep for a local slope to give a gain
-# that holds over the friction range the loop must correct.
-ROTOR_SECANT = (0.5, 1.5)
-# [s] a rotor loop's wait after a target change before it integrates (settle None): the
-# walking speed's own build-up at a new rotor speed, seconds near the knee above stiction.
-ROTOR_SETTLE = 2.0
+# The rotor loop's gains (the unbalanced exciter), on the relative force error: a PI whose
+# integral time kp/ki (~0.4 s) and proportional part speed up the robot's own slow settling
+# at a new rotor speed near the knee above stiction (seconds at a fixed command).
+# Chosen on the Stepper over friction 0.8x/1.0x/1.2x, a zone and a +5 deg incline with the
+# rotor program (docs/speed_control.md); the neighbours (kp 0.2..0.4, ki 0.5..0.9) meet fewer.
+ROTOR_KP = 0.3
+ROTOR_KI = 0.7
+# [s] a rotor loop's wait after a target change before it integrates (settle None).
+ROTOR_SETTLE = 1.0
 
 
 class SpeedEstimator:
@@ -138,23 +140,24 @@ class SpeedLoop:
       window is whole periods of the commanded rotor speed (recomputed at each update), the
       loop updates once per :attr:`Planner.period`, no deadband applies (rotor commands are
       a steady stream, not one call per change) and no phase is shifted (the rotor's angle
-      runs on by itself; the motor's lag smooths a change further). The integral is a
-      relative force correction c [-] (force = the map's force for the target times 1 + c):
-      friction off the map, a zone or an incline move the knee of the speed over the rotor
-      speed (stiction's threshold) by a force in proportion to it, where a correction of the
-      request through the map's steep knee would see a loop gain far from one. Its rate is
-      ki*error divided by the map's sensitivity F*dv/dF at the target (a secant over
-      ROTOR_SECANT of the target), so the loop gain is near one at the operating point; the
-      correction carries over to a new target of the same sign; ``request`` is the map's
-      speed at the applied force.
+      runs on by itself; the motor's lag smooths a change further). The loop is a PI on the
+      relative force error e = (F(target) - F(measured)) / F(target), F the map's force for a
+      speed (a stuck robot counts as the knee's toe): force = F(target) * (1 + c + kp*e),
+      c += ki*e*dt. Friction off the map, a zone or an incline move the knee of the speed
+      over the rotor speed (stiction's threshold) by a force in proportion to it: if the
+      robot is the map with its forces scaled, e is exactly the scale error, so the loop gain
+      is one however steep the knee (a correction of the speed request through the knee
+      would see gains from 0 to ~10). c carries over to a new target of the same sign;
+      ``request`` is the map's speed at the applied force; ``integral`` its excess over the
+      target.
 
     Parameters
     ----------
     planner : Planner
-    kp : float
-        Proportional gain [-].
-    ki : float
-        Integral gain [1/s].
+    kp : float or None
+        Proportional gain [-] (None: KP; a rotor map: ROTOR_KP, on the relative force error).
+    ki : float or None
+        Integral gain [1/s] (None: KI; a rotor map: ROTOR_KI).
     settle : float or None
         Extra wait after a target change before integrating [s]; None: one speed window
         (a rotor map: ROTOR_SETTLE).
@@ -164,8 +167,11 @@ class SpeedLoop:
         of about its period averages it out), else WINDOW.
     """
 
-    def __init__(self, planner: Planner, *, kp: float = KP, ki: float = KI,
+    def __init__(self, planner: Planner, *, kp: float | None = None, ki: float | None = None,
                  settle: float | None = None, window: float | None = None) -> None:
+        rotors = planner.rotors is not None
+        kp = (ROTOR_KP if rotors else KP) if kp is None else kp
+        ki = (ROTOR_KI if rotors else KI) if ki is None else ki
         if window is None or window == 0.0:
             slow = planner.speed_map.slow_period
             window = slow if math.isfinite(slow) else WINDOW
@@ -243,7 +249,7 @@ class SpeedLoop:
                     push = error * (1.0 if target > 0 else -1.0)
                     blocked = self._plan.saturated and push > 0.0
                     if not blocked and self.planner.rotors is not None:
-                        self._correction += self.ki * error * dt / self._sensitivity(target)
+                        self._correction += self.ki * dt * self._force_error(target, measured)
                     elif not blocked:
                         self._integral += self.ki * error * dt
             self._replan(t, measured, error if measured is not None else 0.0)
@@ -308,16 +314,14 @@ class SpeedLoop:
             self._applied_at = t
         return self._applied
 
-    def _sensitivity(self, target: float) -> float:
-        """F*dv/dF [m/s] of the map at ``target`` [m/s] (see the class docstring), > 0."""
+    def _force_error(self, target: float, measured: float) -> float:
+        """(F(target) - F(measured)) / F(target) [-] on the map (see the class docstring)."""
         fam = self.planner.family(target)
         sign = 1 if target > 0 else -1
-        top = fam.top(sign)
-        lo, hi = (sign * min(k * abs(target), top) for k in ROTOR_SECANT)
-        f_lo, f_hi = fam.force_for(lo), fam.force_for(hi)
-        if f_hi <= f_lo:
-            return abs(target)        # no secant at the top: as a proportional map
-        return max(abs(hi - lo) * fam.force_for(target) / (f_hi - f_lo), 1e-3 * abs(target))
+        base = fam.force_for(target)
+        # a stuck robot (0) counts as the knee's toe: the map's force where walking starts
+        got = fam.force_for(sign * max(sign * measured, STALL))
+        return (base - got) / base if base > 0.0 else 0.0
 
     def _replan_rotors(self, measured: float | None) -> None:
         """A rotor loop's plan: the map's force for the target times 1 + the correction."""
@@ -331,9 +335,11 @@ class SpeedLoop:
             return
         base = fam.force_for(target)
         top = float(fam.force[-1])
-        wanted = base * (1.0 + self._correction)
+        held = base * (1.0 + self._correction)
+        self._correction = min(max(held, 0.0), top) / base - 1.0 if base > 0.0 else 0.0
+        p = self.kp * self._force_error(target, measured) if measured is not None else 0.0
+        wanted = base * (1.0 + self._correction + p)
         force = min(max(wanted, 0.0), top)
-        self._correction = force / base - 1.0 if base > 0.0 else 0.0
         speed = fam.speed_at(force)
         reason = ""
         if wanted > top:
@@ -388,4 +394,4 @@ class SpeedLoop:
 
 
 __all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED",
-           "RAMP_STEP", "ROTOR_SECANT", "ROTOR_SETTLE"]
+           "RAMP_STEP", "ROTOR_KP", "ROTOR_KI", "ROTOR_SETTLE"]

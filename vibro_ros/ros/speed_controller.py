@@ -4,19 +4,14 @@
 A mobile robot's base controller for a robot without wheels: it takes the forward speed from
 ``cmd_vel`` (geometry_msgs/Twist, ``linear.x``), plans the excitation that walks the robot at
 that speed from its speed map (vibro_ros.control: computed at start or read from a
-``vibro-sweep`` CSV), closes the loop on the speed measured from ``odom`` over whole excitation
-periods, and drives the sim by setting its generator parameters (``excitation.x.*``,
-``excitation.y.*``) with one SetParametersAtomically call per change. The force is then made
-inside the sim, in sim time at the physics rate, so it is exact at any real-time factor and
-independent of DDS latency (a wrench stream over DDS would be sampled at the sender's rate and
-delayed by the transport). This node only translates between ROS and the pure control package.
-
-With the unbalanced exciter (the scenario's ``excitation.model: unbalanced``, or a given rotor
-map) the map is over the rotor speed command and the node drives the rotors instead: rotor
-speed commands on ``commands`` at ``rotor_command_rate`` (vibro_ros.ros.rotor_output), no
-parameter calls. ``position_source`` picks what the loop measures: ``odom`` (ground truth, a
-real robot has none) or ``tracked_pose`` (a lab's motion capture, with its noise and latency:
-what a hardware robot would have).
+``vibro-sweep`` CSV), closes the loop on the speed measured from ``odom`` (or the lab's
+``tracked_pose``: ``position_source``) over whole excitation periods, and drives the sim by
+setting its generator parameters (``excitation.x.*``, ``excitation.y.*``) with one
+SetParametersAtomically call per change: the force is then made inside the sim, in sim time,
+exact at any real-time factor and independent of DDS latency. With the unbalanced exciter (the
+scenario's ``excitation.model: unbalanced``, or a rotor map) it commands the rotor speed on
+``commands`` instead (vibro_ros.ros.rotor_output). This node only translates between ROS and
+the pure control package.
 
 Names are relative (``cmd_vel``, ``odom``, ``commands``, ``<sim>/set_parameters_atomically``), so the node
 works in the robot's namespace; its loop runs on the node clock (sim time with
@@ -55,7 +50,8 @@ from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros.parameters import default_scenario_path
 from vibro_ros.ros.rotor_output import RotorOutput
-from vibro_ros.ros.speed_parameters import GAINS, LEASE_SETTING, declare_parameters
+from vibro_ros.ros.speed_parameters import (GAINS, LEASE_SETTING, ROTOR_GAINS,
+                                            declare_parameters)
 from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
                                         diagnostic_status)
 
@@ -138,13 +134,17 @@ class SpeedController(Node):
                           self.diagnostics_callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if ready is None:
             log.info(f"holding the robot stopped while the speed map of {scenario.source} is "
-                     f"computed (driving {self.sim_service}) ...")
+                     f"computed (driving {self._output_name}) ...")
             # a wall-time poll, not a guard condition: rclpy's EventsExecutor has none
             self._map_timer = self.create_timer(MAP_POLL, self._map_computed,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
             self._worker = threading.Thread(target=self._compute, args=(scenario,),
                                             name="speed_map", daemon=True)
             self._worker.start()
+
+    @property
+    def _output_name(self) -> str:
+        return f"the rotors on {self.rotor_output.topic}" if self.rotor_output else self.sim_service
 
     @property
     def ready(self) -> bool:
@@ -171,14 +171,16 @@ class SpeedController(Node):
         except ValueError as exc:      # a map with no gait that walks
             raise ConfigError(str(exc)) from None
         self.speed_map, self.planner = speed_map, planner
-        self.loop = SpeedLoop(planner, **{name: self.get_parameter(name).value
-                                          for name in GAINS})
+        gains = ({kw: self.get_parameter(name).value for name, (kw, _, _) in ROTOR_GAINS.items()}
+                 if planner.rotors is not None else
+                 {name: self.get_parameter(name).value for name in GAINS})
+        self.loop = SpeedLoop(planner, **gains)
         self.plan = self.loop.state.plan
         self._wanted = self.plan.gait
         v_min, v_max = planner.reachable
         took = f" in {speed_map.wall_time:.1f} s" if math.isfinite(speed_map.wall_time) else ""
         self.get_logger().info(f"speed map {speed_map.source}{took}: reachable {v_min:.4f} .. "
-                               f"{v_max:.4f} m/s; driving {self.sim_service}")
+                               f"{v_max:.4f} m/s; driving {self._output_name}")
 
     def _compute(self, scenario: Scenario) -> None:
         """The worker thread: compute the map; the executor takes it (``_map_computed``)."""

@@ -9,7 +9,7 @@ import math
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 
-from vibro_ros.control.loop import KI, KP
+from vibro_ros.control.loop import KI, KP, ROTOR_KI, ROTOR_KP
 
 LEASE_SETTING = "excitation_lease"   # the sim's (vibro_ros.ros.lease)
 DEFAULT_LEASE = 2.0                  # [s] sim time
@@ -19,6 +19,11 @@ ROTOR_COMMAND_RATE = 20.0
 GAINS = {   # SpeedLoop's keyword arguments: (default, description)
     "kp": (KP, "proportional gain of the speed loop [-]"),
     "ki": (KI, "integral gain of the speed loop [1/s]"),
+}
+ROTOR_GAINS = {   # the same with the unbalanced exciter (a rotor map): name -> SpeedLoop's
+    "rotor_kp": ("kp", ROTOR_KP, "proportional gain of the rotor loop, on the relative force "
+                                 "error [-] (unbalanced exciter)"),
+    "rotor_ki": ("ki", ROTOR_KI, "integral gain of the rotor loop [1/s] (unbalanced exciter)"),
 }
 
 
@@ -54,4 +59,6 @@ def declare_parameters(node: Node) -> None:
     node.declare_parameter("diagnostics_rate", 1.0, _described(
         "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
     for name, (default, text) in GAINS.items():
+        node.declare_parameter(name, default, _described(text, low=0.0))
+    for name, (_, default, text) in ROTOR_GAINS.items():
         node.declare_parameter(name, default, _described(text, low=0.0))
