@@ -168,11 +168,14 @@ def report(bench, results: dict, verdicts: dict, speed_map, planner: Planner, se
     for (label, source), res in results.items():
         stopped = abs(res["stopped"]) <= bench.ZERO_TOLERANCE
         zone = f"; zone {zone_crossings(res)}" if label.startswith("zone") else ""
+        timeouts = ("1 command timeout: the final silence" if res["timeouts"] == 1 else
+                    f"{res['timeouts']} command timeouts: besides the final silence, gaps in "
+                    f"this process's cmd_vel, the longest {res['gap']:.2f} s of sim time "
+                    f"against the controller's command_timeout of {bench.COMMAND_TIMEOUT:g} s")
         lines.append(
             f"- {label}, {source}: the command timeout {'stops' if stopped else '**does not stop**'}"
-            f" the robot (feet {1000 * res['stopped']:+.2f} mm/s); command timeouts "
-            f"{res['timeouts']}; model failures {res['failures']}; real-time factor "
-            f"{res['rtf']:.3f}{zone}.")
+            f" the robot (feet {1000 * res['stopped']:+.2f} mm/s); {timeouts}; model failures "
+            f"{res['failures']}; real-time factor {res['rtf']:.3f}{zone}.")
     return "\n".join(lines) + "\n"
 
 

@@ -143,3 +143,20 @@ def test_a_vibro_sweep_over_the_rotor_speed_is_a_rotor_map(config_dir, rotor_par
     assert m.rotors is not None and len(m) == 41
     lo, hi = Planner(m).reachable
     assert lo == 0.0 and 0.15 < hi < 0.2
+
+
+def test_vibro_speed_map_writes_the_rotor_map_of_an_unbalanced_scenario(config_dir,
+                                                                        rotor_params,
+                                                                        tmp_path, capsys):
+    from vibro_ros.control.cli import main
+    path = tmp_path / "rotors.csv"
+    assert main([str(config_dir / "unbalanced.yaml"), "-o", str(path), "--rotor-speeds",
+                 "61"]) == 0
+    out = capsys.readouterr().out
+    assert "61 rotor speeds" in out and "reachable range [0.000," in out
+    assert SpeedMap.load(path, rotor_params).rotors is not None
+    with pytest.raises(SystemExit) as exc:
+        main([str(config_dir / "unbalanced.yaml"), "-o", str(path), "--rotor-speeds", "1"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--rotor-speeds" in err[0]

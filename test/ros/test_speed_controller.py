@@ -413,3 +413,31 @@ def test_drives_an_unbalanced_sim_process_on_the_tracked_pose(vibro_sim_process,
     assert process.returncode == 0, out
     assert re.search(r"speed map computed: \d+ rotor speeds x [\d.]+ s in [\d.]+ s", out), out
     assert "rotor speed commands" in out and "Traceback" not in out
+
+
+@pytest.mark.vibro_sim(scenario=UNBALANCED, namespace="/robot1", real_time_factor=2.0)
+def test_a_killed_controller_stops_the_rotors_within_the_command_timeout(vibro_sim_process,
+                                                                          ros_env):
+    # the rotor command stream is the controller's lease: killed, it sends nothing, and the
+    # sim's watchdog stops the rotors one command_timeout (0.5 s of sim time) later
+    sim = vibro_sim_process
+    process = subprocess.Popen(
+        controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
+                           "-p", f"scenario:={UNBALANCED}", "-r", "__ns:=/robot1"),
+        env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        teleop = sim.add_node(Teleop(**sim.node_options()))
+        assert sim.wait_matched(teleop.pub, timeout=60.0)
+        assert sim.spin_until(lambda: teleop.values().get("ready") == "True"
+                              and teleop.values().get("sim_ready") == "True", 60.0)
+        teleop.speed = ROTOR_TARGET
+        sim.advance(4.0)
+        assert sim.mean_speed(window=1.0) > 0.05
+        process.kill()
+        process.wait(timeout=30)
+        sim.advance(2.5)      # teleop still commands 0.15 m/s: nobody listens
+        assert teleop.feet_stuck(window=1.0)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        process.wait(timeout=30)
