@@ -77,6 +77,12 @@ class Probe:
         msgs = self.received["/clock"]
         return msgs[-1].clock.sec + msgs[-1].clock.nanosec * 1e-9 if msgs else 0.0
 
+    def clock_advances(self, by: float = 1.0, timeout: float = 10.0) -> bool:
+        """True once /clock has moved ``by`` [s] of sim time past its value now (within
+        ``timeout`` [s] wall): the sim still runs."""
+        t = self.clock()
+        return self.spin_until(lambda: self.clock() > t + by, timeout)
+
     def diagnostics(self) -> dict[str, str]:
         msgs = self.received["/diagnostics"]
         return {kv.key: kv.value for kv in msgs[-1].status[0].values} if msgs else {}
@@ -124,8 +130,7 @@ def item3(procs, rng):
     msg = WrenchStamped()
     msg.wrench.force.x = 1e300
     pub.publish(msg)
-    t = probe.clock()
-    alive = probe.spin_until(lambda: probe.clock() > t + 1.0, 10.0)
+    alive = probe.clock_advances()
     rc, text = procs.finish(proc)
     out.append(Outcome(3, "max_force 1e308 at run time, then a 1e300 N wrench",
                        "set refused, wrench rejected, sim runs on",

@@ -31,7 +31,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from simcheck import diagnostics_values, finish
 
-from vibro_ros.recording.schema import MessageDefinitions
+from vibro_ros.messages.schema import MessageDefinitions
 from vibro_ros.ros.live_view import set_nodelay
 
 pytest.importorskip("foxglove")

@@ -121,14 +121,20 @@ def user_command(ws: Path, command: str, env: dict[str, str], timeout: float = 1
     proc = subprocess.Popen(user_script(ws, command), cwd=cwd or ws, env=env,
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
+    out, err = communicate_or_kill(proc, timeout, f"{command!r} still running after")
+    assert_group_ended(proc.pid, f"{command!r}:\n{out}{err}")
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def communicate_or_kill(proc: subprocess.Popen, timeout: float, what: str) -> tuple[str, str]:
+    """``proc.communicate()`` within ``timeout`` [s]; else the process group is killed and
+    AssertionError says ``what``, the timeout and the output."""
     try:
-        out, err = proc.communicate(timeout=timeout)
+        return proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         out, err = proc.communicate()
-        raise AssertionError(f"{command!r} still running after {timeout:g} s:\n{out}{err}") from None
-    assert_group_ended(proc.pid, f"{command!r}:\n{out}{err}")
-    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+        raise AssertionError(f"{what} after {timeout:g} s:\n{out}{err or ''}") from None
 
 
 def assert_group_ended(pgid: int, what: str, grace: float = STOP_GRACE) -> None:
@@ -162,11 +168,6 @@ def interrupt_group(proc: subprocess.Popen, timeout: float) -> tuple[int, str]:
         os.killpg(proc.pid, signal.SIGINT)
     except ProcessLookupError:
         pass
-    try:
-        out, _ = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        out, _ = proc.communicate()
-        raise AssertionError(f"still running {timeout:g} s after SIGINT:\n{out}") from None
+    out, _ = communicate_or_kill(proc, timeout, "still running, SIGINT sent")
     assert_group_ended(proc.pid, f"the stopped command:\n{out}")
     return proc.returncode, out

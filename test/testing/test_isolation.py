@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from vibro_ros.testing import RosIsolation
+from vibro_ros.testing.isolation import LeftProcessWarning, acquire_domain, subprocess_env
 
 
 def test_isolations_held_together_get_different_domains_and_free_them():
@@ -36,3 +37,39 @@ def test_the_plugin_imports_no_ros_until_a_fixture_is_used():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def _sleeper(env: dict[str, str]) -> subprocess.Popen:
+    """A process on ``env``'s domain that runs until it is ended."""
+    return subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"], env=env)
+
+
+def test_one_isolation_after_another_gets_a_fresh_domain():
+    """A participant killed at a test's end stays in the graph for its DDS lease (Fast DDS:
+    20 s): the next test must not get the same domain (it got it every time before)."""
+    with RosIsolation() as first:
+        pass
+    with RosIsolation() as second:
+        assert second.domain_id != first.domain_id
+
+
+def test_a_domain_with_a_process_still_on_it_is_passed_over():
+    domain, lock = acquire_domain()
+    proc = _sleeper(subprocess_env(domain))    # left behind, the lock freed under it
+    lock.close()
+    try:
+        again, held = acquire_domain(domain)   # asked for it: still not given
+        held.close()
+        assert again != domain
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def test_a_process_a_test_left_on_its_domain_is_ended_and_named():
+    iso = RosIsolation()
+    proc = _sleeper(iso.env)
+    with pytest.warns(LeftProcessWarning, match=rf"left running on ROS domain {iso.domain_id}.*"
+                                                rf"pid {proc.pid}: .*time.sleep\(600\)"):
+        iso.close()
+    assert proc.wait(timeout=30) is not None   # ended (SIGTERM) by close

@@ -35,7 +35,7 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 
 from vibro_ros.exceptions import ConfigError
-from vibro_ros.recording.schema import MessageDefinitions, normalize_type_name
+from vibro_ros.messages.schema import MessageDefinitions, normalize_type_name
 from vibro_ros.ros import convert
 from vibro_ros.ros.outputs import QOS, SimOutputs
 from vibro_ros.ros.pacing import Throttle

@@ -3,16 +3,24 @@ process on this machine uses at the same time, discovery on loopback only.
 
 Domain ids are handed out by file locks (``fcntl.flock`` on ``<tmp>/vibro_ros-domains/<id>``),
 so two pytest processes running side by side, or two isolations in one process, never share
-a domain while both hold it; a crashed holder's lock goes with its process. Nothing here is
-module state: a :class:`RosIsolation` owns its lock, context and environment.
+a domain while both hold it; a crashed holder's lock goes with its process. The free domain
+used least recently comes first (the lock file's time stamp says when), and a domain on
+which a process still runs is passed over: a participant that was killed stays in the other
+participants' graphs until its DDS lease runs out (Fast DDS: 20 s), and a process a test
+left behind stays for good, so the next test on that domain would see a node of the same
+name. :meth:`RosIsolation.close` ends (and reports) the processes left on its domain. Nothing
+here is module state: a :class:`RosIsolation` owns its lock, context and environment.
 """
 
 from __future__ import annotations
 
 import fcntl
 import os
+import signal
 import sys
 import tempfile
+import time
+import warnings
 from pathlib import Path
 from typing import IO
 
@@ -27,8 +35,64 @@ DOMAIN_IDS = range(102, 231)
 LOCK_DIR_NAME = "vibro_ros-domains"
 
 
+LEFT_WAIT = 5.0          # [s] wall a left-behind process gets to end on SIGTERM before SIGKILL
+
+
 class HarnessError(RuntimeError):
     """The harness could not do what was asked (names what and why)."""
+
+
+class LeftProcessWarning(UserWarning):
+    """A test left a process running on its ROS domain (the harness ended it)."""
+
+
+def processes_on_domain(domain_id: int) -> list[tuple[int, str]]:
+    """``(pid, command line)`` of this user's running processes whose environment sets
+    ``ROS_DOMAIN_ID`` to ``domain_id``, this process excluded (Linux /proc; empty where there
+    is none). Zombies are left out: they hold no DDS participant."""
+    me, wanted = os.getpid(), f"ROS_DOMAIN_ID={domain_id}".encode()
+    found = []
+    try:
+        pids = [int(p) for p in os.listdir("/proc") if p.isdigit()]
+    except OSError:
+        return []
+    for pid in pids:
+        if pid == me:
+            continue
+        try:
+            with open(f"/proc/{pid}/environ", "rb") as fh:
+                if wanted not in fh.read().split(b"\0"):
+                    continue
+            with open(f"/proc/{pid}/stat", "rb") as fh:
+                if fh.read().rpartition(b")")[2].split()[0] == b"Z":
+                    continue
+            with open(f"/proc/{pid}/cmdline", "rb") as fh:
+                command = fh.read().replace(b"\0", b" ").decode(errors="replace").strip()
+        except (OSError, IndexError):
+            continue          # gone meanwhile, or another user's
+        found.append((pid, command))
+    return found
+
+
+def end_processes(processes: list[tuple[int, str]], wait: float = LEFT_WAIT) -> None:
+    """SIGTERM each of ``processes`` (pid, command), then SIGKILL what still runs after
+    ``wait`` [s]."""
+    def alive(pid: int) -> bool:
+        try:
+            with open(f"/proc/{pid}/stat", "rb") as fh:
+                return fh.read().rpartition(b")")[2].split()[0] != b"Z"
+        except (OSError, IndexError):
+            return False
+
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for pid, _ in processes:
+            try:
+                os.kill(pid, sig)
+            except OSError:
+                pass
+        end = time.monotonic() + wait
+        while time.monotonic() < end and any(alive(pid) for pid, _ in processes):
+            time.sleep(0.05)
 
 
 def _lock_dir() -> Path:
@@ -40,22 +104,42 @@ def _lock_dir() -> Path:
 def acquire_domain(preferred: int | None = None) -> tuple[int, IO]:
     """A free domain id and the open lock file that holds it (close it to release).
 
-    Starts the search at ``preferred`` (default: from the process id, so that concurrent
-    processes rarely even contend). Raises :class:`HarnessError` when every id is taken.
+    Tries ``preferred`` first, then the free ids least recently used first (ties: from the
+    process id on, so that concurrent processes rarely even contend), passing over ids on
+    which a process still runs (see the module docstring). Raises :class:`HarnessError`
+    when every id is taken.
     """
     ids = list(DOMAIN_IDS)
-    start = (os.getpid() if preferred is None else preferred - ids[0]) % len(ids)
+    start = os.getpid() % len(ids)
     lock_dir = _lock_dir()
-    for domain_id in ids[start:] + ids[:start]:
-        handle = open(lock_dir / str(domain_id), "a")
+
+    def last_used(domain_id: int) -> float:
+        try:
+            return (lock_dir / str(domain_id)).stat().st_mtime
+        except OSError:
+            return 0.0
+
+    order = sorted(ids[start:] + ids[:start], key=last_used)   # stable: ties keep the rotation
+    if preferred is not None:
+        order = [preferred] + [d for d in order if d != preferred]
+    busy = []
+    for domain_id in order:
+        path = lock_dir / str(domain_id)
+        handle = open(path, "a")
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             handle.close()
             continue
+        if processes_on_domain(domain_id):
+            busy.append(domain_id)
+            handle.close()
+            continue
+        os.utime(path)
         return domain_id, handle
     raise HarnessError(f"all ROS domain ids {ids[0]}..{ids[-1]} are held by other tests "
-                       f"(locks in {lock_dir})")
+                       f"(locks in {lock_dir})" + (f"; processes still run on {busy}"
+                                                   if busy else ""))
 
 
 class RosIsolation:
@@ -88,12 +172,21 @@ class RosIsolation:
         self._closed = False
 
     def close(self) -> None:
-        """Shut the context down (destroying what is left on it) and free the domain."""
+        """Shut the context down (destroying what is left on it), end the processes left on the
+        domain (a :class:`LeftProcessWarning` names them) and free the domain."""
         if self._closed:
             return
         self._closed = True
         try:
             self.context.try_shutdown()
+            left = processes_on_domain(self.domain_id)
+            if left:
+                end_processes(left)
+                warnings.warn(LeftProcessWarning(
+                    f"{len(left)} process(es) left running on ROS domain {self.domain_id} "
+                    "after the test, ended now (end what a test starts in a finally or a "
+                    "fixture): " + "; ".join(f"pid {pid}: {cmd[:120]}" for pid, cmd in left)),
+                    stacklevel=2)
         finally:
             self._lock.close()
 
