@@ -39,8 +39,10 @@ REPO = Path(__file__).resolve().parents[1]
 PERFORMANCE = REPO / "docs" / "performance.md"
 BEGIN, END = "<!-- recording:begin -->", "<!-- recording:end -->"
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(102 + os.getpid() % 100))
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+from vibro_ros.testing.isolation import script_domain  # noqa: E402
+
+DOMAIN_ID, DOMAIN_LOCK = script_domain()   # a domain no test holds, for this run
 
 
 def machine() -> str:

@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from campaign import REPO, Outcome, one_line_refusal
+from campaign_core import REPO, Outcome, one_line_refusal
 from campaign_messages import can_mount, controller, row, status_of
 from campaign_sim import QUIET, Probe, with_sim
 from diagnostic_msgs.msg import DiagnosticArray

@@ -12,7 +12,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from campaign import BIN, START_TIMEOUT, Outcome, one_line_refusal
+from campaign_core import BIN, START_TIMEOUT, Outcome, one_line_refusal
 from campaign_sim import QUIET, Probe, with_sim
 from campaign_tools import bag_messages
 from diagnostic_msgs.msg import DiagnosticArray
@@ -113,7 +113,7 @@ def speed_map_csv(workdir: Path) -> Path:
     from vibro_ros.config import load_scenario
     from vibro_ros.control import ControlRanges, SpeedMap
     from vibro_ros.sweep import natural_frequencies
-    from campaign import REPO
+    from campaign_core import REPO
     path = workdir / "speed_map.csv"
     if not path.is_file():
         params = load_scenario(REPO / "config" / "default.yaml").params

@@ -11,7 +11,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import rclpy
-from campaign import START_TIMEOUT, Outcome, one_line_refusal
+from campaign_core import START_TIMEOUT, Outcome, one_line_refusal
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry

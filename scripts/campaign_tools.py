@@ -8,7 +8,7 @@ import signal
 import time
 from pathlib import Path
 
-from campaign import REPO, Outcome, one_line_refusal
+from campaign_core import REPO, Outcome, one_line_refusal
 from campaign_sim import QUIET, with_sim
 from mcap.reader import make_reader
 

@@ -69,7 +69,14 @@ def test_a_domain_with_a_process_still_on_it_is_passed_over():
 def test_a_process_a_test_left_on_its_domain_is_ended_and_named():
     iso = RosIsolation()
     proc = _sleeper(iso.env)
-    with pytest.warns(LeftProcessWarning, match=rf"left running on ROS domain {iso.domain_id}.*"
-                                                rf"pid {proc.pid}: .*time.sleep\(600\)"):
-        iso.close()
-    assert proc.wait(timeout=30) is not None   # ended (SIGTERM) by close
+    other = _sleeper(subprocess_env(iso.domain_id))    # on the domain, not started by the test
+    try:
+        with pytest.warns(LeftProcessWarning, match=rf"left running on ROS domain "
+                                                    rf"{iso.domain_id}.* pid {proc.pid}: "
+                                                    r".*time.sleep\(600\)") as caught:
+            iso.close()
+        assert proc.wait(timeout=30) is not None     # ended (SIGTERM) by close
+        assert other.poll() is None and str(other.pid) not in str(caught[0].message)
+    finally:
+        other.kill()
+        other.wait()

@@ -8,7 +8,8 @@ used least recently comes first (the lock file's time stamp says when), and a do
 which a process still runs is passed over: a participant that was killed stays in the other
 participants' graphs until its DDS lease runs out (Fast DDS: 20 s), and a process a test
 left behind stays for good, so the next test on that domain would see a node of the same
-name. :meth:`RosIsolation.close` ends (and reports) the processes left on its domain. Nothing
+name. :meth:`RosIsolation.close` ends (and reports) the processes started with its
+environment (``env`` carries a token of the isolation) that are still running. Nothing
 here is module state: a :class:`RosIsolation` owns its lock, context and environment.
 """
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import secrets
 import signal
 import sys
 import tempfile
@@ -36,6 +38,9 @@ LOCK_DIR_NAME = "vibro_ros-domains"
 
 
 LEFT_WAIT = 5.0          # [s] wall a left-behind process gets to end on SIGTERM before SIGKILL
+# Set in RosIsolation.env to a token of that isolation: the processes started with it (and
+# their children, who inherit it) are the ones close() ends; nobody else's.
+TOKEN_VARIABLE = "VIBRO_ISOLATION"
 
 
 class HarnessError(RuntimeError):
@@ -46,11 +51,11 @@ class LeftProcessWarning(UserWarning):
     """A test left a process running on its ROS domain (the harness ended it)."""
 
 
-def processes_on_domain(domain_id: int) -> list[tuple[int, str]]:
-    """``(pid, command line)`` of this user's running processes whose environment sets
-    ``ROS_DOMAIN_ID`` to ``domain_id``, this process excluded (Linux /proc; empty where there
-    is none). Zombies are left out: they hold no DDS participant."""
-    me, wanted = os.getpid(), f"ROS_DOMAIN_ID={domain_id}".encode()
+def processes_with(entry: str) -> list[tuple[int, str]]:
+    """``(pid, command line)`` of this user's running processes whose environment holds
+    ``entry`` (``"NAME=value"``), this process excluded (Linux /proc; empty where there is
+    none). Zombies are left out: they hold no DDS participant."""
+    me, wanted = os.getpid(), entry.encode()
     found = []
     try:
         pids = [int(p) for p in os.listdir("/proc") if p.isdigit()]
@@ -72,6 +77,12 @@ def processes_on_domain(domain_id: int) -> list[tuple[int, str]]:
             continue          # gone meanwhile, or another user's
         found.append((pid, command))
     return found
+
+
+def processes_on_domain(domain_id: int) -> list[tuple[int, str]]:
+    """The running processes (see :func:`processes_with`) whose environment sets
+    ``ROS_DOMAIN_ID`` to ``domain_id``."""
+    return processes_with(f"ROS_DOMAIN_ID={domain_id}")
 
 
 def end_processes(processes: list[tuple[int, str]], wait: float = LEFT_WAIT) -> None:
@@ -142,19 +153,33 @@ def acquire_domain(preferred: int | None = None) -> tuple[int, IO]:
                                                    if busy else ""))
 
 
+def script_domain() -> tuple[int, IO | None]:
+    """The domain for a script that runs ROS processes (a bench, a campaign): the
+    environment's ROS_DOMAIN_ID when it sets one (lock None), else a domain acquired as for a
+    test (:func:`acquire_domain`) and set in ``os.environ``; keep the lock open while the
+    script runs. A script that picked an id of DOMAIN_IDS by itself could share it with a test."""
+    if os.environ.get("ROS_DOMAIN_ID"):
+        return int(os.environ["ROS_DOMAIN_ID"]), None
+    domain_id, lock = acquire_domain()
+    os.environ["ROS_DOMAIN_ID"] = str(domain_id)
+    return domain_id, lock
+
+
 class RosIsolation:
     """A context of its own on a domain of its own; ``with RosIsolation() as iso: ...``.
 
     ``iso.context`` is the rclpy context to create nodes and executors on, ``iso.domain_id``
     its domain, ``iso.env`` the environment for a subprocess that should join it (same domain,
-    loopback discovery, the venv's bin first on PATH, unbuffered output). :meth:`close` shuts
-    the context down and releases the domain; it is safe to call twice and runs on ``with``
-    exit whatever the test did.
+    loopback discovery, the venv's bin first on PATH, unbuffered output, and the isolation's
+    ``token`` in VIBRO_ISOLATION). :meth:`close` shuts the context down, ends what was started
+    with ``env`` and still runs, and releases the domain; it is safe to call twice and runs on
+    ``with`` exit whatever the test did.
     """
 
     def __init__(self, domain_id: int | None = None) -> None:
         self.domain_id, self._lock = acquire_domain(domain_id)
-        self.env = subprocess_env(self.domain_id)
+        self.token = f"{os.getpid()}-{self.domain_id}-{secrets.token_hex(6)}"
+        self.env = subprocess_env(self.domain_id) | {TOKEN_VARIABLE: self.token}
         self.context = Context()
         # rcl reads the discovery range from the environment at init; scoped to this call.
         previous = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
@@ -172,21 +197,22 @@ class RosIsolation:
         self._closed = False
 
     def close(self) -> None:
-        """Shut the context down (destroying what is left on it), end the processes left on the
-        domain (a :class:`LeftProcessWarning` names them) and free the domain."""
+        """Shut the context down (destroying what is left on it), end the processes started
+        with ``env`` that still run (a :class:`LeftProcessWarning` names them) and free the
+        domain."""
         if self._closed:
             return
         self._closed = True
         try:
             self.context.try_shutdown()
-            left = processes_on_domain(self.domain_id)
+            left = processes_with(f"{TOKEN_VARIABLE}={self.token}")
             if left:
                 end_processes(left)
                 warnings.warn(LeftProcessWarning(
-                    f"{len(left)} process(es) left running on ROS domain {self.domain_id} "
-                    "after the test, ended now (end what a test starts in a finally or a "
-                    "fixture): " + "; ".join(f"pid {pid}: {cmd[:120]}" for pid, cmd in left)),
-                    stacklevel=2)
+                    f"{len(left)} process(es) started with this test's environment were left "
+                    f"running on ROS domain {self.domain_id} after the test, ended now (end "
+                    "what a test starts in a finally or a fixture): "
+                    + "; ".join(f"pid {pid}: {cmd[:120]}" for pid, cmd in left)), stacklevel=2)
         finally:
             self._lock.close()
 
