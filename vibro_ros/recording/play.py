@@ -69,7 +69,9 @@ class Player(Node):
                 from rosgraph_msgs.msg import Clock
                 self.clock_publisher = self.create_publisher(Clock, CLOCK_TOPIC, 10)
         self.published = 0
-        self._clock = (0, 0.0, 0.0, 0.0)  # bag start [ns], wall start, tick period, next tick [s]
+        # bag start [ns], wall start, tick period, next tick [s] (not self._clock: rclpy's
+        # Node keeps its ROS clock there, for get_clock and every parameter event's stamp)
+        self._ticks = (0, 0.0, 0.0, 0.0)
 
     def wait_for_subscribers(self, timeout: float, sleep: Callable[[float], bool]) -> bool:
         """Wait until every publisher has a subscriber (RecordingError after ``timeout`` s);
@@ -93,7 +95,7 @@ class Player(Node):
         period = 1.0 / self.options.clock if self.clock_publisher is not None else 0.0
         while ok():
             wall0 = time.monotonic()
-            self._clock = (first, wall0, period, wall0)
+            self._ticks = (first, wall0, period, wall0)
             for message in self.bag.messages(start_time=first, topics=topics):
                 if not self._wait(wall0 + (message.log_time - first) / 1e9 / self.options.rate, ok):
                     return self.published
@@ -109,13 +111,13 @@ class Player(Node):
 
     def _wait(self, due: float, ok: Callable[[], bool]) -> bool:
         """Sleep until monotonic time ``due``, publishing /clock ticks on the way; False if stopped."""
-        first, wall0, period, next_tick = self._clock
+        first, wall0, period, next_tick = self._ticks
         while True:
             now = time.monotonic()
             if period and next_tick <= min(now, due):
                 self._publish_clock(first + int((next_tick - wall0) * self.options.rate * 1e9))
                 next_tick += period
-                self._clock = (first, wall0, period, next_tick)
+                self._ticks = (first, wall0, period, next_tick)
                 continue
             if now >= due:
                 return True

@@ -1,10 +1,13 @@
 """Run-time parameter sets of the sim node: validation, application and the count of refusals.
 
-:class:`ParameterSets` is a mixin for the node (before :class:`~rclpy.node.Node` in the bases):
-it registers the pre-set, on-set and post-set callbacks and overrides ``set_parameters`` and
-``set_parameters_atomically`` so that every refused set is counted and logged, whether rclpy
-refused it (read-only, range, type, undeclared) or the sim's validation did. The node
-provides ``_flat`` (name -> current value), ``stats`` and ``apply_parameters(scenario, changes)``.
+:class:`ParameterSets` is a mixin for the node: it registers rclpy's three parameter hooks.
+rclpy decides some refusals itself (read-only, type, range, undeclared) before any on-set
+callback and reports them to the caller only, so the pre-set callback, the first to see
+every set, judges those by the same descriptors (parameters.refusal) to count and log them;
+the on-set callback validates the rest (constraints between parameters, finiteness) and
+counts its own refusals; the post-set callback, called only once a set is accepted by
+every check, applies it. The node provides ``_flat`` (name -> current value), ``stats``
+and ``apply_parameters(scenario, changes)``.
 """
 
 from __future__ import annotations
@@ -32,45 +35,41 @@ class ParameterSets:
     """Mixin of the sim node handling run-time parameter sets (see the module docstring)."""
 
     def _register_parameter_callbacks(self) -> None:
-        self.add_pre_set_parameters_callback(self.coerce_callback)
+        self.add_pre_set_parameters_callback(self.pre_set_callback)
         self.add_on_set_parameters_callback(self.parameters_callback)
         self.add_post_set_parameters_callback(self.parameters_applied_callback)
 
-    def coerce_callback(self, changes: list[Parameter]) -> list[Parameter]:
-        """Integers for floating-point parameters become floats (``ros2 param set ... 25``)."""
-        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-                if p.type_ == Parameter.Type.INTEGER and isinstance(self._flat.get(p.name), float)
-                else p for p in changes]
+    def pre_set_callback(self, changes: list[Parameter]) -> list[Parameter]:
+        """Before rclpy's own checks, once per set (``set_parameters``: per parameter):
+        integers for floating-point parameters become floats (``ros2 param set ... 25``); a
+        set rclpy will refuse by its descriptors is counted and logged. Undeclared names
+        raise what rclpy would raise next (ParameterNotDeclaredException; the parameter
+        services answer its message), only naming them."""
+        undeclared = [p.name for p in changes if not self.has_parameter(p.name)]
+        if undeclared:
+            exc = UndeclaredParameters(undeclared)
+            self._refused(str(exc))
+            raise exc
+        changes = [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+                   if p.type_ == Parameter.Type.INTEGER and isinstance(self._flat.get(p.name), float)
+                   else p for p in changes]
+        for p in changes:
+            reason = parameters.refusal(p, self.describe_parameter(p.name))
+            if reason:   # rclpy refuses the whole set at its first such parameter
+                self._refused(reason)
+                break
+        return changes
 
     def parameters_callback(self, changes: list[Parameter]) -> SetParametersResult:
-        """Validate a run-time parameter change; refuse it with the reason."""
+        """Validate a run-time parameter change (only once rclpy's descriptors allow it);
+        refuse it with the reason. Validation only: the post-set callback applies it."""
         changes = [p for p in changes if p.name in self._flat]
         if not changes:
             return SetParametersResult(successful=True)
         scenario, reason = parameters.check_change(self._flat, changes)
+        if scenario is None:
+            self._refused(reason)
         return SetParametersResult(successful=scenario is not None, reason=reason)
-
-    def _undeclared(self, parameter_list: list[Parameter]) -> None:
-        names = [p.name for p in parameter_list if not self.has_parameter(p.name)]
-        if names:
-            exc = UndeclaredParameters(names)
-            self._refused(str(exc))
-            raise exc
-
-    def set_parameters(self, parameter_list: list[Parameter]) -> list[SetParametersResult]:
-        self._undeclared(parameter_list)
-        results = super().set_parameters(parameter_list)
-        for result in results:
-            if not result.successful:
-                self._refused(result.reason)
-        return results
-
-    def set_parameters_atomically(self, parameter_list: list[Parameter]) -> SetParametersResult:
-        self._undeclared(parameter_list)
-        result = super().set_parameters_atomically(parameter_list)
-        if not result.successful:
-            self._refused(result.reason)
-        return result
 
     def _refused(self, reason: str) -> None:
         self.stats.refused_parameters += 1

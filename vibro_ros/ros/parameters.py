@@ -15,10 +15,9 @@ import dataclasses
 import math
 import sys
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Mapping, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -147,74 +146,139 @@ def scenario_defaults(scenario: Scenario) -> dict[str, Any]:
 
 
 def declare(node: Node, defaults: Mapping[str, Any],
-            overrides: dict[str, Parameter] | None = None,
-            own: set[str] | None = None) -> list[str]:
-    """Declare every sim parameter on ``node`` with ``defaults``; raise ConfigError.
+            given: Mapping[str, bool] | None = None) -> list[str]:
+    """Declare every sim parameter on ``node`` with its descriptor and ``defaults``; raise
+    ConfigError naming the parameter.
 
-    ``overrides`` (the node's parameter overrides from ``--params-file``/``-p``) get integer
-    values of floating-point parameters converted (``k1: 10000`` in YAML is an integer). Names
-    that are no sim parameter are refused when given for this node alone (``own``: from a
-    section naming the node or from ``-p``; None = every override), so that a typo does not
-    pass silently; names from shared wildcard sections are returned, for one warning.
+    rclpy gives each parameter the override the node was started with (``--params-file``,
+    ``-p``, ``parameter_overrides``), as rcl read it. An integer for a floating-point
+    parameter (``k1: 10000`` in YAML, ``-p m1:=30``) is taken as that float: each parameter
+    is declared with a dynamic type, so rclpy takes any override, set to the value converted
+    to the parameter's type where it is another, and then given its static descriptor (type,
+    range, read-only: ``Node.set_descriptor``). ``given`` (from :func:`overrides_given`):
+    the override names, True where given for this node alone; those that are no sim
+    parameter are refused, those from shared wildcard sections returned, for one warning.
     """
-    overrides = {} if overrides is None else overrides
     descs = descriptors()
-    unknown = sorted(name for name in set(overrides) - set(descs) - ROS_STANDARD_KEYS
+    given = {} if given is None else given
+    unknown = sorted(name for name in set(given) - set(descs) - ROS_STANDARD_KEYS
                      if not name.startswith("qos_overrides."))
-    refused = [name for name in unknown if own is None or name in own]
+    refused = [name for name in unknown if given[name]]
     if refused:
         raise ConfigError(f"unknown parameter(s) [{listing(refused)}] for the sim; known: "
                           f"[{listing(sorted(descs), len(descs))}]")
-    for name, value in defaults.items():
-        override = overrides.get(name)
-        if (override is not None and isinstance(value, float)
-                and override.type_ == Parameter.Type.INTEGER):
-            overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(override.value))
-    for name, value in defaults.items():
-        try:
-            if isinstance(value, list):
-                _declare_list(node, name, [float(v) for v in value], descs[name])
-                continue
-            node.declare_parameter(name, value, descs[name])
-        except InvalidParameterTypeException as exc:
-            kind = type(value).__name__
-            raise ConfigError(f"parameter {name!r} must be of type {kind} "
-                              f"(default {value!r}): {exc}") from exc
-        except InvalidParameterValueException as exc:
-            raise ConfigError(f"parameter {name!r}: {exc}") from exc
+    for name, default in defaults.items():
+        if isinstance(default, list):
+            default = [float(v) for v in default]
+        static = _static_type(default)
+        declared = node.declare_parameter(name, default, ParameterDescriptor(
+            name=name, description=descs[name].description, dynamic_typing=True))
+        value = _as_type(declared, static)
+        if value is None:
+            raise ConfigError(f"parameter {name!r} must be of type {type(default).__name__} "
+                              f"(default {default!r}), got {declared.type_.name.lower()} "
+                              f"{declared.value!r}")
+        desc = descs[name]
+        desc.type = static.value
+        reason = refusal(value, desc, declaring=True)
+        if reason:   # (judged here as rclpy would, for a message naming the range)
+            raise ConfigError(reason)
+        if value is not declared:   # (no callback is registered yet: nothing else runs)
+            node.set_parameters([value])
+        node.set_descriptor(name, desc)
     return unknown
 
 
-def _declare_list(node: Node, name: str, value: list[float], desc: ParameterDescriptor) -> None:
-    """Declare a list of doubles: rclpy types an empty default ([]) as a byte array, so the
-    type is declared first and the default set while the parameter is still writable."""
-    writable = ParameterDescriptor(name=name, description=desc.description,
-                                   type=Parameter.Type.DOUBLE_ARRAY.value)
-    declared = node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, writable)
-    if declared.type_ == Parameter.Type.NOT_SET:   # no override: the default
-        Node.set_parameters(node, [Parameter(name, Parameter.Type.DOUBLE_ARRAY, value)])
-    desc.type = Parameter.Type.DOUBLE_ARRAY.value
-    node.set_descriptor(name, desc)
+def _static_type(default: Any) -> Parameter.Type:
+    """The parameter type of a default (an empty list is a list of doubles: every list
+    parameter of the sim is, where rclpy would type [] as a byte array)."""
+    if isinstance(default, list) and not default:
+        return Parameter.Type.DOUBLE_ARRAY
+    return Parameter.Type.from_parameter_value(default)
 
 
-def override_sources(argv: list[str], node_fqn: str) -> tuple[set[str], list[str]]:
-    """Which overrides on the command line ``argv`` are for the node ``node_fqn`` alone.
+def _as_type(declared: Parameter, static: Parameter.Type) -> Parameter | None:
+    """``declared`` as a parameter of type ``static``: integers as floats, an empty or
+    integer list as a list of doubles; None where it is of another type."""
+    kind, value = declared.type_, declared.value
+    if kind == static:
+        return declared
+    if static == Parameter.Type.DOUBLE and kind == Parameter.Type.INTEGER:
+        return Parameter(declared.name, static, float(value))
+    if static == Parameter.Type.DOUBLE_ARRAY and (
+            kind == Parameter.Type.INTEGER_ARRAY or (kind == Parameter.Type.BYTE_ARRAY
+                                                     and not value)):
+        return Parameter(declared.name, static, [float(v) for v in value])
+    return None
 
-    Returns (names from ``-p`` and from sections whose key names the node, e.g.
-    ``vibro_sim`` or ``/**/vibro_sim``; notes to log, e.g. a params file with no section for
-    the node). Sections ending in a wildcard (``/**``) are shared with other nodes. The
-    files are read by the one params-file reader (vibro_ros.params_file: rcl's rules).
+
+def refusal(p: Parameter, desc: ParameterDescriptor, declaring: bool = False) -> str:
+    """Why rclpy refuses to set ``p`` under the descriptor ``desc`` ('' = it does not): the
+    checks of rclpy's Node before any on-set callback (read-only, type, range, step), with
+    the same arithmetic (``Node.PARAM_REL_TOL`` at a float range's ends). rclpy reports these
+    refusals to the caller only, so the sim's pre-set callback judges the set here first,
+    to count and log it; test_parameter_sets holds this to rclpy's own decisions.
+    ``declaring``: the start-up value of a parameter being declared (read-only is no bar)."""
+    if desc.read_only and not declaring:
+        return f"parameter {p.name!r} is read-only while the sim runs (restart the node)"
+    if not desc.dynamic_typing:
+        if p.type_ == Parameter.Type.NOT_SET:
+            return f"parameter {p.name!r} cannot be undeclared"
+        if p.type_.value != desc.type:
+            return (f"parameter {p.name!r} must be of type "
+                    f"{Parameter.Type(desc.type).name.lower()}, got "
+                    f"{p.type_.name.lower()} {p.value!r}")
+    value = p.value
+    if p.type_ == Parameter.Type.INTEGER and desc.integer_range:
+        r = desc.integer_range[0]
+        lower, upper = sorted((r.from_value, r.to_value))
+        if value in (lower, upper):
+            return ""
+        if not lower < value < upper:
+            return f"parameter {p.name!r} = {value!r} is out of its range [{lower}, {upper}]"
+        if r.step and (value - lower) % r.step:
+            return f"parameter {p.name!r} = {value!r} is not {lower} + a multiple of {r.step}"
+    elif p.type_ == Parameter.Type.DOUBLE and desc.floating_point_range:
+        r = desc.floating_point_range[0]
+        lower, upper = sorted((r.from_value, r.to_value))
+        if (math.isclose(value, lower, rel_tol=Node.PARAM_REL_TOL)
+                or math.isclose(value, upper, rel_tol=Node.PARAM_REL_TOL)):
+            return ""
+        if not lower < value < upper:
+            return f"parameter {p.name!r} = {value!r} is out of its range [{lower:g}, {upper:g}]"
+        if r.step and not math.isclose(lower + round((value - lower) / r.step) * r.step, value,
+                                       rel_tol=Node.PARAM_REL_TOL):
+            return f"parameter {p.name!r} = {value!r} is not {lower:g} + a multiple of {r.step:g}"
+    return ""
+
+
+def overrides_given(node_fqn: str, argv: Sequence[str] | None = None,
+                    parameter_overrides: Iterable[Parameter] | None = None,
+                    ) -> tuple[dict[str, bool], list[str]]:
+    """The names of the parameter overrides the node ``node_fqn`` was given, as rclpy applies
+    them at declaration (rclpy does not publish its list; the files are read by the one
+    params-file reader, vibro_ros.params_file: rcl's rules).
+
+    ``argv``: the command line (``--ros-args`` ... ``-p [node:]name:=value``,
+    ``--params-file FILE``), ``parameter_overrides``: the node's constructor argument.
+    Returns (name -> True where given for this node alone: from ``-p``, the constructor, or a
+    file's section whose key names the node, e.g. ``vibro_sim`` or ``/**/vibro_sim``; False
+    from sections ending in a wildcard such as ``/**``, shared with other nodes), notes to
+    log (a params file with no section for the node).
     """
-    own: set[str] = set()
+    given: dict[str, bool] = {}
     notes: list[str] = []
     node_name = node_fqn.rsplit("/", 1)[-1]
     in_ros = False
+    argv = list(argv or [])
     for i, arg in enumerate(argv):
         if arg in ("--ros-args", "--"):
             in_ros = arg == "--ros-args"
         elif in_ros and arg in ("-p", "--param") and i + 1 < len(argv):
-            rule = argv[i + 1].partition(":=")[0]
-            own.add(rule.rpartition(":")[2])
+            target, _, name = argv[i + 1].partition(":=")[0].rpartition(":")
+            if not target or matches(target if target.startswith("/") else f"/{target}",
+                                     node_fqn):
+                given[name] = True
         elif in_ros and arg == "--params-file" and i + 1 < len(argv):
             try:
                 sections = read_sections(argv[i + 1])
@@ -222,13 +286,14 @@ def override_sources(argv: list[str], node_fqn: str) -> tuple[set[str], list[str
                 continue  # rcl accepted it (the node exists): nothing to add from it
             matched = [(name, params) for name, params in sections if matches(name, node_fqn)]
             for name, params in matched:
-                if name.rstrip("/").rsplit("/", 1)[-1] == node_name:
-                    own.update(params)
+                own = name.rstrip("/").rsplit("/", 1)[-1] == node_name
+                given.update({key: own or given.get(key, False) for key in params})
             if not matched:
                 notes.append(f"params file {argv[i + 1]!r} has no section for {node_fqn} "
                              f"(sections: {listing(sorted({n for n, _ in sections}))}): it "
                              "sets nothing here")
-    return own, notes
+    given.update({p.name: True for p in parameter_overrides or ()})
+    return given, notes
 
 
 def current(node: Node, names: Iterable[str]) -> dict[str, Any]:

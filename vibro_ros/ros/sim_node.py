@@ -54,8 +54,9 @@ DIAGNOSTICS_TOPIC = "/diagnostics"   # absolute, where diagnostic_aggregator and
 class VibroSim(ParameterSets, Node):
     """The sim node. ``scenario`` gives the parameter defaults (config/default.yaml when None);
     ROS parameter overrides win. With ``run_timer=False`` nothing steps by itself: call
-    :meth:`advance` (in-process tests). ``ros_argv`` (the command line) tells overrides given
-    for this node alone from shared wildcard sections (see parameters.override_sources).
+    :meth:`advance` (in-process tests). ``ros_argv`` (the command line the context was made
+    with) names the overrides of --params-file and -p, to refuse unknown names given for this
+    node alone and warn once of those from shared wildcard sections (parameters.overrides_given).
     ``in_fleet``: a robot of a fleet (vibro_ros.ros.fleet: the fleet steps it and serves the
     standard services). Other keyword arguments go to :class:`Node`."""
 
@@ -69,9 +70,12 @@ class VibroSim(ParameterSets, Node):
         # The namespace gives the default frame prefix; an override ('' included) wins.
         defaults["frame_prefix"] = defaults["frame_prefix"] or convert.namespace_prefix(
             self.get_namespace())
-        own, notes = (None, []) if ros_argv is None else parameters.override_sources(
-            ros_argv, self.get_fully_qualified_name())
-        ignored = parameters.declare(self, defaults, self._parameter_overrides, own)
+        # (the command line's overrides apply through the context: not where it is not used)
+        argv = [*((ros_argv or []) if node_kwargs.get("use_global_arguments", True) else []),
+                *(node_kwargs.get("cli_args") or [])]
+        given, notes = parameters.overrides_given(self.get_fully_qualified_name(), argv,
+                                                  node_kwargs.get("parameter_overrides"))
+        ignored = parameters.declare(self, defaults, given)
         self._flat = parameters.current(self, defaults)
         scenario = parameters.check(self._flat, f"parameters of {self.get_fully_qualified_name()}")
         self.settings = settings = scenario.settings
