@@ -12,7 +12,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from campaign import BIN, START_TIMEOUT, Outcome, one_line_refusal
+from campaign_core import BIN, START_TIMEOUT, Outcome, one_line_refusal
 from campaign_sim import QUIET, Probe, with_sim
 from campaign_tools import bag_messages
 from diagnostic_msgs.msg import DiagnosticArray
@@ -57,8 +57,7 @@ def item1(procs, rng):
         pub.publish(FOUR)
         probe.spin_until(lambda: False, 0.05)
     counted = fresh(probe, "rejected_malformed", lambda v: int(v) > 0)
-    t = probe.clock()
-    alive = probe.spin_until(lambda: probe.clock() > t + 1.0, 10.0)
+    alive = probe.clock_advances()
     rc, text = procs.finish(proc)
     probe.close()
     out.append(row(1, "raw CDR 00 01 00 00 as WrenchStamped on wrench (20 times)",
@@ -75,8 +74,7 @@ def item1(procs, rng):
                          "/wrench", "--send", FOUR.hex(), "--repeat", "5")
     probe.spin_until(lambda: client.poll() is not None, 60.0)
     counted = fresh(probe, "rejected_malformed", lambda v: int(v) >= 5)
-    t = probe.clock()
-    alive = probe.spin_until(lambda: probe.clock() > t + 1.0, 10.0)
+    alive = probe.clock_advances()
     rc_client, _ = procs.finish(client, None)
     rc, _ = procs.finish(proc)
     probe.close()
@@ -115,7 +113,7 @@ def speed_map_csv(workdir: Path) -> Path:
     from vibro_ros.config import load_scenario
     from vibro_ros.control import ControlRanges, SpeedMap
     from vibro_ros.sweep import natural_frequencies
-    from campaign import REPO
+    from campaign_core import REPO
     path = workdir / "speed_map.csv"
     if not path.is_file():
         params = load_scenario(REPO / "config" / "default.yaml").params
