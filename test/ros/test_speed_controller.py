@@ -251,8 +251,9 @@ def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
     try:
         teleop = sim.add_node(Teleop(**sim.node_options()))
         assert sim.wait_matched(teleop.pub, timeout=60.0)
-        assert sim.spin_until(lambda: teleop.values().get("ready") == "True", 60.0)
-        assert teleop.values()["sim_ready"] == "True"
+        # ready: the map is in; sim_ready: the sim's parameter service is there (either first)
+        assert sim.spin_until(lambda: teleop.values().get("ready") == "True"
+                              and teleop.values().get("sim_ready") == "True", 60.0)
         teleop.speed = 0.1
         sim.advance(6.0)
         assert abs(sim.mean_speed(window=2.0) - 0.1) <= TOLERANCE * 0.1
