@@ -86,6 +86,17 @@ def test_drive_logs_what_it_publishes_and_a_summary(ros_env):
     assert re.search(r"published \d+ wrench commands over 0\.\d\d s", log), log
 
 
+def test_an_integer_for_a_float_parameter_is_taken_as_that_float(ros_env):
+    """``-p x.amplitude:=80`` exited 2 (rclpy typed it INTEGER for a DOUBLE parameter), while
+    ``ros2 param set /drive x.amplitude 80`` worked."""
+    done = subprocess.run([sys.executable, "-m", "vibro_ros.ros.drive_node", "--duration", "0.3",
+                           "--ros-args", "-p", "x.amplitude:=80", "-p", "rate:=50"],
+                          env=ros_env, text=True, capture_output=True, timeout=60)
+    assert done.returncode == 0, done.stdout + done.stderr
+    log = done.stdout + done.stderr
+    assert "at 50 Hz" in log and "Fx = 80*sin(30*t + 0) + 0 N" in log, log
+
+
 @pytest.mark.parametrize("override", ["x.omega:=1.0e308", "y.phase:=1.0e300"])
 def test_an_omega_or_phase_beyond_the_sims_range_is_one_line_and_exit_2(ros_env, override):
     """The driver's ranges are the sim's generator's (finite): 1e308 rad/s would overflow

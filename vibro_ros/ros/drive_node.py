@@ -27,6 +27,7 @@ from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import EXCITATION_RANGES, EXCITATION_UNITS
 from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros import convert
+from vibro_ros.ros.parameters import declare_typed
 
 DRIVE_DEFAULTS = {
     "x.amplitude": 100.0, "x.omega": 30.0, "x.phase": 0.0, "x.offset": 0.0,
@@ -47,12 +48,12 @@ class Drive(Node):
             if field in EXCITATION_RANGES:   # the sim's generator's ranges (finite)
                 lower, upper = EXCITATION_RANGES[field]
                 desc.floating_point_range = [FloatingPointRange(from_value=lower, to_value=upper)]
-            self.declare_parameter(name, default, desc)
-        self.declare_parameter("rate", 100.0, ParameterDescriptor(
+            declare_typed(self, name, default, desc)
+        declare_typed(self, "rate", 100.0, ParameterDescriptor(
             description="publishing rate [Hz] (node clock: sim time with use_sim_time)",
             read_only=True,
             floating_point_range=[FloatingPointRange(from_value=1.0, to_value=10000.0)]))
-        self.declare_parameter("max_force", SimSettings.max_force, ParameterDescriptor(
+        declare_typed(self, "max_force", SimSettings.max_force, ParameterDescriptor(
             description="largest planar force to publish [N] (the sim's max_force)",
             read_only=True,
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)]))

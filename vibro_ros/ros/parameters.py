@@ -168,25 +168,33 @@ def declare(node: Node, defaults: Mapping[str, Any],
         raise ConfigError(f"unknown parameter(s) [{listing(refused)}] for the sim; known: "
                           f"[{listing(sorted(descs), len(descs))}]")
     for name, default in defaults.items():
-        if isinstance(default, list):
-            default = [float(v) for v in default]
-        static = _static_type(default)
-        declared = node.declare_parameter(name, default, ParameterDescriptor(
-            name=name, description=descs[name].description, dynamic_typing=True))
-        value = _as_type(declared, static)
-        if value is None:
-            raise ConfigError(f"parameter {name!r} must be of type {type(default).__name__} "
-                              f"(default {default!r}), got {declared.type_.name.lower()} "
-                              f"{declared.value!r}")
-        desc = descs[name]
-        desc.type = static.value
-        reason = refusal(value, desc, declaring=True)
-        if reason:   # (judged here as rclpy would, for a message naming the range)
-            raise ConfigError(reason)
-        if value is not declared:   # (no callback is registered yet: nothing else runs)
-            node.set_parameters([value])
-        node.set_descriptor(name, desc)
+        declare_typed(node, name, default, descs[name])
     return unknown
+
+
+def declare_typed(node: Node, name: str, default: Any, desc: ParameterDescriptor) -> None:
+    """Declare ``name`` on ``node`` with ``default`` and the static descriptor ``desc`` (its
+    type from the default), the node's override converted to that type where rclpy typed it
+    otherwise (an integer for a float, see :func:`declare`); ConfigError naming a wrong type
+    or a value out of range. Call it before any set-parameters callback is registered."""
+    if isinstance(default, list):
+        default = [float(v) for v in default]
+    static = _static_type(default)
+    declared = node.declare_parameter(name, default, ParameterDescriptor(
+        name=name, description=desc.description, dynamic_typing=True))
+    value = _as_type(declared, static)
+    if value is None:
+        raise ConfigError(f"parameter {name!r} must be of type {type(default).__name__} "
+                          f"(default {default!r}), got {declared.type_.name.lower()} "
+                          f"{declared.value!r}")
+    desc.name = name
+    desc.type = static.value
+    reason = refusal(value, desc, declaring=True)
+    if reason:   # (judged here as rclpy would, for a message naming the range)
+        raise ConfigError(reason)
+    if value is not declared:   # (no callback is registered yet: nothing else runs)
+        node.set_parameters([value])
+    node.set_descriptor(name, desc)
 
 
 def _static_type(default: Any) -> Parameter.Type:
