@@ -20,6 +20,8 @@ from geometry_msgs.msg import Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 
+from vibro_ros.ros import graph
+
 FOUR = b"\x00\x01\x00\x00"
 FOXGLOVE = Path(__file__).resolve().parent / "campaign_foxglove.py"
 ISSUE = 22
@@ -257,7 +259,7 @@ def item14(procs, rng):
 
 def item16(procs, rng):
     first, probe = with_sim(procs, "--ros-args", *QUIET)
-    probe.spin_until(lambda: probe.clock() >= 4.0)      # past its own start-up check
+    probe.spin_until(lambda: probe.clock() > graph.WINDOW + 1.0)   # past its start-up check
     bag = procs.workdir / "refused_bag"
     rc, text, _ = procs.run("sim", "--ros-args", "-p", f"record:={bag}")
     held, seen = one_line_refusal(rc, text)

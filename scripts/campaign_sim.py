@@ -23,6 +23,8 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
+from vibro_ros.ros import graph
+
 QUIET = ("-p", "status_period:=0.0")
 
 
@@ -189,7 +191,7 @@ def item6(procs, rng):
 
 def item11(procs, rng):
     first, probe = with_sim(procs, "--ros-args", *QUIET)
-    probe.spin_until(lambda: probe.clock() >= 4.0)      # past its own start-up check
+    probe.spin_until(lambda: probe.clock() > graph.WINDOW + 1.0)   # past its start-up check
     rc, text, _ = procs.run("sim")
     held, seen = one_line_refusal(rc, text)
     rc1, _ = procs.finish(first)

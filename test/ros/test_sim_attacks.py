@@ -18,6 +18,8 @@ from rosgraph_msgs.msg import Clock
 from simcheck import REPO_ROOT, finish
 from std_srvs.srv import SetBool
 
+from vibro_ros.ros import graph
+
 START_TIMEOUT = 30.0   # [s] wall: interpreter start, imports and DDS discovery on a busy box
 FLOODER = REPO_ROOT / "scripts" / "campaign_flood.py"   # a wrench flooder process (campaign attack 15.22)
 RESPONSIVE = 5.0       # [s] wall: a service answer takes milliseconds; this is the margin
@@ -33,8 +35,8 @@ def running(executor, spin_until, probe, proc):
 def test_a_second_sim_of_the_same_name_is_refused(executor, probe, spin_until, sim_process):
     first = sim_process("--ros-args", "-p", "status_period:=0.0")
     running(executor, spin_until, probe, first)
-    # (past the first one's own start-up check, graph.WINDOW: sim time 4 s at factor 1)
-    assert spin_until(executor, lambda: probe.received["/clock"][-1].clock.sec >= 4,
+    # (past the first one's own start-up check: graph.WINDOW of wall, in sim time at factor 1)
+    assert spin_until(executor, lambda: probe.received["/clock"][-1].clock.sec > graph.WINDOW,
                       timeout=START_TIMEOUT)
     rc, out = finish(sim_process(), None)
     assert rc == 2, out

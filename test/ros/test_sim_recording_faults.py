@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from simcheck import diagnostics_values, finish, sim_command
 
 from vibro_ros.exceptions import RecordingError
-from vibro_ros.ros import reports
+from vibro_ros.ros import graph, reports
 
 START_TIMEOUT = 60.0   # [s] wall
 
@@ -95,8 +95,8 @@ def test_a_start_refused_for_a_name_conflict_leaves_no_bag(executor, probe, spin
     probe.listen("/clock", Clock)
     assert spin_until(executor, lambda: probe.received["/clock"] or first.poll() is not None,
                       timeout=START_TIMEOUT)
-    # (past the first one's own start-up check, graph.WINDOW: sim time 4 s at factor 1)
-    assert spin_until(executor, lambda: probe.received["/clock"][-1].clock.sec >= 4,
+    # (past the first one's own start-up check: graph.WINDOW of wall, in sim time at factor 1)
+    assert spin_until(executor, lambda: probe.received["/clock"][-1].clock.sec > graph.WINDOW,
                       timeout=START_TIMEOUT)
     bag = tmp_path / "second_bag"
     rc, out = finish(sim_process("--ros-args", "-p", f"record:={bag}"), None)

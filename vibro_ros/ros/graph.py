@@ -8,10 +8,11 @@ import time
 from rclpy.node import Node
 
 # [s] wall after its start during which a sim refuses to run when another node of its name
-# is in the graph (discovery on loopback takes well under a second even on a busy machine).
-# After it, a sim keeps running when a newcomer of its name appears: the newcomer refuses.
+# is in the graph. Discovery on loopback takes well under a second on an idle machine, but a
+# second sim started on a 2-core box busy with compiles missed the first within 3 s. After
+# the window, a sim keeps running when a newcomer of its name appears: the newcomer refuses.
 # Two sims started within WINDOW of each other may both refuse.
-WINDOW = 3.0
+WINDOW = 5.0
 INTERVAL = 0.05         # [s] wall between two looks at the graph
 
 
