@@ -169,9 +169,10 @@ def report(bench, results: dict, verdicts: dict, speed_map, planner: Planner, se
         stopped = abs(res["stopped"]) <= bench.ZERO_TOLERANCE
         zone = f"; zone {zone_crossings(res)}" if label.startswith("zone") else ""
         timeouts = ("1 command timeout: the final silence" if res["timeouts"] == 1 else
-                    f"{res['timeouts']} command timeouts: besides the final silence, gaps in "
-                    f"this process's cmd_vel, the longest {res['gap']:.2f} s of sim time "
-                    f"against the controller's command_timeout of {bench.COMMAND_TIMEOUT:g} s")
+                    f"{res['timeouts']} command timeouts: the final silence and "
+                    f"{res['timeouts'] - 1} more (the longest gap between this process's "
+                    f"cmd_vel: {res['gap']:.2f} s of sim time, the controller's "
+                    f"command_timeout {bench.COMMAND_TIMEOUT:g} s)")
         lines.append(
             f"- {label}, {source}: the command timeout {'stops' if stopped else '**does not stop**'}"
             f" the robot (feet {1000 * res['stopped']:+.2f} mm/s); {timeouts}; model failures "

@@ -77,9 +77,9 @@ CASES = {
                                                                  p.mu_k * 1.2),))),
     "incline +5 deg": lambda p: p.replace(ground=Ground(math.radians(5.0))),
 }
-# The knee steps (0.10, 0.05 m/s) settle in up to ~4.6 s here (the bench's limit is 5 s); the
-# test allows KNEE_LIMIT: near the knee a small change of the trajectory moves the settling by
-# a second or two. On the incline the 0.05 m/s step does not settle within a step (8 s):
+# The knee steps (0.10, 0.05 m/s) settle in under 5 s here (the bench's limit); the test
+# allows KNEE_LIMIT: near the knee a small change of the trajectory moves the settling by a
+# second or two (the bench's runs over ROS show it). On the incline the 0.05 m/s step does not settle within a step (8 s):
 # docs/speed_control.md says so, and this test does not claim it.
 KNEE_LIMIT = 7.0
 NOT_CLAIMED = {("incline +5 deg", 0.05)}
