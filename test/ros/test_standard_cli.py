@@ -100,7 +100,9 @@ def test_fleet_spawn_and_delete_from_ros2_service_call(cli):
         listed = cli("service", "call", "/vibro_fleet/get_entities",
                      "simulation_interfaces/srv/GetEntities")
         assert "entities=['robot1', 'extra']" in listed
-        echo = cli("topic", "echo", "--once", "/extra/odom", "nav_msgs/msg/Odometry")
+        # (--no-daemon: a ros2 daemon it started would outlive the test)
+        echo = cli("topic", "echo", "--no-daemon", "--once", "/extra/odom",
+                   "nav_msgs/msg/Odometry")
         assert "frame_id: extra/odom" in echo
         deleted = cli("service", "call", "/vibro_fleet/delete_entity",
                       "simulation_interfaces/srv/DeleteEntity", "{entity: extra}")
