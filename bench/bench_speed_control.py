@@ -40,8 +40,10 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 80))
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+from vibro_ros.testing.isolation import script_domain  # noqa: E402
+
+DOMAIN_ID, DOMAIN_LOCK = script_domain()   # a domain no test holds, for this run
 
 import rclpy  # noqa: E402  (after the environment is set)
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
