@@ -19,7 +19,9 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
+from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -187,6 +189,28 @@ def test_command_timeout_stops_the_robot(vibro_sim, map_csv):
     assert node.get_parameter("excitation.x.amplitude").value == 0.0
     assert node.get_parameter("excitation.y.amplitude").value == 0.0
     assert vibro_sim.never_failed
+
+
+def test_a_cmd_vel_before_the_first_clock_does_not_time_out_when_the_clock_comes(
+        ros_context, speed_map):
+    """A cmd_vel taken at sim time 0 (no /clock yet) counted a command timeout the moment
+    the clock came (the bench saw one extra timeout in 8 of 10 runs)."""
+    controller = SpeedController(speed_map=speed_map, context=ros_context,
+                                 parameter_overrides=[Parameter("use_sim_time", value=True)])
+    try:
+        assert controller.get_clock().now().nanoseconds == 0      # no /clock yet
+        forward = Twist()
+        forward.linear.x = 0.1
+        controller.cmd_vel_callback(forward)
+        clock = controller.get_clock()
+        clock.set_ros_time_override(Time(seconds=5.0, clock_type=clock.clock_type))
+        controller.watchdog_callback()
+        assert controller.counters.command_timeouts == 0 and controller.target == 0.1
+        clock.set_ros_time_override(Time(seconds=5.6, clock_type=clock.clock_type))
+        controller.watchdog_callback()                              # 0.6 s after: it times out
+        assert controller.counters.command_timeouts == 1 and controller.target == 0.0
+    finally:
+        controller.destroy_node()
 
 
 def test_tracks_again_after_a_reset_of_the_sim(vibro_sim, speed_map):

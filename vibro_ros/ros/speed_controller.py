@@ -240,8 +240,13 @@ class SpeedController(Node):
 
     def watchdog_callback(self) -> None:
         """Command timeout (node clock) and retries of a pending parameter set."""
+        now = self.get_clock().now().nanoseconds
+        if self._last_command_ns == 0 and now > 0:
+            # a cmd_vel taken before the first /clock (sim time 0): its age counts from the
+            # clock's start, not from 0 (it timed out at once when the clock came)
+            self._last_command_ns = now
         if self._last_command_ns is not None:
-            age = (self.get_clock().now().nanoseconds - self._last_command_ns) * 1e-9
+            age = (now - self._last_command_ns) * 1e-9
             if age > self.get_parameter("command_timeout").value:
                 self._last_command_ns = None
                 self.counters.command_timeouts += 1
