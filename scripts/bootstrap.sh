@@ -28,10 +28,12 @@ if [[ ! -x "$VENV/bin/python" ]]; then
     "$PYTHON" -m venv "$VENV"
 fi
 
-# What the install depends on: the requirement files, the packaging files, the interpreter.
+# What the install depends on: the requirement files, the packaging files, the interpreter,
+# and this work tree (the editable install points into it: a venv outside the tree, as CI's
+# Python 3.12 one in ~/.cache, bootstrapped from another clone would run that clone's code).
 want="$(cat requirements.txt requirements-dev.txt requirements-build.txt setup.py setup.cfg \
         package.xml examples/vibro_examples/setup.py examples/vibro_examples/package.xml \
-        <(echo "$PIP_VERSION") \
+        <(echo "$PIP_VERSION") <(echo "$ROOT") \
         <("$VENV/bin/python" -c 'import sys; print(sys.version)') | sha256sum | cut -d' ' -f1)"
 # What the tf2_msgs build depends on: its sources, the generators, the interpreter (so that a
 # change of the other requirements does not rebuild it).
