@@ -213,6 +213,18 @@ def test_a_cmd_vel_before_the_first_clock_does_not_time_out_when_the_clock_comes
         controller.destroy_node()
 
 
+def test_an_integer_for_a_float_setting_is_taken_as_that_float(ros_context, speed_map):
+    """``-p command_timeout:=1`` stopped the controller at start (INTEGER for a DOUBLE)."""
+    controller = SpeedController(speed_map=speed_map, context=ros_context, parameter_overrides=[
+        Parameter("command_timeout", value=1), Parameter("rotor_command_rate", value=10)])
+    try:
+        assert controller.get_parameter("command_timeout").value == 1.0
+        assert controller.get_parameter("rotor_command_rate").value == 10.0
+        assert isinstance(controller.get_parameter("command_timeout").value, float)
+    finally:
+        controller.destroy_node()
+
+
 def test_tracks_again_after_a_reset_of_the_sim(vibro_sim, speed_map):
     # ~/reset puts the robot at rest and restarts the odom origin at 0 (sim time runs on)
     controller, teleop = controlled(vibro_sim, speed_map)

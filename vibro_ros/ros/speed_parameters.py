@@ -10,6 +10,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 
 from vibro_ros.control.loop import KI, KP, ROTOR_KI, ROTOR_KP
+from vibro_ros.ros.parameters import declare_typed
 
 LEASE_SETTING = "excitation_lease"   # the sim's (vibro_ros.ros.lease)
 DEFAULT_LEASE = 2.0                  # [s] sim time
@@ -36,29 +37,30 @@ def _described(description: str, *, read_only: bool = True, low: float | None = 
 
 
 def declare_parameters(node: Node) -> None:
-    """Declare every parameter of the controller on ``node``, with its descriptor."""
-    node.declare_parameter("sim", "vibro_sim", _described(
+    """Declare every parameter of the controller on ``node``, with its descriptor (an integer
+    for a float parameter, ``-p rotor_command_rate:=20``, is taken as that float)."""
+    declare_typed(node, "sim", "vibro_sim", _described(
         "name of the sim node to drive, relative to this node's namespace"))
-    node.declare_parameter("scenario", "", _described(
+    declare_typed(node, "scenario", "", _described(
         "scenario file (params-file YAML) the speed map is computed for; '' = the default"))
-    node.declare_parameter("speed_map", "", _described(
+    declare_typed(node, "speed_map", "", _described(
         "speed map CSV written by vibro-sweep; '' = compute it at start"))
-    node.declare_parameter("command_timeout", 0.5, _described(
+    declare_typed(node, "command_timeout", 0.5, _described(
         "stop the excitation this long after the last accepted cmd_vel [s, node clock]",
         read_only=False, low=1e-3))
-    node.declare_parameter(LEASE_SETTING, DEFAULT_LEASE, _described(
+    declare_typed(node, LEASE_SETTING, DEFAULT_LEASE, _described(
         "the sim's excitation lease this node holds and renews every quarter of it: "
         "killed, the sim turns its generator off this long after the last renewal [s, "
         "sim time]; 0 = none", low=0.0, high=86400.0))
-    node.declare_parameter("position_source", "odom", _described(
+    declare_typed(node, "position_source", "odom", _described(
         "what the loop measures the position with: 'odom' (the sim's ground truth) or "
         "'tracked_pose' (the lab's motion capture, noise and latency: what hardware has)"))
-    node.declare_parameter("rotor_command_rate", ROTOR_COMMAND_RATE, _described(
+    declare_typed(node, "rotor_command_rate", ROTOR_COMMAND_RATE, _described(
         "rate of the rotor speed commands on 'commands' (unbalanced exciter) [Hz, node "
         "clock]; well inside the sim's command_timeout", low=0.1, high=1000.0))
-    node.declare_parameter("diagnostics_rate", 1.0, _described(
+    declare_typed(node, "diagnostics_rate", 1.0, _described(
         "diagnostics rate [Hz, wall time]", low=1e-3, high=1000.0))
     for name, (default, text) in GAINS.items():
-        node.declare_parameter(name, default, _described(text, low=0.0))
+        declare_typed(node, name, default, _described(text, low=0.0))
     for name, (_, default, text) in ROTOR_GAINS.items():
-        node.declare_parameter(name, default, _described(text, low=0.0))
+        declare_typed(node, name, default, _described(text, low=0.0))
