@@ -214,13 +214,17 @@ def test_a_cmd_vel_before_the_first_clock_does_not_time_out_when_the_clock_comes
 
 
 def test_an_integer_for_a_float_setting_is_taken_as_that_float(ros_context, speed_map):
-    """``-p command_timeout:=1`` stopped the controller at start (INTEGER for a DOUBLE)."""
+    """``-p command_timeout:=1`` stopped the controller at start (INTEGER for a DOUBLE), and
+    ``ros2 param set`` of an integer was refused."""
     controller = SpeedController(speed_map=speed_map, context=ros_context, parameter_overrides=[
         Parameter("command_timeout", value=1), Parameter("rotor_command_rate", value=10)])
     try:
         assert controller.get_parameter("command_timeout").value == 1.0
         assert controller.get_parameter("rotor_command_rate").value == 10.0
         assert isinstance(controller.get_parameter("command_timeout").value, float)
+        # and at run time, as `ros2 param set /speed_controller command_timeout 2`
+        assert controller.set_parameters([Parameter("command_timeout", value=2)])[0].successful
+        assert controller.get_parameter("command_timeout").value == 2.0
     finally:
         controller.destroy_node()
 

@@ -27,7 +27,7 @@ from vibro_ros.exceptions import ConfigError
 from vibro_ros.model.params import EXCITATION_RANGES, EXCITATION_UNITS
 from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros import convert
-from vibro_ros.ros.parameters import declare_typed
+from vibro_ros.ros.parameters import declare_typed, integers_as_floats
 
 DRIVE_DEFAULTS = {
     "x.amplitude": 100.0, "x.omega": 30.0, "x.phase": 0.0, "x.offset": 0.0,
@@ -57,7 +57,7 @@ class Drive(Node):
             description="largest planar force to publish [N] (the sim's max_force)",
             read_only=True,
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)]))
-        self.add_pre_set_parameters_callback(self.coerce_callback)
+        self.add_pre_set_parameters_callback(integers_as_floats(self))
         self.add_on_set_parameters_callback(self.parameters_callback)
         self._values = {name: self.get_parameter(name).value for name in DRIVE_DEFAULTS}
         reason = self.check(self._values)   # the start-up values as any later set
@@ -91,12 +91,6 @@ class Drive(Node):
         force = self.force((now - self._start_ns) * 1e-9)
         self._pub.publish(convert.force_to_wrench(force, now, self._msg))
         self.published += 1
-
-    def coerce_callback(self, changes: list[Parameter]) -> list[Parameter]:
-        """Integers become floats (``ros2 param set /drive x.amplitude 80``)."""
-        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-                if p.type_ == Parameter.Type.INTEGER and p.name in self._values else p
-                for p in changes]
 
     def parameters_callback(self, changes: list[Parameter]) -> SetParametersResult:
         updated = dict(self._values)

@@ -15,7 +15,7 @@ import dataclasses
 import math
 import sys
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
@@ -195,6 +195,17 @@ def declare_typed(node: Node, name: str, default: Any, desc: ParameterDescriptor
     if value is not declared:   # (no callback is registered yet: nothing else runs)
         node.set_parameters([value])
     node.set_descriptor(name, desc)
+
+
+def integers_as_floats(node: Node) -> Callable[[list[Parameter]], list[Parameter]]:
+    """A pre-set callback for ``node``: an integer set on a floating-point parameter
+    (``ros2 param set /drive x.amplitude 80``) becomes that float, as at declaration."""
+    def coerce(changes: list[Parameter]) -> list[Parameter]:
+        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+                if p.type_ == Parameter.Type.INTEGER and node.has_parameter(p.name)
+                and node.get_parameter(p.name).type_ == Parameter.Type.DOUBLE else p
+                for p in changes]
+    return coerce
 
 
 def _static_type(default: Any) -> Parameter.Type:

@@ -10,7 +10,7 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 
 from vibro_ros.control.loop import KI, KP, ROTOR_KI, ROTOR_KP
-from vibro_ros.ros.parameters import declare_typed
+from vibro_ros.ros.parameters import declare_typed, integers_as_floats
 
 LEASE_SETTING = "excitation_lease"   # the sim's (vibro_ros.ros.lease)
 DEFAULT_LEASE = 2.0                  # [s] sim time
@@ -38,7 +38,8 @@ def _described(description: str, *, read_only: bool = True, low: float | None = 
 
 def declare_parameters(node: Node) -> None:
     """Declare every parameter of the controller on ``node``, with its descriptor (an integer
-    for a float parameter, ``-p rotor_command_rate:=20``, is taken as that float)."""
+    for a float parameter, ``-p rotor_command_rate:=20`` or a run-time set, is taken as that
+    float)."""
     declare_typed(node, "sim", "vibro_sim", _described(
         "name of the sim node to drive, relative to this node's namespace"))
     declare_typed(node, "scenario", "", _described(
@@ -64,3 +65,4 @@ def declare_parameters(node: Node) -> None:
         declare_typed(node, name, default, _described(text, low=0.0))
     for name, (_, default, text) in ROTOR_GAINS.items():
         declare_typed(node, name, default, _described(text, low=0.0))
+    node.add_pre_set_parameters_callback(integers_as_floats(node))   # ros2 param set ... 1
