@@ -8,7 +8,8 @@ import sys
 import pytest
 
 from vibro_ros.testing import RosIsolation
-from vibro_ros.testing.isolation import LeftProcessWarning, acquire_domain, subprocess_env
+from vibro_ros.testing.isolation import (LeftProcessWarning, acquire_domain,
+                                         processes_on_domain, subprocess_env)
 
 
 def test_isolations_held_together_get_different_domains_and_free_them():
@@ -40,8 +41,12 @@ def test_the_plugin_imports_no_ros_until_a_fixture_is_used():
 
 
 def _sleeper(env: dict[str, str]) -> subprocess.Popen:
-    """A process on ``env``'s domain that runs until it is ended."""
-    return subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"], env=env)
+    """A process on ``env``'s domain that runs until it is ended; returned once it is up
+    (it said so), so that /proc shows its environment."""
+    proc = subprocess.Popen([sys.executable, "-c", "import time; print('up', flush=True); "
+                             "time.sleep(600)"], env=env, stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "up", proc.poll()
+    return proc
 
 
 def test_one_isolation_after_another_gets_a_fresh_domain():
@@ -60,7 +65,7 @@ def test_a_domain_with_a_process_still_on_it_is_passed_over():
     try:
         again, held = acquire_domain(domain)   # asked for it: still not given
         held.close()
-        assert again != domain
+        assert again != domain, (proc.poll(), processes_on_domain(domain))
     finally:
         proc.kill()
         proc.wait()
