@@ -111,13 +111,10 @@ def families(speed_map: SpeedMap) -> list[Family]:
             continue
         # one lane at force 0 (every direction of an omega and phases shares it)
         idx = sorted(idx + zeros.get(key[:3], [])[:1], key=lambda j: speed_map.gaits[j].force)
-        force = np.array([speed_map.gaits[j].force for j in idx])
-        speed = np.array([speed_map.mean_speed[j] for j in idx])
-        bad = ~np.asarray(speed_map.valid)[idx] | np.asarray(speed_map.lifts_off)[idx] | \
-            ~np.isfinite(speed)
-        first_bad = int(np.argmax(bad)) if bad.any() else len(idx)
-        if first_bad < 2 or force[0] != 0.0:
+        usable = _usable(speed_map, idx)
+        if usable is None:
             continue          # no usable start: at rest it already fails or there is no 0 lane
+        force, speed, first_bad = usable
         g = speed_map.gaits[idx[-1]]
         unit = g.scaled(1.0)
         out.append(Family(unit, force[:first_bad], speed[:first_bad],
@@ -125,16 +122,27 @@ def families(speed_map: SpeedMap) -> list[Family]:
     return out
 
 
-def _rotor_family(speed_map: SpeedMap) -> list[Family]:
-    """A rotor map's one family (see the module docstring), [] without a usable start."""
-    idx = sorted(range(len(speed_map)), key=lambda j: speed_map.gaits[j].omega)
+def _usable(speed_map: SpeedMap, idx: list[int]) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """(force [N], speed [m/s], first bad index) of the lanes ``idx`` (by increasing force):
+    the first bad lane is the first that failed, lifted off or has no speed; None when the
+    lanes have no usable start (a lane at force 0 and one more before the first bad)."""
     force = np.array([speed_map.gaits[j].force for j in idx])
     speed = np.array([speed_map.mean_speed[j] for j in idx])
     bad = ~np.asarray(speed_map.valid)[idx] | np.asarray(speed_map.lifts_off)[idx] | \
         ~np.isfinite(speed)
     first_bad = int(np.argmax(bad)) if bad.any() else len(idx)
     if first_bad < 2 or force[0] != 0.0:
+        return None
+    return force, speed, first_bad
+
+
+def _rotor_family(speed_map: SpeedMap) -> list[Family]:
+    """A rotor map's one family (see the module docstring), [] without a usable start."""
+    idx = sorted(range(len(speed_map)), key=lambda j: speed_map.gaits[j].omega)
+    usable = _usable(speed_map, idx)
+    if usable is None:
         return []
+    force, speed, first_bad = usable
     lifts_off_at = float(force[first_bad]) if first_bad < len(idx) else math.inf
     # the monotone part: up to the fastest lane of the lift-off-free part, either way
     top = int(np.argmax(np.abs(speed[:first_bad])))

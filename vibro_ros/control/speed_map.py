@@ -183,15 +183,8 @@ class SpeedMap:
         gaits = [Gait.of_rotors(ex.unbalanced, float(w)) for w in sorted(speeds)]
         lanes = [params.replace(excitation=dataclasses.replace(ex, unbalanced=g.excitation()
                                                                .unbalanced)) for g in gaits]
-        t0, c0 = time.perf_counter(), time.process_time()
-        rows = run_lanes(lanes, duration, transient, period=period)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        return cls(tuple(gaits), np.array([r["mean_speed"] for r in rows], float),
-                   np.array([r["detached"] for r in rows], bool),
-                   np.array([r["valid"] for r in rows], bool),
-                   f"computed: {len(gaits)} rotor speeds x {duration:g} s", wall,
-                   float(duration), float(transient), tuple(r["status"] for r in rows),
-                   slow_period(params), cpu)
+        return cls._run(params, gaits, lanes, duration, transient, period,
+                        f"computed: {len(gaits)} rotor speeds x {duration:g} s")
 
     @classmethod
     def compute(cls, params: Params, ranges: ControlRanges, duration: float = DURATION,
@@ -200,13 +193,20 @@ class SpeedMap:
         (``duration`` [s], speed over whole periods after ``transient`` [s])."""
         gaits = ranges.gaits()
         lanes = [params.replace(excitation=g.excitation()) for g in gaits]
+        return cls._run(params, gaits, lanes, duration, transient, period,
+                        f"computed: {len(gaits)} gaits x {duration:g} s")
+
+    @classmethod
+    def _run(cls, params: Params, gaits: list[Gait], lanes: list[Params], duration: float,
+             transient: float, period: float, source: str) -> "SpeedMap":
+        """The map of ``gaits``, each run as its lane of ``lanes`` with the batch stepper
+        from rest (timed: wall and CPU seconds)."""
         t0, c0 = time.perf_counter(), time.process_time()
         rows = run_lanes(lanes, duration, transient, period=period)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         return cls(tuple(gaits), np.array([r["mean_speed"] for r in rows], float),
                    np.array([r["detached"] for r in rows], bool),
-                   np.array([r["valid"] for r in rows], bool),
-                   f"computed: {len(gaits)} gaits x {duration:g} s", wall, float(duration),
+                   np.array([r["valid"] for r in rows], bool), source, wall, float(duration),
                    float(transient), tuple(r["status"] for r in rows), slow_period(params), cpu)
 
     @classmethod
