@@ -7,12 +7,14 @@ another process (real-time factor 2), in a namespace.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 import signal
 import subprocess
 import sys
 import threading
+import types
 from pathlib import Path
 
 import pytest
@@ -278,22 +280,42 @@ def controller_command(*ros_args: str) -> list[str]:
     return [sys.executable, "-m", "vibro_ros.ros.speed_controller", "--ros-args", *ros_args]
 
 
+@contextlib.contextmanager
+def controller_process(sim, ros_env, *ros_args: str):
+    """The controller executable in /robot1 on sim time (diagnostics at 10 Hz, ``ros_args``
+    added) and a Teleop in ``sim``, yielded as ``run.teleop`` once the controller is ready
+    (its map is in) and sees the sim; then ended with SIGINT (killed after 30 s), its
+    Popen and output in ``run.process`` and ``run.out``."""
+    process = subprocess.Popen(
+        controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
+                           *ros_args, "-r", "__ns:=/robot1"),
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    run = types.SimpleNamespace(process=process, teleop=None, out="")
+    try:
+        run.teleop = sim.add_node(Teleop(**sim.node_options()))
+        assert sim.wait_matched(run.teleop.pub, timeout=60.0)
+        # ready: the map is in; sim_ready: the sim takes the controller's output (either first)
+        assert sim.spin_until(lambda: run.teleop.values().get("ready") == "True"
+                              and run.teleop.values().get("sim_ready") == "True", 60.0)
+        yield run
+    finally:
+        process.send_signal(signal.SIGINT)
+        try:
+            run.out, _ = process.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            run.out, _ = process.communicate()
+
+
 # Factor 2: the three processes keep up with the sim's 100 Hz topics on a loaded CI box. At
 # factor 0 a subscriber in another process falls behind by its own processing time (its
 # queues keep the newest messages): as fast as possible is the lockstep harness's, above.
 @pytest.mark.vibro_sim(namespace="/robot1", real_time_factor=2.0)
 def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
+    # (the controller holds the robot and computes its speed map at start)
     sim = vibro_sim_process
-    process = subprocess.Popen(   # holds the robot, computes its speed map at start
-        controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
-                           "-r", "__ns:=/robot1"),
-        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        teleop = sim.add_node(Teleop(**sim.node_options()))
-        assert sim.wait_matched(teleop.pub, timeout=60.0)
-        # ready: the map is in; sim_ready: the sim's parameter service is there (either first)
-        assert sim.spin_until(lambda: teleop.values().get("ready") == "True"
-                              and teleop.values().get("sim_ready") == "True", 60.0)
+    with controller_process(sim, ros_env) as run:
+        teleop = run.teleop
         teleop.speed = 0.1
         sim.advance(6.0)
         assert abs(sim.mean_speed(window=2.0) - 0.1) <= TOLERANCE * 0.1
@@ -301,9 +323,7 @@ def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
         sim.advance(3.0)
         assert teleop.feet_stuck(window=1.0)
         assert int(teleop.values()["command_timeouts"]) == 1
-    finally:
-        process.send_signal(signal.SIGINT)
-        out, _ = process.communicate(timeout=30)
+    process, out = run.process, run.out
     assert process.returncode == 0, out
     assert re.search(r"speed map computed: \d+ gaits x [\d.]+ s in [\d.]+ s", out), out
     assert "cmd_vel (0 refused)" in out and "Traceback" not in out
@@ -424,17 +444,10 @@ def test_drives_an_unbalanced_sim_process_on_the_tracked_pose(vibro_sim_process,
     # over DDS, as on hardware: the loop sees only the lab's tracked pose (noise, latency),
     # and the rotors stop one command_timeout after the controller goes silent
     sim = vibro_sim_process
-    process = subprocess.Popen(
-        controller_command("-p", "use_sim_time:=true", "-p", "diagnostics_rate:=10.0",
-                           "-p", f"scenario:={UNBALANCED}", "-p", "position_source:=tracked_pose",
-                           "-r", "__ns:=/robot1"),
-        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        teleop = sim.add_node(Teleop(**sim.node_options()))
-        assert sim.wait_matched(teleop.pub, timeout=60.0)
-        # ready: the map is in; sim_ready: the sim's subscription to commands is matched
-        assert sim.spin_until(lambda: teleop.values().get("ready") == "True"
-                              and teleop.values().get("sim_ready") == "True", 60.0)
+    with controller_process(sim, ros_env, "-p", f"scenario:={UNBALANCED}",
+                            "-p", "position_source:=tracked_pose") as run:
+        teleop = run.teleop
+        # (sim_ready: here the sim's subscription to commands is matched)
         sim.advance(1.0)
         assert teleop.feet_stuck(window=0.8), "held at rest before any cmd_vel"
         teleop.speed = ROTOR_TARGET
@@ -444,13 +457,7 @@ def test_drives_an_unbalanced_sim_process_on_the_tracked_pose(vibro_sim_process,
         sim.advance(3.0)
         assert teleop.feet_stuck(window=1.0)
         assert int(teleop.values()["command_timeouts"]) == 1
-    finally:
-        process.send_signal(signal.SIGINT)
-        try:
-            out, _ = process.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            out, _ = process.communicate()
+    process, out = run.process, run.out
     assert process.returncode == 0, out
     assert re.search(r"speed map computed: \d+ rotor speeds x [\d.]+ s in [\d.]+ s", out), out
     assert "rotor speed commands" in out and "Traceback" not in out
