@@ -87,3 +87,12 @@ def test_the_exploration_report(tmp_path):
     assert main(["--quiet", "-o", str(out)]) == 0
     text = out.read_text().replace(str(tmp_path), "docs")
     same((DOCS / "exploration.md").read_text(), text, "python -m tools.explore --write")
+
+
+def test_the_rotor_fold_section():
+    """docs/speed_control.md's account of the unbalanced exciter's fold (about 12 s)."""
+    from tools.control import fold
+    from vibro_ros.config import load_scenario
+    doc = section_of((DOCS / "speed_control.md").read_text(), "rotor_fold")
+    same(doc.split("\n", 1)[1].rsplit("\n", 1)[0],
+         fold.report(load_scenario(fold.SCENARIO).params), "python -m tools.control.fold")

@@ -1,0 +1,217 @@
+"""Why the rotor program's 0.05 m/s step is hard: the device's fold, measured on the Stepper.
+
+Writes the ``rotor_fold`` section of docs/speed_control.md (``--no-write``: print only)::
+
+    python -m tools.control.fold
+
+For config/unbalanced.yaml and the bench's cases (the map's friction, friction -20 % and
++20 %, the +5 deg incline), per target of the rotor program:
+
+- the rotor speed whose steady walking speed is the target, and the rotor speeds of the
+  ±10 % band's edges (bisection on the steady speed: from rest at a fixed command, the mean
+  speed over ``STEADY`` s after ``SETTLE_IN`` s, so that the build-up near the knee is over);
+- the relative force correction a loop must hold there against the map's friction:
+  (w / w_map)^2 - 1 (what the loop's integral learns, and carries to the next target);
+- the *ideal feed-forward*: the program run with each step's exact rotor speed commanded at
+  the step's start (the motor's lag in the plant), judged as the loop is (the speed over whole
+  periods of the rotor speed nearest the slow mode's period, ±10 % within 5 s); and the
+  closed loop (``SpeedLoop`` on the body, as the tests run it) on the same case.
+
+No ROS; the Stepper at 1 ms, deterministic. About half a minute.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+
+from vibro_ros.config import load_scenario
+from vibro_ros.control import Planner, SpeedLoop, SpeedMap, judge, program, run_schedule
+from vibro_ros.control.loop import SpeedEstimator, whole_periods
+from vibro_ros.control.schedule import (ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SAMPLE_RATE,
+                                        SETTLE_OFF, TOLERANCE)
+from vibro_ros.control.speed_map import slow_period
+from vibro_ros.model.ground import Ground
+from vibro_ros.model.params import Params
+from vibro_ros.model.stepper import Stepper
+from tools.reporting import write_section
+
+SCENARIO = REPO / "config" / "unbalanced.yaml"
+DOC = REPO / "docs" / "speed_control.md"
+SETTLE_IN = 12.0     # [s] from rest before the steady speed is taken
+STEADY = 12.0        # [s] the steady speed's averaging span
+BISECTIONS = 14      # the rotor speed to ~1e-4 of its bracket
+TARGETS = tuple(v for v in ROTOR_PROGRAM_SPEEDS if v > 0.0)
+PERIOD = 1e-3
+
+
+def cases(params: Params) -> dict[str, Params]:
+    def friction(k: float) -> Params:
+        return params.replace(mu_s=params.mu_s * k, mu_k=params.mu_k * k)
+    return {"map's friction": params, "friction -20 %": friction(0.8),
+            "friction +20 %": friction(1.2),
+            "incline +5 deg": params.replace(ground=Ground(math.radians(5.0)))}
+
+
+def steady_speed(params: Params, omega: float) -> float:
+    """Mean body speed [m/s] at the fixed rotor speed command ``omega`` [rad/s], from rest."""
+    st = Stepper(params, PERIOD)
+    st.set_rotor_speed(omega)
+    x0 = float(st.advance(round(SETTLE_IN / PERIOD))["x"][-1])
+    x1 = float(st.advance(round(STEADY / PERIOD))["x"][-1])
+    return (x1 - x0) / STEADY
+
+
+def rotor_speed_for(params: Params, speed: float, lo: float, hi: float) -> float:
+    """The rotor speed [rad/s] in [lo, hi] whose steady speed is ``speed`` [m/s] (bisection;
+    the steady speed rises with the rotor speed over the map's monotone part)."""
+    if not steady_speed(params, lo) < speed < steady_speed(params, hi):
+        raise RuntimeError(f"{speed} m/s is not bracketed by rotor speeds {lo}..{hi} rad/s")
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if steady_speed(params, mid) < speed else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def feed_forward(params: Params, omegas: dict[float, float]) -> list:
+    """The rotor program with each step's rotor speed ``omegas[target]`` commanded at its
+    start, judged as the loop's runs are."""
+    steps = program(ROTOR_PROGRAM_SPEEDS, ROTOR_HOLD)
+    end = len(steps) * ROTOR_HOLD
+    slow = slow_period(params)
+    est = SpeedEstimator(1.5 * slow)
+    st = Stepper(params, PERIOD)
+    n = round(1.0 / (SAMPLE_RATE * PERIOD))
+    ts, measured = [], []
+    t = 0.0
+    for k, (start, target) in enumerate(steps):
+        omega = omegas.get(target, 0.0)
+        st.set_rotor_speed(omega)
+        window = whole_periods(2 * math.pi / omega, slow) if omega > 0 else slow
+        stop = steps[k + 1][0] if k + 1 < len(steps) else end
+        while t < stop - 1e-9:
+            t += n * PERIOD
+            est.add(t, float(st.advance(n)["x"][-1]))
+            v = est.speed(min(window, est.window))
+            ts.append(t)
+            measured.append(math.nan if v is None else v)
+    return judge(np.array(ts), np.array(measured), steps, end, limit=SETTLE_OFF)
+
+
+def closed_loop(params: Params, speed_map: SpeedMap) -> list:
+    steps = program(ROTOR_PROGRAM_SPEEDS, ROTOR_HOLD)
+    end = len(steps) * ROTOR_HOLD
+    run = run_schedule(params, SpeedLoop(Planner(speed_map)), steps, end, position="x")
+    return judge(run.t, run.measured, steps, end, limit=SETTLE_OFF)
+
+
+def settled(v) -> str:
+    return f"{v.settled_after:.1f}" if math.isfinite(v.settled_after) else "never"
+
+
+def report(params: Params) -> str:
+    u = params.excitation.unbalanced
+    speed_map = SpeedMap.compute_rotors(params)
+    fam = Planner(speed_map).family(max(TARGETS))
+    rows, verdicts = [], {}
+    fold: dict[tuple[str, float], tuple[float, float, float, float]] = {}
+    for name, p in cases(params).items():
+        omegas = {}
+        for target in TARGETS:
+            guess = fam.unit.scaled(fam.force_for(target)).omega
+            lo, hi = 0.85 * guess, min(1.25 * guess, u.max_speed)
+            edges = [rotor_speed_for(p, s, lo, hi)
+                     for s in ((1 - TOLERANCE) * target, target, (1 + TOLERANCE) * target)]
+            omegas[target] = edges[1]
+            fold[name, target] = (*edges, guess)
+        verdicts[name] = (feed_forward(p, omegas), closed_loop(p, speed_map))
+    base = {t: fold["map's friction", t][1] for t in TARGETS}
+    lines = [
+        "| case | target [m/s] | rotor speed [rad/s] | ±10 % band [rad/s] | band / rotor speed "
+        "| force correction vs the map's friction | exact speed commanded: in the band after [s] "
+        "| closed loop: in the band after [s] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name in verdicts:
+        ff, cl = verdicts[name]
+        by_target = {a.target: (a, b) for a, b in zip(ff, cl)}
+        for target in TARGETS:
+            w_lo, w, w_hi, _ = fold[name, target]
+            a, b = by_target[target]
+            lines.append(
+                f"| {name} | {target:.2f} | {w:.3f} | {w_lo:.3f} .. {w_hi:.3f} | "
+                f"{100 * (w_hi - w_lo) / w:.2f} % | {100 * ((w / base[target]) ** 2 - 1):+.2f} % | "
+                f"{settled(a)} | {settled(b)} |")
+    low, high = min(TARGETS), max(TARGETS)
+    widths = {t: [fold[n, t][2] - fold[n, t][0] for n in verdicts] for t in TARGETS}
+    # slope of the steady speed over the rotor speed across the band [m/s per rad/s]
+    slopes = {t: [2 * TOLERANCE * t / w for w in widths[t]] for t in TARGETS}
+
+    def carry_of(n: str) -> float:      # the correction's change from the high to the low step
+        return (fold[n, low][1] / base[low]) ** 2 - (fold[n, high][1] / base[high]) ** 2
+    carry_case = max(verdicts, key=lambda n: abs(carry_of(n)))
+    carry = carry_of(carry_case)
+    w_lo, w, w_hi, _ = fold[carry_case, low]
+    carry_omega = 0.5 * abs(carry) * w     # d(omega)/omega = d(F)/(2 F)
+    ff_low = [next(v for v in verdicts[n][0] if v.target == low) for n in verdicts]
+    cl_all = [v for n in verdicts for v in verdicts[n][1] if v.target > 0]
+    ff_all = [v for n in verdicts for v in verdicts[n][0] if v.target > 0]
+    ff_met = sum(v.meets for v in ff_all)
+    return "\n".join([
+        "### Why the low steps are hard: the device's fold",
+        "",
+        f"`python -m tools.control.fold`: config/unbalanced.yaml on the Stepper (1 ms), no ROS. "
+        f"The steady speed at a rotor speed is the mean over {STEADY:g} s after "
+        f"{SETTLE_IN:g} s from rest; the rotor speeds by bisection. \"Exact speed commanded\" "
+        f"runs the rotor program ({' -> '.join(f'{v:g}' for v in ROTOR_PROGRAM_SPEEDS)} m/s, "
+        f"{ROTOR_HOLD:g} s a step) commanding each step's rotor speed of this table at the "
+        f"step's start: an ideal feed-forward that knows the robot exactly. \"Closed loop\" is "
+        f"`SpeedLoop` with the map of the map's friction, as test/control/test_rotor_control.py "
+        f"runs it. Both judged as the bench judges: ±10 % within {SETTLE_OFF:g} s.",
+        "",
+        *lines,
+        "",
+        f"- The ±10 % band at {low:g} m/s is {min(widths[low]):.3f} .. {max(widths[low]):.3f} "
+        f"rad/s of rotor speed wide over the cases, against {min(widths[high]):.3f} .. "
+        f"{max(widths[high]):.3f} rad/s at {high:g} m/s: across its band the speed rises "
+        f"{min(slopes[low]):.2f} .. {max(slopes[low]):.2f} m/s per rad/s at {low:g} m/s, "
+        f"{min(slopes[high]):.3f} .. {max(slopes[high]):.3f} at {high:g} m/s.",
+        f"- The force correction the robot needs at {low:g} m/s differs from the one at "
+        f"{high:g} m/s (the step before it) by up to {100 * abs(carry):.2f} % of the force "
+        f"({carry_case}), {carry_omega:.3f} rad/s of rotor speed at {low:g} m/s: "
+        f"{carry_omega / (w_hi - w_lo):.1f} times the band's width there. The loop carries the "
+        f"correction it learned at {high:g} m/s into the {low:g} m/s step; its integral "
+        f"works off the difference at the robot's own pace.",
+        f"- Commanded its exact rotor speed at once, the robot is in the band at {low:g} m/s "
+        f"after " + ", ".join(f"{settled(v)} s" for v in ff_low) + f" ({', '.join(verdicts)}): "
+        f"the robot's own settling there takes {min(v.settled_after for v in ff_low):.1f} .. "
+        f"{max(v.settled_after for v in ff_low):.1f} s, within the {SETTLE_OFF:g} s limit in "
+        f"{sum(v.meets for v in ff_low)} of {len(ff_low)} cases, without any error to correct. "
+        f"Over all steps the ideal feed-forward meets "
+        f"{ff_met} of {len(ff_all)}, the closed loop {sum(v.meets for v in cl_all)} of "
+        f"{len(cl_all)} (targets above 0).",
+    ])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--no-write", action="store_true", help="print only")
+    args = ap.parse_args(argv)
+    params = load_scenario(SCENARIO).params
+    t0 = time.perf_counter()
+    body = report(params)
+    print(body)
+    print(f"({time.perf_counter() - t0:.1f} s wall)", file=sys.stderr)
+    if not args.no_write:
+        write_section(DOC, "rotor_fold", body)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
