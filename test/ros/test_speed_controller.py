@@ -280,6 +280,14 @@ def controller_command(*ros_args: str) -> list[str]:
     return [sys.executable, "-m", "vibro_ros.ros.speed_controller", "--ros-args", *ros_args]
 
 
+def stops_at_the_command_timeout(sim, teleop) -> None:
+    """cmd_vel falls silent: the robot stops after the command timeout, counted once."""
+    teleop.speed = None
+    sim.advance(3.0)
+    assert teleop.feet_stuck(window=1.0)
+    assert int(teleop.values()["command_timeouts"]) == 1
+
+
 @contextlib.contextmanager
 def controller_process(sim, ros_env, *ros_args: str):
     """The controller executable in /robot1 on sim time (diagnostics at 10 Hz, ``ros_args``
@@ -319,10 +327,7 @@ def test_drives_a_sim_process_in_a_namespace(vibro_sim_process, ros_env):
         teleop.speed = 0.1
         sim.advance(6.0)
         assert abs(sim.mean_speed(window=2.0) - 0.1) <= TOLERANCE * 0.1
-        teleop.speed = None
-        sim.advance(3.0)
-        assert teleop.feet_stuck(window=1.0)
-        assert int(teleop.values()["command_timeouts"]) == 1
+        stops_at_the_command_timeout(sim, teleop)
     process, out = run.process, run.out
     assert process.returncode == 0, out
     assert re.search(r"speed map computed: \d+ gaits x [\d.]+ s in [\d.]+ s", out), out
@@ -453,10 +458,7 @@ def test_drives_an_unbalanced_sim_process_on_the_tracked_pose(vibro_sim_process,
         teleop.speed = ROTOR_TARGET
         sim.advance(ROTOR_SETTLE + 3.0)
         assert abs(sim.mean_speed(window=3.0) - ROTOR_TARGET) <= TOLERANCE * ROTOR_TARGET
-        teleop.speed = None
-        sim.advance(3.0)
-        assert teleop.feet_stuck(window=1.0)
-        assert int(teleop.values()["command_timeouts"]) == 1
+        stops_at_the_command_timeout(sim, teleop)
     process, out = run.process, run.out
     assert process.returncode == 0, out
     assert re.search(r"speed map computed: \d+ rotor speeds x [\d.]+ s in [\d.]+ s", out), out
