@@ -52,10 +52,13 @@ TARGETS = tuple(v for v in ROTOR_PROGRAM_SPEEDS if v > 0.0)
 PERIOD = 1e-3
 
 
+MAP = "map's friction"
+
+
 def cases(params: Params) -> dict[str, Params]:
     def friction(k: float) -> Params:
         return params.replace(mu_s=params.mu_s * k, mu_k=params.mu_k * k)
-    return {"map's friction": params, "friction -20 %": friction(0.8),
+    return {MAP: params, "friction -20 %": friction(0.8),
             "friction +20 %": friction(1.2),
             "incline +5 deg": params.replace(ground=Ground(math.radians(5.0)))}
 
@@ -120,7 +123,7 @@ def report(params: Params) -> str:
     u = params.excitation.unbalanced
     speed_map = SpeedMap.compute_rotors(params)
     fam = Planner(speed_map).family(max(TARGETS))
-    rows, verdicts = [], {}
+    verdicts = {}
     fold: dict[tuple[str, float], tuple[float, float, float, float]] = {}
     for name, p in cases(params).items():
         omegas = {}
@@ -132,20 +135,24 @@ def report(params: Params) -> str:
             omegas[target] = edges[1]
             fold[name, target] = (*edges, guess)
         verdicts[name] = (feed_forward(p, omegas), closed_loop(p, speed_map))
-    base = {t: fold["map's friction", t][1] for t in TARGETS}
+    base = {t: fold[MAP, t][1] for t in TARGETS}
+
+    def inside(t: float) -> bool:       # the map's rotor speed within the band (map's friction)
+        return fold[MAP, t][0] <= fold[MAP, t][3] <= fold[MAP, t][2]
     lines = [
-        "| case | target [m/s] | rotor speed [rad/s] | ±10 % band [rad/s] | band / rotor speed "
+        "| case | target [m/s] | the map's rotor speed [rad/s] | rotor speed [rad/s] "
+        "| ±10 % band [rad/s] | band / rotor speed "
         "| force correction vs the map's friction | exact speed commanded: in the band after [s] "
         "| closed loop: in the band after [s] |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|"]
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name in verdicts:
         ff, cl = verdicts[name]
         by_target = {a.target: (a, b) for a, b in zip(ff, cl)}
         for target in TARGETS:
-            w_lo, w, w_hi, _ = fold[name, target]
+            w_lo, w, w_hi, w_map = fold[name, target]
             a, b = by_target[target]
             lines.append(
-                f"| {name} | {target:.2f} | {w:.3f} | {w_lo:.3f} .. {w_hi:.3f} | "
+                f"| {name} | {target:.2f} | {w_map:.3f} | {w:.3f} | {w_lo:.3f} .. {w_hi:.3f} | "
                 f"{100 * (w_hi - w_lo) / w:.2f} % | {100 * ((w / base[target]) ** 2 - 1):+.2f} % | "
                 f"{settled(a)} | {settled(b)} |")
     low, high = min(TARGETS), max(TARGETS)
@@ -168,7 +175,9 @@ def report(params: Params) -> str:
         "",
         f"`python -m tools.control.fold`: config/unbalanced.yaml on the Stepper (1 ms), no ROS. "
         f"The steady speed at a rotor speed is the mean over {STEADY:g} s after "
-        f"{SETTLE_IN:g} s from rest; the rotor speeds by bisection. \"Exact speed commanded\" "
+        f"{SETTLE_IN:g} s from rest; the rotor speeds by bisection. \"The map's rotor speed\" is "
+        f"what the planner commands for the target from the node's default rotor map "
+        f"({len(speed_map)} rotor speeds), the loop's start. \"Exact speed commanded\" "
         f"runs the rotor program ({' -> '.join(f'{v:g}' for v in ROTOR_PROGRAM_SPEEDS)} m/s, "
         f"{ROTOR_HOLD:g} s a step) commanding each step's rotor speed of this table at the "
         f"step's start: an ideal feed-forward that knows the robot exactly. \"Closed loop\" is "
@@ -182,6 +191,13 @@ def report(params: Params) -> str:
         f"{max(widths[high]):.3f} rad/s at {high:g} m/s: across its band the speed rises "
         f"{min(slopes[low]):.2f} .. {max(slopes[low]):.2f} m/s per rad/s at {low:g} m/s, "
         f"{min(slopes[high]):.3f} .. {max(slopes[high]):.3f} at {high:g} m/s.",
+        "- At the map's own friction the map's rotor speed is off the exact one by "
+        + ", ".join(f"{fold[MAP, t][3] - fold[MAP, t][1]:+.3f} rad/s at {t:g} m/s "
+                    f"({'inside' if inside(t) else 'outside'} the band)" for t in TARGETS)
+        + f": {len(speed_map)} lanes from rest over 0 .. {u.max_speed:g} rad/s "
+        + ("do not resolve the fold; the loop's integral takes up the rest."
+           if not all(inside(t) for t in TARGETS)
+           else "resolve it."),
         f"- The force correction the robot needs at {low:g} m/s differs from the one at "
         f"{high:g} m/s (the step before it) by up to {100 * abs(carry):.2f} % of the force "
         f"({carry_case}), {carry_omega:.3f} rad/s of rotor speed at {low:g} m/s: "
