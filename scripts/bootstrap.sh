@@ -138,6 +138,13 @@ else
     "$VENV/bin/python" -c 'from simulation_interfaces.srv import StepSimulation as S; S.Request()' \
         || { echo "bootstrap: the simulation_interfaces built into $SI_PREFIX does not import" >&2
              exit 1; }
+    # Without its own __init__.py the package imports, but no node can serve one of its types.
+    cmp -s interfaces/simulation_interfaces/python/__init__.py \
+           "$SI_SITE/simulation_interfaces/__init__.py" \
+        || { echo "bootstrap: $SI_SITE/simulation_interfaces/__init__.py is not" \
+                  "interfaces/simulation_interfaces/python/__init__.py (the install kept the" \
+                  "generated one): no node could serve its services" >&2
+             exit 1; }
 fi
 echo "$si_want" > "$SI_STAMP"
 echo "bootstrap: done"

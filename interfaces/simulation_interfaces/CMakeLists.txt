@@ -51,9 +51,22 @@ foreach(target IN LISTS imported_targets)
   endif()
 endforeach()
 
-# The package's __init__.py (the generated one is empty): it puts the libraries' directory on
-# LD_LIBRARY_PATH when this build is the one imported, for rosidl's type support lookup.
-install(FILES python/__init__.py DESTINATION "${PYTHON_INSTALL_DIR}/${PROJECT_NAME}")
+# The package's __init__.py (the generated one is empty): it loads this build's type support
+# libraries by their paths when this build is the one imported, for rosidl's lookup. Copied
+# unconditionally over the generated one: install(FILES) skips a file whose time is within a
+# second of the one it would replace (CMake's up-to-date test), and the generated file is
+# written about a second after bootstrap.sh copies the sources, so it was kept at random.
+set(_init_dest "${PYTHON_INSTALL_DIR}/${PROJECT_NAME}/__init__.py")
+install(CODE "
+  execute_process(COMMAND \"${CMAKE_COMMAND}\" -E copy
+                          \"${CMAKE_CURRENT_SOURCE_DIR}/python/__init__.py\"
+                          \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${_init_dest}\"
+                  RESULT_VARIABLE _copied)
+  if(NOT _copied EQUAL 0)
+    message(FATAL_ERROR \"could not install simulation_interfaces/__init__.py\")
+  endif()
+  message(STATUS \"Installing (always): \$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${_init_dest}\")
+")
 
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()
