@@ -8,16 +8,17 @@ For config/unbalanced.yaml and the bench's cases (the map's friction, friction -
 +20 %, the +5 deg incline), per target of the rotor program:
 
 - the rotor speed whose steady walking speed is the target, and the rotor speeds of the
-  ±10 % band's edges (bisection on the steady speed: from rest at a fixed command, the mean
-  speed over ``STEADY`` s after ``SETTLE_IN`` s, so that the build-up near the knee is over);
+  ±10 % band's edges (bisection on the steady speed, all together: the rotor map's lanes, from
+  rest at a fixed command, the mean speed over whole periods after ``SETTLE_IN`` s of
+  ``SETTLE_IN`` + ``STEADY``, so that the build-up near the knee is over);
 - the relative force correction a loop must hold there against the map's friction:
   (w / w_map)^2 - 1 (what the loop's integral learns, and carries to the next target);
-- the *ideal feed-forward*: the program run with each step's exact rotor speed commanded at
-  the step's start (the motor's lag in the plant), judged as the loop is (the speed over whole
-  periods of the rotor speed nearest the slow mode's period, ±10 % within 5 s); and the
-  closed loop (``SpeedLoop`` on the body, as the tests run it) on the same case.
+- the program run by ``SpeedLoop`` (``run_schedule``, on the body, judged ±10 % within 5 s)
+  twice: without feedback (kp = ki = 0) on a map of the exact rotor speeds, so that each step
+  gets its exact rotor speed, applied as the loop applies every change; and as shipped, on
+  the node's default map (the closed loop, as the tests run it).
 
-No ROS; the Stepper at 1 ms, deterministic. About half a minute.
+No ROS; the Stepper at 1 ms, deterministic. About ten seconds.
 """
 
 from __future__ import annotations
@@ -33,14 +34,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 
 from vibro_ros.config import load_scenario
-from vibro_ros.control import Planner, SpeedLoop, SpeedMap, judge, program, run_schedule
-from vibro_ros.control.loop import SpeedEstimator, whole_periods
-from vibro_ros.control.schedule import (ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SAMPLE_RATE,
-                                        SETTLE_OFF, TOLERANCE)
-from vibro_ros.control.speed_map import slow_period
+from vibro_ros.control import Gait, Planner, SpeedLoop, SpeedMap, judge, program, run_schedule
+from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF, TOLERANCE
 from vibro_ros.model.ground import Ground
 from vibro_ros.model.params import Params
-from vibro_ros.model.stepper import Stepper
 from tools.reporting import write_section
 
 SCENARIO = REPO / "config" / "unbalanced.yaml"
@@ -63,56 +60,52 @@ def cases(params: Params) -> dict[str, Params]:
             "incline +5 deg": params.replace(ground=Ground(math.radians(5.0)))}
 
 
-def steady_speed(params: Params, omega: float) -> float:
-    """Mean body speed [m/s] at the fixed rotor speed command ``omega`` [rad/s], from rest."""
-    st = Stepper(params, PERIOD)
-    st.set_rotor_speed(omega)
-    x0 = float(st.advance(round(SETTLE_IN / PERIOD))["x"][-1])
-    x1 = float(st.advance(round(STEADY / PERIOD))["x"][-1])
-    return (x1 - x0) / STEADY
+def steady_speeds(params: Params, omegas: np.ndarray) -> np.ndarray:
+    """Mean speed [m/s] at each fixed rotor speed command of ``omegas`` [rad/s]: the rotor
+    map's lanes (from rest, over whole periods after SETTLE_IN s of SETTLE_IN + STEADY)."""
+    lanes = SpeedMap.compute_rotors(params, omegas, SETTLE_IN + STEADY, SETTLE_IN, period=PERIOD)
+    out = np.empty(len(omegas))
+    out[np.argsort(omegas, kind="stable")] = lanes.mean_speed   # the map's lanes are sorted
+    return out
 
 
-def rotor_speed_for(params: Params, speed: float, lo: float, hi: float) -> float:
-    """The rotor speed [rad/s] in [lo, hi] whose steady speed is ``speed`` [m/s] (bisection;
-    the steady speed rises with the rotor speed over the map's monotone part)."""
-    if not steady_speed(params, lo) < speed < steady_speed(params, hi):
-        raise RuntimeError(f"{speed} m/s is not bracketed by rotor speeds {lo}..{hi} rad/s")
+def rotor_speeds_for(params: Params, speeds: np.ndarray, lo: np.ndarray,
+                     hi: np.ndarray) -> np.ndarray:
+    """The rotor speeds [rad/s] in [lo, hi] whose steady speeds are ``speeds`` [m/s], all
+    bisected together (the steady speed rises with the rotor speed over the map's monotone
+    part)."""
+    speeds, lo, hi = (np.array(v, float) for v in (speeds, lo, hi))
+    ends = steady_speeds(params, np.concatenate([lo, hi]))
+    outside = ~((ends[:len(lo)] < speeds) & (speeds < ends[len(lo):]))
+    if outside.any():
+        j = int(np.argmax(outside))
+        raise RuntimeError(f"{speeds[j]} m/s is not bracketed by rotor speeds "
+                           f"{lo[j]}..{hi[j]} rad/s")
     for _ in range(BISECTIONS):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if steady_speed(params, mid) < speed else (lo, mid)
+        below = steady_speeds(params, mid) < speeds
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
     return 0.5 * (lo + hi)
 
 
-def feed_forward(params: Params, omegas: dict[float, float]) -> list:
-    """The rotor program with each step's rotor speed ``omegas[target]`` commanded at its
-    start, judged as the loop's runs are."""
+def program_run(params: Params, speed_map: SpeedMap, **gains: float) -> list:
+    """The rotor program run on ``params`` by ``SpeedLoop`` with ``speed_map``, judged."""
     steps = program(ROTOR_PROGRAM_SPEEDS, ROTOR_HOLD)
     end = len(steps) * ROTOR_HOLD
-    slow = slow_period(params)
-    est = SpeedEstimator(1.5 * slow)
-    st = Stepper(params, PERIOD)
-    n = round(1.0 / (SAMPLE_RATE * PERIOD))
-    ts, measured = [], []
-    t = 0.0
-    for k, (start, target) in enumerate(steps):
-        omega = omegas.get(target, 0.0)
-        st.set_rotor_speed(omega)
-        window = whole_periods(2 * math.pi / omega, slow) if omega > 0 else slow
-        stop = steps[k + 1][0] if k + 1 < len(steps) else end
-        while t < stop - 1e-9:
-            t += n * PERIOD
-            est.add(t, float(st.advance(n)["x"][-1]))
-            v = est.speed(min(window, est.window))
-            ts.append(t)
-            measured.append(math.nan if v is None else v)
-    return judge(np.array(ts), np.array(measured), steps, end, limit=SETTLE_OFF)
-
-
-def closed_loop(params: Params, speed_map: SpeedMap) -> list:
-    steps = program(ROTOR_PROGRAM_SPEEDS, ROTOR_HOLD)
-    end = len(steps) * ROTOR_HOLD
-    run = run_schedule(params, SpeedLoop(Planner(speed_map)), steps, end, position="x")
+    run = run_schedule(params, SpeedLoop(Planner(speed_map), **gains), steps, end,
+                       position="x", period=PERIOD)
     return judge(run.t, run.measured, steps, end, limit=SETTLE_OFF)
+
+
+def exact_map(params: Params, omegas: dict[float, float], slow: float) -> SpeedMap:
+    """A rotor map whose lanes are the exact rotor speed of each target (and 0 at rest): the
+    planner's rotor speed for a target is then the exact one."""
+    u = params.excitation.unbalanced
+    points = sorted({0.0: 0.0, **{w: v for v, w in omegas.items()}}.items())
+    n = len(points)
+    return SpeedMap(tuple(Gait.of_rotors(u, w) for w, _ in points),
+                    np.array([v for _, v in points]), np.zeros(n, bool), np.ones(n, bool),
+                    "exact", slow_period=slow)
 
 
 def settled(v) -> str:
@@ -126,15 +119,15 @@ def report(params: Params) -> str:
     verdicts = {}
     fold: dict[tuple[str, float], tuple[float, float, float, float]] = {}
     for name, p in cases(params).items():
-        omegas = {}
-        for target in TARGETS:
-            guess = fam.unit.scaled(fam.force_for(target)).omega
-            lo, hi = 0.85 * guess, min(1.25 * guess, u.max_speed)
-            edges = [rotor_speed_for(p, s, lo, hi)
-                     for s in ((1 - TOLERANCE) * target, target, (1 + TOLERANCE) * target)]
-            omegas[target] = edges[1]
-            fold[name, target] = (*edges, guess)
-        verdicts[name] = (feed_forward(p, omegas), closed_loop(p, speed_map))
+        guess = np.array([fam.unit.scaled(fam.force_for(t)).omega for t in TARGETS])
+        lo, hi = 0.85 * guess, np.minimum(1.25 * guess, u.max_speed)
+        levels = (1 - TOLERANCE, 1.0, 1 + TOLERANCE)
+        edges = rotor_speeds_for(p, np.concatenate([k * np.array(TARGETS) for k in levels]),
+                                 np.tile(lo, 3), np.tile(hi, 3)).reshape(3, len(TARGETS))
+        for j, target in enumerate(TARGETS):
+            fold[name, target] = (*edges[:, j], guess[j])
+        exact = exact_map(p, dict(zip(TARGETS, edges[1])), speed_map.slow_period)
+        verdicts[name] = (program_run(p, exact, kp=0.0, ki=0.0), program_run(p, speed_map))
     base = {t: fold[MAP, t][1] for t in TARGETS}
 
     def inside(t: float) -> bool:       # the map's rotor speed within the band (map's friction)
@@ -142,7 +135,7 @@ def report(params: Params) -> str:
     lines = [
         "| case | target [m/s] | the map's rotor speed [rad/s] | rotor speed [rad/s] "
         "| ±10 % band [rad/s] | band / rotor speed "
-        "| force correction vs the map's friction | exact speed commanded: in the band after [s] "
+        "| force correction vs the map's friction | exact map, no feedback: in the band after [s] "
         "| closed loop: in the band after [s] |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name in verdicts:
@@ -174,14 +167,16 @@ def report(params: Params) -> str:
         "### Why the low steps are hard: the device's fold",
         "",
         f"`python -m tools.control.fold`: config/unbalanced.yaml on the Stepper (1 ms), no ROS. "
-        f"The steady speed at a rotor speed is the mean over {STEADY:g} s after "
-        f"{SETTLE_IN:g} s from rest; the rotor speeds by bisection. \"The map's rotor speed\" is "
+        f"The steady speed at a rotor speed is a rotor map lane's: from rest, the mean over whole "
+        f"periods of the last {STEADY:g} s of {SETTLE_IN + STEADY:g} s; the rotor speeds by "
+        f"bisection. \"The map's rotor speed\" is "
         f"what the planner commands for the target from the node's default rotor map "
-        f"({len(speed_map)} rotor speeds), the loop's start. \"Exact speed commanded\" "
-        f"runs the rotor program ({' -> '.join(f'{v:g}' for v in ROTOR_PROGRAM_SPEEDS)} m/s, "
-        f"{ROTOR_HOLD:g} s a step) commanding each step's rotor speed of this table at the "
-        f"step's start: an ideal feed-forward that knows the robot exactly. \"Closed loop\" is "
-        f"`SpeedLoop` with the map of the map's friction, as test/control/test_rotor_control.py "
+        f"({len(speed_map)} rotor speeds), the loop's start. Both runs are the rotor program "
+        f"({' -> '.join(f'{v:g}' for v in ROTOR_PROGRAM_SPEEDS)} m/s, {ROTOR_HOLD:g} s a step) "
+        f"driven by `SpeedLoop`: \"exact map, no feedback\" with kp = ki = 0 on a map of this "
+        f"table's rotor speeds, so that each step gets its exact rotor speed, applied as the "
+        f"loop applies every change (an ideal feed-forward that knows the robot exactly); "
+        f"\"closed loop\" as shipped, on the default map, as test/control/test_rotor_control.py "
         f"runs it. Both judged as the bench judges: ±10 % within {SETTLE_OFF:g} s.",
         "",
         *lines,
@@ -204,7 +199,7 @@ def report(params: Params) -> str:
         f"{carry_omega / (w_hi - w_lo):.1f} times the band's width there. The loop carries the "
         f"correction it learned at {high:g} m/s into the {low:g} m/s step; its integral "
         f"works off the difference at the robot's own pace.",
-        f"- Commanded its exact rotor speed at once, the robot is in the band at {low:g} m/s "
+        f"- Given its exact rotor speed without feedback, the robot is in the band at {low:g} m/s "
         f"after " + ", ".join(f"{settled(v)} s" for v in ff_low) + f" ({', '.join(verdicts)}): "
         f"the robot's own settling there takes {min(v.settled_after for v in ff_low):.1f} .. "
         f"{max(v.settled_after for v in ff_low):.1f} s, within the {SETTLE_OFF:g} s limit in "
