@@ -79,8 +79,9 @@ CASES = {
 }
 # The knee steps (0.10, 0.05 m/s) settle in under 5 s here (the bench's limit); the test
 # allows KNEE_LIMIT: near the knee a small change of the trajectory moves the settling by a
-# second or two (the bench's runs over ROS show it). On the incline the 0.05 m/s step does not settle within a step (8 s):
-# docs/speed_control.md says so, and this test does not claim it.
+# second or two (the bench's runs over ROS show it; docs/speed_control.md, "the device's
+# fold"). On the incline the 0.05 m/s step does not settle within a step (8 s): the docs say
+# so, and this test does not claim it.
 KNEE_LIMIT = 7.0
 NOT_CLAIMED = {("incline +5 deg", 0.05)}
 
