@@ -59,6 +59,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 
 from vibro_ros.config import load_scenario  # noqa: E402
 from vibro_ros.control import Planner, SpeedLoop, judge  # noqa: E402
+from vibro_ros.control.schedule import step_of  # noqa: E402
 from tools.reporting import machine_info, write_section  # noqa: E402
 from vibro_ros.ros.speed_controller import compute_speed_map  # noqa: E402
 
@@ -212,7 +213,8 @@ def run_case(scenario: Path, csv: Path, overrides: dict[str, str], settle: float
                 "timeouts": int(node.controller["command_timeouts"]),
                 "refused": int(node.controller["parameter_sets_refused"]),
                 "gap": float(np.max(np.diff(node.sent))),
-                "rtf": float(node.sim.get("real_time_factor_total", "nan"))}
+                "rtf": float(node.sim.get("real_time_factor_total", "nan")),
+                "twin": {k: v for k, v in node.controller.items() if k.startswith("twin_")}}
     finally:
         for proc in procs:
             proc.send_signal(signal.SIGINT)
@@ -229,7 +231,7 @@ def judged(res: dict, window: float, stop_window: float) -> list:
     t0, still = windowed(res["odom"], stop_window)
     steps = [(row["start"], row["target"]) for row in res["rows"]]
     targets = np.array([row["target"] for row in res["rows"]])
-    which = np.clip(np.searchsorted([s for s, _ in steps], t, side="right") - 1, 0, None)
+    which = step_of(steps, t)   # the step judge counts each sample to (its window too)
     measured = np.where(targets[which] == 0.0, np.interp(t, t0, still), moving)
     res["measured"] = (t, measured)
     return judge(t, measured, steps, res["end"], limit=res["settle"])

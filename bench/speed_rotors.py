@@ -15,7 +15,9 @@ where the program puts it; the controller holds the rotors at 0 itself from its 
 
 Measured speed: odom over whole periods of the rotor speed commanded at that time (nearest
 the slow mode's period, as the loop's window), for a target of 0 over one period of the slow
-mode; judged with vibro_ros.control.judge against +-10 % of the target within the limit.
+mode, each sample's window that of the step judge counts it to (a sample at a step's start is
+the step before's: ``step_of``); judged with vibro_ros.control.judge against +-10 % of the
+target within the limit.
 """
 
 from __future__ import annotations
@@ -30,8 +32,8 @@ import numpy as np
 
 from vibro_ros.config import load_scenario
 from vibro_ros.control import Planner, SpeedLoop, judge
-from vibro_ros.control.loop import whole_periods
-from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF
+from vibro_ros.control.estimator import whole_periods
+from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF, step_of
 
 STEPS = ROTOR_PROGRAM_SPEEDS
 # [s] the limit of every case: the rotors' spin-up and the speed's own build-up at a rotor
@@ -73,7 +75,7 @@ def judged(res: dict, loop: SpeedLoop) -> list:
         w = np.zeros_like(t)
     steps = [(row["start"], row["target"]) for row in res["rows"]]
     targets = np.array([v for _, v in steps])
-    which = np.clip(np.searchsorted([s for s, _ in steps], t, side="right") - 1, 0, None)
+    which = step_of(steps, t)   # the step judge counts each sample to (its window too)
     window = np.array([loop.stop_window if targets[k] == 0.0 or wk <= 0.0
                        else whole_periods(2 * math.pi / wk, loop.span)
                        for k, wk in zip(which, w)])
@@ -81,6 +83,19 @@ def judged(res: dict, loop: SpeedLoop) -> list:
     measured = (x[keep] - np.interp(t[keep] - window[keep], t, x)) / window[keep]
     res["measured"] = (t[keep], measured)
     return judge(t[keep], measured, steps, res["end"], limit=res["settle"])
+
+
+def twin_note(res: dict) -> str:
+    """The controller's last twin answer (its diagnostics), as a clause."""
+    tw = res.get("twin", {})
+    if "twin_friction_scale" not in tw:
+        return "; no twin answer" + (f" ({tw['twin_error']})" if tw.get("twin_error") else "")
+    return (f"; the twin (asked at the step down, {tw['twin_questions']} question): friction "
+            f"x{float(tw['twin_friction_scale']):.4f}, incline "
+            f"{math.degrees(float(tw['twin_incline'])):+.2f} deg, travel residual "
+            f"{1000 * float(tw['twin_rms']):.2f} mm, rotor speed "
+            f"{float(tw['twin_rotor_speed']):.3f} rad/s for {float(tw['twin_target']):g} m/s, "
+            f"answered after {float(tw['twin_seconds']):.2f} s (wall)")
 
 
 def zone_crossings(res: dict) -> str:
@@ -176,7 +191,7 @@ def report(bench, results: dict, verdicts: dict, speed_map, planner: Planner, se
         lines.append(
             f"- {label}, {source}: the command timeout {'stops' if stopped else '**does not stop**'}"
             f" the robot (feet {1000 * res['stopped']:+.2f} mm/s); {timeouts}; model failures "
-            f"{res['failures']}; real-time factor {res['rtf']:.3f}{zone}.")
+            f"{res['failures']}; real-time factor {res['rtf']:.3f}{zone}{twin_note(res)}.")
     return "\n".join(lines) + "\n"
 
 

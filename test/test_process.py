@@ -54,10 +54,13 @@ def test_a_signal_only_requests_the_stop_and_the_context_stays_valid(monkeypatch
 
 
 def test_without_a_signal_the_handlers_are_restored():
+    # to what they were (Python's default_int_handler, or SIG_IGN in a process started in
+    # the background of a non-interactive shell)
+    before = signal.getsignal(signal.SIGINT)
     with RosProcess("test", ["test"]) as process:
         process.request_stop()
         assert not process.ok()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -67,11 +70,12 @@ def test_without_a_signal_the_handlers_are_restored():
     (["--ros-args", "--params-file", "/dev/zero"], "'/dev/zero' is not a regular file"),
 ])
 def test_bad_ros_arguments_are_one_config_error(argv, message):
+    before = signal.getsignal(signal.SIGINT)
     with pytest.raises(ConfigError) as err:
         with RosProcess("test", ["test", *argv]):
             pass
     assert message in str(err.value) and "\n" not in str(err.value) and ".c:" not in str(err.value)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 @pytest.mark.parametrize("text, message", [

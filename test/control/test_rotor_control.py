@@ -10,27 +10,12 @@ import math
 import numpy as np
 import pytest
 
-from vibro_ros.config import load_scenario
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.control import Gait, Planner, SpeedLoop, SpeedMap, judge, program, run_schedule
 from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF
-from vibro_ros.model.ground import FrictionZone, Ground
+from rotor_cases import CASES, friction
 
 TOP = 0.15      # [m/s] the program's step above the knee of the speed over rotor speed
-
-
-@pytest.fixture(scope="module")
-def rotor_params(config_dir):
-    return load_scenario(config_dir / "unbalanced.yaml").params
-
-
-@pytest.fixture(scope="module")
-def rotor_map(rotor_params):
-    return SpeedMap.compute_rotors(rotor_params)
-
-
-def friction(params, factor):
-    return params.replace(mu_s=params.mu_s * factor, mu_k=params.mu_k * factor)
 
 
 def test_a_rotor_gait_is_the_rotors_steady_force(rotor_params):
@@ -69,34 +54,23 @@ def test_a_rotor_map_survives_its_csv(rotor_map, rotor_params, tmp_path):
     assert Planner(loaded).reachable == Planner(rotor_map).reachable
 
 
-CASES = {
-    "friction -20 %": lambda p: friction(p, 0.8),
-    "friction +20 %": lambda p: friction(p, 1.2),
-    # +20 % friction from 1.0 m on: the robot enters it early in the 0.15 m/s step
-    "zone": lambda p: p.replace(ground=Ground(0.0, (FrictionZone(1.0, 2.5, p.mu_s * 1.2,
-                                                                 p.mu_k * 1.2),))),
-    "incline +5 deg": lambda p: p.replace(ground=Ground(math.radians(5.0))),
-}
-# The knee steps (0.10, 0.05 m/s) settle in under 5 s here (the bench's limit); the test
-# allows KNEE_LIMIT: near the knee a small change of the trajectory moves the settling by a
-# second or two (the bench's runs over ROS show it; docs/speed_control.md, "the device's
-# fold"). On the incline the 0.05 m/s step does not settle within a step (8 s): the docs say
-# so, and this test does not claim it.
+# The 0.10 m/s step settles in under 5 s here (the bench's limit); the test allows
+# KNEE_LIMIT: just above stiction a small change of the trajectory moves the settling
+# (docs/speed_control.md, "the device's fold"). The step down to 0.05 m/s, deeper in the
+# fold, brakes and holds the twin's rotor speed (vibro_ros.control.twin; in the zone, where
+# the twin's uniform ground does not explain the run, the carried correction): in the band
+# within 2.3 .. 2.9 s here, so 5 s.
 KNEE_LIMIT = 7.0
-NOT_CLAIMED = {("incline +5 deg", 0.05)}
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_the_rotor_loop_meets_the_program_off_the_map(rotor_params, rotor_map, case):
-    robot = CASES[case](rotor_params)
+def test_the_rotor_loop_meets_the_program_off_the_map(rotor_runs, case):
     steps = program(ROTOR_PROGRAM_SPEEDS, ROTOR_HOLD)
     end = len(steps) * ROTOR_HOLD
-    run = run_schedule(robot, SpeedLoop(Planner(rotor_map)), steps, end, position="x")
+    run = rotor_runs[case]
     assert run.failure == "" and run.lifted_off == 0
     for v in judge(run.t, run.measured, steps, end, limit=SETTLE_OFF):
-        if (case, v.target) in NOT_CLAIMED:
-            continue
-        limit = SETTLE_OFF if v.target in (0.0, TOP) else KNEE_LIMIT
+        limit = KNEE_LIMIT if v.target == ROTOR_PROGRAM_SPEEDS[1] else SETTLE_OFF
         assert v.settled_after <= limit, v
     # the rotors stay at 0 until the first non-zero target, and stop again at the end
     assert (run.rotor_speed[run.t < ROTOR_HOLD] == 0.0).all()

@@ -2,10 +2,13 @@
 within 3 s of each step with the map's friction, within 5 s with the friction 20 % off (the
 speed measured on the feet, as the map's mean_speed)."""
 
+import math
+
+import numpy as np
 import pytest
 
 from vibro_ros.control import Planner, SpeedLoop, judge, program, run_schedule
-from vibro_ros.control.schedule import SETTLE, SETTLE_OFF, target_at
+from vibro_ros.control.schedule import SETTLE, SETTLE_OFF, step_of, target_at
 
 
 def test_program_and_target_at():
@@ -49,3 +52,15 @@ def test_judge_reports_a_miss_and_a_step_too_short_to_tell():
 def test_odom_body_position_can_drive_the_loop_too(default_params, drive_map):
     run, steps = _closed_loop(default_params, drive_map, 1.0, (0.0, 0.20), 4.0, position="x")
     assert judge(run.t, run.measured, steps, run.t[-1])[1].meets
+
+
+def test_a_sample_at_a_steps_start_counts_to_the_step_before_as_judge_counts_it():
+    # the benches pick each sample's speed window by its step: the sample at a step's
+    # start still shows the motion before it, so it takes the window of the step before
+    steps = program((0.0, 0.10, 0.05), 1.0)
+    t = np.array([0.5, 1.0, 1.01, 2.0, 2.01])
+    assert list(step_of(steps, t)) == [0, 0, 1, 1, 2]
+    # judge counts the same way: a miss at t = 2.0 is the 0.10 m/s step's, not the next's
+    measured = np.array([0.0, 0.0, 0.10, 0.0, 0.05])
+    verdicts = judge(t, measured, steps, 3.0, limit=0.5)
+    assert math.isinf(verdicts[1].settled_after) and verdicts[2].settled_after == 0.0

@@ -76,3 +76,18 @@ def test_the_progress_line_is_throttled_and_silent_when_quiet():
     quiet = io.StringIO()
     ProgressLine(enabled=False, every=0.0, stream=quiet)("x")
     assert quiet.getvalue() == ""
+
+
+def test_a_sample_a_rounding_error_after_the_last_period_is_simulated():
+    # sample times made by subtracting two clock readings: the last is 15.990000000000002 s, a
+    # hair past period 15990; the replay used to leave it NaN ("the model's state is not
+    # finite")
+    from vibro_ros.fit.log import Series
+    from vibro_ros.fit.objective import simulate
+    t = np.linspace(0.01, 15.99, 1599)
+    t[-1] = 1024.0 + 15.99 - 1024.0
+    assert t[-1] > 15.99
+    empty = np.zeros(0)
+    log = MotionLog(empty, empty, empty, empty, empty, extra={"pose_x": Series(t, np.zeros_like(t))})
+    m = simulate(Params(), log, 1e-3)
+    assert m.error == "" and np.all(np.isfinite(m.pose_x))

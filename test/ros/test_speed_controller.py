@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 import types
 from pathlib import Path
 
@@ -29,6 +30,7 @@ from std_srvs.srv import Trigger
 
 from vibro_ros.config import load_scenario
 from vibro_ros.control import Planner
+from vibro_ros.control.twin import REST
 from vibro_ros.ros import speed_controller as speed_controller_module
 from vibro_ros.ros.speed_controller import SpeedController, compute_speed_map
 from vibro_ros.ros.speed_report import command_error
@@ -396,6 +398,7 @@ def test_a_computed_map_that_cannot_drive_keeps_the_robot_stopped(vibro_sim, mon
 UNBALANCED = Path(__file__).resolve().parents[2] / "config" / "unbalanced.yaml"
 ROTOR_TARGET = 0.15      # [m/s] above the knee of the device's speed over rotor speed
 ROTOR_SETTLE = 5.0       # [s] the loop's settle limit off the map (control/schedule.SETTLE_OFF)
+TWIN_TARGET = 0.05       # [m/s] a step down into the fold: the rotor loop asks its twin
 
 
 @pytest.fixture(scope="session")
@@ -440,6 +443,39 @@ def test_drives_the_rotors_with_the_friction_20_percent_off_the_map(vibro_sim_fa
     teleop.speed = ROTOR_TARGET
     sim.advance(ROTOR_SETTLE + 3.0)
     assert abs(sim.mean_speed(window=3.0) - ROTOR_TARGET) <= TOLERANCE * ROTOR_TARGET
+    assert sim.never_failed, sim.failures
+
+
+def test_a_step_down_asks_the_twin_and_holds_its_rotor_speed(vibro_sim_factory, rotor_map):
+    # friction 20 % below the map's: at the step down to 0.05 m/s the controller fits the
+    # twin to the run since the rest (in its worker thread), brakes, then holds the twin's
+    # rotor speed. The lockstep sim waits (sim time stands still) while the twin is busy.
+    base = load_scenario(UNBALANCED).params
+    sim = vibro_sim_factory(scenario=UNBALANCED, params={
+        "mu_s": base.mu_s * 0.8, "mu_k": base.mu_k * 0.8, "excitation.unbalanced.speed": 0.0})
+    controller, teleop = controlled(sim, rotor_map, scenario=str(UNBALANCED))
+    assert controller.twin is not None
+    sim.advance(REST + 0.5)                    # at rest: the twin's history starts
+    for target in (0.10, ROTOR_TARGET):
+        teleop.speed = target
+        sim.advance(6.0)
+    teleop.speed = TWIN_TARGET
+    sim.advance(0.2)
+    deadline = time.monotonic() + 120.0
+    while (controller.twin.busy or controller.twin.last is None) and time.monotonic() < deadline:
+        sim.advance(0.01)                      # one odom: the controller takes the answer
+        time.sleep(0.05)
+    sim.advance(6.0)
+    assert sim.spin_until(lambda: teleop.values().get("twin_questions") == "1"
+                          and teleop.values().get("braking") == "False")
+    values = teleop.values()
+    assert values["twin_error"] == "" and values["twin_target"] == "0.050000"
+    # odom is the model's own travel: the fit lands on the sim's friction and level ground
+    assert float(values["twin_friction_scale"]) == pytest.approx(0.8, abs=2e-3)
+    assert abs(float(values["twin_incline"])) < math.radians(0.1)
+    assert float(values["rotor_speed_command"]) == pytest.approx(
+        float(values["twin_rotor_speed"]), abs=0.03)
+    assert abs(sim.mean_speed(window=2.0) - TWIN_TARGET) <= TOLERANCE * TWIN_TARGET
     assert sim.never_failed, sim.failures
 
 

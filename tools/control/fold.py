@@ -16,7 +16,7 @@ For config/unbalanced.yaml and the bench's cases (the map's friction, friction -
 - the program run by ``SpeedLoop`` (``run_schedule``, on the body, judged ±10 % within 5 s)
   twice: without feedback (kp = ki = 0) on a map of the exact rotor speeds, so that each step
   gets its exact rotor speed, applied as the loop applies every change; and as shipped, on
-  the node's default map (the closed loop, as the tests run it).
+  the node's default map with the twin (the closed loop, as the tests run it).
 
 No ROS; the Stepper at 1 ms, deterministic. About ten seconds.
 """
@@ -36,15 +36,13 @@ REPO = Path(__file__).resolve().parents[2]
 from vibro_ros.config import load_scenario
 from vibro_ros.control import Gait, Planner, SpeedLoop, SpeedMap, judge, program, run_schedule
 from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF, TOLERANCE
+from vibro_ros.control.twin import SETTLE_IN, STEADY, rotor_speeds_for
 from vibro_ros.model.ground import Ground
 from vibro_ros.model.params import Params
 from tools.reporting import write_section
 
 SCENARIO = REPO / "config" / "unbalanced.yaml"
 DOC = REPO / "docs" / "speed_control.md"
-SETTLE_IN = 12.0     # [s] from rest before the steady speed is taken
-STEADY = 12.0        # [s] the steady speed's averaging span
-BISECTIONS = 14      # the rotor speed to ~1e-4 of its bracket
 TARGETS = tuple(v for v in ROTOR_PROGRAM_SPEEDS if v > 0.0)
 PERIOD = 1e-3
 
@@ -58,34 +56,6 @@ def cases(params: Params) -> dict[str, Params]:
     return {MAP: params, "friction -20 %": friction(0.8),
             "friction +20 %": friction(1.2),
             "incline +5 deg": params.replace(ground=Ground(math.radians(5.0)))}
-
-
-def steady_speeds(params: Params, omegas: np.ndarray) -> np.ndarray:
-    """Mean speed [m/s] at each fixed rotor speed command of ``omegas`` [rad/s]: the rotor
-    map's lanes (from rest, over whole periods after SETTLE_IN s of SETTLE_IN + STEADY)."""
-    lanes = SpeedMap.compute_rotors(params, omegas, SETTLE_IN + STEADY, SETTLE_IN, period=PERIOD)
-    out = np.empty(len(omegas))
-    out[np.argsort(omegas, kind="stable")] = lanes.mean_speed   # the map's lanes are sorted
-    return out
-
-
-def rotor_speeds_for(params: Params, speeds: np.ndarray, lo: np.ndarray,
-                     hi: np.ndarray) -> np.ndarray:
-    """The rotor speeds [rad/s] in [lo, hi] whose steady speeds are ``speeds`` [m/s], all
-    bisected together (the steady speed rises with the rotor speed over the map's monotone
-    part)."""
-    speeds, lo, hi = (np.array(v, float) for v in (speeds, lo, hi))
-    ends = steady_speeds(params, np.concatenate([lo, hi]))
-    outside = ~((ends[:len(lo)] < speeds) & (speeds < ends[len(lo):]))
-    if outside.any():
-        j = int(np.argmax(outside))
-        raise RuntimeError(f"{speeds[j]} m/s is not bracketed by rotor speeds "
-                           f"{lo[j]}..{hi[j]} rad/s")
-    for _ in range(BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        below = steady_speeds(params, mid) < speeds
-        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
 
 
 def program_run(params: Params, speed_map: SpeedMap, **gains: float) -> list:
@@ -127,7 +97,8 @@ def report(params: Params) -> str:
         for j, target in enumerate(TARGETS):
             fold[name, target] = (*edges[:, j], guess[j])
         exact = exact_map(p, dict(zip(TARGETS, edges[1])), speed_map.slow_period)
-        verdicts[name] = (program_run(p, exact, kp=0.0, ki=0.0), program_run(p, speed_map))
+        verdicts[name] = (program_run(p, exact, kp=0.0, ki=0.0),
+                          program_run(p, speed_map, twin=params))
     base = {t: fold[MAP, t][1] for t in TARGETS}
 
     def inside(t: float) -> bool:       # the map's rotor speed within the band (map's friction)
@@ -176,8 +147,10 @@ def report(params: Params) -> str:
         f"driven by `SpeedLoop`: \"exact map, no feedback\" with kp = ki = 0 on a map of this "
         f"table's rotor speeds, so that each step gets its exact rotor speed, applied as the "
         f"loop applies every change (an ideal feed-forward that knows the robot exactly); "
-        f"\"closed loop\" as shipped, on the default map, as test/control/test_rotor_control.py "
-        f"runs it. Both judged as the bench judges: ±10 % within {SETTLE_OFF:g} s.",
+        f"\"closed loop\" as shipped, on the default map with the twin (the node's `rotor_twin`: "
+        f"at the step down it fits friction and incline to the run so far, brakes, then holds "
+        f"the twin's rotor speed), as test/control/test_twin.py runs it. Both judged as the "
+        f"bench judges: ±10 % within {SETTLE_OFF:g} s.",
         "",
         *lines,
         "",
@@ -190,15 +163,17 @@ def report(params: Params) -> str:
         + ", ".join(f"{fold[MAP, t][3] - fold[MAP, t][1]:+.3f} rad/s at {t:g} m/s "
                     f"({'inside' if inside(t) else 'outside'} the band)" for t in TARGETS)
         + f": {len(speed_map)} lanes from rest over 0 .. {u.max_speed:g} rad/s "
-        + ("do not resolve the fold; the loop's integral takes up the rest."
+        + ("do not resolve the fold; at a step down the twin's rotor speed takes up the "
+           "rest, elsewhere the loop's integral."
            if not all(inside(t) for t in TARGETS)
            else "resolve it."),
         f"- The force correction the robot needs at {low:g} m/s differs from the one at "
         f"{high:g} m/s (the step before it) by up to {100 * abs(carry):.2f} % of the force "
         f"({carry_case}), {carry_omega:.3f} rad/s of rotor speed at {low:g} m/s: "
-        f"{carry_omega / (w_hi - w_lo):.1f} times the band's width there. The loop carries the "
-        f"correction it learned at {high:g} m/s into the {low:g} m/s step; its integral "
-        f"works off the difference at the robot's own pace.",
+        f"{carry_omega / (w_hi - w_lo):.1f} times the band's width there. Without a twin the "
+        f"loop carries the correction it learned at {high:g} m/s into the {low:g} m/s step and "
+        f"its integral works off the difference at the robot's own pace; with the twin the "
+        f"step's correction is the twin's rotor speed.",
         f"- Given its exact rotor speed without feedback, the robot is in the band at {low:g} m/s "
         f"after " + ", ".join(f"{settled(v)} s" for v in ff_low) + f" ({', '.join(verdicts)}): "
         f"the robot's own settling there takes {min(v.settled_after for v in ff_low):.1f} .. "

@@ -3,9 +3,10 @@ loop that the ROS speed controller (vibro_ros.ros.speed_controller) drives the s
 (docs/speed_control.md).
 
 Modules: ``gait`` (one excitation setting), ``speed_map`` (:class:`SpeedMap`,
-:class:`ControlRanges`), ``planner`` (:class:`Planner`, :class:`Plan`), ``loop``
-(:class:`SpeedEstimator`, :class:`SpeedLoop`), ``schedule`` (a target program in closed loop
-on the Stepper, :func:`judge`).
+:class:`ControlRanges`), ``planner`` (:class:`Planner`, :class:`Plan`), ``estimator``
+(:class:`SpeedEstimator`), ``loop`` (:class:`SpeedLoop`), ``twin`` (the rotor loop's twin at
+a step down: friction and incline fitted to the run), ``schedule`` (a target program in
+closed loop on the Stepper, :func:`judge`).
 """
 
 from vibro_ros.control.gait import Gait

@@ -8,13 +8,15 @@ sample (the sim time under use_sim_time) and the position.
 
 from __future__ import annotations
 
-import bisect
 import dataclasses
 import math
 from dataclasses import dataclass
 
+from vibro_ros.control.estimator import JUMP_SPEED, SpeedEstimator, whole_periods
 from vibro_ros.control.gait import Gait, wrap_angle as _wrap
 from vibro_ros.control.planner import STALL, Plan, Planner
+from vibro_ros.control.twin import Recorder, TwinRequest
+from vibro_ros.model.params import Params
 
 KI = 0.6            # integral gain [1/s]: request correction per second per m/s of error
 # Proportional gain [-]: 0 by default: the map's feed-forward is the proportional action, and
@@ -22,9 +24,6 @@ KI = 0.6            # integral gain [1/s]: request correction per second per m/s
 # proportional term only feeds back into the force.
 KP = 0.0
 WINDOW = 0.5        # speed window [s] when the map knows no slow period
-# A sample that moves faster than this [m/s] from the last one is a jump of the odometry
-# origin (the sim's reset), not motion: 20 times the fastest gait of the default map.
-JUMP_SPEED = 10.0
 # Force changes smaller than this [N] are not applied: each applied change is one parameter
 # call on the sim (logged there); 0.5 N is well below a force step of the map's grid.
 DEADBAND = 0.5
@@ -41,72 +40,15 @@ ROTOR_KP = 0.3
 ROTOR_KI = 0.7
 # [s] a rotor loop's wait after a target change before it integrates (settle None).
 ROTOR_SETTLE = 1.0
-
-
-class SpeedEstimator:
-    """Mean speed [m/s] of the odometry positions over a window of whole periods.
-
-    Parameters
-    ----------
-    window : float
-        Longest window [s] asked of :meth:`speed` (the samples kept span it). Over whole
-        periods of a periodic motion the oscillation inside a period cancels, so the mean is
-        the walking speed; the caller picks the window (whole excitation periods).
-    """
-
-    def __init__(self, window: float) -> None:
-        if not (math.isfinite(window) and window > 0.0):
-            raise ValueError(f"window must be a positive number of seconds, got {window!r}")
-        self.window = float(window)
-        self._t: list[float] = []
-        self._x: list[float] = []
-
-    def add(self, t: float, x: float) -> None:
-        """One odometry sample: time ``t`` [s], position ``x`` [m]. A sample earlier than the
-        last one, or one that jumps faster than JUMP_SPEED from it, restarts the estimate (a
-        reset of the sim: the clock or the odometry origin went back)."""
-        if self._t and t <= self._t[-1]:
-            if t == self._t[-1]:
-                self._x[-1] = float(x)
-                return
-            self.clear()
-        if self._t and abs(x - self._x[-1]) > JUMP_SPEED * (t - self._t[-1]):
-            self.clear()
-        self._t.append(float(t))
-        self._x.append(float(x))
-        # keep one sample before the longest window's start for the interpolation
-        cut = bisect.bisect_left(self._t, self._t[-1] - self.window) - 1
-        if cut > 0:
-            del self._t[:cut], self._x[:cut]
-
-    @property
-    def last_time(self) -> float:
-        """Time [s] of the latest sample (-inf before the first)."""
-        return self._t[-1] if self._t else -math.inf
-
-    def clear(self) -> None:
-        self._t.clear()
-        self._x.clear()
-
-    def speed(self, window: float | None = None) -> float | None:
-        """(x(t) - x(t - window)) / window [m/s] for the latest t, x interpolated linearly
-        between samples; ``window`` [s] defaults to (and may not exceed) ``self.window``.
-        None until the samples span the window."""
-        w = self.window if window is None else float(window)
-        if not (0.0 < w <= self.window + 1e-12):
-            raise ValueError(f"window must be in (0, {self.window!r}] s, got {window!r}")
-        if not self._t or self._t[-1] - self._t[0] < w - 1e-9:
-            return None
-        t0 = self._t[-1] - w
-        i = max(1, bisect.bisect_left(self._t, t0))
-        ta, tb, xa, xb = self._t[i - 1], self._t[i], self._x[i - 1], self._x[i]
-        x0 = xa + (xb - xa) * (t0 - ta) / (tb - ta) if tb > ta else xb
-        return (self._x[-1] - x0) / w
-
-
-def whole_periods(period: float, span: float) -> float:
-    """The whole number of ``period`` [s] nearest to ``span`` [s] (at least one), in s."""
-    return period * max(1, round(span / period))
+# A rotor loop's step down with a twin: brake with BRAKE less force than the twin's rotor
+# speed needs until the measured speed is within BRAKE_UNTIL times the target (at most
+# BRAKE_MAX s), then hold the twin's. Near stiction the robot's own settling at its final
+# rotor speed is slow; braking first is faster (docs/speed_control.md, the fold section's
+# two columns). Chosen on the Stepper (brake 0.1 .. 0.2 rad/s below at 24.5 rad/s, until
+# 1.1 .. 1.3 x the target).
+BRAKE = 0.012
+BRAKE_UNTIL = 1.2
+BRAKE_MAX = 3.0
 
 
 @dataclass(frozen=True)
@@ -165,10 +107,17 @@ class SpeedLoop:
         Speed window [s], rounded to whole periods of the drive family's frequency; None or 0:
         the map's slow_period (the lower natural mode rings in the walking speed; a window
         of about its period averages it out), else WINDOW.
+    twin : Params or None
+        A rotor loop's twin (the map's robot, :mod:`vibro_ros.control.twin`): at a step down
+        to a slower target of the same sign the loop asks for the twin's rotor speed
+        (:meth:`take_twin_request`; the driver answers with :meth:`answer_twin`), brakes
+        (BRAKE) until the speed nears the target, then holds the twin's rotor speed as its
+        correction. None: no twin, the correction carried as above.
     """
 
     def __init__(self, planner: Planner, *, kp: float | None = None, ki: float | None = None,
-                 settle: float | None = None, window: float | None = None) -> None:
+                 settle: float | None = None, window: float | None = None,
+                 twin: Params | None = None) -> None:
         rotors = planner.rotors is not None
         kp = (ROTOR_KP if rotors else KP) if kp is None else kp
         ki = (ROTOR_KI if rotors else KI) if ki is None else ki
@@ -195,6 +144,8 @@ class SpeedLoop:
             settle = ROTOR_SETTLE if planner.rotors is not None else self.window
         self.settle = float(settle)
         self.shaper_delay = slow if math.isfinite(slow) else 0.0
+        self.twin = twin if planner.rotors is not None else None
+        self.recorder = Recorder()
         self.reset()
 
     def reset(self) -> None:
@@ -213,14 +164,76 @@ class SpeedLoop:
         self._applied = self._plan
         self._applied_at = -math.inf
         self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
+        self.recorder.clear()
+        self._end_step()
+
+    def _end_step(self) -> None:
+        self._step_target: float | None = None    # a step down with the twin is on
+        self._braking = False
+        self._brake_start = -math.inf
+        self._twin_force: float | None = None     # [N] the twin's answer as a force
+        self._twin_request: TwinRequest | None = None
 
     @property
     def state(self) -> LoopState:
         return self._state
 
-    def update(self, t: float, x: float, target: float) -> Plan:
+    @property
+    def braking(self) -> bool:
+        """A step down's brake is on (see ``twin``)."""
+        return self._braking
+
+    def take_twin_request(self) -> TwinRequest | None:
+        """The pending question for the twin (once; None if there is none)."""
+        request, self._twin_request = self._twin_request, None
+        return request
+
+    def answer_twin(self, target: float, omega: float | None) -> None:
+        """The twin's rotor speed [rad/s] for ``target`` [m/s]; ignored unless the loop is
+        still on that target's step. None (the twin has none): the step goes on as without
+        a twin (no brake, the carried correction, the integral from now)."""
+        if self._step_target is None or target != self._step_target:
+            return
+        if omega is None:
+            self._end_step()
+            self._changed = self.estimator.last_time
+            self._replan_rotors(self._state.measured)
+            return
+        self._twin_force = Gait.of_rotors(self.planner.rotors, omega).force
+        if not self._braking:
+            self._hold(self.estimator.last_time)
+        self._replan_rotors(self._state.measured)
+
+    def _start_step(self, t: float, old: float, target: float) -> None:
+        """A target change: a step down with the twin starts braking and asks the twin."""
+        self._end_step()
+        if self.twin is None or not (old * target > 0.0 and abs(target) < abs(old)):
+            return
+        lo, hi = self.planner.reachable
+        fam = self.planner.family(target)
+        history = self.recorder.history()
+        if history is None or fam is None or not lo <= target <= hi:
+            return
+        self._step_target = target
+        self._braking = True
+        self._brake_start = t
+        guess = fam.unit.scaled(fam.force_for(target) * (1.0 + self._correction)).omega
+        self._twin_request = TwinRequest(target, history, guess)
+
+    def _hold(self, t: float) -> None:
+        """The brake is over: the twin's rotor speed (if in) becomes the correction; the
+        integral waits ``settle`` from here."""
+        self._braking = False
+        if self._twin_force is not None:
+            fam = self.planner.family(self._target)
+            self._correction = self._twin_force / fam.force_for(self._target) - 1.0
+        self._changed = t
+
+    def update(self, t: float, x: float, target: float, now: float | None = None) -> Plan:
         """One odometry sample (time ``t`` [s], position ``x`` [m]) and the current target
-        speed [m/s] -> the plan to apply (the same object while nothing changes)."""
+        speed [m/s] -> the plan to apply (the same object while nothing changes). ``now``
+        [s, the same clock]: when the plan goes out (default ``t``; a measurement's latency
+        makes it later), so that the twin's history holds each command when it acted."""
         if not math.isfinite(target):
             raise ValueError(f"target must be a finite speed in m/s, got {target!r}")
         if t < self.estimator.last_time:
@@ -237,13 +250,17 @@ class SpeedLoop:
             self._target = float(target)
             self._changed = t
             self._last_update = t
+            self._start_step(t, old, self._target)
             self._replan(t, measured, 0.0)
         elif t - self._last_update >= self.period - 1e-9:
             # a gap in the samples (lost messages) integrates at most two periods' worth
             dt = min(t - self._last_update, 2.0 * self.period)
             self._last_update = t
             error = 0.0
-            if target != 0.0 and measured is not None:
+            if self._braking and (t - self._brake_start >= BRAKE_MAX or (
+                    measured is not None and abs(measured) <= BRAKE_UNTIL * abs(target))):
+                self._hold(t)
+            if target != 0.0 and measured is not None and not self._braking:
                 error = target - measured
                 if t - self.window >= self._changed + self.settle:
                     push = error * (1.0 if target > 0 else -1.0)
@@ -258,6 +275,8 @@ class SpeedLoop:
                                     self._integral, self._plan)
         applied = self._shaped(t)
         self._state = dataclasses.replace(self._state, plan=applied)
+        if self.twin is not None:
+            self.recorder.add(t, x, applied.gait.omega, t if now is None else max(now, t))
         return applied
 
     def _window_of(self, gait: Gait) -> float:
@@ -285,7 +304,10 @@ class SpeedLoop:
         raw = self._plan
         key = raw.gait.drive
         same = all(p.gait.drive == key for _, p in self._history)
-        if raw.gait.is_stop or len(self._history) == 1 or not same or self.shaper_delay <= 0.0:
+        # a step down with the twin ramps into its brake but holds at once: the hold starts
+        # when the speed nears the target (on the Stepper a ramped hold overshoots the band)
+        if (raw.gait.is_stop or len(self._history) == 1 or not same or self.shaper_delay <= 0.0
+                or (self._step_target is not None and not self._braking)):
             applied = raw
         else:
             # the history's first entry is the plan in force at the window's start
@@ -339,6 +361,9 @@ class SpeedLoop:
         self._correction = min(max(held, 0.0), top) / base - 1.0 if base > 0.0 else 0.0
         p = self.kp * self._force_error(target, measured) if measured is not None else 0.0
         wanted = base * (1.0 + self._correction + p)
+        if self._braking:
+            hold = self._twin_force if self._twin_force is not None else held
+            wanted = hold * (1.0 - BRAKE)
         force = min(max(wanted, 0.0), top)
         speed = fam.speed_at(force)
         reason = ""
@@ -394,4 +419,4 @@ class SpeedLoop:
 
 
 __all__ = ["SpeedEstimator", "SpeedLoop", "LoopState", "whole_periods", "KI", "KP", "WINDOW", "DEADBAND", "JUMP_SPEED",
-           "RAMP_STEP", "ROTOR_KP", "ROTOR_KI", "ROTOR_SETTLE"]
+           "RAMP_STEP", "ROTOR_KP", "ROTOR_KI", "ROTOR_SETTLE", "BRAKE", "BRAKE_UNTIL", "BRAKE_MAX"]

@@ -11,6 +11,7 @@ from typing import Sequence
 import numpy as np
 
 from vibro_ros.control.loop import SpeedLoop
+from vibro_ros.control.twin import answer
 from vibro_ros.model.params import Params
 from vibro_ros.model.state import Mode
 from vibro_ros.model.stepper import Stepper
@@ -53,7 +54,9 @@ class ScheduleRun:
     the planner for);  steps : the program;  lifted_off : lift-offs of the feet during the
     run;  failure : the model's failure message, "" if none;  rotor_speed : (m,) [rad/s] the
     rotor speed command (the unbalanced exciter; NaN for the ideal generator);
-    rotor_actual : (m,) [rad/s] the first rotor's speed (the motor's lag; NaN likewise)."""
+    rotor_actual : (m,) [rad/s] the first rotor's speed (the motor's lag; NaN likewise);
+    twin : per question of a loop with a twin, (time [s], target [m/s], the twin's rotor
+    speed [rad/s] or None, :class:`~vibro_ros.control.twin.TwinFit`), answered at once."""
 
     t: np.ndarray
     target: np.ndarray
@@ -68,6 +71,7 @@ class ScheduleRun:
     failure: str
     rotor_speed: np.ndarray | None = None
     rotor_actual: np.ndarray | None = None
+    twin: tuple = ()
 
 
 def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, float]],
@@ -80,7 +84,8 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
     takes effect at the next physics period, as a parameter change does in the sim. With a
     rotor map the robot's exciter is ``params``' unbalanced one (its device may differ from
     the map's), its rotors at rest and commanded 0 at the start, then the loop's rotor speed
-    commands (the motor's lag is the model's)."""
+    commands (the motor's lag is the model's). A loop's question to its twin is answered at
+    once (its fit and bisection take no sim time here; over ROS they take ~2 s)."""
     if position not in ("feet_x", "x"):
         raise ValueError(f"position must be 'feet_x' or 'x', got {position!r}")
     per_sample = int(round(1.0 / (sample_rate * period)))
@@ -102,6 +107,7 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
                                             "ax", "ay", "rotor", "actual")}
     sat = np.zeros(n, bool)
     lifts, failure, was_flying = 0, "", False
+    twin: list = []
     for i in range(n):
         chunk = st.advance(per_sample)
         if chunk.outcome.kind != "ok":
@@ -114,6 +120,11 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
         t = st.time
         target = target_at(steps, t)
         plan = loop.update(t, float(chunk[position][-1]), target)
+        request = loop.take_twin_request()
+        if request is not None:
+            omega, fit = answer(loop.twin, request)
+            loop.answer_twin(request.target, omega)
+            twin.append((t, request.target, omega, fit))
         if plan.gait != gait:
             gait = plan.gait
             if gait.rotors is not None:
@@ -132,7 +143,15 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
     return ScheduleRun(cols["t"][:n], cols["target"][:n], cols["measured"][:n],
                        cols["request"][:n], cols["force"][:n], cols["ax"][:n], cols["ay"][:n],
                        sat[:n], tuple(steps), lifts, failure, cols["rotor"][:n],
-                       cols["actual"][:n])
+                       cols["actual"][:n], tuple(twin))
+
+
+def step_of(steps: Sequence[tuple[float, float]], t) -> np.ndarray:
+    """The index of the step each time of ``t`` [s] belongs to, as :func:`judge` counts it:
+    step k holds (start_k, start_k+1] (a sample at a step's start still shows the motion
+    before it); a time before the first step counts to the first."""
+    starts = [s for s, _ in steps]
+    return np.clip(np.searchsorted(starts, np.asarray(t, float), side="left") - 1, 0, None)
 
 
 @dataclass(frozen=True)
@@ -184,4 +203,4 @@ def judge(t: np.ndarray, measured: np.ndarray, steps: Sequence[tuple[float, floa
 
 
 __all__ = ["PROGRAM_SPEEDS", "ROTOR_PROGRAM_SPEEDS", "ROTOR_HOLD", "TOLERANCE", "SETTLE", "SETTLE_OFF", "SAMPLE_RATE", "program",
-           "target_at", "ScheduleRun", "run_schedule", "StepVerdict", "judge"]
+           "target_at", "ScheduleRun", "run_schedule", "StepVerdict", "judge", "step_of"]

@@ -122,7 +122,10 @@ def simulate(params: Params, log: MotionLog, period: float, t_end: float | None 
     for c, s in channels.items():
         col = MODEL_COLUMN[c]
         # At t = 0 the model is at rest: zero offsets and rates; the IMU reads no acceleration.
-        values[c] = np.interp(s.t, tt, np.concatenate(([0.0], chunk[col])), right=np.nan)
+        # a sample a rounding error after the last period's end (t_end / period a hair above
+        # a whole number) is that end's value
+        at = np.where((s.t > tt[-1]) & (s.t <= tt[-1] + 1e-6 * period), tt[-1], s.t)
+        values[c] = np.interp(at, tt, np.concatenate(([0.0], chunk[col])), right=np.nan)
         if not error and not np.all(np.isfinite(values[c][s.t <= t_end])):
             error = "the model's state is not finite"
     return Motion(values, error)

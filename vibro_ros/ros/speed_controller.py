@@ -50,9 +50,10 @@ from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros.parameters import default_scenario_path
 from vibro_ros.ros.rotor_output import RotorOutput
+from vibro_ros.ros.twin_worker import TwinWorker
 from vibro_ros.ros.speed_parameters import (GAINS, LEASE_SETTING, ROTOR_GAINS,
                                             declare_parameters)
-from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error,
+from vibro_ros.ros.speed_report import (Counters, Snapshot, command_error, twin_values,
                                         diagnostic_status)
 
 NODE_NAME = "speed_controller"
@@ -60,6 +61,7 @@ DIAGNOSTICS_TOPIC = "/diagnostics"   # absolute, as the sim's
 LOG_THROTTLE = 2.0                   # [s] wall between repeated warnings
 ODOM_DEPTH = 10    # a controller that lags a fast sim works on the latest odom, not old ones
 MAP_POLL = 0.05                      # [s] wall between looks at the map's worker thread
+LATENCY_LIMIT = 0.5                  # [s] the most a position message may lag the node clock
 # [m] |position.x| beyond this is no travel but a broken odometry: ignored (1e308 would
 # overflow the loop's speed estimate)
 ODOM_LIMIT = 1e9
@@ -115,6 +117,8 @@ class SpeedController(Node):
                   else scenario.params.excitation.model == "unbalanced")
         self.rotor_output = (RotorOutput(self, self.get_parameter("rotor_command_rate").value)
                              if rotors else None)
+        self._twin_base = self._twin_of(scenario) if rotors else None
+        self.twin: TwinWorker | None = None
         if ready is None:
             # hold the robot first: the stop gait of the scenario's generator (omega kept)
             self.plan = Plan(Gait.held(scenario.params), 0.0)
@@ -164,6 +168,14 @@ class SpeedController(Node):
             return SpeedMap.load(Path(path), scenario.params), scenario
         return None, scenario
 
+    def _twin_of(self, scenario: Scenario | None):
+        """The rotor loop's twin (the scenario's robot), None when ``rotor_twin`` is off."""
+        if not self.get_parameter("rotor_twin").value:
+            return None
+        scenario = scenario or load_scenario(self.get_parameter("scenario").value
+                                             or default_scenario_path())
+        return scenario.params if scenario.params.excitation.model == "unbalanced" else None
+
     def _use_map(self, speed_map: SpeedMap) -> None:
         """Plan with ``speed_map`` from now on; ConfigError if no gait of it walks."""
         try:
@@ -174,7 +186,9 @@ class SpeedController(Node):
         gains = ({kw: self.get_parameter(name).value for name, (kw, _, _) in ROTOR_GAINS.items()}
                  if planner.rotors is not None else
                  {name: self.get_parameter(name).value for name in GAINS})
-        self.loop = SpeedLoop(planner, **gains)
+        self.loop = SpeedLoop(planner, twin=self._twin_base, **gains)
+        if self.loop.twin is not None:
+            self.twin = TwinWorker(self.loop.twin, time.monotonic)
         self.plan = self.loop.state.plan
         self._wanted = self.plan.gait
         v_min, v_max = planner.reachable
@@ -236,7 +250,13 @@ class SpeedController(Node):
                 f"not a finite travel within {ODOM_LIMIT:g} m", throttle_duration_sec=LOG_THROTTLE)
             return
         if self.loop is not None:     # else: held stopped until the map is in
-            self._set_plan(self.loop.update(t, msg.pose.pose.position.x, self.target))
+            # the plan goes out now: the tracked pose's stamp is its latency earlier (a node
+            # clock further off than LATENCY_LIMIT is not the stamps' clock: use_sim_time off)
+            now = self.get_clock().now().nanoseconds * 1e-9
+            now = now if 0.0 <= now - t <= LATENCY_LIMIT else t
+            self._set_plan(self.loop.update(t, msg.pose.pose.position.x, self.target, now))
+            if self.twin is not None:
+                self.twin.poll(self.loop)
 
     def watchdog_callback(self) -> None:
         """Command timeout (node clock) and retries of a pending parameter set."""
@@ -363,7 +383,13 @@ class SpeedController(Node):
             ready=self.ready, failure=self.failure or "", rotors=out is not None,
             command_active=self._last_command_ns is not None,
             sim_ready=out.matched if out is not None else self._client.service_is_ready(),
-            counters=replace(self.counters, rotor_commands=out.sent if out is not None else 0))
+            counters=replace(self.counters, rotor_commands=out.sent if out is not None else 0),
+            twin=twin_values(self.twin, self.loop))
+
+    def destroy_node(self) -> None:
+        if self.twin is not None:
+            self.twin.close()
+        super().destroy_node()
 
     def summary(self) -> str:
         c = self.counters
@@ -385,7 +411,8 @@ def main(argv: list[str] | None = None) -> int:
                     "or the tracked pose; reports on /diagnostics.",
         epilog="Parameters: sim (default vibro_sim), scenario, speed_map, command_timeout "
                "(0.5 s), diagnostics_rate (1 Hz), position_source (odom | tracked_pose), "
-               "rotor_command_rate (20 Hz). Example: speed_controller --ros-args "
+               "rotor_command_rate (20 Hz), rotor_twin (true). Example: speed_controller "
+               "--ros-args "
                "-p use_sim_time:=true -r __ns:=/robot1")
     parse_arguments(parser, argv)   # exits 2 on bad ROS arguments
 

@@ -65,4 +65,7 @@ def declare_parameters(node: Node) -> None:
         declare_typed(node, name, default, _described(text, low=0.0))
     for name, (_, default, text) in ROTOR_GAINS.items():
         declare_typed(node, name, default, _described(text, low=0.0))
+    declare_typed(node, "rotor_twin", True, _described(
+        "unbalanced exciter: at a step down to a slower target, fit the twin (friction "
+        "scale, incline) to the run since the last rest, brake, then hold its rotor speed"))
     node.add_pre_set_parameters_callback(integers_as_floats(node))   # ros2 param set ... 1

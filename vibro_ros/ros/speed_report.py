@@ -6,7 +6,7 @@ The keys are documented in docs/speed_control.md.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
@@ -57,6 +57,26 @@ class Snapshot:
     ready: bool = True        # the map is in (before: the robot is held stopped)
     failure: str = ""         # why the computed map cannot drive (the node then stops)
     rotors: bool = False      # drives the rotors on ``commands`` (sim_ready: a subscriber)
+    twin: dict = field(default_factory=dict)   # the rotor loop's twin (twin_values)
+
+
+def twin_values(worker, loop) -> dict[str, str]:
+    """Diagnostics of the rotor loop's twin (``worker`` a TwinWorker or None): questions asked,
+    the last answer (target, rotor speed, fitted friction scale and incline, the travel's
+    residual, seconds), whether a step's brake is on."""
+    if worker is None:
+        return {}
+    out = {"twin_questions": str(worker.asked), "twin_busy": str(worker.busy),
+           "braking": str(loop is not None and loop.braking)}
+    a = worker.last
+    if a is not None:
+        out.update({"twin_target": f"{a.target:.6f}", "twin_rotor_speed": f"{a.rotor_speed:.6f}",
+                    "twin_seconds": f"{a.seconds:.3f}", "twin_error": a.error})
+        if a.fit is not None:
+            out.update({"twin_friction_scale": f"{a.fit.friction_scale:.6f}",
+                        "twin_incline": f"{a.fit.incline:.6f}",
+                        "twin_rms": f"{a.fit.rms:.6g}"})
+    return out
 
 
 def command_error(msg: Twist) -> str:
@@ -115,6 +135,7 @@ def diagnostic_status(s: Snapshot, *, name: str, hardware_id: str) -> Diagnostic
         "odom_received": c.odom, "odom_refused": c.odom_refused, "sim_ready": s.sim_ready,
         "parameter_sets": c.parameter_sets, "parameter_sets_refused": c.parameter_sets_refused,
         "lease_renewals": c.lease_renewals, "rotor_commands": c.rotor_commands,
+        **s.twin,
     }
     message = "; ".join(problems) or ("tracking" if s.target else "stopped")
     return DiagnosticStatus(level=level, name=name, hardware_id=hardware_id, message=message,
