@@ -92,7 +92,10 @@ def twin_note(res: dict) -> str:
         return "; no twin answer" + (f" ({tw['twin_error']})" if tw.get("twin_error") else "")
     return (f"; the twin (asked at the step down, {tw['twin_questions']} question): friction "
             f"x{float(tw['twin_friction_scale']):.4f}, incline "
-            f"{math.degrees(float(tw['twin_incline'])):+.2f} deg, travel residual "
+            f"{math.degrees(float(tw['twin_incline'])):+.2f} deg, "
+            + (f"a zone at {tw['twin_zone']} (travel [m], friction factor), "
+               if tw.get("twin_zone") else "no zone, ") +
+            f"travel residual "
             f"{1000 * float(tw['twin_rms']):.2f} mm, rotor speed "
             f"{float(tw['twin_rotor_speed']):.3f} rad/s for {float(tw['twin_target']):g} m/s, "
             f"answered after {float(tw['twin_seconds']):.2f} s (wall)")

@@ -57,9 +57,8 @@ def test_a_rotor_map_survives_its_csv(rotor_map, rotor_params, tmp_path):
 # The 0.10 m/s step settles in under 5 s here (the bench's limit); the test allows
 # KNEE_LIMIT: just above stiction a small change of the trajectory moves the settling
 # (docs/speed_control.md, "the device's fold"). The step down to 0.05 m/s, deeper in the
-# fold, brakes and holds the twin's rotor speed (vibro_ros.control.twin; in the zone, where
-# the twin's uniform ground does not explain the run, the carried correction): in the band
-# within 2.3 .. 2.9 s here, so 5 s.
+# fold, brakes and holds the twin's rotor speed (vibro_ros.control.twin, a zone crossed in
+# the run part of the twin): in the band within 2.3 .. 2.9 s here, so 5 s.
 KNEE_LIMIT = 7.0
 
 

@@ -13,8 +13,8 @@ from vibro_ros.control import Planner, SpeedLoop, judge, program, run_schedule
 from vibro_ros.control.loop import BRAKE, BRAKE_MAX
 from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF, TOLERANCE
 from vibro_ros.control.twin import (MAX_HISTORY, REST, RMS_TRUST, History, Recorder,
-                                    rotor_speeds_for)
-from rotor_cases import CASES
+                                    TwinRequest, answer, rotor_speeds_for)
+from rotor_cases import CASES, ZONES, friction, zones
 
 LOW = ROTOR_PROGRAM_SPEEDS[3]          # 0.05 m/s: the step down into the fold
 STEPS = program(ROTOR_PROGRAM_SPEEDS, ROTOR_HOLD)
@@ -50,8 +50,9 @@ def test_the_history_starts_at_rest_and_ends_past_its_horizon():
 
 @pytest.mark.parametrize("name", list(TRUTH))
 def test_the_twin_recovers_friction_and_incline_from_the_loops_run(rotor_runs, name):
-    (t, target, omega, fit), = rotor_runs[name].twin       # one question: at the step down
-    assert t == pytest.approx(3 * ROTOR_HOLD, abs=0.02) and target == LOW
+    (t, request, omega, fit), = rotor_runs[name].twin      # one question: at the step down
+    assert t == pytest.approx(3 * ROTOR_HOLD, abs=0.02) and request.target == LOW
+    assert fit.patch is None                         # uniform ground explains the run
     k, incline = TRUTH[name]
     # noise-free travel of the model itself: the fit lands on the truth (achieved: < 1e-4
     # and < 0.01 deg); tolerances with a margin of 10
@@ -68,7 +69,7 @@ def test_the_twins_rotor_speed_is_inside_the_band(rotor_runs, rotor_params):
     assert edges[0] < omega < edges[1]
 
 
-@pytest.mark.parametrize("name", list(TRUTH))
+@pytest.mark.parametrize("name", [*TRUTH, *ZONES])
 def test_a_step_down_brakes_then_holds_and_meets_the_limit(rotor_runs, name):
     run = rotor_runs[name]
     v = judge(run.t, run.measured, STEPS, END, limit=SETTLE_OFF)[3]
@@ -84,6 +85,23 @@ def test_a_step_down_brakes_then_holds_and_meets_the_limit(rotor_runs, name):
     hold = reached + int(np.argmax(commanded[reached:] > brake + 0.05))
     assert 0.3 < run.t[step][hold] - t_ask < BRAKE_MAX
     assert np.abs(commanded[hold:] - omega).max() < 0.03
+
+
+@pytest.mark.parametrize("name", ["zone crossed", "incline +5 deg"])
+def test_a_late_answer_brakes_again_and_still_meets_the_limit(rotor_params, rotor_map, name):
+    # over ROS the fit takes 1 .. 3 s of wall time (docs/speed_control.md's bench): here the
+    # answer comes 2.5 s after the question, when the brake on the carried estimate has
+    # nearly run out; the brake counts again from the answer, below the twin's rotor speed
+    delay = 2.5
+    run = run_schedule(CASES[name](rotor_params), SpeedLoop(Planner(rotor_map),
+                                                            twin=rotor_params),
+                       STEPS, END, position="x", twin_delay=delay)
+    (t_ask, _, omega, _), = run.twin
+    after = (run.t >= t_ask + delay) & (run.t < t_ask + delay + BRAKE_MAX)
+    assert run.rotor_speed[after].min() == pytest.approx(omega * math.sqrt(1.0 - BRAKE),
+                                                         abs=1e-3)
+    v = judge(run.t, run.measured, STEPS, END, limit=SETTLE_OFF)[3]
+    assert v.meets, v                 # achieved: in the band after 4.4 s and 4.0 s
 
 
 def test_without_a_rest_or_on_a_step_up_the_loop_asks_nothing(rotor_params, rotor_map):
@@ -122,11 +140,60 @@ def test_an_answer_for_another_target_is_ignored(rotor_params, rotor_map):
     assert loop.braking and omega == pytest.approx(24.0 * math.sqrt(1.0 - BRAKE), rel=1e-9)
 
 
-def test_a_twin_that_does_not_explain_the_run_is_not_used(rotor_runs):
-    # +20 % friction from 1.0 m on: the run so far crossed into it, the twin's uniform ground
-    # cannot replay it, so the step goes on with the correction carried from 0.15 m/s
-    run = rotor_runs["zone"]
-    (_, target, omega, fit), = run.twin
+@pytest.mark.parametrize("name", list(ZONES))
+def test_the_twin_finds_the_friction_zone_the_run_crossed(rotor_runs, rotor_params, name):
+    lo, hi, factor = ZONES[name]
+    (_, request, omega, fit), = rotor_runs[name].twin
+    assert fit.explains and fit.patch is not None
+    # noise-free, achieved: the edges to 0.3 mm (the travel's residual is rough on a smaller
+    # scale: the feet cross an edge in one phase of their cycle or another), the factor to
+    # 1.5e-3, friction scale and incline to 3e-3 and 0.05 deg; tolerances about 5 times that
+    assert fit.patch.x_min == pytest.approx(lo, abs=2e-3)
+    assert fit.patch.factor == pytest.approx(factor, abs=7e-3)
+    assert fit.friction_scale == pytest.approx(1.0, abs=1.5e-2)
+    assert math.degrees(fit.incline) == pytest.approx(0.0, abs=0.25)
+    end = request.history.x[-1]
+    if hi < end:                                     # left: the exit found too
+        assert fit.patch.x_max == pytest.approx(hi, abs=2e-3)
+    else:                                            # still in it: its end lies ahead
+        assert fit.patch.x_max > end
+    # the rotor speed is the one for the ground under the robot now, inside the band's edges
+    robot = friction(rotor_params, factor if hi > end else 1.0)
+    edges = rotor_speeds_for(robot, [(1 - TOLERANCE) * LOW, (1 + TOLERANCE) * LOW],
+                             [0.95 * omega] * 2, [1.05 * omega] * 2)
+    assert edges[0] < omega < edges[1]
+
+
+def test_with_the_tracked_poses_noise_the_zone_is_found_as_well(rotor_runs, rotor_params):
+    # the bench's tracked pose: 0.5 mm white noise on the travel (seeded)
+    (_, request, omega, _), = rotor_runs["zone crossed"].twin
+    h = request.history
+    noisy = History(h.t, h.x + 5e-4 * np.random.default_rng(7).standard_normal(len(h.x)),
+                    h.since, h.speeds)
+    got, fit = answer(rotor_params, TwinRequest(LOW, noisy, request.guess))
+    lo, hi, factor = ZONES["zone crossed"]
+    assert fit.rms == pytest.approx(5e-4, rel=0.2)   # down to the noise
+    # achieved (seeds 7, 8, 9): the edges within 3 mm, the noise-free run's rotor speed to
+    # the bisection's last digit
+    assert fit.patch.x_min == pytest.approx(lo, abs=1e-2)
+    assert fit.patch.x_max == pytest.approx(hi, abs=1e-2)
+    assert got == pytest.approx(omega, abs=0.01)     # the band is 0.03 rad/s wide
+
+
+def test_a_twin_that_does_not_explain_the_run_is_not_used(rotor_params, rotor_map):
+    # two zones crossed (+20 %, then -20 %): the twin's one zone cannot replay the run, so
+    # the step goes on with the correction carried, as the loop without a twin runs it
+    robot = zones(rotor_params, (0.9, 1.2, 1.2), (1.4, 1.7, 0.8))
+    runs = [run_schedule(robot, SpeedLoop(Planner(rotor_map), twin=twin), STEPS, END,
+                         position="x") for twin in (rotor_params, None)]
+    (_, _, omega, fit), = runs[0].twin
     assert omega is None and fit.rms > RMS_TRUST
-    v = judge(run.t, run.measured, STEPS, END, limit=SETTLE_OFF)[3]
-    assert v.meets, v
+    assert not runs[1].twin
+    # the same rotor commands but for the brake's first sample, which the shaper had begun
+    # ramping into when the (here instant) refusal came: achieved 0.0023 rad/s, a tenth of
+    # the band's width at 0.05 m/s
+    assert np.abs(runs[0].rotor_speed - runs[1].rotor_speed).max() < 0.01
+    v = judge(runs[0].t, runs[0].measured, STEPS, END, limit=SETTLE_OFF)[3]
+    w = judge(runs[1].t, runs[1].measured, STEPS, END, limit=SETTLE_OFF)[3]
+    # and the step's worst speed error as without a twin (achieved 0.03 mm/s; margin 10)
+    assert v.worst == pytest.approx(w.worst, abs=3e-4)          # [m/s]

@@ -488,9 +488,11 @@ def test_drives_an_unbalanced_sim_process_on_the_tracked_pose(vibro_sim_process,
     with controller_process(sim, ros_env, "-p", f"scenario:={UNBALANCED}",
                             "-p", "position_source:=tracked_pose") as run:
         teleop = run.teleop
-        # (sim_ready: here the sim's subscription to commands is matched)
-        sim.advance(1.0)
-        assert teleop.feet_stuck(window=0.8), "held at rest before any cmd_vel"
+        # (sim_ready: here the sim's subscription to commands is matched; the sim's own
+        # start command walks the robot until the controller's first 0 arrives, which on a
+        # loaded machine may take a few tenths of a second of this sim's time)
+        assert sim.run_until(lambda: teleop.feet_stuck(window=0.8), timeout_sim=3.0), \
+            "held at rest before any cmd_vel"
         teleop.speed = ROTOR_TARGET
         sim.advance(ROTOR_SETTLE + 3.0)
         assert abs(sim.mean_speed(window=3.0) - ROTOR_TARGET) <= TOLERANCE * ROTOR_TARGET

@@ -200,9 +200,15 @@ class SpeedLoop:
             self._replan_rotors(self._state.measured)
             return
         self._twin_force = Gait.of_rotors(self.planner.rotors, omega).force
-        if not self._braking:
+        measured = self._state.measured
+        if measured is not None and abs(measured) > BRAKE_UNTIL * abs(target):
+            # still too fast: brake below the twin's rotor speed for up to BRAKE_MAX from now
+            # (a late answer finds the brake on the carried estimate run out, or nearly)
+            self._braking = True
+            self._brake_start = self.estimator.last_time
+        elif not self._braking:
             self._hold(self.estimator.last_time)
-        self._replan_rotors(self._state.measured)
+        self._replan_rotors(measured)
 
     def _start_step(self, t: float, old: float, target: float) -> None:
         """A target change: a step down with the twin starts braking and asks the twin."""

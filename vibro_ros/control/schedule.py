@@ -55,8 +55,9 @@ class ScheduleRun:
     run;  failure : the model's failure message, "" if none;  rotor_speed : (m,) [rad/s] the
     rotor speed command (the unbalanced exciter; NaN for the ideal generator);
     rotor_actual : (m,) [rad/s] the first rotor's speed (the motor's lag; NaN likewise);
-    twin : per question of a loop with a twin, (time [s], target [m/s], the twin's rotor
-    speed [rad/s] or None, :class:`~vibro_ros.control.twin.TwinFit`), answered at once."""
+    twin : per question of a loop with a twin, (time [s], the
+    :class:`~vibro_ros.control.twin.TwinRequest` (its target [m/s], the history), the twin's
+    rotor speed [rad/s] or None, :class:`~vibro_ros.control.twin.TwinFit`), answered at once."""
 
     t: np.ndarray
     target: np.ndarray
@@ -76,7 +77,7 @@ class ScheduleRun:
 
 def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, float]],
                  duration: float, *, sample_rate: float = SAMPLE_RATE, period: float = 1e-3,
-                 position: str = "feet_x") -> ScheduleRun:
+                 position: str = "feet_x", twin_delay: float = 0.0) -> ScheduleRun:
     """Run ``steps`` (see :func:`program`) for ``duration`` [s] on a Stepper of ``params``
     (the "real" robot: its friction may differ from the map's), closing ``loop`` on
     ``position`` ("feet_x": the feet, as the map's mean_speed and the sim's friction_state;
@@ -84,8 +85,9 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
     takes effect at the next physics period, as a parameter change does in the sim. With a
     rotor map the robot's exciter is ``params``' unbalanced one (its device may differ from
     the map's), its rotors at rest and commanded 0 at the start, then the loop's rotor speed
-    commands (the motor's lag is the model's). A loop's question to its twin is answered at
-    once (its fit and bisection take no sim time here; over ROS they take ~2 s)."""
+    commands (the motor's lag is the model's). A loop's question to its twin is answered
+    ``twin_delay`` [s] of sim time later (the fit and bisection take no sim time here; over
+    ROS, in the node's worker thread, 1 .. 3 s)."""
     if position not in ("feet_x", "x"):
         raise ValueError(f"position must be 'feet_x' or 'x', got {position!r}")
     per_sample = int(round(1.0 / (sample_rate * period)))
@@ -108,6 +110,7 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
     sat = np.zeros(n, bool)
     lifts, failure, was_flying = 0, "", False
     twin: list = []
+    pending: list = []          # (when [s], target, rotor speed) answers not yet delivered
     for i in range(n):
         chunk = st.advance(per_sample)
         if chunk.outcome.kind != "ok":
@@ -123,8 +126,10 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
         request = loop.take_twin_request()
         if request is not None:
             omega, fit = answer(loop.twin, request)
-            loop.answer_twin(request.target, omega)
-            twin.append((t, request.target, omega, fit))
+            twin.append((t, request, omega, fit))
+            pending.append((t + twin_delay, request.target, omega))
+        while pending and pending[0][0] <= t + 1e-9:
+            loop.answer_twin(*pending.pop(0)[1:])
         if plan.gait != gait:
             gait = plan.gait
             if gait.rotors is not None:

@@ -10,41 +10,40 @@ speeds). A fit of the run so far gives it: the start from rest and each step's t
 depend on the friction and the incline, and the twin then predicts the slow step's rotor
 speed.
 
-- :class:`History`: the positions since the robot was last at rest, and the rotor commands.
+- :class:`Recorder`: the :class:`~vibro_ros.control.twin_fit.History` since the robot was
+  last at rest (the positions and the rotor commands).
 - :func:`fit_twin`: friction scale k (mu_s and mu_k times k) and incline [rad], by least
   squares on the travel, the twin replayed from rest under the commands (vibro_ros.fit's
-  replay, one kernel call per command change).
+  replay, one kernel call per command change); where uniform ground does not explain the run,
+  one friction zone crossed in it as well (:mod:`vibro_ros.control.twin_fit`).
 - :func:`rotor_speeds_for`: the rotor speeds whose steady speeds are given targets (bisection
   on the rotor map's lanes: from rest at a fixed command, the mean over whole periods).
 
-Pure, deterministic, no ROS; a fit of a 24 s history takes about a second of one core.
+Pure, deterministic, no ROS; a fit of a 24 s history takes about a second of one core, one
+with a zone two or three.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
-from vibro_ros.fit.log import Commands, MotionLog, Series
-from vibro_ros.fit.objective import simulate
-from vibro_ros.model.ground import Ground
+from vibro_ros.control.twin_fit import (PREFIX_RESOLUTION, History, Patch, find_patch,
+                                        patch_of, profile, solve, twin_of)
 from vibro_ros.model.params import Params
 
-PERIOD = 1e-3            # [s] physics period of the replay and of the lanes
-SIGMA = 5e-4             # [m] the travel's residual scale (the tracked pose's noise)
-MAX_EVALUATIONS = 30     # replays per fit (2 parameters: ~15 Gauss-Newton steps)
-DIFF_STEP = 1e-3         # relative finite-difference step of the Jacobian
+PERIOD = 1e-3            # [s] physics period of the lanes (the rotor speed's bisection)
+MAX_EVALUATIONS = 30     # Gauss-Newton steps of the uniform fit
+JOBS = 2                 # threads replaying a fit's candidates (this project's 2 cores)
 # The steady speed at a fixed rotor speed: from rest, the mean over whole periods of the last
 # STEADY s of SETTLE_IN + STEADY (near the knee the speed builds up over seconds)
 SETTLE_IN = 12.0
 STEADY = 12.0
 BISECTIONS = 14          # the rotor speed to ~1e-4 of its bracket
-INCLINE_BOUND = math.radians(30.0)   # [rad] the fit's incline range (either sign)
-SCALE_BOUNDS = (0.2, 5.0)            # the fit's friction scale range
 # [s] rotor commands of 0 this long and the robot is at rest again (the motor's time constant
 # is 0.15 s in config/unbalanced.yaml; the feet stick as soon as the force is below stiction):
 # a history starts there
@@ -52,38 +51,10 @@ REST = 2.0
 # [m] a fit whose travel residual RMS is larger does not explain the run: its rotor speed
 # is not used. In the bench (docs/speed_control.md) uniform ground fits to 0.00 mm on odom
 # and to ~1 mm on the tracked pose (0.5 mm noise); a +20 % friction zone crossed in the run
-# leaves 8-12 mm
+# leaves 8-12 mm to the uniform twin, the noise to the twin with the zone
 RMS_TRUST = 3e-3
 # [s] a longer history is not fitted (a fit replays the whole of it: ~1 s of CPU per 24 s)
 MAX_HISTORY = 60.0
-
-
-@dataclass(frozen=True)
-class History:
-    """What the loop saw since the robot was last at rest: ``t`` (n,) [s] since then, ``x``
-    (n,) [m] travel since then, and the rotor speed commands [rad/s] ``speeds`` in force from
-    each of ``since`` (m,) [s] on (0 before the first)."""
-
-    t: np.ndarray
-    x: np.ndarray
-    since: np.ndarray
-    speeds: np.ndarray
-
-    @property
-    def duration(self) -> float:
-        return float(self.t[-1]) if len(self.t) else 0.0
-
-    def log(self) -> MotionLog:
-        """The history as a fit's log: the travel as a tracked pose's x, the rotor commands
-        held until the next (no watchdog in between), 0 from the rest at t = 0 on (so the
-        replay does not run the scenario's own start command first)."""
-        empty = np.zeros(0)
-        commands = Commands(rotor_t=np.concatenate(([0.0], np.asarray(self.since, float))),
-                            rotor_speeds=((0.0,), *((float(w),) for w in self.speeds)),
-                            timeout=self.duration + 1.0)
-        return MotionLog(empty, empty, empty, empty, empty, commands, "the speed loop",
-                         extra={"pose_x": Series(np.asarray(self.t, float),
-                                                 np.asarray(self.x, float))})
 
 
 class Recorder:
@@ -135,9 +106,11 @@ class Recorder:
 
 @dataclass(frozen=True)
 class TwinFit:
-    """A fitted twin: ``params`` (the base with mu_s, mu_k times ``friction_scale`` and the
-    ground's incline ``incline`` [rad]); ``rms`` [m] the travel's residual; ``evaluations``
-    replays; ``seconds`` of wall time; ``ok`` the solver converged."""
+    """A fitted twin: ``params`` (the base with mu_s, mu_k times ``friction_scale``, the
+    ground's incline ``incline`` [rad] and the ``patch``, if one was found, as its friction
+    zone); ``rms`` [m] the travel's residual; ``evaluations`` replays; ``seconds`` of wall
+    time; ``ok`` the solver converged; ``ahead`` the twin on uniform ground with the friction
+    under the robot at the run's end (what the rotor speed of the next step is found on)."""
 
     params: Params
     friction_scale: float
@@ -146,6 +119,8 @@ class TwinFit:
     evaluations: int
     seconds: float
     ok: bool
+    patch: Patch | None = None
+    ahead: Params | None = None
 
     @property
     def explains(self) -> bool:
@@ -154,38 +129,27 @@ class TwinFit:
         return self.rms <= RMS_TRUST
 
 
-def twin_of(base: Params, friction_scale: float, incline: float) -> Params:
-    """``base`` with mu_s, mu_k times ``friction_scale`` on uniform ground inclined by
-    ``incline`` [rad] (the fit's model: no friction zones)."""
-    return base.replace(mu_s=base.mu_s * friction_scale, mu_k=base.mu_k * friction_scale,
-                        ground=Ground(float(incline)))
-
-
 def fit_twin(base: Params, history: History) -> TwinFit:
     """Friction scale and incline of ``base``'s robot that replay ``history`` best (least
-    squares on the travel, from k = 1 on level ground)."""
+    squares on the travel, from the best of a profile over the incline,
+    :func:`~vibro_ros.control.twin_fit.profile`); if uniform ground does not explain
+    the run, a friction zone crossed in it as well (:func:`~vibro_ros.control.twin_fit.
+    find_patch`), kept if it explains the run better."""
     t0 = time.perf_counter()
-    log = history.log()
-    measured = np.asarray(history.x, float)
-
-    def residual(theta: np.ndarray) -> np.ndarray:
-        try:
-            params = twin_of(base, math.exp(theta[0]), theta[1])
-        except ValueError:
-            return np.full(len(measured), 1e3)
-        model = simulate(params, log, PERIOD).values["pose_x"]
-        if not np.all(np.isfinite(model)):
-            return np.full(len(measured), 1e3)
-        return (model - measured) / SIGMA
-
-    sol = least_squares(residual, np.array([0.0, 0.0]), diff_step=DIFF_STEP,
-                        x_scale=np.array([0.05, 0.02]), max_nfev=MAX_EVALUATIONS,
-                        bounds=([math.log(SCALE_BOUNDS[0]), -INCLINE_BOUND],
-                                [math.log(SCALE_BOUNDS[1]), INCLINE_BOUND]))
-    k, a = math.exp(float(sol.x[0])), float(sol.x[1])
-    rms = SIGMA * float(np.sqrt(np.mean(sol.fun ** 2))) if len(sol.fun) else math.nan
-    return TwinFit(twin_of(base, k, a), k, a, rms, int(sol.nfev),
-                   time.perf_counter() - t0, bool(sol.success))
+    with ThreadPoolExecutor(JOBS) as pool:
+        start, runs = profile(base, history, pool)
+        sol, rms, k = solve(base, history, start, MAX_EVALUATIONS, pool)
+        runs += k
+        theta, ok = sol.x, bool(sol.success)
+        if rms > RMS_TRUST and len(history.t) > 4 * PREFIX_RESOLUTION:
+            found, zone_rms, k = find_patch(base, history, pool)
+            runs += k
+            if found is not None and zone_rms < rms:
+                theta, rms, ok = found, zone_rms, True
+    k, a, patch = math.exp(float(theta[0])), float(theta[1]), patch_of(theta)
+    inside = patch is not None and patch.x_min <= float(history.x[-1]) < patch.x_max
+    return TwinFit(twin_of(base, k, a, patch), k, a, rms, runs, time.perf_counter() - t0, ok,
+                   patch, twin_of(base, k * (patch.factor if inside else 1.0), a))
 
 
 @dataclass(frozen=True)
@@ -201,14 +165,14 @@ class TwinRequest:
 def answer(base: Params, request: TwinRequest) -> tuple[float | None, TwinFit]:
     """The rotor speed [rad/s] for the request's target on the twin fitted to its history,
     and the fit. None if the twin does not explain the run (travel residual above
-    RMS_TRUST: a ground it does not model, a friction zone) or the bracket 0.9 .. 1.15 x the
+    RMS_TRUST: a ground it does not model, more than one friction zone) or the bracket 0.9 .. 1.15 x the
     guess does not hold the target."""
     fit = fit_twin(base, request.history)
     if not fit.explains:
         return None, fit
     g, top = abs(request.guess), base.excitation.unbalanced.max_speed
     try:
-        omega = float(rotor_speeds_for(fit.params, [abs(request.target)], [0.9 * g],
+        omega = float(rotor_speeds_for(fit.ahead, [abs(request.target)], [0.9 * g],
                                        [min(1.15 * g, top)])[0])
     except ValueError:
         omega = None
@@ -250,5 +214,6 @@ def rotor_speeds_for(params: Params, speeds, lo, hi) -> np.ndarray:
     return 0.5 * (lo + hi)
 
 
-__all__ = ["History", "Recorder", "TwinRequest", "answer", "TwinFit", "twin_of", "fit_twin", "steady_speeds", "rotor_speeds_for",
-           "RMS_TRUST", "PERIOD", "SETTLE_IN", "STEADY", "BISECTIONS"]
+__all__ = ["History", "Recorder", "TwinRequest", "answer", "Patch", "TwinFit", "twin_of",
+           "fit_twin", "steady_speeds", "rotor_speeds_for", "RMS_TRUST", "PERIOD", "SETTLE_IN",
+           "STEADY", "BISECTIONS"]

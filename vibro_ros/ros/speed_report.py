@@ -60,10 +60,15 @@ class Snapshot:
     twin: dict = field(default_factory=dict)   # the rotor loop's twin (twin_values)
 
 
+def zone_text(patch) -> str:
+    """A twin's friction zone as ``x_min..x_max xfactor`` [m, travel since rest]; "" for none."""
+    return "" if patch is None else f"{patch.x_min:.4f}..{patch.x_max:.4f} x{patch.factor:.4f}"
+
+
 def twin_values(worker, loop) -> dict[str, str]:
     """Diagnostics of the rotor loop's twin (``worker`` a TwinWorker or None): questions asked,
-    the last answer (target, rotor speed, fitted friction scale and incline, the travel's
-    residual, seconds), whether a step's brake is on."""
+    the last answer (target, rotor speed, fitted friction scale, incline and friction zone,
+    the travel's residual, seconds), whether a step's brake is on."""
     if worker is None:
         return {}
     out = {"twin_questions": str(worker.asked), "twin_busy": str(worker.busy),
@@ -75,7 +80,8 @@ def twin_values(worker, loop) -> dict[str, str]:
         if a.fit is not None:
             out.update({"twin_friction_scale": f"{a.fit.friction_scale:.6f}",
                         "twin_incline": f"{a.fit.incline:.6f}",
-                        "twin_rms": f"{a.fit.rms:.6g}"})
+                        "twin_rms": f"{a.fit.rms:.6g}",
+                        "twin_zone": zone_text(a.fit.patch)})
     return out
 
 

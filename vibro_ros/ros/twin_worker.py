@@ -56,8 +56,8 @@ class TwinWorker:
             omega, fit = future.result()
             error = ("" if omega is not None else
                      f"the twin does not explain the run (travel residual {1000 * fit.rms:.2f} "
-                     f"mm above {1000 * RMS_TRUST:g} mm: ground it does not model, a friction "
-                     f"zone?)" if not fit.explains else
+                     f"mm above {1000 * RMS_TRUST:g} mm: ground it does not model, more "
+                     f"than one friction zone?)" if not fit.explains else
                      "no rotor speed of the twin's bracket walks at the target")
         except Exception as exc:     # a failed fit: the loop holds its own correction
             omega, fit, error = None, None, f"{type(exc).__name__}: {exc}"
