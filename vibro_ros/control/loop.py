@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from vibro_ros.control.estimator import JUMP_SPEED, SpeedEstimator, whole_periods
 from vibro_ros.control.gait import Gait, wrap_angle as _wrap
 from vibro_ros.control.planner import STALL, Plan, Planner
-from vibro_ros.control.twin import Recorder, TwinRequest
+from vibro_ros.control.step_down import BRAKE, BRAKE_MAX, BRAKE_UNTIL, StepDown
+from vibro_ros.control.twin import TwinRequest
 from vibro_ros.model.params import Params
 
 KI = 0.6            # integral gain [1/s]: request correction per second per m/s of error
@@ -40,15 +41,6 @@ ROTOR_KP = 0.3
 ROTOR_KI = 0.7
 # [s] a rotor loop's wait after a target change before it integrates (settle None).
 ROTOR_SETTLE = 1.0
-# A rotor loop's step down with a twin: brake with BRAKE less force than the twin's rotor
-# speed needs until the measured speed is within BRAKE_UNTIL times the target (at most
-# BRAKE_MAX s), then hold the twin's. Near stiction the robot's own settling at its final
-# rotor speed is slow; braking first is faster (docs/speed_control.md, the fold section's
-# two columns). Chosen on the Stepper (brake 0.1 .. 0.2 rad/s below at 24.5 rad/s, until
-# 1.1 .. 1.3 x the target).
-BRAKE = 0.012
-BRAKE_UNTIL = 1.2
-BRAKE_MAX = 3.0
 
 
 @dataclass(frozen=True)
@@ -112,7 +104,8 @@ class SpeedLoop:
         to a slower target of the same sign the loop asks for the twin's rotor speed
         (:meth:`take_twin_request`; the driver answers with :meth:`answer_twin`), brakes
         (BRAKE) until the speed nears the target, then holds the twin's rotor speed as its
-        correction. None: no twin, the correction carried as above.
+        correction (:class:`~vibro_ros.control.step_down.StepDown`). None: no twin, the
+        correction carried as above.
     """
 
     def __init__(self, planner: Planner, *, kp: float | None = None, ki: float | None = None,
@@ -145,7 +138,7 @@ class SpeedLoop:
         self.settle = float(settle)
         self.shaper_delay = slow if math.isfinite(slow) else 0.0
         self.twin = twin if planner.rotors is not None else None
-        self.recorder = Recorder()
+        self.step = StepDown()
         self.reset()
 
     def reset(self) -> None:
@@ -164,15 +157,8 @@ class SpeedLoop:
         self._applied = self._plan
         self._applied_at = -math.inf
         self._state = LoopState(0.0, None, 0.0, 0.0, self._plan)
-        self.recorder.clear()
-        self._end_step()
-
-    def _end_step(self) -> None:
-        self._step_target: float | None = None    # a step down with the twin is on
-        self._braking = False
-        self._brake_start = -math.inf
-        self._twin_force: float | None = None     # [N] the twin's answer as a force
-        self._twin_request: TwinRequest | None = None
+        self.step.recorder.clear()
+        self.step.end()
 
     @property
     def state(self) -> LoopState:
@@ -181,58 +167,46 @@ class SpeedLoop:
     @property
     def braking(self) -> bool:
         """A step down's brake is on (see ``twin``)."""
-        return self._braking
+        return self.step.braking
 
     def take_twin_request(self) -> TwinRequest | None:
         """The pending question for the twin (once; None if there is none)."""
-        request, self._twin_request = self._twin_request, None
-        return request
+        return self.step.take_request()
 
     def answer_twin(self, target: float, omega: float | None) -> None:
         """The twin's rotor speed [rad/s] for ``target`` [m/s]; ignored unless the loop is
         still on that target's step. None (the twin has none): the step goes on as without
         a twin (no brake, the carried correction, the integral from now)."""
-        if self._step_target is None or target != self._step_target:
+        if self.step.target is None or target != self.step.target:
             return
+        now, measured = self.estimator.last_time, self._state.measured
         if omega is None:
-            self._end_step()
-            self._changed = self.estimator.last_time
-            self._replan_rotors(self._state.measured)
-            return
-        self._twin_force = Gait.of_rotors(self.planner.rotors, omega).force
-        measured = self._state.measured
-        if measured is not None and abs(measured) > BRAKE_UNTIL * abs(target):
-            # still too fast: brake below the twin's rotor speed for up to BRAKE_MAX from now
-            # (a late answer finds the brake on the carried estimate run out, or nearly)
-            self._braking = True
-            self._brake_start = self.estimator.last_time
-        elif not self._braking:
-            self._hold(self.estimator.last_time)
+            self.step.end()
+            self._changed = now
+        else:
+            self.step.answer(now, Gait.of_rotors(self.planner.rotors, omega).force, measured)
+            if not self.step.braking:
+                self._hold(now)
         self._replan_rotors(measured)
 
     def _start_step(self, t: float, old: float, target: float) -> None:
         """A target change: a step down with the twin starts braking and asks the twin."""
-        self._end_step()
+        self.step.end()
         if self.twin is None or not (old * target > 0.0 and abs(target) < abs(old)):
             return
         lo, hi = self.planner.reachable
         fam = self.planner.family(target)
-        history = self.recorder.history()
-        if history is None or fam is None or not lo <= target <= hi:
-            return
-        self._step_target = target
-        self._braking = True
-        self._brake_start = t
-        guess = fam.unit.scaled(fam.force_for(target) * (1.0 + self._correction)).omega
-        self._twin_request = TwinRequest(target, history, guess)
+        if fam is not None and lo <= target <= hi:
+            guess = fam.unit.scaled(fam.force_for(target) * (1.0 + self._correction)).omega
+            self.step.start(t, target, guess)
 
     def _hold(self, t: float) -> None:
         """The brake is over: the twin's rotor speed (if in) becomes the correction; the
         integral waits ``settle`` from here."""
-        self._braking = False
-        if self._twin_force is not None:
+        self.step.braking = False
+        if self.step.force is not None:
             fam = self.planner.family(self._target)
-            self._correction = self._twin_force / fam.force_for(self._target) - 1.0
+            self._correction = self.step.force / fam.force_for(self._target) - 1.0
         self._changed = t
 
     def update(self, t: float, x: float, target: float, now: float | None = None) -> Plan:
@@ -263,10 +237,9 @@ class SpeedLoop:
             dt = min(t - self._last_update, 2.0 * self.period)
             self._last_update = t
             error = 0.0
-            if self._braking and (t - self._brake_start >= BRAKE_MAX or (
-                    measured is not None and abs(measured) <= BRAKE_UNTIL * abs(target))):
+            if self.step.brake_over(t, measured):
                 self._hold(t)
-            if target != 0.0 and measured is not None and not self._braking:
+            if target != 0.0 and measured is not None and not self.step.braking:
                 error = target - measured
                 if t - self.window >= self._changed + self.settle:
                     push = error * (1.0 if target > 0 else -1.0)
@@ -282,7 +255,7 @@ class SpeedLoop:
         applied = self._shaped(t)
         self._state = dataclasses.replace(self._state, plan=applied)
         if self.twin is not None:
-            self.recorder.add(t, x, applied.gait.omega, t if now is None else max(now, t))
+            self.step.recorder.add(t, x, applied.gait.omega, t if now is None else max(now, t))
         return applied
 
     def _window_of(self, gait: Gait) -> float:
@@ -313,7 +286,7 @@ class SpeedLoop:
         # a step down with the twin ramps into its brake but holds at once: the hold starts
         # when the speed nears the target (on the Stepper a ramped hold overshoots the band)
         if (raw.gait.is_stop or len(self._history) == 1 or not same or self.shaper_delay <= 0.0
-                or (self._step_target is not None and not self._braking)):
+                or (self.step.target is not None and not self.step.braking)):
             applied = raw
         else:
             # the history's first entry is the plan in force at the window's start
@@ -367,9 +340,8 @@ class SpeedLoop:
         self._correction = min(max(held, 0.0), top) / base - 1.0 if base > 0.0 else 0.0
         p = self.kp * self._force_error(target, measured) if measured is not None else 0.0
         wanted = base * (1.0 + self._correction + p)
-        if self._braking:
-            hold = self._twin_force if self._twin_force is not None else held
-            wanted = hold * (1.0 - BRAKE)
+        if self.step.braking:
+            wanted = self.step.brake_force(held)
         force = min(max(wanted, 0.0), top)
         speed = fam.speed_at(force)
         reason = ""
