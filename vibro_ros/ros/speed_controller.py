@@ -35,11 +35,8 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
 from nav_msgs.msg import Odometry
-from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import NameValidationException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from vibro_ros.cli import ToolParser, program_name
@@ -49,6 +46,7 @@ from vibro_ros.control.speed_map import scenario_map as compute_speed_map  # tes
 from vibro_ros.exceptions import ConfigError
 from vibro_ros.process import log_summary, parse_arguments, run_process
 from vibro_ros.ros.parameters import default_scenario_path
+from vibro_ros.ros.parameter_output import ParameterOutput
 from vibro_ros.ros.rotor_output import RotorOutput
 from vibro_ros.ros.twin_worker import TwinWorker
 from vibro_ros.ros.speed_parameters import (GAINS, LEASE_SETTING, ROTOR_GAINS,
@@ -65,7 +63,6 @@ LATENCY_LIMIT = 0.5                  # [s] the most a position message may lag t
 # [m] |position.x| beyond this is no travel but a broken odometry: ignored (1e308 would
 # overflow the loop's speed estimate)
 ODOM_LIMIT = 1e9
-CALL_TIMEOUT = 5.0                   # [s] wall: a parameter call unanswered this long is dropped
 # What the loop may measure the position with (the topic and its type): the sim's ground
 # truth, or the lab's tracked pose (its header stamp is the sampling time, before latency).
 POSITION_SOURCES = {"odom": Odometry, "tracked_pose": PoseWithCovarianceStamped}
@@ -86,22 +83,14 @@ class SpeedController(Node):
     def __init__(self, *, speed_map: SpeedMap | None = None, **node_kwargs) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
         declare_parameters(self)
-        sim = self.get_parameter("sim").value
-        try:   # before the map: a bad name fails at once
-            self._client = self.create_client(SetParametersAtomically,
-                                              f"{sim}/set_parameters_atomically")
-        except NameValidationException as exc:
-            reason = str(exc).splitlines()[0].rstrip(":")
-            raise ConfigError(f"parameter sim: {sim!r} is no valid node name ({reason})") from None
-        self.sim_service = self._client.srv_name
         self.counters = Counters()
+        # before the map: a bad sim name fails at once
+        self.parameter_output = ParameterOutput(self, self.get_parameter("sim").value,
+                                                self.counters,
+                                                self.get_parameter(LEASE_SETTING).value)
+        self.sim_service = self.parameter_output.service
         self.target = 0.0
         self._last_command_ns: int | None = None
-        self._applied = None                   # what the sim accepted last
-        self._refused = None                   # a gait the sim refused (not sent again)
-        self._in_flight: tuple[object, object, float] | None = None   # (gait, future, wall)
-        self._lease = self.get_parameter(LEASE_SETTING).value   # [s] 0: none held
-        self._lease_sent_ns = -(1 << 62)      # node clock of the last set sent with the lease
         self.speed_map: SpeedMap | None = None
         self.planner: Planner | None = None
         self.loop: SpeedLoop | None = None
@@ -292,63 +281,13 @@ class SpeedController(Node):
         self._send()
 
     def _send(self) -> None:
-        """Ask the sim for the wanted gait: one call at a time, never one it refused (rotors:
-        the wanted speed on ``commands`` now, and re-sent at the steady rate)."""
+        """Ask the sim for the wanted gait (vibro_ros.ros.parameter_output; rotors: the wanted
+        speed on ``commands`` now, and re-sent at the steady rate)."""
         if self.rotor_output is not None:
             if self.rotor_output.wanted != self._wanted:
                 self.rotor_output.send(self._wanted)
             return
-        if self._in_flight is not None:
-            gait, future, sent = self._in_flight
-            if future.done() or time.monotonic() - sent < CALL_TIMEOUT:
-                return
-            future.cancel()   # the sim went away: try again
-            self._in_flight = None
-        if not self._client.service_is_ready():
-            # a sim that comes (back) gets the gait anew: a restarted one runs its defaults
-            self._applied = self._refused = None
-            self.get_logger().warning(f"waiting for {self.sim_service}",
-                                      throttle_duration_sec=LOG_THROTTLE)
-            return
-        now = self.get_clock().now().nanoseconds
-        # the lease (ros/lease.py): the applied gait again, with the lease, every quarter of it
-        renew = (self._lease > 0.0 and self._wanted == self._applied
-                 and now - self._lease_sent_ns >= self._lease / 4.0 * 1e9)
-        if self._wanted in (self._applied, self._refused) and not renew:
-            return
-        values = self._wanted.parameters()
-        if self._lease > 0.0:
-            values[LEASE_SETTING] = self._lease
-        request = SetParametersAtomically.Request(
-            parameters=[Parameter(name, value=float(v)).to_parameter_msg()
-                        for name, v in values.items()])
-        future = self._client.call_async(request)
-        gait = self._wanted
-        self._in_flight = (gait, future, time.monotonic())
-        self._lease_sent_ns = now
-        future.add_done_callback(lambda done: self._answered(gait, done))
-        if renew:
-            self.counters.lease_renewals += 1
-        else:
-            self.counters.parameter_sets += 1
-
-    def _answered(self, gait, future) -> None:
-        if future.cancelled():      # dropped by _send; another call may be in flight
-            return
-        self._in_flight = None
-        result = future.result().result
-        if result.successful:
-            self._applied = gait
-        elif LEASE_SETTING in result.reason and self._lease > 0.0:
-            self._lease = 0.0      # a sim without the lease: drive it without one
-            self.get_logger().warning(f"{self.sim_service} holds no {LEASE_SETTING} "
-                                      f"({result.reason}): driving it without a lease")
-        else:
-            self._refused = gait
-            self.counters.parameter_sets_refused += 1
-            self.get_logger().warning(f"{self.sim_service} refused the excitation: "
-                                      f"{result.reason}", throttle_duration_sec=LOG_THROTTLE)
-        self._send()
+        self.parameter_output.send(self._wanted)
 
     def diagnostics_callback(self) -> None:
         """/diagnostics (wall time): target, measured speed, gait, saturation, range."""
@@ -374,7 +313,7 @@ class SpeedController(Node):
         gait = ({"rotor_speed_command": 0.0 if self.plan.gait.is_stop else self.plan.gait.omega}
                 if out is not None else self.plan.gait.parameters())
         applied = (out.wanted == self.plan.gait and out.matched if out is not None
-                   else self._applied == self.plan.gait)
+                   else self.parameter_output.applied == self.plan.gait)
         return Snapshot(
             target=self.target, request=request, measured=measured,
             gait=gait, applied=applied,
@@ -382,7 +321,7 @@ class SpeedController(Node):
             reachable=reachable, map_source=source, map_gaits=gaits, map_seconds=seconds,
             ready=self.ready, failure=self.failure or "", rotors=out is not None,
             command_active=self._last_command_ns is not None,
-            sim_ready=out.matched if out is not None else self._client.service_is_ready(),
+            sim_ready=out.matched if out is not None else self.parameter_output.ready,
             counters=replace(self.counters, rotor_commands=out.sent if out is not None else 0),
             twin=twin_values(self.twin, self.loop))
 
