@@ -58,7 +58,7 @@ def test_a_rotor_map_survives_its_csv(rotor_map, rotor_params, tmp_path):
 # KNEE_LIMIT: just above stiction a small change of the trajectory moves the settling
 # (docs/speed_control.md, "the device's fold"). The step down to 0.05 m/s, deeper in the
 # fold, brakes and holds the twin's rotor speed (vibro_ros.control.twin, a zone crossed in
-# the run part of the twin): in the band within 2.3 .. 2.9 s here, so 5 s.
+# the run part of the twin): in the band within 2.6 .. 2.8 s here, so 5 s.
 KNEE_LIMIT = 7.0
 
 

@@ -54,10 +54,11 @@ def test_the_twin_recovers_friction_and_incline_from_the_loops_run(rotor_runs, n
     assert t == pytest.approx(3 * ROTOR_HOLD, abs=0.02) and request.target == LOW
     assert fit.patch is None                         # uniform ground explains the run
     k, incline = TRUTH[name]
-    # noise-free travel of the model itself: the fit lands on the truth (achieved: < 1e-4
-    # and < 0.01 deg); tolerances with a margin of 10
-    assert fit.ok and fit.friction_scale == pytest.approx(k, abs=1e-3)
-    assert math.degrees(fit.incline - incline) == pytest.approx(0.0, abs=0.1)
+    # noise-free travel of the model itself, replayed at the fit's 5 ms period (the plant
+    # runs at 1 ms): the fit lands within 2.4e-3 of the friction scale and 0.03 deg of the
+    # incline (achieved); tolerances with a margin of 2.5
+    assert fit.ok and fit.friction_scale == pytest.approx(k, abs=6e-3)
+    assert math.degrees(fit.incline - incline) == pytest.approx(0.0, abs=0.08)
     assert fit.rms < 1e-4                            # [m]
 
 

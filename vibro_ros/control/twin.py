@@ -38,10 +38,10 @@ from vibro_ros.model.params import Params
 
 PERIOD = 1e-3            # [s] physics period of the lanes (the rotor speed's bisection)
 MAX_EVALUATIONS = 30     # Gauss-Newton steps of the uniform fit
-# ... of which the first FIRST_EVALUATIONS; if the residual RMS is still above FAR_OFF [m]
-# then, uniform ground will not explain the run (the zone search follows; on the bench's
-# zones the uniform fit ends at 8-12 mm, the explained runs are below 0.1 mm by then)
-FIRST_EVALUATIONS = 10
+# [m] the profile's best residual RMS beyond which uniform ground will not explain the run
+# (no uniform fit then: the zone search follows). The profile's inclines are 1 deg apart:
+# 0.5 deg off the true incline along the valley leaves ~2.5 mm on the +5 deg incline; on the
+# bench's zones the uniform fit ends at 8-12 mm
 FAR_OFF = 6e-3
 JOBS = 2                 # threads replaying a fit's candidates (this project's 2 cores)
 # The steady speed at a fixed rotor speed: from rest, the mean over whole periods of the last
@@ -142,16 +142,14 @@ def fit_twin(base: Params, history: History) -> TwinFit:
     find_patch`), kept if it explains the run better."""
     t0 = time.perf_counter()
     with ThreadPoolExecutor(JOBS) as pool:
-        start, runs = profile(base, history, pool)
-        sol, rms, k = solve(base, history, start, FIRST_EVALUATIONS, pool)
-        runs += k
-        if rms <= FAR_OFF and sol.status == 0:       # not converged yet, but close: go on
-            sol, rms, k = solve(base, history, sol.x, MAX_EVALUATIONS - FIRST_EVALUATIONS,
-                                pool)
-            runs += k
-        theta, ok = sol.x, bool(sol.success)
+        prof, runs = profile(base, history, pool)
+        theta, rms = prof.start()
+        ok = False
+        if rms <= FAR_OFF:          # farther off, uniform ground will not explain the run
+            sol, rms, k = solve(base, history, theta, MAX_EVALUATIONS, pool)
+            theta, ok, runs = sol.x, bool(sol.success), runs + k
         if rms > RMS_TRUST and len(history.t) > 4 * PREFIX_RESOLUTION:
-            found, zone_rms, k = find_patch(base, history, pool)
+            found, zone_rms, k = find_patch(base, history, prof, pool)
             runs += k
             if found is not None and zone_rms < rms:
                 theta, rms, ok = found, zone_rms, True

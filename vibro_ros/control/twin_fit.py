@@ -29,9 +29,9 @@ from vibro_ros.model.ground import FrictionZone, Ground
 from vibro_ros.model.params import Params
 
 # [s] physics period of the replays: over the bench's 16 s zone history the travel is within
-# 0.03 mm of the 1 ms replay's (15 times below the tracked pose's noise), in 60 % of its time
-# (the command times fall on the 10 ms sample grid either way)
-FIT_PERIOD = 2e-3
+# 0.06 mm of the 1 ms replay's (8 times below the tracked pose's noise), in 40 % of its time
+# (the kernel's sub-steps keep its step; the commands act on the 5 ms grid)
+FIT_PERIOD = 5e-3
 SIGMA = 5e-4             # [m] the travel's residual scale (the tracked pose's noise)
 DIFF_STEP = 1e-3         # relative finite-difference step of the Jacobian (scale, incline)
 # the same for a zone's edges (1 cm at 1 m): steps across the staircase's centimetre, not
@@ -190,9 +190,10 @@ def solve(base: Params, history: History, theta0, steps: int, pool=None):
     return sol, rms_of(sol.fun), replays.count
 
 
-def _chain(replays: "Replays", inclines) -> list[tuple[float, float, float]]:
+def _chain(replays: "Replays", inclines) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
     """Along ``inclines`` [rad], the friction scale by one Gauss-Newton step on log k from
-    the previous incline's: (sum of squares, log k, incline) per incline."""
+    the previous incline's: (log k, incline, residual there, its derivative in log k) per
+    incline."""
     out, k = [], 0.0
     for a in inclines:
         f0, f1 = replays.one((k, a)), replays.one((k + PROFILE_STEP, a))
@@ -200,18 +201,39 @@ def _chain(replays: "Replays", inclines) -> list[tuple[float, float, float]]:
         if g @ g > 0.0:
             k = min(max(k - float(g @ f0) / float(g @ g), math.log(SCALE_BOUNDS[0])),
                     math.log(SCALE_BOUNDS[1]))
-        f = replays.one((k, a))
-        out.append((float(f @ f), k, float(a)))
+        out.append((k, float(a), replays.one((k, a)), g))
     replays.count += 3 * len(out)
     return out
 
 
-def profile(base: Params, history: History, pool=None):
-    """The uniform twin's start: the friction scale at each incline of PROFILE (two chains
-    outward from level ground, side by side), the best of them: ((log k, incline), replays).
-    Friction and incline trade off along a valley with more than one minimum (on the +5 deg
-    incline: one at 2.7 deg and friction x1.16, 2.97 mm RMS, beside the true one); a fit
-    from level ground alone may end in the wrong one."""
+@dataclass(frozen=True)
+class Profile:
+    """The uniform twin over the inclines of PROFILE: per incline the friction scale (one
+    Gauss-Newton step from the neighbour's), the travel residual there and its derivative in
+    log k. A replay's first n samples are those of the history's first n (the model does not
+    look ahead), so the profile serves every prefix as well (:meth:`start`)."""
+
+    rows: tuple
+
+    def start(self, n: int | None = None) -> tuple[tuple[float, float], float]:
+        """The best row for the first ``n`` samples (all: None), its log k moved by one
+        linearized Gauss-Newton step on them: ((log k, incline), residual RMS [m])."""
+        best = (math.inf, (0.0, 0.0))
+        for k, a, f, g in self.rows:
+            f, g = f[:n], g[:n]
+            step = -float(g @ f) / float(g @ g) if g @ g > 0.0 else 0.0
+            rss = float(np.sum((f + step * g) ** 2))
+            if rss < best[0]:
+                best = (rss, (k + step, a))
+        size = len(self.rows[0][2][:n])
+        return best[1], SIGMA * math.sqrt(best[0] / size)
+
+
+def profile(base: Params, history: History, pool=None) -> tuple[Profile, int]:
+    """The uniform twin's :class:`Profile` (two chains outward from level ground, side by
+    side) and the replays it took. Friction and incline trade off along a valley with more
+    than one minimum (on the +5 deg incline: one at 2.7 deg and friction x1.16, 2.97 mm RMS,
+    beside the true one); a fit from level ground alone may end in the wrong one."""
     replays = Replays(base, history)
     up, down = PROFILE[PROFILE >= 0.0], PROFILE[PROFILE < 0.0][::-1]
     if pool is not None:
@@ -219,8 +241,7 @@ def profile(base: Params, history: History, pool=None):
         rows = [row for job in jobs for row in job.result()]
     else:
         rows = _chain(replays, up) + _chain(replays, down)
-    _, k, a = min(rows)
-    return (k, a), replays.count
+    return Profile(tuple(rows)), replays.count
 
 
 def departure(t: np.ndarray, r: np.ndarray) -> int:
@@ -237,9 +258,10 @@ def departure(t: np.ndarray, r: np.ndarray) -> int:
     return at
 
 
-def clean_prefix(base: Params, history: History, pool=None):
+def clean_prefix(base: Params, history: History, prof: Profile, pool=None):
     """The longest prefix the uniform twin explains (residual RMS within EXPLAINED, by
-    bisection to PREFIX_RESOLUTION samples), and the uniform fit of the longest one ending
+    bisection to PREFIX_RESOLUTION samples; each fit from the last explained one's, the first
+    from the history's :class:`Profile`), and the uniform fit of the longest one ending
     CLEAN_BACK before it: (samples explained, (log k, incline), replays)."""
     x = np.asarray(history.x, float)
     lo, hi, start, runs = 0, len(x), np.zeros(2), 0
@@ -248,8 +270,7 @@ def clean_prefix(base: Params, history: History, pool=None):
         mid = (lo + hi) // 2
         head = history.head(mid)
         if not explained:                 # no warm start yet
-            start, k = profile(base, head, pool)
-            runs += k
+            start, _ = prof.start(mid)
         sol, rms, k = solve(base, head, start, PREFIX_EVALUATIONS, pool)
         runs += k
         if rms <= EXPLAINED:
@@ -279,7 +300,7 @@ def _scan_entry(replays: Replays, k_a, x_in: float, log_factor: float, x_far: fl
     return cands[i], float(factors[i])
 
 
-def find_patch(base: Params, history: History, pool=None):
+def find_patch(base: Params, history: History, prof: Profile, pool=None):
     """One friction zone crossed in the run, if uniform ground does not explain it: the
     entry located where the residual of the clean prefix's twin departs and scanned, the
     exit (if the robot left the zone: the residual of the twin without one departs again)
@@ -287,7 +308,7 @@ def find_patch(base: Params, history: History, pool=None):
     replays)."""
     t, x = np.asarray(history.t, float), np.asarray(history.x, float)
     n = len(t)
-    lo, k_a, runs = clean_prefix(base, history, pool)
+    lo, k_a, runs = clean_prefix(base, history, prof, pool)
     if lo == 0 or n - lo < 2 * PREFIX_RESOLUTION:
         return None, math.nan, runs
     whole = Replays(base, history, pool)
@@ -311,6 +332,6 @@ def find_patch(base: Params, history: History, pool=None):
     return sol.x, rms, runs + whole.count + window.count + k
 
 
-__all__ = ["History", "Patch", "twin_of", "patch_of", "solve", "profile", "clean_prefix",
+__all__ = ["History", "Patch", "Profile", "twin_of", "patch_of", "solve", "profile", "clean_prefix",
            "find_patch",
            "departure", "FIT_PERIOD", "SIGMA", "EXPLAINED"]
