@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from vibro_ros.control import Planner, SpeedLoop, judge, program, run_schedule
+from vibro_ros.control import schedule
 from vibro_ros.control.loop import BRAKE, BRAKE_MAX
 from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF, TOLERANCE
 from vibro_ros.control.twin import (MAX_HISTORY, REST, RMS_TRUST, History, Recorder,
@@ -105,7 +106,39 @@ def test_a_late_answer_brakes_again_and_still_meets_the_limit(rotor_params, roto
     assert v.meets, v                 # achieved: in the band after 4.4 s and 4.0 s
 
 
-def test_without_a_rest_or_on_a_step_up_the_loop_asks_nothing(rotor_params, rotor_map):
+def test_other_target_changes_ask_for_a_fit_only_which_the_question_starts_from(
+        rotor_params, rotor_map, monkeypatch):
+    loop = SpeedLoop(Planner(rotor_map), twin=rotor_params)
+    robot = CASES["zone crossed"](rotor_params)
+    asked = []
+
+    def spy(base, request, prior=None):
+        asked.append((request.target, prior is not None))
+        return answer(base, request, prior)
+
+    monkeypatch.setattr(schedule, "answer", spy)
+    run = run_schedule(robot, loop, STEPS, END, position="x")
+    # 0.10 -> 0.15 m/s: a fit only; 0.15 -> 0.05: the question, from it; -> 0: a fit only
+    assert asked == [(None, False), (LOW, True), (None, True)]
+    (_, request, omega, fit), = run.twin
+    alone, fresh = answer(rotor_params, request)             # the same question, no prior
+    assert fresh.explains and fit.explains
+    # the prior spares the profile over the incline and the first half of the zone search
+    # (achieved: 152 replays against 234)
+    assert fit.evaluations < 0.8 * fresh.evaluations
+    assert omega == pytest.approx(alone, abs=0.005)         # the band is 0.03 rad/s wide
+
+
+def test_a_prior_of_another_run_is_not_used(rotor_runs, rotor_params):
+    (_, request, _, fit), = rotor_runs["friction -20 %"].twin
+    (_, other, _, _), = rotor_runs["incline +5 deg"].twin
+    assert fit.continued_by(request.history)
+    assert not fit.continued_by(other.history)               # another run since rest
+    head = request.history.head(400)
+    assert not fit.continued_by(head)                        # shorter than the fit's run
+
+
+def test_without_a_rest_the_loop_asks_nothing(rotor_params, rotor_map):
     loop = SpeedLoop(Planner(rotor_map), twin=rotor_params)
     # a step down whose history did not start at rest (the loop saw no REST s of stop)
     for k in range(1, 300):

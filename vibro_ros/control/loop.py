@@ -170,7 +170,8 @@ class SpeedLoop:
         return self.step.braking
 
     def take_twin_request(self) -> TwinRequest | None:
-        """The pending question for the twin (once; None if there is none)."""
+        """The pending question for the twin (once; None if there is none; target None: a
+        fit only, the prior of the next question, not to be answered)."""
         return self.step.take_request()
 
     def answer_twin(self, target: float, omega: float | None) -> None:
@@ -192,7 +193,10 @@ class SpeedLoop:
     def _start_step(self, t: float, old: float, target: float) -> None:
         """A target change: a step down with the twin starts braking and asks the twin."""
         self.step.end()
-        if self.twin is None or not (old * target > 0.0 and abs(target) < abs(old)):
+        if self.twin is None:
+            return
+        if not (old * target > 0.0 and abs(target) < abs(old)):
+            self.step.ask_prior()
             return
         lo, hi = self.planner.reachable
         fam = self.planner.family(target)

@@ -86,6 +86,7 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
     rotor map the robot's exciter is ``params``' unbalanced one (its device may differ from
     the map's), its rotors at rest and commanded 0 at the start, then the loop's rotor speed
     commands (the motor's lag is the model's). A loop's question to its twin is answered
+    (from the last fit, the loop's fit only at each other target change)
     ``twin_delay`` [s] of sim time later (the fit and bisection take no sim time here; over
     ROS, in the node's worker thread, 1 .. 3 s)."""
     if position not in ("feet_x", "x"):
@@ -111,6 +112,7 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
     lifts, failure, was_flying = 0, "", False
     twin: list = []
     pending: list = []          # (when [s], target, rotor speed) answers not yet delivered
+    prior = None                # the last fit: the next one starts from it
     for i in range(n):
         chunk = st.advance(per_sample)
         if chunk.outcome.kind != "ok":
@@ -125,9 +127,10 @@ def run_schedule(params: Params, loop: SpeedLoop, steps: Sequence[tuple[float, f
         plan = loop.update(t, float(chunk[position][-1]), target)
         request = loop.take_twin_request()
         if request is not None:
-            omega, fit = answer(loop.twin, request)
-            twin.append((t, request, omega, fit))
-            pending.append((t + twin_delay, request.target, omega))
+            omega, prior = answer(loop.twin, request, prior)
+            if request.target is not None:
+                twin.append((t, request, omega, prior))
+                pending.append((t + twin_delay, request.target, omega))
         while pending and pending[0][0] <= t + 1e-9:
             loop.answer_twin(*pending.pop(0)[1:])
         if plan.gait != gait:

@@ -21,7 +21,8 @@ BRAKE_MAX = 3.0
 class StepDown:
     """One step down at a time: the run's :class:`~vibro_ros.control.twin.Recorder`, the
     step's target (None: no step down on), its question to the twin until taken, the brake
-    and the twin's answer as a force."""
+    and the twin's answer as a force; at other target changes a fit only (``prior``), so
+    that the question's fit starts from it."""
 
     def __init__(self) -> None:
         self.recorder = Recorder()
@@ -34,6 +35,13 @@ class StepDown:
         self.brake_start = -math.inf
         self.force: float | None = None
         self.request: TwinRequest | None = None
+        self.prior: TwinRequest | None = None
+
+    def ask_prior(self) -> None:
+        """Another target change: a fit only of the run so far (if there is one since rest),
+        the prior of the next step down's question."""
+        history = self.recorder.history()
+        self.prior = TwinRequest(None, history, 0.0) if history is not None else None
 
     def start(self, t: float, target: float, guess: float) -> None:
         """A step down to ``target`` at ``t``: ask the twin (the rotor speed ``guess``
@@ -41,10 +49,14 @@ class StepDown:
         history = self.recorder.history()
         if history is not None:
             self.target, self.braking, self.brake_start = target, True, t
-            self.request = TwinRequest(target, history, guess)
+            self.request, self.prior = TwinRequest(target, history, guess), None
 
     def take_request(self) -> TwinRequest | None:
-        request, self.request = self.request, None
+        """The step down's question, else a fit only (once each; None if neither)."""
+        if self.request is not None:
+            request, self.request = self.request, None
+        else:
+            request, self.prior = self.prior, None
         return request
 
     def answer(self, t: float, force: float, measured: float | None) -> None:

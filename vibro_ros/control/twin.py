@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vibro_ros.control.twin_fit import (PREFIX_RESOLUTION, History, Patch, find_patch,
-                                        patch_of, profile, solve, twin_of)
+from vibro_ros.control.twin_fit import (PREFIX_RESOLUTION, History, Patch, Replays,
+                                        find_patch, patch_of, profile, rms_of, solve, twin_of)
 from vibro_ros.model.params import Params
 
 PERIOD = 1e-3            # [s] physics period of the lanes (the rotor speed's bisection)
@@ -115,7 +115,9 @@ class TwinFit:
     ground's incline ``incline`` [rad] and the ``patch``, if one was found, as its friction
     zone); ``rms`` [m] the travel's residual; ``evaluations`` replays; ``seconds`` of wall
     time; ``ok`` the solver converged; ``ahead`` the twin on uniform ground with the friction
-    under the robot at the run's end (what the rotor speed of the next step is found on)."""
+    under the robot at the run's end (what the rotor speed of the next step is found on);
+    ``end`` the run's last sample (count, time [s], travel [m]): a later run that holds it
+    continues this one (:func:`fit_twin`'s ``prior``)."""
 
     params: Params
     friction_scale: float
@@ -126,6 +128,12 @@ class TwinFit:
     ok: bool
     patch: Patch | None = None
     ahead: Params | None = None
+    end: tuple[int, float, float] = (0, math.nan, math.nan)
+
+    def continued_by(self, history: History) -> bool:
+        """``history`` is this fit's run gone on (the same samples up to its end)."""
+        n, t, x = self.end
+        return 0 < n <= len(history.t) and history.t[n - 1] == t and history.x[n - 1] == x
 
     @property
     def explains(self) -> bool:
@@ -134,48 +142,63 @@ class TwinFit:
         return self.rms <= RMS_TRUST
 
 
-def fit_twin(base: Params, history: History) -> TwinFit:
+def fit_twin(base: Params, history: History, prior: TwinFit | None = None) -> TwinFit:
     """Friction scale and incline of ``base``'s robot that replay ``history`` best (least
     squares on the travel, from the best of a profile over the incline,
     :func:`~vibro_ros.control.twin_fit.profile`); if uniform ground does not explain
     the run, a friction zone crossed in it as well (:func:`~vibro_ros.control.twin_fit.
-    find_patch`), kept if it explains the run better."""
+    find_patch`), kept if it explains the run better. ``prior``: a uniform fit that
+    explained this run up to an earlier sample (the loop asks for one at each target change):
+    the fit starts from it, and a zone is looked for after it only."""
     t0 = time.perf_counter()
+    known = None
+    if (prior is not None and prior.patch is None and prior.explains
+            and prior.continued_by(history)):
+        known = (prior.end[0], (math.log(prior.friction_scale), prior.incline))
     with ThreadPoolExecutor(JOBS) as pool:
-        prof, runs = profile(base, history, pool)
-        theta, rms = prof.start()
+        prof, runs = (None, 0) if known is not None else profile(base, history, pool)
+        if known is not None:          # how far the prior is off over the whole run now
+            theta = np.array(known[1])
+            rms = rms_of(Replays(base, history).many([theta])[0])
+            runs = 1
+        else:
+            theta, rms = prof.start()
         ok = False
         if rms <= FAR_OFF:          # farther off, uniform ground will not explain the run
             sol, rms, k = solve(base, history, theta, MAX_EVALUATIONS, pool)
             theta, ok, runs = sol.x, bool(sol.success), runs + k
         if rms > RMS_TRUST and len(history.t) > 4 * PREFIX_RESOLUTION:
-            found, zone_rms, k = find_patch(base, history, prof, pool)
+            found, zone_rms, k = find_patch(base, history, prof, pool, known)
             runs += k
             if found is not None and zone_rms < rms:
                 theta, rms, ok = found, zone_rms, True
     k, a, patch = math.exp(float(theta[0])), float(theta[1]), patch_of(theta)
     inside = patch is not None and patch.x_min <= float(history.x[-1]) < patch.x_max
+    end = (len(history.t), float(history.t[-1]), float(history.x[-1]))
     return TwinFit(twin_of(base, k, a, patch), k, a, rms, runs, time.perf_counter() - t0, ok,
-                   patch, twin_of(base, k * (patch.factor if inside else 1.0), a))
+                   patch, twin_of(base, k * (patch.factor if inside else 1.0), a), end)
 
 
 @dataclass(frozen=True)
 class TwinRequest:
     """A loop's question at a step down: the rotor speed for ``target`` [m/s] on the twin of
-    ``history``; ``guess`` [rad/s] the loop's own (the bracket is around it)."""
+    ``history``; ``guess`` [rad/s] the loop's own (the bracket is around it). ``target``
+    None: a fit only, at another target change, the ``prior`` of the next question."""
 
-    target: float
+    target: float | None
     history: History
     guess: float
 
 
-def answer(base: Params, request: TwinRequest) -> tuple[float | None, TwinFit]:
-    """The rotor speed [rad/s] for the request's target on the twin fitted to its history,
-    and the fit. None if the twin does not explain the run (travel residual above
-    RMS_TRUST: a ground it does not model, more than one friction zone) or the bracket 0.9 .. 1.15 x the
+def answer(base: Params, request: TwinRequest,
+           prior: TwinFit | None = None) -> tuple[float | None, TwinFit]:
+    """The rotor speed [rad/s] for the request's target on the twin fitted to its history
+    (from ``prior``, the last fit, where the history continues its run), and the fit. None
+    for a fit only, if the twin does not explain the run (travel residual above RMS_TRUST:
+    a ground it does not model, more than one friction zone) or the bracket 0.9 .. 1.15 x the
     guess does not hold the target."""
-    fit = fit_twin(base, request.history)
-    if not fit.explains:
+    fit = fit_twin(base, request.history, prior)
+    if request.target is None or not fit.explains:
         return None, fit
     g, top = abs(request.guess), base.excitation.unbalanced.max_speed
     try:

@@ -43,15 +43,16 @@ SCALE_BOUNDS = (0.2, 5.0)            # the fit's friction scale (and zone factor
 # to ~1 mm, its noise 0.5 mm, odom to 0)
 EXPLAINED = 1.5e-3
 PREFIX_RESOLUTION = 50   # [samples] the explained prefix's bisection (0.5 s at 100 Hz)
-PREFIX_EVALUATIONS = 6   # Gauss-Newton steps per prefix fit (warm-started)
+PREFIX_EVALUATIONS = 4   # Gauss-Newton steps per prefix fit (warm-started)
 # [m] the uniform twin's friction and incline come from the longest explained prefix that
 # ends this far before the longest one (which holds the zone's first centimetres already)
 CLEAN_BACK = 0.1
 # the edges' scans: offsets [m] from the located edge (located late by 5 .. 11 mm on the
 # bench's zones: the residual departs slowly at first), and the zone factor's Gauss-Newton
-# steps per entry candidate
+# steps before and after the entry's scan
 SCAN = np.arange(-0.03, 0.0125, 0.0025)
 FACTOR_STEPS = 2
+FACTOR_STEP = 0.01       # the factor's finite-difference step in log
 PATCH_EVALUATIONS = 8    # Gauss-Newton steps of the final five-parameter fit
 # the inclines [rad] of the uniform fit's profile (its start), and its step in log k
 PROFILE = np.radians(np.arange(-12.0, 12.5, 1.0))
@@ -258,14 +259,19 @@ def departure(t: np.ndarray, r: np.ndarray) -> int:
     return at
 
 
-def clean_prefix(base: Params, history: History, prof: Profile, pool=None):
+def clean_prefix(base: Params, history: History, prof: Profile | None = None, pool=None,
+                 known: tuple[int, tuple[float, float]] | None = None):
     """The longest prefix the uniform twin explains (residual RMS within EXPLAINED, by
     bisection to PREFIX_RESOLUTION samples; each fit from the last explained one's, the first
-    from the history's :class:`Profile`), and the uniform fit of the longest one ending
-    CLEAN_BACK before it: (samples explained, (log k, incline), replays)."""
+    from the history's :class:`Profile`, or above ``known`` = (samples, (log k, incline)), a
+    prefix explained already), and the uniform fit of the longest one ending CLEAN_BACK
+    before it: (samples explained, (log k, incline), replays)."""
     x = np.asarray(history.x, float)
     lo, hi, start, runs = 0, len(x), np.zeros(2), 0
     explained = []
+    if known is not None:
+        lo, start = known[0], np.asarray(known[1], float)
+        explained.append((lo, start))
     while hi - lo > PREFIX_RESOLUTION:
         mid = (lo + hi) // 2
         head = history.head(mid)
@@ -282,33 +288,47 @@ def clean_prefix(base: Params, history: History, prof: Profile, pool=None):
     return lo, (clean[-1] if clean else start), runs
 
 
+def _factor(replays: Replays, k_a, x_min: float, x_max: float, log_factor: float,
+            steps: int) -> float:
+    """The zone factor (log) for fixed edges: ``steps`` Gauss-Newton steps (2 pairs of
+    replays side by side each)."""
+    for _ in range(steps):
+        f0, f1 = replays.many([(*k_a, x_min, x_max, log_factor),
+                               (*k_a, x_min, x_max, log_factor + FACTOR_STEP)])
+        g = (f1 - f0) / FACTOR_STEP
+        if g @ g > 0.0:
+            log_factor -= float(g @ f0) / float(g @ g)
+    return log_factor
+
+
 def _scan_entry(replays: Replays, k_a, x_in: float, log_factor: float, x_far: float):
-    """The entry's scan: per candidate x_min of x_in + SCAN, the zone factor by
-    FACTOR_STEPS Gauss-Newton steps (the exit at ``x_far``): the best (x_min, log factor)."""
+    """The entry's scan: the zone factor at the located entry ``x_in`` (FACTOR_STEPS
+    Gauss-Newton steps, the exit at ``x_far``), then per candidate x_min of x_in + SCAN the
+    factor by one step more (the factor and the edge trade off): the best (x_min, log
+    factor)."""
+    log_factor = _factor(replays, k_a, x_in, x_far, log_factor, FACTOR_STEPS)
     cands = [x_in + d for d in SCAN]
-    factors = np.full(len(cands), log_factor)
-    for _ in range(FACTOR_STEPS):
-        at = [(*k_a, c, x_far, f) for c, f in zip(cands, factors)]
-        up = [(*k_a, c, x_far, f + 0.01) for c, f in zip(cands, factors)]
-        f0, f1 = (replays.many(v) for v in (at, up))
-        for i, (a, b) in enumerate(zip(f0, f1)):
-            g = (b - a) / 0.01
-            if g @ g > 0.0:
-                factors[i] -= float(g @ a) / float(g @ g)
-    f0 = replays.many([(*k_a, c, x_far, f) for c, f in zip(cands, factors)])
-    i = int(np.argmin([r @ r for r in f0]))
-    return cands[i], float(factors[i])
+    f0 = replays.many([(*k_a, c, x_far, log_factor) for c in cands])
+    f1 = replays.many([(*k_a, c, x_far, log_factor + FACTOR_STEP) for c in cands])
+    factors = []
+    for a, b in zip(f0, f1):
+        g = (b - a) / FACTOR_STEP
+        factors.append(log_factor - (float(g @ a) / float(g @ g) if g @ g > 0.0 else 0.0))
+    rss = [r @ r for r in replays.many([(*k_a, c, x_far, f) for c, f in zip(cands, factors)])]
+    i = int(np.argmin(rss))
+    return cands[i], factors[i]
 
 
-def find_patch(base: Params, history: History, prof: Profile, pool=None):
+def find_patch(base: Params, history: History, prof: Profile | None = None, pool=None,
+               known: tuple[int, tuple[float, float]] | None = None):
     """One friction zone crossed in the run, if uniform ground does not explain it: the
     entry located where the residual of the clean prefix's twin departs and scanned, the
     exit (if the robot left the zone: the residual of the twin without one departs again)
-    likewise, then all five fitted together. (solution vector or None, residual RMS [m],
-    replays)."""
+    likewise, then all five fitted together; ``prof`` and ``known`` as for
+    :func:`clean_prefix`. (solution vector or None, residual RMS [m], replays)."""
     t, x = np.asarray(history.t, float), np.asarray(history.x, float)
     n = len(t)
-    lo, k_a, runs = clean_prefix(base, history, prof, pool)
+    lo, k_a, runs = clean_prefix(base, history, prof, pool, known)
     if lo == 0 or n - lo < 2 * PREFIX_RESOLUTION:
         return None, math.nan, runs
     whole = Replays(base, history, pool)

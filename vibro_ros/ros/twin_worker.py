@@ -37,16 +37,28 @@ class TwinWorker:
         self._clock = clock          # () -> wall seconds
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="twin")
         self._pending: tuple[TwinRequest, Future, float] | None = None
+        self._fitting: Future | None = None       # a fit only (the next question's prior)
+        self.prior: TwinFit | None = None          # the last fit (the worker thread's)
         self.asked = 0
         self.last: TwinAnswer | None = None
+
+    def _answer(self, request: TwinRequest):
+        """In the worker thread: the answer from the last fit, which it then replaces."""
+        omega, fit = answer(self.base, request, self.prior)
+        self.prior = fit
+        return omega, fit
 
     def poll(self, loop: SpeedLoop) -> None:
         """Send the loop's new question (a newer one supersedes an unanswered one: the loop
         ignores an answer for another target) and hand it a finished answer."""
         request = loop.take_twin_request()
-        if request is not None:
+        if request is not None and request.target is None:
+            # a fit only: one at a time, never ahead of a question
+            if self._pending is None and (self._fitting is None or self._fitting.done()):
+                self._fitting = self._pool.submit(self._answer, request)
+        elif request is not None:
             self.asked += 1
-            self._pending = (request, self._pool.submit(answer, self.base, request),
+            self._pending = (request, self._pool.submit(self._answer, request),
                              self._clock())
         if self._pending is None or not self._pending[1].done():
             return
