@@ -14,7 +14,7 @@ from vibro_ros.control import schedule
 from vibro_ros.control.loop import BRAKE, BRAKE_MAX
 from vibro_ros.control.schedule import ROTOR_HOLD, ROTOR_PROGRAM_SPEEDS, SETTLE_OFF, TOLERANCE
 from vibro_ros.control.twin import (MAX_HISTORY, REST, RMS_TRUST, History, Recorder,
-                                    TwinRequest, answer, rotor_speeds_for)
+                                    TwinRequest, answer, fit_twin, rotor_speeds_for)
 from rotor_cases import CASES, ZONES, friction, zones
 
 LOW = ROTOR_PROGRAM_SPEEDS[3]          # 0.05 m/s: the step down into the fold
@@ -124,7 +124,7 @@ def test_other_target_changes_ask_for_a_fit_only_which_the_question_starts_from(
     alone, fresh = answer(rotor_params, request)             # the same question, no prior
     assert fresh.explains and fit.explains
     # the prior spares the profile over the incline and the first half of the zone search
-    # (achieved: 152 replays against 234)
+    # (achieved: 197 replays against 279)
     assert fit.evaluations < 0.8 * fresh.evaluations
     assert omega == pytest.approx(alone, abs=0.005)         # the band is 0.03 rad/s wide
 
@@ -198,20 +198,25 @@ def test_the_twin_finds_the_friction_zone_the_run_crossed(rotor_runs, rotor_para
     assert edges[0] < omega < edges[1]
 
 
-def test_with_the_tracked_poses_noise_the_zone_is_found_as_well(rotor_runs, rotor_params):
-    # the bench's tracked pose: 0.5 mm white noise on the travel (seeded)
+@pytest.mark.parametrize("lag", [0.0, 0.01])
+def test_with_the_tracked_poses_noise_the_zone_is_found_as_well(rotor_runs, rotor_params, lag):
+    # the tracked pose: 0.5 mm white noise on the travel (seeded); over ROS the bench's
+    # uniform twins fit it to ~1.1 mm, as positions 10 ms behind the replayed commands do
     (_, request, omega, _), = rotor_runs["zone crossed"].twin
     h = request.history
-    noisy = History(h.t, h.x + 5e-4 * np.random.default_rng(7).standard_normal(len(h.x)),
-                    h.since, h.speeds)
-    got, fit = answer(rotor_params, TwinRequest(LOW, noisy, request.guess))
+    x = np.interp(h.t - lag, h.t, h.x) + 5e-4 * np.random.default_rng(7).standard_normal(len(h.x))
+    noisy = History(h.t, x, h.since, h.speeds)
+    prior = fit_twin(rotor_params, noisy.head(int(ROTOR_HOLD / 0.01) - 1))  # at 0.10 -> 0.15
+    got, fit = answer(rotor_params, TwinRequest(LOW, noisy, request.guess), prior)
     lo, hi, factor = ZONES["zone crossed"]
-    assert fit.rms == pytest.approx(5e-4, rel=0.2)   # down to the noise
-    # achieved (seeds 7, 8, 9): the edges within 3 mm, the noise-free run's rotor speed to
-    # the bisection's last digit
+    # down to the noise, or to the lag's ~1.1 mm (achieved 0.49 and 1.12 mm)
+    assert fit.rms == pytest.approx(5e-4 if lag == 0.0 else 1.1e-3, rel=0.2)
+    # achieved: the edges within 2.5 mm, the rotor speed within 0.003 rad/s of the
+    # noise-free run's
     assert fit.patch.x_min == pytest.approx(lo, abs=1e-2)
     assert fit.patch.x_max == pytest.approx(hi, abs=1e-2)
-    assert got == pytest.approx(omega, abs=0.01)     # the band is 0.03 rad/s wide
+    assert fit.patch.factor == pytest.approx(factor, abs=1e-2)
+    assert got == pytest.approx(omega, abs=0.01)     # the band is 0.034 rad/s wide
 
 
 def test_a_twin_that_does_not_explain_the_run_is_not_used(rotor_params, rotor_map):

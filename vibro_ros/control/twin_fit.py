@@ -49,7 +49,8 @@ PREFIX_EVALUATIONS = 4   # Gauss-Newton steps per prefix fit (warm-started)
 CLEAN_BACK = 0.1
 # the edges' scans: offsets [m] from the located edge (located late by 5 .. 11 mm on the
 # bench's zones: the residual departs slowly at first), and the zone factor's Gauss-Newton
-# steps before and after the entry's scan
+# steps per entry candidate (one from the located entry's factor found a false exit on the
+# bench's tracked pose)
 SCAN = np.arange(-0.03, 0.0125, 0.0025)
 FACTOR_STEPS = 2
 FACTOR_STEP = 0.01       # the factor's finite-difference step in log
@@ -288,35 +289,22 @@ def clean_prefix(base: Params, history: History, prof: Profile | None = None, po
     return lo, (clean[-1] if clean else start), runs
 
 
-def _factor(replays: Replays, k_a, x_min: float, x_max: float, log_factor: float,
-            steps: int) -> float:
-    """The zone factor (log) for fixed edges: ``steps`` Gauss-Newton steps (2 pairs of
-    replays side by side each)."""
-    for _ in range(steps):
-        f0, f1 = replays.many([(*k_a, x_min, x_max, log_factor),
-                               (*k_a, x_min, x_max, log_factor + FACTOR_STEP)])
-        g = (f1 - f0) / FACTOR_STEP
-        if g @ g > 0.0:
-            log_factor -= float(g @ f0) / float(g @ g)
-    return log_factor
-
-
 def _scan_entry(replays: Replays, k_a, x_in: float, log_factor: float, x_far: float):
-    """The entry's scan: the zone factor at the located entry ``x_in`` (FACTOR_STEPS
-    Gauss-Newton steps, the exit at ``x_far``), then per candidate x_min of x_in + SCAN the
-    factor by one step more (the factor and the edge trade off): the best (x_min, log
-    factor)."""
-    log_factor = _factor(replays, k_a, x_in, x_far, log_factor, FACTOR_STEPS)
+    """The entry's scan: per candidate x_min of x_in + SCAN, the zone factor by
+    FACTOR_STEPS Gauss-Newton steps (the exit at ``x_far``; the factor and the edge trade
+    off): the best (x_min, log factor)."""
     cands = [x_in + d for d in SCAN]
-    f0 = replays.many([(*k_a, c, x_far, log_factor) for c in cands])
-    f1 = replays.many([(*k_a, c, x_far, log_factor + FACTOR_STEP) for c in cands])
-    factors = []
-    for a, b in zip(f0, f1):
-        g = (b - a) / FACTOR_STEP
-        factors.append(log_factor - (float(g @ a) / float(g @ g) if g @ g > 0.0 else 0.0))
+    factors = np.full(len(cands), log_factor)
+    for _ in range(FACTOR_STEPS):
+        f0 = replays.many([(*k_a, c, x_far, f) for c, f in zip(cands, factors)])
+        f1 = replays.many([(*k_a, c, x_far, f + FACTOR_STEP) for c, f in zip(cands, factors)])
+        for i, (a, b) in enumerate(zip(f0, f1)):
+            g = (b - a) / FACTOR_STEP
+            if g @ g > 0.0:
+                factors[i] -= float(g @ a) / float(g @ g)
     rss = [r @ r for r in replays.many([(*k_a, c, x_far, f) for c, f in zip(cands, factors)])]
     i = int(np.argmin(rss))
-    return cands[i], factors[i]
+    return cands[i], float(factors[i])
 
 
 def find_patch(base: Params, history: History, prof: Profile | None = None, pool=None,
