@@ -19,8 +19,9 @@ speed.
 - :func:`rotor_speeds_for`: the rotor speeds whose steady speeds are given targets (bisection
   on the rotor map's lanes: from rest at a fixed command, the mean over whole periods).
 
-Pure, deterministic, no ROS; a fit of a 24 s history takes about a second of one core, one
-with a zone two or three.
+Pure, deterministic, no ROS. A fit replays the run from rest some hundred to three hundred
+times (at the fit's 5 ms period, ~10 ms a replay of 16 s here); a fit that starts from the
+loop's fit only at the last target change (``prior``) the fewest.
 """
 
 from __future__ import annotations

@@ -1,9 +1,11 @@
 """The speed controller's twin in a worker thread: a SpeedLoop's question at a step down (its
-twin's rotor speed for the new target, :mod:`vibro_ros.control.twin`) takes about a second
-of fitting and a bisection; the executor must not wait for it (the rotor commands keep
+twin's rotor speed for the new target, :mod:`vibro_ros.control.twin`) takes a fit and a
+bisection, up to seconds; the executor must not wait for it (the rotor commands keep
 streaming, the sim's watchdog would stop the rotors), so one worker thread answers and the
-executor hands the answer to the loop at its next position sample. The compiled kernel
-releases the GIL, so the fit runs beside the node's callbacks."""
+executor hands the answer to the loop at its next position sample. The loop's fits only
+(at other target changes) run there too, one at a time and never ahead of a question; each
+fit starts from the one before. The compiled kernel releases the GIL, so the fit runs beside
+the node's callbacks."""
 
 from __future__ import annotations
 
