@@ -157,12 +157,11 @@ def fit_twin(base: Params, history: History, prior: TwinFit | None = None) -> Tw
             and prior.continued_by(history)):
         known = (prior.end[0], (math.log(prior.friction_scale), prior.incline))
     with ThreadPoolExecutor(JOBS) as pool:
-        prof, runs = (None, 0) if known is not None else profile(base, history, pool)
         if known is not None:          # how far the prior is off over the whole run now
-            theta = np.array(known[1])
+            prof, theta, runs = None, np.array(known[1]), 1
             rms = rms_of(Replays(base, history).many([theta])[0])
-            runs = 1
         else:
+            prof, runs = profile(base, history, pool)
             theta, rms = prof.start()
         ok = False
         if rms <= FAR_OFF:          # farther off, uniform ground will not explain the run
